@@ -1,3 +1,7 @@
-# Command-line front ends. Each tool is one binary in build/bin/.
-add_executable(skylane-map map_main.cpp)
-target_link_libraries(skylane-map PRIVATE skylane_common CLI11::CLI11)
+# Command-line front ends: one folder per tool (tools/NAME/CMakeLists.txt), binaries in build/bin/.
+file(GLOB SKYLANE_TOOL_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${SKYLANE_TOOL_DIRS})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
