@@ -1,1 +1,19 @@
-# proto: filled in by its issue
+# skylane_proto: the C++ classes of proto/skylane.proto, plus the Python module (build/python/).
+protobuf_generate_cpp(SKYLANE_PROTO_SRCS SKYLANE_PROTO_HDRS skylane.proto)
+add_library(skylane_proto STATIC ${SKYLANE_PROTO_SRCS} ${SKYLANE_PROTO_HDRS})
+# Generated headers are included as "skylane.pb.h".
+target_include_directories(skylane_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(skylane_proto PUBLIC protobuf::libprotobuf)
+target_compile_options(skylane_proto PRIVATE -Wno-unused-parameter)
+
+# Python bindings for client/python, generated at build time (nothing generated is checked in).
+set(SKYLANE_PYTHON_OUT ${CMAKE_BINARY_DIR}/python)
+add_custom_command(
+  OUTPUT ${SKYLANE_PYTHON_OUT}/skylane_pb2.py
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${SKYLANE_PYTHON_OUT}
+  COMMAND protobuf::protoc --python_out=${SKYLANE_PYTHON_OUT} -I ${CMAKE_CURRENT_SOURCE_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/skylane.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/skylane.proto
+  COMMENT "Generating Python protobuf module skylane_pb2.py")
+add_custom_target(skylane_proto_python ALL DEPENDS ${SKYLANE_PYTHON_OUT}/skylane_pb2.py)
+set(SKYLANE_PYTHON_PB2_DIR ${SKYLANE_PYTHON_OUT} CACHE INTERNAL "where skylane_pb2.py is generated")
