@@ -36,7 +36,7 @@ Map ParseMap(const std::string& text, const std::string& source, const MapLoadOp
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw MapError(source + ": invalid JSON: " + e.what());
   }
   if (!doc.is_object()) throw MapError(source + ": top level must be an object");

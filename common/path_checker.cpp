@@ -130,7 +130,8 @@ CheckResult CheckPaths(const Graph& graph, const Task& task, const std::vector<T
   for (const auto& p : paths) horizon = std::max(horizon, p.states.size());
   auto parked = [&](int i) {
     const auto& st = paths[i].states;
-    return !options.vanish_at_goal && !st.back().OnEdge() && st.back().node == task.goals[i];
+    return !options.vanish_at_goal && !paths[i].crashed && !st.back().OnEdge() &&
+           st.back().node == task.goals[i];
   };
   for (size_t t = 0; t < horizon; ++t) {
     std::map<NodeId, std::vector<int>> at;
@@ -183,6 +184,7 @@ void PathRecorder::Record(const World& world) {
     const DroneState& d = world.drones()[i];
     paths_[i].states.push_back(d.pos);
     if (!d.Active()) open_[i] = 0;
+    if (d.status == DroneStatus::kCrashed) paths_[i].crashed = true;
   }
 }
 

@@ -15,6 +15,7 @@ namespace skylane {
 // or at the end of the recording (crash, truncation).
 struct TimedPath {
   std::vector<Position> states;
+  bool crashed = false;  // recorded paths only: the drone crashed at its last state and left
 };
 
 struct Conflict {
