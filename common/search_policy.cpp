@@ -1,0 +1,236 @@
+#include "common/search_policy.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <tuple>
+
+namespace skylane {
+
+SearchRule ParseSearchRule(const std::string& text) {
+  if (text == "paper") return SearchRule::kPaper;
+  if (text == "improved") return SearchRule::kImproved;
+  throw std::invalid_argument("unknown search rule '" + text + "' (expected paper or improved)");
+}
+
+const char* ToString(SearchRule rule) { return rule == SearchRule::kPaper ? "paper" : "improved"; }
+
+struct SearchPolicy::Plan {
+  std::vector<char> decided;
+  std::vector<NodeId> action;  // what the drone names this step (its own node = wait)
+  std::vector<NodeId> target;  // the node it flies toward after this step; kNoNode = at rest
+  std::vector<double> coll;    // coll(V) of the drone the simulation was asked about
+};
+
+SearchPolicy::SearchPolicy(std::shared_ptr<const ShortestPaths> paths, SearchConfig config)
+    : paths_(std::move(paths)), config_(config) {
+  if (!paths_) throw std::invalid_argument("SearchPolicy needs shortest paths");
+  if (config_.beta < 0.0) {
+    throw std::invalid_argument("SearchConfig.beta must be >= 0, got " +
+                                std::to_string(config_.beta));
+  }
+  int max_k = 1;
+  for (const Edge& e : paths_->graph().edges()) max_k = std::max(max_k, e.steps);
+  const double auto_beta = 2.0 * max_k + 1.0;
+  beta_ = config_.beta > 0.0 ? config_.beta : auto_beta;
+}
+
+std::string SearchPolicy::name() const {
+  return config_.rule == SearchRule::kPaper ? "search-paper" : "search";
+}
+
+SearchPriority SearchPolicy::Priority(const Observation& obs, DroneId drone) const {
+  const DroneState& d = obs.drones[drone];
+  if (!d.Active()) return SearchPriority{kUnreachable, drone};
+  if (d.pos.OnEdge()) {
+    return SearchPriority{d.pos.edge_steps - d.pos.progress + paths_->Distance(d.pos.next, d.goal),
+                          drone};
+  }
+  return SearchPriority{paths_->Distance(d.pos.node, d.goal), drone};
+}
+
+namespace {
+
+// True when drone d physically holds its node (an active drone AT a node, or a parked one).
+bool Holds(const DroneState& d, bool vanish_at_goal) {
+  if (d.pos.OnEdge()) return false;
+  if (d.Active()) return true;
+  return d.status == DroneStatus::kArrived && !vanish_at_goal;
+}
+
+}  // namespace
+
+void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) const {
+  const Graph& g = paths_->graph();
+  const int n = static_cast<int>(obs.drones.size());
+  const int num_nodes = g.NumNodes();
+  const bool paper = config_.rule == SearchRule::kPaper;
+  plan->decided.assign(n, 0);
+  plan->action.assign(n, kNoNode);
+  plan->target.assign(n, kNoNode);
+  plan->coll.clear();
+
+  std::vector<DroneId> order;
+  std::vector<DroneId> occupant(num_nodes, kNoDrone);
+  for (DroneId j = 0; j < n; ++j) {
+    const DroneState& d = obs.drones[j];
+    if (Holds(d, config_.vanish_at_goal) && occupant[d.pos.node] == kNoDrone) {
+      occupant[d.pos.node] = j;
+    }
+    if (!d.Active()) {
+      plan->decided[j] = 1;
+      plan->action[j] = d.pos.node;
+      continue;
+    }
+    if (d.pos.OnEdge()) {
+      plan->decided[j] = 1;
+      plan->action[j] = d.pos.next;
+      plan->target[j] = d.pos.next;
+      continue;
+    }
+    order.push_back(j);
+  }
+  std::vector<SearchPriority> prio(n);
+  for (DroneId j = 0; j < n; ++j) prio[j] = Priority(obs, j);
+  std::sort(order.begin(), order.end(), [&](DroneId a, DroneId b) { return prio[a] < prio[b]; });
+  std::vector<NodeId> hop(n, kNoNode);  // shortest-path next hop of every drone at a node
+  for (DroneId j : order) hop[j] = paths_->NextHop(obs.drones[j].pos.node, obs.drones[j].goal);
+
+  for (DroneId i : order) {
+    const DroneState& me = obs.drones[i];
+    const NodeId u = me.pos.node;
+    const NodeId goal = me.goal;
+    const std::span<const int> dg = paths_->DistancesTo(goal);
+
+    auto blocked = [&](NodeId v) {
+      const DroneId occ = occupant[v];
+      if (occ != kNoDrone && occ != i) {
+        // Improved: following a drone that is leaving v (not toward u) is safe.
+        const bool leaving = !paper && plan->decided[occ] && plan->target[occ] != kNoNode &&
+                             plan->target[occ] != u && obs.drones[occ].Active();
+        if (!leaving) return true;
+      }
+      for (DroneId j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const DroneState& d = obs.drones[j];
+        if (!d.Active()) continue;
+        if (d.pos.OnEdge()) {
+          if (d.pos.node == v && d.pos.next == u) return true;  // head-on on the nearest edge
+          if (d.pos.next == v) {
+            // Paper: a drone entering v this step. Improved: v is reserved for that drone.
+            if (!paper || d.pos.progress + 1 >= d.pos.edge_steps) return true;
+          }
+          continue;
+        }
+        if (paper) {
+          if (prio[j] < prio[i] && hop[j] == v) return true;  // predicted next hop
+        } else if (plan->decided[j] && plan->target[j] == v) {
+          return true;  // a higher-priority drone decided to fly toward v
+        }
+      }
+      return false;
+    };
+
+    std::vector<double> vc(num_nodes, -1.0);
+    std::vector<NodeId> open;  // unblocked neighbours, by id
+    for (const Neighbor& nb : g.Neighbors(u)) {
+      const NodeId v = nb.node;
+      if (dg[v] >= kUnreachable || blocked(v)) continue;
+      open.push_back(v);
+      if (v == hop[i]) {
+        vc[v] = 0.0;
+      } else {
+        vc[v] = -static_cast<double>(nb.steps + dg[v] - dg[u]) / beta_;
+      }
+    }
+    bool wait_safe = true;
+    if (!paper) {
+      for (DroneId j = 0; j < n; ++j) {
+        if (j != i && obs.drones[j].Active() && plan->decided[j] && plan->target[j] == u) {
+          wait_safe = false;  // someone is flying into u: staying means a collision
+        }
+      }
+    }
+    // Yield (improved): a higher-priority drone waits because it wants u, where i stands.
+    DroneId yield_to = kNoDrone;
+    if (!paper) {
+      for (DroneId j : order) {
+        if (j == i || !plan->decided[j] || !(prio[j] < prio[i])) continue;
+        if (plan->target[j] == kNoNode && hop[j] == u) {
+          yield_to = j;
+          break;
+        }
+      }
+    }
+    if (yield_to != kNoDrone && !open.empty()) wait_safe = false;
+    vc[u] = wait_safe ? -1.0 / beta_ : -1.0;
+
+    NodeId choice = u;
+    if (paper) {
+      double best = vc[u];
+      for (NodeId v : open) {
+        if (vc[v] > best || (vc[v] == best && v < choice)) {
+          best = vc[v];
+          choice = v;
+        }
+      }
+    } else if (yield_to != kNoDrone && !open.empty()) {
+      // Step aside: prefer nodes off the yielded-to drone's shortest paths, then coll(V).
+      const DroneState& y = obs.drones[yield_to];
+      const std::span<const int> dy = paths_->DistancesTo(y.goal);
+      const int here = dy[y.pos.node];
+      auto off_path = [&](NodeId v) { return paths_->Distance(y.pos.node, v) + dy[v] != here; };
+      auto key = [&](NodeId v) { return std::make_tuple(!off_path(v), -vc[v], v); };
+      choice = *std::min_element(open.begin(), open.end(),
+                                 [&](NodeId a, NodeId b) { return key(a) < key(b); });
+    } else {
+      double best = vc[u];
+      bool moving = false;
+      for (NodeId v : open) {
+        // Ties prefer moving over waiting (progress frees the node), then the lower id.
+        if (vc[v] > best || (vc[v] == best && !moving)) {
+          best = vc[v];
+          choice = v;
+          moving = true;
+        }
+      }
+    }
+    plan->decided[i] = 1;
+    plan->action[i] = choice;
+    plan->target[i] = choice == u ? kNoNode : choice;
+    if (i == want) {
+      plan->coll = std::move(vc);
+      return;
+    }
+  }
+}
+
+std::vector<double> SearchPolicy::Coll(const Observation& obs) const {
+  const int num_nodes = paths_->graph().NumNodes();
+  const DroneState& me = obs.me();
+  std::vector<double> vc(num_nodes, -1.0);
+  if (!me.Active()) return vc;
+  if (me.pos.OnEdge()) {
+    vc[me.pos.next] = 0.0;
+    return vc;
+  }
+  Plan plan;
+  Simulate(obs, obs.self, &plan);
+  return plan.coll;
+}
+
+NodeId SearchPolicy::Act(const Observation& obs) {
+  const DroneState& me = obs.me();
+  if (!me.Active()) return me.pos.node;
+  if (me.pos.OnEdge()) return me.pos.next;
+  Plan plan;
+  Simulate(obs, obs.self, &plan);
+  return plan.action[obs.self];
+}
+
+std::vector<NodeId> SearchPolicy::JointActions(const Observation& obs) const {
+  Plan plan;
+  Simulate(obs, kNoDrone, &plan);
+  return plan.action;
+}
+
+}  // namespace skylane
