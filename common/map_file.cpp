@@ -1,6 +1,7 @@
 #include "common/map_file.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -153,12 +154,17 @@ void SaveMap(const Map& map, const std::string& path) {
   std::filesystem::rename(tmp, path);
 }
 
+std::string ShippedMapsDir() {
+  const char* env = std::getenv("SKYLANE_MAPS_DIR");
+  return (env && *env) ? std::string(env) : std::string(SKYLANE_MAPS_DIR);
+}
+
 std::string ResolveMapPath(const std::string& name_or_path) {
   if (std::filesystem::exists(name_or_path)) return name_or_path;
-  const std::string shipped = std::string(SKYLANE_MAPS_DIR) + "/" + name_or_path + ".json";
+  const std::string shipped = ShippedMapsDir() + "/" + name_or_path + ".json";
   if (std::filesystem::exists(shipped)) return shipped;
   throw MapError(name_or_path + ": no such map file, and no shipped map of that name in " +
-                 std::string(SKYLANE_MAPS_DIR));
+                 ShippedMapsDir());
 }
 
 }  // namespace skylane

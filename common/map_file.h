@@ -24,6 +24,10 @@ Map ParseMap(const std::string& text, const std::string& source,
 std::string SerializeMap(const Map& map);
 void SaveMap(const Map& map, const std::string& path);
 
+// The folder of the shipped maps: $SKYLANE_MAPS_DIR when set (installed images), else the
+// source tree's maps/ folder.
+std::string ShippedMapsDir();
+
 // Resolves a map argument: an existing file path, or the name of a shipped map ("aoba18").
 std::string ResolveMapPath(const std::string& name_or_path);
 
