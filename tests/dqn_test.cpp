@@ -1,0 +1,138 @@
+// Tests of the DQN: it learns a tiny deterministic chain to its optimum; weights round-trip.
+#include "common/dqn.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace skylane {
+namespace {
+
+// A chain 0 - 1 - ... - (n-1): action 0 moves left (or stays at 0), action 1 moves right; each
+// step costs -1; reaching n-1 ends the episode. Optimal: always right, Q*(s, right) =
+// -(1 - γ^(n-1-s)) / (1 - γ).
+constexpr int kChain = 6;
+
+SparseVector OneHot(int s) {
+  SparseVector v;
+  v.Add(s, 1.0f);
+  return v;
+}
+
+double OptimalQRight(int s, double gamma) {
+  return -(1.0 - std::pow(gamma, kChain - 1 - s)) / (1.0 - gamma);
+}
+
+// Trains for `episodes` episodes; returns the number of updates made.
+int64_t TrainChain(Dqn* dqn, int episodes) {
+  Rng rng(99);
+  const std::vector<int> valid = {0, 1};
+  int64_t t = 0;
+  for (int ep = 0; ep < episodes; ++ep) {
+    int s = 0;
+    for (int step = 0; step < 30 && s != kChain - 1; ++step, ++t) {
+      const int a = dqn->Act(OneHot(s), valid, dqn->config().epsilon.At(t), rng);
+      const int s2 = a == 1 ? s + 1 : std::max(0, s - 1);
+      Transition tr;
+      tr.state = OneHot(s);
+      tr.action = a;
+      tr.reward = -1.0f;
+      tr.discount = s2 == kChain - 1 ? 0.0f : static_cast<float>(dqn->config().gamma);
+      tr.next = OneHot(s2);
+      tr.next_valid = valid;
+      dqn->Remember(tr);
+      dqn->Update();
+      s = s2;
+    }
+  }
+  return dqn->updates();
+}
+
+DqnConfig ChainConfig(bool paper) {
+  DqnConfig c = paper ? DqnConfig::Paper(16) : DqnConfig::Default(16);
+  c.batch_size = 32;
+  c.learn_starts = 32;
+  c.target_sync = 50;
+  c.adam.learning_rate = paper ? 1e-3 : 5e-3;  // no target network: smaller steps
+  c.epsilon = {.start = 1.0, .end = 0.1, .decay_steps = 1000};
+  c.seed = 4;
+  return c;
+}
+
+void ExpectOptimal(const Dqn& dqn) {
+  std::vector<MlpScalar> q;
+  for (int s = 0; s + 1 < kChain; ++s) {
+    EXPECT_EQ(dqn.Greedy(OneHot(s), std::vector<int>{0, 1}), 1) << "state " << s;
+    dqn.QValues(OneHot(s), &q);
+    EXPECT_NEAR(q[1], OptimalQRight(s, 0.9), 0.15) << "state " << s;
+  }
+}
+
+TEST(DqnTest, LearnsChainToOptimumWithTargetNetworkAndMask) {
+  Dqn dqn(kChain, 2, ChainConfig(false));
+  const int64_t updates = TrainChain(&dqn, 300);
+  EXPECT_LE(updates, 6000);
+  ExpectOptimal(dqn);
+}
+
+TEST(DqnTest, PaperVariantLearnsChainToOptimum) {
+  Dqn dqn(kChain, 2, ChainConfig(true));
+  EXPECT_FALSE(dqn.config().target_network);
+  EXPECT_FALSE(dqn.config().action_mask);
+  TrainChain(&dqn, 1000);
+  ExpectOptimal(dqn);
+}
+
+TEST(DqnTest, DoubleDqnLearnsChainToOptimum) {
+  DqnConfig c = ChainConfig(false);
+  c.double_dqn = true;
+  Dqn dqn(kChain, 2, c);
+  TrainChain(&dqn, 300);
+  ExpectOptimal(dqn);
+}
+
+TEST(DqnTest, SaveLoadGivesIdenticalOutputs) {
+  Dqn dqn(40, 7, DqnConfig::Default(7));
+  const std::string bytes = SerializeNetwork(dqn.net(), R"({"encoder":"test"})");
+  std::string meta;
+  const Mlp loaded = DeserializeNetwork(bytes, &meta);
+  EXPECT_EQ(meta, R"({"encoder":"test"})");
+  EXPECT_TRUE(loaded == dqn.net());
+  SparseBatch x;
+  x.Clear(40);
+  x.Add(3, 1.0f);
+  x.Add(17, -0.25f);
+  x.EndRow();
+  EXPECT_EQ(loaded.Forward(x), dqn.net().Forward(x));  // bit-identical
+  // Same bytes again (deterministic format).
+  EXPECT_EQ(SerializeNetwork(loaded, meta), bytes);
+
+  std::string corrupt = bytes;
+  corrupt[corrupt.size() / 2] ^= 0x40;
+  EXPECT_THROW(DeserializeNetwork(corrupt, nullptr), std::runtime_error);
+  EXPECT_THROW(DeserializeNetwork(bytes.substr(0, bytes.size() - 1), nullptr), std::runtime_error);
+  std::string wrong_version = bytes;
+  wrong_version[8] = 9;
+  EXPECT_THROW(DeserializeNetwork(wrong_version, nullptr), std::runtime_error);
+}
+
+TEST(DqnTest, StateRoundTripContinuesIdentically) {
+  Dqn a(kChain, 2, ChainConfig(false));
+  TrainChain(&a, 20);
+  Dqn b(kChain, 2, ChainConfig(false));
+  b.RestoreState(a.SerializeState());
+  EXPECT_TRUE(a.net() == b.net());
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(a.Update(), b.Update());
+  EXPECT_TRUE(a.net() == b.net());
+}
+
+TEST(DqnTest, EpsilonScheduleIsLinearThenConstant) {
+  EpsilonSchedule e{.start = 1.0, .end = 0.1, .decay_steps = 10};
+  EXPECT_DOUBLE_EQ(e.At(0), 1.0);
+  EXPECT_NEAR(e.At(5), 0.55, 1e-12);
+  EXPECT_DOUBLE_EQ(e.At(10), 0.1);
+  EXPECT_DOUBLE_EQ(e.At(1000), 0.1);
+}
+
+}  // namespace
+}  // namespace skylane
