@@ -13,8 +13,10 @@ endfunction()
 skylane_bench(skylane-bench-world bench_world.cpp)
 
 # The search benchmark needs the search module (common/shortest_paths.h, common/search_policy.h).
-if(EXISTS ${CMAKE_SOURCE_DIR}/common/search_policy.h AND EXISTS ${CMAKE_SOURCE_DIR}/common/shortest_paths.h)
-  skylane_bench(skylane-bench-search bench_search.cpp)
+if(EXISTS ${CMAKE_SOURCE_DIR}/common/shortest_paths.h)
   add_executable(skylane-bench-paths bench_paths.cpp)
   target_link_libraries(skylane-bench-paths PRIVATE skylane_common CLI11::CLI11)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/common/search_policy.h)
+  skylane_bench(skylane-bench-search bench_search.cpp)
 endif()

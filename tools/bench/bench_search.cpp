@@ -1,0 +1,174 @@
+// skylane-bench-search: world stepping with search drones (common/search_policy.h) and the cost
+// of one search decision per drone, on generated road maps.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "common/policy.h"
+#include "common/search_policy.h"
+#include "common/shortest_paths.h"
+#include "common/task.h"
+#include "common/world.h"
+#include "tools/bench/bench_maps.h"
+
+namespace skylane::bench {
+namespace {
+
+constexpr int kRoad = 1;
+
+std::shared_ptr<const ShortestPaths> BenchPaths(int nodes) {
+  static std::map<int, std::shared_ptr<const ShortestPaths>> cache;
+  auto& slot = cache[nodes];
+  if (!slot) slot = std::make_shared<const ShortestPaths>(BenchGraph(nodes, kRoad));
+  return slot;
+}
+
+// Asks for the distance rows of a task's goals (lazy Dijkstra on large maps) outside the timed
+// region; returns the milliseconds it took.
+double WarmGoals(const ShortestPaths& paths, const Task& task) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (NodeId g : task.goals) benchmark::DoNotOptimize(paths.DistancesTo(g).data());
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// D search drones, one SearchPolicy each (sharing one ShortestPaths: kAuto = Floyd–Warshall up
+// to 256 nodes, lazy Dijkstra above). One iteration = D decisions + one World::Step. Episodes
+// end as the world says (all arrived, a collision with remove_drones removes the pair, or
+// DefaultMaxSteps); then the next task. Distance rows for new goals are computed with the
+// timer paused and reported as dijkstra_ms/episode.
+void BM_SearchStep(benchmark::State& state) {
+  const int nodes = static_cast<int>(state.range(0));
+  const int drones = static_cast<int>(state.range(1));
+  const SearchRule rule = state.range(2) == 0 ? SearchRule::kPaper : SearchRule::kImproved;
+  auto paths = BenchPaths(nodes);
+  WorldConfig wc;
+  wc.on_collision = CollisionMode::kRemoveDrones;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World world(paths->graph_ptr(), wc);
+  SearchConfig sc;
+  sc.rule = rule;
+  std::vector<std::unique_ptr<SearchPolicy>> policies;
+  for (int i = 0; i < drones; ++i) policies.push_back(std::make_unique<SearchPolicy>(paths, sc));
+  uint64_t episode = 0;
+  double dijkstra_ms = 0;
+  auto next_task = [&] {
+    const Task t = GenerateTask(nodes, drones, kTaskSeed, episode++);
+    dijkstra_ms += WarmGoals(*paths, t);
+    world.Reset(t);
+  };
+  next_task();
+  std::vector<NodeId> actions(drones);
+  int64_t drone_steps = 0, arrived = 0, crashed_pairs = 0, truncated = 0, finished = 0;
+  for (auto _ : state) {
+    if (world.done()) {
+      state.PauseTiming();
+      arrived += world.arrived();
+      crashed_pairs += world.total_collisions();
+      truncated += world.truncated() ? 1 : 0;
+      ++finished;
+      next_task();
+      state.ResumeTiming();
+    }
+    for (int i = 0; i < drones; ++i) {
+      if (!world.drones()[i].Active()) continue;
+      ++drone_steps;
+      actions[i] = policies[i]->Act(Observe(world, i));
+    }
+    benchmark::DoNotOptimize(world.Step(actions));
+  }
+  state.counters["drone_steps/s"] =
+      benchmark::Counter(static_cast<double>(drone_steps), benchmark::Counter::kIsRate);
+  state.counters["us/drone_step"] =
+      benchmark::Counter(static_cast<double>(drone_steps) * 1e-6,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["active/step"] =
+      static_cast<double>(drone_steps) / static_cast<double>(state.iterations());
+  state.counters["episodes_done"] = static_cast<double>(finished);
+  if (finished > 0) {
+    state.counters["goal_rate"] = static_cast<double>(arrived) / (finished * drones);
+    state.counters["collisions/ep"] = static_cast<double>(crashed_pairs) / finished;
+    state.counters["truncated/ep"] = static_cast<double>(truncated) / finished;
+  }
+  state.counters["dijkstra_ms/ep"] = dijkstra_ms / static_cast<double>(episode);
+  state.SetLabel(std::string(ToString(rule)) +
+                 (paths->method() == ShortestPaths::Method::kFloydWarshall ? " fw" : " dijkstra"));
+}
+
+// One search decision (Act) of one drone standing AT a node (drones on an edge have nothing to
+// decide). The observations are snapshots taken while search drones fly episodes, so they hold
+// the realistic mix of drones at nodes and on edges; up to 256 (snapshot, drone) pairs, cycled.
+void BM_SearchDecision(benchmark::State& state) {
+  const int nodes = static_cast<int>(state.range(0));
+  const int drones = static_cast<int>(state.range(1));
+  const SearchRule rule = state.range(2) == 0 ? SearchRule::kPaper : SearchRule::kImproved;
+  auto paths = BenchPaths(nodes);
+  WorldConfig wc;
+  wc.on_collision = CollisionMode::kRemoveDrones;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World world(paths->graph_ptr(), wc);
+  SearchConfig sc;
+  sc.rule = rule;
+  SearchPolicy policy(paths, sc);
+  struct Sample {
+    std::vector<DroneState> drones;
+    int step;
+    DroneId self;
+  };
+  std::vector<Sample> samples;
+  std::vector<NodeId> actions(drones);
+  constexpr size_t kSamples = 256;
+  for (uint64_t ep = 0; samples.size() < kSamples && ep < 64; ++ep) {
+    const Task task = GenerateTask(nodes, drones, kTaskSeed, ep);
+    WarmGoals(*paths, task);
+    world.Reset(task);
+    for (int t = 0; !world.done() && samples.size() < kSamples; ++t) {
+      // Spread the samples over the episode: every few steps, a few drones at nodes.
+      if (t % 4 == 0) {
+        int taken = 0;
+        for (int i = 0; i < drones && taken < 4; ++i) {
+          const DroneState& d = world.drones()[i];
+          if (d.Active() && !d.pos.OnEdge()) {
+            samples.push_back({world.drones(), world.step(), i});
+            ++taken;
+          }
+        }
+      }
+      for (int i = 0; i < drones; ++i) actions[i] = policy.Act(Observe(world, i));
+      world.Step(actions);
+    }
+  }
+  if (samples.empty()) {
+    state.SkipWithError("no drone at a node to decide");
+    return;
+  }
+  size_t k = 0;
+  for (auto _ : state) {
+    const Sample& s = samples[k];
+    benchmark::DoNotOptimize(
+        policy.Act(Observation{s.self, s.step, std::span<const DroneState>(s.drones)}));
+    if (++k == samples.size()) k = 0;
+  }
+  state.counters["samples"] = static_cast<double>(samples.size());
+  state.SetLabel(ToString(rule));
+}
+
+void SearchArgs(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"nodes", "drones", "rule"});
+  for (int rule : {1, 0}) {
+    for (int nodes : {43, 1000, 10000}) {
+      for (int drones : {3, 30, 300}) {
+        if (drones <= nodes) b->Args({nodes, drones, rule});
+      }
+    }
+  }
+}
+BENCHMARK(BM_SearchStep)->Apply(SearchArgs)->MinTime(0.3);
+BENCHMARK(BM_SearchDecision)->Apply(SearchArgs)->MinTime(0.2);
+
+}  // namespace
+}  // namespace skylane::bench
+
+BENCHMARK_MAIN();
