@@ -1,0 +1,207 @@
+// skylane-eval: runs a policy on seeded episodes or a scenario file, in process, and summarises
+// goal rate, team cost, collisions and deadlocks (optionally against the optimal team cost).
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "common/episode_runner.h"
+#include "common/map_file.h"
+#include "common/optimal_solver.h"
+#include "common/scenario.h"
+#include "common/shortest_paths.h"
+#include "policy_registry.h"
+#include "solver_flags.h"
+
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace skylane;
+  using nlohmann::json;
+  spdlog::set_default_logger(spdlog::stderr_color_mt("skylane-eval"));
+
+  CLI::App app{"skylane-eval: evaluate a drone policy on seeded episodes or a scenario"};
+  std::string map_arg, policy_name = "search", scenario_path;
+  int episodes = 100, drones = 3, max_steps = 0;
+  uint64_t seed = 1;
+  bool as_json = false, compare = false, stay_at_goal = false, quiet = false;
+  std::string on_collision = "end_episode";
+  std::string policy_help = "Policy:";
+  for (const auto& e : eval::RegisteredPolicies())
+    policy_help += " " + e.name + " (" + e.help + ")";
+  std::vector<std::string> names;
+  for (const auto& e : eval::RegisteredPolicies()) names.push_back(e.name);
+  app.add_option("--map", map_arg, "Map file, or a shipped map name (aoba18)")->required();
+  app.add_option("--policy", policy_name, policy_help)->check(CLI::IsMember(names));
+  app.add_option("--episodes", episodes, "Seeded episodes to run")->check(CLI::PositiveNumber);
+  app.add_option("--seed", seed, "Seed of the task generator (episode k is task (seed, k))");
+  app.add_option("--drones", drones, "Drones per seeded episode")->check(CLI::PositiveNumber);
+  app.add_option("--scenario", scenario_path,
+                 "Scenario file with fixed tasks (overrides "
+                 "--episodes and --drones)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--max-steps", max_steps, "Episode step limit (0 = DefaultMaxSteps of the map)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--stay-at-goal", stay_at_goal, "Drones park at their goal instead of vanishing");
+  app.add_option("--on-collision", on_collision, "end_episode or remove_drones")
+      ->check(CLI::IsMember({"end_episode", "remove_drones"}));
+  app.add_flag("--json", as_json, "Print the summary as one JSON object on the last line");
+  app.add_flag("--compare-optimal", compare,
+               "Also solve every task optimally; report mean_optimal_cost and cost_ratio");
+  app.add_flag("-q,--quiet", quiet, "No progress on stderr");
+  for (const auto& e : eval::RegisteredPolicies()) {
+    if (e.add_options) e.add_options(app);
+  }
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const auto wall0 = std::chrono::steady_clock::now();
+    const Map map = LoadMap(ResolveMapPath(map_arg));
+    auto paths = std::make_shared<const ShortestPaths>(map.graph);
+    WorldConfig wc;
+    wc.vanish_at_goal = !stay_at_goal;
+    wc.on_collision = ParseCollisionMode(on_collision);
+    wc.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*paths);
+
+    std::vector<Task> tasks;
+    if (!scenario_path.empty()) {
+      tasks = LoadScenario(scenario_path, map.graph->NumNodes()).episodes;
+    } else {
+      if (drones > map.graph->NumNodes()) {
+        throw std::invalid_argument("--drones " + std::to_string(drones) + " exceeds the " +
+                                    std::to_string(map.graph->NumNodes()) + " nodes of " +
+                                    map.source);
+      }
+      for (int k = 0; k < episodes; ++k) {
+        tasks.push_back(GenerateTask(map.graph->NumNodes(), drones, seed, k));
+      }
+    }
+
+    const eval::PolicyEntry* entry = eval::FindPolicy(policy_name);
+    eval::PolicyContext ctx{&map, paths, wc};
+    std::unique_ptr<eval::EpisodePolicies> policies = entry->make(ctx);
+    std::optional<OptimalSolver> solver;
+    if (compare) solver.emplace(paths, eval::SolverOptionsFromFlags(wc));
+
+    World world(map.graph, wc);
+    MetricsAccumulator metrics;
+    int unplayable = 0;
+    std::vector<double> opt_ms, opt_nodes, policy_ms;
+    long long opt_cost_sum = 0, both_method = 0, both_opt = 0;
+    int opt_solved = 0, both = 0;
+    const int total = static_cast<int>(tasks.size());
+    const int every = std::max(1, total / 20);
+    for (int k = 0; k < total; ++k) {
+      const Task& task = tasks[k];
+      const auto t0 = std::chrono::steady_clock::now();
+      EpisodeStats stats;
+      if (policies->Begin(task)) {
+        std::vector<Policy*> ps(task.NumDrones());
+        for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
+        stats = RunEpisode(world, task, ps);
+      } else {
+        ++unplayable;
+        stats.drones = task.NumDrones();
+        stats.truncated = true;  // no plan: counts as not arrived (and as a deadlock)
+      }
+      policy_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      metrics.Add(stats);
+      if (solver) {
+        const SolveResult r = solver->Solve(task);
+        opt_ms.push_back(r.ms);
+        opt_nodes.push_back(static_cast<double>(r.high_expanded));
+        if (r.solved()) {
+          ++opt_solved;
+          opt_cost_sum += r.cost;
+          if (stats.AllArrived()) {
+            ++both;
+            both_method += stats.team_cost;
+            both_opt += r.cost;
+          }
+        } else {
+          spdlog::warn("episode {}: optimal solver: {} ({})", k, ToString(r.status), r.message);
+        }
+      }
+      if (!quiet && total >= 50 && ((k + 1) % every == 0 || k + 1 == total)) {
+        const EvalMetrics m = metrics.Summary();
+        std::fprintf(stderr, "[skylane-eval] %d/%d episodes  goal_rate %.4f  collisions %.4f\n",
+                     k + 1, total, m.goal_rate, m.collision_rate);
+      }
+    }
+    const EvalMetrics m = metrics.Summary();
+    json out;
+    out["policy"] = policy_name;
+    out["map"] = map.name;
+    out["episodes"] = m.episodes;
+    out["drones"] = m.drones;
+    out["seed"] = seed;
+    out["scenario"] = scenario_path;
+    out["max_steps"] = wc.max_steps;
+    out["vanish_at_goal"] = wc.vanish_at_goal;
+    out["goal_rate"] = m.goal_rate;
+    out["mean_team_cost"] = m.mean_team_cost;
+    out["all_arrived_episodes"] = m.all_arrived_episodes;
+    out["collision_rate"] = m.collision_rate;
+    out["deadlock_rate"] = m.deadlock_rate;
+    out["mean_steps"] = m.mean_steps;
+    out["unplayable_episodes"] = unplayable;
+    out["median_episode_ms"] = Median(policy_ms);
+    policies->AddStats(out);
+    if (solver) {
+      out["optimal_solved"] = opt_solved;
+      out["mean_optimal_cost"] = opt_solved ? static_cast<double>(opt_cost_sum) / opt_solved : 0.0;
+      out["compared_episodes"] = both;
+      out["cost_ratio"] = both_opt ? static_cast<double>(both_method) / both_opt : 0.0;
+      out["optimal_median_ms"] = Median(opt_ms);
+      out["optimal_p95_ms"] = Percentile(opt_ms, 0.95);
+      out["optimal_max_ms"] =
+          opt_ms.empty() ? 0.0 : *std::max_element(opt_ms.begin(), opt_ms.end());
+      out["optimal_median_high_nodes"] = Median(opt_nodes);
+      out["optimal_max_high_nodes"] =
+          opt_nodes.empty() ? 0.0 : *std::max_element(opt_nodes.begin(), opt_nodes.end());
+    }
+    out["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+
+    std::cout << "policy " << policy_name << " on " << map.name << " (" << map.graph->NumNodes()
+              << " nodes), " << m.episodes << " episodes, " << m.drones << " drones\n"
+              << "  goal_rate      " << m.goal_rate << "\n"
+              << "  mean_team_cost " << m.mean_team_cost << " (" << m.all_arrived_episodes
+              << " episodes where every drone arrived)\n"
+              << "  collision_rate " << m.collision_rate << "\n"
+              << "  deadlock_rate  " << m.deadlock_rate << "\n";
+    if (solver) {
+      std::cout << "  optimal: solved " << opt_solved << "/" << total << ", mean cost "
+                << out["mean_optimal_cost"].get<double>() << ", cost_ratio "
+                << out["cost_ratio"].get<double>() << ", median "
+                << out["optimal_median_ms"].get<double>() << " ms\n";
+    }
+    if (as_json) std::cout << out.dump() << std::endl;
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,100 @@
+// Registers --policy search (the search module) and --policy optimal (the CBS reference plans).
+#include <algorithm>
+#include <numeric>
+
+#include "common/optimal_solver.h"
+#include "common/plan_policy.h"
+#include "common/search_policy.h"
+#include "policy_registry.h"
+#include "solver_flags.h"
+
+namespace skylane::eval {
+namespace {
+
+std::string g_search_rule = "improved";
+double g_search_beta = 0.0;
+int64_t g_solver_nodes = 200000;
+double g_solver_ms = 0.0;
+
+void AddSearchOptions(CLI::App& app) {
+  app.add_option("--search-rule", g_search_rule,
+                 "search: 'improved' (default) or 'paper' (SPEC §2 read literally)")
+      ->check(CLI::IsMember({"improved", "paper"}));
+  app.add_option("--search-beta", g_search_beta, "search: detour scale beta (0 = automatic)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+std::unique_ptr<EpisodePolicies> MakeSearch(const PolicyContext& ctx) {
+  SearchConfig config;
+  config.beta = g_search_beta;
+  config.vanish_at_goal = ctx.world.vanish_at_goal;
+  config.rule = ParseSearchRule(g_search_rule);
+  return std::make_unique<SharedPolicy>(std::make_unique<SearchPolicy>(ctx.paths, config));
+}
+
+// Plans each task with the optimal solver and replays the plan, one PlanPolicy per drone.
+class OptimalPolicies : public EpisodePolicies {
+ public:
+  OptimalPolicies(std::shared_ptr<const ShortestPaths> paths, SolverOptions options)
+      : solver_(std::move(paths), options) {}
+  bool Begin(const Task& task) override {
+    const SolveResult r = solver_.Solve(task);
+    ms_.push_back(r.ms);
+    nodes_.push_back(static_cast<double>(r.high_expanded));
+    drones_.assign(task.NumDrones(), PlanPolicy{});
+    if (!r.solved()) {
+      ++unsolved_;
+      return false;
+    }
+    for (int i = 0; i < task.NumDrones(); ++i) drones_[i].SetPath(r.paths[i]);
+    return true;
+  }
+  Policy* ForDrone(DroneId d) override { return &drones_.at(d); }
+  void AddStats(nlohmann::json& out) const override {
+    auto median = [](std::vector<double> v) {
+      if (v.empty()) return 0.0;
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    out["solver_unsolved"] = unsolved_;
+    out["solver_median_ms"] = median(ms_);
+    out["solver_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
+    out["solver_median_high_nodes"] = median(nodes_);
+  }
+
+ private:
+  OptimalSolver solver_;
+  std::vector<PlanPolicy> drones_;
+  std::vector<double> ms_, nodes_;
+  int unsolved_ = 0;
+};
+
+void AddSolverOptions(CLI::App& app) {
+  app.add_option("--solver-nodes", g_solver_nodes,
+                 "optimal / --compare-optimal: CBS node limit per task")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--solver-time-ms", g_solver_ms,
+                 "optimal / --compare-optimal: time limit per task in ms (0 = none)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+std::unique_ptr<EpisodePolicies> MakeOptimal(const PolicyContext& ctx) {
+  return std::make_unique<OptimalPolicies>(ctx.paths, SolverOptionsFromFlags(ctx.world));
+}
+
+const bool kSearchRegistered = RegisterPolicy(
+    {"search", "the search module (coll(V), priorities, yielding)", AddSearchOptions, MakeSearch});
+const bool kOptimalRegistered = RegisterPolicy(
+    {"optimal", "optimal CBS plans replayed in the world", AddSolverOptions, MakeOptimal});
+
+}  // namespace
+
+SolverOptions SolverOptionsFromFlags(const WorldConfig& world) {
+  SolverOptions o;
+  o.vanish_at_goal = world.vanish_at_goal;
+  o.max_high_nodes = g_solver_nodes;
+  o.time_limit_ms = g_solver_ms;
+  return o;
+}
+
+}  // namespace skylane::eval
