@@ -20,3 +20,8 @@ endif()
 if(EXISTS ${CMAKE_SOURCE_DIR}/common/search_policy.h)
   skylane_bench(skylane-bench-search bench_search.cpp)
 endif()
+
+# The DQN benchmark needs the learning core (common/dqn.h, common/encoder.h).
+if(EXISTS ${CMAKE_SOURCE_DIR}/common/dqn.h AND EXISTS ${CMAKE_SOURCE_DIR}/common/encoder.h)
+  skylane_bench(skylane-bench-dqn bench_dqn.cpp)
+endif()

@@ -5,9 +5,12 @@
 # makes OpenBLAS (pthread) the BLAS it loads.
 #
 # Network: Linear(input, hidden) -> ReLU -> Linear(hidden, output), float32.
-# Update: Q(s) for a batch of 64, gather Q(s, a); target y = r + gamma * max_a' Q_target(s', a')
-# (0 beyond a terminal) under no_grad; MSE loss; Adam step. Inputs are dense tensors holding the
-# encoder's non-zero pattern (coll(V) block dense, one-hots, N ones in the |V|x|V| block).
+# Update: sample 64 indices from a replay memory held as one dense tensor, Q(s) for the batch,
+# gather Q(s, a); target y = r + discount * max_a' Q_target(s', a') under no_grad (discount 0
+# beyond a terminal); MSE loss; Adam step; target network synced every 500 updates.
+# Inputs: with --states FILE (written by `skylane-bench-dqn --dump_states=DIR`) the very τ
+# transitions the C++ side trains on, as dense float32 tensors (torch.nn.Linear has no sparse
+# input path); without it, synthetic dense tensors with the encoder's non-zero pattern.
 # Forward pass: one state (batch 1), no_grad, argmax -- what an acting drone does each step.
 # Prints one JSON object.
 import argparse
@@ -53,7 +56,8 @@ def make_states(n, nodes, drones, obs_size, gen):
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--name", default="net")
-    p.add_argument("--nodes", type=int, required=True, help="|V|")
+    p.add_argument("--states", help="transitions file from skylane-bench-dqn --dump_states")
+    p.add_argument("--nodes", type=int, default=0, help="|V| (from --states when given)")
     p.add_argument("--input", type=int, default=0, help="input size (default |V|+2|V|+|V|^2)")
     p.add_argument("--hidden", type=int, default=0, help="hidden units (default |V|)")
     p.add_argument("--drones", type=int, default=3)
@@ -68,7 +72,14 @@ def main():
     torch.set_num_threads(a.threads)
     torch.manual_seed(1)
     gen = torch.Generator().manual_seed(2)
+    data = None
+    if a.states:
+        with open(a.states) as f:
+            data = json.load(f)
+        a.nodes, a.input, a.name = data["nodes"], data["input"], data["map"]
     v = a.nodes
+    if v <= 0:
+        raise SystemExit("give --states or --nodes")
     hidden = a.hidden or v
     input_size = a.input or (v + 2 * v + v * v)
     obs_size = input_size - 2 * v - v * v
@@ -82,52 +93,69 @@ def main():
     target.load_state_dict(online.state_dict())
     opt = torch.optim.Adam(online.parameters(), lr=a.lr)
 
-    pool = 16  # distinct minibatches cycled through (sampling from a replay memory)
-    s = make_states(pool * a.batch, v, a.drones, obs_size, gen).view(pool, a.batch, input_size)
-    s2 = make_states(pool * a.batch, v, a.drones, obs_size, gen).view(pool, a.batch, input_size)
-    act = torch.randint(0, v, (pool, a.batch, 1), generator=gen)
-    rew = -torch.rand(pool, a.batch, generator=gen) * 3
-    done = (torch.rand(pool, a.batch, generator=gen) < 0.05).float()
-    single = make_states(pool, v, a.drones, obs_size, gen)
+    if data:
+        rows = data["transitions"]
+        n = len(rows)
+        S = torch.zeros(n, input_size)
+        S2 = torch.zeros(n, input_size)
+        for i, t in enumerate(rows):
+            S[i, t["si"]] = torch.tensor(t["sv"])
+            S2[i, t["ni"]] = torch.tensor(t["nv"])
+        ACT = torch.tensor([t["a"] for t in rows]).view(n, 1)
+        REW = torch.tensor([t["r"] for t in rows])
+        DISC = torch.tensor([t["d"] for t in rows])
+    else:
+        n = 4096
+        S = make_states(n, v, a.drones, obs_size, gen)
+        S2 = make_states(n, v, a.drones, obs_size, gen)
+        ACT = torch.randint(0, v, (n, 1), generator=gen)
+        REW = -torch.rand(n, generator=gen) * 3
+        DISC = a.gamma * (torch.rand(n, generator=gen) >= 0.05).float()
+    updates = [0]
 
     def update(k):
-        q = online(s[k]).gather(1, act[k]).squeeze(1)
+        idx = torch.randint(0, n, (a.batch,))  # replay sampling, uniform with replacement
+        q = online(S[idx]).gather(1, ACT[idx]).squeeze(1)
         with torch.no_grad():
-            y = rew[k] + a.gamma * target(s2[k]).max(1).values * (1.0 - done[k])
+            y = REW[idx] + DISC[idx] * target(S2[idx]).max(1).values
         loss = torch.nn.functional.mse_loss(q, y)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
+        updates[0] += 1
+        if updates[0] % 500 == 0:
+            target.load_state_dict(online.state_dict())
 
     def forward(k):
         with torch.no_grad():
-            return int(online(single[k : k + 1]).argmax(1))
+            return int(online(S[k : k + 1]).argmax(1))
 
     def rate(fn):
         best = []
         for _ in range(a.repeats):
-            n = 0
+            count = 0
             t0 = time.perf_counter()
             while True:
                 for _ in range(16):
-                    fn(n % pool)
-                    n += 1
+                    fn(count % n)
+                    count += 1
                 t = time.perf_counter() - t0
                 if t >= a.seconds:
                     break
-            best.append(n / t)
+            best.append(count / t)
         best.sort()
         return best[len(best) // 2]  # median of the blocks
 
     for k in range(50):  # warm-up
-        update(k % pool)
-        forward(k % pool)
+        update(k)
+        forward(k)
     ups = rate(update)
     fps = rate(forward)
-    nnz = float((s != 0).sum()) / (pool * a.batch)
+    nnz = float((S != 0).sum()) / n
     print(json.dumps({
         "name": a.name, "framework": "torch " + torch.__version__, "threads": torch.get_num_threads(),
         "nodes": v, "input": input_size, "hidden": hidden, "output": v, "batch": a.batch,
+        "inputs": "skylane encoder transitions" if data else "synthetic pattern",
         "input_nonzeros_per_state": round(nnz, 1), "updates_per_s": round(ups, 1),
         "us_per_update": round(1e6 / ups, 2), "forwards_per_s": round(fps, 1),
         "us_per_forward": round(1e6 / fps, 2), "blas": loaded_blas()}))
