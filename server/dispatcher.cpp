@@ -1,0 +1,237 @@
+#include "server/dispatcher.h"
+
+#include <spdlog/spdlog.h>
+
+#include "server/room.h"
+#include "server/server.h"
+
+namespace skylane::server {
+
+void Dispatcher::Reject(Session& session, wire::ErrorCode code, const std::string& message,
+                        bool fatal) {
+  spdlog::warn("{}: {} {}{}", session.label(), wire::ErrorCode_Name(code), message,
+               fatal ? " (closing)" : "");
+  session.SendError(code, message, fatal);
+}
+
+void Dispatcher::OnFramingError(Session& session, wire::ErrorCode code,
+                                const std::string& message) {
+  Reject(session, code, message, /*fatal=*/true);
+}
+
+void Dispatcher::OnHandshakeTimeout(Session& session) {
+  Reject(session, wire::HANDSHAKE_TIMEOUT,
+         "no Hello within " + std::to_string(server_.config().handshake_timeout_ms) + " ms", true);
+}
+
+void Dispatcher::OnClosed(Session& session, const std::string& reason) {
+  if (Room* room = session.room()) room->Leave(session, reason);
+  spdlog::info("connection {} closed: {}", session.label(), reason);
+  server_.OnSessionClosed(session);
+}
+
+void Dispatcher::OnFrame(Session& session, std::string_view payload) {
+  wire::Envelope message;
+  if (!message.ParseFromArray(payload.data(), static_cast<int>(payload.size())) ||
+      message.body_case() == wire::Envelope::BODY_NOT_SET) {
+    const int bad = session.CountBadFrame();
+    const bool fatal =
+        !session.handshaken() || bad > static_cast<int>(server_.config().max_bad_frames);
+    Reject(session, wire::MALFORMED_FRAME,
+           "a frame of " + std::to_string(payload.size()) +
+               " bytes is not a valid skylane.wire.Envelope" +
+               (message.body_case() == wire::Envelope::BODY_NOT_SET ? " (no message set)" : "") +
+               (fatal && session.handshaken() ? "; too many invalid frames" : ""),
+           fatal);
+    return;
+  }
+  try {
+    Handle(session, message);
+  } catch (const std::exception& e) {
+    spdlog::error("{}: internal error handling {}: {}", session.label(),
+                  message.GetDescriptor()->FindFieldByNumber(message.body_case())->name(),
+                  e.what());
+    session.SendError(wire::INTERNAL, std::string("internal server error: ") + e.what());
+  }
+}
+
+void Dispatcher::HandleHello(Session& session, const wire::Hello& hello) {
+  if (session.handshaken()) {
+    Reject(session, wire::HANDSHAKE_REQUIRED, "a second Hello is not allowed", false);
+    return;
+  }
+  if (hello.protocol_major() != wire::kProtocolMajor) {
+    Reject(session, wire::VERSION_MISMATCH,
+           "protocol major " + std::to_string(hello.protocol_major()) +
+               " is not supported; this server speaks " + std::to_string(wire::kProtocolMajor) +
+               "." + std::to_string(wire::kProtocolMinor),
+           true);
+    return;
+  }
+  std::string name = hello.client_name().substr(0, 64);
+  if (name.empty()) name = "client" + std::to_string(session.id());
+  const wire::Role role = hello.role() == wire::ROLE_UNSPECIFIED ? wire::ROLE_DRONE : hello.role();
+  session.SetHandshake(name, role);
+  spdlog::info("connection {} is {} ({}), protocol {}.{}", session.id(), name,
+               wire::Role_Name(role), hello.protocol_major(), hello.protocol_minor());
+  wire::Envelope env;
+  auto* w = env.mutable_welcome();
+  w->set_protocol_major(wire::kProtocolMajor);
+  w->set_protocol_minor(wire::kProtocolMinor);
+  w->set_server_name(server_.config().name);
+  w->set_session_id(session.id());
+  *w->mutable_limits() = server_.LimitsMessage();
+  for (auto& info : server_.RoomInfos()) *w->add_rooms() = info;
+  for (auto& m : server_.MapNames()) w->add_maps(m);
+  session.Send(env);
+}
+
+namespace {
+
+RoomSpec SpecFromWire(const wire::RoomConfig& c) {
+  RoomSpec spec;
+  spec.name = c.name();
+  spec.map = c.map().empty() ? spec.map : c.map();
+  spec.num_drones = c.num_drones() == 0 ? spec.num_drones : c.num_drones();
+  spec.seed = c.seed();
+  spec.vanish_at_goal = c.vanish_at_goal();
+  spec.on_collision = c.on_collision() == wire::COLLISION_REMOVE_DRONES
+                          ? CollisionMode::kRemoveDrones
+                          : CollisionMode::kEndEpisode;
+  spec.max_steps = c.max_steps();
+  spec.step_timeout_ms = c.step_timeout_ms();
+  spec.max_episodes = c.max_episodes();
+  return spec;
+}
+
+void SendJoined(Session& session, Room& room) {
+  wire::Envelope env;
+  *env.mutable_room_joined()->mutable_room() = room.Info();
+  *env.mutable_room_joined()->mutable_map() = room.map_message();
+  session.Send(env);
+}
+
+}  // namespace
+
+void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
+  using E = wire::Envelope;
+  if (m.body_case() == E::kHello) {
+    HandleHello(session, m.hello());
+    return;
+  }
+  if (!session.handshaken()) {
+    Reject(session, wire::HANDSHAKE_REQUIRED,
+           "the first message must be Hello (got " +
+               m.GetDescriptor()->FindFieldByNumber(m.body_case())->name() + ")",
+           true);
+    return;
+  }
+  Room* room = session.room();
+  switch (m.body_case()) {
+    case E::kListRooms: {
+      wire::Envelope env;
+      for (auto& info : server_.RoomInfos()) *env.mutable_room_list()->add_rooms() = info;
+      session.Send(env);
+      return;
+    }
+    case E::kCreateRoom:
+    case E::kJoinRoom: {
+      if (room != nullptr) {
+        Reject(session, wire::UNEXPECTED_MESSAGE,
+               "already in room '" + room->name() + "'; send LeaveRoom first", false);
+        return;
+      }
+      Room* target = nullptr;
+      if (m.body_case() == E::kCreateRoom) {
+        wire::ErrorCode code = wire::ERROR_NONE;
+        std::string error;
+        target = server_.CreateRoom(SpecFromWire(m.create_room().config()), code, error);
+        if (target == nullptr) {
+          Reject(session, code, "cannot create room: " + error, false);
+          return;
+        }
+      } else {
+        target = server_.FindRoom(m.join_room().room());
+        if (target == nullptr || target->closed()) {
+          std::string names;
+          for (const auto& info : server_.RoomInfos()) {
+            if (info.closed()) continue;
+            names += (names.empty() ? "" : ", ") + info.config().name();
+          }
+          Reject(session, wire::UNKNOWN_ROOM,
+                 "no open room named '" + m.join_room().room() +
+                     "' (open rooms: " + (names.empty() ? "none" : names) + ")",
+                 false);
+          return;
+        }
+      }
+      auto shared = server_.FindSession(session);
+      if (!shared) return;
+      target->Join(shared);
+      SendJoined(session, *target);
+      return;
+    }
+    case E::kLeaveRoom: {
+      if (room == nullptr) {
+        Reject(session, wire::NOT_IN_ROOM, "LeaveRoom outside a room", false);
+        return;
+      }
+      const std::string name = room->name();
+      room->Leave(session, "left");
+      wire::Envelope env;
+      env.mutable_room_left()->set_room(name);
+      session.Send(env);
+      return;
+    }
+    case E::kGoodbye:
+      session.Close("client said goodbye: " + m.goodbye().reason());
+      return;
+    default:
+      break;
+  }
+  if (room == nullptr) {
+    switch (m.body_case()) {
+      case E::kClaimDrones:
+      case E::kReleaseDrones:
+      case E::kAction:
+      case E::kPolicyUpdate:
+      case E::kPolicyReport:
+        Reject(session, wire::NOT_IN_ROOM,
+               m.GetDescriptor()->FindFieldByNumber(m.body_case())->name() +
+                   " needs a room: send JoinRoom or CreateRoom first",
+               false);
+        return;
+      default:
+        break;
+    }
+  }
+  switch (m.body_case()) {
+    case E::kClaimDrones:
+      if (session.role() == wire::ROLE_OBSERVER) {
+        Reject(session, wire::UNEXPECTED_MESSAGE, "observers cannot claim drones", false);
+        return;
+      }
+      room->Claim(session, m.claim_drones());
+      return;
+    case E::kReleaseDrones:
+      room->Release(session, m.release_drones());
+      return;
+    case E::kAction:
+      room->OnAction(session, m.action());
+      return;
+    case E::kPolicyUpdate:
+      room->RelayPolicyUpdate(session, m.policy_update());
+      return;
+    case E::kPolicyReport:
+      room->RelayPolicyReport(session, m.policy_report());
+      return;
+    default:
+      Reject(session, wire::UNEXPECTED_MESSAGE,
+             m.GetDescriptor()->FindFieldByNumber(m.body_case())->name() +
+                 " is a server-to-client message",
+             false);
+      return;
+  }
+}
+
+}  // namespace skylane::server

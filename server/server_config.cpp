@@ -1,0 +1,117 @@
+#include "server/server_config.h"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace skylane::server {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void Fail(const std::string& source, const std::string& entry,
+                       const std::string& what) {
+  throw std::runtime_error(source + ": " + entry + ": " + what);
+}
+
+void CheckKeys(const json& obj, const std::set<std::string>& allowed, const std::string& source,
+               const std::string& entry) {
+  if (!obj.is_object()) Fail(source, entry, "expected an object, got " + obj.dump());
+  for (const auto& [key, value] : obj.items()) {
+    if (!allowed.count(key)) Fail(source, entry + "." + key, "unknown key");
+  }
+}
+
+template <typename T>
+void Read(const json& obj, const char* key, T& out, const std::string& source,
+          const std::string& entry) {
+  if (!obj.contains(key)) return;
+  try {
+    out = obj.at(key).get<T>();
+  } catch (const json::exception& e) {
+    Fail(source, entry + "." + key, "bad value " + obj.at(key).dump() + " (" + e.what() + ")");
+  }
+}
+
+}  // namespace
+
+RoomSpec DefaultRoom() { return RoomSpec{}; }
+
+ServerConfig ParseServerConfig(const std::string& text, const std::string& source,
+                               ServerConfig cfg) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::exception& e) {
+    Fail(source, "<root>", std::string("invalid JSON: ") + e.what());
+  }
+  CheckKeys(root, {"name", "host", "port", "maps_dir", "limits", "rooms"}, source, "<root>");
+  Read(root, "name", cfg.name, source, "<root>");
+  Read(root, "host", cfg.host, source, "<root>");
+  Read(root, "port", cfg.port, source, "<root>");
+  Read(root, "maps_dir", cfg.maps_dir, source, "<root>");
+  if (root.contains("limits")) {
+    const json& l = root["limits"];
+    CheckKeys(l,
+              {"max_frame_size", "max_connections", "max_rooms", "max_drones_per_room",
+               "step_timeout_ms", "handshake_timeout_ms", "max_queued_bytes", "max_bad_frames"},
+              source, "limits");
+    Read(l, "max_frame_size", cfg.max_frame_size, source, "limits");
+    Read(l, "max_connections", cfg.max_connections, source, "limits");
+    Read(l, "max_rooms", cfg.max_rooms, source, "limits");
+    Read(l, "max_drones_per_room", cfg.max_drones_per_room, source, "limits");
+    Read(l, "step_timeout_ms", cfg.step_timeout_ms, source, "limits");
+    Read(l, "handshake_timeout_ms", cfg.handshake_timeout_ms, source, "limits");
+    Read(l, "max_queued_bytes", cfg.max_queued_bytes, source, "limits");
+    Read(l, "max_bad_frames", cfg.max_bad_frames, source, "limits");
+  }
+  if (root.contains("rooms")) {
+    if (!root["rooms"].is_array()) Fail(source, "rooms", "expected an array");
+    cfg.rooms.clear();
+    int i = 0;
+    for (const json& r : root["rooms"]) {
+      const std::string entry = "rooms[" + std::to_string(i++) + "]";
+      CheckKeys(r,
+                {"name", "map", "num_drones", "seed", "vanish_at_goal", "on_collision", "max_steps",
+                 "step_timeout_ms", "max_episodes"},
+                source, entry);
+      RoomSpec spec;
+      Read(r, "name", spec.name, source, entry);
+      Read(r, "map", spec.map, source, entry);
+      Read(r, "num_drones", spec.num_drones, source, entry);
+      Read(r, "seed", spec.seed, source, entry);
+      Read(r, "vanish_at_goal", spec.vanish_at_goal, source, entry);
+      std::string mode = ToString(spec.on_collision);
+      Read(r, "on_collision", mode, source, entry);
+      try {
+        spec.on_collision = ParseCollisionMode(mode);
+      } catch (const std::exception& e) {
+        Fail(source, entry + ".on_collision", e.what());
+      }
+      Read(r, "max_steps", spec.max_steps, source, entry);
+      Read(r, "step_timeout_ms", spec.step_timeout_ms, source, entry);
+      Read(r, "max_episodes", spec.max_episodes, source, entry);
+      if (spec.name.empty()) Fail(source, entry + ".name", "must not be empty");
+      if (spec.num_drones < 1) {
+        Fail(source, entry + ".num_drones", "must be >= 1, got " + std::to_string(spec.num_drones));
+      }
+      if (spec.max_steps < 0) {
+        Fail(source, entry + ".max_steps", "must be >= 0, got " + std::to_string(spec.max_steps));
+      }
+      cfg.rooms.push_back(spec);
+    }
+  }
+  return cfg;
+}
+
+ServerConfig LoadServerConfig(const std::string& path, ServerConfig base) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseServerConfig(ss.str(), path, std::move(base));
+}
+
+}  // namespace skylane::server

@@ -1,0 +1,203 @@
+#include "server/session.h"
+
+#include <spdlog/spdlog.h>
+
+#include "server/dispatcher.h"
+
+namespace skylane::server {
+
+namespace asio = boost::asio;
+
+Session::Session(asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits)
+    : socket_(std::move(socket)),
+      handshake_timer_(socket_.get_executor()),
+      dispatcher_(dispatcher),
+      id_(id),
+      limits_(limits),
+      decoder_(limits.max_frame_size) {
+  boost::system::error_code ec;
+  const auto ep = socket_.remote_endpoint(ec);
+  peer_ = ec ? std::string("?") : ep.address().to_string() + ":" + std::to_string(ep.port());
+  socket_.set_option(asio::ip::tcp::no_delay(true), ec);
+}
+
+std::string Session::label() const {
+  return "#" + std::to_string(id_) + " " + (name_.empty() ? "?" : name_) + "@" + peer_;
+}
+
+void Session::SetHandshake(std::string name, wire::Role role) {
+  name_ = std::move(name);
+  role_ = role;
+  handshaken_ = true;
+  if (!closing()) handshake_timer_.cancel();
+}
+
+void Session::Start() {
+  if (limits_.handshake_timeout_ms > 0) {
+    handshake_timer_.expires_after(std::chrono::milliseconds(limits_.handshake_timeout_ms));
+    handshake_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
+      if (ec || self->handshaken_ || self->closing()) return;
+      self->dispatcher_.OnHandshakeTimeout(*self);
+    });
+  }
+  DoRead();
+}
+
+void Session::DoRead() {
+  if (closed_ || reading_) return;
+  reading_ = true;
+  socket_.async_read_some(asio::buffer(read_buffer_),
+                          [self = shared_from_this()](const boost::system::error_code& ec,
+                                                      std::size_t n) { self->OnRead(ec, n); });
+}
+
+void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
+  reading_ = false;
+  if (closed_) return;
+  if (closing_) {  // draining after a close: discard input until the peer closes too
+    if (ec) {
+      CloseSocket();
+    } else {
+      DoRead();
+    }
+    return;
+  }
+  if (ec) {
+    if (ec == asio::error::operation_aborted) return;
+    if (ec == asio::error::eof) {
+      if (decoder_.buffered() > 0 && !decoder_.failed()) {
+        dispatcher_.OnFramingError(*this, wire::MALFORMED_FRAME,
+                                   "stream ended inside a frame (" +
+                                       std::to_string(decoder_.buffered()) +
+                                       " bytes of an incomplete frame)");
+        return;
+      }
+      Close("closed by peer");
+    } else {
+      Abort("read error: " + ec.message());
+    }
+    return;
+  }
+  decoder_.Feed(read_buffer_.data(), n);
+  std::string payload;
+  while (!closing()) {
+    const auto status = decoder_.Next(payload);
+    if (status == FrameDecoder::Status::kNeedMore) break;
+    if (status == FrameDecoder::Status::kOversized) {
+      dispatcher_.OnFramingError(*this, wire::FRAME_TOO_LARGE,
+                                 "frame length " + std::to_string(decoder_.bad_length()) +
+                                     " exceeds the limit of " +
+                                     std::to_string(decoder_.max_frame_size()) + " bytes");
+      return;
+    }
+    dispatcher_.OnFrame(*this, payload);
+  }
+  DoRead();  // also drains after a Close() issued while handling these frames
+}
+
+void Session::Send(const wire::Envelope& message) {
+  if (closing()) return;
+  std::string payload;
+  if (!message.SerializeToString(&payload)) {
+    spdlog::error("{}: failed to serialize an outgoing message", label());
+    return;
+  }
+  std::string frame;
+  AppendFrame(frame, payload);
+  queued_bytes_ += frame.size();
+  write_queue_.push_back(std::move(frame));
+  if (queued_bytes_ > limits_.max_queued_bytes) {
+    spdlog::warn("{}: outgoing queue of {} bytes exceeds the limit of {}; disconnecting", label(),
+                 queued_bytes_, limits_.max_queued_bytes);
+    // Deferred: Send may run inside a room's broadcast loop.
+    closing_ = true;
+    asio::post(socket_.get_executor(),
+               [self = shared_from_this()] { self->Abort("slow consumer"); });
+    return;
+  }
+  DoWrite();
+}
+
+void Session::SendError(wire::ErrorCode code, const std::string& message, bool fatal) {
+  wire::Envelope env;
+  auto* e = env.mutable_error();
+  e->set_code(code);
+  e->set_message(message);
+  e->set_fatal(fatal);
+  Send(env);
+  if (fatal) Close(std::string("fatal error ") + wire::ErrorCode_Name(code) + ": " + message);
+}
+
+void Session::DoWrite() {
+  if (writing_ || closed_) return;
+  if (write_queue_.empty()) {
+    if (closing_) Linger();
+    return;
+  }
+  writing_ = true;
+  asio::async_write(socket_, asio::buffer(write_queue_.front()),
+                    [self = shared_from_this()](const boost::system::error_code& ec,
+                                                std::size_t n) { self->OnWrite(ec, n); });
+}
+
+void Session::OnWrite(const boost::system::error_code& ec, std::size_t n) {
+  writing_ = false;
+  if (closed_) return;
+  if (ec) {
+    Abort("write error: " + ec.message());
+    return;
+  }
+  queued_bytes_ -= write_queue_.front().size();
+  write_queue_.pop_front();
+  DoWrite();
+}
+
+void Session::Close(const std::string& reason) {
+  if (closing()) return;
+  closing_ = true;
+  close_reason_ = reason;
+  // Whatever happens, the socket is gone within two seconds (a client that never reads).
+  handshake_timer_.expires_after(std::chrono::seconds(2));
+  handshake_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
+    if (!ec) self->CloseSocket();
+  });
+  Notify(reason);
+  if (!writing_ && write_queue_.empty()) Linger();
+  // Otherwise OnWrite -> DoWrite lingers once the queue is flushed.
+}
+
+void Session::Abort(const std::string& reason) {
+  closing_ = true;
+  write_queue_.clear();
+  queued_bytes_ = 0;
+  Notify(reason);
+  CloseSocket();
+}
+
+void Session::Notify(const std::string& reason) {
+  if (notified_) return;
+  notified_ = true;
+  dispatcher_.OnClosed(*this, reason);
+}
+
+// Half-close and drain what the peer still sends, so that our last frames (an error, a goodbye)
+// are not destroyed by a TCP reset caused by unread input.
+void Session::Linger() {
+  if (closed_ || lingering_) return;
+  lingering_ = true;
+  boost::system::error_code ignored;
+  socket_.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+  if (!reading_) DoRead();
+}
+
+void Session::CloseSocket() {
+  if (closed_) return;
+  closed_ = true;
+  closing_ = true;
+  boost::system::error_code ignored;
+  handshake_timer_.cancel();
+  socket_.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
+  socket_.close(ignored);
+}
+
+}  // namespace skylane::server

@@ -1,0 +1,90 @@
+// One client connection: reads frames, hands each to the dispatcher, owns one write queue.
+#pragma once
+
+#include <array>
+#include <boost/asio.hpp>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+#include <utility>  // before Asio: Boost 1.74 awaitable.hpp needs std::exchange
+
+#include "common/frame_codec.h"
+#include "skylane.pb.h"
+
+namespace skylane::server {
+
+class Dispatcher;
+class Room;
+
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  struct Limits {
+    uint32_t max_frame_size = 1u << 20;
+    uint32_t handshake_timeout_ms = 10000;
+    uint64_t max_queued_bytes = 16u << 20;
+  };
+
+  Session(boost::asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits);
+
+  void Start();
+  // Queues one framed Envelope. Never blocks; a client whose queue exceeds max_queued_bytes is
+  // disconnected (SLOW_CONSUMER).
+  void Send(const wire::Envelope& message);
+  void SendError(wire::ErrorCode code, const std::string& message, bool fatal = false);
+  // Stops handling input, flushes what is queued, then closes (at most 2 s later). The
+  // dispatcher's OnClosed runs at once. `reason` goes to the log.
+  void Close(const std::string& reason);
+  // Closes at once, dropping the queue.
+  void Abort(const std::string& reason);
+
+  uint64_t id() const { return id_; }
+  const std::string& peer() const { return peer_; }
+  const std::string& name() const { return name_; }
+  std::string label() const;  // "#id name@peer" for logs
+  wire::Role role() const { return role_; }
+  bool handshaken() const { return handshaken_; }
+  bool closed() const { return closed_; }
+  bool closing() const { return closing_ || closed_; }
+  Room* room() const { return room_; }
+  int bad_frames() const { return bad_frames_; }
+
+  void SetHandshake(std::string name, wire::Role role);
+  void SetRoom(Room* room) { room_ = room; }
+  int CountBadFrame() { return ++bad_frames_; }
+
+ private:
+  void DoRead();
+  void OnRead(const boost::system::error_code& ec, std::size_t n);
+  void DoWrite();
+  void OnWrite(const boost::system::error_code& ec, std::size_t n);
+  void Linger();
+  void CloseSocket();
+  void Notify(const std::string& reason);
+
+  boost::asio::ip::tcp::socket socket_;
+  boost::asio::steady_timer handshake_timer_;
+  Dispatcher& dispatcher_;
+  uint64_t id_;
+  Limits limits_;
+  std::string peer_;
+  std::string name_;
+  wire::Role role_ = wire::ROLE_UNSPECIFIED;
+  bool handshaken_ = false;
+  Room* room_ = nullptr;
+  int bad_frames_ = 0;
+
+  FrameDecoder decoder_;
+  std::array<char, 16384> read_buffer_{};
+  std::deque<std::string> write_queue_;
+  uint64_t queued_bytes_ = 0;
+  bool writing_ = false;
+  bool reading_ = false;
+  bool lingering_ = false;
+  bool notified_ = false;
+  bool closing_ = false;  // no more frames handled or sent; socket closes once flushed
+  bool closed_ = false;   // socket closed
+  std::string close_reason_;
+};
+
+}  // namespace skylane::server
