@@ -6,3 +6,6 @@ target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_common Boo
                                                 spdlog::spdlog Threads::Threads)
 add_executable(skylane-server main.cpp)
 target_link_libraries(skylane-server PRIVATE skylane_server_lib CLI11::CLI11)
+# Boost 1.74's asio/awaitable.hpp uses std::exchange without including <utility> (fails in C++20
+# with GCC 12); force the include for everything that uses Asio through this library.
+target_compile_options(skylane_server_lib PUBLIC -include utility)

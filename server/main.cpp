@@ -5,7 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <boost/asio.hpp>
 #include <iostream>
-#include <utility>  // before Asio: Boost 1.74 awaitable.hpp needs std::exchange
+#include <utility>
 
 #include "server/server.h"
 

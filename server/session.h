@@ -7,7 +7,7 @@
 #include <deque>
 #include <memory>
 #include <string>
-#include <utility>  // before Asio: Boost 1.74 awaitable.hpp needs std::exchange
+#include <utility>
 
 #include "common/frame_codec.h"
 #include "skylane.pb.h"
