@@ -18,6 +18,11 @@ struct SolverOptions {
   int64_t max_high_nodes = 200000;        // CBS nodes expanded before giving up
   int64_t max_low_expansions = 50000000;  // space-time A* expansions over the whole solve
   double time_limit_ms = 0.0;             // wall-clock limit; 0 = none
+  // With at most joint_max_drones drones, CBS hands over to an optimal joint-state A* after
+  // cbs_nodes_before_joint expanded nodes (corridor and siding symmetries where CBS explodes).
+  int joint_max_drones = 3;
+  int64_t cbs_nodes_before_joint = 1000;
+  int64_t max_joint_states = 20000000;
 };
 
 enum class SolveStatus : uint8_t {
@@ -35,8 +40,10 @@ struct SolveResult {
   int64_t high_generated = 0;    // CBS nodes generated
   int64_t low_expansions = 0;    // space-time A* states expanded, summed over all calls
   int64_t low_calls = 0;
-  double ms = 0.0;      // wall-clock time of the solve
-  std::string message;  // why it stopped, when not solved
+  int64_t joint_expanded = 0;  // joint A* states expanded (when it ran)
+  std::string method = "cbs";  // "cbs" or "joint-astar": the search that gave the answer
+  double ms = 0.0;             // wall-clock time of the solve
+  std::string message;         // why it stopped, when not solved
   bool solved() const { return status == SolveStatus::kSolved; }
 };
 
