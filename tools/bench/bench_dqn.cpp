@@ -85,8 +85,7 @@ void BM_DqnUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_DqnUpdate)
     ->ArgNames({"map", "variant"})
-    ->ArgsProduct({{0, 1}, {kExactAdam, kLazyAdam, kDefault, kPaper}})
-    ->MinTime(0.5);
+    ->ArgsProduct({{0, 1}, {kExactAdam, kLazyAdam, kDefault, kPaper}});
 
 // One greedy forward pass of one state (what an acting drone does every step): Q(τ) then
 // argmax over all outputs.
@@ -103,7 +102,7 @@ void BM_DqnForward(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(MapName(state.range(0)));
 }
-BENCHMARK(BM_DqnForward)->ArgName("map")->Arg(0)->Arg(1)->MinTime(0.5);
+BENCHMARK(BM_DqnForward)->ArgName("map")->Arg(0)->Arg(1);
 
 // The dense reference path of the same update (Mlp::Forward/Backward on dense matrices, exact
 // Adam): what the work costs without exploiting τ's sparsity (Eigen GEMM instead of OpenBLAS).
@@ -157,7 +156,7 @@ void BM_DenseUpdate(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(std::string(MapName(state.range(0))) + " dense");
 }
-BENCHMARK(BM_DenseUpdate)->ArgName("map")->Arg(0)->Arg(1)->MinTime(0.5);
+BENCHMARK(BM_DenseUpdate)->ArgName("map")->Arg(0)->Arg(1);
 
 }  // namespace
 }  // namespace skylane::bench

@@ -165,8 +165,8 @@ void SearchArgs(benchmark::internal::Benchmark* b) {
     }
   }
 }
-BENCHMARK(BM_SearchStep)->Apply(SearchArgs)->MinTime(0.3);
-BENCHMARK(BM_SearchDecision)->Apply(SearchArgs)->MinTime(0.2);
+BENCHMARK(BM_SearchStep)->Apply(SearchArgs);
+BENCHMARK(BM_SearchDecision)->Apply(SearchArgs);
 
 }  // namespace
 }  // namespace skylane::bench

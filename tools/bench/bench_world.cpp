@@ -72,7 +72,7 @@ void WorldArgs(benchmark::internal::Benchmark* b) {
     }
   }
 }
-BENCHMARK(BM_WorldStepRandom)->Apply(WorldArgs)->MinTime(0.3);
+BENCHMARK(BM_WorldStepRandom)->Apply(WorldArgs);
 
 }  // namespace
 }  // namespace skylane::bench

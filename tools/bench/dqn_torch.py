@@ -131,10 +131,12 @@ def main():
             return int(online(S[k : k + 1]).argmax(1))
 
     def rate(fn):
-        best = []
+        """Median over blocks of calls per second of process CPU time (as Google Benchmark's
+        rates are), with the wall-clock rate beside it."""
+        cpu_rates, wall_rates = [], []
         for _ in range(a.repeats):
             count = 0
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             while True:
                 for _ in range(16):
                     fn(count % n)
@@ -142,15 +144,17 @@ def main():
                 t = time.perf_counter() - t0
                 if t >= a.seconds:
                     break
-            best.append(count / t)
-        best.sort()
-        return best[len(best) // 2]  # median of the blocks
+            cpu_rates.append(count / max(time.process_time() - c0, 1e-9))
+            wall_rates.append(count / t)
+        cpu_rates.sort()
+        wall_rates.sort()
+        return cpu_rates[len(cpu_rates) // 2], wall_rates[len(wall_rates) // 2]
 
     for k in range(50):  # warm-up
         update(k)
         forward(k)
-    ups = rate(update)
-    fps = rate(forward)
+    ups, ups_wall = rate(update)
+    fps, fps_wall = rate(forward)
     nnz = float((S != 0).sum()) / n
     print(json.dumps({
         "name": a.name, "framework": "torch " + torch.__version__, "threads": torch.get_num_threads(),
@@ -158,7 +162,8 @@ def main():
         "inputs": "skylane encoder transitions" if data else "synthetic pattern",
         "input_nonzeros_per_state": round(nnz, 1), "updates_per_s": round(ups, 1),
         "us_per_update": round(1e6 / ups, 2), "forwards_per_s": round(fps, 1),
-        "us_per_forward": round(1e6 / fps, 2), "blas": loaded_blas()}))
+        "us_per_forward": round(1e6 / fps, 2), "updates_per_wall_s": round(ups_wall, 1),
+        "forwards_per_wall_s": round(fps_wall, 1), "blas": loaded_blas()}))
 
 
 if __name__ == "__main__":
