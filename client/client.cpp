@@ -1,0 +1,338 @@
+#include "client/client.h"
+
+#include <poll.h>
+
+#include <boost/asio.hpp>
+
+#include "proto/wire.h"
+
+namespace skylane::client {
+
+namespace asio = boost::asio;
+
+const char* ToString(ErrorKind kind) {
+  switch (kind) {
+    case ErrorKind::kConnection:
+      return "connection";
+    case ErrorKind::kServer:
+      return "server";
+    case ErrorKind::kProtocol:
+      return "protocol";
+    case ErrorKind::kTimeout:
+      return "timeout";
+    case ErrorKind::kClosed:
+      return "closed";
+  }
+  return "?";
+}
+
+ClientError::ClientError(ErrorKind kind, std::string message, wire::ErrorCode code)
+    : std::runtime_error(std::move(message)), kind_(kind), code_(code) {}
+
+struct Client::Socket {
+  asio::io_context io;
+  asio::ip::tcp::socket socket{io};
+};
+
+Client::Client(ClientOptions options)
+    : options_(std::move(options)), decoder_(options_.max_frame_size) {}
+
+Client::~Client() { Close(); }
+
+bool Client::connected() const { return socket_ && socket_->socket.is_open(); }
+
+const wire::Welcome& Client::Connect(const std::string& host, uint16_t port) {
+  socket_ = std::make_unique<Socket>();
+  boost::system::error_code ec;
+  asio::ip::tcp::resolver resolver(socket_->io);
+  const auto endpoints = resolver.resolve(host, std::to_string(port), ec);
+  if (!ec) asio::connect(socket_->socket, endpoints, ec);
+  if (ec) {
+    socket_.reset();
+    throw ClientError(ErrorKind::kConnection, "cannot connect to " + host + ":" +
+                                                  std::to_string(port) + ": " + ec.message());
+  }
+  socket_->socket.set_option(asio::ip::tcp::no_delay(true), ec);
+  wire::Envelope hello;
+  auto* h = hello.mutable_hello();
+  h->set_protocol_major(wire::kProtocolMajor);
+  h->set_protocol_minor(wire::kProtocolMinor);
+  h->set_client_name(options_.name);
+  h->set_role(options_.role);
+  Send(hello);
+  welcome_ = AwaitReply(wire::Envelope::kWelcome).welcome();
+  return welcome_;
+}
+
+void Client::SendRaw(std::string_view bytes) {
+  if (!connected()) throw ClientError(ErrorKind::kClosed, "not connected");
+  boost::system::error_code ec;
+  asio::write(socket_->socket, asio::buffer(bytes.data(), bytes.size()), ec);
+  if (ec) throw ClientError(ErrorKind::kConnection, "send failed: " + ec.message());
+}
+
+void Client::Send(const wire::Envelope& message) {
+  std::string payload;
+  message.SerializeToString(&payload);
+  SendRaw(EncodeFrame(payload));
+}
+
+std::optional<wire::Envelope> Client::Receive(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::string payload;
+  while (true) {
+    const auto status = decoder_.Next(payload);
+    if (status == FrameDecoder::Status::kFrame) {
+      wire::Envelope env;
+      if (!env.ParseFromString(payload)) {
+        throw ClientError(ErrorKind::kProtocol, "the server sent an invalid Envelope of " +
+                                                    std::to_string(payload.size()) + " bytes");
+      }
+      return env;
+    }
+    if (status == FrameDecoder::Status::kOversized) {
+      throw ClientError(ErrorKind::kProtocol, "the server sent a frame of " +
+                                                  std::to_string(decoder_.bad_length()) +
+                                                  " bytes, above this client's limit");
+    }
+    if (!connected()) throw ClientError(ErrorKind::kClosed, "not connected");
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return std::nullopt;
+    pollfd pfd{socket_->socket.native_handle(), POLLIN, 0};
+    const int ready = ::poll(&pfd, 1, static_cast<int>(std::min<int64_t>(left.count(), 1 << 30)));
+    if (ready == 0) return std::nullopt;
+    if (ready < 0 && errno == EINTR) continue;
+    char buffer[16384];
+    boost::system::error_code ec;
+    const std::size_t n = socket_->socket.read_some(asio::buffer(buffer), ec);
+    if (ec) {
+      Close();
+      if (ec == asio::error::eof) {
+        throw ClientError(ErrorKind::kClosed, "the server closed the connection" +
+                                                  (end_reason_.empty() ? "" : ": " + end_reason_));
+      }
+      throw ClientError(ErrorKind::kConnection, "receive failed: " + ec.message());
+    }
+    decoder_.Feed(buffer, n);
+  }
+}
+
+namespace {
+
+bool IsAsyncError(wire::ErrorCode code) {
+  // Warnings about the lockstep: they never answer a request.
+  return code == wire::STEP_TIMEOUT || code == wire::STALE_ACTION ||
+         code == wire::DUPLICATE_ACTION || code == wire::INVALID_NODE;
+}
+
+}  // namespace
+
+wire::Envelope Client::AwaitReply(wire::Envelope::BodyCase expected) {
+  const auto deadline = std::chrono::steady_clock::now() + options_.reply_timeout;
+  while (true) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    auto env = Receive(std::max(left, std::chrono::milliseconds(0)));
+    if (!env) {
+      throw ClientError(
+          ErrorKind::kTimeout,
+          "no " + std::string(wire::Envelope::descriptor()->FindFieldByNumber(expected)->name()) +
+              " from the server within " + std::to_string(options_.reply_timeout.count()) + " ms");
+    }
+    if (env->body_case() == expected) return *env;
+    if (env->has_error() && (env->error().fatal() || !IsAsyncError(env->error().code()))) {
+      throw ClientError(ErrorKind::kServer,
+                        wire::ErrorCode_Name(env->error().code()) + ": " + env->error().message(),
+                        env->error().code());
+    }
+    if (env->has_goodbye()) {
+      end_reason_ = env->goodbye().reason();
+      throw ClientError(ErrorKind::kClosed, "server said goodbye: " + end_reason_);
+    }
+    backlog_.push_back(std::move(*env));
+  }
+}
+
+RoomHandle Client::MakeRoom(const wire::RoomJoined& joined) {
+  RoomHandle room;
+  room.info = joined.room();
+  room.map = joined.map();
+  try {
+    room.graph = wire::GraphFromWire(joined.map());
+  } catch (const std::exception& e) {
+    throw ClientError(ErrorKind::kProtocol, std::string("bad map from the server: ") + e.what());
+  }
+  ended_ = false;
+  end_reason_.clear();
+  return room;
+}
+
+RoomHandle Client::Join(const std::string& room) {
+  wire::Envelope env;
+  env.mutable_join_room()->set_room(room);
+  Send(env);
+  return MakeRoom(AwaitReply(wire::Envelope::kRoomJoined).room_joined());
+}
+
+RoomHandle Client::Create(const wire::RoomConfig& config) {
+  wire::Envelope env;
+  *env.mutable_create_room()->mutable_config() = config;
+  Send(env);
+  return MakeRoom(AwaitReply(wire::Envelope::kRoomJoined).room_joined());
+}
+
+std::vector<wire::RoomInfo> Client::ListRooms() {
+  wire::Envelope env;
+  env.mutable_list_rooms();
+  Send(env);
+  const auto reply = AwaitReply(wire::Envelope::kRoomList);
+  return {reply.room_list().rooms().begin(), reply.room_list().rooms().end()};
+}
+
+std::vector<DroneId> Client::Claim(int count) {
+  wire::Envelope env;
+  env.mutable_claim_drones()->set_count(count);
+  Send(env);
+  const auto reply = AwaitReply(wire::Envelope::kClaimed);
+  drones_.assign(reply.claimed().drones().begin(), reply.claimed().drones().end());
+  return drones_;
+}
+
+std::vector<DroneId> Client::ClaimIds(const std::vector<DroneId>& ids) {
+  wire::Envelope env;
+  for (DroneId d : ids) env.mutable_claim_drones()->add_drones(d);
+  Send(env);
+  const auto reply = AwaitReply(wire::Envelope::kClaimed);
+  drones_.assign(reply.claimed().drones().begin(), reply.claimed().drones().end());
+  return drones_;
+}
+
+bool Client::Dispatch(const wire::Envelope& m) {
+  switch (m.body_case()) {
+    case wire::Envelope::kEpisodeStart:
+      if (on_episode_start) on_episode_start(m.episode_start());
+      return false;
+    case wire::Envelope::kStepResult:
+      if (on_step_result) on_step_result(m.step_result());
+      return false;
+    case wire::Envelope::kEpisodeEnd:
+      if (on_episode_end) on_episode_end(m.episode_end());
+      return false;
+    case wire::Envelope::kPolicyUpdate:
+      if (on_policy_update) on_policy_update(m.policy_update());
+      return false;
+    case wire::Envelope::kPolicyReport:
+      if (on_policy_report) on_policy_report(m.policy_report());
+      return false;
+    case wire::Envelope::kClaimed:
+      drones_.assign(m.claimed().drones().begin(), m.claimed().drones().end());
+      return false;
+    case wire::Envelope::kError:
+      if (m.error().fatal()) {
+        end_reason_ = m.error().message();
+        throw ClientError(ErrorKind::kServer,
+                          wire::ErrorCode_Name(m.error().code()) + ": " + m.error().message(),
+                          m.error().code());
+      }
+      errors_.push_back(m.error());
+      if (on_error) on_error(m.error());
+      return false;
+    case wire::Envelope::kRoomClosed:
+      end_reason_ = "room " + m.room_closed().room() + " closed: " + m.room_closed().reason();
+      drones_.clear();
+      return true;
+    case wire::Envelope::kGoodbye:
+      end_reason_ = "server said goodbye: " + m.goodbye().reason();
+      return true;
+    default:
+      return false;  // replies nobody waits for (RoomList, ...)
+  }
+}
+
+std::optional<DroneObservation> Client::NextObservation() {
+  while (!ended_) {
+    wire::Envelope env;
+    if (!backlog_.empty()) {
+      env = std::move(backlog_.front());
+      backlog_.pop_front();
+    } else {
+      if (options_.should_stop && options_.should_stop()) {
+        end_reason_ = "stopped";
+        ended_ = true;
+        break;
+      }
+      auto got = Receive(std::chrono::milliseconds(options_.should_stop ? 100 : 3600000));
+      if (!got) continue;
+      env = std::move(*got);
+    }
+    if (env.has_observation()) {
+      const auto& o = env.observation();
+      DroneObservation obs;
+      obs.room = o.room();
+      obs.episode = o.episode();
+      obs.step = o.step();
+      obs.drone = o.drone();
+      obs.drones = wire::FromWire(o.drones());
+      obs.action_mask.assign(o.action_mask().begin(), o.action_mask().end());
+      if (obs.drone < 0 || obs.drone >= static_cast<DroneId>(obs.drones.size())) {
+        throw ClientError(ErrorKind::kProtocol, "observation for drone " +
+                                                    std::to_string(obs.drone) + " among " +
+                                                    std::to_string(obs.drones.size()) + " drones");
+      }
+      return obs;
+    }
+    if (Dispatch(env)) ended_ = true;
+  }
+  return std::nullopt;
+}
+
+void Client::Act(const DroneObservation& obs, NodeId target) {
+  wire::Envelope env;
+  auto* a = env.mutable_action();
+  a->set_episode(obs.episode);
+  a->set_step(obs.step);
+  a->set_drone(obs.drone);
+  a->set_target(target);
+  Send(env);
+}
+
+void Client::SendPolicyUpdate(const std::string& format, uint64_t version, std::string data) {
+  wire::Envelope env;
+  auto* u = env.mutable_policy_update();
+  u->set_format(format);
+  u->set_version(version);
+  u->set_data(std::move(data));
+  Send(env);
+}
+
+void Client::ReportPolicy(const std::string& format, uint64_t version, bool accepted,
+                          const std::string& detail) {
+  wire::Envelope env;
+  auto* r = env.mutable_policy_report();
+  r->set_format(format);
+  r->set_version(version);
+  r->set_accepted(accepted);
+  r->set_detail(detail);
+  Send(env);
+}
+
+void Client::Goodbye(const std::string& reason) {
+  if (!connected()) return;
+  wire::Envelope env;
+  env.mutable_goodbye()->set_reason(reason);
+  try {
+    Send(env);
+  } catch (const ClientError&) {
+  }
+  Close();
+}
+
+void Client::Close() {
+  if (!socket_) return;
+  boost::system::error_code ignored;
+  socket_->socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
+  socket_->socket.close(ignored);
+}
+
+}  // namespace skylane::client

@@ -1,0 +1,133 @@
+// A blocking skylane client: connect, handshake, join a room, claim drones, act each step.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/frame_codec.h"
+#include "common/graph.h"
+#include "common/policy.h"
+#include "common/world.h"
+#include "skylane.pb.h"
+
+namespace skylane::client {
+
+enum class ErrorKind {
+  kConnection,  // cannot connect, or the socket failed
+  kServer,      // the server answered with an Error message (code() says which)
+  kProtocol,    // the server sent something this client cannot understand
+  kTimeout,     // no reply in time
+  kClosed,      // the connection closed (or the server said goodbye) before a reply
+};
+const char* ToString(ErrorKind kind);
+
+class ClientError : public std::runtime_error {
+ public:
+  ClientError(ErrorKind kind, std::string message, wire::ErrorCode code = wire::ERROR_NONE);
+  ErrorKind kind() const { return kind_; }
+  wire::ErrorCode code() const { return code_; }
+
+ private:
+  ErrorKind kind_;
+  wire::ErrorCode code_;
+};
+
+struct ClientOptions {
+  std::string name = "skylane-client";
+  wire::Role role = wire::ROLE_DRONE;
+  uint32_t max_frame_size = 64u << 20;  // what this client accepts from the server
+  std::chrono::milliseconds reply_timeout{10000};
+  // Polled (every 100 ms) while NextObservation waits; true ends the loop ("stopped").
+  std::function<bool()> should_stop;
+};
+
+struct RoomHandle {
+  wire::RoomInfo info;
+  wire::MapInfo map;
+  std::shared_ptr<const Graph> graph;  // rebuilt from the map message
+  const std::string& name() const { return info.config().name(); }
+};
+
+// One drone's observation as received; view() is the core Observation the policies take.
+struct DroneObservation {
+  std::string room;
+  uint64_t episode = 0;
+  int step = 0;
+  DroneId drone = kNoDrone;
+  std::vector<DroneState> drones;
+  std::vector<bool> action_mask;
+  Observation view() const { return Observation{drone, step, drones}; }
+};
+
+class Client {
+ public:
+  explicit Client(ClientOptions options = {});
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  // Connects and performs the handshake; throws ClientError.
+  const wire::Welcome& Connect(const std::string& host, uint16_t port);
+  RoomHandle Join(const std::string& room);
+  RoomHandle Create(const wire::RoomConfig& config);
+  std::vector<DroneId> Claim(int count);                           // any free drones
+  std::vector<DroneId> ClaimIds(const std::vector<DroneId>& ids);  // these drones
+  std::vector<wire::RoomInfo> ListRooms();
+
+  // The agent loop: the next observation of one of this client's drones. Other messages go to
+  // the handlers below. nullopt when the room closed or the server said goodbye. A fatal server
+  // error throws ClientError(kServer).
+  std::optional<DroneObservation> NextObservation();
+  void Act(const DroneObservation& obs, NodeId target);
+
+  void SendPolicyUpdate(const std::string& format, uint64_t version, std::string data);
+  void ReportPolicy(const std::string& format, uint64_t version, bool accepted,
+                    const std::string& detail = "");
+  void Goodbye(const std::string& reason = "done");  // polite close
+  void Close();
+
+  // Low level: send one message / raw bytes; receive one message (nullopt on timeout).
+  void Send(const wire::Envelope& message);
+  void SendRaw(std::string_view bytes);
+  std::optional<wire::Envelope> Receive(std::chrono::milliseconds timeout);
+
+  std::function<void(const wire::EpisodeStart&)> on_episode_start;
+  std::function<void(const wire::StepResult&)> on_step_result;
+  std::function<void(const wire::EpisodeEnd&)> on_episode_end;
+  std::function<void(const wire::PolicyUpdate&)> on_policy_update;
+  std::function<void(const wire::PolicyReport&)> on_policy_report;
+  std::function<void(const wire::Error&)> on_error;  // non-fatal errors (warnings)
+
+  const wire::Welcome& welcome() const { return welcome_; }
+  const std::vector<DroneId>& drones() const { return drones_; }
+  bool connected() const;
+  const std::string& end_reason() const { return end_reason_; }       // why the loop ended
+  const std::vector<wire::Error>& errors() const { return errors_; }  // non-fatal, in order
+
+ private:
+  wire::Envelope AwaitReply(wire::Envelope::BodyCase expected);
+  // Handles an asynchronous message; returns true when the loop must end.
+  bool Dispatch(const wire::Envelope& message);
+  RoomHandle MakeRoom(const wire::RoomJoined& joined);
+
+  struct Socket;
+  ClientOptions options_;
+  std::unique_ptr<Socket> socket_;
+  FrameDecoder decoder_;
+  wire::Welcome welcome_;
+  std::vector<DroneId> drones_;
+  std::deque<wire::Envelope> backlog_;  // messages received while awaiting a reply
+  std::vector<wire::Error> errors_;
+  std::string end_reason_;
+  bool ended_ = false;
+};
+
+}  // namespace skylane::client
