@@ -25,3 +25,10 @@ endif()
 if(EXISTS ${CMAKE_SOURCE_DIR}/common/dqn.h AND EXISTS ${CMAKE_SOURCE_DIR}/common/encoder.h)
   skylane_bench(skylane-bench-dqn bench_dqn.cpp)
 endif()
+
+# The network benchmark needs the client library and the server (it starts skylane-server).
+if(TARGET skylane_client AND TARGET skylane-server)
+  add_executable(skylane-bench-net bench_net.cpp)
+  target_link_libraries(skylane-bench-net PRIVATE skylane_client CLI11::CLI11)
+  add_dependencies(skylane-bench-net skylane-server)
+endif()

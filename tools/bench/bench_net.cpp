@@ -1,0 +1,358 @@
+// skylane-bench-net: what the network costs. Starts a skylane-server child process on loopback
+// (port 0), then (1) the same 3-drone search episodes in process and over the server with 3
+// clients, and (2) one room of 100 search drones over 10 clients: actions/s, step period
+// percentiles, the server's CPU (from /proc/PID/stat). Bounded: a fixed number of episodes and a
+// wall-clock guard. Prints one JSON object per figure (and appends them to --jsonl).
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "client/client.h"
+#include "common/episode_runner.h"
+#include "common/map_file.h"
+#include "common/map_generator.h"
+#include "common/search_policy.h"
+#include "common/shortest_paths.h"
+#include "common/task.h"
+#include "common/world.h"
+
+extern char** environ;
+
+namespace skylane::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+struct Percentiles {
+  double median = 0, p90 = 0, p99 = 0, mean = 0;
+  size_t n = 0;
+};
+Percentiles Summarise(std::vector<double> v) {
+  Percentiles p;
+  p.n = v.size();
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))]; };
+  p.median = at(0.5);
+  p.p90 = at(0.9);
+  p.p99 = at(0.99);
+  double s = 0;
+  for (double x : v) s += x;
+  p.mean = s / v.size();
+  return p;
+}
+
+// The child server process; SIGTERM on destruction.
+class ServerProcess {
+ public:
+  ServerProcess(const std::string& binary, const std::string& config, const std::string& log) {
+    int out[2];
+    if (pipe(out) != 0) throw std::runtime_error("pipe failed");
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, out[1], 1);
+    posix_spawn_file_actions_addclose(&fa, out[0]);
+    posix_spawn_file_actions_addopen(&fa, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<std::string> args = {binary, "--config",    config, "--port",
+                                     "0",    "--log-level", "warn"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (posix_spawn(&pid_, binary.c_str(), &fa, nullptr, argv.data(), environ) != 0) {
+      throw std::runtime_error("cannot start " + binary);
+    }
+    posix_spawn_file_actions_destroy(&fa);
+    close(out[1]);
+    // "skylane-server listening on 127.0.0.1:PORT"
+    FILE* f = fdopen(out[0], "r");
+    char line[512];
+    while (fgets(line, sizeof line, f)) {
+      const std::string s(line);
+      const auto colon = s.rfind(':');
+      if (s.find("listening on") != std::string::npos && colon != std::string::npos) {
+        port_ = static_cast<uint16_t>(std::stoi(s.substr(colon + 1)));
+        break;
+      }
+    }
+    out_ = f;
+    if (port_ == 0)
+      throw std::runtime_error("skylane-server did not report its port (see " + log + ")");
+  }
+  ~ServerProcess() {
+    kill(pid_, SIGTERM);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    if (out_) fclose(out_);
+  }
+  uint16_t port() const { return port_; }
+  // utime + stime of the server in seconds, from /proc/PID/stat.
+  double CpuSeconds() const {
+    std::ifstream in("/proc/" + std::to_string(pid_) + "/stat");
+    std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::istringstream rest(all.substr(all.rfind(')') + 2));
+    std::string field;
+    double ticks = 0;
+    for (int i = 3; i <= 15 && rest >> field; ++i) {
+      if (i == 14 || i == 15) ticks += std::stod(field);
+    }
+    return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+  }
+
+ private:
+  pid_t pid_ = -1;
+  uint16_t port_ = 0;
+  FILE* out_ = nullptr;
+};
+
+// A search-drone client: joins `room`, claims `count` drones, flies them until the room closes
+// or `stop` is set. Client 0 of a run records the arrival time of every StepResult.
+struct DroneClientStats {
+  int64_t actions = 0;
+  int64_t episodes = 0;
+  std::vector<double> step_periods_us;  // consecutive StepResults of one episode
+  std::string error;
+};
+
+void RunDroneClient(uint16_t port, const std::string& room_name, int count, bool record,
+                    const std::atomic<bool>& stop, DroneClientStats* stats) {
+  try {
+    client::ClientOptions o;
+    o.name = "bench-drone";
+    o.should_stop = [&] { return stop.load(); };
+    client::Client c(o);
+    c.Connect("127.0.0.1", port);
+    const client::RoomHandle room = c.Join(room_name);
+    auto paths = std::make_shared<const ShortestPaths>(room.graph);
+    SearchConfig sc;
+    sc.vanish_at_goal = room.info.config().vanish_at_goal();
+    Clock::time_point last{};
+    bool have_last = false;
+    c.on_step_result = [&](const wire::StepResult&) {
+      if (!record) return;
+      const auto now = Clock::now();
+      if (have_last) {
+        stats->step_periods_us.push_back(
+            std::chrono::duration<double, std::micro>(now - last).count());
+      }
+      last = now;
+      have_last = true;
+    };
+    c.on_episode_end = [&](const wire::EpisodeEnd&) {
+      ++stats->episodes;
+      have_last = false;
+    };
+    c.Claim(count);
+    std::map<DroneId, std::unique_ptr<SearchPolicy>> by_drone;
+    while (auto obs = c.NextObservation()) {
+      auto& p = by_drone[obs->drone];
+      if (!p) p = std::make_unique<SearchPolicy>(paths, sc);
+      c.Act(*obs, p->Act(obs->view()));
+      ++stats->actions;
+    }
+    c.Goodbye("done");
+  } catch (const std::exception& e) {
+    stats->error = e.what();
+  }
+}
+
+// In process: the same episodes (same map, seed, drones) with World + SearchPolicy.
+nlohmann::json InProcess(const Map& map, int drones, uint64_t seed, int episodes,
+                         std::vector<double>* step_us, double* seconds) {
+  auto paths = std::make_shared<const ShortestPaths>(map.graph);
+  WorldConfig wc;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World world(map.graph, wc);
+  std::vector<std::unique_ptr<SearchPolicy>> policies;
+  for (int i = 0; i < drones; ++i) policies.push_back(std::make_unique<SearchPolicy>(paths));
+  std::vector<NodeId> actions(drones);
+  int64_t steps = 0;
+  const auto t0 = Clock::now();
+  for (int ep = 0; ep < episodes; ++ep) {
+    world.Reset(GenerateTask(map.graph->NumNodes(), drones, seed, ep));
+    while (!world.done()) {
+      const auto s0 = Clock::now();
+      for (int i = 0; i < drones; ++i) {
+        actions[i] = world.drones()[i].Active() ? policies[i]->Act(Observe(world, i)) : kNoNode;
+      }
+      world.Step(actions);
+      step_us->push_back(std::chrono::duration<double, std::micro>(Clock::now() - s0).count());
+      ++steps;
+    }
+  }
+  *seconds = Seconds(t0, Clock::now());
+  return {{"steps", steps}};
+}
+
+}  // namespace
+}  // namespace skylane::bench
+
+int main(int argc, char** argv) {
+  using namespace skylane;
+  using namespace skylane::bench;
+  CLI::App app{"skylane-bench-net: network cost over loopback (starts its own skylane-server)"};
+  std::string server_bin, jsonl, map3 = "aoba43";
+  int episodes = 200, quick = 0, big_seconds = 20;
+  app.add_option("--server", server_bin, "skylane-server binary (default: beside this one)");
+  app.add_option("--map", map3, "map of the 3-drone room (default aoba43)");
+  app.add_option("--episodes", episodes, "episodes of the 3-drone comparison")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--big-seconds", big_seconds, "wall-clock length of the 100-drone run");
+  app.add_option("--quick", quick, "1 = short run");
+  app.add_option("--jsonl", jsonl, "append the figures to this file");
+  CLI11_PARSE(app, argc, argv);
+  if (quick) {
+    episodes = std::min(episodes, 30);
+    big_seconds = std::min(big_seconds, 5);
+  }
+  if (server_bin.empty()) {
+    server_bin =
+        (fs::path(fs::canonical("/proc/self/exe")).parent_path() / "skylane-server").string();
+  }
+  std::vector<nlohmann::json> figures;
+  auto emit = [&](nlohmann::json j) {
+    std::cout << j.dump() << std::endl;
+    figures.push_back(std::move(j));
+  };
+
+  // Maps: the shipped ones plus a generated 1,000-node road map for the 100-drone room.
+  const fs::path dir =
+      fs::temp_directory_path() / ("skylane-bench-net-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  for (const auto& e : fs::directory_iterator(SKYLANE_MAPS_DIR)) {
+    if (e.path().extension() == ".json") fs::copy_file(e.path(), dir / e.path().filename());
+  }
+  GenerateOptions go;
+  go.kind = MapKind::kRoad;
+  go.nodes = 1000;
+  go.seed = 7;
+  Map big = GenerateMap(go);
+  big.name = "bench-road1000";
+  SaveMap(big, (dir / "bench-road1000.json").string());
+  const int big_drones = 100, big_clients = 10;
+  nlohmann::json config = {
+      {"maps_dir", dir.string()},
+      {"limits", {{"max_drones_per_room", 128}, {"step_timeout_ms", 5000}}},
+      {"rooms",
+       {{{"name", "r3"}, {"map", map3}, {"num_drones", 3}, {"seed", 1}, {"max_episodes", episodes}},
+        {{"name", "r100"},
+         {"map", "bench-road1000"},
+         {"num_drones", big_drones},
+         {"seed", 1},
+         {"on_collision", "remove_drones"}}}}};
+  std::ofstream(dir / "server.json") << config.dump(2);
+
+  int rc = 0;
+  try {
+    ServerProcess server(server_bin, (dir / "server.json").string(), (dir / "server.log").string());
+
+    // 1. 3 search drones: in process vs 3 clients over loopback.
+    const Map map = LoadMap(ResolveMapPath(map3));
+    std::vector<double> local_step_us;
+    double local_s = 0;
+    const auto local = InProcess(map, 3, 1, episodes, &local_step_us, &local_s);
+    const Percentiles lp = Summarise(local_step_us);
+
+    std::atomic<bool> stop{false};
+    std::vector<DroneClientStats> st(3);
+    const double cpu0 = server.CpuSeconds();
+    const auto t0 = Clock::now();
+    {
+      std::vector<std::thread> th;
+      for (int i = 0; i < 3; ++i) {
+        th.emplace_back(RunDroneClient, server.port(), "r3", 1, i == 0, std::cref(stop), &st[i]);
+      }
+      std::thread guard([&] {
+        for (int i = 0; i < 1200 && !stop; ++i)
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        stop = true;  // 120 s at most
+      });
+      for (auto& t : th) t.join();
+      stop = true;
+      guard.join();
+    }
+    const double net_s = Seconds(t0, Clock::now());
+    const double net_cpu = server.CpuSeconds() - cpu0;
+    for (auto& s : st) {
+      if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
+    }
+    const Percentiles np = Summarise(st[0].step_periods_us);
+    const int64_t net_episodes = st[0].episodes;
+    emit({{"figure", "3-drone search episodes, " + map3},
+          {"in_process_episodes_per_s", episodes / local_s},
+          {"network_episodes_per_s", net_episodes / net_s},
+          {"network_episodes", net_episodes},
+          {"in_process_step_us_median", lp.median},
+          {"in_process_step_us_p99", lp.p99},
+          {"network_step_us_median", np.median},
+          {"network_step_us_p99", np.p99},
+          {"added_us_per_step_median", np.median - lp.median},
+          {"added_us_per_step_p99", np.p99 - lp.p99},
+          {"server_cpu_percent", 100.0 * net_cpu / net_s},
+          {"steps_in_process", local["steps"]}});
+
+    // 2. 100 search drones over 10 clients on a 1,000-node road map, for big_seconds.
+    std::vector<DroneClientStats> bs(big_clients);
+    std::atomic<bool> stop_big{false};
+    const double bcpu0 = server.CpuSeconds();
+    const auto b0 = Clock::now();
+    {
+      std::vector<std::thread> th;
+      for (int i = 0; i < big_clients; ++i) {
+        th.emplace_back(RunDroneClient, server.port(), "r100", big_drones / big_clients, i == 0,
+                        std::cref(stop_big), &bs[i]);
+      }
+      std::this_thread::sleep_for(std::chrono::seconds(big_seconds));
+      stop_big = true;
+      for (auto& t : th) t.join();
+    }
+    const double big_s = Seconds(b0, Clock::now());
+    const double big_cpu = server.CpuSeconds() - bcpu0;
+    int64_t actions = 0;
+    for (auto& s : bs) {
+      actions += s.actions;
+      if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
+    }
+    const Percentiles bp = Summarise(bs[0].step_periods_us);
+    emit({{"figure", "100 search drones over 10 clients, road1000"},
+          {"actions_per_s", actions / big_s},
+          {"steps", bp.n + 1},
+          {"step_us_median", bp.median},
+          {"step_us_p90", bp.p90},
+          {"step_us_p99", bp.p99},
+          {"server_cpu_percent", 100.0 * big_cpu / big_s},
+          {"seconds", big_s}});
+  } catch (const std::exception& e) {
+    std::cerr << "skylane-bench-net: " << e.what() << "\n";
+    rc = 1;
+  }
+  if (!jsonl.empty()) {
+    std::ofstream out(jsonl, std::ios::app);
+    for (const auto& f : figures) out << f.dump() << "\n";
+  }
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  return rc;
+}
