@@ -3,9 +3,13 @@
 // clients, and (2) one room of 100 search drones over 10 clients: actions/s, step period
 // percentiles, the server's CPU (from /proc/PID/stat). Bounded: a fixed number of episodes and a
 // wall-clock guard. Prints one JSON object per figure (and appends them to --jsonl).
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -178,6 +182,48 @@ void RunDroneClient(uint16_t port, const std::string& room_name, int count, bool
   }
 }
 
+// The floor any TCP lockstep pays here: a 16-byte ping-pong between two threads over loopback
+// (TCP_NODELAY, blocking sockets), round-trip microseconds.
+std::vector<double> LoopbackPingPong(int rounds) {
+  int listener = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  socklen_t len = sizeof addr;
+  getsockname(listener, reinterpret_cast<sockaddr*>(&addr), &len);
+  listen(listener, 1);
+  std::thread echo([&] {
+    int c = accept(listener, nullptr, nullptr);
+    int one = 1;
+    setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    char buf[16];
+    for (int i = 0; i < rounds; ++i) {
+      if (recv(c, buf, sizeof buf, MSG_WAITALL) != sizeof buf) break;
+      send(c, buf, sizeof buf, 0);
+    }
+    close(c);
+  });
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  int one = 1;
+  setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  std::vector<double> rtt;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
+    char buf[16] = {};
+    for (int i = 0; i < rounds; ++i) {
+      const auto t0 = Clock::now();
+      send(fd, buf, sizeof buf, 0);
+      if (recv(fd, buf, sizeof buf, MSG_WAITALL) != sizeof buf) break;
+      rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
+  }
+  close(fd);
+  echo.join();
+  close(listener);
+  return rtt;
+}
+
 // In process: the same episodes (same map, seed, drones) with World + SearchPolicy.
 nlohmann::json InProcess(const Map& map, int drones, uint64_t seed, int episodes,
                          std::vector<double>* step_us, double* seconds) {
@@ -267,6 +313,12 @@ int main(int argc, char** argv) {
   int rc = 0;
   try {
     ServerProcess server(server_bin, (dir / "server.json").string(), (dir / "server.log").string());
+
+    // 0. The loopback floor on this machine.
+    const Percentiles pp = Summarise(LoopbackPingPong(quick ? 2000 : 10000));
+    emit({{"figure", "loopback TCP ping-pong (floor)"},
+          {"rtt_us_median", pp.median},
+          {"rtt_us_p99", pp.p99}});
 
     // 1. 3 search drones: in process vs 3 clients over loopback.
     const Map map = LoadMap(ResolveMapPath(map3));
