@@ -1,6 +1,8 @@
 #include "common/search_policy.h"
 
 #include <algorithm>
+#include <functional>
+#include <queue>
 #include <stdexcept>
 #include <tuple>
 
@@ -58,6 +60,45 @@ bool Holds(const DroneState& d, bool vanish_at_goal) {
 }
 
 }  // namespace
+
+int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
+                             std::vector<int>* escape) const {
+  // escape[x] = steps from x to the nearest node off every shortest path of j, never passing
+  // through j's node. The cost for i is the best neighbour's steps + escape.
+  const Graph& g = paths_->graph();
+  const int num_nodes = g.NumNodes();
+  const DroneState& dj = obs.drones[j];
+  const NodeId pj = dj.pos.node;
+  const std::span<const int> dgj = paths_->DistancesTo(dj.goal);
+  const std::span<const int> dpj = paths_->DistancesTo(pj);
+  escape->assign(num_nodes, kUnreachable);
+  using Item = std::pair<int, NodeId>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  for (NodeId x = 0; x < num_nodes; ++x) {
+    if (x != pj && dpj[x] + dgj[x] != dgj[pj]) {
+      (*escape)[x] = 0;
+      queue.emplace(0, x);
+    }
+  }
+  while (!queue.empty()) {
+    const auto [d, x] = queue.top();
+    queue.pop();
+    if (d != (*escape)[x]) continue;
+    for (const Neighbor& nb : g.Neighbors(x)) {
+      if (nb.node == pj || d + nb.steps >= (*escape)[nb.node]) continue;
+      (*escape)[nb.node] = d + nb.steps;
+      queue.emplace(d + nb.steps, nb.node);
+    }
+  }
+  const NodeId u = obs.drones[i].pos.node;
+  int best = kUnreachable;
+  for (const Neighbor& nb : g.Neighbors(u)) {
+    if (nb.node != pj && (*escape)[nb.node] < kUnreachable) {
+      best = std::min(best, nb.steps + (*escape)[nb.node]);
+    }
+  }
+  return best;
+}
 
 void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) const {
   const Graph& g = paths_->graph();
@@ -139,7 +180,8 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
       if (v == hop[i]) {
         vc[v] = 0.0;
       } else {
-        vc[v] = -static_cast<double>(nb.steps + dg[v] - dg[u]) / beta_;
+        const int extra = nb.steps + dg[v] - dg[u];
+        vc[v] = extra == 0 ? 0.0 : -static_cast<double>(extra) / beta_;
       }
     }
     bool wait_safe = true;
@@ -150,13 +192,27 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
         }
       }
     }
-    // Yield (improved): a higher-priority drone waits because it wants u, where i stands.
+    // Yield (improved). Head-on: i wants j's node and j wants u. Both drones compute the same
+    // verdict: the one that can get off the other's shortest paths sooner steps aside (ties:
+    // the lower priority). Otherwise: a higher-priority drone waits because it wants u.
     DroneId yield_to = kNoDrone;
+    std::vector<int> escape;
     if (!paper) {
+      for (DroneId j : order) {
+        if (j == i || hop[i] != obs.drones[j].pos.node || hop[j] != u) continue;
+        std::vector<int> other;
+        const int mine = EscapeCost(obs, i, j, &escape);
+        const int theirs = EscapeCost(obs, j, i, &other);
+        if (mine < theirs || (mine == theirs && prio[j] < prio[i])) yield_to = j;
+        break;
+      }
+    }
+    if (!paper && yield_to == kNoDrone) {
       for (DroneId j : order) {
         if (j == i || !plan->decided[j] || !(prio[j] < prio[i])) continue;
         if (plan->target[j] == kNoNode && hop[j] == u) {
           yield_to = j;
+          EscapeCost(obs, i, j, &escape);
           break;
         }
       }
@@ -174,12 +230,11 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
         }
       }
     } else if (yield_to != kNoDrone && !open.empty()) {
-      // Step aside: prefer nodes off the yielded-to drone's shortest paths, then coll(V).
-      const DroneState& y = obs.drones[yield_to];
-      const std::span<const int> dy = paths_->DistancesTo(y.goal);
-      const int here = dy[y.pos.node];
-      auto off_path = [&](NodeId v) { return paths_->Distance(y.pos.node, v) + dy[v] != here; };
-      auto key = [&](NodeId v) { return std::make_tuple(!off_path(v), -vc[v], v); };
+      // Step aside along the quickest way off the yielded-to drone's shortest paths.
+      auto key = [&](NodeId v) {
+        const int e = escape[v] >= kUnreachable ? kUnreachable : g.Steps(u, v) + escape[v];
+        return std::make_tuple(e, -vc[v], v);
+      };
       choice = *std::min_element(open.begin(), open.end(),
                                  [&](NodeId a, NodeId b) { return key(a) < key(b); });
     } else {

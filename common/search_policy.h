@@ -63,6 +63,9 @@ class SearchPolicy : public Policy {
  private:
   struct Plan;
   void Simulate(const Observation& obs, DroneId stop_after, Plan* plan) const;
+  // Steps drone i needs to get off every shortest path of drone j without crossing j's node
+  // (kUnreachable when it cannot); fills escape[x] for every node x.
+  int EscapeCost(const Observation& obs, DroneId i, DroneId j, std::vector<int>* escape) const;
 
   std::shared_ptr<const ShortestPaths> paths_;
   SearchConfig config_;

@@ -1,0 +1,208 @@
+// The optimal solver: equal to a brute-force joint search on tiny instances (both goal modes,
+// CBS alone, joint A* alone and the default hand-over), plans pass the checker and replay in
+// the world, range constraints on long edges, and clean "no solution within the limit".
+#include "common/optimal_solver.h"
+
+#include <gtest/gtest.h>
+
+#include "common/episode_runner.h"
+#include "common/joint_search.h"
+#include "common/map_file.h"
+#include "common/map_generator.h"
+#include "common/plan_policy.h"
+
+namespace skylane {
+namespace {
+
+std::shared_ptr<Graph> MakeGraph(int n, const std::vector<std::tuple<int, int, double>>& edges) {
+  auto g = std::make_shared<Graph>(1.0);
+  for (int i = 0; i < n; ++i) g->AddNode(Node{std::to_string(i), double(i), 0});
+  for (const auto& [u, v, c] : edges) g->AddEdge(u, v, c);
+  return g;
+}
+
+// Tiny maps: a corridor with a siding and multi-step edges, a cycle, generated near-grids.
+std::vector<std::shared_ptr<const Graph>> TinyMaps() {
+  std::vector<std::shared_ptr<const Graph>> maps;
+  maps.push_back(MakeGraph(6, {{0, 1, 1}, {1, 2, 2}, {2, 3, 1}, {3, 4, 3}, {2, 5, 1}}));
+  maps.push_back(MakeGraph(5, {{0, 1, 2}, {1, 2, 1}, {2, 3, 3}, {3, 4, 1}, {4, 0, 2}}));
+  for (uint64_t seed : {3, 4}) {
+    GenerateOptions o;
+    o.nodes = 6;
+    o.seed = seed;
+    o.spacing = 10.0;
+    o.step_length = 5.0;  // edges of 1..3 steps
+    maps.push_back(GenerateMap(o).graph);
+  }
+  return maps;
+}
+
+struct Case {
+  std::shared_ptr<const Graph> graph;
+  Task task;
+  bool vanish;
+};
+
+std::vector<Case> TinyCases() {
+  std::vector<Case> cases;
+  int m = 0;
+  for (const auto& g : TinyMaps()) {
+    for (bool vanish : {true, false}) {
+      for (int drones : {2, 3}) {
+        for (uint64_t ep = 0; ep < 4; ++ep) {
+          cases.push_back({g, GenerateTask(g->NumNodes(), drones, 100 + m, ep), vanish});
+        }
+      }
+    }
+    ++m;
+  }
+  return cases;
+}
+
+// allowed_limits: how many feasible cases may end at the node limit instead (CBS alone explodes
+// on some stay-at-goal target conflicts; that is why the default hands over to joint A*).
+void ExpectMatchesBruteForce(const SolverOptions& base, const char* label, int allowed_limits) {
+  int solved = 0, infeasible = 0, limits = 0;
+  for (const Case& c : TinyCases()) {
+    const JointSearchResult brute = JointOptimalCost(*c.graph, c.task, c.vanish);
+    ASSERT_FALSE(brute.limit);
+    SolverOptions o = base;
+    o.vanish_at_goal = c.vanish;
+    const OptimalSolver solver(std::make_shared<const ShortestPaths>(c.graph), o);
+    const SolveResult r = solver.Solve(c.task);
+    if (!brute.solved) {
+      ++infeasible;
+      EXPECT_FALSE(r.solved()) << label;
+      EXPECT_TRUE(r.paths.empty());
+      continue;
+    }
+    if (r.status == SolveStatus::kLimit && limits < allowed_limits) {
+      ++limits;
+      continue;
+    }
+    ASSERT_TRUE(r.solved()) << label << ": " << r.message << " vanish=" << c.vanish;
+    EXPECT_EQ(r.cost, brute.cost) << label << " vanish=" << c.vanish;
+    const CheckResult check = CheckPaths(*c.graph, c.task, r.paths, CheckOptions{c.vanish, true});
+    EXPECT_TRUE(check.ok) << check.Summary();
+    EXPECT_EQ(PathsCost(r.paths), r.cost);
+    ++solved;
+  }
+  EXPECT_GT(solved, 40);
+  EXPECT_GT(infeasible, 0);  // stay-at-goal makes some tiny tasks impossible
+}
+
+TEST(OptimalSolver, CbsEqualsBruteForceOnTinyInstances) {
+  SolverOptions o;
+  o.joint_max_drones = 0;    // CBS only
+  o.max_high_nodes = 5000;  // infeasible stay-at-goal tasks end at the limit
+  ExpectMatchesBruteForce(o, "cbs", 4);
+}
+
+TEST(OptimalSolver, JointAStarEqualsBruteForceOnTinyInstances) {
+  SolverOptions o;
+  o.cbs_nodes_before_joint = 0;  // joint A* straight away
+  ExpectMatchesBruteForce(o, "joint", 0);
+}
+
+TEST(OptimalSolver, DefaultEqualsBruteForceOnTinyInstances) {
+  ExpectMatchesBruteForce(SolverOptions{}, "default", 0);
+}
+
+TEST(OptimalSolver, RangeConstraintsKeepLongHeadOnEdgesCheap) {
+  // 3 -(1)- 0 ==(20 steps)== 1 -(1)- 4, siding 0 -(1)- 2: the drones meet on the long edge.
+  auto g = MakeGraph(5, {{0, 1, 20}, {0, 2, 1}, {3, 0, 1}, {1, 4, 1}});
+  const Task task{{3, 4}, {4, 2}};
+  SolverOptions o;
+  o.joint_max_drones = 0;
+  const OptimalSolver solver(std::make_shared<const ShortestPaths>(g), o);
+  const SolveResult r = solver.Solve(task);
+  ASSERT_TRUE(r.solved()) << r.message;
+  EXPECT_LT(r.high_expanded, 20);  // one-step edge constraints would need dozens of nodes
+  EXPECT_EQ(r.cost, JointOptimalCost(*g, task, true).cost);
+  EXPECT_EQ(r.method, "cbs");
+}
+
+TEST(OptimalSolver, PlansPassTheCheckerAndReplayInTheWorld) {
+  for (const char* name : {"near-grid9", "aoba18", "aoba43"}) {
+    const Map m = LoadMap(ResolveMapPath(name));
+    auto sp = std::make_shared<const ShortestPaths>(m.graph);
+    for (bool vanish : {true, false}) {
+      SolverOptions o;
+      o.vanish_at_goal = vanish;
+      const OptimalSolver solver(sp, o);
+      World w(m.graph, WorldConfig{vanish, CollisionMode::kEndEpisode, 1000});
+      for (uint64_t ep = 0; ep < 15; ++ep) {
+        const Task task = GenerateTask(m.graph->NumNodes(), 3, 9, ep);
+        const SolveResult r = solver.Solve(task);
+        if (!vanish && !r.solved()) continue;  // a parked drone may cut another off
+        ASSERT_TRUE(r.solved()) << name << " ep " << ep << ": " << r.message;
+        EXPECT_GE(r.high_expanded, 1);
+        EXPECT_GE(r.low_expansions, 1);
+        EXPECT_GE(r.ms, 0.0);
+        const CheckResult check = CheckPaths(*m.graph, task, r.paths, CheckOptions{vanish, true});
+        ASSERT_TRUE(check.ok) << check.Summary();
+        std::vector<PlanPolicy> plans;
+        for (const TimedPath& p : r.paths) plans.emplace_back(p);
+        std::vector<Policy*> ps;
+        for (auto& p : plans) ps.push_back(&p);
+        PathRecorder rec;
+        EpisodeOptions eo;
+        eo.recorder = &rec;
+        const EpisodeStats s = RunEpisode(w, task, ps, eo);
+        EXPECT_TRUE(s.AllArrived());
+        EXPECT_FALSE(s.collision);
+        EXPECT_EQ(s.team_cost, r.cost);
+        ASSERT_EQ(rec.paths().size(), r.paths.size());
+        for (size_t i = 0; i < r.paths.size(); ++i) {
+          EXPECT_EQ(rec.paths()[i].states, r.paths[i].states);
+        }
+      }
+    }
+  }
+}
+
+TEST(OptimalSolver, NoSolutionWithinTheLimitIsReportedCleanly) {
+  // Stay at goal on 0-1-2: drone 0 parks at 1, which drone 1 (2 -> 0) must cross. Impossible.
+  auto g = MakeGraph(3, {{0, 1, 1}, {1, 2, 1}});
+  const Task task{{0, 2}, {1, 0}};
+  SolverOptions o;
+  o.vanish_at_goal = false;
+  o.joint_max_drones = 0;
+  o.max_high_nodes = 300;
+  const SolveResult limited =
+      OptimalSolver(std::make_shared<const ShortestPaths>(g), o).Solve(task);
+  EXPECT_EQ(limited.status, SolveStatus::kLimit);
+  EXPECT_FALSE(limited.solved());
+  EXPECT_TRUE(limited.paths.empty());
+  EXPECT_FALSE(limited.message.empty());
+  EXPECT_EQ(limited.high_expanded, 300);
+  // The joint search proves it impossible.
+  o.joint_max_drones = 3;
+  o.cbs_nodes_before_joint = 10;
+  const SolveResult proved = OptimalSolver(std::make_shared<const ShortestPaths>(g), o).Solve(task);
+  EXPECT_EQ(proved.status, SolveStatus::kInfeasible);
+  // With vanishing drones the same task is easy.
+  o.vanish_at_goal = true;
+  EXPECT_TRUE(OptimalSolver(std::make_shared<const ShortestPaths>(g), o).Solve(task).solved());
+}
+
+TEST(OptimalSolver, UnreachableGoalIsInfeasible) {
+  auto g = MakeGraph(4, {{0, 1, 1}, {2, 3, 1}});
+  const SolveResult r2 =
+      OptimalSolver(std::make_shared<const ShortestPaths>(g)).Solve(Task{{0, 2}, {3, 1}});
+  EXPECT_EQ(r2.status, SolveStatus::kInfeasible);
+}
+
+TEST(OptimalSolver, EveryThreeDroneEpisodeOnTheShippedMapsIsSolved) {
+  for (const char* name : {"near-grid9", "aoba18", "near-grid20", "aoba43"}) {
+    const Map m = LoadMap(ResolveMapPath(name));
+    const OptimalSolver solver(std::make_shared<const ShortestPaths>(m.graph));
+    for (uint64_t ep = 0; ep < 100; ++ep) {
+      const SolveResult r = solver.Solve(GenerateTask(m.graph->NumNodes(), 3, 1, ep));
+      EXPECT_TRUE(r.solved()) << name << " ep " << ep << ": " << r.message;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace skylane
