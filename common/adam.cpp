@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "common/mlp_kernels.h"
+
 namespace skylane {
 
 Adam::Adam(const Mlp& net, AdamConfig config) : config_(config) {
@@ -18,9 +20,8 @@ namespace {
 template <typename P, typename G, typename M>
 void Update(P&& p, const G& g, M&& m, M&& v, float b1, float b2, float step, float eps,
             float scale) {
-  m = b1 * m + (1.0f - b1) * scale * g;
-  v = b2 * v + (1.0f - b2) * (scale * g).cwiseAbs2();
-  p.array() -= step * m.array() / (v.array().sqrt() + eps);
+  kernels::AdamStep(p.data(), g.data(), m.data(), v.data(), static_cast<int>(p.size()), b1, b2,
+                    step, eps, scale);
 }
 
 }  // namespace

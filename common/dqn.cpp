@@ -109,6 +109,14 @@ Mlp DeserializeNetwork(const std::string& bytes, std::string* metadata_json,
   return net;
 }
 
+void AddSkip(const SparseVector& v, double input_skip, std::vector<MlpScalar>* q) {
+  if (input_skip == 0.0) return;
+  const int n = static_cast<int>(q->size());
+  for (int k = 0; k < v.nnz() && static_cast<int>(v.index[k]) < n; ++k) {
+    (*q)[v.index[k]] += static_cast<MlpScalar>(input_skip) * v.value[k];
+  }
+}
+
 int ArgmaxQ(std::span<const MlpScalar> q, std::span<const int> valid) {
   int best = -1;
   MlpScalar best_q = -std::numeric_limits<MlpScalar>::infinity();
@@ -134,6 +142,10 @@ Dqn::Dqn(int input_size, int num_actions, DqnConfig config)
       grads_(net_.MakeGradients()) {
   if (config_.hidden.empty()) throw std::invalid_argument("Dqn: at least one hidden layer");
   if (config_.batch_size <= 0) throw std::invalid_argument("Dqn: batch_size must be > 0");
+  if (config_.output_init_scale != 1.0) {
+    net_.layers().back().w *= static_cast<MlpScalar>(config_.output_init_scale);
+    target_ = net_;
+  }
 }
 
 void Dqn::QValues(const SparseVector& state, std::vector<MlpScalar>* q) const {
@@ -142,6 +154,7 @@ void Dqn::QValues(const SparseVector& state, std::vector<MlpScalar>* q) const {
   AppendRow(state, &b);
   const MlpMatrix out = net_.Forward(b);
   q->assign(out.data(), out.data() + out.size());
+  AddSkip(state, config_.input_skip, q);
 }
 
 int Dqn::Greedy(const SparseVector& state, std::span<const int> valid) const {
@@ -175,6 +188,7 @@ double Dqn::Update() {
   const MlpMatrix* h_online_next = nullptr;
   if (config_.double_dqn) h_online_next = &net_.ForwardHidden(nexts_, &cache_next_online_);
   const bool full_next = !config_.action_mask;
+  const MlpScalar skip = static_cast<MlpScalar>(config_.input_skip);
   if (full_next) {
     // Every action is a candidate: one small GEMM beats per-action dot products.
     const MlpLayer& out = target.layers().back();
@@ -187,6 +201,25 @@ double Dqn::Update() {
     q_online_next.noalias() = out.w * *h_online_next;
     q_online_next.colwise() += out.b;
   }
+  if (full_next && skip != 0) {
+    for (int s = 0; s < batch; ++s) {
+      const SparseVector& nx = memory_.at(sample_[s]).next;
+      for (int k = 0; k < nx.nnz() && static_cast<int>(nx.index[k]) < num_actions(); ++k) {
+        q_next_(nx.index[k], s) += skip * nx.value[k];
+        if (config_.double_dqn) q_online_next(nx.index[k], s) += skip * nx.value[k];
+      }
+    }
+  }
+
+  // Output rows as contiguous columns: Q(·, a) = wt.col(a) · h + b(a).
+  wt_online_ = net_.layers().back().w.transpose();
+  if (config_.target_network) wt_target_ = target.layers().back().w.transpose();
+  const MlpMatrix& wt_target = config_.target_network ? wt_target_ : wt_online_;
+  const MlpVector& b_online = net_.layers().back().b;
+  const MlpVector& b_target = target.layers().back().b;
+  auto out_at = [](const MlpMatrix& wt, const MlpVector& b, const MlpMatrix& hh, int s, int a) {
+    return wt.col(a).dot(hh.col(s)) + b(a);
+  };
 
   d_out_.row.resize(batch);
   d_out_.value.resize(batch);
@@ -209,16 +242,20 @@ double Dqn::Update() {
         int a_star = -1;
         MlpScalar best = 0;
         const MlpMatrix& hs = config_.double_dqn ? *h_online_next : h_next;
-        const Mlp& chooser = config_.double_dqn ? net_ : target;
+        const MlpMatrix& wt = config_.double_dqn ? wt_online_ : wt_target;
+        const MlpVector& bb = config_.double_dqn ? b_online : b_target;
         for (int a : t.next_valid) {
-          const MlpScalar v = chooser.OutputAt(hs, s, a);
+          const MlpScalar v = out_at(wt, bb, hs, s, a) + skip * SkipInput(t.next, a);
           if (a_star < 0 || v > best) a_star = a, best = v;
         }
-        next_value = config_.double_dqn ? target.OutputAt(h_next, s, a_star) : best;
+        next_value = config_.double_dqn ? out_at(wt_target, b_target, h_next, s, a_star) +
+                                              skip * SkipInput(t.next, a_star)
+                                        : best;
       }
       y += t.discount * next_value;
     }
-    const MlpScalar q = net_.OutputAt(h, s, t.action);
+    const MlpScalar q =
+        out_at(wt_online_, b_online, h, s, t.action) + skip * SkipInput(t.state, t.action);
     const double td = q - y;
     loss += td * td;
     d_out_.row[s] = t.action;

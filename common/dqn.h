@@ -35,6 +35,11 @@ struct DqnConfig {
   bool action_mask = true;     // argmax / max only over the valid actions given with τ
   EpsilonSchedule epsilon;
   uint64_t seed = 1;
+  // Q(τ, a) = MLP(τ)_a + input_skip * τ[a]: a fixed identity skip from the first |A| inputs to
+  // the outputs. With the encoder's layout τ[a] = coll(V)_a + 1, so input_skip > 0 starts the
+  // learner at the search module's preferences (argmax coll) instead of at random. 0 = off.
+  double input_skip = 0.0;
+  double output_init_scale = 1.0;  // multiplies the output layer's initial weights
 
   // The paper's variant (§4.3, Eq. 3): y = r + γ max_a' Q(τ', a'; θ) with the same θ, no
   // target network, no double DQN, no masking (every node is an action; a non-neighbour waits).
@@ -52,6 +57,16 @@ std::string SerializeNetwork(const Mlp& net, const std::string& metadata_json);
 // Throws std::runtime_error naming `what` (e.g. the file) on bad magic/version/checksum/size.
 Mlp DeserializeNetwork(const std::string& bytes, std::string* metadata_json,
                        const std::string& what = "weights");
+
+// τ[a] for a < |A| (the skip term); entries of `v` are in increasing index order.
+inline MlpScalar SkipInput(const SparseVector& v, int a) {
+  for (int k = 0; k < v.nnz() && static_cast<int>(v.index[k]) <= a; ++k) {
+    if (static_cast<int>(v.index[k]) == a) return v.value[k];
+  }
+  return 0;
+}
+// Adds the skip term to a vector of Q values of one state.
+void AddSkip(const SparseVector& v, double input_skip, std::vector<MlpScalar>* q);
 
 // Greedy action over `valid` (all outputs when empty); ties go to the lowest index.
 int ArgmaxQ(std::span<const MlpScalar> q, std::span<const int> valid);
@@ -103,6 +118,7 @@ class Dqn {
   std::vector<int> sample_;
   SelectedOutputGrad d_out_;
   MlpMatrix q_next_;
+  MlpMatrix wt_online_, wt_target_;
 };
 
 }  // namespace skylane

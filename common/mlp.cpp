@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/mlp_kernels.h"
 #include "common/rng.h"
 
 namespace skylane {
@@ -105,11 +106,10 @@ void Mlp::FirstLayerSparse(const SparseBatch& x, MlpMatrix* z) const {
   const int batch = x.size();
   z->resize(first.w.rows(), batch);
   for (int s = 0; s < batch; ++s) {
-    auto col = z->col(s);
-    col = first.b;
-    for (int k = x.row_begin[s]; k < x.row_begin[s + 1]; ++k) {
-      col.noalias() += x.value[k] * first.w.col(x.index[k]);
-    }
+    const int begin = x.row_begin[s];
+    kernels::SparseColumnSum(first.w.data(), static_cast<int>(first.w.rows()),
+                             x.index.data() + begin, x.value.data() + begin,
+                             x.row_begin[s + 1] - begin, first.b.data(), z->col(s).data());
   }
 }
 
@@ -166,18 +166,18 @@ void Mlp::BackwardFromLast(const Cache& cache, MlpMatrix delta, int from, MlpGra
 void Mlp::FirstLayerGradSparse(const SparseBatch& x, const MlpMatrix& delta0,
                                MlpGradients* g) const {
   auto& dw0 = g->dw[0];
+  const int h = static_cast<int>(dw0.rows());
   for (int s = 0; s < x.size(); ++s) {
-    const auto d = delta0.col(s);
+    const float* d = delta0.col(s).data();
     for (int k = x.row_begin[s]; k < x.row_begin[s + 1]; ++k) {
       const int j = x.index[k];
-      auto col = dw0.col(j);
       if (!g->marked[j]) {
         g->marked[j] = 1;
         g->touched.push_back(j);
       }
-      col.noalias() += x.value[k] * d;
+      kernels::Axpy(x.value[k], d, dw0.col(j).data(), h);
     }
-    g->db[0] += d;
+    g->db[0] += delta0.col(s);
   }
 }
 

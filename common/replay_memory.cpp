@@ -7,7 +7,8 @@
 namespace skylane {
 
 void AppendRow(const SparseVector& v, SparseBatch* batch) {
-  for (int k = 0; k < v.nnz(); ++k) batch->Add(static_cast<int>(v.index[k]), v.value[k]);
+  batch->index.insert(batch->index.end(), v.index.begin(), v.index.end());
+  batch->value.insert(batch->value.end(), v.value.begin(), v.value.end());
   batch->EndRow();
 }
 

@@ -1,0 +1,53 @@
+// A frozen, greedy DQN as a drone Policy, rebuilt from the saved-weights bytes (the same bytes
+// the learner writes to disk and sends in a policy-update message).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "common/dqn.h"
+#include "common/encoder.h"
+#include "common/mlp.h"
+#include "common/policy.h"
+#include "common/shortest_paths.h"
+
+namespace skylane {
+
+class DqnPolicy : public Policy {
+ public:
+  // Throws std::runtime_error (naming `what`) on bad bytes or when the network was trained for
+  // a map with a different number of nodes.
+  DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const ShortestPaths> paths,
+            const std::string& what = "weights");
+  // From a network already in memory (the learner's own copy).
+  DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip);
+
+  NodeId Act(const Observation& obs) override;
+  std::string name() const override { return "dqn"; }
+
+  const Mlp& net() const { return net_; }
+  const Encoder& encoder() const { return *encoder_; }
+
+ private:
+  Mlp net_;
+  std::shared_ptr<const Encoder> encoder_;
+  double input_skip_ = 0.0;
+  SparseVector tau_;
+  std::vector<MlpScalar> q_;
+  std::vector<int> valid_;
+  SparseBatch batch_;
+};
+
+// Reads a weights file (throws naming the file when it is missing or bad).
+std::string ReadWeightsFile(const std::string& path);
+// Writes bytes to `path` atomically (temporary file in the same folder, then rename).
+void WriteFileAtomically(const std::string& path, const std::string& bytes);
+
+// The encoder described by a weights file's metadata JSON, on the given map.
+// Metadata JSON of a trained network: the encoder's plus the DQN's Q-head settings.
+std::string PolicyMetadataJson(const Encoder& encoder, double input_skip);
+std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_json,
+                                                   std::shared_ptr<const ShortestPaths> paths,
+                                                   const std::string& what);
+
+}  // namespace skylane
