@@ -38,11 +38,34 @@ Client::Client(ClientOptions options)
     : options_(std::move(options)), decoder_(options_.max_frame_size) {}
 
 Client::~Client() { Close(); }
+Client::Client(Client&&) noexcept = default;
+Client& Client::operator=(Client&&) noexcept = default;
 
 bool Client::connected() const { return socket_ && socket_->socket.is_open(); }
 
 const wire::Welcome& Client::Connect(const std::string& host, uint16_t port) {
+  ConnectRaw(host, port);
+  wire::Envelope hello;
+  auto* h = hello.mutable_hello();
+  h->set_protocol_major(wire::kProtocolMajor);
+  h->set_protocol_minor(wire::kProtocolMinor);
+  h->set_client_name(options_.name);
+  h->set_role(options_.role);
+  Send(hello);
+  welcome_ = AwaitReply(wire::Envelope::kWelcome).welcome();
+  return welcome_;
+}
+
+void Client::ShutdownSend() {
+  if (!connected()) return;
+  boost::system::error_code ignored;
+  socket_->socket.shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+}
+
+void Client::ConnectRaw(const std::string& host, uint16_t port) {
   socket_ = std::make_unique<Socket>();
+  decoder_ = FrameDecoder(options_.max_frame_size);
+  backlog_.clear();
   boost::system::error_code ec;
   asio::ip::tcp::resolver resolver(socket_->io);
   const auto endpoints = resolver.resolve(host, std::to_string(port), ec);
@@ -53,15 +76,6 @@ const wire::Welcome& Client::Connect(const std::string& host, uint16_t port) {
                                                   std::to_string(port) + ": " + ec.message());
   }
   socket_->socket.set_option(asio::ip::tcp::no_delay(true), ec);
-  wire::Envelope hello;
-  auto* h = hello.mutable_hello();
-  h->set_protocol_major(wire::kProtocolMajor);
-  h->set_protocol_minor(wire::kProtocolMinor);
-  h->set_client_name(options_.name);
-  h->set_role(options_.role);
-  Send(hello);
-  welcome_ = AwaitReply(wire::Envelope::kWelcome).welcome();
-  return welcome_;
 }
 
 void Client::SendRaw(std::string_view bytes) {

@@ -73,9 +73,15 @@ class Client {
   ~Client();
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
+  Client(Client&&) noexcept;
+  Client& operator=(Client&&) noexcept;
 
   // Connects and performs the handshake; throws ClientError.
   const wire::Welcome& Connect(const std::string& host, uint16_t port);
+  // Connects without a handshake (for speaking the protocol by hand: Send/SendRaw/Receive).
+  void ConnectRaw(const std::string& host, uint16_t port);
+  // Half-closes the sending side (the server sees end of stream; replies can still be read).
+  void ShutdownSend();
   RoomHandle Join(const std::string& room);
   RoomHandle Create(const wire::RoomConfig& config);
   std::vector<DroneId> Claim(int count);                           // any free drones

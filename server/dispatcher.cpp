@@ -9,8 +9,6 @@ namespace skylane::server {
 
 void Dispatcher::Reject(Session& session, wire::ErrorCode code, const std::string& message,
                         bool fatal) {
-  spdlog::warn("{}: {} {}{}", session.label(), wire::ErrorCode_Name(code), message,
-               fatal ? " (closing)" : "");
   session.SendError(code, message, fatal);
 }
 

@@ -119,6 +119,9 @@ void Session::Send(const wire::Envelope& message) {
 }
 
 void Session::SendError(wire::ErrorCode code, const std::string& message, bool fatal) {
+  // Every error sent on the wire is also one log line.
+  spdlog::warn("{}: {} {}{}", label(), wire::ErrorCode_Name(code), message,
+               fatal ? " (closing)" : "");
   wire::Envelope env;
   auto* e = env.mutable_error();
   e->set_code(code);
