@@ -1,0 +1,365 @@
+"""A Python client for skylane-server, shaped like a PettingZoo ParallelEnv.
+
+Run it with /usr/bin/python3: Debian's python3-protobuf (3.21) lives there; a `python3` earlier on
+PATH (a venv, conda) may not have it. python3-protobuf 3.21 has no delimited-message helper, so
+the 4-byte big-endian length prefix is written and read here by hand (see docs/PROTOCOL.md).
+
+The generated module skylane_pb2.py is not checked in. It is found, in order: in the directory
+named by $SKYLANE_PB2_DIR; in <repo>/build*/python/ (CMake generates it there at build time);
+otherwise protoc is run on proto/skylane.proto into a temporary directory.
+
+    env = SkylaneParallelEnv(port=7415, room="default", drones=1)
+    observations, infos = env.reset()
+    while env.agents:
+        actions = {a: policy(observations[a]) for a in env.agents}
+        observations, rewards, terminations, truncations, infos = env.step(actions)
+"""
+
+import glob
+import importlib
+import os
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+_REPO = os.path.normpath(os.path.join(_HERE, "..", ".."))
+
+
+def _load_pb2():
+    candidates = []
+    if os.environ.get("SKYLANE_PB2_DIR"):
+        candidates.append(os.environ["SKYLANE_PB2_DIR"])
+    candidates += sorted(glob.glob(os.path.join(_REPO, "build*", "python")))
+    for directory in candidates:
+        if os.path.exists(os.path.join(directory, "skylane_pb2.py")):
+            sys.path.insert(0, directory)
+            return importlib.import_module("skylane_pb2")
+    out = tempfile.mkdtemp(prefix="skylane_pb2_")
+    proto_dir = os.path.join(_REPO, "proto")
+    subprocess.run(["protoc", "--python_out=" + out, "-I", proto_dir,
+                    os.path.join(proto_dir, "skylane.proto")], check=True)
+    sys.path.insert(0, out)
+    return importlib.import_module("skylane_pb2")
+
+
+pb = _load_pb2()
+
+PROTOCOL_MAJOR = pb.PROTOCOL_MAJOR
+PROTOCOL_MINOR = 0
+HEADER = struct.Struct(">I")  # 4-byte big-endian payload length
+
+
+class SkylaneError(Exception):
+    """An Error message from the server (code is a pb.ErrorCode value) or a broken connection."""
+
+    def __init__(self, message, code=pb.ERROR_NONE, fatal=True):
+        super().__init__(message)
+        self.code = code
+        self.fatal = fatal
+
+    @property
+    def code_name(self):
+        return pb.ErrorCode.Name(self.code)
+
+
+class Connection:
+    """One framed TCP connection: send(envelope), recv(timeout) -> envelope."""
+
+    def __init__(self, host, port, timeout=30.0):
+        self.sock = socket.create_connection((host, port), timeout=timeout)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.timeout = timeout
+        self.buffer = b""
+
+    def send(self, envelope):
+        payload = envelope.SerializeToString()
+        self.sock.sendall(HEADER.pack(len(payload)) + payload)
+
+    def _read_exact(self, n, deadline):
+        while len(self.buffer) < n:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise SkylaneError("timed out waiting for the server", fatal=False)
+            self.sock.settimeout(left)
+            try:
+                chunk = self.sock.recv(65536)
+            except socket.timeout:
+                raise SkylaneError("timed out waiting for the server", fatal=False)
+            if not chunk:
+                raise SkylaneError("the server closed the connection")
+            self.buffer += chunk
+        data, self.buffer = self.buffer[:n], self.buffer[n:]
+        return data
+
+    def recv(self, timeout=None):
+        deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
+        (length,) = HEADER.unpack(self._read_exact(HEADER.size, deadline))
+        envelope = pb.Envelope()
+        envelope.ParseFromString(self._read_exact(length, deadline))
+        return envelope
+
+    def close(self):
+        try:
+            self.sock.close()
+        except OSError:
+            pass
+
+
+def _drone_dict(view):
+    return {
+        "drone": view.drone,
+        "on_edge": view.kind == pb.ON_EDGE,
+        "node": view.node,
+        "next": view.next if view.kind == pb.ON_EDGE else -1,
+        "progress": view.progress,
+        "edge_steps": view.edge_steps,
+        "status": pb.DroneStatus.Name(view.status),
+        "start": view.start,
+        "goal": view.goal,
+        "cost": view.cost,
+    }
+
+
+def _event_dict(event):
+    return {"type": pb.EventType.Name(event.type), "drone": event.drone, "other": event.other,
+            "node": event.node, "node2": event.node2}
+
+
+class SkylaneParallelEnv:
+    """The drones this client controls in one room of a skylane-server, as a ParallelEnv.
+
+    Agents are named "drone_<index>". Each observation is a dict: step, episode, drone, self (its
+    own state: node, or edge node->next with progress/edge_steps; start, goal), drones (every
+    drone's state), and action_mask (|V| ints, 1 = a node it may name: its own node = wait, and
+    its neighbours; on an edge only `next`). An action is a node id.
+
+    reset(seed) joins the room (creating it first when `create` is given; `seed` then seeds the
+    room) and claims `drones` drones the first time, then waits for the next episode. The room's
+    seed decides the tasks: episode k is GenerateTask(|V|, N, seed, k) on the server, so `seed`
+    on later resets is ignored (a shared room cannot be reseeded by one client).
+    """
+
+    metadata = {"name": "skylane_parallel_v1", "render_modes": []}
+
+    def __init__(self, host="127.0.0.1", port=7415, room="default", drones=1,
+                 name="python-env", create=None, timeout=30.0):
+        self.host, self.port, self.room, self.num_claim = host, port, room, drones
+        self.name, self.create, self.timeout = name, create, timeout
+        self.conn = None
+        self.map = None
+        self.num_nodes = 0
+        self.neighbors = {}
+        self.possible_agents = []
+        self.agents = []
+        self.errors = []          # non-fatal server errors (warnings), in order
+        self.policy_updates = []  # relayed PolicyUpdate messages
+        self.episode = None
+        self.episode_ends = []    # EpisodeEnd messages seen
+        self.closed_reason = None
+        self._obs = {}            # agent -> latest Observation message
+        self._step = 0
+
+    # -- connection -----------------------------------------------------------------------
+    def _connect(self, seed):
+        self.conn = Connection(self.host, self.port, self.timeout)
+        hello = pb.Envelope()
+        hello.hello.protocol_major = PROTOCOL_MAJOR
+        hello.hello.protocol_minor = PROTOCOL_MINOR
+        hello.hello.client_name = self.name
+        hello.hello.role = pb.ROLE_DRONE
+        self.conn.send(hello)
+        self.welcome = self._await("welcome").welcome
+        env = pb.Envelope()
+        if self.create is not None:
+            config = env.create_room.config
+            config.name = self.room
+            for key, value in self.create.items():
+                if key == "on_collision":
+                    value = (pb.COLLISION_REMOVE_DRONES if value == "remove_drones"
+                             else pb.COLLISION_END_EPISODE)
+                setattr(config, key, value)
+            if seed is not None:
+                config.seed = seed
+        else:
+            env.join_room.room = self.room
+        self.conn.send(env)
+        joined = self._await("room_joined").room_joined
+        self.room_info, self.map = joined.room, joined.map
+        self.num_nodes = len(self.map.nodes)
+        self.neighbors = {n.id: [] for n in self.map.nodes}
+        for e in self.map.edges:
+            self.neighbors[e.u].append((e.v, e.steps))
+            self.neighbors[e.v].append((e.u, e.steps))
+        claim = pb.Envelope()
+        claim.claim_drones.count = self.num_claim
+        self.conn.send(claim)
+        claimed = self._await("claimed").claimed
+        self.possible_agents = ["drone_%d" % d for d in claimed.drones]
+
+    def _await(self, kind):
+        """Reads until a message of `kind`; keeps others for later; raises on an Error reply."""
+        while True:
+            env = self.conn.recv()
+            which = env.WhichOneof("body")
+            if which == kind:
+                return env
+            if which == "error" and (env.error.fatal or env.error.code not in _ASYNC_ERRORS):
+                raise SkylaneError("%s: %s" % (pb.ErrorCode.Name(env.error.code),
+                                               env.error.message), env.error.code, True)
+            self._pending.append(env)
+
+    def _next(self):
+        if self._pending:
+            return self._pending.pop(0)
+        return self.conn.recv()
+
+    def _handle_async(self, env):
+        """Messages that are not part of the lockstep; returns False when the room is over."""
+        which = env.WhichOneof("body")
+        if which == "error":
+            if env.error.fatal:
+                raise SkylaneError("%s: %s" % (pb.ErrorCode.Name(env.error.code),
+                                               env.error.message), env.error.code, True)
+            self.errors.append(env.error)
+        elif which == "policy_update":
+            self.policy_updates.append(env.policy_update)
+        elif which == "episode_end":
+            self.episode_ends.append(env.episode_end)
+        elif which in ("room_closed", "goodbye"):
+            self.closed_reason = (env.room_closed.reason if which == "room_closed"
+                                  else env.goodbye.reason)
+            return False
+        return True
+
+    # -- observations ---------------------------------------------------------------------
+    def _observation(self, msg):
+        me = msg.drones[msg.drone]
+        return {
+            "episode": msg.episode,
+            "step": msg.step,
+            "drone": msg.drone,
+            "self": _drone_dict(me),
+            "drones": [_drone_dict(v) for v in msg.drones],
+            "action_mask": [1 if b else 0 for b in msg.action_mask],
+        }
+
+    def _final_observation(self, result, drone):
+        view = result.drones[drone]
+        return {"episode": result.episode, "step": result.step, "drone": drone,
+                "self": _drone_dict(view), "drones": [_drone_dict(v) for v in result.drones],
+                "action_mask": [0] * self.num_nodes}
+
+    def _collect_observations(self, wanted):
+        """Reads until an Observation arrived for every agent in `wanted` (a set)."""
+        got = {}
+        while wanted - set(got):
+            env = self._next()
+            which = env.WhichOneof("body")
+            if which == "observation":
+                agent = "drone_%d" % env.observation.drone
+                if env.observation.episode == self.episode:
+                    got[agent] = env.observation
+            elif which == "step_result":
+                pass  # a step we were not part of
+            elif which == "episode_start":
+                raise SkylaneError("episode %d started while waiting for observations of "
+                                   "episode %s" % (env.episode_start.episode, self.episode),
+                                   fatal=False)
+            elif not self._handle_async(env):
+                raise SkylaneError("room closed: %s" % self.closed_reason)
+        return got
+
+    # -- the ParallelEnv API --------------------------------------------------------------
+    def reset(self, seed=None, options=None):
+        if self.conn is None:
+            self._pending = []
+            self._connect(seed)
+        while True:  # wait for the next episode
+            env = self._next()
+            which = env.WhichOneof("body")
+            if which == "episode_start":
+                start = env.episode_start
+                break
+            if which in ("observation", "step_result"):
+                continue
+            if not self._handle_async(env):
+                raise SkylaneError("room closed: %s" % self.closed_reason)
+        self.episode = start.episode
+        self.task = {"starts": list(start.starts), "goals": list(start.goals)}
+        self.agents = list(self.possible_agents)
+        self._obs = self._collect_observations(set(self.agents))
+        self._step = next(iter(self._obs.values())).step if self._obs else 0
+        observations = {a: self._observation(m) for a, m in self._obs.items()}
+        infos = {a: {"task": self.task} for a in self.agents}
+        return observations, infos
+
+    def step(self, actions):
+        for agent, msg in self._obs.items():
+            env = pb.Envelope()
+            env.action.episode = msg.episode
+            env.action.step = msg.step
+            env.action.drone = msg.drone
+            env.action.target = int(actions.get(agent, msg.drones[msg.drone].node))
+            self.conn.send(env)
+        # The result of this step.
+        while True:
+            env = self._next()
+            which = env.WhichOneof("body")
+            if which == "step_result" and env.step_result.episode == self.episode and \
+                    env.step_result.step == self._step + 1:
+                result = env.step_result
+                break
+            if which in ("observation", "step_result", "episode_start"):
+                continue
+            if not self._handle_async(env):
+                raise SkylaneError("room closed: %s" % self.closed_reason)
+        done = result.terminated or result.truncated
+        observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
+        live = []
+        for agent in self.agents:
+            d = int(agent.split("_")[1])
+            status = result.drones[d].status
+            rewards[agent] = result.rewards[d]
+            terminations[agent] = result.terminated or status != pb.STATUS_ACTIVE
+            truncations[agent] = result.truncated and not terminations[agent]
+            infos[agent] = {
+                "team_reward": result.team_reward,
+                "events": [_event_dict(e) for e in result.events
+                           if e.drone == d or e.other == d],
+                "timed_out": any(e.type == pb.EVENT_TIMEOUT and e.drone == d
+                                 for e in result.events),
+            }
+            if not (terminations[agent] or truncations[agent]):
+                live.append(agent)
+        self._step = result.step
+        if done:
+            live = []
+        self._obs = self._collect_observations(set(live)) if live else {}
+        for agent in self.agents:
+            if agent in self._obs:
+                observations[agent] = self._observation(self._obs[agent])
+            else:
+                observations[agent] = self._final_observation(result, int(agent.split("_")[1]))
+        self.agents = live
+        return observations, rewards, terminations, truncations, infos
+
+    def action_mask(self, agent):
+        return self._observation(self._obs[agent])["action_mask"]
+
+    def close(self):
+        if self.conn is not None:
+            bye = pb.Envelope()
+            bye.goodbye.reason = "python client done"
+            try:
+                self.conn.send(bye)
+            except OSError:
+                pass
+            self.conn.close()
+            self.conn = None
+
+
+_ASYNC_ERRORS = {pb.STEP_TIMEOUT, pb.STALE_ACTION, pb.DUPLICATE_ACTION, pb.INVALID_NODE}
