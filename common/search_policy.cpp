@@ -64,7 +64,8 @@ bool Holds(const DroneState& d, bool vanish_at_goal) {
 int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
                              std::vector<int>* escape) const {
   // escape[x] = steps from x to the nearest node off every shortest path of j, never passing
-  // through j's node. The cost for i is the best neighbour's steps + escape.
+  // through j's node or a node another drone holds. The cost for i is the best neighbour's
+  // steps + escape.
   const Graph& g = paths_->graph();
   const int num_nodes = g.NumNodes();
   const DroneState& dj = obs.drones[j];
@@ -72,10 +73,17 @@ int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
   const std::span<const int> dgj = paths_->DistancesTo(dj.goal);
   const std::span<const int> dpj = paths_->DistancesTo(pj);
   escape->assign(num_nodes, kUnreachable);
+  std::vector<char> closed(num_nodes, 0);
+  closed[pj] = 1;
+  for (DroneId k = 0; k < static_cast<DroneId>(obs.drones.size()); ++k) {
+    if (k != i && k != j && Holds(obs.drones[k], config_.vanish_at_goal)) {
+      closed[obs.drones[k].pos.node] = 1;
+    }
+  }
   using Item = std::pair<int, NodeId>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
   for (NodeId x = 0; x < num_nodes; ++x) {
-    if (x != pj && dpj[x] + dgj[x] != dgj[pj]) {
+    if (!closed[x] && dpj[x] + dgj[x] != dgj[pj]) {
       (*escape)[x] = 0;
       queue.emplace(0, x);
     }
@@ -85,7 +93,7 @@ int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
     queue.pop();
     if (d != (*escape)[x]) continue;
     for (const Neighbor& nb : g.Neighbors(x)) {
-      if (nb.node == pj || d + nb.steps >= (*escape)[nb.node]) continue;
+      if (closed[nb.node] || d + nb.steps >= (*escape)[nb.node]) continue;
       (*escape)[nb.node] = d + nb.steps;
       queue.emplace(d + nb.steps, nb.node);
     }
@@ -93,7 +101,7 @@ int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
   const NodeId u = obs.drones[i].pos.node;
   int best = kUnreachable;
   for (const Neighbor& nb : g.Neighbors(u)) {
-    if (nb.node != pj && (*escape)[nb.node] < kUnreachable) {
+    if (!closed[nb.node] && (*escape)[nb.node] < kUnreachable) {
       best = std::min(best, nb.steps + (*escape)[nb.node]);
     }
   }
@@ -136,13 +144,16 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
   std::vector<NodeId> hop(n, kNoNode);  // shortest-path next hop of every drone at a node
   for (DroneId j : order) hop[j] = paths_->NextHop(obs.drones[j].pos.node, obs.drones[j].goal);
 
-  for (DroneId i : order) {
+  // Nodes a yielding drone vacates for a particular drone this step (others keep out).
+  std::vector<DroneId> reserved_for(num_nodes, kNoDrone);
+  std::function<void(DroneId, bool)> decide = [&](DroneId i, bool may_redecide) {
     const DroneState& me = obs.drones[i];
     const NodeId u = me.pos.node;
     const NodeId goal = me.goal;
     const std::span<const int> dg = paths_->DistancesTo(goal);
 
     auto blocked = [&](NodeId v) {
+      if (reserved_for[v] != kNoDrone && reserved_for[v] != i) return true;
       const DroneId occ = occupant[v];
       if (occ != kNoDrone && occ != i) {
         // Improved: following a drone that is leaving v (not toward u) is safe.
@@ -252,11 +263,18 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
     plan->decided[i] = 1;
     plan->action[i] = choice;
     plan->target[i] = choice == u ? kNoNode : choice;
-    if (i == want) {
-      plan->coll = std::move(vc);
-      return;
+    if (i == want) plan->coll = std::move(vc);
+    if (yield_to != kNoDrone && choice != u) {
+      reserved_for[u] = yield_to;
+      // The drone it makes way for already decided to wait: let it follow in this very step,
+      // before anyone else can take the vacated node.
+      if (may_redecide && plan->decided[yield_to] && plan->target[yield_to] == kNoNode &&
+          obs.drones[yield_to].Active() && !obs.drones[yield_to].pos.OnEdge()) {
+        decide(yield_to, false);
+      }
     }
-  }
+  };
+  for (DroneId i : order) decide(i, true);
 }
 
 std::vector<double> SearchPolicy::Coll(const Observation& obs) const {

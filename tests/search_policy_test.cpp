@@ -90,13 +90,28 @@ TEST(SearchPolicy, BlockedByADroneOnTheNearestEdge) {
 }
 
 TEST(SearchPolicy, BlockedByADroneAtTheNeighbour) {
+  // Drone 1 sits at 1 (goal 2, 2 steps away: a priority tie, so drone 0 decides first).
+  const std::vector<DroneState> drones{At(0, 3), At(1, 2)};
+  SearchPolicy paper(Paths(Diamond()), SearchConfig{0.0, true, SearchRule::kPaper});
+  EXPECT_DOUBLE_EQ(paper.Coll(Obs(drones, 0))[1], -1.0);
+  EXPECT_EQ(paper.Act(Obs(drones, 0)), 0);
+  // A drone that stays (parked at its goal, stay-at-goal mode) blocks under both rules.
+  std::vector<DroneState> parked{At(0, 3), At(1, 1)};
+  parked[1].status = DroneStatus::kArrived;
   for (SearchRule rule : {SearchRule::kPaper, SearchRule::kImproved}) {
-    SearchPolicy p(Paths(Diamond()), SearchConfig{0.0, true, rule});
-    // Drone 1 sits at 1 (goal 2, 2 steps away: a priority tie, so drone 0 decides first).
-    const std::vector<DroneState> drones{At(0, 3), At(1, 2)};
-    const std::vector<double> vc = p.Coll(Obs(drones, 0));
-    EXPECT_DOUBLE_EQ(vc[1], -1.0) << ToString(rule);
+    SearchPolicy p(Paths(Diamond()), SearchConfig{0.0, false, rule});
+    EXPECT_DOUBLE_EQ(p.Coll(Obs(parked, 0))[1], -1.0) << ToString(rule);
   }
+}
+
+TEST(SearchPolicy, ImprovedRuleFollowsADroneThatLeaves) {
+  // Drone 1 at 1 heads to 4 (1 step, higher priority) and leaves 1 this step: drone 0 may follow.
+  const std::vector<DroneState> drones{At(0, 3), At(1, 4)};
+  SearchPolicy p(Paths(Diamond()), {});
+  EXPECT_EQ(p.Act(Obs(drones, 1)), 4);
+  const std::vector<double> vc = p.Coll(Obs(drones, 0));
+  EXPECT_DOUBLE_EQ(vc[1], 0.0);
+  EXPECT_EQ(p.Act(Obs(drones, 0)), 1);
 }
 
 TEST(SearchPolicy, BlockedByAHigherPriorityDroneEnteringTheNode) {
