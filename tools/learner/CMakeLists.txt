@@ -1,10 +1,13 @@
-#skylane - learner(MARL - SA training and baselines) and skylane - learner - bench(update timing).
-add_executable(skylane - learner main.cpp)
-    target_link_libraries(skylane - learner PRIVATE skylane_common CLI11::CLI11 spdlog::spdlog
-                                        nlohmann_json::nlohmann_json) if (TARGET skylane_client)
-        target_link_libraries(skylane - learner PRIVATE skylane_client) endif()
+# skylane-learner (MARL-SA training and baselines) and skylane-learner-bench (update timing).
+add_executable(skylane-learner main.cpp)
+target_link_libraries(skylane-learner PRIVATE skylane_common CLI11::CLI11 spdlog::spdlog
+                                              nlohmann_json::nlohmann_json)
+if(TARGET skylane_client)
+  target_link_libraries(skylane-learner PRIVATE skylane_client)
+endif()
 
-            find_package(benchmark QUIET) if (benchmark_FOUND)
-                add_executable(skylane - learner - bench bench_update.cpp)
-                    target_link_libraries(skylane - learner -
-                                          bench PRIVATE skylane_common benchmark::benchmark) endif()
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(skylane-learner-bench bench_update.cpp)
+  target_link_libraries(skylane-learner-bench PRIVATE skylane_common benchmark::benchmark)
+endif()
