@@ -1,0 +1,183 @@
+// skylane-eval end to end: runs the built binary (SKYLANE_BIN_DIR) on a scenario written to a
+// temp dir and checks its JSON summary against the same episodes run by hand in process.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common/episode_runner.h"
+#include "common/map_file.h"
+#include "common/optimal_solver.h"
+#include "common/scenario.h"
+#include "common/search_policy.h"
+
+namespace skylane {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalRun {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+  nlohmann::json LastJson() const {
+    std::istringstream s(out);
+    std::string line, last;
+    while (std::getline(s, line)) {
+      if (!line.empty()) last = line;
+    }
+    return nlohmann::json::parse(last);
+  }
+};
+
+class EvalTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    bin_ = std::string(SKYLANE_BIN_DIR) + "/skylane-eval";
+    ASSERT_TRUE(fs::exists(bin_)) << bin_ << " missing: build the skylane-eval target";
+    dir_ = fs::temp_directory_path() / ("skylane_eval_test_" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  EvalRun Eval(const std::string& args) {
+    const std::string err = (dir_ / "stderr.txt").string();
+    const std::string cmd = bin_ + " " + args + " 2>" + err;
+    EvalRun r;
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) return r;
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+    const int status = pclose(p);
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::ifstream e(err);
+    r.err.assign(std::istreambuf_iterator<char>(e), {});
+    return r;
+  }
+
+  std::string MapPath(const std::string& name) const {
+    return std::string(SKYLANE_MAPS_DIR) + "/" + name + ".json";
+  }
+
+  std::string bin_;
+  fs::path dir_;
+};
+
+TEST_F(EvalTest, JsonSummaryMatchesTheScenarioRunByHand) {
+  // A small scenario with a changing fleet size, including a head-on pair.
+  Scenario sc;
+  sc.map = "near-grid9";
+  sc.episodes = {Task{{0, 8}, {8, 0}}, Task{{0, 2, 6}, {8, 6, 2}}, Task{{1, 3}, {7, 5}},
+                 Task{{4, 0, 8}, {0, 4, 1}}, Task{{2, 6, 3}, {6, 2, 5}}};
+  const std::string file = (dir_ / "scenario.json").string();
+  {
+    std::ofstream f(file);
+    f << SerializeScenario(sc);
+  }
+  const EvalRun r = Eval("--map " + MapPath("near-grid9") + " --scenario " + file +
+                         " --policy search --json --compare-optimal");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  for (const char* key : {"goal_rate", "mean_team_cost", "collision_rate", "deadlock_rate",
+                          "episodes", "mean_optimal_cost", "cost_ratio", "optimal_median_ms"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+
+  // The same episodes by hand.
+  const Map m = LoadMap(MapPath("near-grid9"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  SearchPolicy policy(sp, {});
+  const OptimalSolver solver(sp);
+  World w(m.graph, WorldConfig{true, CollisionMode::kEndEpisode, DefaultMaxSteps(*sp)});
+  MetricsAccumulator acc;
+  double opt_sum = 0, both_method = 0, both_opt = 0;
+  for (const Task& t : sc.episodes) {
+    std::vector<Policy*> ps(t.NumDrones(), &policy);
+    const EpisodeStats s = RunEpisode(w, t, ps);
+    acc.Add(s);
+    const SolveResult o = solver.Solve(t);
+    ASSERT_TRUE(o.solved());
+    opt_sum += o.cost;
+    if (s.AllArrived()) {
+      both_method += s.team_cost;
+      both_opt += o.cost;
+    }
+  }
+  const EvalMetrics e = acc.Summary();
+  EXPECT_EQ(j["episodes"].get<int>(), 5);
+  EXPECT_EQ(j["drones"].get<int>(), 13);
+  EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), e.goal_rate);
+  EXPECT_DOUBLE_EQ(j["mean_team_cost"].get<double>(), e.mean_team_cost);
+  EXPECT_DOUBLE_EQ(j["collision_rate"].get<double>(), e.collision_rate);
+  EXPECT_DOUBLE_EQ(j["deadlock_rate"].get<double>(), e.deadlock_rate);
+  EXPECT_DOUBLE_EQ(j["mean_optimal_cost"].get<double>(), opt_sum / 5);
+  EXPECT_DOUBLE_EQ(j["cost_ratio"].get<double>(), both_method / both_opt);
+  EXPECT_GE(j["cost_ratio"].get<double>(), 1.0);  // nothing beats the optimum
+  EXPECT_GT(e.mean_team_cost, 0.0);
+}
+
+TEST_F(EvalTest, SeededEpisodesMatchGenerateTask) {
+  const EvalRun r = Eval("--map aoba18 --episodes 40 --seed 4 --drones 3 --json -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  const Map m = LoadMap(ResolveMapPath("aoba18"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  SearchPolicy policy(sp, {});
+  World w(m.graph, WorldConfig{true, CollisionMode::kEndEpisode, DefaultMaxSteps(*sp)});
+  MetricsAccumulator acc;
+  for (uint64_t k = 0; k < 40; ++k) {
+    std::vector<Policy*> ps(3, &policy);
+    acc.Add(RunEpisode(w, GenerateTask(m.graph->NumNodes(), 3, 4, k), ps));
+  }
+  EXPECT_EQ(j["episodes"].get<int>(), 40);
+  EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), acc.Summary().goal_rate);
+  EXPECT_DOUBLE_EQ(j["mean_team_cost"].get<double>(), acc.Summary().mean_team_cost);
+  EXPECT_EQ(j["max_steps"].get<int>(), DefaultMaxSteps(*sp));
+}
+
+TEST_F(EvalTest, OptimalPolicyReplaysAtCostRatioOne) {
+  const EvalRun r = Eval(
+      "--map near-grid20 --policy optimal --episodes 30 --seed 2 --json "
+      "--compare-optimal");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["collision_rate"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j["cost_ratio"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["mean_team_cost"].get<double>(), j["mean_optimal_cost"].get<double>());
+  EXPECT_EQ(j["solver_unsolved"].get<int>(), 0);
+  EXPECT_TRUE(j.contains("solver_median_ms"));
+}
+
+TEST_F(EvalTest, ProgressGoesToStderrAndTheLastStdoutLineIsJson) {
+  const EvalRun r = Eval("--map near-grid9 --episodes 60 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("60/60"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("[skylane-eval]"), std::string::npos);
+  EXPECT_NO_THROW(r.LastJson());
+}
+
+TEST_F(EvalTest, PaperRuleIsSelectable) {
+  const EvalRun r = Eval("--map near-grid9 --episodes 50 --search-rule paper --json -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(r.LastJson()["goal_rate"].get<double>(), 1.0);  // the literal rule gets stuck
+}
+
+TEST_F(EvalTest, BadInputFailsWithAMessage) {
+  EXPECT_NE(Eval("--map near-grid9 --policy nope").exit_code, 0);
+  const EvalRun missing = Eval("--map /nonexistent/map.json");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.err.find("/nonexistent/map.json"), std::string::npos) << missing.err;
+  const EvalRun too_many = Eval("--map near-grid9 --drones 10");
+  EXPECT_NE(too_many.exit_code, 0);
+  EXPECT_NE(too_many.err.find("--drones"), std::string::npos) << too_many.err;
+}
+
+}  // namespace
+}  // namespace skylane
