@@ -140,8 +140,10 @@ struct DroneClientStats {
   std::string error;
 };
 
+// search = true: one SearchPolicy per drone; false: every drone waits where it is (the cheapest
+// client, so that the server and the protocol are what is measured).
 void RunDroneClient(uint16_t port, const std::string& room_name, int count, bool record,
-                    const std::atomic<bool>& stop, DroneClientStats* stats) {
+                    bool search, const std::atomic<bool>& stop, DroneClientStats* stats) {
   try {
     client::ClientOptions o;
     o.name = "bench-drone";
@@ -171,15 +173,26 @@ void RunDroneClient(uint16_t port, const std::string& room_name, int count, bool
     c.Claim(count);
     std::map<DroneId, std::unique_ptr<SearchPolicy>> by_drone;
     while (auto obs = c.NextObservation()) {
-      auto& p = by_drone[obs->drone];
-      if (!p) p = std::make_unique<SearchPolicy>(paths, sc);
-      c.Act(*obs, p->Act(obs->view()));
+      if (search) {
+        auto& p = by_drone[obs->drone];
+        if (!p) p = std::make_unique<SearchPolicy>(paths, sc);
+        c.Act(*obs, p->Act(obs->view()));
+      } else {
+        c.Act(*obs, obs->view().me().pos.node);
+      }
       ++stats->actions;
     }
     c.Goodbye("done");
   } catch (const std::exception& e) {
     stats->error = e.what();
   }
+}
+
+// CPU seconds (user + system) of this whole process.
+double SelfCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
 // The floor any TCP lockstep pays here: a 16-byte ping-pong between two threads over loopback
@@ -260,18 +273,18 @@ int main(int argc, char** argv) {
   using namespace skylane::bench;
   CLI::App app{"skylane-bench-net: network cost over loopback (starts its own skylane-server)"};
   std::string server_bin, jsonl, map3 = "aoba43";
-  int episodes = 200, quick = 0, big_seconds = 20;
+  int episodes = 200, quick = 0, big_seconds = 10;
   app.add_option("--server", server_bin, "skylane-server binary (default: beside this one)");
   app.add_option("--map", map3, "map of the 3-drone room (default aoba43)");
   app.add_option("--episodes", episodes, "episodes of the 3-drone comparison")
       ->check(CLI::PositiveNumber);
-  app.add_option("--big-seconds", big_seconds, "wall-clock length of the 100-drone run");
+  app.add_option("--big-seconds", big_seconds, "wall-clock length of each 100-drone run");
   app.add_option("--quick", quick, "1 = short run");
   app.add_option("--jsonl", jsonl, "append the figures to this file");
   CLI11_PARSE(app, argc, argv);
   if (quick) {
     episodes = std::min(episodes, 30);
-    big_seconds = std::min(big_seconds, 5);
+    big_seconds = std::min(big_seconds, 3);
   }
   if (server_bin.empty()) {
     server_bin =
@@ -303,7 +316,12 @@ int main(int argc, char** argv) {
       {"limits", {{"max_drones_per_room", 128}, {"step_timeout_ms", 5000}}},
       {"rooms",
        {{{"name", "r3"}, {"map", map3}, {"num_drones", 3}, {"seed", 1}, {"max_episodes", episodes}},
-        {{"name", "r100"},
+        {{"name", "r100w"},
+         {"map", "bench-road1000"},
+         {"num_drones", big_drones},
+         {"seed", 1},
+         {"on_collision", "remove_drones"}},
+        {{"name", "r100s"},
          {"map", "bench-road1000"},
          {"num_drones", big_drones},
          {"seed", 1},
@@ -334,7 +352,8 @@ int main(int argc, char** argv) {
     {
       std::vector<std::thread> th;
       for (int i = 0; i < 3; ++i) {
-        th.emplace_back(RunDroneClient, server.port(), "r3", 1, i == 0, std::cref(stop), &st[i]);
+        th.emplace_back(RunDroneClient, server.port(), "r3", 1, i == 0, true, std::cref(stop),
+                        &st[i]);
       }
       std::thread guard([&] {
         for (int i = 0; i < 1200 && !stop; ++i)
@@ -365,37 +384,45 @@ int main(int argc, char** argv) {
           {"server_cpu_percent", 100.0 * net_cpu / net_s},
           {"steps_in_process", local["steps"]}});
 
-    // 2. 100 search drones over 10 clients on a 1,000-node road map, for big_seconds.
-    std::vector<DroneClientStats> bs(big_clients);
-    std::atomic<bool> stop_big{false};
-    const double bcpu0 = server.CpuSeconds();
-    const auto b0 = Clock::now();
-    {
-      std::vector<std::thread> th;
-      for (int i = 0; i < big_clients; ++i) {
-        th.emplace_back(RunDroneClient, server.port(), "r100", big_drones / big_clients, i == 0,
-                        std::cref(stop_big), &bs[i]);
+    // 2. 100 drones over 10 clients on a 1,000-node road map, for big_seconds each: clients that
+    // only wait (the server's and the protocol's throughput), then search drones.
+    for (const bool search : {false, true}) {
+      const std::string room_name = search ? "r100s" : "r100w";
+      std::vector<DroneClientStats> bs(big_clients);
+      std::atomic<bool> stop_big{false};
+      const double bcpu0 = server.CpuSeconds();
+      const double ccpu0 = SelfCpuSeconds();
+      const auto b0 = Clock::now();
+      {
+        std::vector<std::thread> th;
+        for (int i = 0; i < big_clients; ++i) {
+          th.emplace_back(RunDroneClient, server.port(), room_name, big_drones / big_clients,
+                          i == 0, search, std::cref(stop_big), &bs[i]);
+        }
+        std::this_thread::sleep_for(std::chrono::seconds(big_seconds));
+        stop_big = true;
+        for (auto& t : th) t.join();
       }
-      std::this_thread::sleep_for(std::chrono::seconds(big_seconds));
-      stop_big = true;
-      for (auto& t : th) t.join();
+      const double big_s = Seconds(b0, Clock::now());
+      const double big_cpu = server.CpuSeconds() - bcpu0;
+      const double client_cpu = SelfCpuSeconds() - ccpu0;
+      int64_t actions = 0;
+      for (auto& s : bs) {
+        actions += s.actions;
+        if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
+      }
+      const Percentiles bp = Summarise(bs[0].step_periods_us);
+      emit({{"figure", std::string("100 drones over 10 clients, road1000, ") +
+                           (search ? "search drones" : "waiting drones")},
+            {"actions_per_s", actions / big_s},
+            {"steps", bp.n + 1},
+            {"step_us_median", bp.median},
+            {"step_us_p90", bp.p90},
+            {"step_us_p99", bp.p99},
+            {"server_cpu_percent", 100.0 * big_cpu / big_s},
+            {"clients_cpu_percent", 100.0 * client_cpu / big_s},
+            {"seconds", big_s}});
     }
-    const double big_s = Seconds(b0, Clock::now());
-    const double big_cpu = server.CpuSeconds() - bcpu0;
-    int64_t actions = 0;
-    for (auto& s : bs) {
-      actions += s.actions;
-      if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
-    }
-    const Percentiles bp = Summarise(bs[0].step_periods_us);
-    emit({{"figure", "100 search drones over 10 clients, road1000"},
-          {"actions_per_s", actions / big_s},
-          {"steps", bp.n + 1},
-          {"step_us_median", bp.median},
-          {"step_us_p90", bp.p90},
-          {"step_us_p99", bp.p99},
-          {"server_cpu_percent", 100.0 * big_cpu / big_s},
-          {"seconds", big_s}});
   } catch (const std::exception& e) {
     std::cerr << "skylane-bench-net: " << e.what() << "\n";
     rc = 1;

@@ -202,6 +202,51 @@ def generic_section(out, name, title):
     return "\n".join(lines)
 
 
+def net_section(out):
+    rows = load_lines(os.path.join(out, "net.jsonl"))
+    if not rows:
+        return generic_section(out, "net", "network")
+    by = {r["figure"].split(",")[0].split(" (")[0]: r for r in rows}
+    lines = []
+    pp = next((r for r in rows if r["figure"].startswith("loopback")), None)
+    three = next((r for r in rows if r["figure"].startswith("3-drone")), None)
+    big = next((r for r in rows if r["figure"].startswith("100 ")), None)
+    if three:
+        lines += [
+            f"**{three['figure']}** (3 clients, one drone each, vs World + SearchPolicy in process):",
+            "",
+            "| | in process | over loopback | added per step | target |",
+            "|---|---|---|---|---|",
+            f"| episodes/s | {three['in_process_episodes_per_s']:.4g} |"
+            f" {three['network_episodes_per_s']:.4g} | | |",
+            f"| step time, median | {three['in_process_step_us_median']:.3g} µs |"
+            f" {three['network_step_us_median']:.4g} µs | **{three['added_us_per_step_median']:.4g} µs** |"
+            f" ≤ 30 µs: {'met' if three['added_us_per_step_median'] <= 30 else '**missed**'} |",
+            f"| step time, p99 | {three['in_process_step_us_p99']:.3g} µs |"
+            f" {three['network_step_us_p99']:.4g} µs | **{three['added_us_per_step_p99']:.4g} µs** | |",
+            f"| server CPU | | {three['server_cpu_percent']:.3g} % of one core | | |",
+            ""]
+    if pp:
+        lines += [f"Floor on this machine: a 16-byte TCP ping-pong between two threads over loopback "
+                  f"takes {pp['rtt_us_median']:.3g} µs (median), {pp['rtt_us_p99']:.3g} µs (p99) per round trip.", ""]
+    bigs = [r for r in rows if r["figure"].startswith("100 ")]
+    if bigs:
+        lines += ["**One server, 100 drones over 10 clients** (1,000-node road map, one client thread "
+                  "per client in one process):", "",
+                  "| clients | seconds | steps | actions/s | step period median | p90 | p99 |"
+                  " server CPU | clients' CPU |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for big in bigs:
+            lines.append(
+                f"| {big['figure'].split(', ')[-1]} | {big['seconds']:.3g} | {big['steps']} |"
+                f" {big['actions_per_s']:.4g} | {big['step_us_median'] / 1000:.3g} ms |"
+                f" {big['step_us_p90'] / 1000:.3g} ms | {big['step_us_p99'] / 1000:.3g} ms |"
+                f" {big['server_cpu_percent']:.3g} % | {big.get('clients_cpu_percent', 0):.3g} % |")
+        lines += ["", "CPU is % of one core (utime+stime from /proc/PID/stat for the server).", ""]
+    lines.append("Command: `" + command(out, "net") + "`")
+    return "\n".join(lines)
+
+
 def main():
     out, doc = sys.argv[1], sys.argv[2]
     body = "\n\n".join([
@@ -210,7 +255,7 @@ def main():
         "### 2a. World stepping, random actions (drone-steps per second of CPU)\n\n" + world_section(out),
         "### 2b. World stepping with search drones, and one search decision\n\n" + search_section(out),
         "### 2c. ShortestPaths: Floyd–Warshall vs per-goal Dijkstra (road maps)\n\n" + paths_section(out),
-        "### 3. Network cost (loopback)\n\n" + generic_section(out, "net", "network"),
+        "### 3. Network cost (loopback)\n\n" + net_section(out),
         "### 4. Training wall time (MARL-SA, per 1,000 episodes)\n\n" + generic_section(out, "train", "training"),
     ])
     text = open(doc).read() if os.path.exists(doc) else f"# Benchmarks\n\n{BEGIN}\n{END}\n"

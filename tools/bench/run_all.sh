@@ -104,6 +104,7 @@ fi
 
 # --- 3. network, 4. training (need the server, client and learner) ------------------------------
 if want net; then
+  : >"$OUT/net.jsonl"; rm -f "$OUT/net.skipped"
   if [ -x "$BIN/skylane-bench-net" ]; then
     run net "$BIN/skylane-bench-net" --quick "$QUICK" --jsonl "$OUT/net.jsonl" || true
   else
@@ -111,6 +112,7 @@ if want net; then
   fi
 fi
 if want train; then
+  : >"$OUT/train.jsonl"; rm -f "$OUT/train.skipped"
   if [ -x "$ROOT/tools/bench/train_bench.sh" ] && [ -x "$BIN/skylane-learner" ]; then
     run train "$ROOT/tools/bench/train_bench.sh" "$BIN" "$OUT/train.jsonl" "$QUICK" || true
   else
