@@ -91,9 +91,31 @@ void ExpectMatchesBruteForce(const SolverOptions& base, const char* label, int a
   EXPECT_GT(infeasible, 0);  // stay-at-goal makes some tiny tasks impossible
 }
 
+TEST(JointSearch, HandCheckedCorridorWithASiding) {
+  // 0-1-2 with a siding 1-3; drone 0: 0 -> 2, drone 1: 2 -> 0. One drone ducks into 3 (4 steps:
+  // x-1-3-1-y) and the other waits one step (3 steps) = 7, in both goal modes. Nothing cheaper:
+  // the non-ducking drone cannot skip the wait, since drone 1's goal is drone 0's start, so drone
+  // 0 must be gone from 0 before drone 1 arrives, and a swap on an edge is a collision.
+  auto g = MakeGraph(4, {{0, 1, 1}, {1, 2, 1}, {1, 3, 1}});
+  const Task task{{0, 2}, {2, 0}};
+  for (bool vanish : {true, false}) {
+    const JointSearchResult brute = JointOptimalCost(*g, task, vanish);
+    ASSERT_TRUE(brute.solved);
+    EXPECT_EQ(brute.cost, 7);
+    SolverOptions o;
+    o.vanish_at_goal = vanish;
+    EXPECT_EQ(OptimalSolver(std::make_shared<const ShortestPaths>(g), o).Solve(task).cost, 7);
+  }
+  // Without the siding nobody can pass: no joint plan at all.
+  auto line = MakeGraph(3, {{0, 1, 1}, {1, 2, 1}});
+  const JointSearchResult none = JointOptimalCost(*line, task, true);
+  EXPECT_FALSE(none.solved);
+  EXPECT_FALSE(none.limit);
+}
+
 TEST(OptimalSolver, CbsEqualsBruteForceOnTinyInstances) {
   SolverOptions o;
-  o.joint_max_drones = 0;    // CBS only
+  o.joint_max_drones = 0;   // CBS only
   o.max_high_nodes = 5000;  // infeasible stay-at-goal tasks end at the limit
   ExpectMatchesBruteForce(o, "cbs", 4);
 }
