@@ -143,6 +143,43 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
   std::sort(order.begin(), order.end(), [&](DroneId a, DroneId b) { return prio[a] < prio[b]; });
   std::vector<NodeId> hop(n, kNoNode);  // shortest-path next hop of every drone at a node
   for (DroneId j : order) hop[j] = paths_->NextHop(obs.drones[j].pos.node, obs.drones[j].goal);
+  // Improved, stay-at-goal: parked drones never move again, so decisions and predictions route
+  // around them (coll(V) itself keeps the map's distances).
+  std::vector<std::vector<int>> around(n);
+  if (!paper && !config_.vanish_at_goal) {
+    std::vector<char> parked(num_nodes, 0);
+    bool any = false;
+    for (const DroneState& d : obs.drones) {
+      if (d.status == DroneStatus::kArrived && !d.pos.OnEdge()) any = parked[d.pos.node] = 1;
+    }
+    for (DroneId j : any ? order : std::vector<DroneId>{}) {
+      std::vector<int>& dist = around[j];
+      dist.assign(num_nodes, kUnreachable);
+      using Item = std::pair<int, NodeId>;
+      std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+      dist[obs.drones[j].goal] = 0;
+      queue.emplace(0, obs.drones[j].goal);
+      while (!queue.empty()) {
+        const auto [d, x] = queue.top();
+        queue.pop();
+        if (d != dist[x]) continue;
+        for (const Neighbor& nb : g.Neighbors(x)) {
+          if (parked[nb.node] || d + nb.steps >= dist[nb.node]) continue;
+          dist[nb.node] = d + nb.steps;
+          queue.emplace(d + nb.steps, nb.node);
+        }
+      }
+      const NodeId u = obs.drones[j].pos.node;
+      hop[j] = kNoNode;
+      for (const Neighbor& nb : g.Neighbors(u)) {
+        if (dist[u] < kUnreachable && dist[nb.node] < kUnreachable &&
+            nb.steps + dist[nb.node] == dist[u]) {
+          hop[j] = nb.node;
+          break;
+        }
+      }
+    }
+  }
 
   // Nodes a yielding drone vacates for a particular drone this step (others keep out).
   std::vector<DroneId> reserved_for(num_nodes, kNoDrone);
@@ -183,12 +220,13 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
     };
 
     std::vector<double> vc(num_nodes, -1.0);
+    const NodeId spec_hop = paths_->NextHop(u, goal);
     std::vector<NodeId> open;  // unblocked neighbours, by id
     for (const Neighbor& nb : g.Neighbors(u)) {
       const NodeId v = nb.node;
       if (dg[v] >= kUnreachable || blocked(v)) continue;
       open.push_back(v);
-      if (v == hop[i]) {
+      if (v == spec_hop) {
         vc[v] = 0.0;
       } else {
         const int extra = nb.steps + dg[v] - dg[u];
@@ -249,12 +287,23 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
       choice = *std::min_element(open.begin(), open.end(),
                                  [&](NodeId a, NodeId b) { return key(a) < key(b); });
     } else {
-      double best = vc[u];
+      // The decision score is coll(V), except around parked drones (stay-at-goal).
+      std::vector<double> score = vc;
+      if (!around[i].empty()) {
+        const std::vector<int>& da = around[i];
+        for (NodeId v : open) {
+          const int extra = da[u] >= kUnreachable || da[v] >= kUnreachable
+                                ? kUnreachable
+                                : g.Steps(u, v) + da[v] - da[u];
+          score[v] = v == hop[i] ? 0.0 : extra >= kUnreachable ? -1.0 : -extra / beta_;
+        }
+      }
+      double best = score[u];
       bool moving = false;
       for (NodeId v : open) {
         // Ties prefer moving over waiting (progress frees the node), then the lower id.
-        if (vc[v] > best || (vc[v] == best && !moving)) {
-          best = vc[v];
+        if (score[v] > best || (score[v] == best && !moving)) {
+          best = score[v];
           choice = v;
           moving = true;
         }

@@ -263,5 +263,20 @@ TEST(SearchPolicy, StayAtGoalModeTreatsParkedDronesAsObstacles) {
   EXPECT_DOUBLE_EQ(vanish.Coll(Obs(drones, 0))[1], 0.0);
 }
 
+TEST(SearchPolicy, StayAtGoalModeRoutesAroundParkedDrones) {
+  // 0-1-2 and a longer way 0-3-4-5-2. Drone 1 is parked at 1 for good (stay-at-goal).
+  auto g =
+      MakeGraph(6, {{0, 1, 1.0}, {1, 2, 1.0}, {0, 3, 1.0}, {3, 4, 1.0}, {4, 5, 1.0}, {5, 2, 1.0}});
+  std::vector<DroneState> drones{At(0, 2), At(1, 1)};
+  drones[1].status = DroneStatus::kArrived;
+  SearchPolicy stay(Paths(g), SearchConfig{0.0, false, SearchRule::kImproved});
+  const std::vector<double> vc = stay.Coll(Obs(drones, 0));
+  EXPECT_DOUBLE_EQ(vc[1], -1.0);                // blocked by the parked drone
+  EXPECT_DOUBLE_EQ(vc[3], -2.0 / stay.beta());  // coll(V) keeps the map's distances
+  EXPECT_EQ(stay.Act(Obs(drones, 0)), 3);       // but the decision goes around
+  SearchPolicy paper(Paths(g), SearchConfig{0.0, false, SearchRule::kPaper});
+  EXPECT_EQ(paper.Act(Obs(drones, 0)), 0);  // the literal rule waits forever
+}
+
 }  // namespace
 }  // namespace skylane
