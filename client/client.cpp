@@ -37,6 +37,14 @@ struct Client::Socket {
 Client::Client(ClientOptions options)
     : options_(std::move(options)), decoder_(options_.max_frame_size) {}
 
+Client::Client(const std::string& name, wire::Role role)
+    : Client([&] {
+        ClientOptions o;
+        o.name = name;
+        o.role = role;
+        return o;
+      }()) {}
+
 Client::~Client() { Close(); }
 Client::Client(Client&&) noexcept = default;
 Client& Client::operator=(Client&&) noexcept = default;

@@ -70,6 +70,7 @@ struct DroneObservation {
 class Client {
  public:
   explicit Client(ClientOptions options = {});
+  explicit Client(const std::string& name, wire::Role role = wire::ROLE_DRONE);
   ~Client();
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;

@@ -134,6 +134,25 @@ TEST(NetTranscript, HashDiffersWhenTheTranscriptDiffers) {
   EXPECT_EQ(ha.value(), hc.value());
 }
 
+// The agent loop of docs/PROTOCOL.md §8, verbatim apart from the port and the episode count.
+TEST(NetAgentLoop, TenLineAgentFliesEpisodes) {
+  nettest::TestServer server(nettest::Config({nettest::Room("default", 1)}));
+  int episodes = 0;
+  {
+    skylane::client::Client c("my-agent");
+    c.Connect("127.0.0.1", server.port());
+    auto room = c.Join("default");
+    c.Claim(1);
+    skylane::SearchPolicy policy(std::make_shared<skylane::ShortestPaths>(room.graph));
+    c.on_episode_end = [&](const wire::EpisodeEnd& e) { episodes += e.arrived(); };
+    while (auto obs = c.NextObservation()) {
+      c.Act(*obs, policy.Act(obs->view()));
+      if (episodes >= 3) break;
+    }
+  }
+  EXPECT_EQ(episodes, 3);  // alone on the map, the search drone always arrives
+}
+
 TEST(NetPolicyRelay, UpdateIsRelayedAndTheHeldVersionReported) {
   nettest::TestServer server(nettest::Config({nettest::Room("r", 1)}));
   client::Client learner(Options("learner", wire::ROLE_LEARNER));
