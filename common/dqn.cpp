@@ -109,11 +109,12 @@ Mlp DeserializeNetwork(const std::string& bytes, std::string* metadata_json,
   return net;
 }
 
-void AddSkip(const SparseVector& v, double input_skip, std::vector<MlpScalar>* q) {
+void AddSkip(const SparseVector& v, double input_skip, int offset, std::vector<MlpScalar>* q) {
   if (input_skip == 0.0) return;
   const int n = static_cast<int>(q->size());
-  for (int k = 0; k < v.nnz() && static_cast<int>(v.index[k]) < n; ++k) {
-    (*q)[v.index[k]] += static_cast<MlpScalar>(input_skip) * v.value[k];
+  for (int k = 0; k < v.nnz(); ++k) {
+    const int a = static_cast<int>(v.index[k]) - offset;
+    if (a >= 0 && a < n) (*q)[a] += static_cast<MlpScalar>(input_skip) * v.value[k];
   }
 }
 
@@ -154,7 +155,7 @@ void Dqn::QValues(const SparseVector& state, std::vector<MlpScalar>* q) const {
   AppendRow(state, &b);
   const MlpMatrix out = net_.Forward(b);
   q->assign(out.data(), out.data() + out.size());
-  AddSkip(state, config_.input_skip, q);
+  AddSkip(state, config_.input_skip, config_.skip_offset, q);
 }
 
 int Dqn::Greedy(const SparseVector& state, std::span<const int> valid) const {
@@ -189,6 +190,8 @@ double Dqn::Update() {
   if (config_.double_dqn) h_online_next = &net_.ForwardHidden(nexts_, &cache_next_online_);
   const bool full_next = !config_.action_mask;
   const MlpScalar skip = static_cast<MlpScalar>(config_.input_skip);
+  const int off = config_.skip_offset;
+  const MlpScalar q_skip = config_.skip_in_q ? skip : MlpScalar(0);  // the skip's part of Q
   if (full_next) {
     // Every action is a candidate: one small GEMM beats per-action dot products.
     const MlpLayer& out = target.layers().back();
@@ -201,12 +204,16 @@ double Dqn::Update() {
     q_online_next.noalias() = out.w * *h_online_next;
     q_online_next.colwise() += out.b;
   }
+  MlpMatrix q_next_raw;
+  if (full_next && skip != 0 && !config_.skip_in_q) q_next_raw = q_next_;
   if (full_next && skip != 0) {
     for (int s = 0; s < batch; ++s) {
       const SparseVector& nx = memory_.at(sample_[s]).next;
-      for (int k = 0; k < nx.nnz() && static_cast<int>(nx.index[k]) < num_actions(); ++k) {
-        q_next_(nx.index[k], s) += skip * nx.value[k];
-        if (config_.double_dqn) q_online_next(nx.index[k], s) += skip * nx.value[k];
+      for (int k = 0; k < nx.nnz(); ++k) {
+        const int a = static_cast<int>(nx.index[k]) - off;
+        if (a < 0 || a >= num_actions()) continue;
+        q_next_(a, s) += skip * nx.value[k];
+        if (config_.double_dqn) q_online_next(a, s) += skip * nx.value[k];
       }
     }
   }
@@ -237,7 +244,7 @@ double Dqn::Update() {
         } else {
           q_next_.col(s).maxCoeff(&a_star);
         }
-        next_value = q_next_(a_star, s);
+        next_value = q_next_raw.size() ? q_next_raw(a_star, s) : q_next_(a_star, s);
       } else if (!t.next_valid.empty()) {
         int a_star = -1;
         MlpScalar best = 0;
@@ -245,17 +252,16 @@ double Dqn::Update() {
         const MlpMatrix& wt = config_.double_dqn ? wt_online_ : wt_target;
         const MlpVector& bb = config_.double_dqn ? b_online : b_target;
         for (int a : t.next_valid) {
-          const MlpScalar v = out_at(wt, bb, hs, s, a) + skip * SkipInput(t.next, a);
+          const MlpScalar v = out_at(wt, bb, hs, s, a) + skip * SkipInput(t.next, off, a);
           if (a_star < 0 || v > best) a_star = a, best = v;
         }
-        next_value = config_.double_dqn ? out_at(wt_target, b_target, h_next, s, a_star) +
-                                              skip * SkipInput(t.next, a_star)
-                                        : best;
+        next_value = out_at(wt_target, b_target, h_next, s, a_star) +
+                     q_skip * SkipInput(t.next, off, a_star);
       }
       y += t.discount * next_value;
     }
     const MlpScalar q =
-        out_at(wt_online_, b_online, h, s, t.action) + skip * SkipInput(t.state, t.action);
+        out_at(wt_online_, b_online, h, s, t.action) + q_skip * SkipInput(t.state, off, t.action);
     const double td = q - y;
     loss += td * td;
     d_out_.row[s] = t.action;

@@ -39,6 +39,12 @@ struct DqnConfig {
   // the outputs. With the encoder's layout τ[a] = coll(V)_a + 1, so input_skip > 0 starts the
   // learner at the search module's preferences (argmax coll) instead of at random. 0 = off.
   double input_skip = 0.0;
+  int skip_offset = 0;
+  // true: the skip is part of Q (a prior that learning gradually overrides). false: a policy bias
+  // only: actions (acting and bootstrapping) are argmax(Q + skip·τ[offset+a]) while Q learns the
+  // value of that policy without it, so the learner deviates from the hinted action only where
+  // its Q says another action is better by more than `input_skip`.
+  bool skip_in_q = true;  // the skip reads τ[skip_offset + a] (the encoder's coll or hint block)
   double output_init_scale = 1.0;  // multiplies the output layer's initial weights
 
   // The paper's variant (§4.3, Eq. 3): y = r + γ max_a' Q(τ', a'; θ) with the same θ, no
@@ -58,15 +64,16 @@ std::string SerializeNetwork(const Mlp& net, const std::string& metadata_json);
 Mlp DeserializeNetwork(const std::string& bytes, std::string* metadata_json,
                        const std::string& what = "weights");
 
-// τ[a] for a < |A| (the skip term); entries of `v` are in increasing index order.
-inline MlpScalar SkipInput(const SparseVector& v, int a) {
-  for (int k = 0; k < v.nnz() && static_cast<int>(v.index[k]) <= a; ++k) {
-    if (static_cast<int>(v.index[k]) == a) return v.value[k];
+// τ[offset + a] (the skip term); entries of `v` are in increasing index order.
+inline MlpScalar SkipInput(const SparseVector& v, int offset, int a) {
+  const uint32_t want = static_cast<uint32_t>(offset + a);
+  for (int k = 0; k < v.nnz() && v.index[k] <= want; ++k) {
+    if (v.index[k] == want) return v.value[k];
   }
   return 0;
 }
 // Adds the skip term to a vector of Q values of one state.
-void AddSkip(const SparseVector& v, double input_skip, std::vector<MlpScalar>* q);
+void AddSkip(const SparseVector& v, double input_skip, int offset, std::vector<MlpScalar>* q);
 
 // Greedy action over `valid` (all outputs when empty); ties go to the lowest index.
 int ArgmaxQ(std::span<const MlpScalar> q, std::span<const int> valid);

@@ -8,9 +8,10 @@
 
 namespace skylane {
 
-std::string PolicyMetadataJson(const Encoder& encoder, double input_skip) {
+std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset) {
   nlohmann::json j = nlohmann::json::parse(encoder.MetadataJson());
   j["input_skip"] = input_skip;
+  j["skip_offset"] = skip_offset;
   return j.dump();
 }
 
@@ -36,7 +37,8 @@ std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_j
   sc.vanish_at_goal = j.value("vanish_at_goal", true);
   sc.beta = j.value("beta", 0.0);
   auto search = std::make_shared<SearchPolicy>(paths, sc);
-  return std::make_shared<Encoder>(search, ParseActionMask(j.value("mask", "neighbors")));
+  return std::make_shared<Encoder>(search, ParseActionMask(j.value("mask", "neighbors")),
+                                   j.value("search_hint", false));
 }
 
 DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const ShortestPaths> paths,
@@ -45,6 +47,7 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
   net_ = DeserializeNetwork(weight_bytes, &meta, what);
   encoder_ = EncoderFromMetadata(meta, std::move(paths), what);
   input_skip_ = nlohmann::json::parse(meta).value("input_skip", 0.0);
+  skip_offset_ = nlohmann::json::parse(meta).value("skip_offset", 0);
   if (net_.input_size() != encoder_->size() || net_.output_size() != encoder_->num_nodes()) {
     throw std::runtime_error(what + ": network shape " + std::to_string(net_.input_size()) + "->" +
                              std::to_string(net_.output_size()) + " does not fit the encoder (" +
@@ -53,8 +56,12 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
   }
 }
 
-DqnPolicy::DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip)
-    : net_(std::move(net)), encoder_(std::move(encoder)), input_skip_(input_skip) {}
+DqnPolicy::DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip,
+                     int skip_offset)
+    : net_(std::move(net)),
+      encoder_(std::move(encoder)),
+      input_skip_(input_skip),
+      skip_offset_(skip_offset) {}
 
 NodeId DqnPolicy::Act(const Observation& obs) {
   const DroneState& me = obs.me();
@@ -65,7 +72,7 @@ NodeId DqnPolicy::Act(const Observation& obs) {
   AppendRow(tau_, &batch_);
   const MlpMatrix q = net_.Forward(batch_);
   q_.assign(q.data(), q.data() + q.size());
-  AddSkip(tau_, input_skip_, &q_);
+  AddSkip(tau_, input_skip_, skip_offset_, &q_);
   return ArgmaxQ(q_, valid_);
 }
 

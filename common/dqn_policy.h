@@ -20,7 +20,7 @@ class DqnPolicy : public Policy {
   DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const ShortestPaths> paths,
             const std::string& what = "weights");
   // From a network already in memory (the learner's own copy).
-  DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip);
+  DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip, int skip_offset);
 
   NodeId Act(const Observation& obs) override;
   std::string name() const override { return "dqn"; }
@@ -32,6 +32,7 @@ class DqnPolicy : public Policy {
   Mlp net_;
   std::shared_ptr<const Encoder> encoder_;
   double input_skip_ = 0.0;
+  int skip_offset_ = 0;
   SparseVector tau_;
   std::vector<MlpScalar> q_;
   std::vector<int> valid_;
@@ -45,7 +46,7 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes);
 
 // The encoder described by a weights file's metadata JSON, on the given map.
 // Metadata JSON of a trained network: the encoder's plus the DQN's Q-head settings.
-std::string PolicyMetadataJson(const Encoder& encoder, double input_skip);
+std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset);
 std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_json,
                                                    std::shared_ptr<const ShortestPaths> paths,
                                                    const std::string& what);

@@ -27,10 +27,11 @@ const char* ToString(ActionMask m) {
   return "?";
 }
 
-Encoder::Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask)
+Encoder::Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint)
     : search_(std::move(search)), mask_(mask) {
   if (!search_) throw std::invalid_argument("Encoder: null search policy");
   layout_.num_nodes = search_->paths().graph().NumNodes();
+  layout_.search_hint = search_hint;
 }
 
 namespace {
@@ -79,6 +80,11 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
   for (const auto& [i, x] : pos) {
     if (x != 0.0) tau->Add(i, static_cast<MlpScalar>(x));
   }
+  NodeId hint = kNoNode;
+  if (layout_.search_hint && me.Active()) {
+    hint = me.pos.OnEdge() ? me.pos.next : search_->JointActions(obs)[obs.self];
+    if (hint >= 0 && hint < n) tau->Add(layout_.hint() + hint, 1.0f);
+  }
 
   if (valid) {
     valid->clear();
@@ -89,7 +95,7 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
         const NodeId u = me.pos.node;
         valid->push_back(u);
         for (const Neighbor& nb : search_->paths().graph().Neighbors(u)) {
-          if (mask_ == ActionMask::kUnblocked && coll[nb.node] <= -1.0) continue;
+          if (mask_ == ActionMask::kUnblocked && coll[nb.node] <= -1.0 && nb.node != hint) continue;
           valid->push_back(nb.node);
         }
         std::sort(valid->begin(), valid->end());
@@ -105,6 +111,7 @@ std::string Encoder::MetadataJson() const {
   j["num_nodes"] = layout_.num_nodes;
   j["input_size"] = layout_.size();
   j["mask"] = ToString(mask_);
+  j["search_hint"] = layout_.search_hint;
   j["search_rule"] = ToString(search_->config().rule);
   j["vanish_at_goal"] = search_->config().vanish_at_goal;
   j["beta"] = search_->config().beta;

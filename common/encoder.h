@@ -29,21 +29,24 @@ const char* ToString(ActionMask m);
 //   self   [3n+n^2, 4n+n^2)  own position: 1 at u when AT u; ON u->v after p of k steps:
 //                            1 - p/k at u and p/k at v
 //   others [4n+n^2, 5n+n^2)  the same for every other active drone, summed
+//   hint   [5n+n^2, 6n+n^2)  optional (search_hint): one-hot of the search module's own decision
 struct EncoderLayout {
   int num_nodes = 0;
+  bool search_hint = false;
   int coll() const { return 0; }
   int start() const { return num_nodes; }
   int goal() const { return 2 * num_nodes; }
   int tasks() const { return 3 * num_nodes; }
   int self() const { return 3 * num_nodes + num_nodes * num_nodes; }
   int others() const { return 4 * num_nodes + num_nodes * num_nodes; }
-  int size() const { return 5 * num_nodes + num_nodes * num_nodes; }
+  int hint() const { return 5 * num_nodes + num_nodes * num_nodes; }
+  int size() const { return (search_hint ? 6 : 5) * num_nodes + num_nodes * num_nodes; }
 };
 
 class Encoder {
  public:
   // `search` computes coll(V); it must be built on the same map.
-  explicit Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask);
+  Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint = false);
 
   const EncoderLayout& layout() const { return layout_; }
   int size() const { return layout_.size(); }

@@ -97,10 +97,11 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
   }
   if (config_.world.max_steps <= 0) config_.world.max_steps = DefaultMaxSteps(*paths_);
   search_ = std::make_shared<SearchPolicy>(paths_, config_.search);
-  encoder_ = std::make_shared<Encoder>(search_, config_.mask);
+  encoder_ = std::make_shared<Encoder>(search_, config_.mask, config_.search_hint);
   const int n = paths_->graph().NumNodes();
   config_.dqn.action_mask = config_.mask != ActionMask::kNone;
   if (config_.dqn.hidden.empty()) config_.dqn.hidden = {n};
+  config_.dqn.skip_offset = config_.search_hint ? encoder_->layout().hint() : 0;
   int networks = 0;
   switch (config_.method) {
     case TrainMethod::kMarlSa:
@@ -146,7 +147,8 @@ double Trainer::Epsilon() const {
 }
 
 std::string Trainer::WeightBytes(int i) const {
-  return SerializeNetwork(dqns_[i]->net(), PolicyMetadataJson(*encoder_, config_.dqn.input_skip));
+  return SerializeNetwork(dqns_[i]->net(), PolicyMetadataJson(*encoder_, config_.dqn.input_skip,
+                                                              config_.dqn.skip_offset));
 }
 
 void Trainer::BeginRound(int round) {
@@ -305,7 +307,8 @@ std::vector<std::unique_ptr<Policy>> Trainer::EvaluationPolicies(int drones) con
       out.push_back(std::make_unique<SearchPolicy>(paths_, config_.search));
     } else {
       const Dqn& d = *dqns_[i % dqns_.size()];
-      out.push_back(std::make_unique<DqnPolicy>(d.net(), encoder_, config_.dqn.input_skip));
+      out.push_back(std::make_unique<DqnPolicy>(d.net(), encoder_, config_.dqn.input_skip,
+                                                config_.dqn.skip_offset));
     }
   }
   return out;
@@ -316,7 +319,7 @@ std::string Trainer::ConfigFingerprint() const {
   s << ToString(config_.method) << " drones=" << config_.drones << " rounds=" << config_.rounds
     << " E=" << config_.episodes_per_round << " seed=" << config_.seed
     << " nodes=" << paths_->graph().NumNodes() << " mask=" << ToString(config_.mask)
-    << " input=" << encoder_->size() << " hidden=";
+    << " input=" << encoder_->size() << " skip=" << config_.dqn.input_skip << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
   return s.str();
 }

@@ -76,6 +76,7 @@ struct TrainerConfig {
   uint64_t seed = 1;
   DqnConfig dqn;  // hidden sizes, γ, Adam, replay, target net, double DQN
   ActionMask mask = ActionMask::kNeighbors;
+  bool search_hint = true;    // τ carries the search module's decision; the skip reads it
   double reward_scale = 0.1;  // learning reward = scale * (team reward - penalty * collisions)
   double collision_penalty = 20.0;  // extra cost of a collision (a crash must not look cheap)
   bool discount_per_step = false;   // γ per decision (false) or γ^k for a k-step transition

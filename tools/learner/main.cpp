@@ -144,8 +144,13 @@ int Main(int argc, char** argv) {
   app.add_flag("--no-target", no_target, "No target network (bootstrap from the online net)");
   app.add_flag("--double", tc.dqn.double_dqn, "Double DQN");
   app.add_option("--mask", mask, "Action mask: none | neighbors | unblocked");
-  app.add_option("--input-skip", tc.dqn.input_skip,
-                 "Q = MLP + s*(coll(V)+1): start from the search module's preferences (0 = off)");
+  bool no_hint = false, skip_in_q = false;
+  app.add_flag("--skip-in-q", skip_in_q,
+               "The skip is part of Q (learning unlearns it) instead of a policy bias only");
+  app.add_flag("--no-search-hint", no_hint, "τ without the search module's decision block");
+  app.add_option(
+      "--input-skip", tc.dqn.input_skip,
+      "Q = MLP + s*hint (or s*(coll(V)+1) without the hint): start at the search module");
   app.add_option("--reward-scale", tc.reward_scale, "Learning reward scale");
   app.add_option("--collision-penalty", tc.collision_penalty, "Extra cost per collision");
   app.add_flag("--discount-per-step", tc.discount_per_step,
@@ -171,6 +176,8 @@ int Main(int argc, char** argv) {
     return 2;
   }
   tc.mask = ParseActionMask(mask);
+  if (no_hint) tc.search_hint = false;
+  tc.dqn.skip_in_q = skip_in_q;
   tc.search.rule = ParseSearchRule(search_rule);
   tc.dqn.adam.learning_rate = lr;
   if (!hidden.empty()) tc.dqn.hidden = hidden;
@@ -181,6 +188,7 @@ int Main(int argc, char** argv) {
     tc.dqn.double_dqn = false;
     tc.dqn.input_skip = 0.0;
     tc.dqn.output_init_scale = 1.0;
+    tc.search_hint = false;
     tc.collision_penalty = 0.0;
     tc.reward_scale = 1.0;
   }

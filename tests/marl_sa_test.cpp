@@ -1,0 +1,168 @@
+// Tests of MARL-SA training: with a small budget on near-grid9 the learner clearly beats an
+// ε-random drone; checkpoints restore the exact training state; the round switch hands the
+// learner's frozen copy to the other drones.
+#include "common/marl_sa.h"
+
+#include <gtest/gtest.h>
+
+#include <iostream>
+
+#include "common/dqn_policy.h"
+#include "common/map_file.h"
+
+namespace skylane {
+namespace {
+
+std::shared_ptr<const ShortestPaths> NearGrid9() {
+  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
+  return std::make_shared<ShortestPaths>(map.graph);
+}
+
+// A drone that picks uniformly among waiting and its neighbours (ε-greedy with ε = 1).
+class RandomPolicy : public Policy {
+ public:
+  RandomPolicy(const Graph& g, uint64_t seed) : graph_(g), rng_(seed) {}
+  NodeId Act(const Observation& obs) override {
+    const DroneState& me = obs.me();
+    if (me.pos.OnEdge()) return me.pos.next;
+    const auto& nb = graph_.Neighbors(me.pos.node);
+    const uint64_t k = rng_.Uniform(nb.size() + 1);
+    return k == nb.size() ? me.pos.node : nb[k].node;
+  }
+  std::string name() const override { return "random"; }
+
+ private:
+  const Graph& graph_;
+  Rng rng_;
+};
+
+// Drone 0 flies `first`, the others the search module; returns the metrics on fixed tasks.
+EvalMetrics EvalWithSearchOthers(const std::shared_ptr<const ShortestPaths>& paths, Policy* first,
+                                 const WorldConfig& world) {
+  SearchPolicy search(paths);
+  std::vector<Task> tasks;
+  for (int k = 0; k < 300; ++k) tasks.push_back(GenerateTask(9, 3, 777, k));
+  std::vector<Policy*> policies = {first, &search, &search};
+  return Evaluate(*paths, world, tasks, policies);
+}
+
+TrainerConfig SmallConfig() {
+  TrainerConfig c;
+  c.method = TrainMethod::kMarlSa;
+  c.drones = 3;
+  c.rounds = 1;
+  c.episodes_per_round = 3000;
+  c.seed = 3;
+  c.dqn = DqnConfig::Default(9);
+  c.dqn.gamma = 0.99;
+  c.discount_per_step = true;
+  c.collision_penalty = 100;
+  // Learn from zero: the search hint is an input but there is no skip (no prior toward it), so
+  // the result depends on the learning.
+  c.search_hint = true;
+  c.dqn.input_skip = 0.0;
+  return c;
+}
+
+TEST(MarlSaTest, LearnerBeatsEpsilonRandomOnNearGrid9) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer trainer(paths, cfg, &env);
+  trainer.Run(nullptr, nullptr, 0);
+  EXPECT_EQ(trainer.episode(), 3000);
+  EXPECT_GT(trainer.learner(0).updates(), 1000);
+
+  auto policies = trainer.EvaluationPolicies(1);
+  const WorldConfig world = trainer.config().world;
+  const EvalMetrics learned = EvalWithSearchOthers(paths, policies[0].get(), world);
+  RandomPolicy random(paths->graph(), 5);
+  const EvalMetrics rnd = EvalWithSearchOthers(paths, &random, world);
+  // ε-random reaches ~0.75 of the goals (the search drones mostly dodge it) at a high cost; the
+  // learner must clearly beat it on goal rate, on episodes where everyone arrives, and on cost.
+  EXPECT_GT(learned.goal_rate, rnd.goal_rate + 0.05)
+      << "learned " << learned.goal_rate << " random " << rnd.goal_rate;
+  EXPECT_GT(learned.all_arrived_episodes, rnd.all_arrived_episodes + 20);
+  EXPECT_GT(learned.goal_rate, 0.85);
+  EXPECT_LT(learned.mean_team_cost, 0.8 * rnd.mean_team_cost);
+  std::cout << "learned goal " << learned.goal_rate << " all-arrived "
+            << learned.all_arrived_episodes << " cost " << learned.mean_team_cost
+            << "; random goal " << rnd.goal_rate << " all-arrived " << rnd.all_arrived_episodes
+            << " cost " << rnd.mean_team_cost << "\n";
+}
+
+TEST(MarlSaTest, CheckpointRestoresTheExactState) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 2;
+  cfg.episodes_per_round = 60;
+  cfg.dqn.learn_starts = 50;
+  std::vector<EpisodeRecord> a_rows, b_rows;
+  std::string saved;
+  {
+    LocalEnvironment env(paths, cfg.world, cfg.search);
+    Trainer a(paths, cfg, &env);
+    a.Run([&](const EpisodeRecord& r) { a_rows.push_back(r); },
+          [&](const std::string& bytes) {
+            if (saved.empty()) saved = bytes;  // the first checkpoint: episode 40
+          },
+          40);
+  }
+  ASSERT_FALSE(saved.empty());
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer b(paths, cfg, &env);
+  b.RestoreState(saved);
+  EXPECT_EQ(b.episode(), 40);
+  b.Run([&](const EpisodeRecord& r) { b_rows.push_back(r); }, nullptr, 0);
+  ASSERT_EQ(b_rows.size(), 80u);
+  for (size_t i = 0; i < b_rows.size(); ++i) {
+    const EpisodeRecord& x = a_rows[40 + i];
+    const EpisodeRecord& y = b_rows[i];
+    EXPECT_EQ(x.episode, y.episode);
+    EXPECT_EQ(x.round, y.round);
+    EXPECT_EQ(x.team_cost, y.team_cost) << "episode " << x.episode;
+    EXPECT_EQ(x.arrived, y.arrived);
+    EXPECT_DOUBLE_EQ(x.loss, y.loss);
+  }
+  // A checkpoint of another configuration is refused.
+  TrainerConfig other = cfg;
+  other.seed = 99;
+  Trainer c(paths, other, &env);
+  EXPECT_THROW(c.RestoreState(saved), std::runtime_error);
+}
+
+// Records what the trainer hands to the non-learning drones.
+class SpyEnvironment : public LocalEnvironment {
+ public:
+  using LocalEnvironment::LocalEnvironment;
+  void SetOthersPolicy(const std::string& format, const std::string& bytes, int version) override {
+    calls.push_back({format, bytes, version});
+    LocalEnvironment::SetOthersPolicy(format, bytes, version);
+  }
+  struct Call {
+    std::string format, bytes;
+    int version;
+  };
+  std::vector<Call> calls;
+};
+
+TEST(MarlSaTest, RoundsHandTheFrozenCopyToTheOthers) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 3;
+  cfg.episodes_per_round = 20;
+  cfg.dqn.learn_starts = 32;
+  SpyEnvironment env(paths, cfg.world, cfg.search);
+  Trainer t(paths, cfg, &env);
+  t.Run(nullptr, nullptr, 0);
+  ASSERT_EQ(env.calls.size(), 3u);
+  EXPECT_TRUE(env.calls[0].bytes.empty());  // round 1: the search module
+  EXPECT_EQ(env.calls[1].version, 1);
+  EXPECT_EQ(env.calls[2].version, 2);
+  EXPECT_EQ(env.calls[1].format, kDqnWeightsFormat);
+  EXPECT_NO_THROW(DqnPolicy(env.calls[2].bytes, paths));
+  EXPECT_TRUE(env.calls[1].bytes != env.calls[2].bytes);  // the learner kept training
+}
+
+}  // namespace
+}  // namespace skylane
