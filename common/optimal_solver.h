@@ -15,14 +15,14 @@ namespace skylane {
 
 struct SolverOptions {
   bool vanish_at_goal = true;             // as WorldConfig::vanish_at_goal
-  int64_t max_high_nodes = 200000;        // CBS nodes expanded before giving up
+  int64_t max_high_nodes = 100000;        // CBS nodes expanded before giving up
   int64_t max_low_expansions = 50000000;  // space-time A* expansions over the whole solve
   double time_limit_ms = 0.0;             // wall-clock limit; 0 = none
   // With at most joint_max_drones drones, CBS hands over to an optimal joint-state A* after
   // cbs_nodes_before_joint expanded nodes (corridor and siding symmetries where CBS explodes).
-  int joint_max_drones = 3;
+  int joint_max_drones = 4;
   int64_t cbs_nodes_before_joint = 1000;
-  int64_t max_joint_states = 20000000;
+  int64_t max_joint_states = 3000000;  // about 60 bytes each
 };
 
 enum class SolveStatus : uint8_t {

@@ -13,8 +13,9 @@ namespace {
 
 std::string g_search_rule = "improved";
 double g_search_beta = 0.0;
-int64_t g_solver_nodes = 200000;
+int64_t g_solver_nodes = SolverOptions{}.max_high_nodes;
 double g_solver_ms = 0.0;
+int g_solver_joint_drones = SolverOptions{}.joint_max_drones;
 
 void AddSearchOptions(CLI::App& app) {
   app.add_option("--search-rule", g_search_rule,
@@ -73,6 +74,9 @@ void AddSolverOptions(CLI::App& app) {
   app.add_option("--solver-nodes", g_solver_nodes,
                  "optimal / --compare-optimal: CBS node limit per task")
       ->check(CLI::PositiveNumber);
+  app.add_option("--solver-joint-drones", g_solver_joint_drones,
+                 "optimal / --compare-optimal: hand CBS over to joint A* up to this many drones")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--solver-time-ms", g_solver_ms,
                  "optimal / --compare-optimal: time limit per task in ms (0 = none)")
       ->check(CLI::NonNegativeNumber);
@@ -94,6 +98,7 @@ SolverOptions SolverOptionsFromFlags(const WorldConfig& world) {
   o.vanish_at_goal = world.vanish_at_goal;
   o.max_high_nodes = g_solver_nodes;
   o.time_limit_ms = g_solver_ms;
+  o.joint_max_drones = g_solver_joint_drones;
   return o;
 }
 
