@@ -102,6 +102,22 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
   config_.dqn.action_mask = config_.mask != ActionMask::kNone;
   if (config_.dqn.hidden.empty()) config_.dqn.hidden = {n};
   config_.dqn.skip_offset = config_.search_hint ? encoder_->layout().hint() : 0;
+  if ((config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared) &&
+      !config_.baseline_skip) {
+    config_.dqn.input_skip = 0.0;  // the baselines learn from zero, with no prior
+  }
+  if (config_.reward_scale <= 0.0) {
+    double sum = 0.0;
+    int64_t pairs = 0;
+    for (NodeId g = 0; g < n; ++g) {
+      const std::span<const int> d = paths_->DistancesTo(g);
+      for (NodeId u = 0; u < n; ++u) {
+        if (u != g && d[u] < kUnreachable) sum += d[u], ++pairs;
+      }
+    }
+    const double mean = pairs ? sum / pairs : 1.0;
+    config_.reward_scale = 10.0 / (config_.drones * std::max(1.0, mean));
+  }
   int networks = 0;
   switch (config_.method) {
     case TrainMethod::kMarlSa:
@@ -132,7 +148,8 @@ int Trainer::RoundOf(int64_t episode) const {
 
 double Trainer::Epsilon() const {
   if (config_.method == TrainMethod::kSearch) return 0.0;
-  double start = config_.eps_start_first;
+  double start = config_.method == TrainMethod::kMarlSa ? config_.eps_start_first
+                                                        : config_.eps_start_baselines;
   double span = config_.eps_decay_fraction * static_cast<double>(config_.episodes_per_round);
   double t = static_cast<double>(episode_ % config_.episodes_per_round);
   if (config_.method == TrainMethod::kMarlSa) {
@@ -319,7 +336,8 @@ std::string Trainer::ConfigFingerprint() const {
   s << ToString(config_.method) << " drones=" << config_.drones << " rounds=" << config_.rounds
     << " E=" << config_.episodes_per_round << " seed=" << config_.seed
     << " nodes=" << paths_->graph().NumNodes() << " mask=" << ToString(config_.mask)
-    << " input=" << encoder_->size() << " skip=" << config_.dqn.input_skip << " hidden=";
+    << " scale=" << config_.reward_scale << " input=" << encoder_->size()
+    << " skip=" << config_.dqn.input_skip << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
   return s.str();
 }

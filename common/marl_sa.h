@@ -75,15 +75,22 @@ struct TrainerConfig {
   int episodes_per_round = 30000;  // paper: 30,000
   uint64_t seed = 1;
   DqnConfig dqn;  // hidden sizes, γ, Adam, replay, target net, double DQN
-  ActionMask mask = ActionMask::kNeighbors;
-  bool search_hint = true;    // τ carries the search module's decision; the skip reads it
-  double reward_scale = 0.1;  // learning reward = scale * (team reward - penalty * collisions)
-  double collision_penalty = 20.0;  // extra cost of a collision (a crash must not look cheap)
-  bool discount_per_step = false;   // γ per decision (false) or γ^k for a k-step transition
-  double eps_start_first = 1.0;     // ε at the start of round 1 (and of the baselines' runs)
-  double eps_start_later = 0.2;     // ε at the start of rounds 2.. (MARL-SA)
+  ActionMask mask = ActionMask::kUnblocked;
+  bool search_hint = true;  // τ carries the search module's decision; the skip reads it
+  // Learning reward = scale * (team reward - collision_penalty * collisions). 0 = automatic:
+  // 10 / (drones * mean shortest-path steps between two nodes), so a typical episode's team cost
+  // is ~10 units on every map (and input_skip means the same on every map).
+  double reward_scale = 0.0;
+  double collision_penalty = 100.0;  // extra cost of a collision, in steps (a crash must not
+                                     // look cheaper than flying on)
+  bool discount_per_step = true;     // γ^k over a k-step transition (false: γ per decision)
+  double eps_start_first = 0.3;      // ε at the start of MARL-SA round 1 (the learner starts
+                                     // near the search module through the skip)
+  double eps_start_later = 0.1;      // ε at the start of rounds 2..
+  double eps_start_baselines = 1.0;  // ε at the start of independent/shared (from zero)
   double eps_end = 0.02;
   double eps_decay_fraction = 0.5;  // ε reaches eps_end after this fraction of a round
+  bool baseline_skip = false;       // independent/shared also get the skip (default: no prior)
   bool clear_memory_each_round = true;
   int updates_per_transition = 1;
   WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)

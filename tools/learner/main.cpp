@@ -100,14 +100,15 @@ int Main(int argc, char** argv) {
   uint64_t eval_seed = 0;
   int64_t checkpoint_every = 1000;
   bool local = false, resume = false, paper = false, no_target = false, no_optimal = false;
-  std::string mask = "neighbors", search_rule = "improved", server = "127.0.0.1:7878",
+  std::string mask = "unblocked", search_rule = "improved", server = "127.0.0.1:7878",
               room = "default";
   std::vector<int> hidden;
   double lr = 1e-3, solver_ms = 5000;
   tc.dqn = DqnConfig::Default(0);
   tc.dqn.hidden.clear();  // filled with |V| by the trainer unless --hidden
-  tc.dqn.input_skip = 1.0;
+  tc.dqn.input_skip = 3.0;
   tc.dqn.output_init_scale = 0.1;
+  tc.dqn.gamma = 0.99;
 
   app.add_option("--map", map_arg, "Map file, or a shipped map name (near-grid9, aoba18, ...)");
   app.add_option("--drones", tc.drones, "Drones per episode (paper: 3)")
@@ -131,11 +132,13 @@ int Main(int argc, char** argv) {
   app.add_option("--checkpoint-every", checkpoint_every,
                  "Checkpoint every N episodes (0 = rounds only)");
   app.add_flag("--resume", resume, "Continue from OUT/METHOD.ckpt when it exists");
-  app.add_flag("--paper", paper,
-               "The paper's DQN variant: no target network, no masking, no skip, plain rewards");
+  app.add_flag(
+      "--paper", paper,
+      "The paper's DQN variant: γ=0.9 per transition, no target network, no masking, no hint or "
+      "skip, plain team reward");
   app.add_option("--hidden", hidden, "Hidden layer sizes (default: one layer of |V|)");
   app.add_option("--lr", lr, "Adam learning rate");
-  app.add_option("--gamma", tc.dqn.gamma, "Discount (paper: 0.9)");
+  app.add_option("--gamma", tc.dqn.gamma, "Discount per step (paper: 0.9 per transition)");
   app.add_option("--batch", tc.dqn.batch_size, "Minibatch size")->check(CLI::PositiveNumber);
   app.add_option("--replay", tc.dqn.replay_capacity, "Replay memory capacity")
       ->check(CLI::PositiveNumber);
@@ -151,11 +154,15 @@ int Main(int argc, char** argv) {
   app.add_option(
       "--input-skip", tc.dqn.input_skip,
       "Q = MLP + s*hint (or s*(coll(V)+1) without the hint): start at the search module");
-  app.add_option("--reward-scale", tc.reward_scale, "Learning reward scale");
+  app.add_option("--reward-scale", tc.reward_scale, "Learning reward scale (0 = automatic)");
   app.add_option("--collision-penalty", tc.collision_penalty, "Extra cost per collision");
-  app.add_flag("--discount-per-step", tc.discount_per_step,
-               "Discount gamma^k over a k-step transition (default: gamma per decision)");
-  app.add_option("--eps-start", tc.eps_start_first, "Initial epsilon (round 1, baselines)");
+  bool per_decision = false;
+  app.add_flag("--discount-per-decision", per_decision,
+               "Discount gamma per decision (default: gamma^k over a k-step transition)");
+  app.add_option("--eps-start", tc.eps_start_first, "Initial epsilon of MARL-SA round 1");
+  app.add_option("--eps-baselines", tc.eps_start_baselines,
+                 "Initial epsilon of independent/shared");
+  app.add_flag("--baseline-skip", tc.baseline_skip, "Give independent/shared the skip prior too");
   app.add_option("--eps-later", tc.eps_start_later, "Initial epsilon of rounds 2..");
   app.add_option("--eps-end", tc.eps_end, "Final epsilon");
   app.add_option("--eps-decay", tc.eps_decay_fraction,
@@ -176,6 +183,7 @@ int Main(int argc, char** argv) {
     return 2;
   }
   tc.mask = ParseActionMask(mask);
+  if (per_decision) tc.discount_per_step = false;
   if (no_hint) tc.search_hint = false;
   tc.dqn.skip_in_q = skip_in_q;
   tc.search.rule = ParseSearchRule(search_rule);
@@ -191,6 +199,10 @@ int Main(int argc, char** argv) {
     tc.search_hint = false;
     tc.collision_penalty = 0.0;
     tc.reward_scale = 1.0;
+    tc.discount_per_step = false;
+    tc.dqn.gamma = 0.9;
+    tc.eps_start_first = 1.0;
+    tc.eps_start_later = 0.2;
   }
 
   const Map map = LoadMap(ResolveMapPath(map_arg));

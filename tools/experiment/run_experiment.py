@@ -1,0 +1,246 @@
+#!/usr/bin/python3
+"""The paper's experiment (§5) as one command: four maps, 3 drones, 3 rounds, every method,
+3 repeats; learning curves as PNG (goal rate and team cost against episodes, moving average, one
+line per method, one figure per map: the paper's Figs. 5 and 6) and a markdown results table with
+the optimal reference.
+
+Uses /usr/bin/python3 (Debian's, which has python3-matplotlib), not the python3 first on PATH.
+
+  /usr/bin/python3 tools/experiment/run_experiment.py --quick            # minutes on 2 cores
+  /usr/bin/python3 tools/experiment/run_experiment.py --episodes-per-round 30000   # the paper's
+
+Everything else is passed to skylane-learner after `--`, e.g. `-- --input-skip 3`.
+"""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+MAPS = ["near-grid9", "aoba18", "near-grid20", "aoba43"]
+METHODS = ["search", "marl-sa", "independent", "shared"]
+COLORS = {"search": "tab:gray", "marl-sa": "tab:red", "independent": "tab:blue",
+          "shared": "tab:green"}
+
+
+def find_learner(explicit):
+    if explicit:
+        return explicit
+    for d in ["build", "build-learn", "build-release"]:
+        p = os.path.join(ROOT, d, "bin", "skylane-learner")
+        if os.path.exists(p):
+            return p
+    sys.exit("skylane-learner not found: build it or pass --learner PATH")
+
+
+def run_one(args, learner, map_name, seed, extra):
+    out = os.path.join(args.out, "runs", map_name, "seed%d" % seed)
+    os.makedirs(out, exist_ok=True)
+    cmd = [learner, "--local", "--map", map_name, "--drones", str(args.drones),
+           "--rounds", str(args.rounds), "--episodes-per-round", str(args.episodes_per_round),
+           "--seed", str(seed), "--method", ",".join(args.methods), "--out", out,
+           "--eval-episodes", str(args.eval_episodes), "--checkpoint-every", "0"] + extra
+    if args.resume:
+        cmd.append("--resume")
+    t0 = time.time()
+    with open(os.path.join(out, "learner.log"), "w") as log:
+        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=log)
+    if r.returncode != 0:
+        raise RuntimeError("%s failed (%d), see %s/learner.log" % (" ".join(cmd), r.returncode, out))
+    print("  %-12s seed %d done in %.0fs" % (map_name, seed, time.time() - t0), flush=True)
+    with open(os.path.join(out, "summary.json")) as f:
+        return json.load(f)
+
+
+def read_curve(path):
+    goal, cost = [], []
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            goal.append(float(row["goal_rate"]))
+            cost.append(float(row["team_cost"]) if row["all_arrived"] == "1" else float("nan"))
+    return goal, cost
+
+
+def moving_average(values, window):
+    """Trailing mean over the last `window` finite values at each episode."""
+    out, buf, total = [], [], 0.0
+    for v in values:
+        if v == v:  # not NaN
+            buf.append(v)
+            total += v
+            if len(buf) > window:
+                total -= buf.pop(0)
+        out.append(total / len(buf) if buf else float("nan"))
+    return out
+
+
+def plot(args, summaries):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    window = max(10, args.episodes_per_round * args.rounds // 50)
+    figs = {}
+    for kind in ["goal_rate", "team_cost"]:
+        fig, axes = plt.subplots(1, len(args.maps), figsize=(4.2 * len(args.maps), 3.4),
+                                 squeeze=False)
+        figs[kind] = (fig, axes[0])
+    for mi, map_name in enumerate(args.maps):
+        mfig, maxes = plt.subplots(1, 2, figsize=(10, 3.6))
+        for method in args.methods:
+            curves_g, curves_c = [], []
+            for seed in range(1, args.repeats + 1):
+                p = os.path.join(args.out, "runs", map_name, "seed%d" % seed, method + ".csv")
+                if os.path.exists(p):
+                    g, c = read_curve(p)
+                    curves_g.append(moving_average(g, window))
+                    curves_c.append(moving_average(c, window))
+            if not curves_g:
+                continue
+            n = min(len(c) for c in curves_g)
+            mean = lambda cs, i: (lambda v: sum(v) / len(v) if v else float("nan"))(
+                [c[i] for c in cs if c[i] == c[i]])
+            g = [mean(curves_g, i) for i in range(n)]
+            c = [mean(curves_c, i) for i in range(n)]
+            for ax, y in ((maxes[0], g), (figs["goal_rate"][1][mi], g)):
+                ax.plot(range(n), y, label=method, color=COLORS.get(method), lw=1.2)
+            for ax, y in ((maxes[1], c), (figs["team_cost"][1][mi], c)):
+                ax.plot(range(n), y, label=method, color=COLORS.get(method), lw=1.2)
+        opt = summaries[map_name].get("optimal_mean")
+        for ax in (maxes[1], figs["team_cost"][1][mi]):
+            if opt:
+                ax.axhline(opt, color="black", ls="--", lw=0.8, label="optimal (eval tasks)")
+        for r in range(1, args.rounds):
+            for ax in list(maxes) + [figs["goal_rate"][1][mi], figs["team_cost"][1][mi]]:
+                ax.axvline(r * args.episodes_per_round, color="0.8", lw=0.8)
+        for ax, title in ((maxes[0], "goal rate"), (maxes[1], "team cost (all arrived)")):
+            ax.set_xlabel("episode")
+            ax.set_title("%s: %s" % (map_name, title))
+            ax.grid(alpha=0.3)
+        maxes[0].set_ylim(0, 1.02)
+        maxes[0].legend(fontsize=8)
+        mfig.tight_layout()
+        mfig.savefig(os.path.join(args.out, "curves_%s.png" % map_name), dpi=110)
+        plt.close(mfig)
+        figs["goal_rate"][1][mi].set_title(map_name)
+        figs["team_cost"][1][mi].set_title(map_name)
+        figs["goal_rate"][1][mi].set_ylim(0, 1.02)
+    for kind, (fig, axes) in figs.items():
+        axes[0].legend(fontsize=8)
+        for ax in axes:
+            ax.set_xlabel("episode")
+            ax.grid(alpha=0.3)
+        axes[0].set_ylabel("goal rate" if kind == "goal_rate" else "team cost (all arrived)")
+        fig.suptitle("moving average over %d episodes, mean of %d repeats" % (window, args.repeats))
+        fig.tight_layout()
+        fig.savefig(os.path.join(args.out, "fig%s_%s.png" % ("5" if kind == "goal_rate" else "6",
+                                                             kind)), dpi=110)
+        plt.close(fig)
+
+
+def aggregate(args, results):
+    summaries = {}
+    for map_name in args.maps:
+        runs = [r for (m, _), r in results.items() if m == map_name]
+        entry = {"methods": {}}
+        opts = [r["optimal"]["mean_team_cost"] for r in runs if "optimal" in r]
+        entry["optimal_mean"] = sum(opts) / len(opts) if opts else None
+        for method in args.methods:
+            vals = [r["methods"][method] for r in runs if method in r.get("methods", {})]
+            if not vals:
+                continue
+            agg = {}
+            for key in ["goal_rate", "mean_team_cost", "cost_ratio", "collision_rate",
+                        "deadlock_rate", "train_seconds"]:
+                xs = [v[key] for v in vals if v.get(key) is not None]
+                agg[key] = sum(xs) / len(xs) if xs else None
+                agg[key + "_per_repeat"] = [v.get(key) for v in vals]
+            entry["methods"][method] = agg
+        summaries[map_name] = entry
+    return summaries
+
+
+def table(args, summaries, seconds, command):
+    f = lambda x, d=3: "n/a" if x is None else ("%.*f" % (d, x))
+    lines = ["# skylane: the paper's experiment (MARL-SA and baselines)", "",
+             "Command: `%s`" % command, "",
+             "%d drones, %d rounds x %d episodes per round, %d repeats (seeds 1..%d); greedy "
+             "evaluation of each method's final policy on %d held-back seeded tasks per repeat; "
+             "cost ratio = method team cost / optimal team cost on the tasks both finished. "
+             "Wall time %.0f s." % (args.drones, args.rounds, args.episodes_per_round,
+                                    args.repeats, args.repeats, args.eval_episodes, seconds), "",
+             "| map | method | goal rate | mean team cost | cost ratio | collision rate | "
+             "deadlock rate | train s |", "|---|---|---|---|---|---|---|---|"]
+    for map_name in args.maps:
+        s = summaries[map_name]
+        for method in args.methods:
+            m = s["methods"].get(method)
+            if not m:
+                continue
+            lines.append("| %s | %s | %s | %s | %s | %s | %s | %s |" % (
+                map_name, method, f(m["goal_rate"], 4), f(m["mean_team_cost"], 2),
+                f(m["cost_ratio"], 3), f(m["collision_rate"], 4), f(m["deadlock_rate"], 4),
+                f(m["train_seconds"], 0)))
+        lines.append("| %s | optimal (CBS) | 1.0000 | %s | 1.000 | 0 | 0 | - |" % (
+            map_name, f(s["optimal_mean"], 2)))
+    lines += ["", "Figures: `fig5_goal_rate.png`, `fig6_team_cost.png` (all maps) and "
+              "`curves_MAP.png` (one per map).", ""]
+    with open(os.path.join(args.out, "RESULTS.md"), "w") as fh:
+        fh.write("\n".join(lines))
+    print("\n".join(lines))
+
+
+def main():
+    argv = sys.argv[1:]
+    extra = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, extra = argv[:i], argv[i + 1:]
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="episodes per round 1000, eval 300")
+    ap.add_argument("--episodes-per-round", type=int, default=30000)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--drones", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--eval-episodes", type=int, default=1000)
+    ap.add_argument("--maps", nargs="+", default=MAPS)
+    ap.add_argument("--methods", nargs="+", default=METHODS)
+    ap.add_argument("--jobs", type=int, default=2, help="learner processes in parallel")
+    ap.add_argument("--out", default=os.path.join(ROOT, "experiment-out"))
+    ap.add_argument("--learner", default=None)
+    ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--plot-only", action="store_true", help="re-plot existing runs")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.episodes_per_round = 1000 if "--episodes-per-round" not in argv else args.episodes_per_round
+        args.eval_episodes = 300 if "--eval-episodes" not in argv else args.eval_episodes
+    learner = find_learner(args.learner)
+    os.makedirs(args.out, exist_ok=True)
+    command = "/usr/bin/python3 tools/experiment/run_experiment.py " + " ".join(sys.argv[1:])
+    t0 = time.time()
+    results = {}
+    jobs = [(m, s) for m in args.maps for s in range(1, args.repeats + 1)]
+    if args.plot_only:
+        for m, s in jobs:
+            with open(os.path.join(args.out, "runs", m, "seed%d" % s, "summary.json")) as f:
+                results[(m, s)] = json.load(f)
+    else:
+        print("running %d learner jobs (%d at a time) into %s" % (len(jobs), args.jobs, args.out))
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            futures = {j: pool.submit(run_one, args, learner, j[0], j[1], extra) for j in jobs}
+            for j, fut in futures.items():
+                results[j] = fut.result()
+    seconds = time.time() - t0
+    summaries = aggregate(args, results)
+    with open(os.path.join(args.out, "results.json"), "w") as f:
+        json.dump(summaries, f, indent=2)
+    plot(args, summaries)
+    table(args, summaries, seconds, command)
+
+
+if __name__ == "__main__":
+    main()
