@@ -138,7 +138,15 @@ void Session::DoWrite() {
     return;
   }
   writing_ = true;
-  asio::async_write(socket_, asio::buffer(write_queue_.front()),
+  // Everything queued goes out in one gathered write (one syscall for a step's messages).
+  in_flight_.clear();
+  while (!write_queue_.empty() && in_flight_.size() < 64) {
+    in_flight_.push_back(std::move(write_queue_.front()));
+    write_queue_.pop_front();
+  }
+  buffers_.clear();
+  for (const auto& f : in_flight_) buffers_.push_back(asio::buffer(f));
+  asio::async_write(socket_, buffers_,
                     [self = shared_from_this()](const boost::system::error_code& ec,
                                                 std::size_t n) { self->OnWrite(ec, n); });
 }
@@ -150,8 +158,8 @@ void Session::OnWrite(const boost::system::error_code& ec, std::size_t n) {
     Abort("write error: " + ec.message());
     return;
   }
-  queued_bytes_ -= write_queue_.front().size();
-  write_queue_.pop_front();
+  for (const auto& f : in_flight_) queued_bytes_ -= f.size();
+  in_flight_.clear();
   DoWrite();
 }
 

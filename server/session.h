@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "common/frame_codec.h"
 #include "skylane.pb.h"
@@ -77,6 +78,8 @@ class Session : public std::enable_shared_from_this<Session> {
   FrameDecoder decoder_;
   std::array<char, 16384> read_buffer_{};
   std::deque<std::string> write_queue_;
+  std::vector<std::string> in_flight_;  // frames of the write in progress
+  std::vector<boost::asio::const_buffer> buffers_;
   uint64_t queued_bytes_ = 0;
   bool writing_ = false;
   bool reading_ = false;
