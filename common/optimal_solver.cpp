@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <deque>
 #include <functional>
 #include <queue>
@@ -563,6 +564,12 @@ OptimalSolver::OptimalSolver(std::shared_ptr<const ShortestPaths> paths, SolverO
 SolveResult OptimalSolver::Solve(const Task& task) const {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  auto thread_cpu_ms = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+  };
+  const double cpu0 = thread_cpu_ms();
   const Graph& g = paths_->graph();
   const std::string problem = ValidateTask(task, g.NumNodes());
   if (!problem.empty()) throw std::invalid_argument("OptimalSolver: invalid task: " + problem);
@@ -580,6 +587,7 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
     result.low_expansions = low.expansions;
     result.low_calls = low.calls;
     result.ms = elapsed_ms();
+    result.cpu_ms = thread_cpu_ms() - cpu0;
     return result;
   };
 

@@ -21,7 +21,7 @@ struct SolverOptions {
   // With at most joint_max_drones drones, CBS hands over to an optimal joint-state A* after
   // cbs_nodes_before_joint expanded nodes (corridor and siding symmetries where CBS explodes).
   int joint_max_drones = 4;
-  int64_t cbs_nodes_before_joint = 1000;
+  int64_t cbs_nodes_before_joint = 200;
   int64_t max_joint_states = 3000000;  // about 60 bytes each
 };
 
@@ -43,6 +43,7 @@ struct SolveResult {
   int64_t joint_expanded = 0;  // joint A* states expanded (when it ran)
   std::string method = "cbs";  // "cbs" or "joint-astar": the search that gave the answer
   double ms = 0.0;             // wall-clock time of the solve
+  double cpu_ms = 0.0;         // CPU time of the solving thread (robust on a busy machine)
   std::string message;         // why it stopped, when not solved
   bool solved() const { return status == SolveStatus::kSolved; }
 };

@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     World world(map.graph, wc);
     MetricsAccumulator metrics;
     int unplayable = 0;
-    std::vector<double> opt_ms, opt_nodes, policy_ms;
+    std::vector<double> opt_ms, opt_cpu_ms, opt_nodes, policy_ms;
     long long opt_cost_sum = 0, both_method = 0, both_opt = 0;
     int opt_solved = 0, both = 0;
     const int total = static_cast<int>(tasks.size());
@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
       if (solver) {
         const SolveResult r = solver->Solve(task);
         opt_ms.push_back(r.ms);
+        opt_cpu_ms.push_back(r.cpu_ms);
         opt_nodes.push_back(static_cast<double>(r.high_expanded));
         if (r.solved()) {
           ++opt_solved;
@@ -179,6 +180,9 @@ int main(int argc, char** argv) {
       out["optimal_p95_ms"] = Percentile(opt_ms, 0.95);
       out["optimal_max_ms"] =
           opt_ms.empty() ? 0.0 : *std::max_element(opt_ms.begin(), opt_ms.end());
+      out["optimal_median_cpu_ms"] = Median(opt_cpu_ms);
+      out["optimal_max_cpu_ms"] =
+          opt_cpu_ms.empty() ? 0.0 : *std::max_element(opt_cpu_ms.begin(), opt_cpu_ms.end());
       out["optimal_median_high_nodes"] = Median(opt_nodes);
       out["optimal_max_high_nodes"] =
           opt_nodes.empty() ? 0.0 : *std::max_element(opt_nodes.begin(), opt_nodes.end());

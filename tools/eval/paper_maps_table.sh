@@ -33,8 +33,9 @@ print(f"{drones} drones, {episodes} seeded episodes per map (seed {seed}), vanis
       f"collisions end the episode.\n")
 print("| map | search goal rate | deadlocks | collisions | search mean cost | optimal mean cost "
       "| cost ratio | optimal solved | optimal median ms | optimal p95 ms | optimal max ms "
+      "| optimal max CPU ms "
       "| paper-rule goal rate | paper-rule collisions |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for m in ["near-grid9", "aoba18", "near-grid20", "aoba43"]:
     s = json.load(open(f"{tmp}/{m}.search.json"))
     p = json.load(open(f"{tmp}/{m}.paper.json"))
@@ -43,5 +44,6 @@ for m in ["near-grid9", "aoba18", "near-grid20", "aoba43"]:
           f"| {s['mean_optimal_cost']:.1f} | {s['cost_ratio']:.3f} "
           f"| {s['optimal_solved']}/{s['episodes']} | {s['optimal_median_ms']:.3f} "
           f"| {s['optimal_p95_ms']:.2f} | {s['optimal_max_ms']:.1f} "
+          f"| {s['optimal_max_cpu_ms']:.1f} "
           f"| {100*p['goal_rate']:.1f}% | {100*p['collision_rate']:.1f}% |")
 PY
