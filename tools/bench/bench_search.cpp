@@ -98,8 +98,9 @@ void BM_SearchStep(benchmark::State& state) {
 }
 
 // One search decision (Act) of one drone standing AT a node (drones on an edge have nothing to
-// decide). The observations are snapshots taken while search drones fly episodes, so they hold
-// the realistic mix of drones at nodes and on edges; up to 256 (snapshot, drone) pairs, cycled.
+// decide). The observations are snapshots taken while search drones fly episodes (from the
+// start), so they hold the realistic mix of drones at nodes and on edges; up to 64 drones per
+// snapshot, 256 (snapshot, drone) pairs in all, cycled.
 void BM_SearchDecision(benchmark::State& state) {
   const int nodes = static_cast<int>(state.range(0));
   const int drones = static_cast<int>(state.range(1));
@@ -125,15 +126,13 @@ void BM_SearchDecision(benchmark::State& state) {
     WarmGoals(*paths, task);
     world.Reset(task);
     for (int t = 0; !world.done() && samples.size() < kSamples; ++t) {
-      // Spread the samples over the episode: every few steps, a few drones at nodes.
-      if (t % 4 == 0) {
-        int taken = 0;
-        for (int i = 0; i < drones && taken < 4; ++i) {
-          const DroneState& d = world.drones()[i];
-          if (d.Active() && !d.pos.OnEdge()) {
-            samples.push_back({world.drones(), world.step(), i});
-            ++taken;
-          }
+      // Every step, up to 64 drones at nodes (so 300 drones need only a few costly steps).
+      int taken = 0;
+      for (int i = 0; i < drones && taken < 64 && samples.size() < kSamples; ++i) {
+        const DroneState& d = world.drones()[i];
+        if (d.Active() && !d.pos.OnEdge()) {
+          samples.push_back({world.drones(), world.step(), i});
+          ++taken;
         }
       }
       for (int i = 0; i < drones; ++i) actions[i] = policy.Act(Observe(world, i));

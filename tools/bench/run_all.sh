@@ -64,7 +64,8 @@ gb_flags() {  # Google Benchmark flags: JSON results, medians of $REPS repetitio
 # --- 2. world, search, shortest paths -----------------------------------------------------------
 if want world; then run world "$BIN/skylane-bench-world" $(gb_flags world); fi
 if want search && [ -x "$BIN/skylane-bench-search" ]; then
-  run search "$BIN/skylane-bench-search" $(gb_flags search)
+  # One repetition: the 300-drone cases cost up to seconds per step.
+  run search "$BIN/skylane-bench-search" $(gb_flags search | sed 's/repetitions=[0-9]*/repetitions=1/')
 fi
 if want paths && [ -x "$BIN/skylane-bench-paths" ]; then
   : >"$OUT/paths.jsonl"
