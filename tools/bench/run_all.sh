@@ -24,7 +24,8 @@ want() { [[ " $ONLY " == *" $1 "* ]]; }
 
 # --- build --------------------------------------------------------------------------------------
 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$OUT/cmake.log"
-have_target() { ninja -C "$BUILD" -t targets all 2>/dev/null | grep -q "^$1:"; }
+all_targets=$(ninja -C "$BUILD" -t targets all 2>/dev/null || true)
+have_target() { grep -q "^$1:" <<<"$all_targets"; }
 targets=()
 for t in skylane-bench-world skylane-bench-paths skylane-bench-search skylane-bench-dqn \
          skylane-bench-net skylane-server skylane-learner; do
