@@ -447,6 +447,19 @@ TEST_F(BadInput, BadRoomConfigsAreRefused) {
   ExpectRoomStillWorks();
 }
 
+TEST_F(BadInput, SilentClientHitsTheHandshakeTimeout) {
+  auto config = nettest::Config({nettest::Room("r", 2)});
+  config.handshake_timeout_ms = 100;
+  server_ = std::make_unique<nettest::TestServer>(config);
+  Client silent = Raw();
+  const auto error = AwaitError(silent);
+  ASSERT_TRUE(error.has_value());
+  EXPECT_EQ(error->code(), wire::HANDSHAKE_TIMEOUT);
+  EXPECT_TRUE(error->fatal());
+  EXPECT_TRUE(ClosedByServer(silent));
+  ExpectRoomStillWorks();
+}
+
 TEST_F(BadInput, ConnectionLimit) {
   auto config = nettest::Config({nettest::Room("r", 2)});
   config.max_connections = 1;

@@ -1,0 +1,62 @@
+// The server's JSON config: rooms and limits are read; mistakes name the file, entry and value.
+#include "server/server_config.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+namespace skylane::server {
+namespace {
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseServerConfig(text, "rooms.json");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ServerConfig, ReadsRoomsAndLimits) {
+  const auto cfg = ParseServerConfig(R"({"host": "0.0.0.0", "port": 0,
+      "limits": {"max_frame_size": 4096, "step_timeout_ms": 250, "max_connections": 3},
+      "rooms": [{"name": "a", "map": "aoba18", "num_drones": 4, "seed": 9,
+                 "vanish_at_goal": false, "on_collision": "remove_drones", "max_steps": 300,
+                 "step_timeout_ms": 100, "max_episodes": 12},
+                {"name": "b"}]})",
+                                     "rooms.json");
+  EXPECT_EQ(cfg.host, "0.0.0.0");
+  EXPECT_EQ(cfg.port, 0);
+  EXPECT_EQ(cfg.max_frame_size, 4096u);
+  EXPECT_EQ(cfg.step_timeout_ms, 250u);
+  EXPECT_EQ(cfg.max_connections, 3u);
+  ASSERT_EQ(cfg.rooms.size(), 2u);
+  EXPECT_EQ(cfg.rooms[0].map, "aoba18");
+  EXPECT_EQ(cfg.rooms[0].num_drones, 4);
+  EXPECT_EQ(cfg.rooms[0].seed, 9u);
+  EXPECT_FALSE(cfg.rooms[0].vanish_at_goal);
+  EXPECT_EQ(cfg.rooms[0].on_collision, CollisionMode::kRemoveDrones);
+  EXPECT_EQ(cfg.rooms[0].max_steps, 300);
+  EXPECT_EQ(cfg.rooms[0].max_episodes, 12u);
+  EXPECT_EQ(cfg.rooms[1].map, DefaultRoom().map);  // defaults fill the rest
+  EXPECT_EQ(cfg.rooms[1].num_drones, DefaultRoom().num_drones);
+}
+
+TEST(ServerConfig, ErrorsNameFileEntryAndValue) {
+  EXPECT_NE(ErrorOf("{").find("rooms.json: <root>: invalid JSON"), std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"prot": 1})").find("rooms.json: <root>.prot: unknown key"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"limits": {"max_frame": 1}})").find("limits.max_frame: unknown key"),
+            std::string::npos);
+  const std::string mode = ErrorOf(R"({"rooms": [{"name": "a", "on_collision": "explode"}]})");
+  EXPECT_NE(mode.find("rooms[0].on_collision"), std::string::npos) << mode;
+  EXPECT_NE(mode.find("explode"), std::string::npos) << mode;
+  const std::string drones = ErrorOf(R"({"rooms": [{"name": "a", "num_drones": 0}]})");
+  EXPECT_NE(drones.find("rooms[0].num_drones: must be >= 1, got 0"), std::string::npos) << drones;
+  const std::string type = ErrorOf(R"({"port": "eighty"})");
+  EXPECT_NE(type.find("<root>.port: bad value \"eighty\""), std::string::npos) << type;
+  EXPECT_THROW(LoadServerConfig("/nonexistent/rooms.json"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace skylane::server
