@@ -15,7 +15,7 @@ namespace {
 std::string Bin(const std::string& name) { return std::string(SKYLANE_BIN_DIR) + "/" + name; }
 
 // Runs a command, returns its stdout; `rc` receives the exit status.
-std::string Run(const std::string& cmd, int* rc) {
+std::string RunCommand(const std::string& cmd, int* rc) {
   std::string out;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) {
@@ -34,7 +34,7 @@ TEST(BenchSmoke, WorldBenchmarkRunsAndCountsDroneSteps) {
   if (!std::filesystem::exists(bin)) GTEST_SKIP() << bin << " not built (SKYLANE_BUILD_BENCHMARKS)";
   int rc = 0;
   const std::string out =
-      Run(bin + " --benchmark_filter='BM_WorldStepRandom/nodes:43/drones:3/kind:1$'" +
+      RunCommand(bin + " --benchmark_filter='BM_WorldStepRandom/nodes:43/drones:3/kind:1$'" +
               " --benchmark_min_time=0.001 --benchmark_format=json 2>/dev/null",
           &rc);
   ASSERT_EQ(rc, 0) << out;
@@ -52,9 +52,9 @@ TEST(BenchSmoke, PathsToolGivesTheSameDistancesWithBothMethods) {
   const std::string bin = Bin("skylane-bench-paths");
   if (!std::filesystem::exists(bin)) GTEST_SKIP() << bin << " not built";
   int rc_fw = 0, rc_dj = 0;
-  const auto fw = nlohmann::json::parse(Run(bin + " --nodes 120 --method fw --goals 50", &rc_fw));
+  const auto fw = nlohmann::json::parse(RunCommand(bin + " --nodes 120 --method fw --goals 50", &rc_fw));
   const auto dj =
-      nlohmann::json::parse(Run(bin + " --nodes 120 --method dijkstra --goals 50", &rc_dj));
+      nlohmann::json::parse(RunCommand(bin + " --nodes 120 --method dijkstra --goals 50", &rc_dj));
   ASSERT_EQ(rc_fw, 0);
   ASSERT_EQ(rc_dj, 0);
   EXPECT_EQ(fw["nodes"], 120);
