@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "common/dqn.h"
+#include "common/dqn_policy.h"
 #include "common/search_policy.h"
 
 namespace skylane::client {
@@ -39,6 +41,18 @@ std::unique_ptr<Policy> MakeSearchPolicy(const PolicyContext& context, const std
 void RegisterBuiltinPolicies(PolicyRegistry& registry) {
   registry.Register(kSearchPolicyFormat, [](const std::string& bytes, const PolicyContext& ctx) {
     return MakeSearchPolicy(ctx, bytes.empty() ? "improved" : bytes);
+  });
+  // The learner's frozen greedy Q-network (common/dqn_policy.h): bytes = SerializeNetwork(...).
+  registry.Register(kDqnWeightsFormat, [](const std::string& bytes, const PolicyContext& ctx) {
+    return std::make_unique<DqnPolicy>(bytes, ctx.paths, "policy update");
+  });
+  // The learner's frozen network (docs/LEARNING.md "Weights format"), flown greedily.
+  registry.Register(kDqnWeightsFormat, [](const std::string& bytes, const PolicyContext& ctx) {
+    try {
+      return std::unique_ptr<Policy>(std::make_unique<DqnPolicy>(bytes, ctx.paths, "DQN weights"));
+    } catch (const std::runtime_error& e) {
+      throw std::invalid_argument(e.what());
+    }
   });
 }
 

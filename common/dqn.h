@@ -57,7 +57,7 @@ struct DqnConfig {
 // The bytes of a saved network: "SKYDQN01", version, a JSON metadata string (encoder settings,
 // masking, provenance), the layer sizes and float32 weights, an FNV-1a checksum. These exact
 // bytes are the payload of the network's policy-update message (format tag kDqnWeightsFormat).
-constexpr const char* kDqnWeightsFormat = "skylane-dqn-v1";
+constexpr const char* kDqnWeightsFormat = "skylane.dqn.v1";
 constexpr uint32_t kDqnWeightsVersion = 1;
 std::string SerializeNetwork(const Mlp& net, const std::string& metadata_json);
 // Throws std::runtime_error naming `what` (e.g. the file) on bad magic/version/checksum/size.

@@ -201,7 +201,7 @@ def main():
         i = argv.index("--")
         argv, extra = argv[:i], argv[i + 1:]
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="episodes per round 1000, eval 300")
+    ap.add_argument("--quick", action="store_true", help="episodes per round 300, eval 200 (minutes on 2 cores)")
     ap.add_argument("--episodes-per-round", type=int, default=30000)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--drones", type=int, default=3)
@@ -216,8 +216,10 @@ def main():
     ap.add_argument("--plot-only", action="store_true", help="re-plot existing runs")
     args = ap.parse_args(argv)
     if args.quick:
-        args.episodes_per_round = 1000 if "--episodes-per-round" not in argv else args.episodes_per_round
-        args.eval_episodes = 300 if "--eval-episodes" not in argv else args.eval_episodes
+        if "--episodes-per-round" not in argv:
+            args.episodes_per_round = 300
+        if "--eval-episodes" not in argv:
+            args.eval_episodes = 200
     learner = find_learner(args.learner)
     os.makedirs(args.out, exist_ok=True)
     command = "/usr/bin/python3 tools/experiment/run_experiment.py " + " ".join(sys.argv[1:])

@@ -3,7 +3,10 @@ add_executable(skylane-learner main.cpp)
 target_link_libraries(skylane-learner PRIVATE skylane_common CLI11::CLI11 spdlog::spdlog
                                               nlohmann_json::nlohmann_json)
 if(TARGET skylane_client)
+  # The networked mode (skylane-server room + skylane-drone processes).
+  target_sources(skylane-learner PRIVATE network_environment.cpp)
   target_link_libraries(skylane-learner PRIVATE skylane_client)
+  target_compile_definitions(skylane-learner PRIVATE SKYLANE_HAVE_CLIENT=1)
 endif()
 
 find_package(benchmark QUIET)

@@ -19,6 +19,9 @@
 #include "common/optimal_solver.h"
 #include "common/shortest_paths.h"
 #include "common/task.h"
+#ifdef SKYLANE_HAVE_CLIENT
+#include "network_environment.h"
+#endif
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -100,7 +103,7 @@ int Main(int argc, char** argv) {
   uint64_t eval_seed = 0;
   int64_t checkpoint_every = 1000;
   bool local = false, resume = false, paper = false, no_target = false, no_optimal = false;
-  std::string mask = "unblocked", search_rule = "improved", server = "127.0.0.1:7878",
+  std::string mask = "unblocked", search_rule = "improved", server = "127.0.0.1:7415",
               room = "default";
   std::vector<int> hidden;
   double lr = 1e-3, solver_ms = 5000;
@@ -175,13 +178,6 @@ int Main(int argc, char** argv) {
   app.add_option("--solver-time-ms", solver_ms, "Optimal solver time limit per task");
   CLI11_PARSE(app, argc, argv);
 
-  if (!local) {
-    spdlog::error(
-        "networked mode is not built into this skylane-learner yet: run with --local (server {} "
-        "room {})",
-        server, room);
-    return 2;
-  }
   tc.mask = ParseActionMask(mask);
   if (per_decision) tc.discount_per_step = false;
   if (no_hint) tc.search_hint = false;
@@ -205,7 +201,43 @@ int Main(int argc, char** argv) {
     tc.eps_start_later = 0.2;
   }
 
-  const Map map = LoadMap(ResolveMapPath(map_arg));
+  Map map;
+#ifdef SKYLANE_HAVE_CLIENT
+  std::unique_ptr<client::Client> net_client;
+  std::unique_ptr<NetworkEnvironment> net_env;
+#endif
+  if (local) {
+    map = LoadMap(ResolveMapPath(map_arg));
+  } else {
+#ifdef SKYLANE_HAVE_CLIENT
+    const auto colon = server.rfind(':');
+    if (colon == std::string::npos) throw std::invalid_argument("--server must be HOST:PORT");
+    client::ClientOptions co;
+    co.name = "skylane-learner";
+    co.role = wire::ROLE_LEARNER;
+    net_client = std::make_unique<client::Client>(co);
+    net_client->Connect(server.substr(0, colon),
+                        static_cast<uint16_t>(std::stoi(server.substr(colon + 1))));
+    const client::RoomHandle rh = net_client->Join(room);
+    net_client->ClaimIds({0});
+    const wire::RoomConfig& rc = rh.info.config();
+    map.name = rc.map();
+    map.graph = rh.graph;
+    tc.drones = rc.num_drones();
+    if (rc.seed() != tc.seed) {
+      spdlog::info("using the room's seed {} (not --seed {})", rc.seed(), tc.seed);
+      tc.seed = rc.seed();
+    }
+    tc.world.vanish_at_goal = rc.vanish_at_goal();
+    if (rc.max_steps() > 0) max_steps = rc.max_steps();
+    spdlog::info("networked: room {} on {} ({} drones), flying drone 0 from {}", room, map.name,
+                 tc.drones, server);
+    net_env = std::make_unique<NetworkEnvironment>(net_client.get(), 0);
+#else
+    spdlog::error("this skylane-learner was built without the client library: use --local");
+    return 2;
+#endif
+  }
   auto paths = std::make_shared<const ShortestPaths>(map.graph);
   tc.world.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*paths);
   tc.search.vanish_at_goal = tc.world.vanish_at_goal;
@@ -219,7 +251,12 @@ int Main(int argc, char** argv) {
     std::stringstream ss(methods_arg);
     for (std::string m; std::getline(ss, m, ',');) methods.push_back(m);
   }
-  for (const auto& m : methods) ParseTrainMethod(m);  // validate early
+  for (const auto& m : methods) {
+    ParseTrainMethod(m);  // validate early
+    if (!local && m != "marl-sa") {
+      throw std::invalid_argument("networked mode trains --method marl-sa only (got " + m + ")");
+    }
+  }
 
   // Held-back evaluation tasks (a different stream from the training tasks).
   if (eval_seed == 0) eval_seed = MixSeed(tc.seed, 0x6576616c);
@@ -262,8 +299,16 @@ int Main(int argc, char** argv) {
   for (const std::string& mname : methods) {
     TrainerConfig cfg = tc;
     cfg.method = ParseTrainMethod(mname);
-    LocalEnvironment env(paths, cfg.world, cfg.search);
-    Trainer trainer(paths, cfg, &env);
+    std::unique_ptr<LocalEnvironment> local_env;
+    TrainingEnvironment* env = nullptr;
+    if (local) {
+      local_env = std::make_unique<LocalEnvironment>(paths, cfg.world, cfg.search);
+      env = local_env.get();
+    }
+#ifdef SKYLANE_HAVE_CLIENT
+    if (!local) env = net_env.get();
+#endif
+    Trainer trainer(paths, cfg, env);
     const fs::path csv_path = out / (mname + ".csv");
     const fs::path ckpt_path = out / (mname + ".ckpt");
     std::vector<std::string> kept_rows;
@@ -373,6 +418,14 @@ int Main(int argc, char** argv) {
         m.deadlock_rate, FormatDuration(train_s));
   }
   std::cout << summary.dump() << std::endl;
+#ifdef SKYLANE_HAVE_CLIENT
+  if (net_client) {
+    int accepted = 0;
+    for (const auto& r : net_env->reports()) accepted += r.accepted();
+    spdlog::info("networked: {} policy reports ({} accepted)", net_env->reports().size(), accepted);
+    net_client->Goodbye("training done");
+  }
+#endif
   return 0;
 }
 

@@ -1,0 +1,51 @@
+// The networked TrainingEnvironment: the learner flies its drone in a skylane-server room, the
+// other drones are skylane-drone processes, and round switches go out as policy updates.
+#pragma once
+
+#include <deque>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "client/client.h"
+#include "common/marl_sa.h"
+
+namespace skylane {
+
+class NetworkEnvironment : public TrainingEnvironment {
+ public:
+  // `client` has joined the room and claimed drone `mine` (the learner's drone).
+  NetworkEnvironment(client::Client* client, DroneId mine);
+
+  // Waits for the room's next episode. Throws std::runtime_error when the room's task differs
+  // from `task` (the room must be seeded like the learner, see docs/LEARNING.md) or when the
+  // trainer wants to control any drone but `mine`.
+  void Reset(const Task& task, const std::vector<bool>& controlled) override;
+  std::span<const DroneState> drones() const override { return drones_; }
+  int step() const override { return step_; }
+  bool done() const override { return done_; }
+  StepResult Step(const std::vector<NodeId>& actions) override;
+  // Sends a policy update (empty bytes: the search module) that the server relays to the room.
+  void SetOthersPolicy(const std::string& format, const std::string& bytes, int version) override;
+
+  uint64_t episode() const { return episode_; }
+  const std::vector<wire::PolicyReport>& reports() const { return reports_; }
+
+ private:
+  bool Pump();  // one NextObservation; false when the room closed
+
+  client::Client* client_;
+  DroneId mine_;
+  std::optional<client::DroneObservation> obs_;       // my drone, current episode
+  std::optional<client::DroneObservation> next_obs_;  // my drone, next episode
+  std::deque<wire::StepResult> results_;
+  std::map<uint64_t, Task> tasks_;
+  std::vector<DroneState> drones_;
+  std::vector<wire::PolicyReport> reports_;
+  uint64_t episode_ = 0;
+  bool started_ = false;
+  bool done_ = true;
+  int step_ = 0;
+};
+
+}  // namespace skylane
