@@ -15,10 +15,27 @@
 # Prints one JSON object.
 import argparse
 import json
+import os
 import re
+import sys
 import time
 
-import torch
+
+def _threads_from_argv(default=1):
+    for i, arg in enumerate(sys.argv):
+        if arg == "--threads" and i + 1 < len(sys.argv):
+            return sys.argv[i + 1]
+        if arg.startswith("--threads="):
+            return arg.split("=", 1)[1]
+    return str(default)
+
+
+# torch.set_num_threads does not reach Debian's torch's BLAS (it is linked as a generic
+# libblas.so.3): OpenBLAS would start one thread per core on its own. Pin it before torch loads.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+    os.environ[_var] = _threads_from_argv()
+
+import torch  # noqa: E402
 
 
 def loaded_blas():
@@ -158,6 +175,7 @@ def main():
     nnz = float((S != 0).sum()) / n
     print(json.dumps({
         "name": a.name, "framework": "torch " + torch.__version__, "threads": torch.get_num_threads(),
+        "os_threads": len(os.listdir("/proc/self/task")),
         "nodes": v, "input": input_size, "hidden": hidden, "output": v, "batch": a.batch,
         "inputs": "skylane encoder transitions" if data else "synthetic pattern",
         "input_nonzeros_per_state": round(nnz, 1), "updates_per_s": round(ups, 1),

@@ -119,6 +119,10 @@ def dqn_section(out):
         lines.append(
             f"| {name} | {inp} | {si(su)} | {si(tu)} | {ratio_u} | {oth} |"
             f" {si(dense and dense.get('updates/s'))} | {si(sf)} | {si(tf)} | {ratio_f} |")
+    if torch:
+        lines += ["", "PyTorch per wall-clock second (the machine is shared): " + "; ".join(
+            f"{n}: {t.get('updates_per_wall_s', 0):.4g} updates/s, {t.get('forwards_per_wall_s', 0):.4g}"
+            f" forwards/s, {t.get('os_threads', '?')} OS thread(s)" for n, t in torch.items()) + "."]
     lines += ["", "Commands: `" + command(out, "dqn") + "`; `" + command(out, "dqn_torch") + "`"]
     return "\n".join(lines)
 
@@ -202,6 +206,25 @@ def generic_section(out, name, title):
     return "\n".join(lines)
 
 
+def train_section(out):
+    rows = load_lines(os.path.join(out, "train.jsonl"))
+    if not rows:
+        return generic_section(out, "train", "training")
+    lines = ["| map | mode | episodes | training s | s per 1,000 episodes | DQN updates | updates/s |",
+             "|---|---|---|---|---|---|---|"]
+    missing = []
+    for r in rows:
+        if "not_measured" in r:
+            missing.append(f"{r['map']} {r['mode']}: {r['not_measured']}")
+            continue
+        lines.append(f"| {r['map']} | {r['mode']} | {r['episodes']} | {r['train_s']:.3g} |"
+                     f" **{r['s_per_1000_episodes']:.3g}** | {r['updates']} | {r['updates_per_s']} |")
+    if missing:
+        lines += ["", "Not measured:", ""] + [f"- {m}" for m in missing]
+    lines += ["", "Command: `" + command(out, "train") + "`"]
+    return "\n".join(lines)
+
+
 def net_section(out):
     rows = load_lines(os.path.join(out, "net.jsonl"))
     if not rows:
@@ -256,7 +279,7 @@ def main():
         "### 2b. World stepping with search drones, and one search decision\n\n" + search_section(out),
         "### 2c. ShortestPaths: Floyd–Warshall vs per-goal Dijkstra (road maps)\n\n" + paths_section(out),
         "### 3. Network cost (loopback)\n\n" + net_section(out),
-        "### 4. Training wall time (MARL-SA, per 1,000 episodes)\n\n" + generic_section(out, "train", "training"),
+        "### 4. Training wall time (MARL-SA, per 1,000 episodes)\n\n" + train_section(out),
     ])
     text = open(doc).read() if os.path.exists(doc) else f"# Benchmarks\n\n{BEGIN}\n{END}\n"
     if BEGIN not in text or END not in text:

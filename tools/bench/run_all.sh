@@ -97,7 +97,7 @@ if want dqn && [ -x "$BIN/skylane-bench-dqn" ]; then
   "$BIN/skylane-bench-dqn" --dump_states="$OUT" >/dev/null
   run dqn "$BIN/skylane-bench-dqn" $(gb_flags dqn)
   : >"$OUT/dqn_torch.jsonl"
-  echo "/usr/bin/python3 tools/bench/dqn_torch.py --states MAP.states.json --threads 1 --seconds $TORCH_SEC --repeats 5 (states from skylane-bench-dqn --dump_states=DIR)" >"$OUT/dqn_torch.cmd"
+  echo "/usr/bin/python3 tools/bench/dqn_torch.py --states MAP.states.json --threads 1 (sets OPENBLAS_NUM_THREADS=1) --seconds $TORCH_SEC --repeats 5 (states from skylane-bench-dqn --dump_states=DIR)" >"$OUT/dqn_torch.cmd"
   for m in near-grid9 aoba43; do
     $PY "$ROOT/tools/bench/dqn_torch.py" --states "$OUT/$m.states.json" --threads 1 \
       --seconds "$TORCH_SEC" --repeats 5 >>"$OUT/dqn_torch.jsonl"
