@@ -4,6 +4,8 @@
 # optimised BLAS. With Debian's default reference BLAS, torch is ~9x slower on these GEMMs, so a
 # comparison against it proves nothing: we install OpenBLAS (pthread flavour) and make it the
 # libblas.so.3 / liblapack.so.3 alternative that torch loads. Idempotent. Run as root (or sudo).
+# Note: torch.set_num_threads does not reach this BLAS; tools/bench/dqn_torch.py pins
+# OPENBLAS_NUM_THREADS itself so that both sides of the comparison use the same thread count.
 set -euo pipefail
 PKGS=(python3-torch libopenblas0-pthread libbenchmark-dev)
 missing=()
