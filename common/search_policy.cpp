@@ -71,7 +71,23 @@ int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
   const DroneState& dj = obs.drones[j];
   const NodeId pj = dj.pos.node;
   const std::span<const int> dgj = paths_->DistancesTo(dj.goal);
-  const std::span<const int> dpj = paths_->DistancesTo(pj);
+  // Nodes on some shortest path of j: reachable from pj along "tight" edges (k + d(b) == d(a)).
+  // Uses only the goal's distance row, so no per-node rows pile up on large maps.
+  std::vector<char> on_path(num_nodes, 0);
+  {
+    std::vector<NodeId> stack{pj};
+    on_path[pj] = 1;
+    while (!stack.empty()) {
+      const NodeId a = stack.back();
+      stack.pop_back();
+      for (const Neighbor& nb : g.Neighbors(a)) {
+        if (!on_path[nb.node] && dgj[a] < kUnreachable && nb.steps + dgj[nb.node] == dgj[a]) {
+          on_path[nb.node] = 1;
+          stack.push_back(nb.node);
+        }
+      }
+    }
+  }
   escape->assign(num_nodes, kUnreachable);
   std::vector<char> closed(num_nodes, 0);
   closed[pj] = 1;
@@ -83,7 +99,7 @@ int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
   using Item = std::pair<int, NodeId>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
   for (NodeId x = 0; x < num_nodes; ++x) {
-    if (!closed[x] && dpj[x] + dgj[x] != dgj[pj]) {
+    if (!closed[x] && !on_path[x]) {
       (*escape)[x] = 0;
       queue.emplace(0, x);
     }
