@@ -12,6 +12,8 @@
 
 #include "client/client.h"
 #include "client/policy_registry.h"
+#include "common/dqn.h"
+#include "common/dqn_policy.h"
 #include "common/shortest_paths.h"
 
 namespace {
@@ -37,6 +39,7 @@ int main(int argc, char** argv) {
   uint64_t max_episodes = 0;
   std::string log_level = "info";
   bool list_formats = false;
+  std::string weights_path;
   app.add_option("--host", host, "server address (default 127.0.0.1)");
   app.add_option("-p,--port", port, "server port (default 7415)")->check(CLI::Range(1, 65535));
   app.add_option("-r,--room", room_name, "room to join (default 'default')");
@@ -48,6 +51,9 @@ int main(int argc, char** argv) {
   app.add_option("--episodes", max_episodes,
                  "leave after this many finished episodes (default 0: until the room closes)");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error (default info)");
+  app.add_option("--weights", weights_path,
+                 "start with a frozen DQN from this weights file (format skylane.dqn.v1, as "
+                 "written by skylane-learner) instead of the search module");
   app.add_flag("--list-formats", list_formats, "print the policy formats it accepts and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -76,6 +82,15 @@ int main(int argc, char** argv) {
     std::string format = sc::kSearchPolicyFormat;
     uint64_t version = 0;
     std::string policy_bytes = rule;
+    if (!weights_path.empty()) {
+      format = skylane::kDqnWeightsFormat;
+      policy_bytes = skylane::ReadWeightsFile(weights_path);
+      try {
+        registry.Make(format, policy_bytes, context);  // fail now, naming the file, if bad
+      } catch (const std::exception& e) {
+        throw std::runtime_error(weights_path + ": " + e.what());
+      }
+    }
     std::map<skylane::DroneId, std::unique_ptr<skylane::Policy>> policies;
     auto policy_for = [&](skylane::DroneId d) -> skylane::Policy& {
       auto& p = policies[d];

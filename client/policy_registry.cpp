@@ -46,14 +46,6 @@ void RegisterBuiltinPolicies(PolicyRegistry& registry) {
   registry.Register(kDqnWeightsFormat, [](const std::string& bytes, const PolicyContext& ctx) {
     return std::make_unique<DqnPolicy>(bytes, ctx.paths, "policy update");
   });
-  // The learner's frozen network (docs/LEARNING.md "Weights format"), flown greedily.
-  registry.Register(kDqnWeightsFormat, [](const std::string& bytes, const PolicyContext& ctx) {
-    try {
-      return std::unique_ptr<Policy>(std::make_unique<DqnPolicy>(bytes, ctx.paths, "DQN weights"));
-    } catch (const std::runtime_error& e) {
-      throw std::invalid_argument(e.what());
-    }
-  });
 }
 
 }  // namespace skylane::client

@@ -43,8 +43,8 @@ class PolicyRegistry {
 std::unique_ptr<Policy> MakeSearchPolicy(const PolicyContext& context,
                                          const std::string& rule = "improved");
 
-// Every format skylane-drone understands. The frozen DQN policy of the learner registers here
-// (one Register call per format, see docs/PROTOCOL.md "Policy updates").
+// Every format skylane-drone understands: kSearchPolicyFormat and kDqnWeightsFormat
+// ("skylane.dqn.v1", the learner's frozen DqnPolicy). A new format is one Register call here.
 void RegisterBuiltinPolicies(PolicyRegistry& registry);
 
 }  // namespace skylane::client

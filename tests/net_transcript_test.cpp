@@ -6,6 +6,9 @@
 
 #include "client/client.h"
 #include "client/policy_registry.h"
+#include "common/dqn.h"
+#include "common/dqn_policy.h"
+#include "common/encoder.h"
 #include "common/map_file.h"
 #include "common/task.h"
 #include "net_test_support.h"
@@ -196,6 +199,31 @@ TEST(NetPolicyRelay, UpdateIsRelayedAndTheHeldVersionReported) {
   EXPECT_FALSE(reports[1].accepted());
   EXPECT_NE(reports[1].detail().find("unknown policy format"), std::string::npos);
   EXPECT_EQ(policy->name(), "search-paper");
+}
+
+// The hook skylane-drone uses for relayed weights: a frozen DQN from the learner's bytes.
+TEST(NetPolicyRelay, RegistryBuildsTheFrozenDqnFromWeightBytes) {
+  const Map map = LoadMap(ResolveMapPath("near-grid9"));
+  auto paths = std::make_shared<ShortestPaths>(map.graph);
+  auto encoder =
+      std::make_shared<Encoder>(std::make_shared<SearchPolicy>(paths), ActionMask::kNeighbors);
+  const int n = map.graph->NumNodes();
+  DqnConfig config = DqnConfig::Default(n);
+  Dqn dqn(encoder->size(), n, config);
+  const std::string bytes = SerializeNetwork(
+      dqn.net(), PolicyMetadataJson(*encoder, config.input_skip, config.skip_offset));
+  client::PolicyRegistry registry;
+  client::RegisterBuiltinPolicies(registry);
+  const client::PolicyContext context{paths, true, 2};
+  auto policy = registry.Make(kDqnWeightsFormat, bytes, context);
+  EXPECT_EQ(policy->name(), "dqn");
+  World world(map.graph, WorldConfig{});
+  world.Reset(GenerateTask(n, 2, 1, 0));
+  const NodeId a = policy->Act(Observe(world, 0));
+  EXPECT_TRUE(a == world.drones()[0].pos.node ||
+              map.graph->Adjacent(world.drones()[0].pos.node, a));
+  EXPECT_ANY_THROW(registry.Make(kDqnWeightsFormat, "not weights", context));
+  EXPECT_THROW(registry.Make("skylane.nope", "", context), std::invalid_argument);
 }
 
 }  // namespace
