@@ -123,6 +123,12 @@ def dqn_section(out):
         lines += ["", "PyTorch per wall-clock second (the machine is shared): " + "; ".join(
             f"{n}: {t.get('updates_per_wall_s', 0):.4g} updates/s, {t.get('forwards_per_wall_s', 0):.4g}"
             f" forwards/s, {t.get('os_threads', '?')} OS thread(s)" for n, t in torch.items()) + "."]
+    ref = load_lines(os.path.join(out, "dqn_torch_refblas.jsonl"))
+    if ref and torch.get("aoba43"):
+        r, t = ref[0], torch["aoba43"]
+        lines += ["", f"With Debian's default reference BLAS instead of OpenBLAS, PyTorch does "
+                  f"{r['updates_per_s']:.4g} updates/s at aoba43 ({t['updates_per_s'] / r['updates_per_s']:.1f}× "
+                  f"slower than with OpenBLAS): beating that would prove nothing."]
     lines += ["", "Commands: `" + command(out, "dqn") + "`; `" + command(out, "dqn_torch") + "`"]
     return "\n".join(lines)
 

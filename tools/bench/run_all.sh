@@ -102,6 +102,13 @@ if want dqn && [ -x "$BIN/skylane-bench-dqn" ]; then
     $PY "$ROOT/tools/bench/dqn_torch.py" --states "$OUT/$m.states.json" --threads 1 \
       --seconds "$TORCH_SEC" --repeats 5 >>"$OUT/dqn_torch.jsonl"
   done
+  # What PyTorch would do with Debian's default reference BLAS (why setup-bench.sh installs OpenBLAS).
+  ref=/usr/lib/x86_64-linux-gnu/blas
+  if [ -e "$ref/libblas.so.3" ]; then
+    LD_LIBRARY_PATH="$ref:/usr/lib/x86_64-linux-gnu/lapack" $PY "$ROOT/tools/bench/dqn_torch.py" \
+      --states "$OUT/aoba43.states.json" --threads 1 --seconds "$TORCH_SEC" --repeats 3 \
+      >"$OUT/dqn_torch_refblas.jsonl" || true
+  fi
 fi
 
 # --- 3. network, 4. training (need the server, client and learner) ------------------------------
