@@ -9,7 +9,8 @@
 namespace skylane {
 
 constexpr std::size_t kFrameHeaderSize = 4;
-constexpr uint32_t kDefaultMaxFrameSize = 1u << 20;  // 1 MiB
+// 16 MiB: room for the learner's network weights in a PolicyUpdate.
+constexpr uint32_t kDefaultMaxFrameSize = 16u << 20;
 
 // Appends header + payload to `out`. Throws std::length_error when the payload does not fit the
 // 32-bit length field.

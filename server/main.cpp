@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   app.add_option("--maps-dir", maps_dir,
                  "directory of map files (default: the shipped maps, " + defaults.maps_dir + ")");
   app.add_option("--max-frame-size", max_frame_size,
-                 "largest frame payload accepted, bytes (default 1048576)");
+                 "largest frame payload accepted, bytes (default 16777216)");
   app.add_option("--max-connections", max_connections, "connection limit (default 64)");
   app.add_option("--max-rooms", max_rooms, "room limit (default 32)");
   app.add_option("--step-timeout-ms", step_timeout_ms,

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "common/frame_codec.h"
 #include "common/world.h"
 
 namespace skylane::server {
@@ -26,13 +27,13 @@ struct ServerConfig {
   std::string host = "127.0.0.1";
   uint16_t port = 7415;
   std::string maps_dir = SKYLANE_MAPS_DIR;
-  uint32_t max_frame_size = 1u << 20;
+  uint32_t max_frame_size = kDefaultMaxFrameSize;
   uint32_t max_connections = 64;
   uint32_t max_rooms = 32;
   uint32_t max_drones_per_room = 64;
   uint32_t step_timeout_ms = 2000;
   uint32_t handshake_timeout_ms = 10000;
-  uint64_t max_queued_bytes = 16u << 20;  // per connection; a client that does not read is cut
+  uint64_t max_queued_bytes = 64u << 20;  // per connection; a client that does not read is cut
   uint32_t max_bad_frames = 16;           // invalid messages tolerated per connection
   std::vector<RoomSpec> rooms;            // created at start; empty = one default room
 };

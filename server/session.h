@@ -21,9 +21,9 @@ class Room;
 class Session : public std::enable_shared_from_this<Session> {
  public:
   struct Limits {
-    uint32_t max_frame_size = 1u << 20;
+    uint32_t max_frame_size = kDefaultMaxFrameSize;
     uint32_t handshake_timeout_ms = 10000;
-    uint64_t max_queued_bytes = 16u << 20;
+    uint64_t max_queued_bytes = 64u << 20;
   };
 
   Session(boost::asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits);

@@ -170,8 +170,12 @@ TEST(NetPolicyRelay, UpdateIsRelayedAndTheHeldVersionReported) {
   const client::PolicyContext context{std::make_shared<ShortestPaths>(room.graph), true, 1};
   std::unique_ptr<Policy> policy = client::MakeSearchPolicy(context);
   std::optional<wire::PolicyUpdate> received;
+  std::size_t largest = 0;
+  int updates = 0;  // touched by the flying thread only
   drone.on_policy_update = [&](const wire::PolicyUpdate& u) {
+    ++updates;
     received = u;
+    largest = std::max(largest, u.data().size());
     try {
       policy = registry.Make(u.format(), u.data(), context);
       drone.ReportPolicy(u.format(), u.version(), true);
@@ -182,17 +186,27 @@ TEST(NetPolicyRelay, UpdateIsRelayedAndTheHeldVersionReported) {
   drone.Claim(1);
   learner.SendPolicyUpdate(client::kSearchPolicyFormat, 7, "paper");
   learner.SendPolicyUpdate("skylane.unknown.v1", 8, std::string("\x00\x01", 2));
+  learner.SendPolicyUpdate("skylane.blob.v1", 9, std::string(3u << 20, 'w'));  // 3 MiB relayed
   std::vector<wire::PolicyReport> reports;
   // The drone flies; the learner listens.
-  std::thread fly([&] { nettest::Fly(drone, room, 2); });
+  std::thread fly([&] {
+    SearchPolicy search(std::make_shared<ShortestPaths>(room.graph));
+    while (updates < 3) {
+      auto obs = drone.NextObservation();
+      if (!obs) break;
+      drone.Act(*obs, search.Act(obs->view()));
+    }
+  });
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (reports.size() < 2 && std::chrono::steady_clock::now() < deadline) {
+  while (reports.size() < 3 && std::chrono::steady_clock::now() < deadline) {
     auto env = learner.Receive(std::chrono::milliseconds(200));
     if (env && env->has_policy_report()) reports.push_back(env->policy_report());
   }
   fly.join();
   ASSERT_TRUE(received.has_value());
-  ASSERT_EQ(reports.size(), 2u);
+  ASSERT_EQ(reports.size(), 3u);
+  EXPECT_EQ(largest, 3u << 20);
+  EXPECT_EQ(received->from(), "learner");
   EXPECT_EQ(reports[0].version(), 7u);
   EXPECT_TRUE(reports[0].accepted());
   EXPECT_EQ(reports[0].from(), "drone");

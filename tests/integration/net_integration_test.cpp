@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "client/client.h"
+#include "common/frame_codec.h"
 #include "common/map_file.h"
 #include "common/task.h"
 #include "common/world.h"
@@ -243,7 +244,7 @@ TEST_F(Integration, BareServerRunsTheDefaultRoomAndSaysGoodbyeOnSigint) {
   ASSERT_EQ(welcome.rooms_size(), 1);
   EXPECT_EQ(welcome.rooms(0).config().name(), "default");
   EXPECT_EQ(welcome.rooms(0).config().num_drones(), 3);
-  EXPECT_EQ(welcome.limits().max_frame_size(), 1u << 20);
+  EXPECT_EQ(welcome.limits().max_frame_size(), kDefaultMaxFrameSize);
   std::vector<std::string> maps(welcome.maps().begin(), welcome.maps().end());
   for (const char* m : {"aoba18", "aoba43", "near-grid20", "near-grid9"}) {
     EXPECT_NE(std::find(maps.begin(), maps.end(), m), maps.end()) << m;
