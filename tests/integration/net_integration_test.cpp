@@ -190,13 +190,20 @@ TEST_F(Integration, TwoDroneProcessesAndAPythonClientFlyOneRoomWhileASecondRoomR
              Path("py.out"), {std::string("SKYLANE_PB2_DIR=") + SKYLANE_PB2_DIR});
   auto d3 = Drone("d3", {"--room", "b", "--drones", "3"});
 
+  bool all_finished = true;
   for (auto* p : {d1.get(), d2.get(), &py, d3.get()}) {
     const auto rc = p->Wait(180s);
-    ASSERT_TRUE(rc.has_value()) << "a client did not finish: " << p->err();
+    EXPECT_TRUE(rc.has_value()) << "a client did not finish: " << p->err();
+    if (!rc) {
+      all_finished = false;
+      continue;
+    }
     EXPECT_EQ(*rc, 0) << p->out() << p->err();
   }
+  if (!all_finished) server->Signal(SIGTERM);  // the goodbye ends the observer and learner
   observe.join();
   learn.join();
+  ASSERT_TRUE(all_finished);
   EXPECT_NE(d1->out().find(": 30 episodes"), std::string::npos) << d1->out();
   EXPECT_NE(d2->out().find(": 30 episodes"), std::string::npos) << d2->out();
   EXPECT_NE(d3->out().find(": 20 episodes"), std::string::npos) << d3->out();
