@@ -170,7 +170,14 @@ TEST_F(Integration, TwoDroneProcessesAndAPythonClientFlyOneRoomWhileASecondRoomR
     episodes_b.back().hash = e.transcript_hash();
     episodes_b.back().aborted = e.aborted();
   };
-  std::thread observe([&] { observer.NextObservation(); });  // returns when room b closes
+  std::string observer_error, learner_error;
+  std::thread observe([&] {  // returns when room b closes
+    try {
+      observer.NextObservation();
+    } catch (const std::exception& e) {
+      observer_error = e.what();
+    }
+  });
 
   std::vector<wire::PolicyReport> reports;
   int learner_episodes = 0;
@@ -181,7 +188,13 @@ TEST_F(Integration, TwoDroneProcessesAndAPythonClientFlyOneRoomWhileASecondRoomR
     if (++learner_episodes == 2) learner.SendPolicyUpdate("skylane.search.v1", 7, "paper");
   };
   learner.on_policy_report = [&](const wire::PolicyReport& r) { reports.push_back(r); };
-  std::thread learn([&] { learner.NextObservation(); });
+  std::thread learn([&] {
+    try {
+      learner.NextObservation();
+    } catch (const std::exception& e) {
+      learner_error = e.what();
+    }
+  });
 
   auto d1 = Drone("d1", {"--room", "a", "--drones", "1"});
   auto d2 = Drone("d2", {"--room", "a", "--drones", "1"});
@@ -204,6 +217,8 @@ TEST_F(Integration, TwoDroneProcessesAndAPythonClientFlyOneRoomWhileASecondRoomR
   observe.join();
   learn.join();
   ASSERT_TRUE(all_finished);
+  EXPECT_EQ(observer_error, "");
+  EXPECT_EQ(learner_error, "");
   EXPECT_NE(d1->out().find(": 30 episodes"), std::string::npos) << d1->out();
   EXPECT_NE(d2->out().find(": 30 episodes"), std::string::npos) << d2->out();
   EXPECT_NE(d3->out().find(": 20 episodes"), std::string::npos) << d3->out();
