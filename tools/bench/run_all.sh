@@ -63,10 +63,10 @@ gb_flags() {  # Google Benchmark flags: JSON results, medians of $REPS repetitio
 }
 
 # --- 2. world, search, shortest paths -----------------------------------------------------------
-if want world; then run world "$BIN/skylane-bench-world" $(gb_flags world); fi
+if want world; then run world "$BIN/skylane-bench-world" $(gb_flags world) || true; fi
 if want search && [ -x "$BIN/skylane-bench-search" ]; then
   # One repetition: the 300-drone cases cost up to seconds per step.
-  run search "$BIN/skylane-bench-search" $(gb_flags search | sed 's/repetitions=[0-9]*/repetitions=1/')
+  run search "$BIN/skylane-bench-search" $(gb_flags search | sed 's/repetitions=[0-9]*/repetitions=1/') || true
 fi
 if want paths && [ -x "$BIN/skylane-bench-paths" ]; then
   : >"$OUT/paths.jsonl"
@@ -87,20 +87,20 @@ print(json.dumps({"nodes": n, "method": "fw", "goals": 300, "extrapolated": True
 PY
         continue
       fi
-      "$BIN/skylane-bench-paths" --nodes "$n" --method "$m" --goals 300 >>"$OUT/paths.jsonl"
+      "$BIN/skylane-bench-paths" --nodes "$n" --method "$m" --goals 300 >>"$OUT/paths.jsonl" || true
     done
   done
 fi
 
 # --- 1. DQN vs PyTorch --------------------------------------------------------------------------
 if want dqn && [ -x "$BIN/skylane-bench-dqn" ]; then
-  "$BIN/skylane-bench-dqn" --dump_states="$OUT" >/dev/null
-  run dqn "$BIN/skylane-bench-dqn" $(gb_flags dqn)
+  "$BIN/skylane-bench-dqn" --dump_states="$OUT" >/dev/null || echo "run_all: dumping states failed"
+  run dqn "$BIN/skylane-bench-dqn" $(gb_flags dqn) || true
   : >"$OUT/dqn_torch.jsonl"
   echo "/usr/bin/python3 tools/bench/dqn_torch.py --states MAP.states.json --threads 1 (sets OPENBLAS_NUM_THREADS=1) --seconds $TORCH_SEC --repeats 5 (states from skylane-bench-dqn --dump_states=DIR)" >"$OUT/dqn_torch.cmd"
   for m in near-grid9 aoba43; do
     $PY "$ROOT/tools/bench/dqn_torch.py" --states "$OUT/$m.states.json" --threads 1 \
-      --seconds "$TORCH_SEC" --repeats 5 >>"$OUT/dqn_torch.jsonl"
+      --seconds "$TORCH_SEC" --repeats 5 >>"$OUT/dqn_torch.jsonl" || echo "run_all: dqn_torch $m failed"
   done
   # What PyTorch would do with Debian's default reference BLAS (why setup-bench.sh installs OpenBLAS).
   ref=/usr/lib/x86_64-linux-gnu/blas
