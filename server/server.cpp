@@ -33,6 +33,10 @@ uint16_t Server::Listen() {
   acceptor_.bind(endpoint);
   acceptor_.listen();
   port_ = acceptor_.local_endpoint().port();
+  if (!address.is_loopback()) {
+    spdlog::warn("bound to {}, which is not a loopback address: other machines can connect",
+                 config_.host);
+  }
   spdlog::info("listening on {}:{} ({} room(s), max {} connections, frame limit {} bytes)",
                config_.host, port_, rooms_.size(), config_.max_connections, config_.max_frame_size);
   Accept();
