@@ -9,6 +9,7 @@
 #include <csignal>
 #include <iostream>
 #include <map>
+#include <thread>
 
 #include "client/client.h"
 #include "client/policy_registry.h"
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   bool list_formats = false;
   std::string weights_path;
+  double wait = 10.0;
   app.add_option("--host", host, "server address (default 127.0.0.1)");
   app.add_option("-p,--port", port, "server port (default 7415)")->check(CLI::Range(1, 65535));
   app.add_option("-r,--room", room_name, "room to join (default 'default')");
@@ -54,6 +56,9 @@ int main(int argc, char** argv) {
   app.add_option("--weights", weights_path,
                  "start with a frozen DQN from this weights file (format skylane.dqn.v1, as "
                  "written by skylane-learner) instead of the search module");
+  app.add_option("--wait", wait,
+                 "seconds to keep retrying while the server is unreachable or the room does not "
+                 "exist yet (default 10)");
   app.add_flag("--list-formats", list_formats, "print the policy formats it accepts and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -75,8 +80,24 @@ int main(int argc, char** argv) {
     options.role = skylane::wire::ROLE_DRONE;
     options.should_stop = [] { return g_stop.load(); };
     sc::Client client(options);
-    client.Connect(host, static_cast<uint16_t>(port));
-    const sc::RoomHandle room = client.Join(room_name);
+    // Retry while the server is not up yet or the room does not exist yet (a learner may
+    // create it), for up to --wait seconds.
+    const auto wait_until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait);
+    const sc::RoomHandle room = [&] {
+      while (true) {
+        try {
+          if (!client.connected()) client.Connect(host, static_cast<uint16_t>(port));
+          return client.Join(room_name);
+        } catch (const sc::ClientError& e) {
+          const bool retry =
+              e.kind() == sc::ErrorKind::kConnection ||
+              (e.kind() == sc::ErrorKind::kServer && e.code() == skylane::wire::UNKNOWN_ROOM);
+          if (!retry || std::chrono::steady_clock::now() >= wait_until || g_stop) throw;
+          spdlog::debug("{}; retrying", e.what());
+          std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        }
+      }
+    }();
     sc::PolicyContext context{std::make_shared<skylane::ShortestPaths>(room.graph),
                               room.info.config().vanish_at_goal(), room.info.config().num_drones()};
     std::string format = sc::kSearchPolicyFormat;

@@ -277,6 +277,20 @@ TEST_F(Integration, BareServerRunsTheDefaultRoomAndSaysGoodbyeOnSigint) {
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 0) << drone->err();
   EXPECT_NE(drone->out().find(": 5 episodes"), std::string::npos) << drone->out();
+  // A drone started before its room exists waits for it (--wait), then flies.
+  auto late = Drone("late", {"--room", "late", "--episodes", "2", "--wait", "30"});
+  std::this_thread::sleep_for(300ms);
+  client::Client creator(Options("creator", wire::ROLE_OBSERVER));
+  creator.Connect("127.0.0.1", port_);
+  wire::RoomConfig late_room;
+  late_room.set_name("late");
+  late_room.set_map("near-grid9");
+  late_room.set_num_drones(1);
+  creator.Create(late_room);
+  const auto late_rc = late->Wait(60s);
+  ASSERT_TRUE(late_rc.has_value());
+  EXPECT_EQ(*late_rc, 0) << late->err();
+  EXPECT_NE(late->out().find(": 2 episodes"), std::string::npos) << late->out();
   // A drone that is still flying when the server stops is told goodbye and exits cleanly.
   auto stayer = Drone("stayer", {"--drones", "3"});
   auto stayer_flies = [&] {
