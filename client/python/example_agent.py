@@ -61,9 +61,12 @@ def main():
     parser.add_argument("--episodes", type=int, default=0,
                         help="stop after this many episodes (0: until the room closes)")
     parser.add_argument("--name", default="python-example")
+    parser.add_argument("--wait", type=float, default=10.0,
+                        help="seconds to retry while the server or the room is not there yet")
     args = parser.parse_args()
 
-    env = SkylaneParallelEnv(args.host, args.port, args.room, args.drones, args.name)
+    env = SkylaneParallelEnv(args.host, args.port, args.room, args.drones, args.name,
+                             wait=args.wait)
     cache, episodes, steps, arrived, total = {}, 0, 0, 0, 0
     try:
         while args.episodes == 0 or episodes < args.episodes:

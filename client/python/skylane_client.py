@@ -146,9 +146,10 @@ class SkylaneParallelEnv:
     metadata = {"name": "skylane_parallel_v1", "render_modes": []}
 
     def __init__(self, host="127.0.0.1", port=7415, room="default", drones=1,
-                 name="python-env", create=None, timeout=30.0):
+                 name="python-env", create=None, timeout=30.0, wait=0.0):
         self.host, self.port, self.room, self.num_claim = host, port, room, drones
         self.name, self.create, self.timeout = name, create, timeout
+        self.wait = wait  # seconds to retry while the server or the room is not there yet
         self.conn = None
         self.map = None
         self.num_nodes = 0
@@ -276,8 +277,20 @@ class SkylaneParallelEnv:
     # -- the ParallelEnv API --------------------------------------------------------------
     def reset(self, seed=None, options=None):
         if self.conn is None:
-            self._pending = []
-            self._connect(seed)
+            deadline = time.monotonic() + self.wait
+            while True:
+                self._pending = []
+                try:
+                    self._connect(seed)
+                    break
+                except (OSError, SkylaneError) as e:
+                    if self.conn is not None:
+                        self.conn.close()
+                        self.conn = None
+                    retry = isinstance(e, OSError) or e.code == pb.UNKNOWN_ROOM
+                    if not retry or time.monotonic() >= deadline:
+                        raise
+                    time.sleep(0.2)
         while True:  # wait for the next episode
             env = self._next()
             which = env.WhichOneof("body")

@@ -5,6 +5,8 @@ Run with /usr/bin/python3 (Debian's python3-protobuf). Argument: path of skylane
 import os
 import subprocess
 import sys
+import threading
+import time
 import unittest
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
@@ -79,6 +81,36 @@ class PythonEnvTest(unittest.TestCase):
                     arrived += observations["drone_0"]["self"]["status"] == "STATUS_ARRIVED"
         self.assertEqual(arrived, 3)  # alone on the map, shortest paths always arrive
         env.close()
+
+    def test_waits_for_a_room_created_later(self):
+        kept = []
+
+        def create_later():
+            time.sleep(0.3)
+            conn = skylane_client.Connection("127.0.0.1", self.port)
+            hello = pb.Envelope()
+            hello.hello.protocol_major = skylane_client.PROTOCOL_MAJOR
+            hello.hello.client_name = "creator"
+            hello.hello.role = pb.ROLE_OBSERVER
+            conn.send(hello)
+            create = pb.Envelope()
+            create.create_room.config.name = "py-late"
+            create.create_room.config.map = "near-grid9"
+            create.create_room.config.num_drones = 1
+            conn.send(create)
+            while conn.recv().WhichOneof("body") != "room_joined":
+                pass
+            kept.append(conn)
+
+        creator = threading.Thread(target=create_later)
+        creator.start()
+        env = SkylaneParallelEnv(port=self.port, room="py-late", drones=1, wait=20.0)
+        observations, _ = env.reset()
+        self.assertEqual(list(observations), ["drone_0"])
+        env.close()
+        creator.join()
+        for conn in kept:
+            conn.close()
 
     def test_errors_are_typed(self):
         with self.assertRaises(SkylaneError) as ctx:
