@@ -12,7 +12,7 @@ namespace skylane::server {
 namespace asio = boost::asio;
 
 Server::Server(asio::io_context& io, ServerConfig config)
-    : io_(io), config_(std::move(config)), dispatcher_(*this), acceptor_(io) {
+    : io_(io), config_(std::move(config)), dispatcher_(*this), acceptor_(io), accept_backoff_(io) {
   if (config_.rooms.empty()) config_.rooms.push_back(DefaultRoom());
   for (const auto& spec : config_.rooms) {
     wire::ErrorCode code;
@@ -47,8 +47,12 @@ void Server::Accept() {
   acceptor_.async_accept([this](const boost::system::error_code& ec, asio::ip::tcp::socket socket) {
     if (ec) {
       if (ec == asio::error::operation_aborted || shutting_down_) return;
-      spdlog::warn("accept failed: {}", ec.message());
-      Accept();
+      // E.g. out of file descriptors: back off instead of spinning.
+      spdlog::warn("accept failed: {}; retrying in 100 ms", ec.message());
+      accept_backoff_.expires_after(std::chrono::milliseconds(100));
+      accept_backoff_.async_wait([this](const boost::system::error_code& wait_ec) {
+        if (!wait_ec && !shutting_down_) Accept();
+      });
       return;
     }
     if (shutting_down_) return;
@@ -180,6 +184,7 @@ void Server::Shutdown(const std::string& reason) {
   spdlog::info("shutting down ({}): saying goodbye to {} client(s)", reason, sessions_.size());
   boost::system::error_code ignored;
   acceptor_.close(ignored);
+  accept_backoff_.cancel();
   for (auto& r : rooms_) r->Close("server shutting down: " + reason);
   wire::Envelope bye;
   bye.mutable_goodbye()->set_reason("server shutting down: " + reason);

@@ -49,6 +49,7 @@ class Server {
   ServerConfig config_;
   Dispatcher dispatcher_;
   boost::asio::ip::tcp::acceptor acceptor_;
+  boost::asio::steady_timer accept_backoff_;
   uint16_t port_ = 0;
   uint64_t next_session_id_ = 1;
   bool shutting_down_ = false;
