@@ -135,7 +135,7 @@ TEST(FrameCodec, SingleCorruptedBytesAreContained) {
   }
 }
 
-TEST(FrameCodec, EncodeRejectsNothingReasonable) {
+TEST(FrameCodec, EmptyPayloadIsJustAZeroHeader) {
   std::string out;
   AppendFrame(out, "");
   EXPECT_EQ(out, std::string(4, '\0'));
