@@ -201,7 +201,7 @@ def main():
         i = argv.index("--")
         argv, extra = argv[:i], argv[i + 1:]
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="episodes per round 300, eval 200 (minutes on 2 cores)")
+    ap.add_argument("--quick", action="store_true", help="episodes per round 300, eval 200, training episodes cut at 0.35 of the step limit")
     ap.add_argument("--episodes-per-round", type=int, default=30000)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--drones", type=int, default=3)
@@ -220,6 +220,8 @@ def main():
             args.episodes_per_round = 300
         if "--eval-episodes" not in argv:
             args.eval_episodes = 200
+        if not any(a.startswith("--train-max-steps-scale") for a in extra):
+            extra = ["--train-max-steps-scale", "0.35"] + extra
     learner = find_learner(args.learner)
     os.makedirs(args.out, exist_ok=True)
     command = "/usr/bin/python3 tools/experiment/run_experiment.py " + " ".join(sys.argv[1:])

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -172,6 +173,10 @@ int Main(int argc, char** argv) {
                  "Fraction of a round over which epsilon decays");
   app.add_option("--updates-per-transition", tc.updates_per_transition,
                  "Minibatch updates per transition");
+  double train_steps_scale = 1.0;
+  app.add_option("--train-max-steps-scale", train_steps_scale,
+                 "Training episodes stop at this fraction of the step limit (evaluation: the full "
+                 "limit); < 1 speeds up untrained baselines that fly until the limit");
   app.add_option("--max-steps", max_steps, "Episode step limit (0 = DefaultMaxSteps of the map)");
   app.add_option("--search-rule", search_rule, "Search module rule: improved | paper");
   app.add_flag("--no-optimal", no_optimal, "Skip the optimal solver (no cost_ratio)");
@@ -241,6 +246,11 @@ int Main(int argc, char** argv) {
   auto paths = std::make_shared<const ShortestPaths>(map.graph);
   tc.world.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*paths);
   tc.search.vanish_at_goal = tc.world.vanish_at_goal;
+  const WorldConfig eval_world = tc.world;  // evaluation always uses the full step limit
+  if (local && train_steps_scale > 0 && train_steps_scale < 1) {
+    tc.world.max_steps =
+        std::max(10, static_cast<int>(std::lround(train_steps_scale * tc.world.max_steps)));
+  }
   fs::create_directories(out_dir);
   const fs::path out(out_dir);
 
@@ -374,7 +384,7 @@ int Main(int argc, char** argv) {
     auto owned = trainer.EvaluationPolicies(tc.drones);
     std::vector<Policy*> policies;
     for (auto& p : owned) policies.push_back(p.get());
-    World world(map.graph, cfg.world);
+    World world(map.graph, eval_world);
     MetricsAccumulator acc;
     long long both_m = 0, both_o = 0;
     int both = 0;
