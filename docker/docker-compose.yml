@@ -27,14 +27,14 @@ services:
     depends_on: [server]
     restart: on-failure
     command: ["skylane-drone", "--host", "server", "--port", "7415", "--room", "marl",
-              "--drones", "1", "--name", "drone-1"]
+              "--drone-ids", "1", "--name", "drone-1"]
 
   drone-2:
     <<: *skylane
     depends_on: [server]
     restart: on-failure
     command: ["skylane-drone", "--host", "server", "--port", "7415", "--room", "marl",
-              "--drones", "1", "--name", "drone-2"]
+              "--drone-ids", "2", "--name", "drone-2"]
 
   learner:
     <<: *skylane

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Configures and builds skylane into build/ (binaries in build/bin/). Extra args go to cmake.
+# BUILD_TARGETS="a b" builds only those targets (the demo uses it); BUILD_DIR picks the folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR=${BUILD_DIR:-build}
@@ -9,4 +10,6 @@ if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
 else
   cmake -S . -B "$BUILD_DIR" "$@" >/dev/null
 fi
-cmake --build "$BUILD_DIR" -j "$(nproc)"
+targets=()
+for t in ${BUILD_TARGETS:-}; do targets+=(--target "$t"); done
+cmake --build "$BUILD_DIR" -j "$(nproc)" "${targets[@]}"
