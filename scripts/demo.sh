@@ -67,11 +67,15 @@ PIDS+=($!)
 echo "   drones 1 and 2: skylane-drone (logs: $LOGS/drone-*.log); room python: Python agent"
 
 # The learner flies drone 0 and shows its progress here.
-set +e
+# In the background with `wait`, so that Ctrl-C (or a TERM) interrupts at once and the trap stops
+# every process.
 "$BIN/skylane-learner" --map "$MAP" --drones 3 --rounds "$ROUNDS" --episodes-per-round "$EPISODES" \
-  --seed 1 --method marl-sa --server "$SERVER" --room marl --out "$OUT" 2>&1 | tee "$LOGS/learner.log"
-rc=${PIPESTATUS[0]}
-set -e
+  --seed 1 --method marl-sa --server "$SERVER" --room marl --out "$OUT" \
+  > >(tee "$LOGS/learner.log") 2>&1 &
+LEARNER=$!
+PIDS+=("$LEARNER")
+rc=0
+wait "$LEARNER" || rc=$?
 [ "$rc" -eq 0 ] || { echo "demo: the learner failed (rc=$rc); logs in $LOGS" >&2; exit "$rc"; }
 
 echo
