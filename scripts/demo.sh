@@ -26,7 +26,7 @@ done
 
 bash scripts/setup.sh
 BUILD_TARGETS="skylane-server skylane-drone skylane-learner skylane_proto_python" bash scripts/build.sh
-BIN=build/bin
+BIN="${BUILD_DIR:-build}/bin"
 mkdir -p "$OUT"
 LOGS="$OUT/logs"
 mkdir -p "$LOGS"
