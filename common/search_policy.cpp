@@ -166,7 +166,10 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
     std::vector<char> parked(num_nodes, 0);
     bool any = false;
     for (const DroneState& d : obs.drones) {
-      if (d.status == DroneStatus::kArrived && !d.pos.OnEdge()) any = parked[d.pos.node] = 1;
+      if (d.status == DroneStatus::kArrived && !d.pos.OnEdge()) {
+        parked[d.pos.node] = 1;
+        any = true;
+      }
     }
     for (DroneId j : any ? order : std::vector<DroneId>{}) {
       std::vector<int>& dist = around[j];
