@@ -157,6 +157,8 @@ def aggregate(args, results):
             for key in ["goal_rate", "mean_team_cost", "cost_ratio", "collision_rate",
                         "deadlock_rate", "train_seconds"]:
                 xs = [v[key] for v in vals if v.get(key) is not None]
+                if key == "mean_team_cost":  # a repeat where no episode finished has no cost
+                    xs = [x for x in xs if x > 0]
                 agg[key] = sum(xs) / len(xs) if xs else None
                 agg[key + "_per_repeat"] = [v.get(key) for v in vals]
             entry["methods"][method] = agg
@@ -187,7 +189,9 @@ def table(args, summaries, seconds, command):
                 f(m["train_seconds"], 0)))
         lines.append("| %s | optimal (CBS) | 1.0000 | %s | 1.000 | 0 | 0 | - |" % (
             map_name, f(s["optimal_mean"], 2)))
-    lines += ["", "Figures: `fig5_goal_rate.png`, `fig6_team_cost.png` (all maps) and "
+    lines += ["", "Mean team cost and cost ratio average the repeats in which at least one "
+              "evaluation episode finished with every drone arrived (n/a: none did).", "",
+              "Figures: `fig5_goal_rate.png`, `fig6_team_cost.png` (all maps) and "
               "`curves_MAP.png` (one per map).", ""]
     with open(os.path.join(args.out, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
