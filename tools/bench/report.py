@@ -87,7 +87,7 @@ def machine(out):
     m = load_json(os.path.join(out, "machine.json")) or {}
     lines = ["| | |", "|---|---|"]
     for k in ("date", "commit", "cpu", "nproc", "memory", "kernel", "compiler", "build",
-              "load_before", "load_after", "torch", "blas"):
+              "load_before", "load_after", "reruns", "torch", "blas"):
         if k in m:
             lines.append(f"| {k} | {m[k]} |")
     return "\n".join(lines)

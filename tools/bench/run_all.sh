@@ -28,16 +28,16 @@ all_targets=$(ninja -C "$BUILD" -t targets all 2>/dev/null || true)
 have_target() { grep -q "^$1:" <<<"$all_targets"; }
 targets=()
 for t in skylane-bench-world skylane-bench-paths skylane-bench-search skylane-bench-dqn \
-         skylane-bench-net skylane-server skylane-learner; do
+         skylane-bench-net skylane-server skylane-drone skylane-learner; do
   have_target "$t" && targets+=("$t")
 done
 echo "run_all: building ${targets[*]}"
 cmake --build "$BUILD" -j2 --target "${targets[@]}" >"$OUT/build.log"
 
 # --- machine ------------------------------------------------------------------------------------
-$PY - "$OUT/machine.json" "$ROOT" <<'PY'
+$PY - "$OUT/machine.json" "$ROOT" "$ONLY" <<'PY'
 import json, os, platform, re, subprocess, sys, datetime
-out, root = sys.argv[1], sys.argv[2]
+out, root, only = sys.argv[1], sys.argv[2], sys.argv[3]
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
 mem = next((l.split(":", 1)[1].strip() for l in open("/proc/meminfo") if l.startswith("MemTotal")), "?")
 sh = lambda *c: subprocess.run(c, capture_output=True, text=True, cwd=root).stdout.strip()
@@ -46,6 +46,12 @@ m = {"date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:
      "memory": mem, "kernel": platform.release(), "compiler": sh("c++", "--version").splitlines()[0],
      "build": "CMake Release (-O3), no -march flags; Eigen single-threaded",
      "load_before": " ".join(open("/proc/loadavg").read().split()[:3])}
+if only.split() != "world search paths dqn net train".split() and os.path.exists(out):
+    # A partial rerun: keep the full run's machine record, note the rerun.
+    full = json.load(open(out))
+    full["reruns"] = (full.get("reruns", "") + f" [{only} at {m['date']}, commit {m['commit']},"
+                      f" load {m['load_before']}]").strip()
+    m = full
 json.dump(m, open(out, "w"))
 PY
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Training wall time (issue 7, figure 4): MARL-SA with skylane-learner, 1,000 episodes per map
 # (2 rounds x 500: round 1 = the learner among search drones, round 2 = among frozen copies),
-# in process (--local) and, when the learner supports it, against a skylane-server on loopback.
+# in process (--local) and networked: a skylane-server on loopback with one 3-drone room, the
+# learner flying drone 0 and two skylane-drone processes flying drones 1 and 2.
 # Usage: train_bench.sh BIN_DIR OUT.jsonl QUICK(0|1). One JSON object per line.
 set -uo pipefail
 BIN=$1; OUT=$2; QUICK=${3:-0}
@@ -19,6 +20,9 @@ for map in $maps; do
     server_pid=""
     if [ "$mode" = local ]; then
       args+=(--local)
+    elif [ ! -x "$BIN/skylane-drone" ]; then
+      echo "{\"map\": \"$map\", \"mode\": \"network\", \"not_measured\": \"skylane-drone not built\"}" >>"$OUT"
+      continue
     else
       # A server on a free loopback port with one 3-drone room on this map.
       cfg="$tmp/$map-server.json"
@@ -32,12 +36,20 @@ for map in $maps; do
         sleep 0.1
       done
       args+=(--server "127.0.0.1:$port" --room train)
+      # The two other drones: skylane-drone processes (search module, then the learner's frozen
+      # network relayed by the server between rounds).
+      for id in 1 2; do
+        "$BIN/skylane-drone" -p "$port" -r train --drone-ids "$id" --name "drone$id" \
+          --log-level warn >"$tmp/drone$id.log" 2>&1 &
+        drone_pids="${drone_pids:-} $!"
+      done
     fi
     start=$(date +%s.%N)
-    timeout 600 "$BIN/skylane-learner" "${args[@]}" >"$tmp/learner.out" 2>"$tmp/learner.err"
+    timeout 300 "$BIN/skylane-learner" "${args[@]}" >"$tmp/learner.out" 2>"$tmp/learner.err"
     rc=$?
     end=$(date +%s.%N)
-    [ -n "$server_pid" ] && { kill "$server_pid" 2>/dev/null; wait "$server_pid" 2>/dev/null; }
+    for p in ${drone_pids:-} $server_pid; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+    drone_pids=""
     $PY - "$dir/summary.json" "$map" "$mode" "$rc" "$start" "$end" "$tmp/learner.err" <<'PY' >>"$OUT"
 import json, sys
 summary, m, mode, rc, start, end, err = sys.argv[1:]
