@@ -35,8 +35,8 @@ TEST(BenchSmoke, WorldBenchmarkRunsAndCountsDroneSteps) {
   int rc = 0;
   const std::string out =
       RunCommand(bin + " --benchmark_filter='BM_WorldStepRandom/nodes:43/drones:3/kind:1$'" +
-              " --benchmark_min_time=0.001 --benchmark_format=json 2>/dev/null",
-          &rc);
+                     " --benchmark_min_time=0.001 --benchmark_format=json 2>/dev/null",
+                 &rc);
   ASSERT_EQ(rc, 0) << out;
   const auto j = nlohmann::json::parse(out);
   ASSERT_EQ(j["benchmarks"].size(), 1u) << out;
@@ -52,7 +52,8 @@ TEST(BenchSmoke, PathsToolGivesTheSameDistancesWithBothMethods) {
   const std::string bin = Bin("skylane-bench-paths");
   if (!std::filesystem::exists(bin)) GTEST_SKIP() << bin << " not built";
   int rc_fw = 0, rc_dj = 0;
-  const auto fw = nlohmann::json::parse(RunCommand(bin + " --nodes 120 --method fw --goals 50", &rc_fw));
+  const auto fw =
+      nlohmann::json::parse(RunCommand(bin + " --nodes 120 --method fw --goals 50", &rc_fw));
   const auto dj =
       nlohmann::json::parse(RunCommand(bin + " --nodes 120 --method dijkstra --goals 50", &rc_dj));
   ASSERT_EQ(rc_fw, 0);
