@@ -41,7 +41,7 @@ services:
     depends_on: [server, drone-1, drone-2]
     restart: on-failure
     command: ["skylane-learner", "--map", "/opt/skylane/maps/near-grid9.json", "--drones", "3",
-              "--rounds", "3", "--episodes-per-round", "400", "--seed", "1",
+              "--rounds", "3", "--episodes-per-round", "2000", "--seed", "1",
               "--method", "marl-sa", "--server", "server:7415", "--room", "marl",
               "--out", "/results"]
     volumes:

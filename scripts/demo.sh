@@ -6,7 +6,7 @@
 #   bash scripts/demo.sh [--episodes-per-round N] [--rounds R] [--map MAP] [--out DIR] [--port P]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-EPISODES=400
+EPISODES=15000
 ROUNDS=3
 MAP=near-grid9
 OUT=results/demo
@@ -18,7 +18,7 @@ while [ $# -gt 0 ]; do
     --map) MAP=$2; shift 2 ;;
     --out) OUT=$2; shift 2 ;;
     --port) PORT=$2; shift 2 ;;
-    --long) EPISODES=5000; shift ;;
+    --long) EPISODES=30000; shift ;;
     -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
     *) echo "demo: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
