@@ -26,6 +26,21 @@ std::shared_ptr<const ShortestPaths> BenchPaths(int nodes) {
   return slot;
 }
 
+// The shared set-up of both benchmarks, from the arguments (nodes, drones, rule): the road map's
+// shortest paths, a world that removes colliding pairs with the map's default step limit, and
+// the search rule.
+struct SearchSetup {
+  explicit SearchSetup(const benchmark::State& state)
+      : paths(BenchPaths(static_cast<int>(state.range(0)))) {
+    world.on_collision = CollisionMode::kRemoveDrones;
+    world.max_steps = DefaultMaxSteps(*paths);
+    search.rule = state.range(2) == 0 ? SearchRule::kPaper : SearchRule::kImproved;
+  }
+  std::shared_ptr<const ShortestPaths> paths;
+  WorldConfig world;
+  SearchConfig search;
+};
+
 // Asks for the distance rows of a task's goals (lazy Dijkstra on large maps) outside the timed
 // region; returns the milliseconds it took.
 double WarmGoals(const ShortestPaths& paths, const Task& task) {
@@ -42,14 +57,11 @@ double WarmGoals(const ShortestPaths& paths, const Task& task) {
 void BM_SearchStep(benchmark::State& state) {
   const int nodes = static_cast<int>(state.range(0));
   const int drones = static_cast<int>(state.range(1));
-  const SearchRule rule = state.range(2) == 0 ? SearchRule::kPaper : SearchRule::kImproved;
-  auto paths = BenchPaths(nodes);
-  WorldConfig wc;
-  wc.on_collision = CollisionMode::kRemoveDrones;
-  wc.max_steps = DefaultMaxSteps(*paths);
-  World world(paths->graph_ptr(), wc);
-  SearchConfig sc;
-  sc.rule = rule;
+  const SearchSetup setup(state);
+  const SearchRule rule = setup.search.rule;
+  const auto& paths = setup.paths;
+  const SearchConfig& sc = setup.search;
+  World world(paths->graph_ptr(), setup.world);
   std::vector<std::unique_ptr<SearchPolicy>> policies;
   for (int i = 0; i < drones; ++i) policies.push_back(std::make_unique<SearchPolicy>(paths, sc));
   uint64_t episode = 0;
@@ -104,14 +116,11 @@ void BM_SearchStep(benchmark::State& state) {
 void BM_SearchDecision(benchmark::State& state) {
   const int nodes = static_cast<int>(state.range(0));
   const int drones = static_cast<int>(state.range(1));
-  const SearchRule rule = state.range(2) == 0 ? SearchRule::kPaper : SearchRule::kImproved;
-  auto paths = BenchPaths(nodes);
-  WorldConfig wc;
-  wc.on_collision = CollisionMode::kRemoveDrones;
-  wc.max_steps = DefaultMaxSteps(*paths);
-  World world(paths->graph_ptr(), wc);
-  SearchConfig sc;
-  sc.rule = rule;
+  const SearchSetup setup(state);
+  const SearchRule rule = setup.search.rule;
+  const auto& paths = setup.paths;
+  const SearchConfig& sc = setup.search;
+  World world(paths->graph_ptr(), setup.world);
   SearchPolicy policy(paths, sc);
   struct Sample {
     std::vector<DroneState> drones;
