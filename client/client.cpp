@@ -1,8 +1,12 @@
 #include "client/client.h"
 
 #include <poll.h>
+#include <sys/socket.h>
 
+#include <algorithm>
+#include <array>
 #include <boost/asio.hpp>
+#include <cerrno>
 
 #include "proto/wire.h"
 
@@ -74,6 +78,7 @@ void Client::ConnectRaw(const std::string& host, uint16_t port) {
   socket_ = std::make_unique<Socket>();
   decoder_ = FrameDecoder(options_.max_frame_size);
   backlog_.clear();
+  outbox_.clear();
   boost::system::error_code ec;
   asio::ip::tcp::resolver resolver(socket_->io);
   const auto endpoints = resolver.resolve(host, std::to_string(port), ec);
@@ -86,11 +91,24 @@ void Client::ConnectRaw(const std::string& host, uint16_t port) {
   socket_->socket.set_option(asio::ip::tcp::no_delay(true), ec);
 }
 
-void Client::SendRaw(std::string_view bytes) {
+void Client::WriteAll(std::string_view first, std::string_view second) {
   if (!connected()) throw ClientError(ErrorKind::kClosed, "not connected");
   boost::system::error_code ec;
-  asio::write(socket_->socket, asio::buffer(bytes.data(), bytes.size()), ec);
+  const std::array<asio::const_buffer, 2> buffers{asio::buffer(first.data(), first.size()),
+                                                  asio::buffer(second.data(), second.size())};
+  asio::write(socket_->socket, buffers, ec);  // one gathered write
   if (ec) throw ClientError(ErrorKind::kConnection, "send failed: " + ec.message());
+}
+
+void Client::SendRaw(std::string_view bytes) {
+  const std::string held = std::move(outbox_);
+  outbox_.clear();
+  WriteAll(held, bytes);
+}
+
+void Client::Flush() {
+  if (outbox_.empty()) return;
+  SendRaw({});
 }
 
 void Client::Send(const wire::Envelope& message) {
@@ -118,14 +136,29 @@ std::optional<wire::Envelope> Client::Receive(std::chrono::milliseconds timeout)
                                                   " bytes, above this client's limit");
     }
     if (!connected()) throw ClientError(ErrorKind::kClosed, "not connected");
+    Flush();  // held actions leave before we wait for the answer to them
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return std::nullopt;
+    char buffer[16384];
+    if (options_.busy_poll.count() > 0) {
+      const int fd = socket_->socket.native_handle();
+      const auto spin_end = std::chrono::steady_clock::now() + options_.busy_poll;
+      ssize_t got = -1;
+      do {
+        got = ::recv(fd, buffer, sizeof buffer, MSG_DONTWAIT);
+      } while (got < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) &&
+               std::chrono::steady_clock::now() < spin_end);
+      if (got > 0) {
+        decoder_.Feed(buffer, static_cast<std::size_t>(got));
+        continue;
+      }
+      // 0 (end of stream) or an error: the blocking read below reports it.
+    }
     pollfd pfd{socket_->socket.native_handle(), POLLIN, 0};
     const int ready = ::poll(&pfd, 1, static_cast<int>(std::min<int64_t>(left.count(), 1 << 30)));
     if (ready == 0) return std::nullopt;
     if (ready < 0 && errno == EINTR) continue;
-    char buffer[16384];
     boost::system::error_code ec;
     const std::size_t n = socket_->socket.read_some(asio::buffer(buffer), ec);
     if (ec) {
@@ -302,11 +335,30 @@ std::optional<DroneObservation> Client::NextObservation() {
                                                     std::to_string(obs.drone) + " among " +
                                                     std::to_string(obs.drones.size()) + " drones");
       }
+      DrainDecoder();  // so that Act knows whether more of this step's observations wait
       return obs;
     }
     if (Dispatch(env)) ended_ = true;
   }
   return std::nullopt;
+}
+
+void Client::DrainDecoder() {
+  std::string payload;
+  while (decoder_.Next(payload) == FrameDecoder::Status::kFrame) {
+    wire::Envelope env;
+    if (!env.ParseFromString(payload)) {
+      throw ClientError(ErrorKind::kProtocol, "the server sent an invalid Envelope of " +
+                                                  std::to_string(payload.size()) + " bytes");
+    }
+    backlog_.push_back(std::move(env));
+  }
+  // An oversized frame stays in the decoder; Receive reports it.
+}
+
+bool Client::ObservationPending() const {
+  return std::any_of(backlog_.begin(), backlog_.end(),
+                     [](const wire::Envelope& e) { return e.has_observation(); });
 }
 
 void Client::Act(const DroneObservation& obs, NodeId target) {
@@ -316,7 +368,10 @@ void Client::Act(const DroneObservation& obs, NodeId target) {
   a->set_step(obs.step);
   a->set_drone(obs.drone);
   a->set_target(target);
-  Send(env);
+  std::string payload;
+  env.SerializeToString(&payload);
+  AppendFrame(outbox_, payload);
+  if (!ObservationPending()) Flush();
 }
 
 void Client::SendPolicyUpdate(const std::string& format, uint64_t version, std::string data) {
@@ -352,6 +407,13 @@ void Client::Goodbye(const std::string& reason) {
 
 void Client::Close() {
   if (!socket_) return;
+  if (!outbox_.empty() && connected()) {
+    try {
+      Flush();
+    } catch (const ClientError&) {
+    }
+  }
+  outbox_.clear();
   boost::system::error_code ignored;
   socket_->socket.shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
   socket_->socket.close(ignored);

@@ -47,6 +47,9 @@ struct ClientOptions {
   std::chrono::milliseconds reply_timeout{10000};
   // Polled (every 100 ms) while NextObservation waits; true ends the loop ("stopped").
   std::function<bool()> should_stop;
+  // Before sleeping on the socket, keep trying to read for this long (busy polling): the answer
+  // of a lockstep step then finds this thread awake (lower latency, one busy core). 0 = never.
+  std::chrono::microseconds busy_poll{0};
 };
 
 struct RoomHandle {
@@ -93,7 +96,12 @@ class Client {
   // the handlers below. nullopt when the room closed or the server said goodbye. A fatal server
   // error throws ClientError(kServer).
   std::optional<DroneObservation> NextObservation();
+  // Sends the drone's action. When more observations of this client's drones are already
+  // received (one client flying several drones), the action is held and leaves together with
+  // the others in one write: at the next Act without pending observations, the next wait for
+  // input (NextObservation, Receive), any Send, Flush or Close.
   void Act(const DroneObservation& obs, NodeId target);
+  void Flush();  // sends held actions now
 
   void SendPolicyUpdate(const std::string& format, uint64_t version, std::string data);
   void ReportPolicy(const std::string& format, uint64_t version, bool accepted,
@@ -124,6 +132,10 @@ class Client {
   // Handles an asynchronous message; returns true when the loop must end.
   bool Dispatch(const wire::Envelope& message);
   RoomHandle MakeRoom(const wire::RoomJoined& joined);
+  // Moves every complete frame the decoder holds into backlog_ (parsed).
+  void DrainDecoder();
+  bool ObservationPending() const;
+  void WriteAll(std::string_view first, std::string_view second);
 
   struct Socket;
   ClientOptions options_;
@@ -132,6 +144,7 @@ class Client {
   wire::Welcome welcome_;
   std::vector<DroneId> drones_;
   std::deque<wire::Envelope> backlog_;  // messages received while awaiting a reply
+  std::string outbox_;                  // framed actions held by Act
   std::vector<wire::Error> errors_;
   std::string end_reason_;
   bool ended_ = false;

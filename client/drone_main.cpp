@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   bool list_formats = false;
   std::string weights_path;
   double wait = 10.0;
+  int busy_poll_us = 0;
   app.add_option("--host", host, "server address (default 127.0.0.1)");
   app.add_option("-p,--port", port, "server port (default 7415)")->check(CLI::Range(1, 65535));
   app.add_option("-r,--room", room_name, "room to join (default 'default')");
@@ -59,6 +60,10 @@ int main(int argc, char** argv) {
   app.add_option("--wait", wait,
                  "seconds to keep retrying while the server is unreachable or the room does not "
                  "exist yet (default 10)");
+  app.add_option("--busy-poll-us", busy_poll_us,
+                 "keep reading this long before sleeping on the socket: lower step latency, one "
+                 "busy core while the room steps (default 0 = never)")
+      ->check(CLI::Range(0, 1000000));
   app.add_flag("--list-formats", list_formats, "print the policy formats it accepts and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -79,6 +84,7 @@ int main(int argc, char** argv) {
     options.name = name;
     options.role = skylane::wire::ROLE_DRONE;
     options.should_stop = [] { return g_stop.load(); };
+    options.busy_poll = std::chrono::microseconds(busy_poll_us);
     sc::Client client(options);
     // Retry while the server is not up yet or the room does not exist yet (a learner may
     // create it), for up to --wait seconds.

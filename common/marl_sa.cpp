@@ -95,6 +95,12 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
   if (config_.episodes_per_round <= 0) {
     throw std::invalid_argument("Trainer: episodes per round must be > 0");
   }
+  if (config_.train_every <= 0 || config_.baseline_train_every < 0) {
+    throw std::invalid_argument("Trainer: train_every must be >= 1 (got " +
+                                std::to_string(config_.train_every) +
+                                ") and baseline_train_every >= 0 (got " +
+                                std::to_string(config_.baseline_train_every) + ")");
+  }
   if (config_.world.max_steps <= 0) config_.world.max_steps = DefaultMaxSteps(*paths_);
   search_ = std::make_shared<SearchPolicy>(paths_, config_.search);
   encoder_ = std::make_shared<Encoder>(search_, config_.mask, config_.search_hint);
@@ -136,6 +142,7 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
     c.seed = MixSeed(config_.seed, 0x6e6574 + i);
     dqns_.push_back(std::make_unique<Dqn>(encoder_->size(), n, c));
   }
+  remembered_.assign(networks, 0);
 }
 
 int64_t Trainer::total_episodes() const {
@@ -220,6 +227,11 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
     double discount = 1.0;  // product of per-step discounts so far (per-step mode)
   };
   std::vector<Pending> pend(nd);
+  const bool baseline =
+      config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared;
+  const int train_every = baseline && config_.baseline_train_every > 0
+                              ? config_.baseline_train_every
+                              : config_.train_every;
   auto dqn_of = [&](int i) -> Dqn& {
     return *dqns_[config_.method == TrainMethod::kIndependent ? i : 0];
   };
@@ -240,7 +252,10 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
     }
     Dqn& dqn = dqn_of(i);
     dqn.Remember(p.t);
-    for (int u = 0; u < config_.updates_per_transition; ++u) {
+    int64_t& seen = remembered_[config_.method == TrainMethod::kIndependent ? i : 0];
+    ++seen;
+    const int updates = seen % train_every == 0 ? config_.updates_per_transition : 0;
+    for (int u = 0; u < updates; ++u) {
       const double loss = dqn.Update();
       if (loss >= 0) loss_sum += loss, ++loss_n;
     }
@@ -337,14 +352,15 @@ std::string Trainer::ConfigFingerprint() const {
     << " E=" << config_.episodes_per_round << " seed=" << config_.seed
     << " nodes=" << paths_->graph().NumNodes() << " mask=" << ToString(config_.mask)
     << " scale=" << config_.reward_scale << " input=" << encoder_->size()
-    << " skip=" << config_.dqn.input_skip << " hidden=";
+    << " skip=" << config_.dqn.input_skip << " train_every=" << config_.train_every << "/"
+    << config_.baseline_train_every << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
   return s.str();
 }
 
 namespace {
 constexpr uint32_t kTrainerMagic = 0x4c4b5953;  // "SYKL"
-constexpr uint32_t kTrainerVersion = 1;
+constexpr uint32_t kTrainerVersion = 2;
 }  // namespace
 
 std::string Trainer::SerializeState() const {
@@ -359,6 +375,7 @@ std::string Trainer::SerializeState() const {
   w.Put(act_rng_);
   w.Put<uint32_t>(dqns_.size());
   for (const auto& d : dqns_) w.PutBytes(d->SerializeState());
+  for (int64_t n : remembered_) w.Put<int64_t>(n);
   return w.str();
 }
 
@@ -378,6 +395,7 @@ void Trainer::RestoreState(const std::string& bytes) {
   act_rng_ = r.Get<Rng>();
   if (r.Get<uint32_t>() != dqns_.size()) r.Fail("network count mismatch");
   for (auto& d : dqns_) d->RestoreState(r.GetBytes());
+  for (int64_t& n : remembered_) n = r.Get<int64_t>();
   if (!r.AtEnd()) r.Fail("trailing bytes");
 }
 

@@ -93,7 +93,11 @@ struct TrainerConfig {
   bool baseline_skip = false;       // independent/shared also get the skip (default: no prior)
   bool clear_memory_each_round = true;
   int updates_per_transition = 1;
-  WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)
+  // Updates run after every `train_every`-th transition a network receives (DQN's "update
+  // frequency"; Mnih et al. 2015 used 4). 1 = after every transition.
+  int train_every = 1;
+  int baseline_train_every = 0;  // the same for independent/shared (0 = train_every)
+  WorldConfig world;             // max_steps 0 = DefaultMaxSteps(paths)
   SearchConfig search;
 };
 
@@ -160,6 +164,7 @@ class Trainer {
   std::shared_ptr<const SearchPolicy> search_;
   std::shared_ptr<const Encoder> encoder_;
   std::vector<std::unique_ptr<Dqn>> dqns_;  // marl-sa/shared: 1; independent: one per drone
+  std::vector<int64_t> remembered_;         // transitions each network has received
   Rng act_rng_;
   int64_t episode_ = 0;
   int round_started_ = 0;  // last round whose BeginRound ran

@@ -1,6 +1,6 @@
 # skylane_server_lib (sessions, dispatcher, rooms, server) and the skylane-server daemon.
 add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp room.cpp server.cpp
-                                      server_config.cpp)
+                                      server_config.cpp event_loop.cpp)
 target_include_directories(skylane_server_lib PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_common Boost::headers
                                                 spdlog::spdlog Threads::Threads)

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <utility>
 
+#include "server/event_loop.h"
 #include "server/server.h"
 
 int main(int argc, char** argv) {
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
   int port = -1;
   std::string maps_dir;
   uint32_t max_frame_size = 0, max_connections = 0, step_timeout_ms = 0, max_rooms = 0;
+  int64_t busy_poll_us = -1;
   std::string log_level = "info";
   app.add_option("-c,--config", config_path,
                  "JSON config file: host, port, maps_dir, limits{...}, rooms[{name, map, "
@@ -37,6 +39,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-rooms", max_rooms, "room limit (default 32)");
   app.add_option("--step-timeout-ms", step_timeout_ms,
                  "default step timeout of rooms: missing drones wait (default 2000)");
+  app.add_option("--busy-poll-us", busy_poll_us,
+                 "keep polling this long after each event before sleeping: lower step latency, "
+                 "one busy core while a room steps (default 0 = never)")
+      ->check(CLI::Range(0, 1000000));
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error (default info)");
   CLI11_PARSE(app, argc, argv);
 
@@ -54,8 +60,9 @@ int main(int argc, char** argv) {
     if (max_connections) config.max_connections = max_connections;
     if (max_rooms) config.max_rooms = max_rooms;
     if (step_timeout_ms) config.step_timeout_ms = step_timeout_ms;
+    if (busy_poll_us >= 0) config.busy_poll_us = static_cast<uint32_t>(busy_poll_us);
 
-    boost::asio::io_context io;
+    boost::asio::io_context io(1);  // one thread runs it
     skylane::server::Server server(io, config);
     const uint16_t bound = server.Listen();
     std::cout << "skylane-server listening on " << config.host << ":" << bound << std::endl;
@@ -64,7 +71,9 @@ int main(int argc, char** argv) {
       if (ec) return;
       server.Shutdown(sig == SIGINT ? "SIGINT" : "SIGTERM");
     });
-    io.run();
+    if (config.busy_poll_us > 0)
+      spdlog::info("busy polling {} us after each event", config.busy_poll_us);
+    skylane::server::RunEventLoop(io, std::chrono::microseconds(config.busy_poll_us));
     spdlog::info("stopped");
     return 0;
   } catch (const std::exception& e) {

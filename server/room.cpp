@@ -239,26 +239,41 @@ void Room::BeginStep() {
   for (DroneId d = 0; d < n; ++d) {
     if (required_[d]) SendObservation(d);
   }
-  const uint64_t episode = episode_;
-  const int step = world_.step();
-  std::weak_ptr<bool> alive = alive_;
   if (!any) {
     // Nobody to wait for (every controlled drone is done): the rest wait, step at once.
+    step_deadline_ = std::chrono::steady_clock::time_point::max();
+    const uint64_t episode = episode_;
+    const int step = world_.step();
+    std::weak_ptr<bool> alive = alive_;
     asio::post(io_, [this, alive, episode, step] {
       if (alive.expired() || !running_ || episode_ != episode || world_.step() != step) return;
       Advance(false);
     });
     return;
   }
-  step_timer_.expires_after(std::chrono::milliseconds(spec_.step_timeout_ms));
-  step_timer_.async_wait([this, alive, episode, step](const boost::system::error_code& ec) {
-    if (ec || alive.expired()) return;
-    OnStepTimeout(episode, step);
+  step_deadline_ =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(spec_.step_timeout_ms);
+  ArmStepTimer();
+}
+
+void Room::ArmStepTimer() {
+  if (timer_armed_ || step_deadline_ == std::chrono::steady_clock::time_point::max()) return;
+  timer_armed_ = true;
+  step_timer_.expires_at(step_deadline_);
+  std::weak_ptr<bool> alive = alive_;
+  step_timer_.async_wait([this, alive](const boost::system::error_code&) {
+    if (alive.expired()) return;
+    timer_armed_ = false;
+    OnStepTimer();
   });
 }
 
-void Room::OnStepTimeout(uint64_t episode, int step) {
-  if (!running_ || episode != episode_ || step != world_.step()) return;
+void Room::OnStepTimer() {
+  if (closed_ || !running_) return;  // the next BeginStep arms it again
+  if (std::chrono::steady_clock::now() < step_deadline_) {
+    ArmStepTimer();  // the step it was armed for is over; wait for the current one
+    return;
+  }
   Advance(/*timed_out=*/true);
 }
 
@@ -315,7 +330,6 @@ void Room::OnAction(Session& session, const wire::Action& a) {
 void Room::Advance(bool timed_out) {
   if (!running_ || advancing_) return;
   advancing_ = true;
-  step_timer_.cancel();
   const int n = world_.NumDrones();
   const auto& before = world_.drones();
   std::vector<wire::Event> server_events;
@@ -390,7 +404,7 @@ void Room::Advance(bool timed_out) {
 void Room::EndEpisode(bool aborted) {
   if (!running_) return;
   running_ = false;
-  step_timer_.cancel();
+  step_deadline_ = std::chrono::steady_clock::time_point::max();
   wire::Envelope env;
   auto* e = env.mutable_episode_end();
   e->set_room(spec_.name);

@@ -50,7 +50,10 @@ class Room {
   void BeginStep();
   void SendObservation(DroneId drone);
   void CheckAllActed();
-  void OnStepTimeout(uint64_t episode, int step);
+  // The step timer is armed lazily: BeginStep only moves step_deadline_, and the timer, when it
+  // fires early, re-arms itself for the current deadline (no timer syscalls on a normal step).
+  void ArmStepTimer();
+  void OnStepTimer();
   void Advance(bool timed_out);
   void EndEpisode(bool aborted);
   void ScheduleNextEpisode();
@@ -61,6 +64,9 @@ class Room {
   wire::MapInfo map_message_;
   World world_;
   boost::asio::steady_timer step_timer_;
+  std::chrono::steady_clock::time_point step_deadline_ =
+      std::chrono::steady_clock::time_point::max();
+  bool timer_armed_ = false;
   std::shared_ptr<bool> alive_;
 
   std::vector<std::shared_ptr<Session>> members_;

@@ -47,11 +47,13 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
   } catch (const json::exception& e) {
     Fail(source, "<root>", std::string("invalid JSON: ") + e.what());
   }
-  CheckKeys(root, {"name", "host", "port", "maps_dir", "limits", "rooms"}, source, "<root>");
+  CheckKeys(root, {"name", "host", "port", "maps_dir", "busy_poll_us", "limits", "rooms"}, source,
+            "<root>");
   Read(root, "name", cfg.name, source, "<root>");
   Read(root, "host", cfg.host, source, "<root>");
   Read(root, "port", cfg.port, source, "<root>");
   Read(root, "maps_dir", cfg.maps_dir, source, "<root>");
+  Read(root, "busy_poll_us", cfg.busy_poll_us, source, "<root>");
   if (root.contains("limits")) {
     const json& l = root["limits"];
     CheckKeys(l,

@@ -35,7 +35,8 @@ struct ServerConfig {
   uint32_t handshake_timeout_ms = 10000;
   uint64_t max_queued_bytes = 64u << 20;  // per connection; a client that does not read is cut
   uint32_t max_bad_frames = 16;           // invalid messages tolerated per connection
-  std::vector<RoomSpec> rooms;            // created at start; empty = one default room
+  uint32_t busy_poll_us = 0;    // poll without sleeping this long after each event (0 = never)
+  std::vector<RoomSpec> rooms;  // created at start; empty = one default room
 };
 
 // The embedded default room: "default" on near-grid9, 3 drones, seed 1.

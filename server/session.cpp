@@ -115,7 +115,12 @@ void Session::Send(const wire::Envelope& message) {
                [self = shared_from_this()] { self->Abort("slow consumer"); });
     return;
   }
-  DoWrite();
+  if (writing_ || flush_posted_) return;  // OnWrite or the posted flush takes it
+  flush_posted_ = true;
+  asio::post(socket_.get_executor(), [self = shared_from_this()] {
+    self->flush_posted_ = false;
+    self->DoWrite();
+  });
 }
 
 void Session::SendError(wire::ErrorCode code, const std::string& message, bool fatal) {

@@ -30,7 +30,9 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void Start();
   // Queues one framed Envelope. Never blocks; a client whose queue exceeds max_queued_bytes is
-  // disconnected (SLOW_CONSUMER).
+  // disconnected (SLOW_CONSUMER). The write starts once the current handler returns, so that
+  // everything one handler sends to this client (a step's result and its observations) leaves
+  // in one gathered write.
   void Send(const wire::Envelope& message);
   void SendError(wire::ErrorCode code, const std::string& message, bool fatal = false);
   // Stops handling input, flushes what is queued, then closes (at most 2 s later). The
@@ -82,6 +84,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::vector<boost::asio::const_buffer> buffers_;
   uint64_t queued_bytes_ = 0;
   bool writing_ = false;
+  bool flush_posted_ = false;  // a DoWrite is posted for what Send queued
   bool reading_ = false;
   bool lingering_ = false;
   bool notified_ = false;

@@ -131,6 +131,45 @@ TEST(MarlSaTest, CheckpointRestoresTheExactState) {
   EXPECT_THROW(c.RestoreState(saved), std::runtime_error);
 }
 
+TEST(MarlSaTest, TrainEveryRunsOneUpdatePerKTransitions) {
+  // Baselines with three learning drones: K = 3 for them gives a third of the updates of K = 1
+  // on the same transitions (ε-greedy acting uses its own stream, so the episodes match only
+  // until the networks differ; count transitions from the replay memory instead).
+  auto paths = NearGrid9();
+  for (const TrainMethod method : {TrainMethod::kShared, TrainMethod::kIndependent}) {
+    TrainerConfig cfg = SmallConfig();
+    cfg.method = method;
+    cfg.rounds = 1;
+    cfg.episodes_per_round = 40;
+    cfg.dqn.learn_starts = 0;
+    cfg.dqn.replay_capacity = 100000;  // never wraps: its size counts the transitions
+    cfg.baseline_train_every = 3;
+    LocalEnvironment env(paths, cfg.world, cfg.search);
+    Trainer t(paths, cfg, &env);
+    t.Run(nullptr, nullptr, 0);
+    for (int i = 0; i < t.num_learners(); ++i) {
+      const int64_t transitions = t.learner(i).memory().size();
+      ASSERT_GT(transitions, 30);
+      EXPECT_EQ(t.learner(i).updates(), transitions / 3)
+          << ToString(method) << " network " << i << ": " << transitions << " transitions";
+    }
+  }
+  // train_every stays the MARL-SA learner's: 1 = an update per transition.
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 1;
+  cfg.episodes_per_round = 40;
+  cfg.dqn.learn_starts = 0;
+  cfg.dqn.replay_capacity = 100000;
+  cfg.baseline_train_every = 3;
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer t(paths, cfg, &env);
+  t.Run(nullptr, nullptr, 0);
+  EXPECT_EQ(t.learner(0).updates(), t.learner(0).memory().size());
+  TrainerConfig bad = cfg;
+  bad.train_every = 0;
+  EXPECT_THROW(Trainer(paths, bad, &env), std::invalid_argument);
+}
+
 // Records what the trainer hands to the non-learning drones.
 class SpyEnvironment : public LocalEnvironment {
  public:

@@ -13,6 +13,7 @@
 #include "client/client.h"
 #include "common/search_policy.h"
 #include "common/shortest_paths.h"
+#include "server/event_loop.h"
 #include "server/server.h"
 
 namespace skylane::nettest {
@@ -26,7 +27,8 @@ class TestServer {
     config.maps_dir = SKYLANE_MAPS_DIR;
     server_ = std::make_unique<server::Server>(io_, config);
     port_ = server_->Listen();
-    thread_ = std::thread([this] { io_.run(); });
+    const auto busy = std::chrono::microseconds(config.busy_poll_us);
+    thread_ = std::thread([this, busy] { server::RunEventLoop(io_, busy); });
   }
   ~TestServer() {
     boost::asio::post(io_, [this] { server_->Shutdown("test over"); });

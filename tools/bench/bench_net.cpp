@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -143,10 +144,12 @@ struct DroneClientStats {
 // search = true: one SearchPolicy per drone; false: every drone waits where it is (the cheapest
 // client, so that the server and the protocol are what is measured).
 void RunDroneClient(uint16_t port, const std::string& room_name, int count, bool record,
-                    bool search, const std::atomic<bool>& stop, DroneClientStats* stats) {
+                    bool search, const std::atomic<bool>& stop, DroneClientStats* stats,
+                    int busy_poll_us = 0) {
   try {
     client::ClientOptions o;
     o.name = "bench-drone";
+    o.busy_poll = std::chrono::microseconds(busy_poll_us);
     o.should_stop = [&] { return stop.load(); };
     client::Client c(o);
     c.Connect("127.0.0.1", port);
@@ -195,9 +198,25 @@ double SelfCpuSeconds() {
   return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+// Reads exactly n bytes; `spin`: non-blocking reads in a loop instead of sleeping in recv.
+bool ReadExactly(int fd, char* buf, int n, bool spin) {
+  int got = 0;
+  while (got < n) {
+    const ssize_t r = recv(fd, buf + got, n - got, spin ? MSG_DONTWAIT : MSG_WAITALL);
+    if (r > 0) {
+      got += static_cast<int>(r);
+    } else if (r < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) {
+      continue;
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
 // The floor any TCP lockstep pays here: a 16-byte ping-pong between two threads over loopback
-// (TCP_NODELAY, blocking sockets), round-trip microseconds.
-std::vector<double> LoopbackPingPong(int rounds) {
+// (TCP_NODELAY), round-trip microseconds; `spin`: both sides busy-poll instead of sleeping.
+std::vector<double> LoopbackPingPong(int rounds, bool spin) {
   int listener = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
@@ -213,7 +232,7 @@ std::vector<double> LoopbackPingPong(int rounds) {
     setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     char buf[16];
     for (int i = 0; i < rounds; ++i) {
-      if (recv(c, buf, sizeof buf, MSG_WAITALL) != sizeof buf) break;
+      if (!ReadExactly(c, buf, sizeof buf, spin)) break;
       send(c, buf, sizeof buf, 0);
     }
     close(c);
@@ -227,7 +246,7 @@ std::vector<double> LoopbackPingPong(int rounds) {
     for (int i = 0; i < rounds; ++i) {
       const auto t0 = Clock::now();
       send(fd, buf, sizeof buf, 0);
-      if (recv(fd, buf, sizeof buf, MSG_WAITALL) != sizeof buf) break;
+      if (!ReadExactly(fd, buf, sizeof buf, spin)) break;
       rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
     }
   }
@@ -273,12 +292,15 @@ int main(int argc, char** argv) {
   using namespace skylane::bench;
   CLI::App app{"skylane-bench-net: network cost over loopback (starts its own skylane-server)"};
   std::string server_bin, jsonl, map3 = "aoba43";
-  int episodes = 200, quick = 0, big_seconds = 10;
+  int episodes = 200, quick = 0, big_seconds = 10, busy_poll_us = 50;
   app.add_option("--server", server_bin, "skylane-server binary (default: beside this one)");
   app.add_option("--map", map3, "map of the 3-drone room (default aoba43)");
   app.add_option("--episodes", episodes, "episodes of the 3-drone comparison")
       ->check(CLI::PositiveNumber);
   app.add_option("--big-seconds", big_seconds, "wall-clock length of each 100-drone run");
+  app.add_option("--busy-poll-us", busy_poll_us,
+                 "busy-poll window of the server and clients in the busy-polling runs")
+      ->check(CLI::PositiveNumber);
   app.add_option("--quick", quick, "1 = short run");
   app.add_option("--jsonl", jsonl, "append the figures to this file");
   CLI11_PARSE(app, argc, argv);
@@ -316,6 +338,11 @@ int main(int argc, char** argv) {
       {"limits", {{"max_drones_per_room", 128}, {"step_timeout_ms", 5000}}},
       {"rooms",
        {{{"name", "r3"}, {"map", map3}, {"num_drones", 3}, {"seed", 1}, {"max_episodes", episodes}},
+        {{"name", "r3one"},
+         {"map", map3},
+         {"num_drones", 3},
+         {"seed", 1},
+         {"max_episodes", episodes}},
         {{"name", "r100w"},
          {"map", "bench-road1000"},
          {"num_drones", big_drones},
@@ -333,10 +360,13 @@ int main(int argc, char** argv) {
     ServerProcess server(server_bin, (dir / "server.json").string(), (dir / "server.log").string());
 
     // 0. The loopback floor on this machine.
-    const Percentiles pp = Summarise(LoopbackPingPong(quick ? 2000 : 10000));
-    emit({{"figure", "loopback TCP ping-pong (floor)"},
-          {"rtt_us_median", pp.median},
-          {"rtt_us_p99", pp.p99}});
+    for (const bool spin : {false, true}) {
+      const Percentiles pp = Summarise(LoopbackPingPong(quick ? 2000 : 10000, spin));
+      emit({{"figure", "loopback TCP ping-pong (floor)"},
+            {"busy_poll", spin},
+            {"rtt_us_median", pp.median},
+            {"rtt_us_p99", pp.p99}});
+    }
 
     // 1. 3 search drones: in process vs 3 clients over loopback.
     const Map map = LoadMap(ResolveMapPath(map3));
@@ -345,44 +375,69 @@ int main(int argc, char** argv) {
     const auto local = InProcess(map, 3, 1, episodes, &local_step_us, &local_s);
     const Percentiles lp = Summarise(local_step_us);
 
-    std::atomic<bool> stop{false};
-    std::vector<DroneClientStats> st(3);
-    const double cpu0 = server.CpuSeconds();
-    const auto t0 = Clock::now();
-    {
-      std::vector<std::thread> th;
-      for (int i = 0; i < 3; ++i) {
-        th.emplace_back(RunDroneClient, server.port(), "r3", 1, i == 0, true, std::cref(stop),
-                        &st[i]);
+    // The same episodes over the server: 3 clients flying one drone each (3 threads), and one
+    // client flying all three (as `skylane-drone --drone-ids 0,1,2` does); each with the
+    // default blocking server and clients, then with busy polling on both sides (a second server
+    // started with busy_poll_us, clients with ClientOptions::busy_poll).
+    nlohmann::json busy_config = config;
+    busy_config["busy_poll_us"] = busy_poll_us;
+    busy_config["rooms"] = nlohmann::json::array({config["rooms"][0], config["rooms"][1]});
+    std::ofstream(dir / "server-busy.json") << busy_config.dump(2);
+    for (const int busy : {0, busy_poll_us}) {
+      std::unique_ptr<ServerProcess> busy_server;
+      if (busy > 0) {
+        busy_server = std::make_unique<ServerProcess>(
+            server_bin, (dir / "server-busy.json").string(), (dir / "server-busy.log").string());
       }
-      std::thread guard([&] {
-        for (int i = 0; i < 1200 && !stop; ++i)
-          std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        stop = true;  // 120 s at most
-      });
-      for (auto& t : th) t.join();
-      stop = true;
-      guard.join();
+      ServerProcess& srv = busy > 0 ? *busy_server : server;
+      for (const int clients : {3, 1}) {
+        const std::string room_name = clients == 3 ? "r3" : "r3one";
+        std::atomic<bool> stop{false};
+        std::vector<DroneClientStats> st(clients);
+        const double cpu0 = srv.CpuSeconds();
+        const double ccpu0 = SelfCpuSeconds();
+        const auto t0 = Clock::now();
+        {
+          std::vector<std::thread> th;
+          for (int i = 0; i < clients; ++i) {
+            th.emplace_back(RunDroneClient, srv.port(), room_name, 3 / clients, i == 0, true,
+                            std::cref(stop), &st[i], busy);
+          }
+          std::thread guard([&] {
+            for (int i = 0; i < 1200 && !stop; ++i)
+              std::this_thread::sleep_for(std::chrono::milliseconds(100));
+            stop = true;  // 120 s at most
+          });
+          for (auto& t : th) t.join();
+          stop = true;
+          guard.join();
+        }
+        const double net_s = Seconds(t0, Clock::now());
+        const double net_cpu = srv.CpuSeconds() - cpu0;
+        const double client_cpu = SelfCpuSeconds() - ccpu0;
+        for (auto& s : st) {
+          if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
+        }
+        const Percentiles np = Summarise(st[0].step_periods_us);
+        const int64_t net_episodes = st[0].episodes;
+        emit({{"figure", "3-drone search episodes, " + map3},
+              {"clients", clients},
+              {"drones_per_client", 3 / clients},
+              {"busy_poll_us", busy},
+              {"in_process_episodes_per_s", episodes / local_s},
+              {"network_episodes_per_s", net_episodes / net_s},
+              {"network_episodes", net_episodes},
+              {"in_process_step_us_median", lp.median},
+              {"in_process_step_us_p99", lp.p99},
+              {"network_step_us_median", np.median},
+              {"network_step_us_p99", np.p99},
+              {"added_us_per_step_median", np.median - lp.median},
+              {"added_us_per_step_p99", np.p99 - lp.p99},
+              {"server_cpu_percent", 100.0 * net_cpu / net_s},
+              {"clients_cpu_percent", 100.0 * client_cpu / net_s},
+              {"steps_in_process", local["steps"]}});
+      }
     }
-    const double net_s = Seconds(t0, Clock::now());
-    const double net_cpu = server.CpuSeconds() - cpu0;
-    for (auto& s : st) {
-      if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
-    }
-    const Percentiles np = Summarise(st[0].step_periods_us);
-    const int64_t net_episodes = st[0].episodes;
-    emit({{"figure", "3-drone search episodes, " + map3},
-          {"in_process_episodes_per_s", episodes / local_s},
-          {"network_episodes_per_s", net_episodes / net_s},
-          {"network_episodes", net_episodes},
-          {"in_process_step_us_median", lp.median},
-          {"in_process_step_us_p99", lp.p99},
-          {"network_step_us_median", np.median},
-          {"network_step_us_p99", np.p99},
-          {"added_us_per_step_median", np.median - lp.median},
-          {"added_us_per_step_p99", np.p99 - lp.p99},
-          {"server_cpu_percent", 100.0 * net_cpu / net_s},
-          {"steps_in_process", local["steps"]}});
 
     // 2. 100 drones over 10 clients on a 1,000-node road map, for big_seconds each: clients that
     // only wait (the server's and the protocol's throughput), then search drones.
@@ -397,7 +452,7 @@ int main(int argc, char** argv) {
         std::vector<std::thread> th;
         for (int i = 0; i < big_clients; ++i) {
           th.emplace_back(RunDroneClient, server.port(), room_name, big_drones / big_clients,
-                          i == 0, search, std::cref(stop_big), &bs[i]);
+                          i == 0, search, std::cref(stop_big), &bs[i], 0);
         }
         std::this_thread::sleep_for(std::chrono::seconds(big_seconds));
         stop_big = true;

@@ -235,29 +235,37 @@ def net_section(out):
     rows = load_lines(os.path.join(out, "net.jsonl"))
     if not rows:
         return generic_section(out, "net", "network")
-    by = {r["figure"].split(",")[0].split(" (")[0]: r for r in rows}
     lines = []
-    pp = next((r for r in rows if r["figure"].startswith("loopback")), None)
-    three = next((r for r in rows if r["figure"].startswith("3-drone")), None)
-    big = next((r for r in rows if r["figure"].startswith("100 ")), None)
-    if three:
+    pps = [r for r in rows if r["figure"].startswith("loopback")]
+    threes = [r for r in rows if r["figure"].startswith("3-drone")]
+    if threes:
+        t0 = threes[0]
         lines += [
-            f"**{three['figure']}** (3 clients, one drone each, vs World + SearchPolicy in process):",
+            f"**{t0['figure']}**: the same seeded episodes in process (World + SearchPolicy,"
+            f" {t0['in_process_episodes_per_s']:.4g} episodes/s, step median"
+            f" {t0['in_process_step_us_median']:.3g} µs, p99 {t0['in_process_step_us_p99']:.3g} µs)"
+            " and over the server. *Added per step* = networked step time − in-process step time"
+            " (median with median, p99 with p99). Target: ≤ 30 µs added per step (median).",
             "",
-            "| | in process | over loopback | added per step | target |",
-            "|---|---|---|---|---|",
-            f"| episodes/s | {three['in_process_episodes_per_s']:.4g} |"
-            f" {three['network_episodes_per_s']:.4g} | | |",
-            f"| step time, median | {three['in_process_step_us_median']:.3g} µs |"
-            f" {three['network_step_us_median']:.4g} µs | **{three['added_us_per_step_median']:.4g} µs** |"
-            f" ≤ 30 µs: {'met' if three['added_us_per_step_median'] <= 30 else '**missed**'} |",
-            f"| step time, p99 | {three['in_process_step_us_p99']:.3g} µs |"
-            f" {three['network_step_us_p99']:.4g} µs | **{three['added_us_per_step_p99']:.4g} µs** | |",
-            f"| server CPU | | {three['server_cpu_percent']:.3g} % of one core | | |",
-            ""]
-    if pp:
-        lines += [f"Floor on this machine: a 16-byte TCP ping-pong between two threads over loopback "
-                  f"takes {pp['rtt_us_median']:.3g} µs (median), {pp['rtt_us_p99']:.3g} µs (p99) per round trip.", ""]
+            "| clients × drones | busy polling | episodes/s | step median | step p99 |"
+            " added per step, median | added, p99 | target | server CPU | clients' CPU |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+        for t in threes:
+            busy = t.get("busy_poll_us", 0)
+            added = t["added_us_per_step_median"]
+            lines.append(
+                f"| {t.get('clients', 3)} × {t.get('drones_per_client', 1)} |"
+                f" {str(busy) + ' µs' if busy else 'off (default)'} |"
+                f" {t['network_episodes_per_s']:.4g} | {t['network_step_us_median']:.4g} µs |"
+                f" {t['network_step_us_p99']:.4g} µs | **{added:.4g} µs** |"
+                f" {t['added_us_per_step_p99']:.4g} µs | {'met' if added <= 30 else 'missed'} |"
+                f" {t['server_cpu_percent']:.3g} % | {t.get('clients_cpu_percent', float('nan')):.3g} % |")
+        lines.append("")
+    for pp in pps:
+        how = "both sides busy-poll" if pp.get("busy_poll") else "blocking reads"
+        lines += [f"Floor on this machine ({how}): a 16-byte TCP ping-pong between two threads over"
+                  f" loopback takes {pp['rtt_us_median']:.3g} µs (median), {pp['rtt_us_p99']:.3g} µs"
+                  " (p99) per round trip.", ""]
     bigs = [r for r in rows if r["figure"].startswith("100 ")]
     if bigs:
         lines += ["**One server, 100 drones over 10 clients** (1,000-node road map, one client thread "

@@ -37,12 +37,17 @@ def find_learner(explicit):
     sys.exit("skylane-learner not found: build it or pass --learner PATH")
 
 
-def run_one(args, learner, map_name, seed, extra):
-    out = os.path.join(args.out, "runs", map_name, "seed%d" % seed)
+def run_dir(args, map_name, seed, method):
+    return os.path.join(args.out, "runs", map_name, "seed%d" % seed, method)
+
+
+def run_one(args, learner, map_name, seed, method, extra):
+    """One learner process per (map, repeat, method), so that 2 jobs keep 2 cores busy."""
+    out = run_dir(args, map_name, seed, method)
     os.makedirs(out, exist_ok=True)
     cmd = [learner, "--local", "--map", map_name, "--drones", str(args.drones),
            "--rounds", str(args.rounds), "--episodes-per-round", str(args.episodes_per_round),
-           "--seed", str(seed), "--method", ",".join(args.methods), "--out", out,
+           "--seed", str(seed), "--method", method, "--out", out,
            "--eval-episodes", str(args.eval_episodes), "--checkpoint-every", "0"] + extra
     if args.resume:
         cmd.append("--resume")
@@ -51,9 +56,21 @@ def run_one(args, learner, map_name, seed, extra):
         r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=log)
     if r.returncode != 0:
         raise RuntimeError("%s failed (%d), see %s/learner.log" % (" ".join(cmd), r.returncode, out))
-    print("  %-12s seed %d done in %.0fs" % (map_name, seed, time.time() - t0), flush=True)
+    print("  %-12s seed %d %-12s done in %.0fs" % (map_name, seed, method, time.time() - t0),
+          flush=True)
     with open(os.path.join(out, "summary.json")) as f:
         return json.load(f)
+
+
+def merge(summaries):
+    """The per-method summaries of one (map, repeat) as one summary with every method."""
+    merged = {"methods": {}}
+    for s in summaries:
+        for k, v in s.items():
+            if k != "methods":
+                merged.setdefault(k, v)
+        merged["methods"].update(s.get("methods", {}))
+    return merged
 
 
 def read_curve(path):
@@ -94,7 +111,7 @@ def plot(args, summaries):
         for method in args.methods:
             curves_g, curves_c = [], []
             for seed in range(1, args.repeats + 1):
-                p = os.path.join(args.out, "runs", map_name, "seed%d" % seed, method + ".csv")
+                p = os.path.join(run_dir(args, map_name, seed, method), method + ".csv")
                 if os.path.exists(p):
                     g, c = read_curve(p)
                     curves_g.append(moving_average(g, window))
@@ -170,6 +187,8 @@ def table(args, summaries, seconds, command):
     f = lambda x, d=3: "n/a" if x is None else ("%.*f" % (d, x))
     lines = ["# skylane: the paper's experiment (MARL-SA and baselines)", "",
              "Command: `%s`" % command, "",
+             "Every skylane-learner run also got `%s` (the script's defaults plus what came"
+             " after `--`)." % " ".join(args.learner_flags), "",
              "%d drones, %d rounds x %d episodes per round, %d repeats (seeds 1..%d); greedy "
              "evaluation of each method's final policy on %d held-back seeded tasks per repeat; "
              "cost ratio = method team cost / optimal team cost on the tasks both finished. "
@@ -205,7 +224,7 @@ def main():
         i = argv.index("--")
         argv, extra = argv[:i], argv[i + 1:]
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="episodes per round 300, eval 200, training episodes cut at 0.35 of the step limit")
+    ap.add_argument("--quick", action="store_true", help="episodes per round 300, eval 200")
     ap.add_argument("--episodes-per-round", type=int, default=30000)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--drones", type=int, default=3)
@@ -224,24 +243,39 @@ def main():
             args.episodes_per_round = 300
         if "--eval-episodes" not in argv:
             args.eval_episodes = 200
-        if not any(a.startswith("--train-max-steps-scale") for a in extra):
-            extra = ["--train-max-steps-scale", "0.35"] + extra
+    # Both settings: training episodes stop at 0.35 of the step limit (untrained baselines fly
+    # to the limit otherwise) and the baselines update after every 4th transition (DQN's update
+    # frequency of Mnih et al. 2015); MARL-SA keeps one update per transition. Without these the
+    # full setting takes hours on 2 cores. Override after `--`.
+    if not any(a.startswith("--train-max-steps-scale") for a in extra):
+        extra = ["--train-max-steps-scale", "0.35"] + extra
+    if not any(a.startswith("--baseline-train-every") for a in extra):
+        extra = ["--baseline-train-every", "4"] + extra
+    args.learner_flags = extra
     learner = find_learner(args.learner)
     os.makedirs(args.out, exist_ok=True)
     command = "/usr/bin/python3 tools/experiment/run_experiment.py " + " ".join(sys.argv[1:])
     t0 = time.time()
     results = {}
-    jobs = [(m, s) for m in args.maps for s in range(1, args.repeats + 1)]
+    # Largest maps first: the longest jobs start first and the short ones fill in.
+    order = sorted(args.maps, key=lambda m: -MAPS.index(m) if m in MAPS else 0)
+    slow_first = sorted(args.methods, key=lambda x: ["independent", "shared", "marl-sa",
+                                                     "search"].index(x) if x in METHODS else 0)
+    jobs = [(m, s, meth) for m in order for meth in slow_first
+            for s in range(1, args.repeats + 1)]
+    per_run = {}
     if args.plot_only:
-        for m, s in jobs:
-            with open(os.path.join(args.out, "runs", m, "seed%d" % s, "summary.json")) as f:
-                results[(m, s)] = json.load(f)
+        for m, s, meth in jobs:
+            with open(os.path.join(run_dir(args, m, s, meth), "summary.json")) as f:
+                per_run.setdefault((m, s), []).append(json.load(f))
     else:
         print("running %d learner jobs (%d at a time) into %s" % (len(jobs), args.jobs, args.out))
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {j: pool.submit(run_one, args, learner, j[0], j[1], extra) for j in jobs}
+            futures = {j: pool.submit(run_one, args, learner, j[0], j[1], j[2], extra)
+                       for j in jobs}
             for j, fut in futures.items():
-                results[j] = fut.result()
+                per_run.setdefault((j[0], j[1]), []).append(fut.result())
+    results = {k: merge(v) for k, v in per_run.items()}
     seconds = time.time() - t0
     summaries = aggregate(args, results)
     with open(os.path.join(args.out, "results.json"), "w") as f:

@@ -173,6 +173,13 @@ int Main(int argc, char** argv) {
                  "Fraction of a round over which epsilon decays");
   app.add_option("--updates-per-transition", tc.updates_per_transition,
                  "Minibatch updates per transition");
+  app.add_option("--train-every", tc.train_every,
+                 "Run the updates after every K-th transition of a network (DQN's update "
+                 "frequency; 1 = every transition)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--baseline-train-every", tc.baseline_train_every,
+                 "The same for independent/shared (0 = --train-every)")
+      ->check(CLI::NonNegativeNumber);
   double train_steps_scale = 1.0;
   app.add_option("--train-max-steps-scale", train_steps_scale,
                  "Training episodes stop at this fraction of the step limit (evaluation: the full "
