@@ -1,0 +1,148 @@
+// The best response of one drone among search drones: exact on a brute-forced tiny case, never
+// worse than flying the search module itself, replayable, and the shortest path when alone.
+#include "common/best_response.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <limits>
+
+#include "common/episode_runner.h"
+#include "common/map_file.h"
+#include "common/search_policy.h"
+#include "common/shortest_paths.h"
+#include "common/task.h"
+
+namespace skylane {
+namespace {
+
+std::shared_ptr<Graph> MakeGraph(int n, const std::vector<std::tuple<int, int, double>>& edges) {
+  auto g = std::make_shared<Graph>(1.0);
+  for (int i = 0; i < n; ++i) g->AddNode(Node{std::to_string(i), double(i), 0});
+  for (const auto& [u, v, c] : edges) g->AddEdge(u, v, c);
+  return g;
+}
+
+// Every action sequence of drone 0 up to `depth` steps, the others on `policies`: the least team
+// cost of a run where all arrive without a collision (max int when none within the depth).
+int BruteForce(const World& w, std::span<Policy* const> policies, int depth) {
+  if (w.done()) {
+    return w.terminated() && w.arrived() == w.NumDrones() && w.total_collisions() == 0
+               ? w.team_cost()
+               : std::numeric_limits<int>::max();
+  }
+  if (depth == 0) return std::numeric_limits<int>::max();
+  std::vector<NodeId> actions(w.NumDrones());
+  for (int i = 1; i < w.NumDrones(); ++i) {
+    actions[i] = w.drones()[i].Active() ? policies[i]->Act(Observe(w, i)) : kNoNode;
+  }
+  const DroneState& me = w.drones()[0];
+  std::vector<NodeId> choices = {me.pos.OnEdge() ? me.pos.next : me.pos.node};
+  if (me.Active() && !me.pos.OnEdge()) {
+    for (const auto& nb : w.graph().Neighbors(me.pos.node)) choices.push_back(nb.node);
+  }
+  int best = std::numeric_limits<int>::max();
+  for (NodeId a : choices) {
+    World next = w;
+    actions[0] = a;
+    const StepResult r = next.Step(actions);
+    if (r.collisions > 0) continue;
+    best = std::min(best, BruteForce(next, policies, depth - 1));
+  }
+  return best;
+}
+
+TEST(BestResponse, MatchesBruteForceOnACorridorWithASiding) {
+  // 0 - 1 - 2 - 3 - 4, siding 2 - 5; edges of 1 step (and one of 2 steps).
+  auto g = MakeGraph(6, {{0, 1, 1}, {1, 2, 1}, {2, 3, 2}, {3, 4, 1}, {2, 5, 1}});
+  auto paths = std::make_shared<const ShortestPaths>(g);
+  SearchPolicy search(paths);
+  WorldConfig wc;
+  wc.max_steps = 30;
+  World w(g, wc);
+  int checked = 0;
+  for (uint64_t k = 0; k < 40; ++k) {
+    const Task task = GenerateTask(g->NumNodes(), 2, 5, k);
+    w.Reset(task);
+    std::vector<Policy*> policies = {nullptr, &search};
+    const BestResponseResult r = SolveBestResponse(w, 0, policies, 100000);
+    constexpr int kDepth = 8;
+    const int brute = BruteForce(w, policies, kDepth);
+    if (brute == std::numeric_limits<int>::max()) {
+      // Nothing within the depth: the best response, if any, is a longer run.
+      EXPECT_TRUE(!r.solved || static_cast<int>(r.actions.size()) > kDepth) << "task " << k;
+      continue;
+    }
+    ASSERT_TRUE(r.solved) << "task " << k;
+    EXPECT_EQ(r.team_cost, brute) << "task " << k;
+    ++checked;
+  }
+  EXPECT_GT(checked, 30);
+}
+
+TEST(BestResponse, NeverWorseThanSearchAndReplaysOnNearGrid9) {
+  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
+  auto paths = std::make_shared<const ShortestPaths>(map.graph);
+  SearchPolicy search(paths);
+  WorldConfig wc;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World w(map.graph, wc), replay(map.graph, wc);
+  int better = 0;
+  for (uint64_t k = 0; k < 100; ++k) {
+    const Task task = GenerateTask(map.graph->NumNodes(), 3, 1, k);
+    std::vector<Policy*> all_search(3, &search);
+    const EpisodeStats s = RunEpisode(replay, task, all_search);
+    w.Reset(task);
+    std::vector<Policy*> others = {nullptr, &search, &search};
+    const BestResponseResult r = SolveBestResponse(w, 0, others, 200000);
+    ASSERT_TRUE(r.solved) << "task " << k;
+    if (s.AllArrived() && !s.collision) {
+      EXPECT_LE(r.team_cost, s.team_cost) << "task " << k;
+      better += r.team_cost < s.team_cost;
+    }
+    // Replaying the action sequence among live search drones gives the same run.
+    ActionSequencePolicy learner(r.actions);
+    std::vector<Policy*> mixed = {&learner, &search, &search};
+    const EpisodeStats again = RunEpisode(replay, task, mixed);
+    EXPECT_TRUE(again.AllArrived()) << "task " << k;
+    EXPECT_EQ(again.team_cost, r.team_cost) << "task " << k;
+  }
+  EXPECT_GT(better, 5);  // the search module is not already a best response everywhere
+}
+
+TEST(BestResponse, AloneItIsTheShortestPath) {
+  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/aoba18.json");
+  auto paths = std::make_shared<const ShortestPaths>(map.graph);
+  WorldConfig wc;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World w(map.graph, wc);
+  for (uint64_t k = 0; k < 20; ++k) {
+    const Task task = GenerateTask(map.graph->NumNodes(), 1, 3, k);
+    w.Reset(task);
+    std::vector<Policy*> none = {nullptr};
+    const BestResponseResult r = SolveBestResponse(w, 0, none, 100000);
+    ASSERT_TRUE(r.solved);
+    EXPECT_EQ(r.team_cost, paths->Distance(task.starts[0], task.goals[0])) << "task " << k;
+  }
+}
+
+TEST(BestResponse, ReportsTheLimitAndRejectsBadArguments) {
+  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/aoba18.json");
+  auto paths = std::make_shared<const ShortestPaths>(map.graph);
+  SearchPolicy search(paths);
+  WorldConfig wc;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World w(map.graph, wc);
+  w.Reset(GenerateTask(map.graph->NumNodes(), 3, 1, 0));
+  std::vector<Policy*> others = {nullptr, &search, &search};
+  const BestResponseResult r = SolveBestResponse(w, 0, others, 3);
+  EXPECT_FALSE(r.solved);
+  EXPECT_TRUE(r.limit_hit);
+  EXPECT_EQ(r.expanded, 3);
+  std::vector<Policy*> missing = {nullptr, nullptr, &search};
+  EXPECT_THROW(SolveBestResponse(w, 0, missing, 10), std::invalid_argument);
+  EXPECT_THROW(SolveBestResponse(w, 3, others, 10), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace skylane
