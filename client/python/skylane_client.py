@@ -76,8 +76,15 @@ class Connection:
         self.buffer = b""
 
     def send(self, envelope):
-        payload = envelope.SerializeToString()
-        self.sock.sendall(HEADER.pack(len(payload)) + payload)
+        self.send_many([envelope])
+
+    def send_many(self, envelopes):
+        """Several envelopes in one write (one TCP segment for a step's actions)."""
+        frames = []
+        for envelope in envelopes:
+            payload = envelope.SerializeToString()
+            frames.append(HEADER.pack(len(payload)) + payload)
+        self.sock.sendall(b"".join(frames))
 
     def _read_exact(self, n, deadline):
         while len(self.buffer) < n:
@@ -311,13 +318,15 @@ class SkylaneParallelEnv:
         return observations, infos
 
     def step(self, actions):
+        batch = []
         for agent, msg in self._obs.items():
             env = pb.Envelope()
             env.action.episode = msg.episode
             env.action.step = msg.step
             env.action.drone = msg.drone
             env.action.target = int(actions.get(agent, msg.drones[msg.drone].node))
-            self.conn.send(env)
+            batch.append(env)
+        self.conn.send_many(batch)  # every drone's action of this step in one write
         # The result of this step.
         while True:
             env = self._next()
