@@ -12,16 +12,12 @@
 #include "common/search_policy.h"
 #include "common/shortest_paths.h"
 #include "common/task.h"
+#include "graph_fixtures.h"
 
 namespace skylane {
 namespace {
 
-std::shared_ptr<Graph> MakeGraph(int n, const std::vector<std::tuple<int, int, double>>& edges) {
-  auto g = std::make_shared<Graph>(1.0);
-  for (int i = 0; i < n; ++i) g->AddNode(Node{std::to_string(i), double(i), 0});
-  for (const auto& [u, v, c] : edges) g->AddEdge(u, v, c);
-  return g;
-}
+using testing_fixtures::MakeGraph;
 
 // Every action sequence of drone 0 up to `depth` steps, the others on `policies`: the least team
 // cost of a run where all arrive without a collision (max int when none within the depth).

@@ -10,16 +10,12 @@
 #include "common/map_file.h"
 #include "common/map_generator.h"
 #include "common/plan_policy.h"
+#include "graph_fixtures.h"
 
 namespace skylane {
 namespace {
 
-std::shared_ptr<Graph> MakeGraph(int n, const std::vector<std::tuple<int, int, double>>& edges) {
-  auto g = std::make_shared<Graph>(1.0);
-  for (int i = 0; i < n; ++i) g->AddNode(Node{std::to_string(i), double(i), 0});
-  for (const auto& [u, v, c] : edges) g->AddEdge(u, v, c);
-  return g;
-}
+using testing_fixtures::MakeGraph;
 
 // Tiny maps: a corridor with a siding and multi-step edges, a cycle, generated near-grids.
 std::vector<std::shared_ptr<const Graph>> TinyMaps() {

@@ -9,6 +9,7 @@
 #include "common/episode_runner.h"
 #include "common/map_file.h"
 #include "common/path_checker.h"
+#include "graph_fixtures.h"
 
 namespace skylane {
 namespace {
@@ -17,12 +18,7 @@ std::shared_ptr<const ShortestPaths> Paths(std::shared_ptr<Graph> g) {
   return std::make_shared<const ShortestPaths>(std::move(g));
 }
 
-std::shared_ptr<Graph> MakeGraph(int n, const std::vector<std::tuple<int, int, double>>& edges) {
-  auto g = std::make_shared<Graph>(1.0);
-  for (int i = 0; i < n; ++i) g->AddNode(Node{std::to_string(i), double(i), 0});
-  for (const auto& [u, v, c] : edges) g->AddEdge(u, v, c);
-  return g;
-}
+using testing_fixtures::MakeGraph;
 
 DroneState At(NodeId node, NodeId goal) {
   DroneState d;
