@@ -2,9 +2,11 @@
 # Measures the steps per second of a 3-drone room over loopback with search drones:
 # one skylane-drone flying all 3 drones, and 3 skylane-drone processes flying one each.
 # Usage: client/loopback_bench.sh [BIN_DIR (default build/bin)] [EPISODES (default 2000)]
+#        BUSY=50 client/loopback_bench.sh ...   # server and drones busy-poll 50 µs (--busy-poll-us)
 set -euo pipefail
 BIN=${1:-build/bin}
 EPISODES=${2:-2000}
+BUSY=${BUSY:-0}
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
@@ -14,7 +16,7 @@ run() {  # map processes
 {"rooms": [{"name": "bench", "map": "$map", "num_drones": 3, "seed": 1,
             "max_episodes": $EPISODES}]}
 JSON
-  "$BIN/skylane-server" --config "$TMP/rooms.json" --port 0 --log-level warn \
+  "$BIN/skylane-server" --config "$TMP/rooms.json" --port 0 --log-level warn --busy-poll-us "$BUSY" \
       > "$TMP/server.out" 2> "$TMP/server.err" &
   local server=$!
   for _ in $(seq 100); do grep -q "listening on" "$TMP/server.out" && break; sleep 0.05; done
@@ -23,11 +25,12 @@ JSON
   local pids=() start end
   start=$(date +%s.%N)
   if [ "$procs" = 1 ]; then
-    "$BIN/skylane-drone" --port "$port" --room bench --drones 3 --log-level warn > "$TMP/d0.out" &
+    "$BIN/skylane-drone" --port "$port" --room bench --drones 3 --log-level warn \
+        --busy-poll-us "$BUSY" > "$TMP/d0.out" &
     pids+=($!)
   else
     for i in 0 1 2; do
-      "$BIN/skylane-drone" --port "$port" --room bench --drones 1 --name "d$i" \
+      "$BIN/skylane-drone" --port "$port" --room bench --drones 1 --name "d$i" --busy-poll-us "$BUSY" \
           --log-level warn > "$TMP/d$i.out" &
       pids+=($!)
     done
