@@ -243,14 +243,16 @@ def main():
             args.episodes_per_round = 300
         if "--eval-episodes" not in argv:
             args.eval_episodes = 200
-    # Both settings: training episodes stop at 0.35 of the step limit (untrained baselines fly
-    # to the limit otherwise) and the baselines update after every 4th transition (DQN's update
-    # frequency of Mnih et al. 2015); MARL-SA keeps one update per transition. Without these the
-    # full setting takes hours on 2 cores. Override after `--`.
+    # Training episodes stop at 0.35 of the step limit (untrained baselines fly to the limit
+    # otherwise). Above 1,000 episodes per round the baselines also update only after every 4th
+    # transition (DQN's update frequency of Mnih et al. 2015); MARL-SA keeps one update per
+    # transition. Without these the full setting takes hours on 2 cores; with 300 episodes per
+    # round every update counts and they are cheap. Override after `--`.
     if not any(a.startswith("--train-max-steps-scale") for a in extra):
         extra = ["--train-max-steps-scale", "0.35"] + extra
     if not any(a.startswith("--baseline-train-every") for a in extra):
-        extra = ["--baseline-train-every", "4"] + extra
+        every = "4" if args.episodes_per_round > 1000 else "1"
+        extra = ["--baseline-train-every", every] + extra
     args.learner_flags = extra
     learner = find_learner(args.learner)
     os.makedirs(args.out, exist_ok=True)
