@@ -8,10 +8,12 @@
 
 namespace skylane {
 
-std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset) {
+std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset,
+                               bool shield) {
   nlohmann::json j = nlohmann::json::parse(encoder.MetadataJson());
   j["input_skip"] = input_skip;
   j["skip_offset"] = skip_offset;
+  if (shield) j["shield"] = true;
   return j.dump();
 }
 
@@ -48,6 +50,7 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
   encoder_ = EncoderFromMetadata(meta, std::move(paths), what);
   input_skip_ = nlohmann::json::parse(meta).value("input_skip", 0.0);
   skip_offset_ = nlohmann::json::parse(meta).value("skip_offset", 0);
+  shield_ = nlohmann::json::parse(meta).value("shield", false);
   if (net_.input_size() != encoder_->size() || net_.output_size() != encoder_->num_nodes()) {
     throw std::runtime_error(what + ": network shape " + std::to_string(net_.input_size()) + "->" +
                              std::to_string(net_.output_size()) + " does not fit the encoder (" +
@@ -57,16 +60,14 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
 }
 
 DqnPolicy::DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip,
-                     int skip_offset)
+                     int skip_offset, bool shield)
     : net_(std::move(net)),
+      shield_(shield),
       encoder_(std::move(encoder)),
       input_skip_(input_skip),
       skip_offset_(skip_offset) {}
 
-NodeId DqnPolicy::Act(const Observation& obs) {
-  const DroneState& me = obs.me();
-  if (!me.Active()) return me.pos.node;
-  if (me.pos.OnEdge()) return me.pos.next;
+NodeId DqnPolicy::Greedy(const Observation& obs) {
   encoder_->Encode(obs, &tau_, &valid_);
   batch_.Clear(net_.input_size());
   AppendRow(tau_, &batch_);
@@ -74,6 +75,32 @@ NodeId DqnPolicy::Act(const Observation& obs) {
   q_.assign(q.data(), q.data() + q.size());
   AddSkip(tau_, input_skip_, skip_offset_, &q_);
   return ArgmaxQ(q_, valid_);
+}
+
+NodeId DqnPolicy::Act(const Observation& obs) {
+  const DroneState& me = obs.me();
+  if (!me.Active()) return me.pos.node;
+  if (me.pos.OnEdge()) return me.pos.next;
+  const NodeId greedy = Greedy(obs);
+  return shield_ ? Shielded(obs, greedy) : greedy;
+}
+
+NodeId DqnPolicy::Shielded(const Observation& obs, NodeId greedy) {
+  const std::vector<NodeId> search = encoder_->search().JointActions(obs);
+  const NodeId hint = search[obs.self];
+  if (greedy == hint || hint == kNoNode) return greedy;
+  const NodeId v = greedy;  // the node the deviation leads to (here = wait)
+  for (DroneId j = 0; j < static_cast<DroneId>(obs.drones.size()); ++j) {
+    if (j == obs.self) continue;
+    const DroneState& d = obs.drones[j];
+    if (!d.Active()) continue;
+    if (d.pos.node == v || (d.pos.OnEdge() && d.pos.next == v)) return hint;
+    if (d.pos.OnEdge()) continue;  // it flies on; its edge does not touch v
+    if (search[j] == v) return hint;
+    // Where the same network sends it (every drone of the team flies this network).
+    if (Greedy(Observation{j, obs.step, obs.drones}) == v) return hint;
+  }
+  return greedy;
 }
 
 std::string ReadWeightsFile(const std::string& path) {

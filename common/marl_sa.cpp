@@ -171,8 +171,9 @@ double Trainer::Epsilon() const {
 }
 
 std::string Trainer::WeightBytes(int i) const {
-  return SerializeNetwork(dqns_[i]->net(), PolicyMetadataJson(*encoder_, config_.dqn.input_skip,
-                                                              config_.dqn.skip_offset));
+  return SerializeNetwork(dqns_[i]->net(),
+                          PolicyMetadataJson(*encoder_, config_.dqn.input_skip,
+                                             config_.dqn.skip_offset, config_.shield));
 }
 
 void Trainer::BeginRound(int round) {
@@ -340,7 +341,7 @@ std::vector<std::unique_ptr<Policy>> Trainer::EvaluationPolicies(int drones) con
     } else {
       const Dqn& d = *dqns_[i % dqns_.size()];
       out.push_back(std::make_unique<DqnPolicy>(d.net(), encoder_, config_.dqn.input_skip,
-                                                config_.dqn.skip_offset));
+                                                config_.dqn.skip_offset, config_.shield));
     }
   }
   return out;
@@ -352,8 +353,8 @@ std::string Trainer::ConfigFingerprint() const {
     << " E=" << config_.episodes_per_round << " seed=" << config_.seed
     << " nodes=" << paths_->graph().NumNodes() << " mask=" << ToString(config_.mask)
     << " scale=" << config_.reward_scale << " input=" << encoder_->size()
-    << " skip=" << config_.dqn.input_skip << " train_every=" << config_.train_every << "/"
-    << config_.baseline_train_every << " hidden=";
+    << " skip=" << config_.dqn.input_skip << " shield=" << config_.shield
+    << " train_every=" << config_.train_every << "/" << config_.baseline_train_every << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
   return s.str();
 }

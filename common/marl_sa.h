@@ -77,6 +77,7 @@ struct TrainerConfig {
   DqnConfig dqn;  // hidden sizes, γ, Adam, replay, target net, double DQN
   ActionMask mask = ActionMask::kUnblocked;
   bool search_hint = true;  // τ carries the search module's decision; the skip reads it
+  bool shield = false;      // frozen copies deviate from the search module only where it is safe
   // Learning reward = scale * (team reward - collision_penalty * collisions). 0 = automatic:
   // 10 / (drones * mean shortest-path steps between two nodes), so a typical episode's team cost
   // is ~10 units on every map (and input_skip means the same on every map).

@@ -4,10 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <map>
 
 #include "common/dqn.h"
 #include "common/dqn_policy.h"
+#include "common/map_file.h"
+#include "common/shortest_paths.h"
+#include "common/task.h"
 #include "common/world.h"
 
 namespace skylane {
@@ -136,6 +140,63 @@ TEST(EncoderTest, FrozenPolicyFromBytesActsLikeTheNetwork) {
   for (int i = 0; i < 5; ++i) other->AddNode({});
   for (int i = 0; i + 1 < 5; ++i) other->AddEdge(i, i + 1, 1.0);
   EXPECT_THROW(DqnPolicy(bytes, std::make_shared<ShortestPaths>(other)), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace skylane
+
+namespace skylane {
+namespace {
+
+// Every drone flies the same untrained network with a weak pull toward the search module, so it
+// deviates often. The shield must remove (nearly) all the collisions those deviations cause,
+// still deviate where it is safe, and round-trip through the bytes.
+TEST(DqnPolicyShield, DeviationsOnlyWhereNoOtherDroneCanBe) {
+  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
+  auto paths = std::make_shared<const ShortestPaths>(map.graph);
+  auto search = std::make_shared<SearchPolicy>(paths);
+  auto enc = std::make_shared<Encoder>(search, ActionMask::kUnblocked, true);
+  DqnConfig c = DqnConfig::Default(map.graph->NumNodes());
+  c.seed = 5;
+  Dqn dqn(enc->size(), map.graph->NumNodes(), c);
+  const double skip = 0.05;
+  const int offset = enc->layout().hint();
+  WorldConfig wc;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World w(map.graph, wc);
+  auto run = [&](bool shield, int* collisions, int* deviations) {
+    const std::string bytes =
+        SerializeNetwork(dqn.net(), PolicyMetadataJson(*enc, skip, offset, shield));
+    std::vector<std::unique_ptr<DqnPolicy>> drones;
+    for (int i = 0; i < 3; ++i) drones.push_back(std::make_unique<DqnPolicy>(bytes, paths));
+    EXPECT_EQ(drones[0]->shield(), shield);
+    *collisions = 0;
+    *deviations = 0;
+    std::vector<NodeId> actions(3);
+    for (uint64_t k = 0; k < 150; ++k) {
+      w.Reset(GenerateTask(map.graph->NumNodes(), 3, 2, k));
+      while (!w.done()) {
+        for (int i = 0; i < 3; ++i) {
+          const Observation obs = Observe(w, i);
+          actions[i] = drones[i]->Act(obs);
+          const DroneState& d = w.drones()[i];
+          if (d.Active() && !d.pos.OnEdge() && actions[i] != search->JointActions(obs)[i]) {
+            ++*deviations;
+          }
+        }
+        *collisions += w.Step(actions).collisions;
+      }
+    }
+  };
+  int plain_collisions = 0, plain_dev = 0, shield_collisions = 0, shield_dev = 0;
+  run(false, &plain_collisions, &plain_dev);
+  run(true, &shield_collisions, &shield_dev);
+  std::cout << "plain: " << plain_collisions << " collisions, " << plain_dev
+            << " deviations; shielded: " << shield_collisions << " collisions, " << shield_dev
+            << " deviations\n";
+  EXPECT_GT(plain_collisions, 10);  // the untrained deviations do collide
+  EXPECT_LE(shield_collisions * 10, plain_collisions);
+  EXPECT_GT(shield_dev, 1000);  // it still leaves the search module's choice where it is safe
 }
 
 }  // namespace

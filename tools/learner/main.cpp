@@ -173,6 +173,9 @@ int Main(int argc, char** argv) {
                  "Fraction of a round over which epsilon decays");
   app.add_option("--updates-per-transition", tc.updates_per_transition,
                  "Minibatch updates per transition");
+  app.add_flag("--shield", tc.shield,
+               "Frozen DQN copies (and the evaluation) leave the search module's choice only "
+               "where no other drone is at, flying to, or predicted to enter that node");
   app.add_option("--train-every", tc.train_every,
                  "Run the updates after every K-th transition of a network (DQN's update "
                  "frequency; 1 = every transition)")
