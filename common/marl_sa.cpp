@@ -212,11 +212,11 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   const int n = paths_->graph().NumNodes();
   const int nd = config_.drones;
   const Task task = GenerateTask(n, nd, config_.seed, static_cast<uint64_t>(episode_));
+  const bool baseline =
+      config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared;
   std::vector<bool> controlled(nd, false);
   if (config_.method == TrainMethod::kMarlSa) controlled[0] = true;
-  if (config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared) {
-    controlled.assign(nd, true);
-  }
+  if (baseline) controlled.assign(nd, true);
   env_->Reset(task, controlled);
   const double eps = Epsilon();
   const double gamma = config_.dqn.gamma;
@@ -228,14 +228,12 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
     double discount = 1.0;  // product of per-step discounts so far (per-step mode)
   };
   std::vector<Pending> pend(nd);
-  const bool baseline =
-      config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared;
   const int train_every = baseline && config_.baseline_train_every > 0
                               ? config_.baseline_train_every
                               : config_.train_every;
-  auto dqn_of = [&](int i) -> Dqn& {
-    return *dqns_[config_.method == TrainMethod::kIndependent ? i : 0];
-  };
+  // Which network drone i flies and trains: its own (independent) or the one shared.
+  auto net_of = [&](int i) { return config_.method == TrainMethod::kIndependent ? i : 0; };
+  auto dqn_of = [&](int i) -> Dqn& { return *dqns_[net_of(i)]; };
   double loss_sum = 0.0;
   int loss_n = 0;
   auto close = [&](int i, const SparseVector* next, const std::vector<int>* next_valid,
@@ -253,8 +251,7 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
     }
     Dqn& dqn = dqn_of(i);
     dqn.Remember(p.t);
-    int64_t& seen = remembered_[config_.method == TrainMethod::kIndependent ? i : 0];
-    ++seen;
+    const int64_t seen = ++remembered_[net_of(i)];
     const int updates = seen % train_every == 0 ? config_.updates_per_transition : 0;
     for (int u = 0; u < updates; ++u) {
       const double loss = dqn.Update();

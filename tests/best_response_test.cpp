@@ -19,6 +19,21 @@ namespace {
 
 using testing_fixtures::MakeGraph;
 
+// A shipped map with its shortest paths, the search module and a world at the default limit.
+struct ShippedSetup {
+  Map map;
+  std::shared_ptr<const ShortestPaths> paths;
+  SearchPolicy search;
+  WorldConfig wc;
+  explicit ShippedSetup(const std::string& name)
+      : map(LoadMap(std::string(SKYLANE_MAPS_DIR) + "/" + name + ".json")),
+        paths(std::make_shared<const ShortestPaths>(map.graph)),
+        search(paths) {
+    wc.max_steps = DefaultMaxSteps(*paths);
+  }
+  World NewWorld() const { return World(map.graph, wc); }
+};
+
 // Every action sequence of drone 0 up to `depth` steps, the others on `policies`: the least team
 // cost of a run where all arrive without a collision (max int when none within the depth).
 int BruteForce(const World& w, std::span<Policy* const> policies, int depth) {
@@ -77,12 +92,10 @@ TEST(BestResponse, MatchesBruteForceOnACorridorWithASiding) {
 }
 
 TEST(BestResponse, NeverWorseThanSearchAndReplaysOnNearGrid9) {
-  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
-  auto paths = std::make_shared<const ShortestPaths>(map.graph);
-  SearchPolicy search(paths);
-  WorldConfig wc;
-  wc.max_steps = DefaultMaxSteps(*paths);
-  World w(map.graph, wc), replay(map.graph, wc);
+  ShippedSetup f("near-grid9");
+  const Map& map = f.map;
+  SearchPolicy& search = f.search;
+  World w = f.NewWorld(), replay = f.NewWorld();
   int better = 0;
   for (uint64_t k = 0; k < 100; ++k) {
     const Task task = GenerateTask(map.graph->NumNodes(), 3, 1, k);
@@ -107,11 +120,10 @@ TEST(BestResponse, NeverWorseThanSearchAndReplaysOnNearGrid9) {
 }
 
 TEST(BestResponse, AloneItIsTheShortestPath) {
-  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/aoba18.json");
-  auto paths = std::make_shared<const ShortestPaths>(map.graph);
-  WorldConfig wc;
-  wc.max_steps = DefaultMaxSteps(*paths);
-  World w(map.graph, wc);
+  ShippedSetup f("aoba18");
+  const Map& map = f.map;
+  const auto& paths = f.paths;
+  World w = f.NewWorld();
   for (uint64_t k = 0; k < 20; ++k) {
     const Task task = GenerateTask(map.graph->NumNodes(), 1, 3, k);
     w.Reset(task);
@@ -123,12 +135,10 @@ TEST(BestResponse, AloneItIsTheShortestPath) {
 }
 
 TEST(BestResponse, ReportsTheLimitAndRejectsBadArguments) {
-  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/aoba18.json");
-  auto paths = std::make_shared<const ShortestPaths>(map.graph);
-  SearchPolicy search(paths);
-  WorldConfig wc;
-  wc.max_steps = DefaultMaxSteps(*paths);
-  World w(map.graph, wc);
+  ShippedSetup f("aoba18");
+  const Map& map = f.map;
+  SearchPolicy& search = f.search;
+  World w = f.NewWorld();
   w.Reset(GenerateTask(map.graph->NumNodes(), 3, 1, 0));
   std::vector<Policy*> others = {nullptr, &search, &search};
   const BestResponseResult r = SolveBestResponse(w, 0, others, 3);

@@ -258,7 +258,6 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     command = "/usr/bin/python3 tools/experiment/run_experiment.py " + " ".join(sys.argv[1:])
     t0 = time.time()
-    results = {}
     # Largest maps first: the longest jobs start first and the short ones fill in.
     order = sorted(args.maps, key=lambda m: -MAPS.index(m) if m in MAPS else 0)
     slow_first = sorted(args.methods, key=lambda x: ["independent", "shared", "marl-sa",
