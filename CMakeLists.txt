@@ -34,6 +34,20 @@ find_package(spdlog REQUIRED)
 # Where the shipped maps live (tests and tools find them through this, never through the cwd).
 set(SKYLANE_MAPS_DIR ${CMAKE_SOURCE_DIR}/maps)
 
+# Every library gets an include root of its own, build/include/<folder> holding one symlink
+# <folder> -> the source folder, handed to its dependents by target_link_libraries. A source file
+# therefore sees the headers of its own library and of the libraries it links, and nothing else:
+# an include of a library it does not link is a "file not found" build error.
+function(skylane_include_root target scope folder)
+  set(root ${CMAKE_BINARY_DIR}/include/${folder})
+  get_filename_component(parent ${root}/${folder} DIRECTORY)
+  file(MAKE_DIRECTORY ${parent})
+  if(NOT EXISTS ${root}/${folder})
+    file(CREATE_LINK ${CMAKE_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
+  endif()
+  target_include_directories(${target} ${scope} ${root})
+endfunction()
+
 add_subdirectory(common)
 add_subdirectory(proto)
 add_subdirectory(server)

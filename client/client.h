@@ -12,10 +12,10 @@
 #include <string_view>
 #include <vector>
 
-#include "common/frame_codec.h"
-#include "common/graph.h"
-#include "common/policy.h"
-#include "common/world.h"
+#include "common/core/graph.h"
+#include "common/core/world.h"
+#include "common/policy/policy.h"
+#include "proto/frame_codec.h"
 #include "skylane.pb.h"
 
 namespace skylane::client {

@@ -12,10 +12,10 @@
 #include <thread>
 
 #include "client/client.h"
-#include "client/policy_registry.h"
-#include "common/dqn.h"
-#include "common/dqn_policy.h"
-#include "common/shortest_paths.h"
+#include "common/learn/dqn.h"
+#include "common/learn/dqn_policy.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy_registry.h"
 
 namespace {
 
@@ -70,8 +70,8 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("skylane-drone"));
   spdlog::set_level(spdlog::level::from_str(log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [" + name + "] %v");
-  sc::PolicyRegistry registry;
-  sc::RegisterBuiltinPolicies(registry);
+  skylane::PolicyRegistry registry;
+  skylane::RegisterBuiltinPolicies(registry);
   if (list_formats) {
     for (const auto& f : registry.formats()) std::cout << f << "\n";
     return 0;
@@ -104,9 +104,10 @@ int main(int argc, char** argv) {
         }
       }
     }();
-    sc::PolicyContext context{std::make_shared<skylane::ShortestPaths>(room.graph),
-                              room.info.config().vanish_at_goal(), room.info.config().num_drones()};
-    std::string format = sc::kSearchPolicyFormat;
+    skylane::PolicyContext context{std::make_shared<skylane::ShortestPaths>(room.graph),
+                                   room.info.config().vanish_at_goal(),
+                                   room.info.config().num_drones()};
+    std::string format = skylane::kSearchPolicyFormat;
     uint64_t version = 0;
     std::string policy_bytes = rule;
     if (!weights_path.empty()) {

@@ -1,6 +1,41 @@
-# skylane_common: the pure core (world rules, search, learning, framing codec). No sockets.
-file(GLOB SKYLANE_COMMON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(skylane_common STATIC ${SKYLANE_COMMON_SOURCES})
-target_include_directories(skylane_common PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(skylane_common PUBLIC nlohmann_json::nlohmann_json Eigen3::Eigen Threads::Threads)
-target_compile_definitions(skylane_common PUBLIC SKYLANE_MAPS_DIR="${SKYLANE_MAPS_DIR}")
+# The pure core: one static library per concept, no sockets, nothing from proto/, server/ or
+# client/. Every library sees only its own headers and those of the libraries it links (its
+# include root, see skylane_include_root in the top-level CMakeLists.txt), so an include of a
+# library it does not link is a "file not found" build error.
+#
+#   core    types, graph, task, world, rules, rng             (standard library only)
+#   maps    map files, DRP import, generator, scenarios       core, nlohmann_json
+#   paths   shortest paths, path checker                      core
+#   policy  policy interface, search module, plan replay,     core, paths
+#           episode runner, policy-format registry
+#   solver  CBS (constraints, conflicts, space-time A*),      core, paths, policy
+#           joint A*, brute force, best response
+#   learn   MLP and kernels, Adam, replay memory, DQN,        core, paths, policy, Eigen
+#           encoder, frozen DQN policy, weights I/O
+#   train   training environments, MARL-SA trainer,           core, paths, policy, solver, learn
+#           presets, episode CSV
+function(skylane_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  set(lib skylane_${name})
+  if(ARG_SOURCES)
+    add_library(${lib} STATIC ${ARG_SOURCES})
+    set(scope PUBLIC)
+  else()
+    add_library(${lib} INTERFACE)
+    set(scope INTERFACE)
+  endif()
+  skylane_include_root(${lib} ${scope} common/${name})
+  target_link_libraries(${lib} ${scope} ${ARG_DEPS})
+  if(ARG_PRIVATE_DEPS)
+    target_link_libraries(${lib} PRIVATE ${ARG_PRIVATE_DEPS})
+  endif()
+  add_library(skylane::${name} ALIAS ${lib})
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(maps)
+add_subdirectory(paths)
+add_subdirectory(policy)
+add_subdirectory(solver)
+add_subdirectory(learn)
+add_subdirectory(train)

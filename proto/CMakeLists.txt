@@ -1,10 +1,12 @@
-# skylane_proto: the C++ classes of proto/skylane.proto, core<->wire conversions, and the Python
+# skylane_proto: the C++ classes of proto/skylane.proto, core<->wire conversions, the
+# length-prefix frame codec, and the Python
 # module (build/python/skylane_pb2.py) for client/python.
 protobuf_generate_cpp(SKYLANE_PROTO_SRCS SKYLANE_PROTO_HDRS skylane.proto)
-add_library(skylane_proto STATIC ${SKYLANE_PROTO_SRCS} ${SKYLANE_PROTO_HDRS} wire.cpp)
+add_library(skylane_proto STATIC ${SKYLANE_PROTO_SRCS} ${SKYLANE_PROTO_HDRS} wire.cpp frame_codec.cpp)
 # Generated headers are included as "skylane.pb.h"; helpers as "proto/wire.h".
-target_include_directories(skylane_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_SOURCE_DIR})
-target_link_libraries(skylane_proto PUBLIC skylane_common protobuf::libprotobuf)
+target_include_directories(skylane_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+skylane_include_root(skylane_proto PUBLIC proto)
+target_link_libraries(skylane_proto PUBLIC skylane_core protobuf::libprotobuf)
 
 # Python bindings for client/python, generated at build time (nothing generated is checked in).
 set(SKYLANE_PYTHON_OUT ${CMAKE_BINARY_DIR}/python)

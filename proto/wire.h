@@ -5,8 +5,8 @@
 #include <memory>
 #include <vector>
 
-#include "common/graph.h"
-#include "common/world.h"
+#include "common/core/graph.h"
+#include "common/core/world.h"
 #include "skylane.pb.h"
 
 namespace skylane::wire {

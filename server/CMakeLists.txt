@@ -1,8 +1,8 @@
 # skylane_server_lib (sessions, dispatcher, rooms, server) and the skylane-server daemon.
 add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp room.cpp server.cpp
                                       server_config.cpp event_loop.cpp)
-target_include_directories(skylane_server_lib PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_common Boost::headers
+skylane_include_root(skylane_server_lib PUBLIC server)
+target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_core skylane_maps skylane_paths Boost::headers
                                                 spdlog::spdlog Threads::Threads)
 add_executable(skylane-server main.cpp)
 target_link_libraries(skylane-server PRIVATE skylane_server_lib CLI11::CLI11)

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "common/task.h"
+#include "common/core/task.h"
 
 namespace skylane::server {
 

@@ -7,8 +7,8 @@
 #include <utility>
 #include <vector>
 
-#include "common/map.h"
-#include "common/world.h"
+#include "common/core/world.h"
+#include "common/maps/map.h"
 #include "proto/wire.h"
 #include "server/server_config.h"
 #include "server/session.h"

@@ -4,8 +4,8 @@
 
 #include <filesystem>
 
-#include "common/map_file.h"
-#include "common/shortest_paths.h"
+#include "common/maps/map_file.h"
+#include "common/paths/shortest_paths.h"
 
 namespace skylane::server {
 

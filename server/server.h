@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "common/map.h"
+#include "common/maps/map.h"
 #include "server/dispatcher.h"
 #include "server/room.h"
 #include "server/server_config.h"

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "common/frame_codec.h"
-#include "common/world.h"
+#include "common/core/world.h"
+#include "proto/frame_codec.h"
 
 namespace skylane::server {
 

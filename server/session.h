@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "common/frame_codec.h"
+#include "proto/frame_codec.h"
 #include "skylane.pb.h"
 
 namespace skylane::server {

@@ -1,15 +1,18 @@
-# One GoogleTest executable per tests/*_test.cpp. Each links skylane_common, plus skylane_proto /
-# skylane_server_lib / skylane_client when the source includes a header from proto/, server/ or
-# client/ (so a core test never waits on the network layers).
+# One GoogleTest executable per tests/*_test.cpp. Each links the libraries whose headers it
+# includes directly (common/<lib>/ -> skylane_<lib>; proto/, server/, client/ -> their libraries)
+# and nothing else, so a world test never links the DQN and never waits on the network layers.
 include(GoogleTest)
 file(GLOB SKYLANE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(SKYLANE_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 foreach(src ${SKYLANE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE skylane_common GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   file(READ ${src} test_text)
-  foreach(pair "proto/|skylane_proto" "skylane.pb.h|skylane_proto" "server/|skylane_server_lib"
+  foreach(pair "common/core/|skylane_core" "common/maps/|skylane_maps" "common/paths/|skylane_paths"
+               "common/policy/|skylane_policy" "common/solver/|skylane_solver"
+               "common/learn/|skylane_learn" "common/train/|skylane_train" "proto/|skylane_proto" "skylane.pb.h|skylane_proto" "server/|skylane_server_lib"
                "client/|skylane_client")
     string(REPLACE "|" ";" pair ${pair})
     list(GET pair 0 include_prefix)

@@ -1,17 +1,17 @@
 // The best response of one drone among search drones: exact on a brute-forced tiny case, never
 // worse than flying the search module itself, replayable, and the shortest path when alone.
-#include "common/best_response.h"
+#include "common/solver/best_response.h"
 
 #include <gtest/gtest.h>
 
 #include <functional>
 #include <limits>
 
-#include "common/episode_runner.h"
-#include "common/map_file.h"
-#include "common/search_policy.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
+#include "common/core/task.h"
+#include "common/maps/map_file.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/episode_runner.h"
+#include "common/policy/search_policy.h"
 #include "graph_fixtures.h"
 
 namespace skylane {

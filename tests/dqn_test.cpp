@@ -1,5 +1,5 @@
 // Tests of the DQN: it learns a tiny deterministic chain to its optimum; weights round-trip.
-#include "common/dqn.h"
+#include "common/learn/dqn.h"
 
 #include <gtest/gtest.h>
 

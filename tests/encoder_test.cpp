@@ -1,18 +1,18 @@
 // Tests of the learner's input τ: every block's layout on a hand-made situation, the masks, and a
 // frozen DqnPolicy rebuilt from weight bytes acting like the network it came from.
-#include "common/encoder.h"
+#include "common/learn/encoder.h"
 
 #include <gtest/gtest.h>
 
 #include <iostream>
 #include <map>
 
-#include "common/dqn.h"
-#include "common/dqn_policy.h"
-#include "common/map_file.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
-#include "common/world.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/learn/dqn.h"
+#include "common/learn/dqn_policy.h"
+#include "common/maps/map_file.h"
+#include "common/paths/shortest_paths.h"
 
 namespace skylane {
 namespace {

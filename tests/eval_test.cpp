@@ -10,11 +10,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "common/episode_runner.h"
-#include "common/map_file.h"
-#include "common/optimal_solver.h"
-#include "common/scenario.h"
-#include "common/search_policy.h"
+#include "common/maps/map_file.h"
+#include "common/maps/scenario.h"
+#include "common/policy/episode_runner.h"
+#include "common/policy/search_policy.h"
+#include "common/solver/optimal_solver.h"
 
 namespace skylane {
 namespace {

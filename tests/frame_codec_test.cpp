@@ -1,5 +1,5 @@
 // Tests of the length-prefixed frame codec: worked bytes, every split offset, corrupted bytes.
-#include "common/frame_codec.h"
+#include "proto/frame_codec.h"
 
 #include <gtest/gtest.h>
 

@@ -6,7 +6,7 @@
 #include <tuple>
 #include <vector>
 
-#include "common/graph.h"
+#include "common/core/graph.h"
 
 namespace skylane::testing_fixtures {
 

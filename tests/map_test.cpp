@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "common/map_file.h"
-#include "common/map_generator.h"
-#include "common/map_import.h"
+#include "common/maps/map_file.h"
+#include "common/maps/map_generator.h"
+#include "common/maps/map_import.h"
 
 namespace skylane {
 namespace {

@@ -1,14 +1,14 @@
 // Tests of MARL-SA training: with a small budget on near-grid9 the learner clearly beats an
 // ε-random drone; checkpoints restore the exact training state; the round switch hands the
 // learner's frozen copy to the other drones.
-#include "common/marl_sa.h"
+#include "common/train/marl_sa.h"
 
 #include <gtest/gtest.h>
 
 #include <iostream>
 
-#include "common/dqn_policy.h"
-#include "common/map_file.h"
+#include "common/learn/dqn_policy.h"
+#include "common/maps/map_file.h"
 
 namespace skylane {
 namespace {

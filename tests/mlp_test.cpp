@@ -1,14 +1,14 @@
 // Tests of the MLP (gradients vs finite differences, sparse path = dense path), Adam and the
 // replay memory.
-#include "common/mlp.h"
+#include "common/learn/mlp.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "common/adam.h"
-#include "common/replay_memory.h"
-#include "common/rng.h"
+#include "common/core/rng.h"
+#include "common/learn/adam.h"
+#include "common/learn/replay_memory.h"
 
 namespace skylane {
 namespace {

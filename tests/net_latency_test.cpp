@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "client/client.h"
-#include "common/frame_codec.h"
 #include "net_test_support.h"
+#include "proto/frame_codec.h"
 #include "server/event_loop.h"
 #include "server/server.h"
 #include "skylane.pb.h"

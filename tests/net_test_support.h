@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "client/client.h"
-#include "common/search_policy.h"
-#include "common/shortest_paths.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/search_policy.h"
 #include "server/event_loop.h"
 #include "server/server.h"
 

@@ -5,12 +5,12 @@
 #include <thread>
 
 #include "client/client.h"
-#include "client/policy_registry.h"
-#include "common/dqn.h"
-#include "common/dqn_policy.h"
-#include "common/encoder.h"
-#include "common/map_file.h"
-#include "common/task.h"
+#include "common/core/task.h"
+#include "common/learn/dqn.h"
+#include "common/learn/dqn_policy.h"
+#include "common/learn/encoder.h"
+#include "common/maps/map_file.h"
+#include "common/policy/policy_registry.h"
 #include "net_test_support.h"
 #include "proto/wire.h"
 #include "server/server.h"
@@ -165,10 +165,10 @@ TEST(NetPolicyRelay, UpdateIsRelayedAndTheHeldVersionReported) {
   drone.Connect("127.0.0.1", server.port());
   const auto room = drone.Join("r");
 
-  client::PolicyRegistry registry;
-  client::RegisterBuiltinPolicies(registry);
-  const client::PolicyContext context{std::make_shared<ShortestPaths>(room.graph), true, 1};
-  std::unique_ptr<Policy> policy = client::MakeSearchPolicy(context);
+  PolicyRegistry registry;
+  RegisterBuiltinPolicies(registry);
+  const PolicyContext context{std::make_shared<ShortestPaths>(room.graph), true, 1};
+  std::unique_ptr<Policy> policy = MakeSearchPolicy(context);
   std::optional<wire::PolicyUpdate> received;
   std::size_t largest = 0;
   int updates = 0;  // touched by the flying thread only
@@ -180,11 +180,11 @@ TEST(NetPolicyRelay, UpdateIsRelayedAndTheHeldVersionReported) {
       policy = registry.Make(u.format(), u.data(), context);
       drone.ReportPolicy(u.format(), u.version(), true);
     } catch (const std::invalid_argument& e) {
-      drone.ReportPolicy(client::kSearchPolicyFormat, 0, false, e.what());
+      drone.ReportPolicy(kSearchPolicyFormat, 0, false, e.what());
     }
   };
   drone.Claim(1);
-  learner.SendPolicyUpdate(client::kSearchPolicyFormat, 7, "paper");
+  learner.SendPolicyUpdate(kSearchPolicyFormat, 7, "paper");
   learner.SendPolicyUpdate("skylane.unknown.v1", 8, std::string("\x00\x01", 2));
   learner.SendPolicyUpdate("skylane.blob.v1", 9, std::string(3u << 20, 'w'));  // 3 MiB relayed
   std::vector<wire::PolicyReport> reports;
@@ -226,9 +226,9 @@ TEST(NetPolicyRelay, RegistryBuildsTheFrozenDqnFromWeightBytes) {
   Dqn dqn(encoder->size(), n, config);
   const std::string bytes = SerializeNetwork(
       dqn.net(), PolicyMetadataJson(*encoder, config.input_skip, config.skip_offset));
-  client::PolicyRegistry registry;
-  client::RegisterBuiltinPolicies(registry);
-  const client::PolicyContext context{paths, true, 2};
+  PolicyRegistry registry;
+  RegisterBuiltinPolicies(registry);
+  const PolicyContext context{paths, true, 2};
   auto policy = registry.Make(kDqnWeightsFormat, bytes, context);
   EXPECT_EQ(policy->name(), "dqn");
   World world(map.graph, WorldConfig{});

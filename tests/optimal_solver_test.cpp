@@ -1,15 +1,15 @@
 // The optimal solver: equal to a brute-force joint search on tiny instances (both goal modes,
 // CBS alone, joint A* alone and the default hand-over), plans pass the checker and replay in
 // the world, range constraints on long edges, and clean "no solution within the limit".
-#include "common/optimal_solver.h"
+#include "common/solver/optimal_solver.h"
 
 #include <gtest/gtest.h>
 
-#include "common/episode_runner.h"
-#include "common/joint_search.h"
-#include "common/map_file.h"
-#include "common/map_generator.h"
-#include "common/plan_policy.h"
+#include "common/maps/map_file.h"
+#include "common/maps/map_generator.h"
+#include "common/policy/episode_runner.h"
+#include "common/policy/plan_policy.h"
+#include "common/solver/joint_search.h"
 #include "graph_fixtures.h"
 
 namespace skylane {

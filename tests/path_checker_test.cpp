@@ -1,10 +1,10 @@
 // Tests of the independent path checker, including the property test against the world.
-#include "common/path_checker.h"
+#include "common/paths/path_checker.h"
 
 #include <gtest/gtest.h>
 
-#include "common/map_generator.h"
-#include "common/rng.h"
+#include "common/core/rng.h"
+#include "common/maps/map_generator.h"
 
 namespace skylane {
 namespace {

@@ -1,14 +1,14 @@
 // The search module: coll(V) values on hand-made situations, the priority rule, corridor
 // passing, and collision-free, high-goal-rate episodes on the shipped maps.
-#include "common/search_policy.h"
+#include "common/policy/search_policy.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "common/episode_runner.h"
-#include "common/map_file.h"
-#include "common/path_checker.h"
+#include "common/maps/map_file.h"
+#include "common/paths/path_checker.h"
+#include "common/policy/episode_runner.h"
 #include "graph_fixtures.h"
 
 namespace skylane {

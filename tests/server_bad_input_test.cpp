@@ -7,9 +7,9 @@
 #include <thread>
 
 #include "client/client.h"
-#include "common/frame_codec.h"
-#include "common/rng.h"
+#include "common/core/rng.h"
 #include "net_test_support.h"
+#include "proto/frame_codec.h"
 #include "proto/wire.h"
 #include "server/server.h"
 

@@ -1,9 +1,9 @@
 // ShortestPaths: Floyd–Warshall and per-goal Dijkstra agree, next hops and the episode limit.
-#include "common/shortest_paths.h"
+#include "common/paths/shortest_paths.h"
 
 #include <gtest/gtest.h>
 
-#include "common/map_generator.h"
+#include "common/maps/map_generator.h"
 
 namespace skylane {
 namespace {

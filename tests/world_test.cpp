@@ -1,9 +1,9 @@
 // Tests of the world rules (SPEC §1), one rule per test, on tiny hand-made maps.
-#include "common/world.h"
+#include "common/core/world.h"
 
 #include <gtest/gtest.h>
 
-#include "common/task.h"
+#include "common/core/task.h"
 
 namespace skylane {
 namespace {

@@ -1,7 +1,7 @@
 # Integration tests: the real skylane-server / skylane-drone binaries and the Python client on
 # loopback, ephemeral ports, bounded in time.
 add_executable(net_integration_test net_integration_test.cpp)
-target_link_libraries(net_integration_test PRIVATE skylane_client skylane_proto skylane_common
+target_link_libraries(net_integration_test PRIVATE skylane_client skylane_proto skylane_maps
                                                    GTest::gtest GTest::gtest_main)
 target_compile_definitions(net_integration_test PRIVATE
   SKYLANE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"

@@ -13,10 +13,10 @@
 #include <thread>
 
 #include "client/client.h"
-#include "common/frame_codec.h"
-#include "common/map_file.h"
-#include "common/task.h"
-#include "common/world.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/maps/map_file.h"
+#include "proto/frame_codec.h"
 #include "proto/wire.h"
 
 extern char** environ;

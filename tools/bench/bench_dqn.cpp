@@ -9,15 +9,15 @@
 #include <string>
 #include <vector>
 
-#include "common/dqn.h"
-#include "common/map_file.h"
-#include "common/mlp.h"
-#include "common/policy.h"
-#include "common/search_policy.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
-#include "common/world.h"
-#include "tools/bench/bench_states.h"
+#include "bench_states.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/learn/dqn.h"
+#include "common/learn/mlp.h"
+#include "common/maps/map_file.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
+#include "common/policy/search_policy.h"
 
 namespace skylane::bench {
 

@@ -5,7 +5,7 @@
 #include <memory>
 #include <utility>
 
-#include "common/map_generator.h"
+#include "common/maps/map_generator.h"
 
 namespace skylane::bench {
 

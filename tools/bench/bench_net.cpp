@@ -31,13 +31,13 @@
 #include <vector>
 
 #include "client/client.h"
-#include "common/episode_runner.h"
-#include "common/map_file.h"
-#include "common/map_generator.h"
-#include "common/search_policy.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
-#include "common/world.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/maps/map_file.h"
+#include "common/maps/map_generator.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/episode_runner.h"
+#include "common/policy/search_policy.h"
 
 extern char** environ;
 

@@ -6,9 +6,9 @@
 #include <iostream>
 #include <string>
 
-#include "common/map_generator.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
+#include "common/core/task.h"
+#include "common/maps/map_generator.h"
+#include "common/paths/shortest_paths.h"
 
 namespace {
 

@@ -1,5 +1,5 @@
-// skylane-bench-search: world stepping with search drones (common/search_policy.h) and the cost
-// of one search decision per drone, on generated road maps.
+// skylane-bench-search: world stepping with search drones (common/policy/search_policy.h) and the
+// cost of one search decision per drone, on generated road maps.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -7,12 +7,12 @@
 #include <memory>
 #include <vector>
 
-#include "common/policy.h"
-#include "common/search_policy.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
-#include "common/world.h"
-#include "tools/bench/bench_maps.h"
+#include "bench_maps.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
+#include "common/policy/search_policy.h"
 
 namespace skylane::bench {
 namespace {

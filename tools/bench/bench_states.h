@@ -1,18 +1,18 @@
-// Realistic DQN inputs for the benchmarks: τ from common/encoder.h while search drones fly.
+// Realistic DQN inputs for the benchmarks: τ from common/learn/encoder.h while search drones fly.
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "common/encoder.h"
-#include "common/map_file.h"
-#include "common/policy.h"
-#include "common/replay_memory.h"
-#include "common/search_policy.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
-#include "common/world.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/learn/encoder.h"
+#include "common/learn/replay_memory.h"
+#include "common/maps/map_file.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
+#include "common/policy/search_policy.h"
 
 namespace skylane::bench {
 

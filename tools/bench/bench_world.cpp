@@ -3,10 +3,10 @@
 
 #include <vector>
 
-#include "common/rng.h"
-#include "common/task.h"
-#include "common/world.h"
-#include "tools/bench/bench_maps.h"
+#include "bench_maps.h"
+#include "common/core/rng.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
 
 namespace skylane::bench {
 namespace {

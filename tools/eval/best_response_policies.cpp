@@ -3,8 +3,8 @@
 #include <memory>
 #include <vector>
 
-#include "common/best_response.h"
-#include "common/search_policy.h"
+#include "common/policy/search_policy.h"
+#include "common/solver/best_response.h"
 #include "policy_registry.h"
 
 namespace skylane::eval {

@@ -1,5 +1,5 @@
 // Registers --policy dqn --weights FILE: a frozen greedy DQN (skylane-learner's saved weights).
-#include "common/dqn_policy.h"
+#include "common/learn/dqn_policy.h"
 #include "policy_registry.h"
 
 namespace skylane::eval {

@@ -11,11 +11,11 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "common/episode_runner.h"
-#include "common/map_file.h"
-#include "common/optimal_solver.h"
-#include "common/scenario.h"
-#include "common/shortest_paths.h"
+#include "common/maps/map_file.h"
+#include "common/maps/scenario.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/episode_runner.h"
+#include "common/solver/optimal_solver.h"
 #include "policy_registry.h"
 #include "solver_flags.h"
 

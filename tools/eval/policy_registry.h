@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "common/map.h"
-#include "common/policy.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
-#include "common/world.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/maps/map.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
 
 namespace skylane::eval {
 

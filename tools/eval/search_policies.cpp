@@ -2,9 +2,9 @@
 #include <algorithm>
 #include <numeric>
 
-#include "common/optimal_solver.h"
-#include "common/plan_policy.h"
-#include "common/search_policy.h"
+#include "common/policy/plan_policy.h"
+#include "common/policy/search_policy.h"
+#include "common/solver/optimal_solver.h"
 #include "policy_registry.h"
 #include "solver_flags.h"
 

@@ -2,8 +2,8 @@
 // and --compare-optimal).
 #pragma once
 
-#include "common/optimal_solver.h"
-#include "common/world.h"
+#include "common/core/world.h"
+#include "common/solver/optimal_solver.h"
 
 namespace skylane::eval {
 

@@ -1,6 +1,6 @@
 # skylane-learner (MARL-SA training and baselines) and skylane-learner-bench (update timing).
 add_executable(skylane-learner main.cpp)
-target_link_libraries(skylane-learner PRIVATE skylane_common CLI11::CLI11 spdlog::spdlog
+target_link_libraries(skylane-learner PRIVATE skylane_maps skylane_solver skylane_train CLI11::CLI11 spdlog::spdlog
                                               nlohmann_json::nlohmann_json)
 if(TARGET skylane_client)
   # The networked mode (skylane-server room + skylane-drone processes).
@@ -12,5 +12,5 @@ endif()
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(skylane-learner-bench bench_update.cpp)
-  target_link_libraries(skylane-learner-bench PRIVATE skylane_common benchmark::benchmark)
+  target_link_libraries(skylane-learner-bench PRIVATE skylane_maps skylane_learn benchmark::benchmark)
 endif()

@@ -2,8 +2,8 @@
 // sizes (input 5|V|+|V|^2 = 2064, hidden 43, output 43, batch 64), sparse and dense paths.
 #include <benchmark/benchmark.h>
 
-#include "common/dqn.h"
-#include "common/rng.h"
+#include "common/core/rng.h"
+#include "common/learn/dqn.h"
 
 namespace skylane {
 namespace {

@@ -13,13 +13,13 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "common/dqn_policy.h"
-#include "common/episode_runner.h"
-#include "common/map_file.h"
-#include "common/marl_sa.h"
-#include "common/optimal_solver.h"
-#include "common/shortest_paths.h"
-#include "common/task.h"
+#include "common/core/task.h"
+#include "common/learn/dqn_policy.h"
+#include "common/maps/map_file.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/episode_runner.h"
+#include "common/solver/optimal_solver.h"
+#include "common/train/marl_sa.h"
 #ifdef SKYLANE_HAVE_CLIENT
 #include "network_environment.h"
 #endif

@@ -4,7 +4,7 @@
 
 #include <stdexcept>
 
-#include "client/policy_registry.h"
+#include "common/policy/policy_registry.h"
 #include "proto/wire.h"
 
 namespace skylane {
@@ -92,13 +92,12 @@ StepResult NetworkEnvironment::Step(const std::vector<NodeId>& actions) {
 void NetworkEnvironment::SetOthersPolicy(const std::string& format, const std::string& bytes,
                                          int version) {
   if (bytes.empty()) {
-    client_->SendPolicyUpdate(client::kSearchPolicyFormat, static_cast<uint64_t>(version),
-                              "improved");
+    client_->SendPolicyUpdate(kSearchPolicyFormat, static_cast<uint64_t>(version), "improved");
   } else {
     client_->SendPolicyUpdate(format, static_cast<uint64_t>(version), bytes);
   }
   spdlog::info("sent policy update {} version {} ({} bytes)",
-               bytes.empty() ? client::kSearchPolicyFormat : format, version, bytes.size());
+               bytes.empty() ? kSearchPolicyFormat : format, version, bytes.size());
 }
 
 }  // namespace skylane

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "client/client.h"
-#include "common/marl_sa.h"
+#include "common/train/marl_sa.h"
 
 namespace skylane {
 

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <iostream>
 
-#include "common/map_file.h"
-#include "common/map_generator.h"
-#include "common/map_import.h"
+#include "common/maps/map_file.h"
+#include "common/maps/map_generator.h"
+#include "common/maps/map_import.h"
 
 int main(int argc, char** argv) {
   using namespace skylane;

@@ -1,0 +1,318 @@
+#include "common/learn/dqn.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "common/learn/byte_io.h"
+
+namespace skylane {
+
+double EpsilonSchedule::At(int64_t t) const {
+  if (decay_steps <= 0 || t >= decay_steps) return end;
+  const double f = static_cast<double>(std::max<int64_t>(t, 0)) / static_cast<double>(decay_steps);
+  return start + (end - start) * f;
+}
+
+DqnConfig DqnConfig::Paper(int num_nodes) {
+  DqnConfig c;
+  c.hidden = {num_nodes};
+  c.gamma = 0.9;
+  c.target_network = false;
+  c.double_dqn = false;
+  c.action_mask = false;
+  return c;
+}
+
+DqnConfig DqnConfig::Default(int num_nodes) {
+  DqnConfig c;
+  c.hidden = {num_nodes};
+  c.gamma = 0.9;
+  c.target_network = true;
+  c.double_dqn = false;
+  c.action_mask = true;
+  return c;
+}
+
+namespace {
+
+constexpr char kMagic[8] = {'S', 'K', 'Y', 'D', 'Q', 'N', '0', '1'};
+
+std::vector<int> LayerSizes(int input_size, const std::vector<int>& hidden, int num_actions) {
+  std::vector<int> sizes = {input_size};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(num_actions);
+  return sizes;
+}
+
+void PutNet(const Mlp& net, ByteWriter* w) {
+  w->Put<uint32_t>(net.sizes().size());
+  for (int s : net.sizes()) w->Put<int32_t>(s);
+  for (const auto& l : net.layers()) {
+    w->PutArray(l.w.data(), l.w.size());
+    w->PutArray(l.b.data(), l.b.size());
+  }
+}
+
+Mlp GetNet(ByteReader* r) {
+  const uint32_t n = r->Get<uint32_t>();
+  if (n < 2 || n > 64) r->Fail("bad layer count " + std::to_string(n));
+  std::vector<int> sizes(n);
+  int64_t params = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    sizes[i] = r->Get<int32_t>();
+    if (sizes[i] <= 0 || sizes[i] > (1 << 22))
+      r->Fail("bad layer size " + std::to_string(sizes[i]));
+    if (i > 0) params += static_cast<int64_t>(sizes[i - 1]) * sizes[i];
+  }
+  if (params > (int64_t{1} << 28)) r->Fail("implausible parameter count");
+  Mlp net(sizes, 0);
+  for (auto& l : net.layers()) {
+    r->GetArray(l.w.data(), l.w.size());
+    r->GetArray(l.b.data(), l.b.size());
+  }
+  return net;
+}
+
+}  // namespace
+
+std::string SerializeNetwork(const Mlp& net, const std::string& metadata_json) {
+  ByteWriter w;
+  w.PutArray(kMagic, 8);
+  w.Put<uint32_t>(kDqnWeightsVersion);
+  w.PutBytes(metadata_json);
+  PutNet(net, &w);
+  const uint64_t sum = Fnv1a(w.str().data(), w.str().size());
+  w.Put<uint64_t>(sum);
+  return w.str();
+}
+
+Mlp DeserializeNetwork(const std::string& bytes, std::string* metadata_json,
+                       const std::string& what) {
+  ByteReader r(bytes, what);
+  char magic[8];
+  r.GetArray(magic, 8);
+  if (!std::equal(magic, magic + 8, kMagic)) r.Fail("not a skylane DQN weights file (bad magic)");
+  const uint32_t version = r.Get<uint32_t>();
+  if (version != kDqnWeightsVersion) {
+    r.Fail("unsupported weights version " + std::to_string(version) + " (this build reads " +
+           std::to_string(kDqnWeightsVersion) + ")");
+  }
+  std::string meta = r.GetBytes();
+  Mlp net = GetNet(&r);
+  const size_t body = r.pos();
+  const uint64_t sum = r.Get<uint64_t>();
+  if (sum != Fnv1a(bytes.data(), body)) r.Fail("checksum mismatch (corrupted weights)");
+  if (!r.AtEnd()) r.Fail("trailing bytes after the checksum");
+  if (metadata_json) *metadata_json = std::move(meta);
+  return net;
+}
+
+void AddSkip(const SparseVector& v, double input_skip, int offset, std::vector<MlpScalar>* q) {
+  if (input_skip == 0.0) return;
+  const int n = static_cast<int>(q->size());
+  for (int k = 0; k < v.nnz(); ++k) {
+    const int a = static_cast<int>(v.index[k]) - offset;
+    if (a >= 0 && a < n) (*q)[a] += static_cast<MlpScalar>(input_skip) * v.value[k];
+  }
+}
+
+int ArgmaxQ(std::span<const MlpScalar> q, std::span<const int> valid) {
+  int best = -1;
+  MlpScalar best_q = -std::numeric_limits<MlpScalar>::infinity();
+  if (valid.empty()) {
+    for (int a = 0; a < static_cast<int>(q.size()); ++a) {
+      if (best < 0 || q[a] > best_q) best = a, best_q = q[a];
+    }
+  } else {
+    for (int a : valid) {
+      if (best < 0 || q[a] > best_q || (q[a] == best_q && a < best)) best = a, best_q = q[a];
+    }
+  }
+  return best;
+}
+
+Dqn::Dqn(int input_size, int num_actions, DqnConfig config)
+    : config_(std::move(config)),
+      net_(LayerSizes(input_size, config_.hidden, num_actions), config_.seed),
+      target_(net_),
+      adam_(net_, config_.adam),
+      memory_(config_.replay_capacity),
+      rng_(MixSeed(config_.seed, 0x64716e)),
+      grads_(net_.MakeGradients()) {
+  if (config_.hidden.empty()) throw std::invalid_argument("Dqn: at least one hidden layer");
+  if (config_.batch_size <= 0) throw std::invalid_argument("Dqn: batch_size must be > 0");
+  if (config_.output_init_scale != 1.0) {
+    net_.layers().back().w *= static_cast<MlpScalar>(config_.output_init_scale);
+    target_ = net_;
+  }
+}
+
+void Dqn::QValues(const SparseVector& state, std::vector<MlpScalar>* q) const {
+  SparseBatch b;
+  b.Clear(net_.input_size());
+  AppendRow(state, &b);
+  const MlpMatrix out = net_.Forward(b);
+  q->assign(out.data(), out.data() + out.size());
+  AddSkip(state, config_.input_skip, config_.skip_offset, q);
+}
+
+int Dqn::Greedy(const SparseVector& state, std::span<const int> valid) const {
+  std::vector<MlpScalar> q;
+  QValues(state, &q);
+  return ArgmaxQ(q, config_.action_mask ? valid : std::span<const int>());
+}
+
+int Dqn::Act(const SparseVector& state, std::span<const int> valid, double epsilon,
+             Rng& rng) const {
+  if (rng.UniformReal() < epsilon) {
+    if (config_.action_mask && !valid.empty()) return valid[rng.Uniform(valid.size())];
+    return static_cast<int>(rng.Uniform(num_actions()));
+  }
+  return Greedy(state, valid);
+}
+
+double Dqn::Update() {
+  if (memory_.size() < std::max(config_.learn_starts, 1)) return -1.0;
+  const int batch = config_.batch_size;
+  memory_.Sample(batch, rng_, &sample_);
+  states_.Clear(net_.input_size());
+  nexts_.Clear(net_.input_size());
+  for (int i : sample_) {
+    AppendRow(memory_.at(i).state, &states_);
+    AppendRow(memory_.at(i).next, &nexts_);
+  }
+  const Mlp& target = target_net();
+  const MlpMatrix& h = net_.ForwardHidden(states_, &cache_);
+  const MlpMatrix& h_next = target.ForwardHidden(nexts_, &cache_next_);
+  const MlpMatrix* h_online_next = nullptr;
+  if (config_.double_dqn) h_online_next = &net_.ForwardHidden(nexts_, &cache_next_online_);
+  const bool full_next = !config_.action_mask;
+  const MlpScalar skip = static_cast<MlpScalar>(config_.input_skip);
+  const int off = config_.skip_offset;
+  const MlpScalar q_skip = config_.skip_in_q ? skip : MlpScalar(0);  // the skip's part of Q
+  if (full_next) {
+    // Every action is a candidate: one small GEMM beats per-action dot products.
+    const MlpLayer& out = target.layers().back();
+    q_next_.noalias() = out.w * h_next;
+    q_next_.colwise() += out.b;
+  }
+  MlpMatrix q_online_next;
+  if (full_next && config_.double_dqn) {
+    const MlpLayer& out = net_.layers().back();
+    q_online_next.noalias() = out.w * *h_online_next;
+    q_online_next.colwise() += out.b;
+  }
+  MlpMatrix q_next_raw;
+  if (full_next && skip != 0 && !config_.skip_in_q) q_next_raw = q_next_;
+  if (full_next && skip != 0) {
+    for (int s = 0; s < batch; ++s) {
+      const SparseVector& nx = memory_.at(sample_[s]).next;
+      for (int k = 0; k < nx.nnz(); ++k) {
+        const int a = static_cast<int>(nx.index[k]) - off;
+        if (a < 0 || a >= num_actions()) continue;
+        q_next_(a, s) += skip * nx.value[k];
+        if (config_.double_dqn) q_online_next(a, s) += skip * nx.value[k];
+      }
+    }
+  }
+
+  // Output rows as contiguous columns: Q(·, a) = wt.col(a) · h + b(a).
+  wt_online_ = net_.layers().back().w.transpose();
+  if (config_.target_network) wt_target_ = target.layers().back().w.transpose();
+  const MlpMatrix& wt_target = config_.target_network ? wt_target_ : wt_online_;
+  const MlpVector& b_online = net_.layers().back().b;
+  const MlpVector& b_target = target.layers().back().b;
+  auto out_at = [](const MlpMatrix& wt, const MlpVector& b, const MlpMatrix& hh, int s, int a) {
+    return wt.col(a).dot(hh.col(s)) + b(a);
+  };
+
+  d_out_.row.resize(batch);
+  d_out_.value.resize(batch);
+  double loss = 0.0;
+  const MlpScalar scale = MlpScalar(2) / static_cast<MlpScalar>(batch);
+  for (int s = 0; s < batch; ++s) {
+    const Transition& t = memory_.at(sample_[s]);
+    double y = t.reward;
+    if (t.discount != 0.0f) {
+      double next_value = 0.0;
+      if (full_next) {
+        int a_star;
+        if (config_.double_dqn) {
+          q_online_next.col(s).maxCoeff(&a_star);
+        } else {
+          q_next_.col(s).maxCoeff(&a_star);
+        }
+        next_value = q_next_raw.size() ? q_next_raw(a_star, s) : q_next_(a_star, s);
+      } else if (!t.next_valid.empty()) {
+        int a_star = -1;
+        MlpScalar best = 0;
+        const MlpMatrix& hs = config_.double_dqn ? *h_online_next : h_next;
+        const MlpMatrix& wt = config_.double_dqn ? wt_online_ : wt_target;
+        const MlpVector& bb = config_.double_dqn ? b_online : b_target;
+        for (int a : t.next_valid) {
+          const MlpScalar v = out_at(wt, bb, hs, s, a) + skip * SkipInput(t.next, off, a);
+          if (a_star < 0 || v > best) a_star = a, best = v;
+        }
+        next_value = out_at(wt_target, b_target, h_next, s, a_star) +
+                     q_skip * SkipInput(t.next, off, a_star);
+      }
+      y += t.discount * next_value;
+    }
+    const MlpScalar q =
+        out_at(wt_online_, b_online, h, s, t.action) + q_skip * SkipInput(t.state, off, t.action);
+    const double td = q - y;
+    loss += td * td;
+    d_out_.row[s] = t.action;
+    d_out_.value[s] = scale * static_cast<MlpScalar>(td);
+  }
+  grads_.Zero();
+  net_.Backward(states_, cache_, d_out_, &grads_);
+  adam_.Step(grads_, &net_);
+  ++updates_;
+  if (config_.target_network && config_.target_sync > 0 && updates_ % config_.target_sync == 0) {
+    SyncTarget();
+  }
+  return loss / batch;
+}
+
+namespace {
+constexpr uint32_t kStateMagic = 0x54535153;  // "SQST"
+constexpr uint32_t kStateVersion = 1;
+}  // namespace
+
+std::string Dqn::SerializeState() const {
+  ByteWriter w;
+  w.Put(kStateMagic);
+  w.Put(kStateVersion);
+  PutNet(net_, &w);
+  PutNet(target_, &w);
+  adam_.Save(&w);
+  w.Put<int64_t>(updates_);
+  static_assert(std::is_trivially_copyable_v<Rng>);
+  w.Put(rng_);
+  w.PutBytes(memory_.Serialize());
+  return w.str();
+}
+
+void Dqn::RestoreState(const std::string& bytes) {
+  ByteReader r(bytes, "DQN state");
+  if (r.Get<uint32_t>() != kStateMagic) r.Fail("bad magic");
+  if (r.Get<uint32_t>() != kStateVersion) r.Fail("unsupported version");
+  Mlp net = GetNet(&r);
+  Mlp target = GetNet(&r);
+  if (net.sizes() != net_.sizes() || target.sizes() != net_.sizes()) {
+    r.Fail("network sizes differ from this learner's configuration");
+  }
+  net_ = std::move(net);
+  target_ = std::move(target);
+  adam_.Load(&r);
+  updates_ = r.Get<int64_t>();
+  rng_ = r.Get<Rng>();
+  memory_ = ReplayMemory::Deserialize(r.GetBytes());
+  if (!r.AtEnd()) r.Fail("trailing bytes");
+  grads_ = net_.MakeGradients();
+}
+
+}  // namespace skylane

@@ -1,0 +1,121 @@
+#include "common/learn/encoder.h"
+
+#include <algorithm>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace skylane {
+
+ActionMask ParseActionMask(const std::string& text) {
+  if (text == "none") return ActionMask::kNone;
+  if (text == "neighbors") return ActionMask::kNeighbors;
+  if (text == "unblocked") return ActionMask::kUnblocked;
+  throw std::invalid_argument("unknown action mask '" + text +
+                              "' (expected none, neighbors or unblocked)");
+}
+
+const char* ToString(ActionMask m) {
+  switch (m) {
+    case ActionMask::kNone:
+      return "none";
+    case ActionMask::kNeighbors:
+      return "neighbors";
+    case ActionMask::kUnblocked:
+      return "unblocked";
+  }
+  return "?";
+}
+
+Encoder::Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint)
+    : search_(std::move(search)), mask_(mask) {
+  if (!search_) throw std::invalid_argument("Encoder: null search policy");
+  layout_.num_nodes = search_->paths().graph().NumNodes();
+  layout_.search_hint = search_hint;
+}
+
+namespace {
+
+// Adds a drone's position to a block (entries accumulate in `acc`, keyed by index).
+void AddPosition(const DroneState& d, int offset, std::map<int, double>* acc) {
+  if (!d.pos.OnEdge()) {
+    (*acc)[offset + d.pos.node] += 1.0;
+    return;
+  }
+  const double f = static_cast<double>(d.pos.progress) / std::max(1, d.pos.edge_steps);
+  (*acc)[offset + d.pos.node] += 1.0 - f;
+  (*acc)[offset + d.pos.next] += f;
+}
+
+}  // namespace
+
+void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>* valid,
+                     std::vector<double>* coll_out) const {
+  const int n = layout_.num_nodes;
+  const DroneState& me = obs.me();
+  std::vector<double> coll = search_->Coll(obs);
+  tau->Clear();
+  for (int v = 0; v < n; ++v) {
+    const double x = coll[v] + 1.0;
+    if (x != 0.0) tau->Add(layout_.coll() + v, static_cast<MlpScalar>(x));
+  }
+  tau->Add(layout_.start() + me.start, 1.0f);
+  tau->Add(layout_.goal() + me.goal, 1.0f);
+  std::vector<int> task_cells;
+  for (const DroneState& d : obs.drones) {
+    if (d.Active()) task_cells.push_back(layout_.tasks() + d.start * n + d.goal);
+  }
+  std::sort(task_cells.begin(), task_cells.end());
+  for (size_t i = 0; i < task_cells.size();) {
+    size_t j = i;
+    while (j < task_cells.size() && task_cells[j] == task_cells[i]) ++j;
+    tau->Add(task_cells[i], static_cast<MlpScalar>(j - i));
+    i = j;
+  }
+  std::map<int, double> pos;
+  if (me.Active()) AddPosition(me, layout_.self(), &pos);
+  for (int j = 0; j < static_cast<int>(obs.drones.size()); ++j) {
+    if (j != obs.self && obs.drones[j].Active()) AddPosition(obs.drones[j], layout_.others(), &pos);
+  }
+  for (const auto& [i, x] : pos) {
+    if (x != 0.0) tau->Add(i, static_cast<MlpScalar>(x));
+  }
+  NodeId hint = kNoNode;
+  if (layout_.search_hint && me.Active()) {
+    hint = me.pos.OnEdge() ? me.pos.next : search_->JointActions(obs)[obs.self];
+    if (hint >= 0 && hint < n) tau->Add(layout_.hint() + hint, 1.0f);
+  }
+
+  if (valid) {
+    valid->clear();
+    if (mask_ != ActionMask::kNone && me.Active()) {
+      if (me.pos.OnEdge()) {
+        valid->push_back(me.pos.next);
+      } else {
+        const NodeId u = me.pos.node;
+        valid->push_back(u);
+        for (const Neighbor& nb : search_->paths().graph().Neighbors(u)) {
+          if (mask_ == ActionMask::kUnblocked && coll[nb.node] <= -1.0 && nb.node != hint) continue;
+          valid->push_back(nb.node);
+        }
+        std::sort(valid->begin(), valid->end());
+      }
+    }
+  }
+  if (coll_out) *coll_out = std::move(coll);
+}
+
+std::string Encoder::MetadataJson() const {
+  nlohmann::json j;
+  j["encoder"] = "tau-v1";
+  j["num_nodes"] = layout_.num_nodes;
+  j["input_size"] = layout_.size();
+  j["mask"] = ToString(mask_);
+  j["search_hint"] = layout_.search_hint;
+  j["search_rule"] = ToString(search_->config().rule);
+  j["vanish_at_goal"] = search_->config().vanish_at_goal;
+  j["beta"] = search_->config().beta;
+  return j.dump();
+}
+
+}  // namespace skylane

@@ -1,0 +1,71 @@
+// The learning drone's input τ (SPEC §3, paper §4.2): coll(V), one-hot own start and goal, the
+// |V|x|V| starts/goals matrix and the observation block, as a sparse vector (docs/LEARNING.md).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/learn/replay_memory.h"
+#include "common/policy/policy.h"
+#include "common/policy/search_policy.h"
+
+namespace skylane {
+
+// Which actions a drone AT node u may take when masking is on.
+enum class ActionMask : uint8_t {
+  kNone,       // every node (a non-neighbour waits, as in the paper)
+  kNeighbors,  // u itself (wait) and its neighbours
+  kUnblocked,  // u and the neighbours the search module does not block (coll(V) > -1)
+};
+ActionMask ParseActionMask(const std::string& text);  // "none" | "neighbors" | "unblocked"
+const char* ToString(ActionMask m);
+
+// Block offsets of τ for a map of n nodes (all blocks start at these indices):
+//   coll   [0, n)          coll(V) + 1: on-path neighbour 1, detour/wait 1 - extra/β, else 0
+//   start  [n, 2n)         one-hot own start
+//   goal   [2n, 3n)        one-hot own goal
+//   tasks  [3n, 3n + n^2)  entry start_j * n + goal_j is 1 for every active drone j (self too)
+//   self   [3n+n^2, 4n+n^2)  own position: 1 at u when AT u; ON u->v after p of k steps:
+//                            1 - p/k at u and p/k at v
+//   others [4n+n^2, 5n+n^2)  the same for every other active drone, summed
+//   hint   [5n+n^2, 6n+n^2)  optional (search_hint): one-hot of the search module's own decision
+struct EncoderLayout {
+  int num_nodes = 0;
+  bool search_hint = false;
+  int coll() const { return 0; }
+  int start() const { return num_nodes; }
+  int goal() const { return 2 * num_nodes; }
+  int tasks() const { return 3 * num_nodes; }
+  int self() const { return 3 * num_nodes + num_nodes * num_nodes; }
+  int others() const { return 4 * num_nodes + num_nodes * num_nodes; }
+  int hint() const { return 5 * num_nodes + num_nodes * num_nodes; }
+  int size() const { return (search_hint ? 6 : 5) * num_nodes + num_nodes * num_nodes; }
+};
+
+class Encoder {
+ public:
+  // `search` computes coll(V); it must be built on the same map.
+  Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint = false);
+
+  const EncoderLayout& layout() const { return layout_; }
+  int size() const { return layout_.size(); }
+  int num_nodes() const { return layout_.num_nodes; }
+  ActionMask mask() const { return mask_; }
+  const SearchPolicy& search() const { return *search_; }
+
+  // τ for obs.self (entries in increasing index order, zeros omitted), and the valid actions
+  // under the mask (empty for kNone). `coll_out`, if given, receives coll(V).
+  void Encode(const Observation& obs, SparseVector* tau, std::vector<int>* valid,
+              std::vector<double>* coll_out = nullptr) const;
+
+  // JSON stored with the weights so a frozen policy rebuilds the same τ.
+  std::string MetadataJson() const;
+
+ private:
+  std::shared_ptr<const SearchPolicy> search_;
+  EncoderLayout layout_;
+  ActionMask mask_;
+};
+
+}  // namespace skylane

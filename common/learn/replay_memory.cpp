@@ -1,0 +1,121 @@
+#include "common/learn/replay_memory.h"
+
+#include <stdexcept>
+
+#include "common/learn/byte_io.h"
+
+namespace skylane {
+
+void AppendRow(const SparseVector& v, SparseBatch* batch) {
+  batch->index.insert(batch->index.end(), v.index.begin(), v.index.end());
+  batch->value.insert(batch->value.end(), v.value.begin(), v.value.end());
+  batch->EndRow();
+}
+
+ReplayMemory::ReplayMemory(int capacity) {
+  if (capacity <= 0) {
+    throw std::invalid_argument("ReplayMemory: capacity must be > 0, got " +
+                                std::to_string(capacity));
+  }
+  slots_.resize(capacity);
+}
+
+void ReplayMemory::Push(const Transition& t) {
+  Transition& slot = slots_[next_];
+  // Assigning element-wise keeps the slot's vector capacity: no allocation once warmed up.
+  slot.state.index.assign(t.state.index.begin(), t.state.index.end());
+  slot.state.value.assign(t.state.value.begin(), t.state.value.end());
+  slot.action = t.action;
+  slot.reward = t.reward;
+  slot.discount = t.discount;
+  slot.next.index.assign(t.next.index.begin(), t.next.index.end());
+  slot.next.value.assign(t.next.value.begin(), t.next.value.end());
+  slot.next_valid.assign(t.next_valid.begin(), t.next_valid.end());
+  next_ = (next_ + 1) % slots_.size();
+  if (size_ < slots_.size()) ++size_;
+}
+
+void ReplayMemory::Sample(int batch, Rng& rng, std::vector<int>* out) const {
+  if (size_ == 0) throw std::logic_error("ReplayMemory::Sample: memory is empty");
+  out->resize(batch);
+  for (int i = 0; i < batch; ++i) (*out)[i] = static_cast<int>(rng.Uniform(size_));
+}
+
+void ReplayMemory::Clear() {
+  size_ = 0;
+  next_ = 0;
+}
+
+namespace {
+
+constexpr uint32_t kReplayMagic = 0x50455253;  // "SREP"
+constexpr uint32_t kReplayVersion = 1;
+
+void PutSparse(const SparseVector& v, ByteWriter* w) {
+  w->Put<uint32_t>(v.index.size());
+  w->PutArray(v.index.data(), v.index.size());
+  w->PutArray(v.value.data(), v.value.size());
+}
+
+void GetSparse(ByteReader* r, SparseVector* v) {
+  const uint32_t n = r->Get<uint32_t>();
+  if (n > (1u << 24)) r->Fail("implausible sparse vector size " + std::to_string(n));
+  v->index.resize(n);
+  v->value.resize(n);
+  r->GetArray(v->index.data(), n);
+  r->GetArray(v->value.data(), n);
+}
+
+}  // namespace
+
+std::string ReplayMemory::Serialize() const {
+  ByteWriter w;
+  w.Put(kReplayMagic);
+  w.Put(kReplayVersion);
+  w.Put<uint64_t>(slots_.size());
+  w.Put<uint64_t>(size_);
+  w.Put<uint64_t>(next_);
+  for (size_t i = 0; i < size_; ++i) {
+    const Transition& t = slots_[i];
+    PutSparse(t.state, &w);
+    w.Put<int32_t>(t.action);
+    w.Put<float>(t.reward);
+    w.Put<float>(t.discount);
+    PutSparse(t.next, &w);
+    w.Put<uint32_t>(t.next_valid.size());
+    for (int a : t.next_valid) w.Put<int32_t>(a);
+  }
+  return w.str();
+}
+
+ReplayMemory ReplayMemory::Deserialize(const std::string& bytes) {
+  ByteReader r(bytes, "replay memory");
+  if (r.Get<uint32_t>() != kReplayMagic) r.Fail("bad magic");
+  const uint32_t version = r.Get<uint32_t>();
+  if (version != kReplayVersion) r.Fail("unsupported version " + std::to_string(version));
+  const uint64_t capacity = r.Get<uint64_t>();
+  const uint64_t size = r.Get<uint64_t>();
+  const uint64_t next = r.Get<uint64_t>();
+  if (capacity == 0 || capacity > (1u << 28) || size > capacity || next >= capacity) {
+    r.Fail("inconsistent sizes");
+  }
+  ReplayMemory m(static_cast<int>(capacity));
+  for (uint64_t i = 0; i < size; ++i) {
+    Transition& t = m.slots_[i];
+    GetSparse(&r, &t.state);
+    t.action = r.Get<int32_t>();
+    t.reward = r.Get<float>();
+    t.discount = r.Get<float>();
+    GetSparse(&r, &t.next);
+    const uint32_t nv = r.Get<uint32_t>();
+    if (nv > (1u << 20)) r.Fail("implausible action count");
+    t.next_valid.resize(nv);
+    for (auto& a : t.next_valid) a = r.Get<int32_t>();
+  }
+  m.size_ = size;
+  m.next_ = next;
+  if (!r.AtEnd()) r.Fail("trailing bytes");
+  return m;
+}
+
+}  // namespace skylane

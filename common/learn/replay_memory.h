@@ -1,0 +1,66 @@
+// A fixed-capacity ring buffer of DQN transitions that stores the sparse input τ compactly.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/core/rng.h"
+#include "common/learn/mlp.h"
+
+namespace skylane {
+
+// A sparse vector: only its non-zero entries (τ is almost all zeros: ~20 of ~2,000 at aoba43).
+struct SparseVector {
+  std::vector<uint32_t> index;
+  std::vector<MlpScalar> value;
+  void Clear() {
+    index.clear();
+    value.clear();
+  }
+  void Add(uint32_t i, MlpScalar v) {
+    index.push_back(i);
+    value.push_back(v);
+  }
+  int nnz() const { return static_cast<int>(index.size()); }
+  bool operator==(const SparseVector&) const = default;
+};
+
+// Appends v as one more row of `batch`.
+void AppendRow(const SparseVector& v, SparseBatch* batch);
+
+// (τ, a, r, τ') with the bootstrap factor: y = reward + discount * max_a' Q(τ', a').
+// discount is 0 past a terminal (no bootstrap), γ^k-style values for multi-step transitions.
+struct Transition {
+  SparseVector state;
+  int action = 0;
+  float reward = 0.0f;
+  float discount = 0.0f;
+  SparseVector next;
+  std::vector<int> next_valid;  // actions allowed in τ' (used with action masking)
+  bool operator==(const Transition&) const = default;
+};
+
+class ReplayMemory {
+ public:
+  explicit ReplayMemory(int capacity = 50000);
+
+  void Push(const Transition& t);  // overwrites the oldest once full
+  int size() const { return static_cast<int>(size_); }
+  int capacity() const { return static_cast<int>(slots_.size()); }
+  const Transition& at(int i) const { return slots_[i]; }
+  // `batch` indices drawn uniformly with replacement. Requires size() > 0.
+  void Sample(int batch, Rng& rng, std::vector<int>* out) const;
+  void Clear();
+
+  // Byte form for checkpoints (little-endian, versioned); Load throws on a bad buffer.
+  std::string Serialize() const;
+  static ReplayMemory Deserialize(const std::string& bytes);
+
+ private:
+  std::vector<Transition> slots_;
+  size_t size_ = 0;
+  size_t next_ = 0;
+};
+
+}  // namespace skylane

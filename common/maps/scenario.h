@@ -1,0 +1,22 @@
+// Scenario files: fixed task lists for evaluation ({"map": ..., "episodes": [{starts, goals}]}).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/core/task.h"
+
+namespace skylane {
+
+struct Scenario {
+  std::string map;  // map name the tasks were written for (informative)
+  std::vector<Task> episodes;
+};
+
+// Throws std::runtime_error naming the file and episode. When num_nodes > 0 every task is
+// validated against a map of that size.
+Scenario LoadScenario(const std::string& path, int num_nodes = 0);
+Scenario ParseScenario(const std::string& text, const std::string& source, int num_nodes = 0);
+std::string SerializeScenario(const Scenario& scenario);
+
+}  // namespace skylane

@@ -1,0 +1,74 @@
+#include "common/policy/episode_runner.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace skylane {
+
+EpisodeStats RunEpisode(World& world, const Task& task, std::span<Policy* const> policies,
+                        const EpisodeOptions& options) {
+  if (static_cast<int>(policies.size()) != task.NumDrones()) {
+    throw std::invalid_argument("RunEpisode: " + std::to_string(task.NumDrones()) + " drones but " +
+                                std::to_string(policies.size()) + " policies");
+  }
+  for (size_t i = 0; i < policies.size(); ++i) {
+    if (!policies[i]) {
+      throw std::invalid_argument("RunEpisode: no policy for drone " + std::to_string(i));
+    }
+  }
+  world.Reset(task);
+  if (options.recorder) options.recorder->Start(world);
+  EpisodeStats stats;
+  stats.drones = task.NumDrones();
+  std::vector<NodeId> actions(task.NumDrones());
+  while (!world.done()) {
+    for (DroneId i = 0; i < task.NumDrones(); ++i) {
+      const DroneState& d = world.drones()[i];
+      // Drones that cannot act (on an edge, arrived, crashed) are not asked.
+      actions[i] = (d.Active() && !d.pos.OnEdge()) ? policies[i]->Act(Observe(world, i))
+                                                   : (d.pos.OnEdge() ? d.pos.next : d.pos.node);
+    }
+    const StepResult r = world.Step(actions);
+    stats.team_reward += r.team_reward;
+    stats.collisions += r.collisions;
+    if (options.recorder) options.recorder->Record(world);
+    if (options.on_step) options.on_step(world, actions, r);
+  }
+  stats.arrived = world.arrived();
+  stats.team_cost = world.team_cost();
+  stats.collision = stats.collisions > 0;
+  stats.truncated = world.truncated();
+  stats.steps = world.step();
+  return stats;
+}
+
+void MetricsAccumulator::Add(const EpisodeStats& s) {
+  ++episodes_;
+  drones_ += s.drones;
+  arrived_ += s.arrived;
+  if (s.AllArrived()) {
+    ++all_arrived_;
+    cost_all_arrived_ += s.team_cost;
+  }
+  if (s.collision) ++collisions_;
+  if (s.Deadlock()) ++deadlocks_;
+  steps_ += s.steps;
+}
+
+EvalMetrics MetricsAccumulator::Summary() const {
+  EvalMetrics m;
+  m.episodes = episodes_;
+  m.drones = drones_;
+  m.arrived = arrived_;
+  m.all_arrived_episodes = all_arrived_;
+  if (drones_ > 0) m.goal_rate = static_cast<double>(arrived_) / drones_;
+  if (all_arrived_ > 0) m.mean_team_cost = static_cast<double>(cost_all_arrived_) / all_arrived_;
+  if (episodes_ > 0) {
+    m.collision_rate = static_cast<double>(collisions_) / episodes_;
+    m.deadlock_rate = static_cast<double>(deadlocks_) / episodes_;
+    m.mean_steps = static_cast<double>(steps_) / episodes_;
+  }
+  return m;
+}
+
+}  // namespace skylane

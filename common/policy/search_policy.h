@@ -1,0 +1,75 @@
+// The search module (SPEC §2): coll(V) evaluation plus a decentralised, priority-based move rule.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
+
+namespace skylane {
+
+enum class SearchRule : uint8_t {
+  // SPEC §2 read literally: blocked = a drone AT v, a drone on v->u, or a higher-priority drone
+  // whose shortest-path next hop is v; argmax; wait when everything is blocked. Deadlocks.
+  kPaper,
+  // The default (docs/SEARCH.md): every drone simulates the same rule for all drones in priority
+  // order (so it predicts the others' real decisions, not only their next hops), nodes that a
+  // drone is flying toward are reserved, a drone may follow one that is leaving, and a drone
+  // that stands in the way of a waiting higher-priority drone steps aside (yields).
+  kImproved,
+};
+
+SearchRule ParseSearchRule(const std::string& text);  // "paper" | "improved"
+const char* ToString(SearchRule rule);
+
+struct SearchConfig {
+  // Scale of the detour penalty -extra/beta; 0 = automatic: 2 * (longest edge in steps) + 1,
+  // which keeps |vc| < 1 for every neighbour and for waiting.
+  double beta = 0.0;
+  // Must match the world: whether arrived drones vanish (true) or park at their goal (false).
+  bool vanish_at_goal = true;
+  SearchRule rule = SearchRule::kImproved;
+};
+
+// Priority of a drone (SPEC §2.3): fewer remaining steps first, then lower id. Smaller = first.
+struct SearchPriority {
+  int remaining = 0;
+  DroneId id = kNoDrone;
+  auto operator<=>(const SearchPriority&) const = default;
+};
+
+class SearchPolicy : public Policy {
+ public:
+  explicit SearchPolicy(std::shared_ptr<const ShortestPaths> paths, SearchConfig config = {});
+
+  // argmax coll(V) for obs.self (its own node = wait). A drone on an edge gets its edge's end.
+  NodeId Act(const Observation& obs) override;
+  // coll(V) for obs.self, size |V| (SPEC §2): 0 for the on-path neighbour, -extra/beta for other
+  // neighbours and for waiting at its own node, -1 for non-adjacent and blocked nodes. A drone on
+  // an edge u->v: 0 at v, -1 elsewhere. An inactive drone: all -1.
+  std::vector<double> Coll(const Observation& obs) const;
+  // The decision of every drone in the observation under this rule (what each search drone
+  // predicts the others will do). Act(obs) == JointActions(obs)[obs.self].
+  std::vector<NodeId> JointActions(const Observation& obs) const;
+
+  SearchPriority Priority(const Observation& obs, DroneId drone) const;
+  double beta() const { return beta_; }
+  const SearchConfig& config() const { return config_; }
+  const ShortestPaths& paths() const { return *paths_; }
+  std::string name() const override;
+
+ private:
+  struct Plan;
+  void Simulate(const Observation& obs, DroneId stop_after, Plan* plan) const;
+  // Steps drone i needs to get off every shortest path of drone j without crossing j's node
+  // (kUnreachable when it cannot); fills escape[x] for every node x.
+  int EscapeCost(const Observation& obs, DroneId i, DroneId j, std::vector<int>* escape) const;
+
+  std::shared_ptr<const ShortestPaths> paths_;
+  SearchConfig config_;
+  double beta_ = 1.0;
+};
+
+}  // namespace skylane

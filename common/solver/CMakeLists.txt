@@ -1,0 +1,3 @@
+# skylane_solver: the optimal solver (CBS with joint A*), the brute-force oracle, best response.
+skylane_library(solver SOURCES best_response.cpp joint_search.cpp optimal_solver.cpp
+                DEPS skylane_core skylane_paths skylane_policy)

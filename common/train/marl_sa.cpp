@@ -1,0 +1,408 @@
+#include "common/train/marl_sa.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/core/task.h"
+#include "common/learn/byte_io.h"
+#include "common/learn/dqn_policy.h"
+
+namespace skylane {
+
+TrainMethod ParseTrainMethod(const std::string& text) {
+  if (text == "marl-sa") return TrainMethod::kMarlSa;
+  if (text == "independent") return TrainMethod::kIndependent;
+  if (text == "shared") return TrainMethod::kShared;
+  if (text == "search") return TrainMethod::kSearch;
+  throw std::invalid_argument("unknown method '" + text +
+                              "' (expected marl-sa, independent, shared or search)");
+}
+
+const char* ToString(TrainMethod m) {
+  switch (m) {
+    case TrainMethod::kMarlSa:
+      return "marl-sa";
+    case TrainMethod::kIndependent:
+      return "independent";
+    case TrainMethod::kShared:
+      return "shared";
+    case TrainMethod::kSearch:
+      return "search";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------------------------------------
+LocalEnvironment::LocalEnvironment(std::shared_ptr<const ShortestPaths> paths, WorldConfig world,
+                                   SearchConfig search)
+    : paths_(std::move(paths)),
+      world_(paths_->graph_ptr(), world),
+      search_(std::make_shared<SearchPolicy>(paths_, search)) {}
+
+void LocalEnvironment::Reset(const Task& task, const std::vector<bool>& controlled) {
+  world_.Reset(task);
+  controlled_ = controlled;
+  controlled_.resize(task.NumDrones(), false);
+}
+
+StepResult LocalEnvironment::Step(const std::vector<NodeId>& actions) {
+  joint_ = actions;
+  joint_.resize(world_.NumDrones(), kNoNode);
+  Policy* others = frozen_ ? frozen_.get() : static_cast<Policy*>(search_.get());
+  for (int i = 0; i < world_.NumDrones(); ++i) {
+    if (!controlled_[i]) joint_[i] = others->Act(Observe(world_, i));
+  }
+  return world_.Step(joint_);
+}
+
+void LocalEnvironment::SetOthersPolicy(const std::string& format, const std::string& bytes,
+                                       int version) {
+  if (bytes.empty()) {
+    frozen_.reset();
+    return;
+  }
+  if (format != kDqnWeightsFormat) {
+    throw std::invalid_argument("unknown policy format '" + format + "'");
+  }
+  frozen_ = std::make_unique<DqnPolicy>(bytes, paths_, "policy update v" + std::to_string(version));
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string EpisodeCsvHeader() {
+  return "episode,round,drones,arrived,goal_rate,team_cost,all_arrived,collision,truncated,steps,"
+         "epsilon,loss";
+}
+
+std::string EpisodeCsvRow(const EpisodeRecord& r) {
+  std::ostringstream s;
+  s << r.episode << ',' << r.round << ',' << r.drones << ',' << r.arrived << ','
+    << (r.drones ? static_cast<double>(r.arrived) / r.drones : 0.0) << ',' << r.team_cost << ','
+    << (r.arrived == r.drones ? 1 : 0) << ',' << (r.collision ? 1 : 0) << ','
+    << (r.truncated ? 1 : 0) << ',' << r.steps << ',' << r.epsilon << ',' << r.loss;
+  return s.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig config,
+                 TrainingEnvironment* env)
+    : paths_(std::move(paths)),
+      config_(std::move(config)),
+      env_(env),
+      act_rng_(MixSeed(config_.seed, 0x616374)) {
+  if (config_.drones <= 0) throw std::invalid_argument("Trainer: drones must be > 0");
+  if (config_.rounds <= 0) throw std::invalid_argument("Trainer: rounds must be > 0");
+  if (config_.episodes_per_round <= 0) {
+    throw std::invalid_argument("Trainer: episodes per round must be > 0");
+  }
+  if (config_.train_every <= 0 || config_.baseline_train_every < 0) {
+    throw std::invalid_argument("Trainer: train_every must be >= 1 (got " +
+                                std::to_string(config_.train_every) +
+                                ") and baseline_train_every >= 0 (got " +
+                                std::to_string(config_.baseline_train_every) + ")");
+  }
+  if (config_.world.max_steps <= 0) config_.world.max_steps = DefaultMaxSteps(*paths_);
+  search_ = std::make_shared<SearchPolicy>(paths_, config_.search);
+  encoder_ = std::make_shared<Encoder>(search_, config_.mask, config_.search_hint);
+  const int n = paths_->graph().NumNodes();
+  config_.dqn.action_mask = config_.mask != ActionMask::kNone;
+  if (config_.dqn.hidden.empty()) config_.dqn.hidden = {n};
+  config_.dqn.skip_offset = config_.search_hint ? encoder_->layout().hint() : 0;
+  if ((config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared) &&
+      !config_.baseline_skip) {
+    config_.dqn.input_skip = 0.0;  // the baselines learn from zero, with no prior
+  }
+  if (config_.reward_scale <= 0.0) {
+    double sum = 0.0;
+    int64_t pairs = 0;
+    for (NodeId g = 0; g < n; ++g) {
+      const std::span<const int> d = paths_->DistancesTo(g);
+      for (NodeId u = 0; u < n; ++u) {
+        if (u != g && d[u] < kUnreachable) sum += d[u], ++pairs;
+      }
+    }
+    const double mean = pairs ? sum / pairs : 1.0;
+    config_.reward_scale = 10.0 / (config_.drones * std::max(1.0, mean));
+  }
+  int networks = 0;
+  switch (config_.method) {
+    case TrainMethod::kMarlSa:
+    case TrainMethod::kShared:
+      networks = 1;
+      break;
+    case TrainMethod::kIndependent:
+      networks = config_.drones;
+      break;
+    case TrainMethod::kSearch:
+      networks = 0;
+      break;
+  }
+  for (int i = 0; i < networks; ++i) {
+    DqnConfig c = config_.dqn;
+    c.seed = MixSeed(config_.seed, 0x6e6574 + i);
+    dqns_.push_back(std::make_unique<Dqn>(encoder_->size(), n, c));
+  }
+  remembered_.assign(networks, 0);
+}
+
+int64_t Trainer::total_episodes() const {
+  return static_cast<int64_t>(config_.rounds) * config_.episodes_per_round;
+}
+
+int Trainer::RoundOf(int64_t episode) const {
+  return static_cast<int>(episode / config_.episodes_per_round) + 1;
+}
+
+double Trainer::Epsilon() const {
+  if (config_.method == TrainMethod::kSearch) return 0.0;
+  double start = config_.method == TrainMethod::kMarlSa ? config_.eps_start_first
+                                                        : config_.eps_start_baselines;
+  double span = config_.eps_decay_fraction * static_cast<double>(config_.episodes_per_round);
+  double t = static_cast<double>(episode_ % config_.episodes_per_round);
+  if (config_.method == TrainMethod::kMarlSa) {
+    if (RoundOf(episode_) > 1) start = config_.eps_start_later;
+  } else {
+    // The baselines learn from zero over the whole run: one schedule over all episodes.
+    span *= config_.rounds;
+    t = static_cast<double>(episode_);
+  }
+  if (span <= 0 || t >= span) return config_.eps_end;
+  return start + (config_.eps_end - start) * (t / span);
+}
+
+std::string Trainer::WeightBytes(int i) const {
+  return SerializeNetwork(dqns_[i]->net(),
+                          PolicyMetadataJson(*encoder_, config_.dqn.input_skip,
+                                             config_.dqn.skip_offset, config_.shield));
+}
+
+void Trainer::BeginRound(int round) {
+  round_started_ = round;
+  if (config_.method != TrainMethod::kMarlSa) return;
+  if (round == 1) {
+    others_bytes_.clear();
+    others_version_ = 0;
+  } else {
+    // The non-learning drones copy the learner's network, frozen; only the learner trains on.
+    others_bytes_ = WeightBytes(0);
+    others_version_ = round - 1;
+    if (config_.clear_memory_each_round) dqns_[0]->memory().Clear();
+  }
+  env_->SetOthersPolicy(kDqnWeightsFormat, others_bytes_, others_version_);
+}
+
+void Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
+                  const std::function<void(const std::string&)>& checkpoint,
+                  int64_t checkpoint_every) {
+  if (config_.method == TrainMethod::kMarlSa && round_started_ > 0) {
+    env_->SetOthersPolicy(kDqnWeightsFormat, others_bytes_, others_version_);  // after a resume
+  }
+  while (episode_ < total_episodes()) {
+    const int round = RoundOf(episode_);
+    if (round != round_started_) BeginRound(round);
+    TrainEpisode(on_episode);
+    const bool round_end = episode_ % config_.episodes_per_round == 0;
+    if (checkpoint && ((checkpoint_every > 0 && episode_ % checkpoint_every == 0) || round_end)) {
+      checkpoint(SerializeState());
+    }
+  }
+}
+
+void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode) {
+  const int n = paths_->graph().NumNodes();
+  const int nd = config_.drones;
+  const Task task = GenerateTask(n, nd, config_.seed, static_cast<uint64_t>(episode_));
+  const bool baseline =
+      config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared;
+  std::vector<bool> controlled(nd, false);
+  if (config_.method == TrainMethod::kMarlSa) controlled[0] = true;
+  if (baseline) controlled.assign(nd, true);
+  env_->Reset(task, controlled);
+  const double eps = Epsilon();
+  const double gamma = config_.dqn.gamma;
+
+  struct Pending {
+    bool open = false;
+    Transition t;
+    double reward = 0.0;
+    double discount = 1.0;  // product of per-step discounts so far (per-step mode)
+  };
+  std::vector<Pending> pend(nd);
+  const int train_every = baseline && config_.baseline_train_every > 0
+                              ? config_.baseline_train_every
+                              : config_.train_every;
+  // Which network drone i flies and trains: its own (independent) or the one shared.
+  auto net_of = [&](int i) { return config_.method == TrainMethod::kIndependent ? i : 0; };
+  auto dqn_of = [&](int i) -> Dqn& { return *dqns_[net_of(i)]; };
+  double loss_sum = 0.0;
+  int loss_n = 0;
+  auto close = [&](int i, const SparseVector* next, const std::vector<int>* next_valid,
+                   bool terminal) {
+    Pending& p = pend[i];
+    p.t.reward = static_cast<float>(p.reward);
+    p.t.discount =
+        terminal ? 0.0f : static_cast<float>(config_.discount_per_step ? p.discount : gamma);
+    if (next) {
+      p.t.next = *next;
+      p.t.next_valid = *next_valid;
+    } else {
+      p.t.next.Clear();
+      p.t.next_valid.clear();
+    }
+    Dqn& dqn = dqn_of(i);
+    dqn.Remember(p.t);
+    const int64_t seen = ++remembered_[net_of(i)];
+    const int updates = seen % train_every == 0 ? config_.updates_per_transition : 0;
+    for (int u = 0; u < updates; ++u) {
+      const double loss = dqn.Update();
+      if (loss >= 0) loss_sum += loss, ++loss_n;
+    }
+    p.open = false;
+  };
+
+  std::vector<NodeId> actions(nd, kNoNode);
+  SparseVector tau;
+  std::vector<int> valid;
+  StepResult last;
+  int collisions = 0;
+  while (!env_->done()) {
+    const std::span<const DroneState> drones = env_->drones();
+    for (int i = 0; i < nd; ++i) {
+      if (!controlled[i]) continue;
+      const DroneState& d = drones[i];
+      if (!d.Active()) {
+        actions[i] = d.pos.node;
+        continue;
+      }
+      if (d.pos.OnEdge()) {
+        actions[i] = d.pos.next;
+        continue;
+      }
+      const Observation obs{i, env_->step(), drones};
+      encoder_->Encode(obs, &tau, &valid);
+      if (pend[i].open) close(i, &tau, &valid, false);
+      const int a = dqn_of(i).Act(tau, valid, eps, act_rng_);
+      Pending& p = pend[i];
+      p.open = true;
+      p.t.state = tau;
+      p.t.action = a;
+      p.reward = 0.0;
+      p.discount = 1.0;
+      actions[i] = a;
+    }
+    last = env_->Step(actions);
+    collisions += last.collisions;
+    const double r =
+        config_.reward_scale * (last.team_reward - config_.collision_penalty * last.collisions);
+    for (auto& p : pend) {
+      if (!p.open) continue;
+      p.reward += config_.discount_per_step ? p.discount * r : r;
+      p.discount *= gamma;
+    }
+  }
+  // Close what is still open: terminal unless the episode was cut by the step limit.
+  const std::span<const DroneState> drones = env_->drones();
+  for (int i = 0; i < nd; ++i) {
+    if (!pend[i].open) continue;
+    if (last.truncated && drones[i].Active()) {
+      const Observation obs{i, env_->step(), drones};
+      encoder_->Encode(obs, &tau, &valid);
+      close(i, &tau, &valid, false);
+    } else {
+      close(i, nullptr, nullptr, true);
+    }
+  }
+
+  EpisodeRecord rec;
+  rec.episode = episode_;
+  rec.round = RoundOf(episode_);
+  rec.drones = nd;
+  for (const DroneState& d : drones) {
+    if (d.status == DroneStatus::kArrived) ++rec.arrived;
+    rec.team_cost += d.cost;
+  }
+  rec.collision = collisions > 0;
+  rec.truncated = last.truncated;
+  rec.steps = env_->step();
+  rec.epsilon = eps;
+  rec.loss = loss_n ? loss_sum / loss_n : 0.0;
+  ++episode_;
+  if (on_episode) on_episode(rec);
+}
+
+std::vector<std::unique_ptr<Policy>> Trainer::EvaluationPolicies(int drones) const {
+  std::vector<std::unique_ptr<Policy>> out;
+  for (int i = 0; i < drones; ++i) {
+    if (dqns_.empty()) {
+      out.push_back(std::make_unique<SearchPolicy>(paths_, config_.search));
+    } else {
+      const Dqn& d = *dqns_[i % dqns_.size()];
+      out.push_back(std::make_unique<DqnPolicy>(d.net(), encoder_, config_.dqn.input_skip,
+                                                config_.dqn.skip_offset, config_.shield));
+    }
+  }
+  return out;
+}
+
+std::string Trainer::ConfigFingerprint() const {
+  std::ostringstream s;
+  s << ToString(config_.method) << " drones=" << config_.drones << " rounds=" << config_.rounds
+    << " E=" << config_.episodes_per_round << " seed=" << config_.seed
+    << " nodes=" << paths_->graph().NumNodes() << " mask=" << ToString(config_.mask)
+    << " scale=" << config_.reward_scale << " input=" << encoder_->size()
+    << " skip=" << config_.dqn.input_skip << " shield=" << config_.shield
+    << " train_every=" << config_.train_every << "/" << config_.baseline_train_every << " hidden=";
+  for (int h : config_.dqn.hidden) s << h << ';';
+  return s.str();
+}
+
+namespace {
+constexpr uint32_t kTrainerMagic = 0x4c4b5953;  // "SYKL"
+constexpr uint32_t kTrainerVersion = 2;
+}  // namespace
+
+std::string Trainer::SerializeState() const {
+  ByteWriter w;
+  w.Put(kTrainerMagic);
+  w.Put(kTrainerVersion);
+  w.PutBytes(ConfigFingerprint());
+  w.Put<int64_t>(episode_);
+  w.Put<int32_t>(round_started_);
+  w.Put<int32_t>(others_version_);
+  w.PutBytes(others_bytes_);
+  w.Put(act_rng_);
+  w.Put<uint32_t>(dqns_.size());
+  for (const auto& d : dqns_) w.PutBytes(d->SerializeState());
+  for (int64_t n : remembered_) w.Put<int64_t>(n);
+  return w.str();
+}
+
+void Trainer::RestoreState(const std::string& bytes) {
+  ByteReader r(bytes, "checkpoint");
+  if (r.Get<uint32_t>() != kTrainerMagic) r.Fail("not a skylane-learner checkpoint");
+  if (r.Get<uint32_t>() != kTrainerVersion) r.Fail("unsupported checkpoint version");
+  const std::string fp = r.GetBytes();
+  if (fp != ConfigFingerprint()) {
+    r.Fail("checkpoint was written by a different configuration: '" + fp + "' vs '" +
+           ConfigFingerprint() + "'");
+  }
+  episode_ = r.Get<int64_t>();
+  round_started_ = r.Get<int32_t>();
+  others_version_ = r.Get<int32_t>();
+  others_bytes_ = r.GetBytes();
+  act_rng_ = r.Get<Rng>();
+  if (r.Get<uint32_t>() != dqns_.size()) r.Fail("network count mismatch");
+  for (auto& d : dqns_) d->RestoreState(r.GetBytes());
+  for (int64_t& n : remembered_) n = r.Get<int64_t>();
+  if (!r.AtEnd()) r.Fail("trailing bytes");
+}
+
+EvalMetrics Evaluate(const ShortestPaths& paths, const WorldConfig& world,
+                     std::span<const Task> tasks, std::span<Policy* const> policies) {
+  World w(paths.graph_ptr(), world);
+  MetricsAccumulator acc;
+  for (const Task& t : tasks) acc.Add(RunEpisode(w, t, policies));
+  return acc.Summary();
+}
+
+}  // namespace skylane
