@@ -153,18 +153,6 @@ std::shared_ptr<const Graph> GraphFromWire(const MapInfo& m) {
   return g;
 }
 
-std::vector<bool> ActionMask(const Graph& graph, const DroneState& s) {
-  std::vector<bool> mask(graph.NumNodes(), false);
-  if (!s.Active() || !graph.ValidNode(s.pos.node)) return mask;
-  if (s.pos.OnEdge()) {
-    if (graph.ValidNode(s.pos.next)) mask[s.pos.next] = true;
-    return mask;
-  }
-  mask[s.pos.node] = true;
-  for (const auto& nb : graph.Neighbors(s.pos.node)) mask[nb.node] = true;
-  return mask;
-}
-
 skylane::StepResult FromWire(const StepResult& w) {
   skylane::StepResult r;
   r.step = w.step();

@@ -26,10 +26,6 @@ MapInfo ToWire(const Graph& graph, const std::string& name);
 // Rebuilds the graph a client plans on; throws std::invalid_argument on inconsistent maps.
 std::shared_ptr<const Graph> GraphFromWire(const MapInfo& map);
 
-// |V| flags: the drone's own node and its neighbours when AT a node; only `next` on an edge;
-// all false when the drone is not active.
-std::vector<bool> ActionMask(const Graph& graph, const DroneState& state);
-
 // Rebuilds a world StepResult from the wire (world events only), for transcript hashing.
 skylane::StepResult FromWire(const StepResult& result);
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "common/core/rules.h"
 #include "common/core/task.h"
 
 namespace skylane::server {
@@ -220,7 +221,7 @@ void Room::SendObservation(DroneId d) {
   o->set_drone(d);
   const auto& drones = world_.drones();
   for (DroneId i = 0; i < world_.NumDrones(); ++i) *o->add_drones() = wire::ToWire(drones[i], i);
-  for (bool b : wire::ActionMask(world_.graph(), drones[d])) o->add_action_mask(b);
+  for (bool b : LegalActionMask(world_.graph(), drones[d])) o->add_action_mask(b);
   owner->Send(env);
   observed_[d] = true;
 }
@@ -230,7 +231,7 @@ void Room::BeginStep() {
   const auto& drones = world_.drones();
   bool any = false;
   for (DroneId d = 0; d < n; ++d) {
-    pending_[d] = drones[d].pos.node;  // default: wait (ignored on an edge)
+    pending_[d] = IdleAction(drones[d]);  // default: wait, or keep flying on an edge
     acted_[d] = false;
     observed_[d] = false;
     required_[d] = owner_[d] != nullptr && drones[d].Active();

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "common/core/rules.h"
+
 namespace skylane {
 
 const char* ToString(DroneStatus s) {
@@ -86,11 +88,7 @@ int World::arrived() const {
 }
 
 bool World::Occupies(const DroneState& d, NodeId n) const {
-  if (d.pos.OnEdge() || d.pos.node != n) return false;
-  if (d.status == DroneStatus::kActive) return true;
-  if (d.status == DroneStatus::kArrived) return !config_.vanish_at_goal;
-  // A crashed drone ends the episode (end_episode) or is removed (remove_drones).
-  return false;
+  return OccupiesNode(d, n, config_.vanish_at_goal);
 }
 
 StepResult World::Step(const std::vector<NodeId>& actions) {

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "common/core/rules.h"
+
 namespace skylane {
 
 ActionMask ParseActionMask(const std::string& text) {
@@ -88,17 +90,12 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
 
   if (valid) {
     valid->clear();
-    if (mask_ != ActionMask::kNone && me.Active()) {
-      if (me.pos.OnEdge()) {
-        valid->push_back(me.pos.next);
-      } else {
+    if (mask_ != ActionMask::kNone) {
+      LegalActions(search_->paths().graph(), me, valid);  // ascending
+      if (mask_ == ActionMask::kUnblocked && !me.pos.OnEdge()) {
+        // Also drop the neighbours coll(V) marks blocked, unless the search module picks one.
         const NodeId u = me.pos.node;
-        valid->push_back(u);
-        for (const Neighbor& nb : search_->paths().graph().Neighbors(u)) {
-          if (mask_ == ActionMask::kUnblocked && coll[nb.node] <= -1.0 && nb.node != hint) continue;
-          valid->push_back(nb.node);
-        }
-        std::sort(valid->begin(), valid->end());
+        std::erase_if(*valid, [&](NodeId a) { return a != u && a != hint && coll[a] <= -1.0; });
       }
     }
   }

@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/core/rules.h"
+
 namespace skylane {
 
 EpisodeStats RunEpisode(World& world, const Task& task, std::span<Policy* const> policies,
@@ -25,8 +27,8 @@ EpisodeStats RunEpisode(World& world, const Task& task, std::span<Policy* const>
     for (DroneId i = 0; i < task.NumDrones(); ++i) {
       const DroneState& d = world.drones()[i];
       // Drones that cannot act (on an edge, arrived, crashed) are not asked.
-      actions[i] = (d.Active() && !d.pos.OnEdge()) ? policies[i]->Act(Observe(world, i))
-                                                   : (d.pos.OnEdge() ? d.pos.next : d.pos.node);
+      actions[i] =
+          (d.Active() && !d.pos.OnEdge()) ? policies[i]->Act(Observe(world, i)) : IdleAction(d);
     }
     const StepResult r = world.Step(actions);
     stats.team_reward += r.team_reward;

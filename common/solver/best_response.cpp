@@ -8,6 +8,8 @@
 #include <unordered_map>
 #include <utility>
 
+#include "common/core/rules.h"
+
 namespace skylane {
 namespace {
 
@@ -67,15 +69,16 @@ BestResponseResult SolveBestResponse(const World& world, DroneId free,
     const World w = nodes[index].world;  // a copy: nodes grows below
     for (int i = 0; i < n; ++i) {
       const DroneState& d = w.drones()[i];
-      actions[i] = i == free || !d.Active() ? d.pos.node : policies[i]->Act(Observe(w, i));
+      actions[i] = i == free || !d.Active() ? IdleAction(d) : policies[i]->Act(Observe(w, i));
     }
     const DroneState& me = w.drones()[free];
-    choices.clear();
-    if (me.Active() && !me.pos.OnEdge()) {
-      choices.push_back(me.pos.node);  // wait
-      for (const auto& nb : g.Neighbors(me.pos.node)) choices.push_back(nb.node);
+    LegalActions(g, me, &choices);
+    if (choices.empty()) {
+      choices.push_back(IdleAction(me));  // not active: no choice
     } else {
-      choices.push_back(me.pos.OnEdge() ? me.pos.next : me.pos.node);  // no choice
+      // Waiting first, then the neighbours by id: ties between equal costs break toward waiting.
+      std::stable_partition(choices.begin(), choices.end(),
+                            [&](NodeId a) { return a == me.pos.node; });
     }
     for (NodeId a : choices) {
       World next = w;

@@ -10,6 +10,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "common/core/rules.h"
+
 namespace skylane {
 
 const char* ToString(SolveStatus s) {
@@ -426,6 +428,7 @@ JointOutcome JointAStar(const ShortestPaths& sp, const Task& task, bool vanish, 
   index.emplace(keys[0], 0);
   open.push(Item{h0, 0, 0});
   std::vector<std::vector<int>> options(na);
+  std::vector<NodeId> legal;  // LegalActions scratch
   struct Flight {
     EdgeId edge;
     NodeId from;
@@ -477,9 +480,12 @@ JointOutcome JointAStar(const ShortestPaths& sp, const Task& task, bool vanish, 
       } else {
         options[i].push_back(c);  // wait
         const NodeId u = codes[c].node;
-        for (const Neighbor& nb : g.Neighbors(u)) {
-          if (dist[i][nb.node] >= kUnreachable) continue;
-          options[i].push_back(nb.steps == 1 ? 1 + nb.node : edge_code(u, nb.node, 1));
+        DroneState at;
+        at.pos.node = u;
+        LegalActions(g, at, &legal);
+        for (const NodeId v : legal) {
+          if (v == u || dist[i][v] >= kUnreachable) continue;
+          options[i].push_back(g.Steps(u, v) == 1 ? 1 + v : edge_code(u, v, 1));
         }
       }
     }

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/core/rules.h"
 #include "common/core/task.h"
 #include "common/learn/byte_io.h"
 #include "common/learn/dqn_policy.h"
@@ -270,12 +271,8 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
     for (int i = 0; i < nd; ++i) {
       if (!controlled[i]) continue;
       const DroneState& d = drones[i];
-      if (!d.Active()) {
-        actions[i] = d.pos.node;
-        continue;
-      }
-      if (d.pos.OnEdge()) {
-        actions[i] = d.pos.next;
+      if (!d.Active() || d.pos.OnEdge()) {
+        actions[i] = IdleAction(d);  // nothing to decide
         continue;
       }
       const Observation obs{i, env_->step(), drones};
