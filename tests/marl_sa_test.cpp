@@ -1,7 +1,9 @@
 // Tests of MARL-SA training: with a small budget on near-grid9 the learner clearly beats an
 // ε-random drone; checkpoints restore the exact training state; the round switch hands the
 // learner's frozen copy to the other drones.
-#include "common/train/marl_sa.h"
+#include "common/train/evaluation.h"
+#include "common/train/local_environment.h"
+#include "common/train/trainer.h"
 
 #include <gtest/gtest.h>
 

@@ -1,3 +1,5 @@
-# skylane_train: training environments, the MARL-SA trainer and its baselines.
-skylane_library(train SOURCES marl_sa.cpp
+# skylane_train: training environments, the MARL-SA trainer and its baselines, presets, the
+# learning-curve CSV and the greedy evaluation.
+skylane_library(train SOURCES episode_record.cpp evaluation.cpp local_environment.cpp
+                              train_method.cpp trainer.cpp trainer_presets.cpp
                 DEPS skylane_core skylane_paths skylane_policy skylane_learn Threads::Threads)

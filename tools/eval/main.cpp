@@ -16,6 +16,7 @@
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"
 #include "common/solver/optimal_solver.h"
+#include "common/solver/optimum_comparison.h"
 #include "policy_registry.h"
 #include "solver_flags.h"
 
@@ -109,8 +110,7 @@ int main(int argc, char** argv) {
     MetricsAccumulator metrics;
     int unplayable = 0;
     std::vector<double> opt_ms, opt_cpu_ms, opt_nodes, policy_ms;
-    long long opt_cost_sum = 0, both_method = 0, both_opt = 0;
-    int opt_solved = 0, both = 0;
+    OptimumComparison comparison;
     const int total = static_cast<int>(tasks.size());
     const int every = std::max(1, total / 20);
     for (int k = 0; k < total; ++k) {
@@ -134,15 +134,8 @@ int main(int argc, char** argv) {
         opt_ms.push_back(r.ms);
         opt_cpu_ms.push_back(r.cpu_ms);
         opt_nodes.push_back(static_cast<double>(r.high_expanded));
-        if (r.solved()) {
-          ++opt_solved;
-          opt_cost_sum += r.cost;
-          if (stats.AllArrived()) {
-            ++both;
-            both_method += stats.team_cost;
-            both_opt += r.cost;
-          }
-        } else {
+        comparison.Add(stats, r.solved() ? r.cost : kUnsolvedCost);
+        if (!r.solved()) {
           spdlog::warn("episode {}: optimal solver: {} ({})", k, ToString(r.status), r.message);
         }
       }
@@ -172,10 +165,12 @@ int main(int argc, char** argv) {
     out["median_episode_ms"] = Median(policy_ms);
     policies->AddStats(out);
     if (solver) {
-      out["optimal_solved"] = opt_solved;
-      out["mean_optimal_cost"] = opt_solved ? static_cast<double>(opt_cost_sum) / opt_solved : 0.0;
-      out["compared_episodes"] = both;
-      out["cost_ratio"] = both_opt ? static_cast<double>(both_method) / both_opt : 0.0;
+      // null when nothing compares (no task solved, or none where every drone arrived)
+      const auto or_null = [](std::optional<double> v) { return v ? json(*v) : json(nullptr); };
+      out["optimal_solved"] = comparison.solved();
+      out["mean_optimal_cost"] = or_null(comparison.MeanOptimalCostSolved());
+      out["compared_episodes"] = comparison.compared();
+      out["cost_ratio"] = or_null(comparison.CostRatio());
       out["optimal_median_ms"] = Median(opt_ms);
       out["optimal_p95_ms"] = Percentile(opt_ms, 0.95);
       out["optimal_max_ms"] =
@@ -197,10 +192,9 @@ int main(int argc, char** argv) {
               << "  collision_rate " << m.collision_rate << "\n"
               << "  deadlock_rate  " << m.deadlock_rate << "\n";
     if (solver) {
-      std::cout << "  optimal: solved " << opt_solved << "/" << total << ", mean cost "
-                << out["mean_optimal_cost"].get<double>() << ", cost_ratio "
-                << out["cost_ratio"].get<double>() << ", median "
-                << out["optimal_median_ms"].get<double>() << " ms\n";
+      std::cout << "  optimal: solved " << comparison.solved() << "/" << total << ", mean cost "
+                << out["mean_optimal_cost"].dump() << ", cost_ratio " << out["cost_ratio"].dump()
+                << ", median " << out["optimal_median_ms"].get<double>() << " ms\n";
     }
     if (as_json) std::cout << out.dump() << std::endl;
     return 0;

@@ -1,5 +1,5 @@
 # skylane-learner (MARL-SA training and baselines) and skylane-learner-bench (update timing).
-add_executable(skylane-learner main.cpp)
+add_executable(skylane-learner main.cpp learner_options.cpp optimal_cache.cpp progress_log.cpp)
 target_link_libraries(skylane-learner PRIVATE skylane_maps skylane_solver skylane_train CLI11::CLI11 spdlog::spdlog
                                               nlohmann_json::nlohmann_json)
 if(TARGET skylane_client)

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "client/client.h"
-#include "common/train/marl_sa.h"
+#include "common/train/training_environment.h"
 
 namespace skylane {
 

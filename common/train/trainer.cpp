@@ -1,4 +1,4 @@
-#include "common/train/marl_sa.h"
+#include "common/train/trainer.h"
 
 #include <cmath>
 #include <sstream>
@@ -11,80 +11,6 @@
 
 namespace skylane {
 
-TrainMethod ParseTrainMethod(const std::string& text) {
-  if (text == "marl-sa") return TrainMethod::kMarlSa;
-  if (text == "independent") return TrainMethod::kIndependent;
-  if (text == "shared") return TrainMethod::kShared;
-  if (text == "search") return TrainMethod::kSearch;
-  throw std::invalid_argument("unknown method '" + text +
-                              "' (expected marl-sa, independent, shared or search)");
-}
-
-const char* ToString(TrainMethod m) {
-  switch (m) {
-    case TrainMethod::kMarlSa:
-      return "marl-sa";
-    case TrainMethod::kIndependent:
-      return "independent";
-    case TrainMethod::kShared:
-      return "shared";
-    case TrainMethod::kSearch:
-      return "search";
-  }
-  return "?";
-}
-
-// ---------------------------------------------------------------------------------------------
-LocalEnvironment::LocalEnvironment(std::shared_ptr<const ShortestPaths> paths, WorldConfig world,
-                                   SearchConfig search)
-    : paths_(std::move(paths)),
-      world_(paths_->graph_ptr(), world),
-      search_(std::make_shared<SearchPolicy>(paths_, search)) {}
-
-void LocalEnvironment::Reset(const Task& task, const std::vector<bool>& controlled) {
-  world_.Reset(task);
-  controlled_ = controlled;
-  controlled_.resize(task.NumDrones(), false);
-}
-
-StepResult LocalEnvironment::Step(const std::vector<NodeId>& actions) {
-  joint_ = actions;
-  joint_.resize(world_.NumDrones(), kNoNode);
-  Policy* others = frozen_ ? frozen_.get() : static_cast<Policy*>(search_.get());
-  for (int i = 0; i < world_.NumDrones(); ++i) {
-    if (!controlled_[i]) joint_[i] = others->Act(Observe(world_, i));
-  }
-  return world_.Step(joint_);
-}
-
-void LocalEnvironment::SetOthersPolicy(const std::string& format, const std::string& bytes,
-                                       int version) {
-  if (bytes.empty()) {
-    frozen_.reset();
-    return;
-  }
-  if (format != kDqnWeightsFormat) {
-    throw std::invalid_argument("unknown policy format '" + format + "'");
-  }
-  frozen_ = std::make_unique<DqnPolicy>(bytes, paths_, "policy update v" + std::to_string(version));
-}
-
-// ---------------------------------------------------------------------------------------------
-std::string EpisodeCsvHeader() {
-  return "episode,round,drones,arrived,goal_rate,team_cost,all_arrived,collision,truncated,steps,"
-         "epsilon,loss";
-}
-
-std::string EpisodeCsvRow(const EpisodeRecord& r) {
-  std::ostringstream s;
-  s << r.episode << ',' << r.round << ',' << r.drones << ',' << r.arrived << ','
-    << (r.drones ? static_cast<double>(r.arrived) / r.drones : 0.0) << ',' << r.team_cost << ','
-    << (r.arrived == r.drones ? 1 : 0) << ',' << (r.collision ? 1 : 0) << ','
-    << (r.truncated ? 1 : 0) << ',' << r.steps << ',' << r.epsilon << ',' << r.loss;
-  return s.str();
-}
-
-// ---------------------------------------------------------------------------------------------
 Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig config,
                  TrainingEnvironment* env)
     : paths_(std::move(paths)),
@@ -392,14 +318,6 @@ void Trainer::RestoreState(const std::string& bytes) {
   for (auto& d : dqns_) d->RestoreState(r.GetBytes());
   for (int64_t& n : remembered_) n = r.Get<int64_t>();
   if (!r.AtEnd()) r.Fail("trailing bytes");
-}
-
-EvalMetrics Evaluate(const ShortestPaths& paths, const WorldConfig& world,
-                     std::span<const Task> tasks, std::span<Policy* const> policies) {
-  World w(paths.graph_ptr(), world);
-  MetricsAccumulator acc;
-  for (const Task& t : tasks) acc.Add(RunEpisode(w, t, policies));
-  return acc.Summary();
 }
 
 }  // namespace skylane

@@ -1,0 +1,77 @@
+// The MARL-SA trainer and its baselines: rounds of episodes over a TrainingEnvironment, one
+// learner among search-module drones that then fly its frozen copy; checkpoints of its state.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/core/rng.h"
+#include "common/learn/dqn.h"
+#include "common/learn/encoder.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
+#include "common/policy/search_policy.h"
+#include "common/train/episode_record.h"
+#include "common/train/trainer_config.h"
+#include "common/train/training_environment.h"
+
+namespace skylane {
+
+struct TrainerProgress {
+  int64_t episode = 0;
+  int64_t total = 0;
+  int round = 1;
+  double epsilon = 0.0;
+};
+
+class Trainer {
+ public:
+  Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig config,
+          TrainingEnvironment* env);
+
+  // Runs the remaining episodes (from a restored checkpoint if any). `on_episode` sees every
+  // record; `checkpoint` is called every `checkpoint_every` episodes (0 = never) and at round
+  // ends with the trainer state's bytes.
+  void Run(const std::function<void(const EpisodeRecord&)>& on_episode,
+           const std::function<void(const std::string&)>& checkpoint, int64_t checkpoint_every);
+
+  int64_t episode() const { return episode_; }
+  int64_t total_episodes() const;
+  const TrainerConfig& config() const { return config_; }
+  const Encoder& encoder() const { return *encoder_; }
+  int num_learners() const { return static_cast<int>(dqns_.size()); }
+  const Dqn& learner(int i) const { return *dqns_[i]; }
+  // Weight bytes (with metadata) of learner i's current network.
+  std::string WeightBytes(int i) const;
+  // Policies for a greedy evaluation with `drones` drones: the deployed configuration of the
+  // method (MARL-SA and shared: every drone uses the (final) network; independent: drone i uses
+  // network i mod the number of networks; search: the search module).
+  std::vector<std::unique_ptr<Policy>> EvaluationPolicies(int drones) const;
+
+  std::string SerializeState() const;
+  void RestoreState(const std::string& bytes);  // throws on a mismatching configuration
+
+ private:
+  void TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode);
+  void BeginRound(int round);
+  double Epsilon() const;
+  int RoundOf(int64_t episode) const;
+  std::string ConfigFingerprint() const;
+
+  std::shared_ptr<const ShortestPaths> paths_;
+  TrainerConfig config_;
+  TrainingEnvironment* env_;
+  std::shared_ptr<const SearchPolicy> search_;
+  std::shared_ptr<const Encoder> encoder_;
+  std::vector<std::unique_ptr<Dqn>> dqns_;  // marl-sa/shared: 1; independent: one per drone
+  std::vector<int64_t> remembered_;         // transitions each network has received
+  Rng act_rng_;
+  int64_t episode_ = 0;
+  int round_started_ = 0;  // last round whose BeginRound ran
+  int others_version_ = 0;
+  std::string others_bytes_;  // the frozen copy the non-learning drones fly (MARL-SA rounds 2..)
+};
+}  // namespace skylane

@@ -1,0 +1,47 @@
+// The trainer's settings: method, budget, DQN, reward shaping, exploration, world and search.
+#pragma once
+
+#include <cstdint>
+
+#include "common/core/world.h"
+#include "common/learn/dqn.h"
+#include "common/learn/encoder.h"
+#include "common/policy/search_policy.h"
+#include "common/train/train_method.h"
+
+namespace skylane {
+
+struct TrainerConfig {
+  TrainMethod method = TrainMethod::kMarlSa;
+  int drones = 3;
+  int rounds = 3;                  // paper: 3
+  int episodes_per_round = 30000;  // paper: 30,000
+  uint64_t seed = 1;
+  DqnConfig dqn;  // hidden sizes, γ, Adam, replay, target net, double DQN
+  ActionMask mask = ActionMask::kUnblocked;
+  bool search_hint = true;  // τ carries the search module's decision; the skip reads it
+  bool shield = false;      // frozen copies deviate from the search module only where it is safe
+  // Learning reward = scale * (team reward - collision_penalty * collisions). 0 = automatic:
+  // 10 / (drones * mean shortest-path steps between two nodes), so a typical episode's team cost
+  // is ~10 units on every map (and input_skip means the same on every map).
+  double reward_scale = 0.0;
+  double collision_penalty = 100.0;  // extra cost of a collision, in steps (a crash must not
+                                     // look cheaper than flying on)
+  bool discount_per_step = true;     // γ^k over a k-step transition (false: γ per decision)
+  double eps_start_first = 0.3;      // ε at the start of MARL-SA round 1 (the learner starts
+                                     // near the search module through the skip)
+  double eps_start_later = 0.1;      // ε at the start of rounds 2..
+  double eps_start_baselines = 1.0;  // ε at the start of independent/shared (from zero)
+  double eps_end = 0.02;
+  double eps_decay_fraction = 0.5;  // ε reaches eps_end after this fraction of a round
+  bool baseline_skip = false;       // independent/shared also get the skip (default: no prior)
+  bool clear_memory_each_round = true;
+  int updates_per_transition = 1;
+  // Updates run after every `train_every`-th transition a network receives (DQN's "update
+  // frequency"; Mnih et al. 2015 used 4). 1 = after every transition.
+  int train_every = 1;
+  int baseline_train_every = 0;  // the same for independent/shared (0 = train_every)
+  WorldConfig world;             // max_steps 0 = DefaultMaxSteps(paths)
+  SearchConfig search;
+};
+}  // namespace skylane

@@ -1,0 +1,132 @@
+#include "learner_options.h"
+
+#include <CLI/CLI.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/train/train_method.h"
+#include "common/train/trainer_presets.h"
+
+namespace skylane::learner {
+
+std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* exit_code) {
+  CLI::App app{"skylane-learner: MARL-SA training (paper §4.3) and its baselines"};
+
+  LearnerOptions o;
+  o.trainer = LearnerDefaults();
+  TrainerConfig& tc = o.trainer;
+  std::string methods_arg = "marl-sa";
+  bool no_target = false;
+  std::string mask = "unblocked", search_rule = "improved";
+  std::vector<int> hidden;
+  double lr = 1e-3;
+
+  app.add_option("--map", o.map, "Map file, or a shipped map name (near-grid9, aoba18, ...)");
+  app.add_option("--drones", tc.drones, "Drones per episode (paper: 3)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--rounds", tc.rounds, "MARL-SA rounds (paper: 3)")->check(CLI::PositiveNumber);
+  app.add_option("--episodes-per-round", tc.episodes_per_round,
+                 "Training episodes per round (paper: 30000)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--seed", tc.seed, "Seed: training task k is (seed, k); networks from it too");
+  app.add_option("--method", methods_arg,
+                 "marl-sa | independent | shared | search, or a comma list, or 'all'");
+  app.add_flag("--local", o.local,
+               "Run the world in process (otherwise connect to skylane-server)");
+  app.add_option("--server", o.server, "skylane-server address HOST:PORT (networked mode)");
+  app.add_option("--room", o.room, "Room on the server (networked mode)");
+  app.add_option("--out", o.out_dir, "Output folder: METHOD.csv, METHOD.weights, summary.json");
+  app.add_option("--eval-episodes", o.eval_episodes, "Greedy evaluation episodes (held back)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--eval-seed", o.eval_seed,
+                 "Seed of the evaluation tasks (0 = derived from --seed)");
+  app.add_option("--checkpoint-every", o.checkpoint_every,
+                 "Checkpoint every N episodes (0 = rounds only)");
+  app.add_flag("--resume", o.resume, "Continue from OUT/METHOD.ckpt when it exists");
+  app.add_flag(
+      "--paper", o.paper,
+      "The paper's DQN variant: γ=0.9 per transition, no target network, no masking, no hint or "
+      "skip, plain team reward");
+  app.add_option("--hidden", hidden, "Hidden layer sizes (default: one layer of |V|)");
+  app.add_option("--lr", lr, "Adam learning rate");
+  app.add_option("--gamma", tc.dqn.gamma, "Discount per step (paper: 0.9 per transition)");
+  app.add_option("--batch", tc.dqn.batch_size, "Minibatch size")->check(CLI::PositiveNumber);
+  app.add_option("--replay", tc.dqn.replay_capacity, "Replay memory capacity")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--learn-starts", tc.dqn.learn_starts, "Transitions before the first update");
+  app.add_option("--target-sync", tc.dqn.target_sync, "Updates between target-network syncs");
+  app.add_flag("--no-target", no_target, "No target network (bootstrap from the online net)");
+  app.add_flag("--double", tc.dqn.double_dqn, "Double DQN");
+  app.add_option("--mask", mask, "Action mask: none | neighbors | unblocked");
+  bool no_hint = false, skip_in_q = false;
+  app.add_flag("--skip-in-q", skip_in_q,
+               "The skip is part of Q (learning unlearns it) instead of a policy bias only");
+  app.add_flag("--no-search-hint", no_hint, "τ without the search module's decision block");
+  app.add_option(
+      "--input-skip", tc.dqn.input_skip,
+      "Q = MLP + s*hint (or s*(coll(V)+1) without the hint): start at the search module");
+  app.add_option("--reward-scale", tc.reward_scale, "Learning reward scale (0 = automatic)");
+  app.add_option("--collision-penalty", tc.collision_penalty, "Extra cost per collision");
+  bool per_decision = false;
+  app.add_flag("--discount-per-decision", per_decision,
+               "Discount gamma per decision (default: gamma^k over a k-step transition)");
+  app.add_option("--eps-start", tc.eps_start_first, "Initial epsilon of MARL-SA round 1");
+  app.add_option("--eps-baselines", tc.eps_start_baselines,
+                 "Initial epsilon of independent/shared");
+  app.add_flag("--baseline-skip", tc.baseline_skip, "Give independent/shared the skip prior too");
+  app.add_option("--eps-later", tc.eps_start_later, "Initial epsilon of rounds 2..");
+  app.add_option("--eps-end", tc.eps_end, "Final epsilon");
+  app.add_option("--eps-decay", tc.eps_decay_fraction,
+                 "Fraction of a round over which epsilon decays");
+  app.add_option("--updates-per-transition", tc.updates_per_transition,
+                 "Minibatch updates per transition");
+  app.add_flag("--shield", tc.shield,
+               "Frozen DQN copies (and the evaluation) leave the search module's choice only "
+               "where no other drone is at, flying to, or predicted to enter that node");
+  app.add_option("--train-every", tc.train_every,
+                 "Run the updates after every K-th transition of a network (DQN's update "
+                 "frequency; 1 = every transition)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--baseline-train-every", tc.baseline_train_every,
+                 "The same for independent/shared (0 = --train-every)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--train-max-steps-scale", o.train_steps_scale,
+                 "Training episodes stop at this fraction of the step limit (evaluation: the full "
+                 "limit); < 1 speeds up untrained baselines that fly until the limit");
+  app.add_option("--max-steps", o.max_steps, "Episode step limit (0 = DefaultMaxSteps of the map)");
+  app.add_option("--search-rule", search_rule, "Search module rule: improved | paper");
+  app.add_flag("--no-optimal", o.no_optimal, "Skip the optimal solver (no cost_ratio)");
+  app.add_option("--solver-time-ms", o.solver_ms, "Optimal solver time limit per task");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    *exit_code = app.exit(e);
+    return std::nullopt;
+  }
+
+  tc.mask = ParseActionMask(mask);
+  if (per_decision) tc.discount_per_step = false;
+  if (no_hint) tc.search_hint = false;
+  tc.dqn.skip_in_q = skip_in_q;
+  tc.search.rule = ParseSearchRule(search_rule);
+  tc.dqn.adam.learning_rate = lr;
+  if (!hidden.empty()) tc.dqn.hidden = hidden;
+  if (no_target) tc.dqn.target_network = false;
+  if (o.paper) ApplyPaperPreset(&tc);
+
+  if (methods_arg == "all") {
+    o.methods = {"search", "marl-sa", "independent", "shared"};
+  } else {
+    std::stringstream ss(methods_arg);
+    for (std::string m; std::getline(ss, m, ',');) o.methods.push_back(m);
+  }
+  for (const auto& m : o.methods) {
+    ParseTrainMethod(m);  // validate early
+    if (!o.local && m != "marl-sa") {
+      throw std::invalid_argument("networked mode trains --method marl-sa only (got " + m + ")");
+    }
+  }
+  return o;
+}
+
+}  // namespace skylane::learner

@@ -1,0 +1,36 @@
+// skylane-learner's command line: every flag, parsed into the trainer's settings and the run's.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/train/trainer_config.h"
+
+namespace skylane::learner {
+
+struct LearnerOptions {
+  TrainerConfig trainer;  // LearnerDefaults(), the flags, then --paper if given
+  std::string map = "near-grid9";
+  std::string out_dir = "learner-out";
+  std::vector<std::string> methods;  // validated names, in the order given
+  int eval_episodes = 1000;
+  int max_steps = 0;       // 0 = DefaultMaxSteps of the map
+  uint64_t eval_seed = 0;  // 0 = derived from the seed
+  int64_t checkpoint_every = 1000;
+  bool local = false;
+  bool resume = false;
+  bool paper = false;
+  bool no_optimal = false;
+  std::string server = "127.0.0.1:7415";
+  std::string room = "default";
+  double solver_ms = 5000;
+  double train_steps_scale = 1.0;
+};
+
+// Parses argv. Returns nothing when the program should exit (--help, or a bad flag: CLI11 has
+// printed why), with the exit code in *exit_code.
+std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* exit_code);
+
+}  // namespace skylane::learner
