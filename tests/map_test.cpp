@@ -39,8 +39,7 @@ TEST(Map, ShippedPaperMapsLoad) {
 }
 
 TEST(Map, ImportDrpMatchesTheShippedFile) {
-  const std::string dir = std::string(SKYLANE_SOURCE_DIR) + "/../shared/reference/drp-maps/map_3x3";
-  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "reference maps not beside the checkout";
+  const std::string dir = std::string(SKYLANE_TEST_DATA_DIR) + "/drp_map_3x3";  // the authors' CSVs
   const Map imported = ImportDrpMap(dir, {5.0, "near-grid9"});
   const Map shipped = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
   ASSERT_EQ(imported.graph->NumEdges(), shipped.graph->NumEdges());

@@ -1,4 +1,4 @@
-// Tests of the world rules (SPEC §1), one rule per test, on tiny hand-made maps.
+// Tests of the world rules (docs/WORLD.md), one rule per test, on tiny hand-made maps.
 #include "common/core/world.h"
 
 #include <gtest/gtest.h>

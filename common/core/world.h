@@ -1,4 +1,4 @@
-// The world: an environment with Reset(task) and Step(joint action) -> StepResult, per SPEC §1.
+// The world: an environment with Reset(task) and Step(joint action) -> StepResult, rules in docs/WORLD.md.
 #pragma once
 
 #include <memory>

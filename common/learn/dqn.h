@@ -1,4 +1,4 @@
-// A deep Q-network learner (SPEC §3): MLP + replay memory + minibatch squared-TD updates, with
+// A deep Q-network learner (docs/LEARNING.md): MLP + replay memory + minibatch squared-TD updates, with
 // optional target network, double DQN and action masking; versioned weight bytes.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The learning drone's input τ (SPEC §3, paper §4.2): coll(V), one-hot own start and goal, the
+// The learning drone's input τ (docs/LEARNING.md, paper §4.2): coll(V), one-hot own start and goal, the
 // |V|x|V| starts/goals matrix and the observation block, as a sparse vector (docs/LEARNING.md).
 #pragma once
 

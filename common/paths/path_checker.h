@@ -1,4 +1,4 @@
-// An independent validator of timed paths against the world's rules (SPEC §1).
+// An independent validator of timed paths against the world's rules (docs/WORLD.md).
 #pragma once
 
 #include <string>

@@ -8,7 +8,7 @@
 
 namespace skylane {
 
-// A drone's observation (SPEC §2, paper §2.2): its own index plus every drone's position, start,
+// A drone's observation (docs/SEARCH.md, paper §2.2): its own index plus every drone's position, start,
 // goal and status. Non-owning: valid while the drone vector it views is alive and unchanged.
 struct Observation {
   DroneId self = kNoDrone;

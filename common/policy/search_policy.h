@@ -1,4 +1,4 @@
-// The search module (SPEC §2): coll(V) evaluation plus a decentralised, priority-based move rule.
+// The search module (docs/SEARCH.md): coll(V) evaluation plus a decentralised, priority-based move rule.
 #pragma once
 
 #include <memory>
@@ -11,7 +11,7 @@
 namespace skylane {
 
 enum class SearchRule : uint8_t {
-  // SPEC §2 read literally: blocked = a drone AT v, a drone on v->u, or a higher-priority drone
+  // The paper's rule read literally: blocked = a drone AT v, a drone on v->u, or a higher-priority drone
   // whose shortest-path next hop is v; argmax; wait when everything is blocked. Deadlocks.
   kPaper,
   // The default (docs/SEARCH.md): every drone simulates the same rule for all drones in priority
@@ -33,7 +33,7 @@ struct SearchConfig {
   SearchRule rule = SearchRule::kImproved;
 };
 
-// Priority of a drone (SPEC §2.3): fewer remaining steps first, then lower id. Smaller = first.
+// Priority of a drone (paper §2.3): fewer remaining steps first, then lower id. Smaller = first.
 struct SearchPriority {
   int remaining = 0;
   DroneId id = kNoDrone;
@@ -46,7 +46,7 @@ class SearchPolicy : public Policy {
 
   // argmax coll(V) for obs.self (its own node = wait). A drone on an edge gets its edge's end.
   NodeId Act(const Observation& obs) override;
-  // coll(V) for obs.self, size |V| (SPEC §2): 0 for the on-path neighbour, -extra/beta for other
+  // coll(V) for obs.self, size |V| (docs/SEARCH.md): 0 for the on-path neighbour, -extra/beta for other
   // neighbours and for waiting at its own node, -1 for non-adjacent and blocked nodes. A drone on
   // an edge u->v: 0 at v, -1 elsewhere. An inactive drone: all -1.
   std::vector<double> Coll(const Observation& obs) const;

@@ -16,7 +16,7 @@ struct JointSearchResult {
 };
 
 // Independent of the CBS solver: it enumerates every joint action of the drones at nodes (wait
-// or any neighbour) and applies the world's collision rules directly (SPEC §1).
+// or any neighbour) and applies the world's collision rules directly (docs/WORLD.md).
 JointSearchResult JointOptimalCost(const Graph& graph, const Task& task, bool vanish_at_goal,
                                    int64_t max_states = 2000000);
 

@@ -1,5 +1,5 @@
 // Optimal multi-drone planner on the world's rules: conflict-based search (CBS) with a space-time
-// A* low level that knows multi-step edges and range constraints for head-on conflicts (SPEC §3).
+// A* low level that knows multi-step edges and range constraints for head-on conflicts (docs/SEARCH.md).
 #pragma once
 
 #include <cstdint>
