@@ -12,8 +12,9 @@
 #           joint A*, brute force, best response
 #   learn   MLP and kernels, Adam, replay memory, DQN,        core, paths, policy, Eigen
 #           encoder, frozen DQN policy, weights I/O
-#   train   training environments, MARL-SA trainer,           core, paths, policy, solver, learn
-#           presets, episode CSV
+#   train   training environments, MARL-SA trainer,           core, paths, policy, learn
+#           presets, episode CSV, greedy evaluation
+#   replay  replay files: writer, bounded reader, check       core, nlohmann_json
 function(skylane_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   set(lib skylane_${name})
@@ -39,3 +40,4 @@ add_subdirectory(policy)
 add_subdirectory(solver)
 add_subdirectory(learn)
 add_subdirectory(train)
+add_subdirectory(replay)

@@ -15,6 +15,7 @@
 #include "common/maps/scenario.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"
+#include "common/replay/replay_writer.h"
 #include "common/solver/optimal_solver.h"
 #include "common/solver/optimum_comparison.h"
 #include "policy_registry.h"
@@ -72,6 +73,12 @@ int main(int argc, char** argv) {
   app.add_flag("--compare-optimal", compare,
                "Also solve every task optimally; report mean_optimal_cost and cost_ratio");
   app.add_flag("-q,--quiet", quiet, "No progress on stderr");
+  std::string record_path;
+  int record_max = 100;
+  app.add_option("--record", record_path,
+                 "Write a replay file (skylane.replay.v1, docs/REPLAY.md) of the episodes");
+  app.add_option("--record-max", record_max, "Record at most the first N episodes (0 = all)")
+      ->check(CLI::NonNegativeNumber);
   for (const auto& e : eval::RegisteredPolicies()) {
     if (e.add_options) e.add_options(app);
   }
@@ -107,6 +114,17 @@ int main(int argc, char** argv) {
     if (compare) solver.emplace(paths, eval::SolverOptionsFromFlags(wc));
 
     World world(map.graph, wc);
+    std::optional<ReplayWriter> recorder;
+    if (!record_path.empty()) {
+      ReplayHeader header;
+      header.map = map.name;
+      header.world = wc;
+      header.seed = seed;
+      header.policy = policy_name;
+      header.version = SKYLANE_VERSION;
+      header.graph = map.graph;
+      recorder.emplace(record_path, header);
+    }
     MetricsAccumulator metrics;
     int unplayable = 0;
     std::vector<double> opt_ms, opt_cpu_ms, opt_nodes, policy_ms;
@@ -120,7 +138,16 @@ int main(int argc, char** argv) {
       if (policies->Begin(task)) {
         std::vector<Policy*> ps(task.NumDrones());
         for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
-        stats = RunEpisode(world, task, ps);
+        EpisodeOptions options;
+        const bool record = recorder && (record_max == 0 || k < record_max);
+        if (record) {
+          recorder->BeginEpisode(k, task);
+          options.on_step = [&](const World& w, const std::vector<NodeId>& a, const StepResult& r) {
+            recorder->Step(w, a, r);
+          };
+        }
+        stats = RunEpisode(world, task, ps, options);
+        if (record) recorder->EndEpisode(world);
       } else {
         ++unplayable;
         stats.drones = task.NumDrones();
@@ -143,6 +170,13 @@ int main(int argc, char** argv) {
         const EvalMetrics m = metrics.Summary();
         std::fprintf(stderr, "[skylane-eval] %d/%d episodes  goal_rate %.4f  collisions %.4f\n",
                      k + 1, total, m.goal_rate, m.collision_rate);
+      }
+    }
+    if (recorder) {
+      recorder->Close();
+      if (!quiet) {
+        std::fprintf(stderr, "[skylane-eval] recorded %d episodes in %s\n", recorder->episodes(),
+                     record_path.c_str());
       }
     }
     const EvalMetrics m = metrics.Summary();

@@ -1,0 +1,78 @@
+#include "common/replay/replay_check.h"
+
+#include <sstream>
+
+namespace skylane {
+
+namespace {
+std::string Describe(const DroneState& d) {
+  std::ostringstream s;
+  s << "[" << d.pos.node << "," << d.pos.next << "," << d.pos.progress << "," << d.pos.edge_steps
+    << "," << ToString(d.status) << "]";
+  return s.str();
+}
+}  // namespace
+
+ReplayCheck CheckReplay(const Replay& replay) {
+  ReplayCheck out;
+  World world(replay.header.graph, replay.header.world);
+  for (const ReplayEpisode& ep : replay.episodes) {
+    ++out.episodes;
+    auto diff = [&](int t, const std::string& what) {
+      if (out.first_diff.empty()) {
+        out.first_diff =
+            "episode " + std::to_string(ep.episode) + " step " + std::to_string(t) + ": " + what;
+      }
+    };
+    bool same = true;
+    try {
+      world.Reset(ep.task);
+    } catch (const std::exception& e) {
+      diff(0, std::string("task refused: ") + e.what());
+      continue;
+    }
+    for (const ReplayStep& s : ep.steps) {
+      if (world.done()) {
+        diff(s.t, "recorded step after the world's episode ended");
+        same = false;
+        break;
+      }
+      const StepResult r = world.Step(s.actions);
+      ++out.steps;
+      for (int i = 0; i < world.NumDrones() && same; ++i) {
+        const DroneState& w = world.drones()[i];
+        const DroneState& f = s.drones[i];
+        if (w.pos != f.pos || w.status != f.status) {
+          diff(s.t, "drone " + std::to_string(i) + ": recorded " + Describe(f) + ", world " +
+                        Describe(w));
+          same = false;
+        }
+      }
+      if (same && r.events != s.events) {
+        diff(s.t, "events: recorded " + std::to_string(s.events.size()) + ", world " +
+                      std::to_string(r.events.size()) + " (or in another order)");
+        same = false;
+      }
+      if (same && r.team_reward != s.team_reward) {
+        diff(s.t, "team_reward: recorded " + std::to_string(s.team_reward) + ", world " +
+                      std::to_string(r.team_reward));
+        same = false;
+      }
+      if (!same) break;
+    }
+    if (same && (!world.done() || world.terminated() != ep.terminated ||
+                 world.truncated() != ep.truncated || world.team_cost() != ep.team_cost)) {
+      diff(static_cast<int>(ep.steps.size()),
+           "end: recorded terminated " + std::to_string(ep.terminated) + " truncated " +
+               std::to_string(ep.truncated) + " cost " + std::to_string(ep.team_cost) +
+               ", world done " + std::to_string(world.done()) + " terminated " +
+               std::to_string(world.terminated()) + " truncated " +
+               std::to_string(world.truncated()) + " cost " + std::to_string(world.team_cost()));
+      same = false;
+    }
+    out.identical += same;
+  }
+  return out;
+}
+
+}  // namespace skylane

@@ -1,0 +1,34 @@
+// Writes a skylane.replay.v1 file (JSON lines) while episodes run: a header, then per episode a
+// start line, one line per step and an end line.
+#pragma once
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/replay/replay.h"
+
+namespace skylane {
+
+class ReplayWriter {
+ public:
+  // Opens (truncates) `path` and writes the header (graph and world from `header`); throws
+  // std::runtime_error naming the file when it cannot be written.
+  ReplayWriter(const std::string& path, const ReplayHeader& header);
+  void BeginEpisode(int64_t episode, const Task& task);
+  // After world.Step(actions) returned `result`.
+  void Step(const World& world, const std::vector<NodeId>& actions, const StepResult& result);
+  void EndEpisode(const World& world);
+  void Close();
+  int episodes() const { return episodes_; }
+
+ private:
+  void Check();
+  std::string path_;
+  std::ofstream out_;
+  int episodes_ = 0;
+};
+
+}  // namespace skylane
