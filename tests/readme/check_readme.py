@@ -37,7 +37,7 @@ def main():
             failures += 1
             continue
         # Subcommands (skylane-map generate) have their own --help.
-        sub = [x for x in argv[1:2] if not x.startswith("-")] if name == "skylane-map" else []
+        sub = [x for x in argv[1:2] if not x.startswith("-")] if name in ("skylane-map", "skylane-replay") else []
         h = subprocess.run([exe] + sub + ["--help"], capture_output=True, text=True, timeout=30)
         for flag in [x.split("=")[0] for x in argv[1:] if x.startswith("--")]:
             if not re.search(re.escape(flag) + r"\b", h.stdout + h.stderr):

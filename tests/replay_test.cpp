@@ -1,0 +1,107 @@
+// Replay files: a recorded episode reads back and replays identically through the World; the
+// reader refuses malformed and out-of-range input naming the line and field.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/replay/replay_check.h"
+#include "common/replay/replay_reader.h"
+#include "common/replay/replay_svg.h"
+#include "common/replay/replay_writer.h"
+
+namespace skylane {
+namespace {
+
+std::shared_ptr<const Graph> Square() {  // 0-1-2-3-0, edges of 1 and 2 steps
+  auto g = std::make_shared<Graph>(1.0);
+  for (int i = 0; i < 4; ++i) g->AddNode({"", double(i % 2), double(i / 2)});
+  g->AddEdge(0, 1, 1.0);
+  g->AddEdge(1, 3, 2.0);
+  g->AddEdge(3, 2, 1.0);
+  g->AddEdge(2, 0, 2.0);
+  return g;
+}
+
+std::string Record(const std::string& path) {
+  ReplayHeader h;
+  h.map = "square";
+  h.policy = "fixed";
+  h.version = "test";
+  h.graph = Square();
+  h.world.max_steps = 20;
+  h.world.vanish_at_goal = false;
+  ReplayWriter w(path, h);
+  World world(h.graph, h.world);
+  const Task task{{0, 3}, {3, 0}};
+  w.BeginEpisode(7, task);
+  world.Reset(task);
+  const std::vector<std::vector<NodeId>> plan = {{1, 2}, {3, 0}, {3, 0}, {3, 0}};
+  for (const auto& a : plan) {
+    if (world.done()) break;
+    const StepResult r = world.Step(a);
+    w.Step(world, a, r);
+  }
+  w.EndEpisode(world);
+  w.Close();
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Replay, RoundTripAndCheck) {
+  const std::string path = ::testing::TempDir() + "/square.jsonl";
+  Record(path);
+  const Replay r = ReadReplay(path);
+  ASSERT_EQ(r.episodes.size(), 1u);
+  EXPECT_EQ(r.episodes[0].episode, 7);
+  EXPECT_EQ(r.header.map_hash, MapHash(*Square()));
+  const ReplayCheck c = CheckReplay(r);
+  EXPECT_TRUE(c.ok()) << c.first_diff;
+  EXPECT_EQ(c.identical, 1);
+  const std::string svg = RenderEpisodeSvg(r, 0, {});
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_THROW(RenderEpisodeSvg(r, 1, {}), std::invalid_argument);
+}
+
+TEST(Replay, CheckFindsADifferentWorld) {
+  const std::string path = ::testing::TempDir() + "/square2.jsonl";
+  Record(path);
+  Replay r = ReadReplay(path);
+  r.header.world.vanish_at_goal = true;     // other rules than the recording's
+  r.episodes[0].steps[0].actions = {0, 3};  // drone 0 waits where it flew
+  const ReplayCheck c = CheckReplay(r);
+  EXPECT_FALSE(c.ok());
+  EXPECT_NE(c.first_diff.find("episode 7 step 1: drone 0"), std::string::npos) << c.first_diff;
+}
+
+TEST(Replay, ReaderRefusesBadInput) {
+  const std::string good = Record(::testing::TempDir() + "/square3.jsonl");
+  const std::string header = good.substr(0, good.find('\n') + 1);
+  auto refused = [&](const std::string& text, const std::string& expect) {
+    try {
+      ParseReplay(text, "bad.jsonl");
+      ADD_FAILURE() << "accepted: " << text.substr(0, 200);
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  };
+  refused("", "empty");
+  refused("{\"format\":\"other\"}\n", "bad.jsonl:1: not a skylane.replay.v1");
+  refused(header + "{\"episode\":0,\"starts\":[0.9],\"goals\":[3]}\n", "bad.jsonl:2: 'starts'");
+  refused(header + "{\"episode\":0,\"starts\":[6.9e67],\"goals\":[3]}\n", "bad.jsonl:2: 'starts'");
+  refused(header + "{\"episode\":0,\"starts\":[9],\"goals\":[3]}\n", "out of range");
+  refused(header + std::string(40, '[') + "\n", "nested deeper");
+  refused(header + "{\"episode\":0,\"starts\":[0],\"goals\":[3]}\n", "no end line");
+  std::string tampered = header;
+  const auto pos = tampered.find("\"map_hash\":\"") + 12;
+  tampered[pos] = tampered[pos] == '0' ? '1' : '0';
+  refused(tampered, "map_hash does not match");
+}
+
+}  // namespace
+}  // namespace skylane

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Replay files end to end: record with skylane-eval, check through the World (and catch a
+tampered file), render still and animated SVG, and play the file in the viewer page in headless
+Chromium (drones drawn, steps advancing, no JavaScript error; a screenshot is kept).
+
+Usage: check_viewer.py BIN_DIR SOURCE_DIR WORK_DIR   (standard library only)
+"""
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+bin_dir, src, work = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3])
+work.mkdir(parents=True, exist_ok=True)
+failures = []
+
+
+def expect(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def run(*args, **kw):
+    return subprocess.run([str(a) for a in args], capture_output=True, text=True, timeout=120, **kw)
+
+
+rec = work / "search.jsonl"
+r = run(bin_dir / "skylane-eval", "--map", "aoba18", "--policy", "search", "--drones", "3",
+        "--episodes", "5", "--seed", "1", "--record", rec, "--quiet", "--json")
+expect(r.returncode == 0 and rec.exists(), "skylane-eval --record writes a replay")
+lines = rec.read_text().splitlines()
+header = json.loads(lines[0])
+expect(header["format"] == "skylane.replay.v1" and len(header["nodes"]) == 18, "header: format, map")
+
+r = run(bin_dir / "skylane-replay", "check", rec)
+expect(r.returncode == 0 and "5/5 episodes identical" in r.stdout, "check: 5/5 identical")
+
+# A tampered recording: drone 1 somewhere else at one step. The check must name it.
+bad = work / "tampered.jsonl"
+out, done = [], False
+for line in lines:
+    j = json.loads(line)
+    if not done and j.get("t") == 4 and "drones" in j:
+        j["drones"][1][0] = (j["drones"][1][0] + 1) % 18
+        done = True
+    out.append(json.dumps(j))
+bad.write_text("\n".join(out) + "\n")
+r = run(bin_dir / "skylane-replay", "check", bad)
+expect(r.returncode == 1 and re.search(r"episode 0 step 4: drone 1", r.stdout) is not None,
+       "check: a tampered step is found (" + r.stdout.strip().splitlines()[-1] + ")")
+
+# Malformed input is refused with file and line.
+junk = work / "junk.jsonl"
+junk.write_text(lines[0] + "\n" + "[" * 50 + "\n")
+r = run(bin_dir / "skylane-replay", "check", junk)
+expect(r.returncode == 1 and "junk.jsonl:2" in r.stderr, "check: deep nesting refused by line")
+
+still, anim = work / "still.svg", work / "animated.svg"
+r1 = run(bin_dir / "skylane-render", rec, "-o", still, "--episode", "1")
+r2 = run(bin_dir / "skylane-render", rec, "-o", anim, "--episode", "1", "--animate")
+expect(r1.returncode == 0 and still.read_text().startswith("<svg"), "render: still SVG")
+expect(r2.returncode == 0 and anim.read_text().count('attributeName="cx"') == 3,
+       "render: animated SVG moves 3 drones")
+
+chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+expect(chromium is not None, "chromium is installed (scripts/setup.sh)")
+if chromium:
+    page = (src / "tools/viewer/index.html").as_uri()
+    base = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--allow-file-access-from-files",
+            "--virtual-time-budget=4000"]
+
+    def status(url):
+        r = run(*base, "--dump-dom", url)
+        m = re.search(r'<div id="status"[^>]*>', r.stdout)
+        return dict(re.findall(r'data-([a-z-]+)="([^"]*)"', m.group(0))) if m else {}
+
+    s = status(f"{page}?replay={rec.as_uri()}&speed=10")
+    print("   viewer status:", s)
+    expect(s.get("errors") == "0", "viewer: no JavaScript error")
+    expect(s.get("max-drawn") == "3" and s.get("drones") == "3", "viewer: 3 drones drawn")
+    expect(int(s.get("step", "0")) > 0, "viewer: the step counter advances while playing")
+    paused = status(f"{page}?replay={rec.as_uri()}&play=0")
+    expect(paused.get("step") == "0" and paused.get("drawn") == "3", "viewer: paused stays at 0")
+    missing = status(f"{page}?replay={(work / 'nope.jsonl').as_uri()}")
+    expect(missing.get("errors") == "1", "viewer: a missing replay is reported")
+    shot = work / "viewer.png"
+    run(*base, "--window-size=1360,900", f"--screenshot={shot}",
+        f"{page}?replay={rec.as_uri()}&speed=30")
+    expect(shot.exists() and shot.stat().st_size > 10000, f"viewer: screenshot {shot}")
+
+if failures:
+    print(f"{len(failures)} check(s) failed")
+    sys.exit(1)
+print("replay and viewer: all checks passed")
