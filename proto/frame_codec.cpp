@@ -37,6 +37,12 @@ void FrameDecoder::Feed(const char* data, std::size_t size) {
   buffer_.append(data, size);
 }
 
+uint32_t FrameDecoder::pending_length() const {
+  if (failed_ || buffered() < kFrameHeaderSize) return 0;
+  const auto* p = reinterpret_cast<const unsigned char*>(buffer_.data() + read_pos_);
+  return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
+}
+
 FrameDecoder::Status FrameDecoder::Next(std::string& payload) {
   if (failed_) return Status::kOversized;
   const std::size_t available = buffer_.size() - read_pos_;

@@ -36,6 +36,8 @@ class FrameDecoder {
   uint32_t max_frame_size() const { return max_frame_size_; }
   // Bytes received but not yet returned as frames (a partial frame at the end of the stream).
   std::size_t buffered() const { return buffer_.size() - read_pos_; }
+  // The announced payload length of the partial frame buffered, 0 before its header is complete.
+  uint32_t pending_length() const;
 
  private:
   uint32_t max_frame_size_;

@@ -1,6 +1,6 @@
 # skylane_server_lib (sessions, dispatcher, rooms, server) and the skylane-server daemon.
-add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp room.cpp server.cpp
-                                      server_config.cpp event_loop.cpp)
+add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp lockstep.cpp room.cpp server.cpp
+                                      server_config.cpp event_loop.cpp map_catalog.cpp)
 skylane_include_root(skylane_server_lib PUBLIC server)
 target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_core skylane_maps skylane_paths Boost::headers
                                                 spdlog::spdlog Threads::Threads)

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "proto/messages.h"
 #include "server/room.h"
 #include "server/server.h"
 
@@ -23,7 +24,10 @@ void Dispatcher::OnHandshakeTimeout(Session& session) {
 }
 
 void Dispatcher::OnClosed(Session& session, const std::string& reason) {
-  if (Room* room = session.room()) room->Leave(session, reason);
+  if (Room* room = session.room()) {
+    room->Leave(session, reason);
+    session.SetRoom(nullptr);
+  }
   spdlog::info("connection {} closed: {}", session.label(), reason);
   server_.OnSessionClosed(session);
 }
@@ -86,22 +90,6 @@ void Dispatcher::HandleHello(Session& session, const wire::Hello& hello) {
 
 namespace {
 
-RoomSpec SpecFromWire(const wire::RoomConfig& c) {
-  RoomSpec spec;
-  spec.name = c.name();
-  spec.map = c.map().empty() ? spec.map : c.map();
-  spec.num_drones = c.num_drones() == 0 ? spec.num_drones : c.num_drones();
-  spec.seed = c.seed();
-  spec.vanish_at_goal = c.vanish_at_goal();
-  spec.on_collision = c.on_collision() == wire::COLLISION_REMOVE_DRONES
-                          ? CollisionMode::kRemoveDrones
-                          : CollisionMode::kEndEpisode;
-  spec.max_steps = c.max_steps();
-  spec.step_timeout_ms = c.step_timeout_ms();
-  spec.max_episodes = c.max_episodes();
-  return spec;
-}
-
 void SendJoined(Session& session, Room& room) {
   wire::Envelope env;
   *env.mutable_room_joined()->mutable_room() = room.Info();
@@ -139,33 +127,47 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
                "already in room '" + room->name() + "'; send LeaveRoom first", false);
         return;
       }
-      Room* target = nullptr;
-      if (m.body_case() == E::kCreateRoom) {
-        wire::ErrorCode code = wire::ERROR_NONE;
-        std::string error;
-        target = server_.CreateRoom(SpecFromWire(m.create_room().config()), code, error);
-        if (target == nullptr) {
-          Reject(session, code, "cannot create room: " + error, false);
-          return;
-        }
-      } else {
-        target = server_.FindRoom(m.join_room().room());
-        if (target == nullptr || target->closed()) {
-          std::string names;
-          for (const auto& info : server_.RoomInfos()) {
-            if (info.closed()) continue;
-            names += (names.empty() ? "" : ", ") + info.config().name();
-          }
-          Reject(session, wire::UNKNOWN_ROOM,
-                 "no open room named '" + m.join_room().room() +
-                     "' (open rooms: " + (names.empty() ? "none" : names) + ")",
-                 false);
-          return;
-        }
+      if (session.creating_room()) {
+        Reject(session, wire::UNEXPECTED_MESSAGE,
+               "a CreateRoom of yours is still in progress; wait for its answer", false);
+        return;
       }
       auto shared = server_.FindSession(session);
       if (!shared) return;
+      if (m.body_case() == E::kCreateRoom) {
+        session.SetCreatingRoom(true);
+        std::weak_ptr<Session> weak = shared;
+        server_.RequestRoom(
+            wire::FromWire(m.create_room().config()), weak,
+            [this, weak](Room* target, wire::ErrorCode code, const std::string& error) {
+              const auto s = weak.lock();
+              if (!s) return;
+              s->SetCreatingRoom(false);
+              if (target == nullptr) {
+                Reject(*s, code, "cannot create room: " + error, false);
+                return;
+              }
+              target->Join(s);
+              s->SetRoom(target);
+              SendJoined(*s, *target);
+            });
+        return;
+      }
+      Room* target = server_.FindRoom(m.join_room().room());
+      if (target == nullptr || target->closed()) {
+        std::string names;
+        for (const auto& info : server_.RoomInfos()) {
+          if (info.closed()) continue;
+          names += (names.empty() ? "" : ", ") + info.config().name();
+        }
+        Reject(session, wire::UNKNOWN_ROOM,
+               "no open room named '" + m.join_room().room() +
+                   "' (open rooms: " + (names.empty() ? "none" : names) + ")",
+               false);
+        return;
+      }
       target->Join(shared);
+      session.SetRoom(target);
       SendJoined(session, *target);
       return;
     }
@@ -176,6 +178,7 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
       }
       const std::string name = room->name();
       room->Leave(session, "left");
+      session.SetRoom(nullptr);
       wire::Envelope env;
       env.mutable_room_left()->set_room(name);
       session.Send(env);

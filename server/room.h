@@ -1,4 +1,4 @@
-// A room: one World, its members and drone claims, and the lockstep that advances it.
+// A room: the Asio adapter of one Lockstep — its members, step timer and broadcasts.
 #pragma once
 
 #include <boost/asio.hpp>
@@ -7,85 +7,81 @@
 #include <utility>
 #include <vector>
 
-#include "common/core/world.h"
 #include "common/maps/map.h"
+#include "proto/messages.h"
 #include "proto/wire.h"
+#include "server/lockstep.h"
+#include "server/participant.h"
 #include "server/server_config.h"
-#include "server/session.h"
 
 namespace skylane::server {
 
-class Room {
+class Room : public LockstepListener {
  public:
+  struct Options {
+    uint32_t evict_after_timeouts = 0;  // consecutive step timeouts that release a client's drones
+    uint64_t max_policy_bytes = 4u << 20;  // a larger policy update is refused
+    ParticipantId creator = kNobody;       // a client's room: it owns it
+  };
   // `spec.max_steps` and `spec.step_timeout_ms` must already be resolved (non-zero).
-  Room(boost::asio::io_context& io, RoomSpec spec, Map map);
-  ~Room();
+  Room(boost::asio::io_context& io, RoomSpec spec, Map map, Options options);
+  Room(boost::asio::io_context& io, RoomSpec spec, Map map) : Room(io, spec, map, Options{}) {}
+  ~Room() override;
 
-  const std::string& name() const { return spec_.name; }
-  const RoomSpec& spec() const { return spec_; }
-  bool closed() const { return closed_; }
+  const std::string& name() const { return lockstep_.spec().name; }
+  const RoomSpec& spec() const { return lockstep_.spec(); }
+  bool closed() const { return lockstep_.closed(); }
+  bool running() const { return lockstep_.running(); }
   wire::RoomInfo Info() const;
   const wire::MapInfo& map_message() const { return map_message_; }
+  ParticipantId creator() const { return options_.creator; }
+  std::size_t num_members() const { return members_.size(); }
+  bool HasMember(ParticipantId id) const;
 
-  void Join(const std::shared_ptr<Session>& session);
-  // Releases the session's drones; its drones wait from now on (UNCONTROLLED events).
-  void Leave(Session& session, const std::string& reason);
-  void Claim(Session& session, const wire::ClaimDrones& claim);
-  void Release(Session& session, const wire::ReleaseDrones& release);
-  void OnAction(Session& session, const wire::Action& action);
-  void RelayPolicyUpdate(Session& from, const wire::PolicyUpdate& update);
-  void RelayPolicyReport(Session& from, const wire::PolicyReport& report);
+  void Join(const std::shared_ptr<Participant>& member);
+  // Releases the member's drones; its drones wait from now on (UNCONTROLLED events).
+  void Leave(Participant& member, const std::string& reason);
+  void Claim(Participant& member, const wire::ClaimDrones& claim);
+  void Release(Participant& member, const wire::ReleaseDrones& release);
+  void OnAction(Participant& member, const wire::Action& action);
+  void RelayPolicyUpdate(Participant& from, const wire::PolicyUpdate& update);
+  void RelayPolicyReport(Participant& from, const wire::PolicyReport& report);
   // Tells every member, releases all drones and stops stepping.
   void Close(const std::string& reason);
 
-  uint64_t episodes_finished() const { return episodes_finished_; }
+  uint64_t episodes_finished() const { return lockstep_.episodes_finished(); }
 
  private:
-  std::vector<DroneId> DronesOf(const Session& session) const;
-  int NumClaimed() const;
-  void Broadcast(const wire::Envelope& message);
-  void SendClaimed(Session& session);
-  void MaybeStartEpisode();
-  void StartEpisode();
-  void BeginStep();
-  void SendObservation(DroneId drone);
-  void CheckAllActed();
-  // The step timer is armed lazily: BeginStep only moves step_deadline_, and the timer, when it
-  // fires early, re-arms itself for the current deadline (no timer syscalls on a normal step).
+  // LockstepListener
+  void OnEpisodeStart(uint64_t episode, const Task& task) override;
+  void OnObservationDue(DroneId drone, ParticipantId owner) override;
+  void OnStepTimeout(DroneId drone, ParticipantId owner) override;
+  void OnEvicted(ParticipantId owner, const std::vector<DroneId>& drones, int timeouts) override;
+  void OnStepResult(const StepResult& result, const std::vector<wire::Event>& server_events,
+                    const std::vector<NodeId>& applied) override;
+  void OnEpisodeEnd(uint64_t episode, bool aborted, uint64_t transcript_hash) override;
+  void OnDeadlineSet() override;
+  void ScheduleIdleStep(uint64_t episode, int step) override;
+  void ScheduleNextEpisode() override;
+  void OnFinished(uint64_t episodes) override;
+
+  Participant* Member(ParticipantId id) const;
+  // Serializes once and queues the same frame for every member (optionally but one).
+  void Broadcast(const wire::Envelope& message, const Participant* except = nullptr);
+  void SendClaimed(Participant& member, const std::vector<DroneId>& drones);
+  // The step timer is armed lazily: a new step only moves the lockstep's deadline, and the timer,
+  // when it fires early, re-arms itself for the current deadline (no timer syscalls per step).
   void ArmStepTimer();
-  void OnStepTimer();
-  void Advance(bool timed_out);
-  void EndEpisode(bool aborted);
-  void ScheduleNextEpisode();
 
   boost::asio::io_context& io_;
-  RoomSpec spec_;
+  Options options_;
   Map map_;
   wire::MapInfo map_message_;
-  World world_;
+  Lockstep lockstep_;
   boost::asio::steady_timer step_timer_;
-  std::chrono::steady_clock::time_point step_deadline_ =
-      std::chrono::steady_clock::time_point::max();
   bool timer_armed_ = false;
   std::shared_ptr<bool> alive_;
-
-  std::vector<std::shared_ptr<Session>> members_;
-  std::vector<Session*> owner_;  // per drone slot; nullptr = unclaimed
-  bool started_once_ = false;
-  bool running_ = false;
-  bool closed_ = false;
-  bool advancing_ = false;
-  uint64_t episode_ = 0;  // current (or next) episode index
-  uint64_t episodes_finished_ = 0;
-
-  // Current step bookkeeping.
-  std::vector<NodeId> pending_;  // chosen targets
-  std::vector<bool> acted_;      // an action arrived this step
-  std::vector<bool> required_;   // a controlled, active drone we wait for
-  std::vector<bool> observed_;   // its controller was sent this step's observation
-  std::vector<std::string> server_errors_;
-  wire::TranscriptHash transcript_;
-  int episode_collisions_ = 0;
+  std::vector<std::shared_ptr<Participant>> members_;
 };
 
 }  // namespace skylane::server

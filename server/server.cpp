@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <optional>
 
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
@@ -12,7 +14,13 @@ namespace skylane::server {
 namespace asio = boost::asio;
 
 Server::Server(asio::io_context& io, ServerConfig config)
-    : io_(io), config_(std::move(config)), dispatcher_(*this), acceptor_(io), accept_backoff_(io) {
+    : io_(io),
+      config_(std::move(config)),
+      dispatcher_(*this),
+      acceptor_(io),
+      accept_backoff_(io),
+      sweep_timer_(io),
+      catalog_(config_.maps_dir, config_.max_map_file_bytes) {
   if (config_.rooms.empty()) config_.rooms.push_back(DefaultRoom());
   for (const auto& spec : config_.rooms) {
     wire::ErrorCode code;
@@ -23,7 +31,10 @@ Server::Server(asio::io_context& io, ServerConfig config)
   }
 }
 
-Server::~Server() = default;
+Server::~Server() {
+  *alive_ = false;
+  loader_.join();
+}
 
 uint16_t Server::Listen() {
   const auto address = asio::ip::make_address(config_.host);
@@ -40,7 +51,68 @@ uint16_t Server::Listen() {
   spdlog::info("listening on {}:{} ({} room(s), max {} connections, frame limit {} bytes)",
                config_.host, port_, rooms_.size(), config_.max_connections, config_.max_frame_size);
   Accept();
+  StartSweep();
   return port_;
+}
+
+std::chrono::milliseconds Server::SweepPeriod() const {
+  uint32_t shortest = 1000;
+  for (uint32_t v :
+       {config_.idle_timeout_ms, config_.frame_timeout_ms, config_.room_idle_close_ms}) {
+    if (v > 0) shortest = std::min(shortest, v);
+  }
+  return std::chrono::milliseconds(std::clamp<uint32_t>(shortest / 4, 10, 1000));
+}
+
+void Server::StartSweep() {
+  sweep_timer_.expires_after(SweepPeriod());
+  sweep_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || shutting_down_) return;
+    Sweep();
+    StartSweep();
+  });
+}
+
+void Server::Sweep() {
+  const auto now = std::chrono::steady_clock::now();
+  const auto sessions = sessions_;  // a check may close a session
+  for (auto& [id, s] : sessions) {
+    if (s->closing()) continue;
+    if (s->CheckFrameDeadline(now)) continue;
+    // Idle: nothing received for the idle timeout, in no room or in a room with no episode
+    // running (a running room's silent drones are handled by the step timeout and eviction;
+    // its observers receive every step).
+    if (config_.idle_timeout_ms > 0 && s->handshaken() && !s->creating_room() &&
+        (s->room() == nullptr || !s->room()->running()) &&
+        now - s->last_input() > std::chrono::milliseconds(config_.idle_timeout_ms)) {
+      s->SendError(wire::IDLE_TIMEOUT,
+                   "nothing received for " + std::to_string(config_.idle_timeout_ms) +
+                       " ms outside a running room",
+                   /*fatal=*/true);
+    }
+  }
+  // A client's room closes once empty: at once when its creator is gone, otherwise after
+  // room_idle_close_ms; a closed client room with no member is removed.
+  for (auto it = rooms_.begin(); it != rooms_.end();) {
+    Room& room = **it;
+    if (room.creator() == kNobody || room.num_members() > 0) {
+      empty_since_.erase(&room);
+      ++it;
+      continue;
+    }
+    const auto since = empty_since_.emplace(&room, now).first->second;
+    const bool creator_gone = sessions_.find(room.creator()) == sessions_.end() ||
+                              sessions_.at(room.creator())->closing();
+    if (room.closed() || creator_gone ||
+        now - since >= std::chrono::milliseconds(config_.room_idle_close_ms)) {
+      room.Close(creator_gone ? "its creator left" : "empty for too long");
+      spdlog::info("room {} removed", room.name());
+      empty_since_.erase(&room);
+      it = rooms_.erase(it);
+    } else {
+      ++it;
+    }
+  }
 }
 
 void Server::Accept() {
@@ -57,10 +129,16 @@ void Server::Accept() {
     }
     if (shutting_down_) return;
     const uint64_t id = next_session_id_++;
-    auto session = std::make_shared<Session>(
-        std::move(socket), dispatcher_, id,
-        Session::Limits{config_.max_frame_size, config_.handshake_timeout_ms,
-                        config_.max_queued_bytes});
+    Session::Limits limits;
+    limits.max_frame_size = config_.max_frame_size;
+    limits.handshake_timeout_ms = config_.handshake_timeout_ms;
+    limits.max_queued_bytes = config_.max_queued_bytes;
+    limits.drone_max_queued_bytes = config_.drone_max_queued_bytes;
+    limits.frame_timeout_ms = config_.frame_timeout_ms;
+    limits.min_frame_bytes_per_s = config_.min_frame_bytes_per_s;
+    limits.buffered_total = &buffered_total_;
+    limits.max_buffered_bytes = config_.max_buffered_bytes;
+    auto session = std::make_shared<Session>(std::move(socket), dispatcher_, id, limits);
     sessions_[id] = session;
     if (sessions_.size() > config_.max_connections) {
       spdlog::warn("connection {} from {} refused: {} connections is the limit", id,
@@ -90,6 +168,7 @@ const Map& Server::GetMap(const std::string& name) {
   std::string path = config_.maps_dir + "/" + name + ".json";
   if (!std::filesystem::exists(path)) path = ResolveMapPath(name);
   Map map = LoadMap(path);
+  default_max_steps_[name] = DefaultMaxSteps(ShortestPaths(map.graph));
   spdlog::info("loaded map {} from {} ({} nodes, {} edges)", name, path, map.graph->NumNodes(),
                map.graph->NumEdges());
   return maps_.emplace(name, std::move(map)).first->second;
@@ -102,22 +181,43 @@ Room* Server::FindRoom(const std::string& name) {
   return nullptr;
 }
 
-Room* Server::CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& error) {
+int Server::RoomsOwnedBy(ParticipantId client) const {
+  int n = 0;
+  for (const auto& r : rooms_) n += r->creator() == client && !r->closed();
+  return n;
+}
+
+bool Server::CheckNewRoom(const RoomSpec& spec, ParticipantId creator, wire::ErrorCode& code,
+                          std::string& error) const {
   if (spec.name.empty()) {
     code = wire::BAD_ROOM_CONFIG;
     error = "a room needs a name";
-    return nullptr;
+    return false;
   }
-  if (FindRoom(spec.name) != nullptr) {
-    code = wire::ROOM_EXISTS;
-    error = "a room named '" + spec.name + "' exists";
-    return nullptr;
+  for (const auto& r : rooms_) {
+    if (r->name() == spec.name) {
+      code = wire::ROOM_EXISTS;
+      error = "a room named '" + spec.name + "' exists";
+      return false;
+    }
   }
   if (rooms_.size() >= config_.max_rooms) {
     code = wire::TOO_MANY_ROOMS;
     error = "the server hosts at most " + std::to_string(config_.max_rooms) + " rooms";
-    return nullptr;
+    return false;
   }
+  if (creator != kNobody &&
+      RoomsOwnedBy(creator) >= static_cast<int>(config_.max_rooms_per_client)) {
+    code = wire::TOO_MANY_ROOMS;
+    error = "a client may own at most " + std::to_string(config_.max_rooms_per_client) +
+            " open room(s); leave one of yours (it closes once empty)";
+    return false;
+  }
+  return true;
+}
+
+Room* Server::CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& error) {
+  if (!CheckNewRoom(spec, kNobody, code, error)) return nullptr;
   const Map* map = nullptr;
   try {
     map = &GetMap(spec.map);
@@ -126,6 +226,75 @@ Room* Server::CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& erro
     error = "unknown or unreadable map '" + spec.map + "': " + e.what();
     return nullptr;
   }
+  return CreateRoomOnMap(std::move(spec), *map, kNobody, code, error);
+}
+
+void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone done) {
+  wire::ErrorCode code = wire::ERROR_NONE;
+  std::string error;
+  const auto first = creator.lock();
+  if (!first) return;
+  const ParticipantId owner = first->id();
+  if (!CheckNewRoom(spec, owner, code, error)) {
+    done(nullptr, code, error);
+    return;
+  }
+  if (!IsPlainMapName(spec.map)) {
+    done(nullptr, wire::BAD_ROOM_CONFIG,
+         "a map is named by a plain name (letters, digits, '.', '-', '_'; no path): ask "
+         "Welcome.maps for the names");
+    return;
+  }
+  const auto cached = maps_.find(spec.map);
+  if (cached != maps_.end()) {
+    Room* room = CreateRoomOnMap(std::move(spec), cached->second, owner, code, error);
+    done(room, code, error);
+    return;
+  }
+  // Load on the loader thread; finish on the event loop (the room name may be taken by then).
+  std::weak_ptr<bool> alive = alive_;
+  asio::post(loader_, [this, alive, owner, spec = std::move(spec), creator = std::move(creator),
+                       done = std::move(done)]() mutable {
+    std::optional<Map> map;
+    int max_steps = 0;
+    std::string load_error;
+    try {
+      map = catalog_.LoadForClient(spec.map);
+      max_steps = DefaultMaxSteps(ShortestPaths(map->graph));  // CPU-heavy on big maps
+    } catch (const std::exception& e) {
+      map.reset();
+      load_error = e.what();
+    }
+    asio::post(io_, [this, alive, owner, spec = std::move(spec), creator = std::move(creator),
+                     done = std::move(done), map = std::move(map), max_steps,
+                     load_error = std::move(load_error)]() mutable {
+      if (alive.expired() || shutting_down_) return;
+      const auto s = creator.lock();
+      if (!s || s->closing()) return;
+      if (!map) {
+        done(nullptr, wire::BAD_ROOM_CONFIG, load_error);
+        return;
+      }
+      auto it = maps_.find(spec.map);
+      if (it == maps_.end()) {
+        spdlog::info("loaded map {} for {} ({} nodes, {} edges)", spec.map, s->label(),
+                     map->graph->NumNodes(), map->graph->NumEdges());
+        it = maps_.emplace(spec.map, std::move(*map)).first;
+        default_max_steps_[spec.map] = max_steps;
+      }
+      wire::ErrorCode code = wire::ERROR_NONE;
+      std::string error;
+      Room* room = CheckNewRoom(spec, owner, code, error)
+                       ? CreateRoomOnMap(std::move(spec), it->second, owner, code, error)
+                       : nullptr;
+      done(room, code, error);
+    });
+  });
+}
+
+Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId creator,
+                              wire::ErrorCode& code, std::string& error) {
+  const Map* map = &map_ref;
   const int nodes = map->graph->NumNodes();
   if (spec.num_drones < 1 || spec.num_drones > nodes ||
       spec.num_drones > static_cast<int>(config_.max_drones_per_room)) {
@@ -140,9 +309,13 @@ Room* Server::CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& erro
     error = "max_steps must be >= 0, got " + std::to_string(spec.max_steps);
     return nullptr;
   }
-  if (spec.max_steps == 0) spec.max_steps = DefaultMaxSteps(ShortestPaths(map->graph));
+  if (spec.max_steps == 0) spec.max_steps = default_max_steps_.at(spec.map);
   if (spec.step_timeout_ms == 0) spec.step_timeout_ms = config_.step_timeout_ms;
-  rooms_.push_back(std::make_unique<Room>(io_, spec, *map));
+  Room::Options options;
+  options.evict_after_timeouts = config_.evict_after_timeouts;
+  options.max_policy_bytes = config_.max_policy_bytes;
+  options.creator = creator;
+  rooms_.push_back(std::make_unique<Room>(io_, spec, *map, options));
   spdlog::info(
       "room {} created: map {}, {} drones, seed {}, vanish_at_goal {}, on_collision {}, max_steps "
       "{}, step timeout {} ms, max episodes {}",
@@ -159,10 +332,12 @@ std::vector<wire::RoomInfo> Server::RoomInfos() const {
 }
 
 std::vector<std::string> Server::MapNames() const {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(config_.maps_dir, ec)) {
-    if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
+  std::vector<std::string> names = catalog_.names();
+  for (const auto& [name, map] : maps_) {
+    if (IsPlainMapName(name) &&
+        !std::binary_search(catalog_.names().begin(), catalog_.names().end(), name)) {
+      names.push_back(name);
+    }
   }
   std::sort(names.begin(), names.end());
   return names;
@@ -185,6 +360,7 @@ void Server::Shutdown(const std::string& reason) {
   boost::system::error_code ignored;
   acceptor_.close(ignored);
   accept_backoff_.cancel();
+  sweep_timer_.cancel();
   for (auto& r : rooms_) r->Close("server shutting down: " + reason);
   wire::Envelope bye;
   bye.mutable_goodbye()->set_reason("server shutting down: " + reason);

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <boost/asio.hpp>
+#include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -10,6 +12,7 @@
 
 #include "common/maps/map.h"
 #include "server/dispatcher.h"
+#include "server/map_catalog.h"
 #include "server/room.h"
 #include "server/server_config.h"
 #include "server/session.h"
@@ -20,7 +23,7 @@ class Server {
  public:
   // Loads the maps of the configured rooms and creates them; throws on a bad config.
   Server(boost::asio::io_context& io, ServerConfig config);
-  ~Server();
+  ~Server();  // waits for a map load in progress (bounded by the file size cap)
 
   // Binds and listens; returns the bound port (the chosen one when config.port == 0).
   uint16_t Listen();
@@ -32,8 +35,18 @@ class Server {
 
   const ServerConfig& config() const { return config_; }
   Room* FindRoom(const std::string& name);
-  // Creates a room; on failure returns nullptr and sets `code` and `error`.
+  // Creates a room from the config (the map may be a path or a name); on failure returns nullptr
+  // and sets `code` and `error`. Blocking file I/O: only at start-up.
   Room* CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& error);
+  // A client's CreateRoom: the map is a plain name from the maps folder, loaded (once) on the
+  // loader thread, never on the event loop. `done` runs on the event loop with the new room, or
+  // nullptr with the error code and a message fit for the wire; it does not run when `creator`
+  // is gone or closing by then (and no room is created).
+  using RoomDone = std::function<void(Room*, wire::ErrorCode, const std::string&)>;
+  void RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone done);
+  // Rooms a client created and that are not closed.
+  int RoomsOwnedBy(ParticipantId client) const;
+  uint64_t buffered_bytes() const { return buffered_total_; }
   std::vector<wire::RoomInfo> RoomInfos() const;
   std::vector<std::string> MapNames() const;
   wire::Limits LimitsMessage() const;
@@ -43,19 +56,35 @@ class Server {
 
  private:
   void Accept();
-  const Map& GetMap(const std::string& name);  // loads once; throws MapError
+  const Map& GetMap(const std::string& name);  // start-up rooms: loads once; throws MapError
+  // Name, uniqueness, room-count and per-client quota checks that need no map.
+  bool CheckNewRoom(const RoomSpec& spec, ParticipantId creator, wire::ErrorCode& code,
+                    std::string& error) const;
+  Room* CreateRoomOnMap(RoomSpec spec, const Map& map, ParticipantId creator, wire::ErrorCode& code,
+                        std::string& error);
+  // Periodic checks: idle clients, overdue frames, clients' rooms left empty.
+  void StartSweep();
+  void Sweep();
+  std::chrono::milliseconds SweepPeriod() const;
 
   boost::asio::io_context& io_;
   ServerConfig config_;
   Dispatcher dispatcher_;
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer accept_backoff_;
+  boost::asio::steady_timer sweep_timer_;
+  uint64_t buffered_total_ = 0;  // before sessions_: they give their share back when destroyed
   uint16_t port_ = 0;
   uint64_t next_session_id_ = 1;
   bool shutting_down_ = false;
   std::map<uint64_t, std::shared_ptr<Session>> sessions_;
-  std::map<std::string, Map> maps_;
+  std::map<std::string, Map> maps_;               // by the name (or config path) rooms give
+  std::map<std::string, int> default_max_steps_;  // per maps_ key
+  MapCatalog catalog_;
   std::vector<std::unique_ptr<Room>> rooms_;
+  std::map<const Room*, std::chrono::steady_clock::time_point> empty_since_;  // clients' rooms
+  std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
+  boost::asio::thread_pool loader_{1};  // loads maps clients name; last member: joined first
 };
 
 }  // namespace skylane::server

@@ -56,10 +56,14 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
   Read(root, "busy_poll_us", cfg.busy_poll_us, source, "<root>");
   if (root.contains("limits")) {
     const json& l = root["limits"];
-    CheckKeys(l,
-              {"max_frame_size", "max_connections", "max_rooms", "max_drones_per_room",
-               "step_timeout_ms", "handshake_timeout_ms", "max_queued_bytes", "max_bad_frames"},
-              source, "limits");
+    CheckKeys(
+        l,
+        {"max_frame_size", "max_connections", "max_rooms", "max_drones_per_room", "step_timeout_ms",
+         "handshake_timeout_ms", "max_queued_bytes", "drone_max_queued_bytes", "max_bad_frames",
+         "max_map_file_bytes", "idle_timeout_ms", "frame_timeout_ms", "min_frame_bytes_per_s",
+         "max_buffered_bytes", "max_rooms_per_client", "room_idle_close_ms", "evict_after_timeouts",
+         "max_policy_bytes"},
+        source, "limits");
     Read(l, "max_frame_size", cfg.max_frame_size, source, "limits");
     Read(l, "max_connections", cfg.max_connections, source, "limits");
     Read(l, "max_rooms", cfg.max_rooms, source, "limits");
@@ -68,6 +72,17 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
     Read(l, "handshake_timeout_ms", cfg.handshake_timeout_ms, source, "limits");
     Read(l, "max_queued_bytes", cfg.max_queued_bytes, source, "limits");
     Read(l, "max_bad_frames", cfg.max_bad_frames, source, "limits");
+    Read(l, "max_map_file_bytes", cfg.max_map_file_bytes, source, "limits");
+    Read(l, "drone_max_queued_bytes", cfg.drone_max_queued_bytes, source, "limits");
+    Read(l, "idle_timeout_ms", cfg.idle_timeout_ms, source, "limits");
+    Read(l, "frame_timeout_ms", cfg.frame_timeout_ms, source, "limits");
+    Read(l, "min_frame_bytes_per_s", cfg.min_frame_bytes_per_s, source, "limits");
+    Read(l, "max_buffered_bytes", cfg.max_buffered_bytes, source, "limits");
+    Read(l, "max_rooms_per_client", cfg.max_rooms_per_client, source, "limits");
+    Read(l, "room_idle_close_ms", cfg.room_idle_close_ms, source, "limits");
+    Read(l, "evict_after_timeouts", cfg.evict_after_timeouts, source, "limits");
+    Read(l, "max_policy_bytes", cfg.max_policy_bytes, source, "limits");
+    if (cfg.min_frame_bytes_per_s == 0) Fail(source, "limits.min_frame_bytes_per_s", "must be > 0");
   }
   if (root.contains("rooms")) {
     if (!root["rooms"].is_array()) Fail(source, "rooms", "expected an array");

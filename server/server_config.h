@@ -7,20 +7,11 @@
 
 #include "common/core/world.h"
 #include "proto/frame_codec.h"
+#include "proto/room_spec.h"
 
 namespace skylane::server {
 
-struct RoomSpec {
-  std::string name = "default";
-  std::string map = "near-grid9";
-  int num_drones = 3;
-  uint64_t seed = 1;
-  bool vanish_at_goal = true;
-  CollisionMode on_collision = CollisionMode::kEndEpisode;
-  int max_steps = 0;             // 0 = DefaultMaxSteps of the map
-  uint32_t step_timeout_ms = 0;  // 0 = the server's step_timeout_ms
-  uint64_t max_episodes = 0;     // 0 = unlimited
-};
+using skylane::RoomSpec;
 
 struct ServerConfig {
   std::string name = "skylane-server";
@@ -33,8 +24,21 @@ struct ServerConfig {
   uint32_t max_drones_per_room = 64;
   uint32_t step_timeout_ms = 2000;
   uint32_t handshake_timeout_ms = 10000;
-  uint64_t max_queued_bytes = 64u << 20;  // per connection; a client that does not read is cut
-  uint32_t max_bad_frames = 16;           // invalid messages tolerated per connection
+  uint64_t max_queued_bytes = 64u << 20;       // per observer/learner connection; a client that
+                                               // does not read is cut (SLOW_CONSUMER)
+  uint64_t drone_max_queued_bytes = 8u << 20;  // the same for ROLE_DRONE connections
+  uint32_t max_bad_frames = 16;                // invalid messages tolerated per connection
+  uint64_t max_map_file_bytes = 8u << 20;      // a map a client names is refused above this size
+  uint32_t idle_timeout_ms = 30000;   // after Hello: nothing received while in no room, or in a
+                                      // room with no episode running (0 = never)
+  uint32_t frame_timeout_ms = 10000;  // a frame must be complete this long after its first
+                                      // byte, plus its length at min_frame_bytes_per_s
+  uint32_t min_frame_bytes_per_s = 1u << 20;
+  uint64_t max_buffered_bytes = 256u << 20;  // partial input frames, all connections together
+  uint32_t max_rooms_per_client = 2;         // rooms a client may own at once (CreateRoom)
+  uint32_t room_idle_close_ms = 60000;       // a client's room with no member is closed after this
+  uint32_t evict_after_timeouts = 5;     // consecutive step timeouts that release a client's drones
+  uint64_t max_policy_bytes = 4u << 20;  // PolicyUpdate.data limit (only learners may send one)
   uint32_t busy_poll_us = 0;    // poll without sleeping this long after each event (0 = never)
   std::vector<RoomSpec> rooms;  // created at start; empty = one default room
 };

@@ -21,6 +21,38 @@ Session::Session(asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t 
   socket_.set_option(asio::ip::tcp::no_delay(true), ec);
 }
 
+Session::~Session() {
+  if (limits_.buffered_total != nullptr) *limits_.buffered_total -= accounted_buffered_;
+}
+
+uint64_t Session::queue_limit() const {
+  return role_ == wire::ROLE_DRONE || !handshaken_ ? limits_.drone_max_queued_bytes
+                                                   : limits_.max_queued_bytes;
+}
+
+void Session::AccountBuffered() {
+  const uint64_t now = closed_ ? 0 : decoder_.buffered();
+  if (limits_.buffered_total != nullptr) {
+    *limits_.buffered_total = *limits_.buffered_total - accounted_buffered_ + now;
+  }
+  accounted_buffered_ = now;
+}
+
+bool Session::CheckFrameDeadline(Clock::time_point now) {
+  if (closing() || limits_.frame_timeout_ms == 0 || frame_started_ == Clock::time_point::max()) {
+    return false;
+  }
+  const uint64_t length = decoder_.pending_length();
+  const uint64_t allowed_ms = limits_.frame_timeout_ms +
+                              length * 1000 / std::max<uint32_t>(1, limits_.min_frame_bytes_per_s);
+  if (now - frame_started_ <= std::chrono::milliseconds(allowed_ms)) return false;
+  dispatcher_.OnFramingError(
+      *this, wire::FRAME_TIMEOUT,
+      "a frame of " + std::to_string(length) + " bytes (" + std::to_string(decoder_.buffered()) +
+          " received) did not arrive within " + std::to_string(allowed_ms) + " ms");
+  return true;
+}
+
 std::string Session::label() const {
   return "#" + std::to_string(id_) + " " + (name_.empty() ? "?" : name_) + "@" + peer_;
 }
@@ -78,8 +110,21 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
     }
     return;
   }
+  const auto now = Clock::now();
+  last_input_ = now;
   decoder_.Feed(read_buffer_.data(), n);
+  if (limits_.buffered_total != nullptr && limits_.max_buffered_bytes > 0 &&
+      decoder_.buffered() > accounted_buffered_ &&
+      *limits_.buffered_total + (decoder_.buffered() - accounted_buffered_) >
+          limits_.max_buffered_bytes) {
+    dispatcher_.OnFramingError(*this, wire::FRAME_TOO_LARGE,
+                               "the server's budget for partly received frames (" +
+                                   std::to_string(limits_.max_buffered_bytes) +
+                                   " bytes, all connections) is exhausted");
+    return;
+  }
   std::string payload;
+  bool popped = false;
   while (!closing()) {
     const auto status = decoder_.Next(payload);
     if (status == FrameDecoder::Status::kNeedMore) break;
@@ -90,29 +135,40 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
                                      std::to_string(decoder_.max_frame_size()) + " bytes");
       return;
     }
+    popped = true;
     dispatcher_.OnFrame(*this, payload);
   }
+  if (decoder_.buffered() == 0) {
+    frame_started_ = Clock::time_point::max();
+  } else if (popped || frame_started_ == Clock::time_point::max()) {
+    frame_started_ = now;
+  }
+  AccountBuffered();
   DoRead();  // also drains after a Close() issued while handling these frames
 }
 
 void Session::Send(const wire::Envelope& message) {
   if (closing()) return;
-  std::string payload;
-  if (!message.SerializeToString(&payload)) {
-    spdlog::error("{}: failed to serialize an outgoing message", label());
+  wire::Frame frame;
+  try {
+    frame = wire::MakeFrame(message);
+  } catch (const std::exception& e) {
+    spdlog::error("{}: {}", label(), e.what());
     return;
   }
-  std::string frame;
-  AppendFrame(frame, payload);
-  queued_bytes_ += frame.size();
-  write_queue_.push_back(std::move(frame));
-  if (queued_bytes_ > limits_.max_queued_bytes) {
+  SendFrame(frame);
+}
+
+void Session::SendFrame(const wire::Frame& frame) {
+  if (closing()) return;
+  queued_bytes_ += frame->size();
+  write_queue_.push_back(frame);
+  if (queued_bytes_ > queue_limit()) {
     spdlog::warn("{}: outgoing queue of {} bytes exceeds the limit of {}; disconnecting", label(),
-                 queued_bytes_, limits_.max_queued_bytes);
+                 queued_bytes_, queue_limit());
     // Deferred: Send may run inside a room's broadcast loop.
     closing_ = true;
-    asio::post(socket_.get_executor(),
-               [self = shared_from_this()] { self->Abort("slow consumer"); });
+    asio::post(socket_.get_executor(), [self = shared_from_this()] { self->DropSlowConsumer(); });
     return;
   }
   if (writing_ || flush_posted_) return;  // OnWrite or the posted flush takes it
@@ -123,10 +179,36 @@ void Session::Send(const wire::Envelope& message) {
   });
 }
 
+// The queue is dropped; the client is told SLOW_CONSUMER when its socket still takes the bytes
+// at once (one non-blocking write), then the connection closes.
+void Session::DropSlowConsumer() {
+  if (closed_) return;
+  write_queue_.clear();
+  queued_bytes_ = 0;
+  if (!writing_) {
+    wire::Envelope env;
+    auto* e = env.mutable_error();
+    e->set_code(wire::SLOW_CONSUMER);
+    e->set_message("you do not read your socket: more than " + std::to_string(queue_limit()) +
+                   " bytes were queued for you; closing");
+    e->set_fatal(true);
+    const auto frame = wire::MakeFrame(env);
+    boost::system::error_code ec;
+    socket_.non_blocking(true, ec);
+    if (!ec) socket_.write_some(asio::buffer(*frame), ec);
+  }
+  Abort("slow consumer");
+}
+
 void Session::SendError(wire::ErrorCode code, const std::string& message, bool fatal) {
-  // Every error sent on the wire is also one log line.
-  spdlog::warn("{}: {} {}{}", label(), wire::ErrorCode_Name(code), message,
-               fatal ? " (closing)" : "");
+  // Every error sent on the wire is also a log line; a client repeating the same error is logged
+  // for the first 3 times, then every 1000th time.
+  const uint64_t count = ++error_counts_[code];
+  if (fatal || count <= 3 || count % 1000 == 0) {
+    spdlog::warn("{}: {} {}{}{}", label(), wire::ErrorCode_Name(code), message,
+                 fatal ? " (closing)" : "",
+                 count > 3 ? " (" + std::to_string(count) + " times so far)" : "");
+  }
   wire::Envelope env;
   auto* e = env.mutable_error();
   e->set_code(code);
@@ -150,7 +232,7 @@ void Session::DoWrite() {
     write_queue_.pop_front();
   }
   buffers_.clear();
-  for (const auto& f : in_flight_) buffers_.push_back(asio::buffer(f));
+  for (const auto& f : in_flight_) buffers_.push_back(asio::buffer(*f));
   asio::async_write(socket_, buffers_,
                     [self = shared_from_this()](const boost::system::error_code& ec,
                                                 std::size_t n) { self->OnWrite(ec, n); });
@@ -163,7 +245,7 @@ void Session::OnWrite(const boost::system::error_code& ec, std::size_t n) {
     Abort("write error: " + ec.message());
     return;
   }
-  for (const auto& f : in_flight_) queued_bytes_ -= f.size();
+  for (const auto& f : in_flight_) queued_bytes_ -= f->size();
   in_flight_.clear();
   DoWrite();
 }
@@ -209,6 +291,8 @@ void Session::Linger() {
 void Session::CloseSocket() {
   if (closed_) return;
   closed_ = true;
+  frame_started_ = Clock::time_point::max();
+  AccountBuffered();
   closing_ = true;
   boost::system::error_code ignored;
   handshake_timer_.cancel();

@@ -3,14 +3,18 @@
 
 #include <array>
 #include <boost/asio.hpp>
+#include <chrono>
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "proto/frame_codec.h"
+#include "proto/messages.h"
+#include "server/participant.h"
 #include "skylane.pb.h"
 
 namespace skylane::server {
@@ -18,13 +22,20 @@ namespace skylane::server {
 class Dispatcher;
 class Room;
 
-class Session : public std::enable_shared_from_this<Session> {
+class Session : public Participant, public std::enable_shared_from_this<Session> {
  public:
   struct Limits {
     uint32_t max_frame_size = kDefaultMaxFrameSize;
     uint32_t handshake_timeout_ms = 10000;
-    uint64_t max_queued_bytes = 64u << 20;
+    uint64_t max_queued_bytes = 64u << 20;        // observers and learners
+    uint64_t drone_max_queued_bytes = 64u << 20;  // drones (and before Hello)
+    uint32_t frame_timeout_ms = 0;                // 0 = no per-frame deadline
+    uint32_t min_frame_bytes_per_s = 1u << 20;
+    // Partial input frames of all sessions together (shared counter; nullptr = no budget).
+    uint64_t* buffered_total = nullptr;
+    uint64_t max_buffered_bytes = 0;
   };
+  using Clock = std::chrono::steady_clock;
 
   Session(boost::asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits);
 
@@ -33,19 +44,28 @@ class Session : public std::enable_shared_from_this<Session> {
   // disconnected (SLOW_CONSUMER). The write starts once the current handler returns, so that
   // everything one handler sends to this client (a step's result and its observations) leaves
   // in one gathered write.
-  void Send(const wire::Envelope& message);
-  void SendError(wire::ErrorCode code, const std::string& message, bool fatal = false);
+  void Send(const wire::Envelope& message) override;
+  // Queues a frame serialized once and shared with other recipients (a room's broadcast).
+  void SendFrame(const wire::Frame& frame) override;
+  void SendError(wire::ErrorCode code, const std::string& message, bool fatal = false) override;
   // Stops handling input, flushes what is queued, then closes (at most 2 s later). The
   // dispatcher's OnClosed runs at once. `reason` goes to the log.
   void Close(const std::string& reason);
   // Closes at once, dropping the queue.
   void Abort(const std::string& reason);
+  ~Session() override;
+
+  // When input last arrived (or the session started).
+  Clock::time_point last_input() const { return last_input_; }
+  // Closes with FRAME_TIMEOUT when a partial frame is overdue; returns true then.
+  bool CheckFrameDeadline(Clock::time_point now);
 
   uint64_t id() const { return id_; }
+  ParticipantId participant_id() const override { return id_; }
   const std::string& peer() const { return peer_; }
-  const std::string& name() const { return name_; }
-  std::string label() const;  // "#id name@peer" for logs
-  wire::Role role() const { return role_; }
+  const std::string& name() const override { return name_; }
+  std::string label() const override;  // "#id name@peer" for logs
+  wire::Role role() const override { return role_; }
   bool handshaken() const { return handshaken_; }
   bool closed() const { return closed_; }
   bool closing() const { return closing_ || closed_; }
@@ -54,6 +74,9 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void SetHandshake(std::string name, wire::Role role);
   void SetRoom(Room* room) { room_ = room; }
+  // A CreateRoom of this client waits for its map to load.
+  bool creating_room() const { return creating_room_; }
+  void SetCreatingRoom(bool creating) { creating_room_ = creating; }
   int CountBadFrame() { return ++bad_frames_; }
 
  private:
@@ -64,6 +87,9 @@ class Session : public std::enable_shared_from_this<Session> {
   void Linger();
   void CloseSocket();
   void Notify(const std::string& reason);
+  void DropSlowConsumer();
+  void AccountBuffered();
+  uint64_t queue_limit() const;
 
   boost::asio::ip::tcp::socket socket_;
   boost::asio::steady_timer handshake_timer_;
@@ -75,12 +101,17 @@ class Session : public std::enable_shared_from_this<Session> {
   wire::Role role_ = wire::ROLE_UNSPECIFIED;
   bool handshaken_ = false;
   Room* room_ = nullptr;
+  bool creating_room_ = false;
   int bad_frames_ = 0;
+  std::map<int, uint64_t> error_counts_;  // per code, for rate-limited logging
+  Clock::time_point last_input_ = Clock::now();
+  Clock::time_point frame_started_ = Clock::time_point::max();
+  uint64_t accounted_buffered_ = 0;  // our share of *limits_.buffered_total
 
   FrameDecoder decoder_;
   std::array<char, 16384> read_buffer_{};
-  std::deque<std::string> write_queue_;
-  std::vector<std::string> in_flight_;  // frames of the write in progress
+  std::deque<wire::Frame> write_queue_;
+  std::vector<wire::Frame> in_flight_;  // frames of the write in progress
   std::vector<boost::asio::const_buffer> buffers_;
   uint64_t queued_bytes_ = 0;
   bool writing_ = false;

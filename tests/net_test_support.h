@@ -24,7 +24,6 @@ class TestServer {
   explicit TestServer(server::ServerConfig config) {
     config.host = "127.0.0.1";
     config.port = 0;
-    config.maps_dir = SKYLANE_MAPS_DIR;
     server_ = std::make_unique<server::Server>(io_, config);
     port_ = server_->Listen();
     const auto busy = std::chrono::microseconds(config.busy_poll_us);

@@ -1,0 +1,139 @@
+#include "proto/messages.h"
+
+#include <stdexcept>
+
+#include "common/core/rules.h"
+#include "proto/frame_codec.h"
+#include "proto/wire.h"
+
+namespace skylane::wire {
+
+RoomConfig ToWire(const RoomSpec& spec) {
+  RoomConfig c;
+  c.set_name(spec.name);
+  c.set_map(spec.map);
+  c.set_num_drones(spec.num_drones);
+  c.set_seed(spec.seed);
+  c.set_vanish_at_goal(spec.vanish_at_goal);
+  c.set_on_collision(spec.on_collision == skylane::CollisionMode::kEndEpisode
+                         ? COLLISION_END_EPISODE
+                         : COLLISION_REMOVE_DRONES);
+  c.set_max_steps(spec.max_steps);
+  c.set_step_timeout_ms(spec.step_timeout_ms);
+  c.set_max_episodes(spec.max_episodes);
+  return c;
+}
+
+RoomSpec FromWire(const RoomConfig& c) {
+  RoomSpec spec;
+  spec.name = c.name();
+  spec.map = c.map().empty() ? spec.map : c.map();
+  spec.num_drones = c.num_drones();
+  spec.seed = c.seed();
+  spec.vanish_at_goal = c.vanish_at_goal();
+  spec.on_collision = c.on_collision() == COLLISION_REMOVE_DRONES
+                          ? skylane::CollisionMode::kRemoveDrones
+                          : skylane::CollisionMode::kEndEpisode;
+  spec.max_steps = c.max_steps();
+  spec.step_timeout_ms = c.step_timeout_ms();
+  spec.max_episodes = c.max_episodes();
+  return spec;
+}
+
+RoomInfo RoomInfoMessage(const RoomSpec& spec, const std::vector<bool>& claimed, uint64_t episode,
+                         bool running, bool closed) {
+  RoomInfo info;
+  *info.mutable_config() = ToWire(spec);
+  for (bool c : claimed) info.add_claimed(c);
+  info.set_episode(episode);
+  info.set_running(running);
+  info.set_closed(closed);
+  return info;
+}
+
+Envelope EpisodeStartMessage(const RoomSpec& spec, uint64_t episode, const Task& task) {
+  Envelope env;
+  auto* s = env.mutable_episode_start();
+  s->set_room(spec.name);
+  s->set_episode(episode);
+  s->set_seed(spec.seed);
+  for (NodeId v : task.starts) s->add_starts(v);
+  for (NodeId v : task.goals) s->add_goals(v);
+  s->set_max_steps(spec.max_steps);
+  return env;
+}
+
+Envelope ObservationMessage(const std::string& room, uint64_t episode, const World& world,
+                            DroneId drone) {
+  Envelope env;
+  auto* o = env.mutable_observation();
+  o->set_room(room);
+  o->set_episode(episode);
+  o->set_step(world.step());
+  o->set_drone(drone);
+  const auto& drones = world.drones();
+  for (DroneId i = 0; i < world.NumDrones(); ++i) *o->add_drones() = ToWire(drones[i], i);
+  for (bool b : LegalActionMask(world.graph(), drones[drone])) o->add_action_mask(b);
+  return env;
+}
+
+Event ServerEvent(EventType type, DroneId drone, NodeId node) {
+  Event e;
+  e.set_type(type);
+  e.set_drone(drone);
+  e.set_other(-1);
+  e.set_node(node);
+  e.set_node2(-1);
+  return e;
+}
+
+Envelope StepResultMessage(const std::string& room, uint64_t episode, const skylane::StepResult& r,
+                           const std::vector<Event>& server_events,
+                           const std::vector<NodeId>& applied, const World& world) {
+  Envelope env;
+  auto* m = env.mutable_step_result();
+  m->set_room(room);
+  m->set_episode(episode);
+  m->set_step(r.step);
+  m->set_team_reward(r.team_reward);
+  for (double x : r.rewards) m->add_rewards(x);
+  for (const auto& e : r.events) *m->add_events() = ToWire(e);
+  for (const auto& e : server_events) *m->add_events() = e;
+  m->set_collisions(r.collisions);
+  m->set_terminated(r.terminated);
+  m->set_truncated(r.truncated);
+  for (NodeId a : applied) m->add_actions(a);
+  const auto& after = world.drones();
+  for (DroneId i = 0; i < world.NumDrones(); ++i) *m->add_drones() = ToWire(after[i], i);
+  return env;
+}
+
+Envelope EpisodeEndMessage(const std::string& room, uint64_t episode, const World& world,
+                           bool aborted, uint64_t transcript_hash) {
+  Envelope env;
+  auto* e = env.mutable_episode_end();
+  e->set_room(room);
+  e->set_episode(episode);
+  e->set_steps(world.step());
+  e->set_num_drones(world.NumDrones());
+  e->set_arrived(world.arrived());
+  e->set_team_cost(world.team_cost());
+  e->set_collisions(world.total_collisions());
+  e->set_terminated(world.terminated());
+  e->set_truncated(world.truncated());
+  e->set_aborted(aborted);
+  e->set_transcript_hash(transcript_hash);
+  return env;
+}
+
+Frame MakeFrame(const Envelope& message) {
+  std::string payload;
+  if (!message.SerializeToString(&payload)) {
+    throw std::runtime_error("failed to serialize an outgoing message");
+  }
+  auto frame = std::make_shared<std::string>();
+  AppendFrame(*frame, payload);
+  return frame;
+}
+
+}  // namespace skylane::wire
