@@ -329,6 +329,15 @@ std::optional<DroneObservation> Client::NextObservation() {
       obs.step = o.step();
       obs.drone = o.drone();
       obs.drones = wire::FromWire(o.drones());
+      // A drone nobody controls waits where it is: presented as one whose goal is the node it
+      // holds, so that the search module (and any policy) plans around it as an obstacle.
+      for (const auto& v : o.drones()) {
+        if (!v.uncontrolled() || v.drone() < 0 || v.drone() >= static_cast<int>(obs.drones.size()))
+          continue;
+        DroneState& d = obs.drones[v.drone()];
+        if (d.Active() && !d.pos.OnEdge()) d.goal = d.pos.node;
+        obs.uncontrolled.push_back(v.drone());
+      }
       obs.action_mask.assign(o.action_mask().begin(), o.action_mask().end());
       if (obs.drone < 0 || obs.drone >= static_cast<DroneId>(obs.drones.size())) {
         throw ClientError(ErrorKind::kProtocol, "observation for drone " +

@@ -67,6 +67,9 @@ struct DroneObservation {
   DroneId drone = kNoDrone;
   std::vector<DroneState> drones;
   std::vector<bool> action_mask;
+  // Drones no client controls (they wait); each one AT a node has its goal set to that node in
+  // `drones`, so policies see it as an obstacle that stays.
+  std::vector<DroneId> uncontrolled;
   Observation view() const { return Observation{drone, step, drones}; }
 };
 

@@ -64,7 +64,7 @@ Envelope EpisodeStartMessage(const RoomSpec& spec, uint64_t episode, const Task&
 }
 
 Envelope ObservationMessage(const std::string& room, uint64_t episode, const World& world,
-                            DroneId drone) {
+                            DroneId drone, const std::vector<bool>& controlled) {
   Envelope env;
   auto* o = env.mutable_observation();
   o->set_room(room);
@@ -72,7 +72,11 @@ Envelope ObservationMessage(const std::string& room, uint64_t episode, const Wor
   o->set_step(world.step());
   o->set_drone(drone);
   const auto& drones = world.drones();
-  for (DroneId i = 0; i < world.NumDrones(); ++i) *o->add_drones() = ToWire(drones[i], i);
+  for (DroneId i = 0; i < world.NumDrones(); ++i) {
+    auto* v = o->add_drones();
+    *v = ToWire(drones[i], i);
+    if (i < static_cast<DroneId>(controlled.size()) && !controlled[i]) v->set_uncontrolled(true);
+  }
   for (bool b : LegalActionMask(world.graph(), drones[drone])) o->add_action_mask(b);
   return env;
 }

@@ -23,8 +23,9 @@ RoomInfo RoomInfoMessage(const RoomSpec& spec, const std::vector<bool>& claimed,
                          bool running, bool closed);
 
 Envelope EpisodeStartMessage(const RoomSpec& spec, uint64_t episode, const Task& task);
+// `controlled[i]`: some client controls drone i (DroneView.uncontrolled is its negation).
 Envelope ObservationMessage(const std::string& room, uint64_t episode, const World& world,
-                            DroneId drone);
+                            DroneId drone, const std::vector<bool>& controlled);
 // A server-side event (EVENT_TIMEOUT, EVENT_UNCONTROLLED) of a drone at `node`.
 Event ServerEvent(EventType type, DroneId drone, NodeId node);
 // `applied` are the targets the world flew (AppliedAction of each request).

@@ -115,7 +115,8 @@ void Room::OnEpisodeStart(uint64_t episode, const Task& task) {
 
 void Room::OnObservationDue(DroneId drone, ParticipantId owner) {
   if (Participant* p = Member(owner)) {
-    p->Send(wire::ObservationMessage(name(), lockstep_.episode(), lockstep_.world(), drone));
+    p->Send(wire::ObservationMessage(name(), lockstep_.episode(), lockstep_.world(), drone,
+                                     lockstep_.claimed()));
   }
 }
 
