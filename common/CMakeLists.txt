@@ -14,6 +14,8 @@
 #           encoder, frozen DQN policy, weights I/O
 #   train   training environments, MARL-SA trainer,           core, paths, policy, solver, learn
 #           presets, episode CSV
+#   env     N worlds on a thread pool (VectorEnv), the        core, paths, policy, learn
+#           observation arrays a Python learner reads
 function(skylane_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   set(lib skylane_${name})
@@ -39,3 +41,4 @@ add_subdirectory(policy)
 add_subdirectory(solver)
 add_subdirectory(learn)
 add_subdirectory(train)
+add_subdirectory(env)

@@ -12,7 +12,7 @@ foreach(src ${SKYLANE_TEST_SOURCES})
   file(READ ${src} test_text)
   foreach(pair "common/core/|skylane_core" "common/maps/|skylane_maps" "common/paths/|skylane_paths"
                "common/policy/|skylane_policy" "common/solver/|skylane_solver"
-               "common/learn/|skylane_learn" "common/train/|skylane_train" "proto/|skylane_proto" "skylane.pb.h|skylane_proto" "server/|skylane_server_lib"
+               "common/learn/|skylane_learn" "common/train/|skylane_train" "common/env/|skylane_env" "proto/|skylane_proto" "skylane.pb.h|skylane_proto" "server/|skylane_server_lib"
                "client/|skylane_client")
     string(REPLACE "|" ";" pair ${pair})
     list(GET pair 0 include_prefix)

@@ -4,8 +4,8 @@ Run it with /usr/bin/python3: Debian's python3-protobuf (3.21) lives there; a `p
 PATH (a venv, conda) may not have it. python3-protobuf 3.21 has no delimited-message helper, so
 the 4-byte big-endian length prefix is written and read here by hand (see docs/PROTOCOL.md).
 
-The generated module skylane_pb2.py is not checked in. It is found, in order: in the directory
-named by $SKYLANE_PB2_DIR; in <repo>/build*/python/ (CMake generates it there at build time);
+The generated module skylane_pb2.py is not checked in. It is found, in order: next to this file
+(build/python and an installed package hold both); in the directory named by $SKYLANE_PB2_DIR; in <repo>/build*/python/ (CMake generates it there at build time);
 otherwise protoc is run on proto/skylane.proto into a temporary directory.
 
     env = SkylaneParallelEnv(port=7415, room="default", drones=1)
@@ -30,7 +30,7 @@ _REPO = os.path.normpath(os.path.join(_HERE, "..", ".."))
 
 
 def _load_pb2():
-    candidates = []
+    candidates = [_HERE]  # next to this file (build/python, an installed package)
     if os.environ.get("SKYLANE_PB2_DIR"):
         candidates.append(os.environ["SKYLANE_PB2_DIR"])
     candidates += sorted(glob.glob(os.path.join(_REPO, "build*", "python")))
@@ -282,7 +282,8 @@ class SkylaneParallelEnv:
         return got
 
     # -- the ParallelEnv API --------------------------------------------------------------
-    def reset(self, seed=None, options=None):
+    def connect(self, seed=None):
+        """Joins (or creates) the room and claims the drones, once; reset() calls it."""
         if self.conn is None:
             deadline = time.monotonic() + self.wait
             while True:
@@ -298,6 +299,9 @@ class SkylaneParallelEnv:
                     if not retry or time.monotonic() >= deadline:
                         raise
                     time.sleep(0.2)
+
+    def reset(self, seed=None, options=None):
+        self.connect(seed)
         while True:  # wait for the next episode
             env = self._next()
             which = env.WhichOneof("body")

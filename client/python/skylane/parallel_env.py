@@ -1,0 +1,230 @@
+"""ParallelEnv: one skylane world with PettingZoo's parallel API, in process or in a server room.
+
+Agents are "drone_<index>". An observation is a float32 array (observation="features": 8 numbers
+per drone, the agent's own first, see docs/PYTHON.md; observation="tau": the paper's input τ) and
+infos[agent]["action_mask"] is an int8 array over node ids (1 = a legal target: its own node, i.e.
+wait, and its neighbours; on an edge only the far end). An action is a node id; a live agent left
+out of the actions waits. Agents that arrive, crash or run out of steps leave env.agents.
+
+Tasks are seeded the same way in process and on a server: episode k of seed s is
+GenerateTask(|V|, drones, s, k). reset(seed=s) starts episode 0 of seed s; reset() goes on with
+the next episode. Over the network the room's seed decides (the seed of the first reset when this
+env creates the room).
+"""
+
+import os
+import sys
+
+import numpy as np
+
+from . import _core
+from .maps import load_map
+from .render import render_rgb
+from .spaces import Box, Discrete
+
+_STATUS = {"STATUS_ACTIVE": 0, "STATUS_ARRIVED": 1, "STATUS_CRASHED": 2}
+
+
+class ParallelEnv:
+    metadata = {"name": "skylane_parallel_v1", "render_modes": ["rgb_array"],
+                "is_parallelizable": True}
+
+    def __init__(self, map=None, drones=3, max_steps=0, vanish_at_goal=True,
+                 on_collision="end_episode", observation="features", seed=1, render_mode=None,
+                 server=None, room="default", create=False, max_episodes=0,
+                 name="skylane-python", timeout=30.0, wait=0.0):
+        """In process: `map` (a shipped name or a file; default near-grid9), `drones`, the world
+        rules (max_steps 0 = the map's default) and the observation kind.
+
+        Behind a server: server="host:port" and room=NAME; `drones` is how many of the room's
+        drones this env claims. create=True creates the room with `map`, the room's drone count
+        `drones`, the rules and `max_episodes` (0 = unlimited) first.
+        """
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError("render_mode: unknown value %r (expected None or 'rgb_array')"
+                             % (render_mode,))
+        self.render_mode = render_mode
+        self.observation_kind = observation
+        self._net = None
+        self._core = None
+        if server is None:
+            self.map = load_map(map or "near-grid9")
+            self._core = _core.ParallelCore(self.map, int(drones), int(max_steps),
+                                            bool(vanish_at_goal), on_collision, observation,
+                                            int(seed))
+            self.step = self._core.step  # straight to C++: no Python frame per step
+            self._possible = list(self._core.possible_agents)
+            self._obs_size = self._core.obs_size
+        else:
+            self._net = _NetworkBackend(server, room, int(drones), create, map, max_steps,
+                                        vanish_at_goal, on_collision, max_episodes, name,
+                                        timeout, wait, observation, seed)
+            self._possible = None
+            self._obs_size = None
+        self._spaces = {}
+
+    # -- the PettingZoo parallel API --------------------------------------------------------------
+    @property
+    def agents(self):
+        return self._core.agents if self._core is not None else list(self._net.agents)
+
+    @property
+    def possible_agents(self):
+        if self._possible is None:
+            self._net.connect()
+            self._possible = list(self._net.client.possible_agents)
+            self.map = self._net.map
+            self._obs_size = self._net.encoder.size
+        return self._possible
+
+    @property
+    def num_agents(self):
+        return len(self.agents)
+
+    @property
+    def max_num_agents(self):
+        return len(self.possible_agents)
+
+    def reset(self, seed=None, options=None):
+        if self._core is not None:
+            return self._core.reset(seed)
+        self.possible_agents  # connects
+        return self._net.reset(seed)
+
+    def step(self, actions):  # replaced per instance by the C++ step when in process
+        return self._net.step(actions)
+
+    def observation_space(self, agent):
+        return self._agent_spaces(agent)[0]
+
+    def action_space(self, agent):
+        return self._agent_spaces(agent)[1]
+
+    def _agent_spaces(self, agent):
+        if agent not in self._spaces:
+            if agent not in self.possible_agents:
+                raise KeyError("ParallelEnv: unknown agent %r" % (agent,))
+            index = int(agent.rsplit("_", 1)[1])
+            self._spaces[agent] = (
+                Box(low=0.0, high=1.0, shape=(self._obs_size,), dtype=np.float32),
+                Discrete(self.map.num_nodes), index)
+        return self._spaces[agent]
+
+    def state(self):
+        """Every drone's state [drones, 6]: node, next (-1 at a node), progress, edge_steps, goal,
+        status (0 active, 1 arrived, 2 crashed)."""
+        if self._core is not None:
+            return self._core.world.states()
+        return self._net.states
+
+    def render(self):
+        """An RGB picture of the map and the drones (uint8 [H, W, 3]), or None without
+        render_mode="rgb_array"."""
+        if self.render_mode != "rgb_array":
+            return None
+        self.possible_agents
+        return render_rgb(self.map, self.state())
+
+    def close(self):
+        if self._net is not None:
+            self._net.close()
+
+    @property
+    def world(self):
+        """The in-process world (step, team_cost, arrived, total_collisions, ...)."""
+        return self._core.world if self._core is not None else None
+
+    @property
+    def unwrapped(self):
+        return self
+
+
+class _NetworkBackend:
+    """The drones this env claims in a skylane-server room, with in-process observations."""
+
+    def __init__(self, server, room, drones, create, map, max_steps, vanish_at_goal,
+                 on_collision, max_episodes, name, timeout, wait, observation, seed):
+        host, _, port = str(server).rpartition(":")
+        if not host or not port.isdigit():
+            raise ValueError("server: expected host:port, got %r" % (server,))
+        _import_client()
+        import skylane_client
+        self.skylane_client = skylane_client
+        config = None
+        if create:
+            config = {"map": map or "near-grid9", "num_drones": drones,
+                      "max_steps": int(max_steps), "vanish_at_goal": bool(vanish_at_goal),
+                      "on_collision": on_collision, "max_episodes": int(max_episodes)}
+        self.client = skylane_client.SkylaneParallelEnv(
+            host=host, port=int(port), room=room, drones=drones, name=name, create=config,
+            timeout=timeout, wait=wait)
+        self.observation = observation
+        self.seed = seed
+        self.connected = False
+        self.agents = []
+        self.states = None
+
+    def connect(self):
+        if self.connected:
+            return
+        self.client.connect(self.seed)
+        info = self.client.map
+        self.map = _core.Map.from_parts(info.name, info.step_length,
+                                        [(n.x, n.y) for n in info.nodes],
+                                        [(e.u, e.v, e.cost) for e in info.edges])
+        self.num_drones = self.client.room_info.config.num_drones
+        vanish = self.client.room_info.config.vanish_at_goal
+        self.encoder = _core.ObservationEncoder(self.map, self.observation, self.num_drones,
+                                                vanish)
+        self.connected = True
+
+    def _convert(self, observations, masks_from_wire):
+        out, infos = {}, {}
+        for agent, obs in observations.items():
+            states = np.array([[d["node"], d["next"], d["progress"], d["edge_steps"], d["goal"],
+                                _STATUS[d["status"]]] for d in obs["drones"]], dtype=np.int32)
+            self.states = states
+            encoded, masks = self.encoder.encode(self.map, states, obs["step"])
+            index = obs["drone"]
+            out[agent] = encoded[index]
+            mask = np.asarray(obs["action_mask"], dtype=np.int8)
+            infos[agent] = {"action_mask": mask if masks_from_wire else masks[index]}
+        return out, infos
+
+    def reset(self, seed=None):
+        self.connect()
+        observations, infos = self.client.reset(seed)
+        out, extra = self._convert(observations, True)
+        for agent in infos:
+            infos[agent].update(extra[agent])
+        self.agents = list(self.client.agents)
+        return out, infos
+
+    def step(self, actions):
+        observations, rewards, terms, truncs, infos = self.client.step(
+            {a: int(v) for a, v in actions.items()})
+        out, extra = self._convert(observations, True)
+        for agent in infos:
+            infos[agent].update(extra[agent])
+        self.agents = list(self.client.agents)
+        return out, rewards, terms, truncs, infos
+
+    def close(self):
+        self.client.close()
+
+
+def _import_client():
+    """skylane_client.py sits next to the package (build/python, an install) or in client/python
+    of the source tree."""
+    try:
+        import skylane_client  # noqa: F401
+        return
+    except ImportError:
+        pass
+    here = os.path.dirname(os.path.abspath(__file__))
+    for candidate in (os.path.dirname(here), os.path.join(here, "..", "..", "..", "client",
+                                                          "python")):
+        if os.path.exists(os.path.join(candidate, "skylane_client.py")):
+            sys.path.insert(0, os.path.normpath(candidate))
+            return
+    raise ImportError("skylane_client.py not found next to the skylane package")

@@ -1,0 +1,105 @@
+#include "common/env/thread_pool.h"
+
+#include <chrono>
+#include <exception>
+#include <memory>
+
+namespace skylane {
+
+ThreadPool::ThreadPool(int threads, int spin_us) : spin_us_(spin_us) {
+  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+}
+
+ThreadPool::~ThreadPool() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  for (std::thread& t : workers_) t.join();
+}
+
+bool ThreadPool::TakeJob(std::function<void()>* job) {
+  if (jobs_.empty()) return false;
+  *job = std::move(jobs_.front());
+  jobs_.pop_front();
+  pending_.fetch_sub(1, std::memory_order_relaxed);
+  return true;
+}
+
+void ThreadPool::WorkerLoop() {
+  using Clock = std::chrono::steady_clock;
+  std::function<void()> job;
+  while (true) {
+    // Spin a little while nothing is queued, then sleep on the condition variable.
+    const auto until = Clock::now() + std::chrono::microseconds(spin_us_);
+    while (pending_.load(std::memory_order_relaxed) == 0 && Clock::now() < until) {
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+    }
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
+      if (stop_ && jobs_.empty()) return;
+      TakeJob(&job);
+    }
+    job();
+    job = nullptr;
+  }
+}
+
+void ThreadPool::Submit(std::function<void()> fn) {
+  if (workers_.empty()) {
+    fn();
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    jobs_.push_back(std::move(fn));
+    pending_.fetch_add(1, std::memory_order_relaxed);
+  }
+  wake_.notify_one();
+}
+
+void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
+  if (n <= 0) return;
+  // Shared with the helper jobs, which may start after this call returned (when the caller did
+  // all the work first, a late helper finds nothing left and only touches this state).
+  struct Loop {
+    std::function<void(int)> fn;
+    int n = 0;
+    std::atomic<int> next{0};
+    std::atomic<int> active{0};  // helpers inside drain()
+    std::mutex error_mutex;
+    std::exception_ptr error;
+    void Drain() {
+      for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
+        try {
+          fn(i);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          if (!error) error = std::current_exception();
+        }
+      }
+    }
+  };
+  auto loop = std::make_shared<Loop>();
+  loop->fn = fn;
+  loop->n = n;
+  const int helpers = std::min<int>(size() - 1, n - 1);
+  for (int h = 0; h < helpers; ++h) {
+    Submit([loop] {
+      loop->active.fetch_add(1);
+      loop->Drain();
+      loop->active.fetch_sub(1);
+    });
+  }
+  loop->Drain();
+  // Every index is claimed; wait only for helpers still running one (a helper counts itself
+  // active before it claims, so none can be missed).
+  while (loop->active.load() > 0) std::this_thread::yield();
+  if (loop->error) std::rethrow_exception(loop->error);
+}
+
+}  // namespace skylane

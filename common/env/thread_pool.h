@@ -1,0 +1,47 @@
+// A small fixed pool of worker threads for stepping worlds: parallel loops and queued jobs.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace skylane {
+
+class ThreadPool {
+ public:
+  // `threads` workers (0 = none: everything runs on the caller). An idle worker spins for
+  // `spin_us` microseconds before it sleeps, so back-to-back calls do not pay a wake-up.
+  explicit ThreadPool(int threads, int spin_us = 200);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int size() const { return static_cast<int>(workers_.size()); }
+
+  // Runs fn(i) for every i in [0, n) on the caller and size() - 1 workers (size() threads in
+  // all, the caller alone when size() <= 1); returns when all are done. The first exception thrown
+  // by fn is rethrown here (the others still run).
+  void ParallelFor(int n, const std::function<void(int)>& fn);
+
+  // Queues fn to run on a worker (on the caller, at once, when the pool has no workers).
+  void Submit(std::function<void()> fn);
+
+ private:
+  void WorkerLoop();
+  bool TakeJob(std::function<void()>* job);
+
+  std::vector<std::thread> workers_;
+  int spin_us_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> jobs_;
+  std::atomic<int64_t> pending_{0};  // queued jobs, read without the lock while spinning
+  bool stop_ = false;
+};
+
+}  // namespace skylane

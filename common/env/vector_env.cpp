@@ -1,0 +1,225 @@
+#include "common/env/vector_env.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "common/core/rules.h"
+#include "common/paths/shortest_paths.h"
+
+namespace skylane {
+
+VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
+    : pool_(std::max(1, config.num_threads), config.spin_us) {
+  if (worlds.empty()) throw std::invalid_argument("VectorEnv: no worlds");
+  for (size_t i = 0; i < worlds.size(); ++i) {
+    const WorldSpec& w = worlds[i];
+    const std::string where = "VectorEnv: world " + std::to_string(i) + ": ";
+    if (!w.graph) throw std::invalid_argument(where + "no map");
+    if (w.num_drones < 1 || w.num_drones > w.graph->NumNodes()) {
+      throw std::invalid_argument(where + "num_drones " + std::to_string(w.num_drones) +
+                                  " outside 1.." + std::to_string(w.graph->NumNodes()));
+    }
+    max_drones_ = std::max(max_drones_, w.num_drones);
+    max_nodes_ = std::max(max_nodes_, w.graph->NumNodes());
+  }
+  // One encoder per distinct map (and world rules), shared by the worlds on it.
+  std::vector<std::pair<const Graph*, bool>> keys;
+  worlds_.reserve(worlds.size());
+  for (WorldSpec& w : worlds) {
+    const std::pair<const Graph*, bool> key{w.graph.get(), w.config.vanish_at_goal};
+    auto it = std::find(keys.begin(), keys.end(), key);
+    if (it == keys.end()) {
+      keys.push_back(key);
+      encoders_.push_back(std::make_unique<ObservationEncoder>(
+          w.graph, config.observation, max_drones_, w.config.vanish_at_goal));
+      it = keys.end() - 1;
+    }
+    const ObservationEncoder* encoder = encoders_[it - keys.begin()].get();
+    if (w.config.max_steps <= 0) w.config.max_steps = DefaultMaxSteps(*encoder->paths());
+    worlds_.emplace_back(w);
+    worlds_.back().encoder = encoder;
+    obs_size_ = std::max(obs_size_, encoder->size());
+  }
+  const int n = num_envs();
+  batch_size_ = config.batch_size <= 0 ? n : std::min(config.batch_size, n);
+  const size_t slots = static_cast<size_t>(n) * max_drones_;
+  rows_.obs.assign(slots * obs_size_, 0.0f);
+  rows_.mask.assign(slots * max_nodes_, 0);
+  rows_.reward.assign(slots, 0.0f);
+  rows_.terminated.assign(slots, 0);
+  rows_.truncated.assign(slots, 0);
+  rows_.active.assign(slots, 0);
+  rows_.team_reward.assign(n, 0.0f);
+  rows_.done.assign(n, 0);
+  rows_.first.assign(n, 0);
+  rows_.episode.assign(n, 0);
+  rows_.step.assign(n, 0);
+  rows_.team_cost.assign(n, 0);
+  rows_.arrived.assign(n, 0);
+  rows_.collisions.assign(n, 0);
+  rows_.num_drones.assign(n, 0);
+  for (int i = 0; i < n; ++i) {
+    worlds_[i].episode = -1;  // the first Reset starts episode 0
+    worlds_[i].needs_reset = true;
+  }
+}
+
+VectorEnv::~VectorEnv() = default;
+
+int VectorEnv::in_flight() const {
+  std::lock_guard<std::mutex> lock(done_mutex_);
+  return in_flight_;
+}
+
+void VectorEnv::WaitIdle() {
+  std::unique_lock<std::mutex> lock(done_mutex_);
+  done_cv_.wait(lock, [this] { return in_flight_ == 0; });
+  for (int32_t env : finished_) worlds_[env].busy = false;
+  finished_.clear();
+}
+
+void VectorEnv::ResetWorld(int env) {
+  Slot& s = worlds_[env];
+  ++s.episode;
+  s.world.Reset(GenerateTask(s.spec.graph->NumNodes(), s.spec.num_drones, s.spec.seed,
+                             static_cast<uint64_t>(s.episode)));
+  s.needs_reset = false;
+  WriteRow(env, nullptr);
+}
+
+void VectorEnv::StepWorld(int env) {
+  Slot& s = worlds_[env];
+  if (s.needs_reset) {
+    ResetWorld(env);
+    return;
+  }
+  const StepResult result = s.world.Step(s.actions);
+  s.needs_reset = s.world.done();
+  WriteRow(env, &result);
+}
+
+void VectorEnv::WriteRow(int env, const StepResult* result) {
+  const Slot& s = worlds_[env];
+  const World& w = s.world;
+  const auto& drones = w.drones();
+  const int nd = w.NumDrones();
+  for (int d = 0; d < max_drones_; ++d) {
+    const size_t slot = static_cast<size_t>(env) * max_drones_ + d;
+    float* obs = rows_.obs.data() + slot * obs_size_;
+    uint8_t* mask = rows_.mask.data() + slot * max_nodes_;
+    if (d >= nd) {
+      std::fill(obs, obs + obs_size_, 0.0f);
+      std::fill(mask, mask + max_nodes_, 0);
+      rows_.reward[slot] = 0.0f;
+      rows_.terminated[slot] = 1;
+      rows_.truncated[slot] = 0;
+      rows_.active[slot] = 0;
+      continue;
+    }
+    const DroneState& ds = drones[d];
+    const int size = s.encoder->size();
+    s.encoder->Write(drones, d, w.step(), obs);
+    std::fill(obs + size, obs + obs_size_, 0.0f);
+    const bool active = ds.Active() && !w.done();
+    if (active) {
+      s.encoder->WriteMask(ds, mask);
+      std::fill(mask + w.graph().NumNodes(), mask + max_nodes_, 0);
+    } else {
+      std::fill(mask, mask + max_nodes_, 0);
+    }
+    rows_.reward[slot] = result ? static_cast<float>(result->rewards[d]) : 0.0f;
+    const bool terminated = w.terminated() || !ds.Active();
+    rows_.terminated[slot] = terminated ? 1 : 0;
+    rows_.truncated[slot] = (!terminated && w.truncated()) ? 1 : 0;
+    rows_.active[slot] = active ? 1 : 0;
+  }
+  rows_.team_reward[env] = result ? static_cast<float>(result->team_reward) : 0.0f;
+  rows_.done[env] = w.done() ? 1 : 0;
+  rows_.first[env] = result ? 0 : 1;
+  rows_.episode[env] = s.episode;
+  rows_.step[env] = w.step();
+  rows_.team_cost[env] = w.team_cost();
+  rows_.arrived[env] = w.arrived();
+  rows_.collisions[env] = w.total_collisions();
+  rows_.num_drones[env] = nd;
+}
+
+void VectorEnv::LoadActions(int env, const int32_t* row) {
+  Slot& s = worlds_[env];
+  const auto& drones = s.world.drones();
+  s.actions.resize(drones.size());
+  for (size_t d = 0; d < drones.size(); ++d) {
+    s.actions[d] = drones[d].Active() ? row[d] : IdleAction(drones[d]);
+  }
+}
+
+void VectorEnv::Reset(std::optional<uint64_t> seed) {
+  WaitIdle();
+  for (int i = 0; i < num_envs(); ++i) {
+    if (seed) {
+      worlds_[i].spec.seed = *seed + static_cast<uint64_t>(i);
+      worlds_[i].episode = -1;
+    }
+  }
+  pool_.ParallelFor(num_envs(), [this](int i) { ResetWorld(i); });
+}
+
+void VectorEnv::Step(const int32_t* actions) {
+  WaitIdle();
+  for (int i = 0; i < num_envs(); ++i)
+    LoadActions(i, actions + static_cast<size_t>(i) * max_drones_);
+  pool_.ParallelFor(num_envs(), [this](int i) { StepWorld(i); });
+}
+
+void VectorEnv::Send(const int32_t* actions, const int32_t* env_ids, int count) {
+  {
+    std::lock_guard<std::mutex> lock(done_mutex_);
+    for (int r = 0; r < count; ++r) {
+      const int32_t env = env_ids[r];
+      if (env < 0 || env >= num_envs()) {
+        throw std::invalid_argument("VectorEnv.send: env id " + std::to_string(env) +
+                                    " outside 0.." + std::to_string(num_envs() - 1));
+      }
+      if (worlds_[env].busy) {
+        throw std::invalid_argument("VectorEnv.send: world " + std::to_string(env) +
+                                    " was sent and not received yet");
+      }
+      for (int q = 0; q < r; ++q) {
+        if (env_ids[q] == env) {
+          throw std::invalid_argument("VectorEnv.send: world " + std::to_string(env) +
+                                      " twice in one call");
+        }
+      }
+    }
+    for (int r = 0; r < count; ++r) worlds_[env_ids[r]].busy = true;
+    in_flight_ += count;
+  }
+  for (int r = 0; r < count; ++r) {
+    const int env = env_ids[r];
+    LoadActions(env, actions + static_cast<size_t>(r) * max_drones_);
+    pool_.Submit([this, env] {
+      StepWorld(env);
+      {
+        std::lock_guard<std::mutex> lock(done_mutex_);
+        finished_.push_back(env);
+        --in_flight_;
+      }
+      done_cv_.notify_all();
+    });
+  }
+}
+
+std::vector<int32_t> VectorEnv::Recv() {
+  std::unique_lock<std::mutex> lock(done_mutex_);
+  const int outstanding = in_flight_ + static_cast<int>(finished_.size());
+  if (outstanding == 0) throw std::logic_error("VectorEnv.recv: no world was sent");
+  const int want = std::min(batch_size_, outstanding);
+  done_cv_.wait(lock, [&] { return static_cast<int>(finished_.size()) >= want; });
+  std::vector<int32_t> ids(finished_.begin(), finished_.begin() + want);
+  finished_.erase(finished_.begin(), finished_.begin() + want);
+  for (int32_t env : ids) worlds_[env].busy = false;
+  return ids;
+}
+
+}  // namespace skylane

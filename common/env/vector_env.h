@@ -1,0 +1,124 @@
+// N worlds (any maps, any drone counts) stepped together, with autoreset and async send/recv.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "common/core/graph.h"
+#include "common/core/task.h"
+#include "common/core/world.h"
+#include "common/env/observation.h"
+#include "common/env/thread_pool.h"
+
+namespace skylane {
+
+// One world of a VectorEnv. Episode k of world i has the task GenerateTask(|V|, num_drones,
+// seed, k), the same as a server room with that seed and a single in-process world.
+struct WorldSpec {
+  std::shared_ptr<const Graph> graph;
+  int num_drones = 3;
+  WorldConfig config;  // max_steps <= 0: DefaultMaxSteps of the map
+  uint64_t seed = 1;
+};
+
+struct VectorEnvConfig {
+  ObservationMode observation = ObservationMode::kFeatures;
+  // Threads that step worlds: Step runs on the caller plus num_threads - 1 workers; Send queues
+  // on num_threads workers (at least one).
+  int num_threads = 1;
+  int batch_size = 0;  // worlds Recv returns; 0 = every world
+  int spin_us = 200;   // how long an idle worker spins before it sleeps
+};
+
+// The rows of every world, each array world-major: world i's entries start at i * (row width).
+// A drone slot that is not a drone of the world (worlds with fewer drones) is inactive and
+// terminated with reward 0; a drone that is not active any more is terminated (arrived, crashed,
+// or the episode terminated) or truncated (the step limit), and its mask is all zeros.
+struct VectorRows {
+  std::vector<float> obs;           // [env][drone][obs_size]
+  std::vector<uint8_t> mask;        // [env][drone][max_nodes] legal actions
+  std::vector<float> reward;        // [env][drone] the drone's reward of the last step
+  std::vector<uint8_t> terminated;  // [env][drone]
+  std::vector<uint8_t> truncated;   // [env][drone]
+  std::vector<uint8_t> active;      // [env][drone] it acts at this observation
+  std::vector<float> team_reward;   // [env]
+  std::vector<uint8_t> done;        // [env] the episode ended at this step
+  std::vector<uint8_t> first;       // [env] this observation starts an episode (reset)
+  std::vector<int32_t> episode;     // [env] episode index k
+  std::vector<int32_t> step;        // [env] steps taken in the episode
+  std::vector<int32_t> team_cost;   // [env] sum of drone costs so far
+  std::vector<int32_t> arrived;     // [env] drones at their goal so far
+  std::vector<int32_t> collisions;  // [env] collision pairs so far
+  std::vector<int32_t> num_drones;  // [env]
+};
+
+class VectorEnv {
+ public:
+  VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config = {});
+  ~VectorEnv();
+  VectorEnv(const VectorEnv&) = delete;
+  VectorEnv& operator=(const VectorEnv&) = delete;
+
+  int num_envs() const { return static_cast<int>(worlds_.size()); }
+  int max_drones() const { return max_drones_; }
+  int max_nodes() const { return max_nodes_; }
+  int obs_size() const { return obs_size_; }
+  int batch_size() const { return batch_size_; }
+  int num_threads() const { return pool_.size(); }
+  const World& world(int env) const { return worlds_[env].world; }
+  const VectorRows& rows() const { return rows_; }
+
+  // Starts an episode in every world: with a seed, world i restarts from episode 0 with seed
+  // `seed + i`; without, each world goes on with its next episode. Waits for queued steps.
+  void Reset(std::optional<uint64_t> seed = std::nullopt);
+  // One step of every world; actions[env * max_drones + drone] is a node id (ignored for drones
+  // that are not active). A world whose episode ended at the previous step is reset instead
+  // (Gymnasium's next-step autoreset): its row holds the new episode's first observation.
+  void Step(const int32_t* actions);
+  // The same for the worlds `env_ids` (actions row r belongs to env_ids[r]), queued on the
+  // workers; returns at once. Throws std::invalid_argument for a bad id or a world still busy.
+  void Send(const int32_t* actions, const int32_t* env_ids, int count);
+  // Waits until `batch_size` sent worlds have finished (all of them when fewer are in flight)
+  // and returns their ids in the order they finished. Throws std::logic_error when none is.
+  std::vector<int32_t> Recv();
+  int in_flight() const;
+
+ private:
+  struct Slot {
+    World world;
+    const ObservationEncoder* encoder = nullptr;
+    WorldSpec spec;
+    int episode = 0;
+    bool needs_reset = false;
+    bool busy = false;
+    std::vector<NodeId> actions;
+    Slot(const WorldSpec& s) : world(s.graph, s.config), spec(s) {}
+  };
+
+  void ResetWorld(int env);  // next episode of world env, and write its row
+  void StepWorld(int env);   // slot.actions already filled
+  void WriteRow(int env, const StepResult* result);
+  void LoadActions(int env, const int32_t* row);
+  void WaitIdle();
+
+  std::vector<Slot> worlds_;
+  std::vector<std::unique_ptr<ObservationEncoder>> encoders_;
+  int max_drones_ = 0;
+  int max_nodes_ = 0;
+  int obs_size_ = 0;
+  int batch_size_ = 0;
+  VectorRows rows_;
+
+  mutable std::mutex done_mutex_;
+  std::condition_variable done_cv_;
+  std::deque<int32_t> finished_;
+  int in_flight_ = 0;
+  ThreadPool pool_;  // last: its workers stop before the rest is destroyed
+};
+
+}  // namespace skylane
