@@ -134,9 +134,10 @@ class ParallelCore {
     if (seed) {
       seed_ = *seed;
       episode_ = 0;
-    } else {
+    } else if (started_) {
       ++episode_;
     }
+    started_ = true;
     world_.Reset(GenerateTask(map_->graph->NumNodes(), num_drones_, seed_, episode_));
     live_.assign(num_drones_, true);
     py::dict obs, infos;
@@ -231,6 +232,7 @@ class ParallelCore {
   int num_drones_;
   uint64_t seed_;
   uint64_t episode_ = 0;
+  bool started_ = false;  // reset() without a seed starts episode 0 the first time
   std::vector<py::str> names_;
   py::str key_mask_;
   std::vector<bool> live_;

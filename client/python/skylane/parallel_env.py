@@ -106,7 +106,8 @@ class ParallelEnv:
                 raise KeyError("ParallelEnv: unknown agent %r" % (agent,))
             index = int(agent.rsplit("_", 1)[1])
             self._spaces[agent] = (
-                Box(low=0.0, high=1.0, shape=(self._obs_size,), dtype=np.float32),
+                Box(low=0.0, high=_obs_high(self.observation_kind, len(self.possible_agents)),
+                    shape=(self._obs_size,), dtype=np.float32),
                 Discrete(self.map.num_nodes), index)
         return self._spaces[agent]
 
@@ -137,6 +138,11 @@ class ParallelEnv:
     @property
     def unwrapped(self):
         return self
+
+
+def _obs_high(kind, drones):
+    """Features lie in [0, 1]; τ's block of the other drones' positions sums over drones."""
+    return 1.0 if kind == "features" else float(max(1, drones))
 
 
 class _NetworkBackend:

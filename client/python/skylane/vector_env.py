@@ -48,10 +48,11 @@ class VectorEnv:
         self.max_nodes = self._core.max_nodes
         self.batch_size = self._core.batch_size
         self.num_threads = self._core.num_threads
-        self.single_observation_space = Box(low=0.0, high=1.0, shape=(self._core.obs_size,),
+        high = 1.0 if observation == "features" else float(self.max_drones)
+        self.single_observation_space = Box(low=0.0, high=high, shape=(self._core.obs_size,),
                                             dtype=np.float32)
         self.single_action_space = Discrete(self.max_nodes)
-        self.observation_space = Box(low=0.0, high=1.0,
+        self.observation_space = Box(low=0.0, high=high,
                                      shape=(self.num_envs, self.max_drones, self._core.obs_size),
                                      dtype=np.float32)
         self.step = self._core.step  # straight to C++
