@@ -25,6 +25,8 @@ namespace py = pybind11;
 namespace skylane {
 namespace {
 
+constexpr int kStateColumns = 7;  // columns of a drone-state array, see StatesFromArray
+
 // A loaded map as Python sees it.
 struct PyMap {
   std::string name;
@@ -64,12 +66,12 @@ WorldConfig MakeConfig(const PyMap& map, int max_steps, bool vanish_at_goal,
   return c;
 }
 
-// Drone states from an int array [drones][6]: node, next (-1 = AT node), progress, edge_steps,
-// goal, status (0 active, 1 arrived, 2 crashed).
+// Drone states from an int array [drones][7]: node, next (-1 = AT node), progress, edge_steps,
+// goal, status (0 active, 1 arrived, 2 crashed), start.
 std::vector<DroneState> StatesFromArray(
     const PyMap& map, const py::array_t<int32_t, py::array::c_style | py::array::forcecast>& a) {
-  if (a.ndim() != 2 || a.shape(1) != 6) {
-    throw std::invalid_argument("encode: states must have shape (drones, 6)");
+  if (a.ndim() != 2 || a.shape(1) != kStateColumns) {
+    throw std::invalid_argument("encode: states must have shape (drones, 7)");
   }
   std::vector<DroneState> out(a.shape(0));
   auto r = a.unchecked<2>();
@@ -81,11 +83,12 @@ std::vector<DroneState> StatesFromArray(
     s.pos.progress = r(d, 2);
     s.pos.edge_steps = r(d, 3);
     s.goal = r(d, 4);
+    s.start = r(d, 6);
     const int st = r(d, 5);
     s.status =
         st == 1 ? DroneStatus::kArrived : (st == 2 ? DroneStatus::kCrashed : DroneStatus::kActive);
     auto bad = [&](NodeId v) { return v < 0 || v >= n; };
-    if (bad(s.pos.node) || bad(s.goal) || (s.pos.OnEdge() && bad(s.pos.next))) {
+    if (bad(s.pos.node) || bad(s.goal) || bad(s.start) || (s.pos.OnEdge() && bad(s.pos.next))) {
       throw std::invalid_argument("encode: drone " + std::to_string(d) + ": node id outside 0.." +
                                   std::to_string(n - 1));
     }
@@ -94,7 +97,7 @@ std::vector<DroneState> StatesFromArray(
 }
 
 py::array_t<int32_t> StatesToArray(const std::vector<DroneState>& drones) {
-  py::array_t<int32_t> a({static_cast<py::ssize_t>(drones.size()), py::ssize_t{6}});
+  py::array_t<int32_t> a({static_cast<py::ssize_t>(drones.size()), py::ssize_t{kStateColumns}});
   auto w = a.mutable_unchecked<2>();
   for (size_t d = 0; d < drones.size(); ++d) {
     const DroneState& s = drones[d];
@@ -104,6 +107,7 @@ py::array_t<int32_t> StatesToArray(const std::vector<DroneState>& drones) {
     w(d, 3) = s.pos.edge_steps;
     w(d, 4) = s.goal;
     w(d, 5) = static_cast<int32_t>(s.status);
+    w(d, 6) = s.start;
   }
   return a;
 }
@@ -459,9 +463,9 @@ PYBIND11_MODULE(_core, m) {
             return py::make_tuple(obs, mask);
           },
           py::arg("map"), py::arg("states"), py::arg("step") = 0,
-          "(observations [drones, size], masks [drones, |V|]) for drone states [drones, 6]: "
+          "(observations [drones, size], masks [drones, |V|]) for drone states [drones, 7]: "
           "node, next (-1 at a node), progress, edge_steps, goal, status (0 active, 1 arrived, "
-          "2 crashed)");
+          "2 crashed), start");
 
   py::class_<World>(m, "World")
       .def_property_readonly("step", &World::step)
@@ -477,7 +481,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("goals", [](const World& w) { return w.task().goals; })
       .def(
           "states", [](const World& w) { return StatesToArray(w.drones()); },
-          "drone states [drones, 6]: node, next, progress, edge_steps, goal, status");
+          "drone states [drones, 7]: node, next, progress, edge_steps, goal, status, start");
 
   py::class_<ParallelCore>(m, "ParallelCore")
       .def(py::init<std::shared_ptr<PyMap>, int, int, bool, const std::string&, const std::string&,

@@ -8,8 +8,9 @@ out of the actions waits. Agents that arrive, crash or run out of steps leave en
 
 Tasks are seeded the same way in process and on a server: episode k of seed s is
 GenerateTask(|V|, drones, s, k). reset(seed=s) starts episode 0 of seed s; reset() goes on with
-the next episode. Over the network the room's seed decides (the seed of the first reset when this
-env creates the room).
+the next episode. Over the network the room's seed decides: a room this env creates (create=True) is
+created at the first reset, seeded by that reset's seed (else the constructor's); later seeds are
+ignored, as a shared room cannot be reseeded by one client.
 """
 
 import os
@@ -71,8 +72,8 @@ class ParallelEnv:
     @property
     def possible_agents(self):
         if self._possible is None:
-            self._net.connect()
-            self._possible = list(self._net.client.possible_agents)
+            self._net.prepare()
+            self._possible = list(self._net.possible_agents)
             self.map = self._net.map
             self._obs_size = self._net.encoder.size
         return self._possible
@@ -88,7 +89,7 @@ class ParallelEnv:
     def reset(self, seed=None, options=None):
         if self._core is not None:
             return self._core.reset(seed)
-        self.possible_agents  # connects
+        self.possible_agents
         return self._net.reset(seed)
 
     def step(self, actions):  # replaced per instance by the C++ step when in process
@@ -106,14 +107,19 @@ class ParallelEnv:
                 raise KeyError("ParallelEnv: unknown agent %r" % (agent,))
             index = int(agent.rsplit("_", 1)[1])
             self._spaces[agent] = (
-                Box(low=0.0, high=_obs_high(self.observation_kind, len(self.possible_agents)),
+                Box(low=0.0, high=_obs_high(self.observation_kind, self._num_drones()),
                     shape=(self._obs_size,), dtype=np.float32),
                 Discrete(self.map.num_nodes), index)
         return self._spaces[agent]
 
+    def _num_drones(self):
+        """Drones in the world (over the network: the room's, not only the claimed ones)."""
+        self.possible_agents
+        return len(self._possible) if self._net is None else self._net.num_drones
+
     def state(self):
-        """Every drone's state [drones, 6]: node, next (-1 at a node), progress, edge_steps, goal,
-        status (0 active, 1 arrived, 2 crashed)."""
+        """Every drone's state [drones, 7]: node, next (-1 at a node), progress, edge_steps, goal,
+        status (0 active, 1 arrived, 2 crashed), start."""
         if self._core is not None:
             return self._core.world.states()
         return self._net.states
@@ -164,16 +170,36 @@ class _NetworkBackend:
         self.client = skylane_client.SkylaneParallelEnv(
             host=host, port=int(port), room=room, drones=drones, name=name, create=config,
             timeout=timeout, wait=wait)
+        self.create = config
         self.observation = observation
         self.seed = seed
+        self.map = None
         self.connected = False
         self.agents = []
         self.states = None
 
-    def connect(self):
+    def prepare(self):
+        """Agents, map and encoder: known locally for a room this env creates (it is created at
+        the first reset, with that reset's seed), else by joining the room now."""
+        if self.connected or getattr(self, "map", None) is not None:
+            return
+        if self.create is not None:
+            self.map = load_map(self.create["map"])
+            self.num_drones = self.create["num_drones"]
+            self.encoder = _core.ObservationEncoder(self.map, self.observation, self.num_drones,
+                                                    self.create["vanish_at_goal"])
+            self.possible_agents = ["drone_%d" % d for d in range(self.num_drones)]
+        else:
+            self.connect(None)
+
+    def connect(self, seed):
         if self.connected:
             return
-        self.client.connect(self.seed)
+        self.client.connect(self.seed if seed is None else seed)
+        if self.create is not None and list(self.client.possible_agents) != self.possible_agents:
+            raise RuntimeError("room %s: claimed %s, expected %s" % (
+                self.client.room, self.client.possible_agents, self.possible_agents))
+        self.possible_agents = list(self.client.possible_agents)
         info = self.client.map
         self.map = _core.Map.from_parts(info.name, info.step_length,
                                         [(n.x, n.y) for n in info.nodes],
@@ -188,7 +214,7 @@ class _NetworkBackend:
         out, infos = {}, {}
         for agent, obs in observations.items():
             states = np.array([[d["node"], d["next"], d["progress"], d["edge_steps"], d["goal"],
-                                _STATUS[d["status"]]] for d in obs["drones"]], dtype=np.int32)
+                                _STATUS[d["status"]], d["start"]] for d in obs["drones"]], dtype=np.int32)
             self.states = states
             encoded, masks = self.encoder.encode(self.map, states, obs["step"])
             index = obs["drone"]
@@ -198,7 +224,7 @@ class _NetworkBackend:
         return out, infos
 
     def reset(self, seed=None):
-        self.connect()
+        self.connect(seed)
         observations, infos = self.client.reset(seed)
         out, extra = self._convert(observations, True)
         for agent in infos:

@@ -37,7 +37,7 @@ def _disc(img, cx, cy, r, colour, hollow=False):
 
 
 def render_rgb(map_, states, size=480):
-    """map_: a skylane Map; states: [drones, 6] (node, next, progress, edge_steps, goal, status)
+    """map_: a skylane Map; states: [drones, 7] (node, next, progress, edge_steps, goal, status, start)
     as ParallelEnv.state() returns. Arrived and crashed drones are not drawn."""
     margin = max(8, size // 24)
     img = np.full((size, size, 3), _BACKGROUND, dtype=np.uint8)
@@ -53,7 +53,7 @@ def render_rgb(map_, states, size=480):
         _disc(img, x, y, r_node, _NODE)
     r_drone = max(4, size // 60)
     states = np.asarray(states)
-    for d, (node, nxt, progress, steps, goal, status) in enumerate(states):
+    for d, (node, nxt, progress, steps, goal, status) in enumerate(states[:, :6]):
         colour = _COLOURS[d % len(_COLOURS)]
         if status != 0:
             continue
