@@ -117,6 +117,39 @@ void ObservationEncoder::Write(std::span<const DroneState> drones, DroneId self,
   std::fill(out + kFeaturesPerDrone * slot, out + size_, 0.0f);
 }
 
+void ObservationEncoder::WriteEvery(std::span<const DroneState> drones, int step, float* out,
+                                    size_t stride) const {
+  const int n = static_cast<int>(drones.size());
+  if (mode_ == ObservationMode::kTau) {
+    for (int d = 0; d < n; ++d) Write(drones, d, step, out + d * stride);
+    return;
+  }
+  if (n > max_drones_) {
+    throw std::invalid_argument("ObservationEncoder: " + std::to_string(n) + " drones > " +
+                                std::to_string(max_drones_) + " slots");
+  }
+  // Drone d's observation: its own slot, then the others' in id order, then zero padding.
+  float slots[kFeaturesPerDrone * 64];
+  std::vector<float> heap;
+  float* s = slots;
+  if (n > 64) {
+    heap.resize(static_cast<size_t>(n) * kFeaturesPerDrone);
+    s = heap.data();
+  }
+  for (int j = 0; j < n; ++j) WriteSlot(drones[j], s + j * kFeaturesPerDrone);
+  constexpr size_t kSlotBytes = kFeaturesPerDrone * sizeof(float);
+  for (int d = 0; d < n; ++d) {
+    float* o = out + d * stride;
+    std::memcpy(o, s + d * kFeaturesPerDrone, kSlotBytes);
+    if (d > 0) std::memcpy(o + kFeaturesPerDrone, s, d * kSlotBytes);
+    if (d + 1 < n) {
+      std::memcpy(o + (d + 1) * kFeaturesPerDrone, s + (d + 1) * kFeaturesPerDrone,
+                  (n - d - 1) * kSlotBytes);
+    }
+    std::fill(o + n * kFeaturesPerDrone, o + size_, 0.0f);
+  }
+}
+
 void ObservationEncoder::WriteMask(const DroneState& drone, uint8_t* out) const {
   std::memset(out, 0, graph_->NumNodes());
   thread_local std::vector<NodeId> legal;

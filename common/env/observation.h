@@ -52,6 +52,9 @@ class ObservationEncoder {
 
   // The observation of drone `self` among `drones`, into out[0, size()).
   void Write(std::span<const DroneState> drones, DroneId self, int step, float* out) const;
+  // The observation of every drone among `drones`, drone d's at out + d * stride (the compact
+  // features compute each drone's slot once).
+  void WriteEvery(std::span<const DroneState> drones, int step, float* out, size_t stride) const;
   // Legal actions of `drone` as 0/1 over node ids into out[0, graph().NumNodes()).
   void WriteMask(const DroneState& drone, uint8_t* out) const;
 

@@ -22,6 +22,7 @@ VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
     }
     max_drones_ = std::max(max_drones_, w.num_drones);
     max_nodes_ = std::max(max_nodes_, w.graph->NumNodes());
+    max_legal_ = std::max(max_legal_, 1 + w.graph->MaxDegree());
   }
   // One encoder per distinct map (and world rules), shared by the worlds on it.
   std::vector<std::pair<const Graph*, bool>> keys;
@@ -46,6 +47,8 @@ VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
   const size_t slots = static_cast<size_t>(n) * max_drones_;
   rows_.obs.assign(slots * obs_size_, 0.0f);
   rows_.mask.assign(slots * max_nodes_, 0);
+  rows_.legal.assign(slots * max_legal_, -1);
+  rows_.num_legal.assign(slots, 0);
   rows_.reward.assign(slots, 0.0f);
   rows_.terminated.assign(slots, 0);
   rows_.truncated.assign(slots, 0);
@@ -104,13 +107,19 @@ void VectorEnv::WriteRow(int env, const StepResult* result) {
   const World& w = s.world;
   const auto& drones = w.drones();
   const int nd = w.NumDrones();
+  const size_t first = static_cast<size_t>(env) * max_drones_;
+  s.encoder->WriteEvery(drones, w.step(), rows_.obs.data() + first * obs_size_, obs_size_);
+  thread_local std::vector<NodeId> legal;
   for (int d = 0; d < max_drones_; ++d) {
-    const size_t slot = static_cast<size_t>(env) * max_drones_ + d;
+    const size_t slot = first + d;
     float* obs = rows_.obs.data() + slot * obs_size_;
     uint8_t* mask = rows_.mask.data() + slot * max_nodes_;
+    int32_t* legal_row = rows_.legal.data() + slot * max_legal_;
+    std::fill(legal_row, legal_row + max_legal_, -1);
+    std::fill(mask, mask + max_nodes_, 0);
+    rows_.num_legal[slot] = 0;
     if (d >= nd) {
       std::fill(obs, obs + obs_size_, 0.0f);
-      std::fill(mask, mask + max_nodes_, 0);
       rows_.reward[slot] = 0.0f;
       rows_.terminated[slot] = 1;
       rows_.truncated[slot] = 0;
@@ -118,15 +127,15 @@ void VectorEnv::WriteRow(int env, const StepResult* result) {
       continue;
     }
     const DroneState& ds = drones[d];
-    const int size = s.encoder->size();
-    s.encoder->Write(drones, d, w.step(), obs);
-    std::fill(obs + size, obs + obs_size_, 0.0f);
+    std::fill(obs + s.encoder->size(), obs + obs_size_, 0.0f);
     const bool active = ds.Active() && !w.done();
     if (active) {
-      s.encoder->WriteMask(ds, mask);
-      std::fill(mask + w.graph().NumNodes(), mask + max_nodes_, 0);
-    } else {
-      std::fill(mask, mask + max_nodes_, 0);
+      LegalActions(w.graph(), ds, &legal);
+      for (size_t k = 0; k < legal.size(); ++k) {
+        mask[legal[k]] = 1;
+        legal_row[k] = legal[k];
+      }
+      rows_.num_legal[slot] = static_cast<int32_t>(legal.size());
     }
     rows_.reward[slot] = result ? static_cast<float>(result->rewards[d]) : 0.0f;
     const bool terminated = w.terminated() || !ds.Active();

@@ -42,6 +42,8 @@ struct VectorEnvConfig {
 struct VectorRows {
   std::vector<float> obs;           // [env][drone][obs_size]
   std::vector<uint8_t> mask;        // [env][drone][max_nodes] legal actions
+  std::vector<int32_t> legal;       // [env][drone][max_legal] the same as node ids, -1 padded
+  std::vector<int32_t> num_legal;   // [env][drone] how many of them
   std::vector<float> reward;        // [env][drone] the drone's reward of the last step
   std::vector<uint8_t> terminated;  // [env][drone]
   std::vector<uint8_t> truncated;   // [env][drone]
@@ -68,6 +70,7 @@ class VectorEnv {
   int max_drones() const { return max_drones_; }
   int max_nodes() const { return max_nodes_; }
   int obs_size() const { return obs_size_; }
+  int max_legal() const { return max_legal_; }  // 1 + the largest degree of any map
   int batch_size() const { return batch_size_; }
   int num_threads() const { return pool_.size(); }
   const World& world(int env) const { return worlds_[env].world; }
@@ -111,6 +114,7 @@ class VectorEnv {
   int max_drones_ = 0;
   int max_nodes_ = 0;
   int obs_size_ = 0;
+  int max_legal_ = 1;
   int batch_size_ = 0;
   VectorRows rows_;
 

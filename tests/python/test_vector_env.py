@@ -45,9 +45,13 @@ class VectorEnvTest(unittest.TestCase):
         rng = np.random.default_rng(1)
         for _ in range(300):
             mask, active = infos["action_mask"], infos["active"]
-            a = skylane.random_actions(mask, rng)
-            picked = np.take_along_axis(mask, a[..., None].astype(np.int64), axis=-1)[..., 0]
-            self.assertTrue(picked[active].all())
+            self.assertTrue(np.array_equal(mask.sum(axis=-1), infos["num_legal"]))
+            self.assertTrue(np.array_equal(active, infos["num_legal"] > 0))
+            for source in (mask, infos):
+                a = skylane.random_actions(source, rng)
+                picked = np.take_along_axis(mask, np.maximum(a, 0)[..., None].astype(np.int64),
+                                            axis=-1)[..., 0]
+                self.assertTrue(picked[active].all())
             obs, rewards, terms, truncs, infos = v.step(a)
 
     def test_world_zero_replays_parallel_env_through_autoresets(self):

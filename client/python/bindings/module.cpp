@@ -369,6 +369,8 @@ class PyVectorEnv {
     const py::ssize_t d = env_->max_drones();
     py::dict info;
     info["action_mask"] = Bools(Gather(r.mask, ids, n, {d, env_->max_nodes()}));
+    info["legal_actions"] = Gather(r.legal, ids, n, {d, env_->max_legal()});
+    info["num_legal"] = Gather(r.num_legal, ids, n, {d});
     info["active"] = Bools(Gather(r.active, ids, n, {d}));
     info["team_reward"] = Gather(r.team_reward, ids, n, {});
     info["done"] = Bools(Gather(r.done, ids, n, {}));

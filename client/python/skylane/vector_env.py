@@ -4,7 +4,8 @@ GIL released.
 Arrays are world-major with one row per drone slot (max_drones = the most drones of any world):
 observations [B, max_drones, obs_size] float32, rewards [B, max_drones] float32, terminations and
 truncations [B, max_drones] bool, and infos with "action_mask" [B, max_drones, max_nodes] bool,
-"active" [B, max_drones] (the drone acts at this observation), per-world "team_reward", "done"
+"legal_actions" [B, max_drones, max_legal] (the same as node ids, -1 padded) with
+"num_legal" [B, max_drones], "active" [B, max_drones] (the drone acts at this observation), per-world "team_reward", "done"
 (the episode ended at this step), "first" (this row starts an episode), "episode", "step",
 "team_cost", "arrived", "collisions", "num_drones" and "env_id". B is num_envs for reset/step and
 batch_size for recv. A slot beyond a world's drones is inactive and terminated.
@@ -86,10 +87,16 @@ class VectorEnv:
         pass
 
 
-def random_actions(action_mask, rng):
-    """A uniformly random legal action per drone slot from a mask [..., max_nodes] (0 where no
-    action is legal; such slots are not active and their action is ignored)."""
-    scores = rng.random(action_mask.shape, dtype=np.float32)
+def random_actions(infos, rng):
+    """A uniformly random legal action per drone slot, from the infos of reset/step/recv (their
+    "legal_actions" and "num_legal") or from an action mask [..., max_nodes]. Slots with no legal
+    action (not active; their action is ignored) get -1 from infos, 0 from a mask."""
+    if isinstance(infos, dict):
+        legal, count = infos["legal_actions"], infos["num_legal"]
+        pick = (rng.random(count.shape, dtype=np.float32) * count).astype(np.intp)
+        np.minimum(pick, np.maximum(count - 1, 0), out=pick)
+        return np.take_along_axis(legal, pick[..., None], axis=-1)[..., 0]
+    scores = rng.random(infos.shape, dtype=np.float32)
     scores += 1.0  # so that a legal action always scores above an illegal one
-    scores *= action_mask
+    scores *= infos
     return scores.argmax(axis=-1).astype(np.int32)
