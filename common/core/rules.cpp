@@ -27,6 +27,14 @@ std::vector<NodeId> LegalActions(const Graph& graph, const DroneState& drone) {
   return out;
 }
 
+void LegalActions(const World& world, DroneId i, std::vector<NodeId>* out) {
+  if (const DrpEpisode* drp = world.drp()) {
+    drp->AvailActions(i, out);
+    return;
+  }
+  LegalActions(world.graph(), world.drones()[i], out);
+}
+
 std::vector<bool> LegalActionMask(const Graph& graph, const DroneState& drone) {
   std::vector<bool> mask(graph.NumNodes(), false);
   std::vector<NodeId> legal;

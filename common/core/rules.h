@@ -15,6 +15,10 @@ namespace skylane {
 // not active (arrived or crashed), none.
 void LegalActions(const Graph& graph, const DroneState& drone, std::vector<NodeId>* out);
 std::vector<NodeId> LegalActions(const Graph& graph, const DroneState& drone);
+// The actions drone i may choose in `world` under its rule set: under DRP rules the DRP
+// environment's available actions (its node and neighbours, the edge's end, or its goal once
+// reached), otherwise the list above.
+void LegalActions(const World& world, DroneId i, std::vector<NodeId>* out);
 // The same set as a mask over every node id (what the wire's Observation.action_mask carries).
 std::vector<bool> LegalActionMask(const Graph& graph, const DroneState& drone);
 bool IsLegalAction(const Graph& graph, const DroneState& drone, NodeId action);

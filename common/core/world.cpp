@@ -31,6 +31,14 @@ CollisionMode ParseCollisionMode(const std::string& text) {
                               "' (expected end_episode or remove_drones)");
 }
 
+const char* ToString(RuleSet r) { return r == RuleSet::kDrp ? "drp" : "skylane"; }
+
+RuleSet ParseRuleSet(const std::string& text) {
+  if (text == "skylane") return RuleSet::kSkylane;
+  if (text == "drp") return RuleSet::kDrp;
+  throw std::invalid_argument("unknown rule set '" + text + "' (expected skylane or drp)");
+}
+
 const char* ToString(EventType t) {
   switch (t) {
     case EventType::kArrived:
@@ -51,9 +59,29 @@ World::World(std::shared_ptr<const Graph> graph, WorldConfig config)
   if (config_.max_steps <= 0) {
     throw std::invalid_argument("max_steps must be > 0, got " + std::to_string(config_.max_steps));
   }
+  if (config_.rules == RuleSet::kDrp) {
+    config_.drp.time_limit = config_.max_steps;
+    drp_.emplace(graph_, config_.drp);
+  }
 }
 
 void World::Reset(const Task& task) {
+  if (drp_) {
+    drp_->Reset(task.starts, task.goals);  // throws std::invalid_argument on a bad task
+    task_ = task;
+    drones_.assign(task.NumDrones(), DroneState{});
+    for (int i = 0; i < task.NumDrones(); ++i) {
+      drones_[i].start = task.starts[i];
+      drones_[i].goal = task.goals[i];
+    }
+    MirrorDrp();
+    step_ = 0;
+    total_collisions_ = 0;
+    terminated_ = task.NumDrones() == 0;
+    truncated_ = false;
+    done_ = terminated_;
+    return;
+  }
   const std::string problem = ValidateTask(task, graph_->NumNodes());
   if (!problem.empty()) throw std::invalid_argument("invalid task: " + problem);
   task_ = task;
@@ -97,6 +125,7 @@ StepResult World::Step(const std::vector<NodeId>& actions) {
     throw std::invalid_argument("World::Step needs " + std::to_string(NumDrones()) +
                                 " actions, got " + std::to_string(actions.size()));
   }
+  if (drp_) return StepDrp(actions);
   const Graph& g = *graph_;
   const int n = NumDrones();
   StepResult result;
@@ -217,6 +246,52 @@ StepResult World::Step(const std::vector<NodeId>& actions) {
   result.terminated = terminated_;
   result.truncated = truncated_;
   done_ = terminated_ || truncated_;
+  return result;
+}
+
+void World::MirrorDrp() {
+  const auto& drp = drp_->drones();
+  for (size_t i = 0; i < drp.size(); ++i) {
+    const DrpDrone& d = drp[i];
+    DroneState& s = drones_[i];
+    s.pos = d.at != kNoNode ? Position{d.at, kNoNode, 0, 0} : Position{d.start, d.target, 0, 0};
+    if (d.reached) s.status = DroneStatus::kArrived;
+  }
+}
+
+StepResult World::StepDrp(const std::vector<NodeId>& actions) {
+  const int n = NumDrones();
+  // Not yet reached: a step of cost (the challenge's score is the arrival step).
+  for (auto& d : drones_) {
+    if (d.Active()) ++d.cost;
+  }
+  drp_->Step(actions.data());
+  step_ = drp_->step();
+  StepResult result;
+  result.step = step_;
+  result.rewards = drp_->rewards();
+  for (double r : result.rewards) result.team_reward += r;
+  for (DroneId i = 0; i < n; ++i) {
+    if (drp_->drones()[i].arrival_step == step_) {
+      result.events.push_back(Event{EventType::kArrived, i, kNoDrone, drones_[i].goal, kNoNode});
+    }
+  }
+  result.collisions = drp_->collided() ? 1 : 0;
+  total_collisions_ += result.collisions;
+  MirrorDrp();
+  done_ = drp_->done();
+  if (done_) {
+    terminated_ = drp_->AllReached() ||
+                  (drp_->collided() && drp_->config().collision == DrpCollision::kTerminated);
+    truncated_ = !terminated_;
+    if (drp_->collided() && drp_->config().collision == DrpCollision::kTerminated) {
+      for (auto& d : drones_) {
+        if (d.Active()) d.status = DroneStatus::kCrashed;
+      }
+    }
+  }
+  result.terminated = terminated_;
+  result.truncated = truncated_;
   return result;
 }
 

@@ -1,10 +1,13 @@
-// The world: an environment with Reset(task) and Step(joint action) -> StepResult, per SPEC §1.
+// The world: an environment with Reset(task) and Step(joint action) -> StepResult, under one of
+// two rule sets (skylane's discrete edge steps, or the DRP environment's continuous motion).
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "common/core/drp_episode.h"
 #include "common/core/graph.h"
 #include "common/core/task.h"
 #include "common/core/types.h"
@@ -38,10 +41,18 @@ struct DroneState {
   bool Active() const { return status == DroneStatus::kActive; }
 };
 
+// Which rules the world enforces: skylane's (docs/WORLD.md) or the DRP environment's
+// (docs/DRP.md: continuous positions, a distance collision rule, drones pinned at their goal).
+enum class RuleSet : uint8_t { kSkylane, kDrp };
+const char* ToString(RuleSet r);
+RuleSet ParseRuleSet(const std::string& text);  // "skylane" | "drp"
+
 struct WorldConfig {
-  bool vanish_at_goal = true;
-  CollisionMode on_collision = CollisionMode::kEndEpisode;
-  int max_steps = 100;
+  bool vanish_at_goal = true;  // skylane rules only (DRP drones stay at their goal)
+  CollisionMode on_collision = CollisionMode::kEndEpisode;  // skylane rules only
+  int max_steps = 100;  // both rule sets (under DRP rules it replaces drp.time_limit)
+  RuleSet rules = RuleSet::kSkylane;
+  DrpConfig drp;  // DRP rules only: speed, collision mode, reward table
 };
 
 enum class EventType : uint8_t {
@@ -99,6 +110,10 @@ class World {
   int total_collisions() const { return total_collisions_; }
   // True when a drone occupies (blocks) a node: active and AT it (vanished drones block nothing).
   bool Occupies(const DroneState& d, NodeId n) const;
+  // Under DRP rules, the continuous episode (positions, observations, info); else nullptr. The
+  // drones() of a DRP world mirror it: AT `at`, or on the edge start -> target; arrived once
+  // reached; cost = steps until the first arrival.
+  const DrpEpisode* drp() const { return drp_ ? &*drp_ : nullptr; }
 
  private:
   std::shared_ptr<const Graph> graph_;
@@ -110,6 +125,10 @@ class World {
   bool terminated_ = false;
   bool truncated_ = false;
   int total_collisions_ = 0;
+  std::optional<DrpEpisode> drp_;  // engaged under DRP rules
+
+  StepResult StepDrp(const std::vector<NodeId>& actions);
+  void MirrorDrp();
 };
 
 }  // namespace skylane

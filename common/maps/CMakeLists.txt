@@ -1,5 +1,5 @@
-# skylane_maps: the map and scenario files, the DRP importer, the map generator.
-skylane_library(maps SOURCES map_file.cpp map_generator.cpp map_import.cpp scenario.cpp
+# skylane_maps: the map and scenario files, the DRP importer and layout, the map generator.
+skylane_library(maps SOURCES drp_map.cpp map_file.cpp map_generator.cpp map_import.cpp scenario.cpp
                 DEPS skylane_core PRIVATE_DEPS nlohmann_json::nlohmann_json)
 # Where the shipped maps live (tools and tests find them through this, never through the cwd).
 target_compile_definitions(skylane_maps PUBLIC SKYLANE_MAPS_DIR="${SKYLANE_MAPS_DIR}")

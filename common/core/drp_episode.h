@@ -1,0 +1,125 @@
+// The DRP rule set: the authors' drp_env rules (continuous positions, distance collisions).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/core/graph.h"
+#include "common/core/types.h"
+
+namespace skylane {
+
+// What a DRP collision does: end the episode (the challenge's mode) or reject the step's moves.
+enum class DrpCollision : uint8_t { kTerminated, kBounceback };
+const char* ToString(DrpCollision c);
+DrpCollision ParseDrpCollision(const std::string& text);  // "terminated" | "bounceback"
+
+// The reward table; a reward is the entry times the speed, except `goal` (paid as is).
+struct DrpRewards {
+  double goal = 100.0;
+  double collision = -10.0;
+  double wait = -10.0;
+  double move = -1.0;
+};
+
+struct DrpConfig {
+  double speed = 5.0;  // distance flown per step; also the collision distance
+  DrpCollision collision = DrpCollision::kTerminated;
+  DrpRewards rewards;
+  int time_limit = 100;  // the episode ends after this many steps
+};
+
+// How a DRP episode ended (the reference's log): still running, all at their goals, a collision
+// (in bounceback mode: any collision during the episode), or the step limit.
+enum class DrpOutcome : uint8_t { kRunning, kGoal, kCollision, kTimeup };
+const char* ToString(DrpOutcome o);
+
+// One drone of a DRP episode. Its point (x, y) alone says where it is: AT node `at` (the lowest
+// id with exactly these coordinates) or, when at == kNoNode, on the way from `start` to `target`.
+struct DrpDrone {
+  double x = 0.0;
+  double y = 0.0;
+  NodeId at = kNoNode;
+  NodeId start = kNoNode;   // the reference's current_start: the node of its last arrival
+  NodeId target = kNoNode;  // the reference's current_goal: the node it last flew toward
+  NodeId goal = kNoNode;
+  bool reached = false;   // has reached its goal: pinned there
+  bool done = false;      // the per-drone done flag (cleared by a bounceback collision)
+  int arrival_step = 0;   // step of its first arrival at the goal, 0 before
+  double wait = 0.0;      // steps it waited (info "wait")
+  double distance = 0.0;  // distance flown, including rejected moves (info "distance_from_start")
+  // The position half of its onehot_fov observation: 1 at obs_s when obs_at, else 1 - r at obs_s
+  // and r at obs_g with r = round(obs_ds / (obs_ds + obs_dg), 2), kept from its last move.
+  bool obs_at = true;
+  NodeId obs_s = kNoNode;
+  NodeId obs_g = kNoNode;
+  double obs_ds = 0.0;
+  double obs_dg = 0.0;
+};
+
+// A drone's place as get_pos_list() reports it: a node, or an edge {min, max} with its ends.
+struct DrpPlace {
+  bool on_edge = false;
+  NodeId node = kNoNode;                      // when !on_edge
+  NodeId edge_a = kNoNode, edge_b = kNoNode;  // the edge, ascending ids, when on_edge
+  NodeId current_start = kNoNode, current_goal = kNoNode;
+};
+
+// A DRP episode on a graph whose nodes carry the DRP coordinates (see common/maps/drp_map.h).
+// Step() does not allocate; observations and places are computed on demand.
+class DrpEpisode {
+ public:
+  DrpEpisode(std::shared_ptr<const Graph> graph, DrpConfig config);
+
+  // Throws std::invalid_argument on sizes that differ or ids that are not nodes.
+  void Reset(const std::vector<NodeId>& starts, const std::vector<NodeId>& goals);
+  // One simultaneous step; actions[i] is drone i's chosen node (unavailable ones wait). Throws
+  // std::logic_error once the episode is done.
+  void Step(const NodeId* actions);
+
+  // The available actions of drone i (its node and neighbours, the edge's end, or its goal).
+  void AvailActions(DroneId i, std::vector<NodeId>* out) const;
+  bool IsAvailable(DroneId i, NodeId action) const;
+  // Drone i's onehot_fov observation, 2|V| numbers, written to out (resized).
+  void Observation(DroneId i, std::vector<double>* out) const;
+  DrpPlace Place(DroneId i) const;
+
+  const Graph& graph() const { return *graph_; }
+  const std::shared_ptr<const Graph>& graph_ptr() const { return graph_; }
+  const DrpConfig& config() const { return config_; }
+  int NumDrones() const { return static_cast<int>(drones_.size()); }
+  const std::vector<DrpDrone>& drones() const { return drones_; }
+  const std::vector<double>& rewards() const { return rewards_; }  // of the last step
+  int step() const { return step_; }
+  bool done() const { return done_; }
+  bool collided() const { return collided_; }  // in the last step
+  bool timeup() const { return timeup_; }      // the last step hit the time limit
+  bool AllReached() const { return reached_count_ == NumDrones(); }
+  int collisions() const { return collision_steps_; }  // steps with a collision so far
+  DrpOutcome outcome() const;
+  // The node whose coordinates are exactly (x, y), the lowest id; kNoNode when none.
+  NodeId NodeAt(double x, double y) const;
+
+ private:
+  std::shared_ptr<const Graph> graph_;
+  DrpConfig config_;
+  std::vector<NodeId> canonical_;  // canonical_[v] = lowest id with v's coordinates
+  std::vector<NodeId> table_;      // open-addressing coordinate table (kNoNode = empty)
+  uint64_t table_mask_ = 0;
+  std::vector<DrpDrone> drones_;
+  std::vector<double> rewards_;
+  // Per-step scratch (sized at Reset).
+  std::vector<double> new_x_, new_y_, dist_;
+  std::vector<NodeId> moving_to_;  // kNoNode: waits
+  std::vector<uint8_t> arrives_;
+  int step_ = 0;
+  int reached_count_ = 0;
+  int collision_steps_ = 0;
+  bool done_ = true;
+  bool collided_ = false;
+  bool timeup_ = false;
+};
+
+}  // namespace skylane

@@ -1,0 +1,14 @@
+# The DRP regression: skylane-drp replays every episode recorded from the reference DRP
+# environment (tests/data/drp/golden-1.jsonl.gz, 150 episodes) and must find them identical; a
+# recording with one position changed by 0.01 must be reported, with its episode, step and field.
+set(drp_data ${CMAKE_SOURCE_DIR}/tests/data/drp)
+set(drp_maps ${CMAKE_SOURCE_DIR}/maps/drp)
+add_test(NAME drp_replay_golden
+         COMMAND $<TARGET_FILE:skylane-drp> replay ${drp_data}/golden-1.jsonl.gz --maps ${drp_maps})
+set_tests_properties(drp_replay_golden PROPERTIES
+  PASS_REGULAR_EXPRESSION "^150/150 episodes identical" TIMEOUT 120)
+add_test(NAME drp_replay_reports_a_difference
+         COMMAND $<TARGET_FILE:skylane-drp> replay ${drp_data}/mutated-xy.jsonl --maps ${drp_maps})
+set_tests_properties(drp_replay_reports_a_difference PROPERTIES
+  PASS_REGULAR_EXPRESSION "first difference: episode 1 .* step 3 field xy\\[0\\]\\[0\\]: recorded 4.62, skylane 4.61"
+  TIMEOUT 60)

@@ -1,0 +1,67 @@
+// Python-compatible rounding to 2 decimals (round-half-even on the binary double).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "common/core/python_round.h"
+
+namespace skylane {
+namespace {
+
+// The slow exact reference: glibc's printf rounds the exact binary value (ties to even), and
+// strtod returns the double nearest to the decimal, which is what CPython's round does.
+double ViaPrintf(double x) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.2f", x);
+  return std::strtod(text, nullptr);
+}
+
+TEST(PythonRound2, MatchesPythonOnKnownCases) {
+  // Values printed by CPython 3.11: round(v, 2).
+  EXPECT_EQ(PythonRound2(2.675), 2.67);  // 2.67499999... in binary
+  EXPECT_EQ(PythonRound2(0.125), 0.12);  // an exact binary tie: to even
+  EXPECT_EQ(PythonRound2(0.375), 0.38);  // an exact binary tie: to even
+  EXPECT_EQ(PythonRound2(1.005), 1.0);
+  EXPECT_EQ(PythonRound2(0.285), 0.28);
+  EXPECT_EQ(PythonRound2(1.115), 1.11);
+  EXPECT_EQ(PythonRound2(-2.675), -2.67);
+  EXPECT_EQ(PythonRound2(-0.125), -0.12);
+  EXPECT_EQ(PythonRound2(0.005), 0.01);
+  EXPECT_EQ(PythonRound2(0.015), 0.01);
+  EXPECT_EQ(PythonRound2(0.025), 0.03);
+  EXPECT_EQ(PythonRound2(123456.785), 123456.79);
+  EXPECT_EQ(PythonRound2(13970511.515), 13970511.52);
+  EXPECT_EQ(PythonRound2(2.5), 2.5);
+  EXPECT_TRUE(std::signbit(PythonRound2(-0.001)));  // Python gives -0.0
+}
+
+TEST(PythonRound2, NaiveScalingIsNotEnough) {
+  // std::round(x * 100) / 100 gets these wrong; the exact rule does not.
+  EXPECT_NE(std::round(1.005 * 100) / 100, PythonRound2(1.005));
+  EXPECT_NE(std::round(0.125 * 100) / 100, PythonRound2(0.125));
+}
+
+TEST(PythonRound2, EqualsTheExactReferenceOnRandomAndNearTieValues) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> wide(-2e7, 2e7);
+  std::uniform_int_distribution<long> cents(-2000000000L, 2000000000L);
+  for (int k = 0; k < 200000; ++k) {
+    const double a = wide(rng);
+    ASSERT_EQ(PythonRound2(a), ViaPrintf(a)) << a;
+    // Near a half-cent: the decimal k + 0.5 cents and its binary neighbours.
+    const double tie = (static_cast<double>(cents(rng)) + 0.5) / 100.0;
+    for (double v : {tie, std::nextafter(tie, 0.0), std::nextafter(tie, 1e30)}) {
+      ASSERT_EQ(PythonRound2(v), ViaPrintf(v)) << v;
+    }
+  }
+  for (int k = -2000; k <= 2000; ++k) {  // exact binary ties: multiples of 1/8
+    const double v = k / 8.0;
+    ASSERT_EQ(PythonRound2(v), ViaPrintf(v)) << v;
+  }
+}
+
+}  // namespace
+}  // namespace skylane
