@@ -11,12 +11,7 @@
 namespace skylane {
 namespace {
 
-// Python's math.sqrt((ax - bx)**2 + (ay - by)**2), operation for operation.
-double Distance(double ax, double ay, double bx, double by) {
-  const double dx = ax - bx;
-  const double dy = ay - by;
-  return std::sqrt(dx * dx + dy * dy);
-}
+double Distance(double ax, double ay, double bx, double by) { return DrpDistance(ax, ay, bx, by); }
 
 uint64_t CoordinateHash(double x, double y) {
   // +0.0 folds -0.0 into 0.0: equal coordinates must hash alike.
@@ -27,6 +22,18 @@ uint64_t CoordinateHash(double x, double y) {
 }
 
 }  // namespace
+
+bool DrpMove(double x, double y, double tx, double ty, double speed, double* nx, double* ny) {
+  const double dist = DrpDistance(x, y, tx, ty);
+  if (dist <= speed) {
+    *nx = tx;
+    *ny = ty;
+    return true;
+  }
+  *nx = PythonRound2(x + speed * (tx - x) / dist);
+  *ny = PythonRound2(y + speed * (ty - y) / dist);
+  return false;
+}
 
 const char* ToString(DrpCollision c) {
   return c == DrpCollision::kTerminated ? "terminated" : "bounceback";

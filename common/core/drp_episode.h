@@ -1,6 +1,7 @@
 // The DRP rule set: the authors' drp_env rules (continuous positions, distance collisions).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -66,6 +67,19 @@ struct DrpPlace {
   NodeId edge_a = kNoNode, edge_b = kNoNode;  // the edge, ascending ids, when on_edge
   NodeId current_start = kNoNode, current_goal = kNoNode;
 };
+
+// The DRP rules' distance: Python's math.sqrt((ax - bx)**2 + (ay - by)**2), operation for
+// operation (two drones collide when it is below the speed).
+inline double DrpDistance(double ax, double ay, double bx, double by) {
+  const double dx = ax - bx;
+  const double dy = ay - by;
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+// One step of DRP flight from (x, y) toward (tx, ty): the target itself when it is within
+// `speed` (an arrival), else `speed` units toward it, each coordinate rounded like Python's
+// round(v, 2). Returns true on an arrival.
+bool DrpMove(double x, double y, double tx, double ty, double speed, double* nx, double* ny);
 
 // A DRP episode on a graph whose nodes carry the DRP coordinates (see common/maps/drp_map.h).
 // Step() does not allocate; observations and places are computed on demand.

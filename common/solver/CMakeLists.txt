@@ -1,3 +1,4 @@
-# skylane_solver: the optimal solver (CBS with joint A*), the brute-force oracle, best response.
-skylane_library(solver SOURCES best_response.cpp joint_search.cpp optimal_solver.cpp
+# skylane_solver: the optimal solver (CBS with joint A*), the brute-force oracle, best response,
+# the prioritized planner under DRP rules.
+skylane_library(solver SOURCES best_response.cpp drp_planner.cpp joint_search.cpp optimal_solver.cpp
                 DEPS skylane_core skylane_paths skylane_policy)

@@ -1,13 +1,69 @@
 // skylane-drp: the DRP environment's rules in C++: replay recordings of the reference, score the
-// challenge's problems.
+// challenge's problems, time the stepping.
 #include <CLI/CLI.hpp>
+#include <fstream>
+#include <iomanip>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
+#include "bench.h"
 #include "recording.h"
 #include "replay.h"
+#include "score.h"
+
+namespace {
+
+constexpr double kPublicBest = 12785.8;  // the one public scored entry (a WQMIX learner)
+
+nlohmann::json ScoreJson(const skylane::drp::Score& s, const skylane::drp::ScoreOptions& o) {
+  nlohmann::json problems = nlohmann::json::array();
+  for (const auto& p : s.problems) {
+    problems.push_back({{"instance_id", p.problem.id},
+                        {"map", p.problem.map},
+                        {"drones", p.problem.starts.size()},
+                        {"runtime", p.runtime},
+                        {"distance", p.distance},
+                        {"time_step", p.time_step},
+                        {"goal_rate", p.goal_rate},
+                        {"goal_count", p.goal_count},
+                        {"subtotal_cost", p.subtotal_cost},
+                        {"lower_bound", p.lower_bound},
+                        {"collision_episodes", p.collision_episodes}});
+  }
+  return {{"policy", o.policy},
+          {"episodes", o.episodes},
+          {"Score", problems},
+          {"final cost", s.final_cost},
+          {"lower_bound", s.lower_bound},
+          {"ratio", s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0},
+          {"public_best", kPublicBest}};
+}
+
+void PrintScore(const skylane::drp::Score& s, const skylane::drp::ScoreOptions& o) {
+  std::cout << "policy " << o.policy << ", " << o.episodes << " episodes per problem\n";
+  std::cout << " id  map           drones  cost     bound  goal_rate  collisions  time_step  "
+               "runtime_ms\n";
+  int collisions = 0;
+  for (const auto& p : s.problems) {
+    collisions += p.collision_episodes;
+    std::cout << std::setw(3) << p.problem.id << "  " << std::left << std::setw(13) << p.problem.map
+              << std::right << std::setw(7) << p.problem.starts.size() << std::fixed
+              << std::setprecision(1) << std::setw(8) << p.subtotal_cost << std::setw(8)
+              << p.lower_bound << std::setprecision(3) << std::setw(10) << p.goal_rate
+              << std::setw(12) << p.collision_episodes << std::setprecision(1) << std::setw(11)
+              << p.time_step << std::setprecision(3) << std::setw(12) << p.runtime * 1e3 << "\n";
+  }
+  std::cout << std::setprecision(1) << "final cost " << s.final_cost << ", lower bound "
+            << s.lower_bound << ", ratio " << std::setprecision(4)
+            << (s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0) << ", episodes with a "
+            << "collision " << collisions << " (public best " << std::setprecision(1) << kPublicBest
+            << ")\n";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"skylane-drp: the DRP environment's rules (docs/DRP.md): replay, score"};
+  CLI::App app{"skylane-drp: the DRP environment's rules (docs/DRP.md): replay, score, bench"};
   app.require_subcommand(1);
 
   auto* replay = app.add_subcommand(
@@ -20,6 +76,40 @@ int main(int argc, char** argv) {
       ->required();
   replay->add_option("--tolerance", tolerance, "largest difference of two equal floats")
       ->capture_default_str();
+
+  auto* score = app.add_subcommand("score", "Score a policy on the challenge's problems");
+  skylane::drp::ScoreOptions so;
+  std::string problems_path;
+  std::string actions_out;
+  bool json_out = false;
+  score->add_option("--policy", so.policy, "planner | search | random")->capture_default_str();
+  score->add_option("--problems", problems_path, "the problems file (problems.json)")->required();
+  score->add_option("--maps", so.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
+      ->required();
+  score->add_option("--episodes", so.episodes, "episodes per problem")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  score->add_option("--seed", so.seed, "seed of the random policy / the planner's shuffles")
+      ->capture_default_str();
+  score->add_option("--planner-orders", so.planner_orders, "planner: priority orders to try")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  score->add_flag("--json", json_out, "print the score as JSON (the challenge's fields)");
+  score->add_option("--actions-out", actions_out,
+                    "write every problem's joint actions per step (first episode) as JSON");
+
+  auto* bench = app.add_subcommand("bench", "Steps per second with random available actions");
+  skylane::drp::BenchOptions bo;
+  bench->add_option("--maps", bo.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
+      ->required();
+  bench->add_option("--map", bo.map, "map folder name")->capture_default_str();
+  bench->add_option("--drones", bo.drones, "drones")->capture_default_str();
+  bench->add_option("--steps", bo.steps, "steps to time")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  bench->add_option("--seed", bo.seed, "seed of tasks and actions")->capture_default_str();
+  bench->add_flag("--world", bo.through_world,
+                  "step through World::Step (rules = drp) instead of the DRP episode itself");
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -35,6 +125,35 @@ int main(int argc, char** argv) {
       std::cout << report.identical << "/" << report.episodes << " episodes identical ("
                 << report.steps << " steps)\n";
       return report.episodes > 0 ? 0 : 1;
+    }
+    if (score->parsed()) {
+      const auto problems = skylane::drp::ReadProblems(problems_path);
+      const auto s = skylane::drp::RunScore(problems, so);
+      if (json_out) {
+        std::cout << ScoreJson(s, so).dump(1) << "\n";
+      } else {
+        PrintScore(s, so);
+      }
+      if (!actions_out.empty()) {
+        nlohmann::json out = {{"problems", nlohmann::json::array()}};
+        for (const auto& p : s.problems) {
+          out["problems"].push_back({{"id", p.problem.id}, {"actions", p.actions}});
+        }
+        std::ofstream f(actions_out);
+        if (!f) throw std::runtime_error(actions_out + ": cannot write");
+        f << out.dump() << "\n";
+      }
+      return 0;
+    }
+    if (bench->parsed()) {
+      const auto r = skylane::drp::RunBench(bo);
+      std::cout << std::fixed << std::setprecision(0) << bo.map << ", " << bo.drones
+                << " drones, random available actions, "
+                << (bo.through_world ? "World::Step" : "DrpEpisode::Step") << ": " << r.steps
+                << " steps in " << std::setprecision(3) << r.seconds
+                << " s = " << std::setprecision(2) << r.steps_per_second / 1e6 << " M steps/s ("
+                << r.episodes << " episodes)\n";
+      return 0;
     }
   } catch (const std::exception& e) {
     std::cerr << "skylane-drp: " << e.what() << "\n";

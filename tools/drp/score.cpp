@@ -1,0 +1,224 @@
+#include "score.h"
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "common/core/drp_episode.h"
+#include "common/core/rng.h"
+#include "common/core/rules.h"
+#include "common/core/world.h"
+#include "common/maps/drp_map.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
+#include "common/policy/search_policy.h"
+#include "common/solver/drp_planner.h"
+
+namespace skylane::drp {
+namespace {
+
+using nlohmann::json;
+
+// A joint policy for one episode: the joint action at each step from the world's state.
+class JointPolicy {
+ public:
+  virtual ~JointPolicy() = default;
+  virtual void Begin(const World& world) = 0;
+  virtual void Act(const World& world, std::vector<NodeId>* actions) = 0;
+};
+
+// The prioritized planner with DRP distance conflicts: plans at the start, then replays.
+class PlannerPolicy : public JointPolicy {
+ public:
+  PlannerPolicy(std::shared_ptr<const DrpFlights> flights, DrpPlannerOptions options)
+      : flights_(std::move(flights)), options_(options) {}
+  void Begin(const World& world) override {
+    plan_ = PlanPrioritized(*flights_, world.task().starts, world.task().goals, options_);
+    if (!plan_.complete) {
+      throw std::runtime_error("planner: no complete plan after " +
+                               std::to_string(plan_.orders_tried) + " priority orders");
+    }
+  }
+  void Act(const World& world, std::vector<NodeId>* actions) override {
+    const int t = world.step();
+    for (int i = 0; i < world.NumDrones(); ++i) {
+      (*actions)[i] =
+          t < static_cast<int>(plan_.actions.size()) ? plan_.actions[t][i] : world.task().goals[i];
+    }
+  }
+
+ private:
+  std::shared_ptr<const DrpFlights> flights_;
+  DrpPlannerOptions options_;
+  DrpPlan plan_;
+};
+
+// skylane's search module, each drone deciding from its own observation, under DRP rules.
+class SearchJoint : public JointPolicy {
+ public:
+  explicit SearchJoint(std::shared_ptr<const ShortestPaths> paths) {
+    SearchConfig config;
+    config.vanish_at_goal = false;  // DRP drones stay pinned at their goal
+    policy_ = std::make_unique<SearchPolicy>(std::move(paths), config);
+  }
+  void Begin(const World&) override {}
+  void Act(const World& world, std::vector<NodeId>* actions) override {
+    for (int i = 0; i < world.NumDrones(); ++i) {
+      (*actions)[i] =
+          world.drones()[i].Active() ? policy_->Act(Observe(world, i)) : world.task().goals[i];
+    }
+  }
+
+ private:
+  std::unique_ptr<SearchPolicy> policy_;
+};
+
+// Uniformly random available actions (the reference's random baseline).
+class RandomJoint : public JointPolicy {
+ public:
+  explicit RandomJoint(uint64_t seed) : rng_(seed) {}
+  void Begin(const World&) override {}
+  void Act(const World& world, std::vector<NodeId>* actions) override {
+    for (int i = 0; i < world.NumDrones(); ++i) {
+      LegalActions(world, i, &legal_);
+      (*actions)[i] = legal_[rng_.Uniform(legal_.size())];
+    }
+  }
+
+ private:
+  Rng rng_;
+  std::vector<NodeId> legal_;
+};
+
+std::vector<NodeId> NodeList(const json& j, const std::string& where) {
+  if (!j.is_array()) throw std::runtime_error(where + ": expected an array of node ids");
+  std::vector<NodeId> out;
+  for (const auto& v : j) {
+    if (!v.is_number_integer()) throw std::runtime_error(where + ": not a node id: " + v.dump());
+    out.push_back(v.get<NodeId>());
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Problem> ReadProblems(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::exception& e) {
+    throw std::runtime_error(path + ": not JSON: " + e.what());
+  }
+  if (!j.contains("instances") || !j["instances"].is_array()) {
+    throw std::runtime_error(path + ": expected an \"instances\" array");
+  }
+  std::vector<Problem> out;
+  for (size_t k = 0; k < j["instances"].size(); ++k) {
+    const json& p = j["instances"][k];
+    const std::string where = path + ": instances[" + std::to_string(k) + "]";
+    try {
+      Problem pr;
+      pr.id = p.at("id").get<int>();
+      pr.map = p.at("map").get<std::string>();
+      pr.starts = NodeList(p.at("start"), where + ".start");
+      pr.goals = NodeList(p.at("goal"), where + ".goal");
+      const int drones = p.at("drones").get<int>();
+      if (drones != static_cast<int>(pr.starts.size()) || pr.starts.size() != pr.goals.size()) {
+        throw std::runtime_error(where + ": drones " + std::to_string(drones) + " but " +
+                                 std::to_string(pr.starts.size()) + " starts and " +
+                                 std::to_string(pr.goals.size()) + " goals");
+      }
+      out.push_back(std::move(pr));
+    } catch (const json::exception& e) {
+      throw std::runtime_error(where + ": " + e.what());
+    }
+  }
+  return out;
+}
+
+Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options) {
+  struct MapData {
+    Map map;
+    std::shared_ptr<const DrpFlights> flights;
+    std::shared_ptr<const ShortestPaths> paths;
+  };
+  std::map<std::string, MapData> maps;
+  const DrpConfig drp;  // the challenge: speed 5, terminated, the default rewards, 100 steps
+  Score score;
+  Rng seeds(options.seed);
+  for (const Problem& p : problems) {
+    auto it = maps.find(p.map);
+    if (it == maps.end()) {
+      MapData m;
+      m.map = LoadDrpMapNamed(options.maps_dir, p.map, drp.speed);
+      m.flights = std::make_shared<DrpFlights>(m.map.graph, drp.speed);
+      m.paths = std::make_shared<ShortestPaths>(m.map.graph);
+      it = maps.emplace(p.map, std::move(m)).first;
+    }
+    const MapData& m = it->second;
+    std::unique_ptr<JointPolicy> policy;
+    if (options.policy == "planner") {
+      DrpPlannerOptions po;
+      po.time_limit = drp.time_limit;
+      po.max_orders = options.planner_orders;
+      po.seed = options.seed;
+      policy = std::make_unique<PlannerPolicy>(m.flights, po);
+    } else if (options.policy == "search") {
+      policy = std::make_unique<SearchJoint>(m.paths);
+    } else if (options.policy == "random") {
+      policy = std::make_unique<RandomJoint>(seeds.Next());
+    } else {
+      throw std::runtime_error("unknown policy '" + options.policy +
+                               "' (expected planner, search or random)");
+    }
+    WorldConfig config;
+    config.rules = RuleSet::kDrp;
+    config.drp = drp;
+    config.max_steps = drp.time_limit;
+    World world(m.map.graph, config);
+    ProblemScore ps;
+    ps.problem = p;
+    ps.lower_bound = DrpLowerBound(*m.flights, p.starts, p.goals);
+    const int n = static_cast<int>(p.starts.size());
+    std::vector<NodeId> actions(n);
+    for (int e = 0; e < options.episodes; ++e) {
+      const auto t0 = std::chrono::steady_clock::now();
+      world.Reset(Task{p.starts, p.goals});
+      policy->Begin(world);
+      std::vector<int> goal_step(n, 0);
+      while (!world.done()) {
+        policy->Act(world, &actions);
+        if (e == 0) ps.actions.push_back(actions);
+        world.Step(actions);
+      }
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const DrpEpisode& drp_episode = *world.drp();
+      int cost = 0, on_goal = 0;
+      double distance = 0;
+      for (const DrpDrone& d : drp_episode.drones()) {
+        cost += d.arrival_step > 0 ? d.arrival_step : drp.time_limit;
+        on_goal += d.at == d.goal ? 1 : 0;
+        distance += d.distance;
+      }
+      ps.runtime += seconds / options.episodes;
+      ps.distance += distance / options.episodes;
+      ps.time_step += static_cast<double>(drp_episode.step()) / options.episodes;
+      ps.goal_rate += static_cast<double>(on_goal) / n / options.episodes;
+      ps.goal_count += on_goal == n ? 1 : 0;
+      ps.subtotal_cost += static_cast<double>(cost) / options.episodes;
+      ps.collision_episodes += drp_episode.collisions() > 0 ? 1 : 0;
+    }
+    score.final_cost += ps.subtotal_cost;
+    score.lower_bound += ps.lower_bound;
+    score.problems.push_back(std::move(ps));
+  }
+  return score;
+}
+
+}  // namespace skylane::drp

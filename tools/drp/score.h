@@ -1,0 +1,52 @@
+// Scoring a policy on the DRP challenge's problems with the challenge's own rule.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/core/types.h"
+
+namespace skylane::drp {
+
+struct Problem {
+  int id = 0;
+  std::string map;
+  std::vector<NodeId> starts;
+  std::vector<NodeId> goals;
+};
+
+// The problems of a challenge file ({"instances": [{"id", "map", "drones", "start", "goal"}]}).
+// Throws std::runtime_error naming the file, the problem and the value.
+std::vector<Problem> ReadProblems(const std::string& path);
+
+struct ScoreOptions {
+  std::string policy = "planner";  // planner | search | random
+  std::string maps_dir;
+  int episodes = 10;
+  uint64_t seed = 1;  // random: the action stream; planner: the shuffled priority orders
+  int planner_orders = 400;
+};
+
+// One problem's line of the challenge's score file, plus what skylane adds.
+struct ProblemScore {
+  Problem problem;
+  double runtime = 0;        // mean seconds per episode (policy and environment)
+  double distance = 0;       // mean over episodes of the drones' summed distance_from_start
+  double time_step = 0;      // mean termination step
+  double goal_rate = 0;      // mean fraction of drones standing on their goal at the end
+  int goal_count = 0;        // episodes in which every drone ended on its goal
+  double subtotal_cost = 0;  // mean over episodes of the sum of arrival steps (100: never)
+  int lower_bound = 0;       // sum of the drones' fewest steps, collisions ignored
+  int collision_episodes = 0;
+  std::vector<std::vector<NodeId>> actions;  // the first episode's joint actions per step
+};
+
+struct Score {
+  std::vector<ProblemScore> problems;
+  double final_cost = 0;
+  int lower_bound = 0;
+};
+
+Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options);
+
+}  // namespace skylane::drp
