@@ -39,8 +39,8 @@ TEST(PythonRound2, MatchesPythonOnKnownCases) {
 }
 
 TEST(PythonRound2, NaiveScalingIsNotEnough) {
-  // std::round(x * 100) / 100 gets these wrong; the exact rule does not.
-  EXPECT_NE(std::round(1.005 * 100) / 100, PythonRound2(1.005));
+  // std::round(x * 100) / 100 gets these wrong (0.015 * 100 rounds to exactly 1.5).
+  EXPECT_NE(std::round(0.015 * 100) / 100, PythonRound2(0.015));  // 0.02 against 0.01
   EXPECT_NE(std::round(0.125 * 100) / 100, PythonRound2(0.125));
 }
 

@@ -204,10 +204,14 @@ void DrpEpisode::Step(const NodeId* actions) {
   }
 
   // 2. Collision: any two tentative points closer than the speed.
+  // sqrt is monotonic, so only squared distances within a hair of speed^2 need the exact test.
   collided_ = false;
+  const double near_low = speed * speed * (1 - 1e-9), near_high = speed * speed * (1 + 1e-9);
   for (int i = 0; i < n && !collided_; ++i) {
     for (int j = i + 1; j < n; ++j) {
-      if (Distance(new_x_[i], new_y_[i], new_x_[j], new_y_[j]) < speed) {
+      const double dx = new_x_[i] - new_x_[j], dy = new_y_[i] - new_y_[j];
+      const double s = dx * dx + dy * dy;
+      if (s < near_low || (s <= near_high && std::sqrt(s) < speed)) {
         collided_ = true;
         break;
       }

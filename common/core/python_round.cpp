@@ -10,7 +10,10 @@ double PythonRound2(double x) {
   // x * 100 = y + e exactly (e is the product's rounding error, exact through fma).
   const double y = x * kScale;
   const double e = std::fma(x, kScale, -y);
-  double k = std::nearbyint(y);
+  // Round y to the nearest integer, ties to even: adding and subtracting 1.5 * 2^52 does it in
+  // the default rounding mode for |y| < 2^51; beyond that every double is an integer already.
+  constexpr double kMagic = 6755399441055744.0;
+  double k = std::fabs(y) < 2251799813685248.0 ? (y + kMagic) - kMagic : y;
   // t = y - k is exact (Sterbenz), so the exact distance from k is t + e; compare it with the
   // two half-way points. (t - 0.5) and (t + 0.5) are exact wherever the answer depends on them,
   // and the sign of a rounded sum of two doubles is the sign of the exact sum.

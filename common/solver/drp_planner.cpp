@@ -48,78 +48,175 @@ class Reservations {
   std::vector<const Track*> tracks_;
 };
 
-// Space-time A* over (node, step) for one drone against the reservations; false when its goal
-// cannot be reached (and kept) within the horizon.
-bool PlanOne(const DrpFlights& f, NodeId start, NodeId goal, const Reservations& res, int horizon,
-             Track* out) {
-  const Graph& g = f.graph();
-  const int nv = g.NumNodes();
-  if (f.Steps(start, goal) < 0) return false;
-  const DrpPoint goal_point = f.Point(goal);
-  const int goal_free = res.FreeFrom(goal_point);
-  auto index = [&](NodeId v, int t) { return static_cast<size_t>(t) * nv + v; };
-  const size_t states = static_cast<size_t>(horizon + 1) * nv;
-  std::vector<int32_t> parent(states, -2);     // -2 unseen; -1 the start; else the parent state
-  using Entry = std::tuple<int, int, NodeId>;  // f, t, node (smaller t first on equal f)
+// Every place a drone can be after a whole step: a node, or the m-th point of a flight u -> v
+// (1 <= m < its steps). A drone waits at either (mid-edge by an unavailable action).
+class Places {
+ public:
+  explicit Places(const DrpFlights& f) : f_(f) {
+    const Graph& g = f.graph();
+    const int nv = g.NumNodes();
+    for (NodeId v = 0; v < nv; ++v) Add(f.Point(v), v, kNoNode, kNoNode, 0);
+    first_.resize(nv);
+    for (NodeId u = 0; u < nv; ++u) {
+      for (const Neighbor& nb : g.Neighbors(u)) {
+        const auto& flight = f.Flight(u, nb.node);
+        const int k = static_cast<int>(flight.size());
+        int previous = -1;
+        for (int m = 0; m + 1 < k; ++m) {
+          const int id = Add(flight[m], kNoNode, u, nb.node, k - 1 - m);
+          if (previous >= 0) next_[previous] = id;
+          if (m == 0) first_[u].push_back(id);
+          previous = id;
+        }
+        if (previous >= 0) {
+          next_[previous] = nb.node;
+        } else {
+          first_[u].push_back(nb.node);  // a one-step flight
+        }
+      }
+    }
+  }
+  int size() const { return static_cast<int>(point_.size()); }
+  const DrpPoint& point(int p) const { return point_[p]; }
+  NodeId node(int p) const { return node_[p]; }  // kNoNode in the middle of a flight
+  NodeId from(int p) const { return from_[p]; }
+  NodeId toward(int p) const { return toward_[p]; }
+  int next(int p) const { return next_[p]; }
+  const std::vector<int>& first(NodeId u) const { return first_[u]; }  // by Neighbors(u)
+  // Fewest steps from place p to the goal.
+  int Remaining(int p, NodeId goal) const {
+    if (node_[p] != kNoNode) return f_.Steps(node_[p], goal);
+    const int rest = f_.Steps(toward_[p], goal);
+    return rest < 0 ? -1 : left_[p] + rest;
+  }
+
+ private:
+  int Add(DrpPoint pt, NodeId node, NodeId from, NodeId toward, int left) {
+    point_.push_back(pt);
+    node_.push_back(node);
+    from_.push_back(from);
+    toward_.push_back(toward);
+    left_.push_back(left);
+    next_.push_back(-1);
+    return static_cast<int>(point_.size()) - 1;
+  }
+  const DrpFlights& f_;
+  std::vector<DrpPoint> point_;
+  std::vector<NodeId> node_, from_, toward_;
+  std::vector<int> left_, next_;
+  std::vector<std::vector<int>> first_;
+};
+
+// Space-time A* over (place, step) for one drone against the reservations: the earliest arrival
+// at its goal that stays clear to the horizon. Without one (`survive`), the plan that stays clear
+// to the horizon ending nearest its goal (it never arrives). False when neither exists.
+bool PlanOne(const Places& places, NodeId start, NodeId goal, const Reservations& res, int horizon,
+             bool survive, Track* out) {
+  const int np = places.size();
+  const int goal_free = res.FreeFrom(places.point(goal));
+  auto index = [&](int p, int t) { return static_cast<size_t>(t) * np + p; };
+  const size_t states = static_cast<size_t>(horizon + 1) * np;
+  std::vector<int32_t> parent(states, -2);  // -2 unseen; -1 the start; else the parent state
+  using Entry = std::tuple<int, int, int>;  // f, -t (deeper first on equal f), place
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
-  auto push = [&](NodeId v, int t, size_t from) {
-    const size_t s = index(v, t);
+  const int far = 4 * horizon;  // the heuristic of a place the goal cannot be reached from
+  auto h = [&](int p) {
+    const int r = places.Remaining(p, goal);
+    return r < 0 ? far : r;
+  };
+  auto push = [&](int p, int t, size_t from) {
+    const size_t s = index(p, t);
     if (parent[s] != -2) return;
+    if (res.Conflicts(places.point(p), t)) return;
+    if (places.node(p) == goal && t < goal_free) return;  // pinned there, it would be hit
     parent[s] = static_cast<int32_t>(from);
-    const int h = f.Steps(v, goal);
-    if (h >= 0) open.emplace(t + h, t, v);
+    open.emplace(t + h(p), -t, p);
   };
   parent[index(start, 0)] = -1;
-  open.emplace(f.Steps(start, goal), 0, start);
-  if (start == goal && goal_free <= 0) {
-    // Already at the goal at step 0 and it stays clear: nothing to do.
-  }
+  open.emplace(h(start), 0, start);
   size_t found = states;
+  size_t nearest = index(start, 0);  // survive: the state at the horizon nearest the goal
+  int nearest_h = std::numeric_limits<int>::max();
   while (!open.empty()) {
-    const auto [fv, t, v] = open.top();
+    const auto [fv, neg_t, p] = open.top();
     open.pop();
-    const size_t here = index(v, t);
-    if (v == goal) {
+    const int t = -neg_t;
+    const size_t here = index(p, t);
+    if (places.node(p) == goal) {
       found = here;
       break;
     }
-    if (t + 1 <= horizon && !res.Conflicts(f.Point(v), t + 1)) push(v, t + 1, here);
-    for (const Neighbor& nb : g.Neighbors(v)) {
-      const auto& flight = f.Flight(v, nb.node);
-      const int k = static_cast<int>(flight.size());
-      if (t + k > horizon) continue;
-      if (nb.node == goal && t + k < goal_free) continue;  // pinned there, it would be hit
-      bool clear = true;
-      for (int m = 0; m < k && clear; ++m) clear = !res.Conflicts(flight[m], t + 1 + m);
-      if (clear) push(nb.node, t + k, here);
-    }
-  }
-  if (found == states) return false;
-  // Rebuild the (node, step) chain, then the points and actions of every step.
-  std::vector<std::pair<NodeId, int>> chain;
-  for (int64_t s = static_cast<int64_t>(found); s >= 0; s = parent[s]) {
-    chain.emplace_back(static_cast<NodeId>(s % nv), static_cast<int>(s / nv));
-  }
-  std::reverse(chain.begin(), chain.end());
-  out->points.assign(horizon + 1, goal_point);
-  out->actions.assign(horizon, goal);
-  out->points[0] = f.Point(start);
-  for (size_t c = 0; c + 1 < chain.size(); ++c) {
-    const auto [u, t0] = chain[c];
-    const auto [w, t1] = chain[c + 1];
-    if (u == w) {
-      out->points[t1] = f.Point(u);
-      out->actions[t0] = u;
+    if (t == horizon) {
+      if (h(p) < nearest_h) {
+        nearest_h = h(p);
+        nearest = here;
+      }
       continue;
     }
-    const auto& flight = f.Flight(u, w);
-    for (int m = 0; m < t1 - t0; ++m) {
-      out->points[t0 + 1 + m] = flight[m];
-      out->actions[t0 + m] = w;
+    push(p, t + 1, here);  // wait, at a node or mid-edge
+    if (places.node(p) == kNoNode) {
+      push(places.next(p), t + 1, here);
+    } else {
+      for (int q : places.first(places.node(p))) push(q, t + 1, here);
     }
   }
-  out->arrival = chain.back().second;
+  if (found == states) {
+    if (!survive || nearest_h == std::numeric_limits<int>::max()) return false;
+    found = nearest;
+  }
+  std::vector<int> chain;  // the place at steps 0, 1, ...
+  for (int64_t s = static_cast<int64_t>(found); s >= 0; s = parent[s]) {
+    chain.push_back(static_cast<int>(s % np));
+  }
+  std::reverse(chain.begin(), chain.end());
+  const int last = static_cast<int>(chain.size()) - 1;
+  out->points.assign(horizon + 1, places.point(chain[last]));
+  out->actions.assign(horizon, places.node(chain[last]) == goal ? goal : places.from(chain[last]));
+  for (int t = 0; t <= last; ++t) out->points[t] = places.point(chain[t]);
+  for (int t = 0; t < last; ++t) {
+    const int p = chain[t], q = chain[t + 1];
+    if (p == q) {  // wait: its own node, or (mid-edge) an unavailable action, the flight's origin
+      out->actions[t] = places.node(p) != kNoNode ? places.node(p) : places.from(p);
+    } else if (places.node(p) == kNoNode) {
+      out->actions[t] = places.toward(p);
+    } else {
+      out->actions[t] = places.node(q) != kNoNode ? places.node(q) : places.toward(q);
+    }
+  }
+  out->arrival = places.node(chain[last]) == goal ? last : 0;
   return true;
+}
+
+// Plans the drones in `order`; the cost counts the horizon for a drone that never arrives, and
+// is "infinite" when some drone cannot even stay clear of the others.
+struct Evaluation {
+  std::vector<Track> tracks;
+  int cost = std::numeric_limits<int>::max();
+  bool complete = false;
+  int first_failed = -1;
+};
+
+Evaluation Evaluate(const Places& places, const std::vector<NodeId>& starts,
+                    const std::vector<NodeId>& goals, const std::vector<int>& order, double speed,
+                    int horizon) {
+  Evaluation ev;
+  const int n = static_cast<int>(starts.size());
+  ev.tracks.resize(n);
+  Reservations res(speed, horizon);
+  int cost = 0;
+  for (int i : order) {
+    Track& t = ev.tracks[i];
+    if (!PlanOne(places, starts[i], goals[i], res, horizon, /*survive=*/true, &t)) {
+      if (ev.first_failed < 0) ev.first_failed = i;
+      return ev;
+    }
+    if (t.arrival == 0 && ev.first_failed < 0) ev.first_failed = i;
+    cost += t.arrival > 0 ? t.arrival : horizon;
+    res.Add(t);
+  }
+  ev.cost = cost;
+  ev.complete = ev.first_failed < 0;
+  return ev;
 }
 
 }  // namespace
@@ -196,8 +293,14 @@ DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& st
                         const std::vector<NodeId>& goals, const DrpPlannerOptions& options) {
   const int n = static_cast<int>(starts.size());
   if (goals.size() != starts.size()) throw std::invalid_argument("starts and goals differ");
+  for (size_t i = 0; i < starts.size(); ++i) {
+    if (!flights.graph().ValidNode(starts[i]) || !flights.graph().ValidNode(goals[i])) {
+      throw std::invalid_argument("drone " + std::to_string(i) + ": start or goal is not a node");
+    }
+  }
   const int horizon = options.time_limit;
   const int bound = DrpLowerBound(flights, starts, goals);
+  const Places places(flights);
   std::vector<int> order(n);
   for (int i = 0; i < n; ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
@@ -205,59 +308,79 @@ DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& st
   });
   Rng rng(MixSeed(options.seed, static_cast<uint64_t>(n)));
   std::set<std::vector<int>> tried;
-  DrpPlan best;
-  best.cost = std::numeric_limits<int>::max();
+  std::vector<std::vector<int>> queue = {order};  // orders to try next
+  Evaluation best;
+  std::vector<int> best_order = order;
   int attempts = 0;
-  for (; attempts < options.max_orders; ++attempts) {
-    tried.insert(order);
-    std::vector<Track> tracks(n);
-    Reservations res(flights.speed(), horizon);
-    int failed = -1;
-    for (int i : order) {
-      if (!PlanOne(flights, starts[i], goals[i], res, horizon, &tracks[i])) {
-        failed = i;
-        break;
-      }
-      res.Add(tracks[i]);
+  auto shuffled = [&](std::vector<int> o) {
+    for (int k = n - 1; k > 0; --k) {
+      std::swap(o[k], o[static_cast<int>(rng.Uniform(static_cast<uint64_t>(k) + 1))]);
     }
-    if (failed < 0) {
-      int cost = 0;
-      for (const Track& t : tracks) cost += t.arrival;
-      if (cost < best.cost) {
-        best.complete = true;
-        best.cost = cost;
-        best.arrival.assign(n, 0);
-        best.actions.assign(horizon, std::vector<NodeId>(n));
-        for (int i = 0; i < n; ++i) {
-          best.arrival[i] = tracks[i].arrival;
-          for (int t = 0; t < horizon; ++t) best.actions[t][i] = tracks[i].actions[t];
+    return o;
+  };
+  while (attempts < options.max_orders) {
+    if (queue.empty()) {
+      // Around the best order: a delayed drone moved earlier; else a random order.
+      std::vector<int> o = best_order;
+      if (n >= 2 && rng.Uniform(2) == 0) {
+        const int from = 1 + static_cast<int>(rng.Uniform(static_cast<uint64_t>(n - 1)));
+        const int to = static_cast<int>(rng.Uniform(static_cast<uint64_t>(from)));
+        const int d = o[from];
+        o.erase(o.begin() + from);
+        o.insert(o.begin() + to, d);
+      } else {
+        o = shuffled(o);
+      }
+      int guard = 0;
+      while (tried.count(o) && guard++ < 64) o = shuffled(o);
+      if (tried.count(o)) break;  // (nearly) every order has been tried
+      queue.push_back(std::move(o));
+    }
+    order = std::move(queue.back());
+    queue.pop_back();
+    if (!tried.insert(order).second) continue;
+    ++attempts;
+    Evaluation ev = Evaluate(places, starts, goals, order, flights.speed(), horizon);
+    const bool better =
+        ev.cost < best.cost || (ev.cost == best.cost && ev.complete && !best.complete);
+    if (better) {
+      best = std::move(ev);
+      best_order = order;
+      // Each drone that waited, moved to the front: does it gain more than the others lose?
+      for (int k = n - 1; k >= 1; --k) {
+        const int d = order[k];
+        const Track& t = best.tracks[d];
+        if (t.arrival == 0 || t.arrival > flights.Steps(starts[d], goals[d])) {
+          std::vector<int> o = order;
+          o.erase(o.begin() + k);
+          o.insert(o.begin(), d);
+          if (!tried.count(o)) queue.push_back(std::move(o));
         }
-        const int last = *std::max_element(best.arrival.begin(), best.arrival.end());
-        best.actions.resize(last);
       }
-      if (best.cost == bound) {
-        ++attempts;
-        break;
-      }
+      if (best.complete && best.cost == bound) break;
+    } else if (ev.first_failed >= 0 && !best.complete) {
+      std::vector<int> o = order;
+      o.erase(std::find(o.begin(), o.end(), ev.first_failed));
+      o.insert(o.begin(), ev.first_failed);
+      if (!tried.count(o)) queue.push_back(std::move(o));
     }
-    // Next order: the failed drone first, else (or when that order was tried) a shuffle.
-    std::vector<int> next = order;
-    if (failed >= 0) {
-      next.erase(std::find(next.begin(), next.end(), failed));
-      next.insert(next.begin(), failed);
-    }
-    int guard = 0;
-    while (tried.count(next) && guard++ < 64) {
-      for (int k = n - 1; k > 0; --k) {
-        std::swap(next[k], next[static_cast<int>(rng.Uniform(static_cast<uint64_t>(k) + 1))]);
-      }
-    }
-    if (tried.count(next)) break;  // (nearly) every order has been tried
-    order = std::move(next);
   }
-  best.orders_tried = attempts;
-  if (!best.complete) best.cost = 0;
-  return best;
+  DrpPlan plan;
+  plan.orders_tried = attempts;
+  if (best.tracks.empty() || best.cost == std::numeric_limits<int>::max()) return plan;
+  plan.complete = best.complete;
+  plan.cost = best.cost;
+  plan.arrival.assign(n, 0);
+  plan.actions.assign(horizon, std::vector<NodeId>(n));
+  int last = 0;
+  for (int i = 0; i < n; ++i) {
+    const Track& t = best.tracks[i];
+    plan.arrival[i] = t.arrival;
+    last = std::max(last, t.arrival > 0 ? t.arrival : horizon);
+    for (int s = 0; s < horizon; ++s) plan.actions[s][i] = t.actions[s];
+  }
+  plan.actions.resize(last);
+  return plan;
 }
 
 }  // namespace skylane

@@ -43,7 +43,9 @@ class DrpFlights {
 // A joint plan: actions[t][i] is drone i's action at step t + 1 (a node id, as the DRP
 // environment takes it); arrival[i] the step drone i first stands on its goal (0: never).
 struct DrpPlan {
-  bool complete = false;  // every drone reaches its goal, no two points closer than the speed
+  // Every drone reaches its goal. When false but actions is not empty, the plan is still free of
+  // collisions and the drones with arrival 0 never arrive; empty actions: no plan was found.
+  bool complete = false;
   std::vector<std::vector<NodeId>> actions;
   std::vector<int> arrival;
   int cost = 0;          // sum of arrival steps, time_limit for a drone that never arrives
@@ -57,10 +59,13 @@ struct DrpPlannerOptions {
 };
 
 // Prioritized planning with DRP distance conflicts: drones, in a priority order, each take the
-// earliest-arriving flight plan (space-time A* over (node, step); waits at nodes) whose point
-// after every step keeps the collision distance from every drone planned before it, and whose
-// goal stays clear until the time limit (drones stay pinned at their goal). Tries several orders
-// (a drone that fails moves to the front) and keeps the cheapest complete plan; exact under the
+// earliest-arriving flight plan (space-time A* over (place, step), a place being a node or a
+// point of a flight, so drones wait at nodes and in the middle of edges) whose point after every
+// step keeps the collision distance from every drone planned before it, and whose goal stays
+// clear until the time limit (drones stay pinned at their goal). A drone that cannot arrive
+// gets the collision-free plan ending nearest its goal. Tries up to max_orders priority orders
+// (the longest flight first, then each delayed drone moved to the front, then moves and
+// shuffles around the best) and keeps the cheapest; stops at the lower bound. Exact under the
 // DRP rules because the flights are the rules' own points.
 DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& starts,
                         const std::vector<NodeId>& goals, const DrpPlannerOptions& options = {});

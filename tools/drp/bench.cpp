@@ -1,6 +1,7 @@
 #include "bench.h"
 
 #include <chrono>
+#include <ctime>
 #include <stdexcept>
 #include <vector>
 
@@ -48,6 +49,7 @@ BenchResult RunBench(const BenchOptions& options) {
   BenchResult r;
   uint64_t task = 0;
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   if (options.through_world) {
     for (int64_t s = 0; s < options.steps; ++s) {
       if (world.done()) {
@@ -68,9 +70,10 @@ BenchResult RunBench(const BenchOptions& options) {
       episode.Step(actions.data());
     }
   }
+  r.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.steps = options.steps;
-  r.steps_per_second = r.seconds > 0 ? r.steps / r.seconds : 0;
+  r.steps_per_second = r.cpu_seconds > 0 ? r.steps / r.cpu_seconds : 0;
   return r;
 }
 

@@ -18,8 +18,9 @@ struct BenchOptions {
 struct BenchResult {
   int64_t steps = 0;
   int64_t episodes = 0;
-  double seconds = 0;
-  double steps_per_second = 0;
+  double seconds = 0;           // wall clock
+  double cpu_seconds = 0;       // CPU time of this process (the machine may be shared)
+  double steps_per_second = 0;  // per CPU second
 };
 
 // Every drone picks uniformly among its available actions (wait included) each step; a new

@@ -150,9 +150,9 @@ int main(int argc, char** argv) {
       std::cout << std::fixed << std::setprecision(0) << bo.map << ", " << bo.drones
                 << " drones, random available actions, "
                 << (bo.through_world ? "World::Step" : "DrpEpisode::Step") << ": " << r.steps
-                << " steps in " << std::setprecision(3) << r.seconds
-                << " s = " << std::setprecision(2) << r.steps_per_second / 1e6 << " M steps/s ("
-                << r.episodes << " episodes)\n";
+                << " steps in " << std::setprecision(3) << r.cpu_seconds << " s of CPU ("
+                << r.seconds << " s wall) = " << std::setprecision(2) << r.steps_per_second / 1e6
+                << " M steps per CPU second (" << r.episodes << " episodes)\n";
       return 0;
     }
   } catch (const std::exception& e) {

@@ -36,9 +36,13 @@ class PlannerPolicy : public JointPolicy {
   PlannerPolicy(std::shared_ptr<const DrpFlights> flights, DrpPlannerOptions options)
       : flights_(std::move(flights)), options_(options) {}
   void Begin(const World& world) override {
+    // The plan depends on the task alone: the problem's later episodes reuse it.
+    if (planned_ && world.task() == planned_task_) return;
     plan_ = PlanPrioritized(*flights_, world.task().starts, world.task().goals, options_);
-    if (!plan_.complete) {
-      throw std::runtime_error("planner: no complete plan after " +
+    planned_ = true;
+    planned_task_ = world.task();
+    if (plan_.actions.empty()) {
+      throw std::runtime_error("planner: no collision-free plan after " +
                                std::to_string(plan_.orders_tried) + " priority orders");
     }
   }
@@ -54,6 +58,8 @@ class PlannerPolicy : public JointPolicy {
   std::shared_ptr<const DrpFlights> flights_;
   DrpPlannerOptions options_;
   DrpPlan plan_;
+  bool planned_ = false;
+  Task planned_task_;
 };
 
 // skylane's search module, each drone deciding from its own observation, under DRP rules.

@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "common/maps/drp_map.h"
 #include "common/maps/map_file.h"
 #include "common/maps/scenario.h"
 #include "common/paths/shortest_paths.h"
@@ -67,6 +69,14 @@ int main(int argc, char** argv) {
   app.add_flag("--stay-at-goal", stay_at_goal, "Drones park at their goal instead of vanishing");
   app.add_option("--on-collision", on_collision, "end_episode or remove_drones")
       ->check(CLI::IsMember({"end_episode", "remove_drones"}));
+  std::string rules = "skylane";
+  std::string drp_collision = "terminated";
+  app.add_option("--rules", rules,
+                 "skylane (docs/WORLD.md) or drp (the DRP environment's rules, docs/DRP.md; "
+                 "--map may then be a map_NAME/ folder of node.csv and edge.csv)")
+      ->check(CLI::IsMember({"skylane", "drp"}));
+  app.add_option("--drp-collision", drp_collision, "drp rules: terminated or bounceback")
+      ->check(CLI::IsMember({"terminated", "bounceback"}));
   app.add_flag("--json", as_json, "Print the summary as one JSON object on the last line");
   app.add_flag("--compare-optimal", compare,
                "Also solve every task optimally; report mean_optimal_cost and cost_ratio");
@@ -78,12 +88,21 @@ int main(int argc, char** argv) {
 
   try {
     const auto wall0 = std::chrono::steady_clock::now();
-    const Map map = LoadMap(ResolveMapPath(map_arg));
+    const bool drp = ParseRuleSet(rules) == RuleSet::kDrp;
+    const Map map = drp && std::filesystem::is_directory(map_arg)
+                        ? LoadDrpMap(map_arg)
+                        : LoadMap(ResolveMapPath(map_arg));
     auto paths = std::make_shared<const ShortestPaths>(map.graph);
     WorldConfig wc;
     wc.vanish_at_goal = !stay_at_goal;
     wc.on_collision = ParseCollisionMode(on_collision);
     wc.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*paths);
+    if (drp) {
+      wc.rules = RuleSet::kDrp;
+      wc.vanish_at_goal = false;  // DRP drones stay pinned at their goal
+      wc.drp.collision = ParseDrpCollision(drp_collision);
+      wc.max_steps = max_steps > 0 ? max_steps : wc.drp.time_limit;
+    }
 
     std::vector<Task> tasks;
     if (!scenario_path.empty()) {
@@ -162,6 +181,7 @@ int main(int argc, char** argv) {
     out["scenario"] = scenario_path;
     out["max_steps"] = wc.max_steps;
     out["vanish_at_goal"] = wc.vanish_at_goal;
+    out["rules"] = ToString(wc.rules);
     out["goal_rate"] = m.goal_rate;
     out["mean_team_cost"] = m.mean_team_cost;
     out["all_arrived_episodes"] = m.all_arrived_episodes;

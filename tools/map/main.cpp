@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "common/maps/drp_map.h"
 #include "common/maps/map_file.h"
 #include "common/maps/map_generator.h"
 #include "common/maps/map_import.h"
@@ -22,6 +23,11 @@ int main(int argc, char** argv) {
   imp->add_option("--name", name, "Map name (default: folder name)");
   imp->add_option("--step-length", step_length, "Cost units flown per step (authors' speed: 5)")
       ->check(CLI::PositiveNumber);
+  bool drp_layout = false;
+  imp->add_flag("--drp-layout", drp_layout,
+                "Apply the DRP environment's coordinate rule: x 1e5 unless the folder is one of "
+                "its planar maps (map_3x3, map_5x4, map_8x5, map_10x6, map_10x8, map_10x10, "
+                "map_aoba00, map_aoba01), then round to 2 decimals (docs/DRP.md)");
 
   auto* gen = app.add_subcommand("generate", "Generate a seeded random map");
   GenerateOptions g;
@@ -45,7 +51,8 @@ int main(int argc, char** argv) {
       DrpImportOptions o;
       o.step_length = step_length;
       o.name = name;
-      Map m = ImportDrpMap(dir, o);
+      Map m = drp_layout ? LoadDrpMap(dir, "", step_length) : ImportDrpMap(dir, o);
+      if (drp_layout && !name.empty()) m.name = name;
       SaveMap(m, out);
       std::cout << "wrote " << out << ": " << m.graph->NumNodes() << " nodes, "
                 << m.graph->NumEdges() << " edges, step_length " << step_length << "\n";

@@ -1,0 +1,188 @@
+// The DRP rule set: continuous flight, rounding, waits, pinned goals, collisions, observations.
+#include "common/core/drp_episode.h"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include "common/core/rules.h"
+#include "common/core/world.h"
+
+namespace skylane {
+namespace {
+
+std::shared_ptr<const Graph> Line(std::vector<std::pair<double, double>> points) {
+  auto g = std::make_shared<Graph>(5.0);
+  for (auto [x, y] : points) g->AddNode(Node{"", x, y});
+  for (int i = 0; i + 1 < g->NumNodes(); ++i) {
+    const Node &a = g->node(i), &b = g->node(i + 1);
+    g->AddEdge(i, i + 1, DrpDistance(a.x, a.y, b.x, b.y));
+  }
+  return g;
+}
+
+TEST(DrpEpisode, FliesFiveUnitsAStepAndArrivesExactly) {
+  DrpEpisode e(Line({{0, 0}, {12, 0}}), DrpConfig{});
+  e.Reset({0}, {1});
+  const NodeId go = 1;
+  e.Step(&go);
+  EXPECT_DOUBLE_EQ(e.drones()[0].x, 5.0);
+  EXPECT_EQ(e.drones()[0].at, kNoNode);
+  EXPECT_EQ(e.rewards()[0], -5.0);  // move: -1 x speed
+  e.Step(&go);
+  EXPECT_DOUBLE_EQ(e.drones()[0].x, 10.0);
+  EXPECT_FALSE(e.done());
+  e.Step(&go);  // 2 units left: arrives, the rest of the step is lost
+  EXPECT_EQ(e.drones()[0].at, 1);
+  EXPECT_EQ(e.rewards()[0], 100.0);
+  EXPECT_DOUBLE_EQ(e.drones()[0].distance, 12.0);
+  EXPECT_EQ(e.drones()[0].arrival_step, 3);
+  EXPECT_TRUE(e.done());
+  EXPECT_EQ(e.outcome(), DrpOutcome::kGoal);
+  EXPECT_THROW(e.Step(&go), std::logic_error);
+}
+
+TEST(DrpEpisode, UnavailableActionsWaitAlsoMidEdge) {
+  DrpEpisode e(Line({{0, 0}, {20, 0}, {40, 0}}), DrpConfig{});
+  e.Reset({0}, {2});
+  NodeId a = 0;  // its own node: wait
+  e.Step(&a);
+  EXPECT_EQ(e.rewards()[0], -50.0);  // wait: -10 x speed
+  EXPECT_EQ(e.drones()[0].wait, 1.0);
+  a = 2;  // not a neighbour of node 0: wait
+  e.Step(&a);
+  EXPECT_EQ(e.drones()[0].wait, 2.0);
+  a = 1;
+  e.Step(&a);
+  EXPECT_DOUBLE_EQ(e.drones()[0].x, 5.0);
+  std::vector<NodeId> avail;
+  e.AvailActions(0, &avail);
+  EXPECT_EQ(avail, std::vector<NodeId>{1});  // on an edge: only its far end
+  a = 0;                                     // unavailable on the edge: waits in the middle of it
+  e.Step(&a);
+  EXPECT_DOUBLE_EQ(e.drones()[0].x, 5.0);
+  EXPECT_EQ(e.rewards()[0], -50.0);
+  EXPECT_EQ(e.drones()[0].wait, 3.0);
+}
+
+TEST(DrpEpisode, RoundingCanLandOnANodeWithoutArriving) {
+  // Node 1 is 5.006 away: the 5-unit move rounds to (3.01, 4.0), exactly node 1's point.
+  DrpEpisode e(Line({{0, 0}, {3.01, 4.0}, {3.01, 20.0}}), DrpConfig{});
+  e.Reset({0}, {2});
+  const NodeId go = 1;
+  e.Step(&go);
+  const DrpDrone& d = e.drones()[0];
+  EXPECT_EQ(d.at, 1);                 // its point alone says it is AT node 1
+  EXPECT_EQ(d.start, 0);              // but the move was no arrival: start stays
+  EXPECT_DOUBLE_EQ(d.distance, 5.0);  // a full 5-unit move, not 5.006
+  EXPECT_FALSE(e.Place(0).on_edge);
+  std::vector<NodeId> avail;
+  e.AvailActions(0, &avail);
+  EXPECT_EQ(avail, (std::vector<NodeId>{1, 0, 2}));  // node 1 and its neighbours
+}
+
+TEST(DrpEpisode, ObservationUsesTheReferenceRateQuirk) {
+  DrpEpisode e(Line({{0, 0}, {12, 0}}), DrpConfig{});
+  e.Reset({0}, {1});
+  const NodeId go = 1;
+  e.Step(&go);
+  std::vector<double> obs;
+  e.Observation(0, &obs);
+  // r = round(d_s / (d_s + d_g), 2) with d_s = 5 after the move, d_g = 12 before it: 0.29.
+  ASSERT_EQ(obs.size(), 4u);
+  EXPECT_DOUBLE_EQ(obs[1], 0.29);
+  EXPECT_DOUBLE_EQ(obs[0], 1.0 - 0.29);
+  EXPECT_EQ(obs[3], 1.0);  // the goal half
+}
+
+TEST(DrpEpisode, CloserThanTheSpeedCollidesAndEndsTheEpisode) {
+  DrpEpisode e(Line({{0, 0}, {20, 0}}), DrpConfig{});
+  e.Reset({0, 1}, {1, 0});
+  std::vector<NodeId> a = {1, 0};
+  e.Step(a.data());  // 5 and 15: 10 apart
+  EXPECT_FALSE(e.collided());
+  e.Step(a.data());  // both would be at 10: collision, moves not applied
+  EXPECT_TRUE(e.collided());
+  EXPECT_TRUE(e.done());
+  EXPECT_DOUBLE_EQ(e.drones()[0].x, 5.0);
+  EXPECT_DOUBLE_EQ(e.drones()[1].x, 15.0);
+  EXPECT_EQ(e.rewards(), (std::vector<double>{-50.0, -50.0}));
+  EXPECT_DOUBLE_EQ(e.drones()[0].distance, 10.0);  // the rejected move still counts
+  EXPECT_EQ(e.outcome(), DrpOutcome::kCollision);
+}
+
+TEST(DrpEpisode, BouncebackRejectsTheMovesAndClearsEveryDoneFlag) {
+  DrpConfig config;
+  config.collision = DrpCollision::kBounceback;
+  DrpEpisode e(Line({{0, 0}, {4, 0}, {30, 0}}), config);
+  e.Reset({1, 2}, {0, 1});
+  std::vector<NodeId> a = {0, 1};
+  e.Step(a.data());  // drone 0 reaches its goal (4 away); drone 1 flies to 25
+  EXPECT_TRUE(e.drones()[0].done);
+  for (int k = 0; k < 3; ++k) e.Step(a.data());  // drone 1 at 20, 15, 10
+  EXPECT_FALSE(e.collided());
+  e.Step(a.data());  // drone 1 would be at 5: 5 from drone 0 is not closer than 5
+  EXPECT_FALSE(e.collided());
+  e.Step(a.data());  // it would be on node 1 at 4, 4 from the parked drone 0: collision
+  EXPECT_TRUE(e.collided());
+  EXPECT_FALSE(e.done());
+  EXPECT_FALSE(e.drones()[0].done);  // the parked drone is never done again
+  EXPECT_DOUBLE_EQ(e.drones()[1].x, 5.0);
+  EXPECT_EQ(e.rewards()[0], -50.0);  // parked drones get the collision reward too
+  while (!e.done()) e.Step(a.data());
+  EXPECT_EQ(e.step(), 100);  // runs to the step limit
+  EXPECT_TRUE(e.timeup());
+  EXPECT_EQ(e.outcome(), DrpOutcome::kCollision);
+}
+
+TEST(DrpEpisode, ParkedDronesStayPinned) {
+  DrpEpisode e(Line({{0, 0}, {4, 0}, {30, 0}}), DrpConfig{});
+  e.Reset({1, 2}, {0, 1});
+  std::vector<NodeId> a = {0, 2};
+  e.Step(a.data());
+  std::vector<NodeId> avail;
+  e.AvailActions(0, &avail);
+  EXPECT_EQ(avail, std::vector<NodeId>{0});
+  a = {1, 2};  // asks to leave: it stays, rewarded 0
+  e.Step(a.data());
+  EXPECT_EQ(e.drones()[0].at, 0);
+  EXPECT_EQ(e.rewards()[0], 0.0);
+}
+
+TEST(DrpEpisode, RejectsBadTasks) {
+  DrpEpisode e(Line({{0, 0}, {12, 0}}), DrpConfig{});
+  EXPECT_THROW(e.Reset({0, 1}, {1}), std::invalid_argument);
+  EXPECT_THROW(e.Reset({0}, {7}), std::invalid_argument);
+  EXPECT_THROW(DrpEpisode(nullptr, DrpConfig{}), std::invalid_argument);
+}
+
+TEST(WorldDrpRules, TheWorldRunsTheDrpRulesWhenChosen) {
+  WorldConfig config;
+  config.rules = RuleSet::kDrp;
+  World w(Line({{0, 0}, {12, 0}}), config);
+  ASSERT_NE(w.drp(), nullptr);
+  w.Reset(Task{{0}, {1}});
+  std::vector<NodeId> legal;
+  LegalActions(w, 0, &legal);
+  EXPECT_EQ(legal, (std::vector<NodeId>{0, 1}));
+  StepResult r = w.Step({1});
+  EXPECT_EQ(r.rewards, std::vector<double>{-5.0});
+  EXPECT_TRUE(w.drones()[0].pos.OnEdge());
+  EXPECT_EQ(w.drones()[0].pos.next, 1);
+  w.Step({1});
+  r = w.Step({1});
+  EXPECT_TRUE(r.terminated);
+  EXPECT_EQ(w.drones()[0].status, DroneStatus::kArrived);
+  EXPECT_EQ(w.team_cost(), 3);  // the arrival step
+  ASSERT_EQ(r.events.size(), 1u);
+  EXPECT_EQ(r.events[0].type, EventType::kArrived);
+  EXPECT_EQ(ParseRuleSet("drp"), RuleSet::kDrp);
+  EXPECT_THROW(ParseRuleSet("dr"), std::invalid_argument);
+  World skylane_world(Line({{0, 0}, {12, 0}}));
+  EXPECT_EQ(skylane_world.drp(), nullptr);  // the default stays skylane's rules
+}
+
+}  // namespace
+}  // namespace skylane
