@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(SKYLANE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SKYLANE_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; implies SKYLANE_SANITIZE)" OFF)
 option(SKYLANE_BUILD_TESTS "Build the test suite" ON)
 option(SKYLANE_BUILD_BENCHMARKS "Build the benchmarks (Google Benchmark)" ON)
 
@@ -18,9 +19,20 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(SKYLANE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SKYLANE_FUZZ needs clang (libFuzzer): configure with CXX=clang++-14")
+  endif()
+  set(SKYLANE_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(SKYLANE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # GCC's and clang's -fsanitize=undefined leave float-cast-overflow out (a double too large for
+  # the int it is converted to); it is named explicitly. Any finding stops the program.
+  set(SKYLANE_SANITIZERS address,undefined,float-cast-overflow)
+  add_compile_options(-fsanitize=${SKYLANE_SANITIZERS} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SKYLANE_SANITIZERS})
 endif()
 
 find_package(Threads REQUIRED)
@@ -57,4 +69,7 @@ if(SKYLANE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(SKYLANE_BUILD_TESTS OR SKYLANE_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -4,7 +4,8 @@ set -euo pipefail
 PKGS=(build-essential cmake ninja-build pkg-config
       libboost-dev libprotobuf-dev protobuf-compiler nlohmann-json3-dev libeigen3-dev
       libgtest-dev libgmock-dev libcli11-dev libspdlog-dev libbenchmark-dev
-      python3-protobuf python3-matplotlib docker-compose)
+      python3-protobuf python3-matplotlib docker-compose
+      clang-14 libclang-rt-14-dev)  # the last two: fuzz/run.sh (libFuzzer) only
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+
+#include "common/learn/byte_io.h"
 
 namespace skylane {
 namespace {
@@ -114,6 +117,68 @@ TEST(DqnTest, SaveLoadGivesIdenticalOutputs) {
   std::string wrong_version = bytes;
   wrong_version[8] = 9;
   EXPECT_THROW(DeserializeNetwork(wrong_version, nullptr), std::runtime_error);
+}
+
+// A weights file from its parts: magic, version, metadata, layer sizes, then `tail` raw bytes.
+std::string WeightsHeader(uint32_t version, uint64_t meta_len, const std::vector<int32_t>& sizes) {
+  ByteWriter w;
+  w.PutArray("SKYDQN01", 8);
+  w.Put<uint32_t>(version);
+  w.Put<uint64_t>(meta_len);
+  w.Put<uint32_t>(sizes.size());
+  for (int32_t s : sizes) w.Put<int32_t>(s);
+  return w.str();
+}
+
+std::string ErrorOf(const std::string& bytes) {
+  try {
+    DeserializeNetwork(bytes, nullptr, "w.weights");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DqnTest, WeightsChecksumIsFnv1a64) {
+  EXPECT_EQ(Fnv1a("", 0), 0xcbf29ce484222325ULL);  // the FNV-1a 64 offset basis
+  EXPECT_EQ(Fnv1a("a", 1), 0xaf63dc4c8601ec8cULL);
+  EXPECT_EQ(Fnv1a("foobar", 6), 0x85944171f73967e8ULL);
+  Dqn dqn(10, 3, DqnConfig::Default(3));
+  const std::string bytes = SerializeNetwork(dqn.net(), "{}");
+  uint64_t stored = 0;
+  std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
+  EXPECT_EQ(stored, Fnv1a(bytes.data(), bytes.size() - 8));
+  uint32_t version = 0;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  EXPECT_EQ(version, kDqnWeightsVersion);
+  EXPECT_EQ(kDqnWeightsVersion, 2u);
+}
+
+TEST(DqnTest, VersionOneWeightsAreRefusedWithAClearMessage) {
+  Dqn dqn(10, 3, DqnConfig::Default(3));
+  std::string v1 = SerializeNetwork(dqn.net(), "{}");
+  v1[8] = 1;  // version 1, checksummed with the old basis as version 1 wrote it
+  const uint64_t old_sum = Fnv1a(v1.data(), v1.size() - 8, kLegacyFnvOffsetBasis);
+  std::memcpy(v1.data() + v1.size() - 8, &old_sum, 8);
+  const std::string err = ErrorOf(v1);
+  EXPECT_NE(err.find("w.weights: weights format version 1 is no longer read"), std::string::npos)
+      << err;
+  EXPECT_NE(err.find("retrain"), std::string::npos) << err;
+}
+
+TEST(DqnTest, DeclaredSizesAreBoundedByTheFileBeforeAllocating) {
+  // A billion weights (40,000 x 25,000): refused by the parameter limit.
+  std::string err = ErrorOf(WeightsHeader(kDqnWeightsVersion, 0, {40000, 25000}));
+  EXPECT_NE(err.find("w.weights: implausible parameter count 1000000000"), std::string::npos)
+      << err;
+  // 16,384 x 16,384 (2^28, within the limit): refused as the file does not hold them.
+  err = ErrorOf(WeightsHeader(kDqnWeightsVersion, 0, {16384, 16384}));
+  EXPECT_NE(err.find("network declares 268451840 entries of 4 bytes but only 0 bytes remain"),
+            std::string::npos)
+      << err;
+  // Metadata declaring a billion bytes.
+  err = ErrorOf(WeightsHeader(kDqnWeightsVersion, 1'000'000'000, {}));
+  EXPECT_NE(err.find("truncated: need 1000000000 more bytes"), std::string::npos) << err;
 }
 
 TEST(DqnTest, StateRoundTripContinuesIdentically) {

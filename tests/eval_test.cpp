@@ -179,5 +179,21 @@ TEST_F(EvalTest, BadInputFailsWithAMessage) {
   EXPECT_NE(too_many.err.find("--drones"), std::string::npos) << too_many.err;
 }
 
+TEST_F(EvalTest, AScenarioRunsOnlyOnTheMapItNames) {
+  Scenario sc;
+  sc.map = "near-grid9";
+  sc.episodes = {Task{{0, 8}, {8, 0}}};
+  const std::string file = (dir_ / "near-grid9-scenario.json").string();
+  {
+    std::ofstream f(file);
+    f << SerializeScenario(sc);
+  }
+  const EvalRun wrong = Eval("--map near-grid20 --scenario " + file + " --json");
+  EXPECT_NE(wrong.exit_code, 0);
+  EXPECT_NE(wrong.err.find("near-grid9"), std::string::npos) << wrong.err;
+  EXPECT_NE(wrong.err.find("near-grid20"), std::string::npos) << wrong.err;
+  EXPECT_EQ(Eval("--map near-grid9 --scenario " + file + " --json").exit_code, 0);
+}
+
 }  // namespace
 }  // namespace skylane

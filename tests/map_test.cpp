@@ -1,9 +1,11 @@
 // Tests of map files: the four shipped maps, the DRP importer, the generator, and every bad-file
 // case.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "common/maps/map_file.h"
 #include "common/maps/map_generator.h"
@@ -111,6 +113,88 @@ TEST(MapErrors, EachBadCaseNamesFileAndEntry) {
       Contains(ErrorOf(R"({"step_length":0,"nodes":[{"id":0}],"edges":[]})"), "step_length"));
 }
 
+std::string TwoNodeMap(const std::string& cost, const std::string& step_length = "1") {
+  return R"({"step_length":)" + step_length +
+         R"(,"nodes":[{"id":0},{"id":1}],"edges":[{"u":0,"v":1,"cost":)" + cost + "}]}";
+}
+
+TEST(MapLimits, EdgeCostsBeyondTheStepLimitAreRefusedBeforeConversion) {
+  // 1e300 and 4.67e9 once wrapped to 1-step edges, 2e9 to nonsense, 5e8 to a 2e9-step episode.
+  for (const char* cost : {"1e300", "4.67e9", "2e9", "5e8", "100001"}) {
+    const std::string err = ErrorOf(TwoNodeMap(cost));
+    EXPECT_TRUE(Contains(err, "bad.json: edges[0]")) << cost << ": " << err;
+    EXPECT_TRUE(Contains(err, "\"cost\"")) << err;
+    EXPECT_TRUE(Contains(err, "limit of 100000 steps per edge")) << err;
+  }
+  EXPECT_EQ(ErrorOf(TwoNodeMap("100000")), "");       // exactly the limit
+  EXPECT_EQ(ErrorOf(TwoNodeMap("5e8", "5000")), "");  // 1e5 steps at a longer step
+  EXPECT_TRUE(Contains(ErrorOf(TwoNodeMap("1", "1e-300")), "steps per edge"));
+}
+
+TEST(MapLimits, TheStepsOfAllEdgesAreBounded) {
+  // A chain of 1,001 edges of 100,000 steps each: every path length must fit an int.
+  std::ostringstream text;
+  text << R"({"nodes":[)";
+  for (int i = 0; i <= 1001; ++i) text << (i ? "," : "") << R"({"id":)" << i << "}";
+  text << R"(],"edges":[)";
+  for (int i = 0; i < 1001; ++i) {
+    text << (i ? "," : "") << R"({"u":)" << i << R"(,"v":)" << i + 1 << R"(,"cost":100000})";
+  }
+  text << "]}";
+  const std::string err = ErrorOf(text.str());
+  EXPECT_TRUE(Contains(err, "edges[1000]")) << err;
+  EXPECT_TRUE(Contains(err, "100000000 per graph")) << err;
+}
+
+TEST(MapLimits, DeepNestingIsRefusedWithoutRecursion) {
+  const std::string deep(100000, '[');
+  for (const std::string& text : {R"({"nodes":[{"id":0}],"edges":[],"metadata":)" + deep + "}",
+                                  R"({"nodes":[{"id":)" + deep + "}],\"edges\":[]}", deep}) {
+    const std::string err = ErrorOf(text);
+    EXPECT_TRUE(Contains(err, "bad.json: nesting")) << err.substr(0, 200);
+    EXPECT_TRUE(Contains(err, "limit of 64")) << err.substr(0, 200);
+  }
+  // Brackets inside strings are not nesting.
+  EXPECT_EQ(ErrorOf(R"({"nodes":[{"id":"[[[[","name":"{{{"}],"edges":[],"metadata":{"a":")" + deep +
+                    R"("}})"),
+            "");
+}
+
+TEST(MapLimits, IdsAreStringsOrIntegersAndTheNameIsAString) {
+  EXPECT_TRUE(Contains(ErrorOf(R"({"nodes":[{"id":0.9}],"edges":[]})"),
+                       "nodes[0]: \"id\" must be a non-empty string or an integer, got 0.9"));
+  EXPECT_TRUE(Contains(ErrorOf(R"({"nodes":[{"id":6.9e67}],"edges":[]})"), "nodes[0]: \"id\""));
+  EXPECT_TRUE(Contains(ErrorOf(R"({"nodes":[{"id":0},{"id":1}],"edges":[{"u":0,"v":0.9}]})"),
+                       "edges[0]: unknown node 0.9"));
+  EXPECT_TRUE(Contains(ErrorOf(R"({"name":5,"nodes":[{"id":0}],"edges":[]})"),
+                       "bad.json: \"name\" must be a string, got 5"));
+}
+
+TEST(MapLimits, DrpImportChecksNodeIdsBeforeConversion) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("skylane-drp-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "node.csv") << "ID,x,y,z,station\n0,0,0,0,0\n1,3,4,0,0\n";
+  for (const char* edge : {"0,6.9e67", "0,0.9", "0,-1", "0,2"}) {
+    std::ofstream(dir / "edge.csv") << "from,to\n" << edge << "\n";
+    try {
+      ImportDrpMap(dir.string(), {5.0, "x"});
+      ADD_FAILURE() << edge;
+    } catch (const MapError& e) {
+      EXPECT_TRUE(Contains(e.what(), "edge.csv: line 2: unknown node")) << e.what();
+    }
+  }
+  std::ofstream(dir / "node.csv") << "ID,x,y,z,station\n0,0,0,0,0\n1,3e300,4,0,0\n";
+  std::ofstream(dir / "edge.csv") << "from,to\n0,1\n";
+  try {
+    ImportDrpMap(dir.string(), {5.0, "x"});
+    ADD_FAILURE();
+  } catch (const MapError& e) {
+    EXPECT_TRUE(Contains(e.what(), "steps per edge")) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(MapErrors, MissingFileNamesThePath) {
   try {
     LoadMap("/nonexistent/x.json");
@@ -138,6 +222,12 @@ TEST(MapGenerator, SeededConnectedAndSized) {
       if (n > 4) EXPECT_NE(SerializeMap(a), SerializeMap(GenerateMap(o)));
     }
   }
+  GenerateOptions bad;
+  bad.spacing = 1e300;
+  EXPECT_THROW(GenerateMap(bad), std::invalid_argument);
+  bad = {};
+  bad.nodes = 2'000'000;
+  EXPECT_THROW(GenerateMap(bad), std::invalid_argument);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "common/core/rng.h"
 #include "common/learn/adam.h"
+#include "common/learn/byte_io.h"
 #include "common/learn/replay_memory.h"
 
 namespace skylane {
@@ -219,6 +220,51 @@ TEST(ReplayMemoryTest, WrapsAroundAndRoundTrips) {
     EXPECT_GE(i, 0);
     EXPECT_LT(i, 3);
   }
+}
+
+TEST(ReplayMemoryTest, APartlyFilledMemoryRoundTripsAndKeepsFilling) {
+  ReplayMemory m(4);
+  Transition t;
+  t.state.Add(1, 1.0f);
+  m.Push(t);
+  ReplayMemory copy = ReplayMemory::Deserialize(m.Serialize(), 4);
+  EXPECT_EQ(copy.capacity(), 4);
+  ASSERT_EQ(copy.size(), 1);
+  for (int i = 0; i < 5; ++i) copy.Push(t);
+  EXPECT_EQ(copy.size(), 4);
+  EXPECT_THROW(ReplayMemory::Deserialize(m.Serialize(), 5), std::runtime_error);
+}
+
+TEST(ReplayMemoryTest, DeclaredSizesAreBoundedByTheBufferBeforeAllocating) {
+  auto header = [](uint64_t capacity, uint64_t size, uint64_t next) {
+    ByteWriter w;
+    w.Put<uint32_t>(0x50455253);  // "SREP"
+    w.Put<uint32_t>(1);
+    w.Put<uint64_t>(capacity);
+    w.Put<uint64_t>(size);
+    w.Put<uint64_t>(next);
+    return w.str();
+  };
+  auto error_of = [](const std::string& bytes) -> std::string {
+    try {
+      ReplayMemory::Deserialize(bytes);
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  // 2^28 transitions declared in a 32-byte buffer: refused before anything is allocated.
+  std::string err = error_of(header(1u << 28, 1u << 28, 0));
+  EXPECT_NE(err.find("replay memory declares 268435456 entries"), std::string::npos) << err;
+  err = error_of(header(1'000'000'000, 0, 0));
+  EXPECT_NE(err.find("inconsistent sizes"), std::string::npos) << err;
+  // One transition whose state declares 2^24 entries.
+  std::string one = header(8, 1, 1);
+  ByteWriter w;
+  w.Put<uint32_t>(1u << 24);
+  one += w.str() + std::string(32, '\0');  // room for one transition, not for 2^24 entries
+  err = error_of(one);
+  EXPECT_NE(err.find("sparse vector declares 16777216 entries"), std::string::npos) << err;
 }
 
 }  // namespace

@@ -121,5 +121,16 @@ TEST(ShortestPaths, DefaultMaxStepsIsGenerous) {
   EXPECT_GE(DefaultMaxSteps(sp), 100);
 }
 
+TEST(ShortestPaths, DefaultMaxStepsIsAtMostTheEpisodeLimit) {
+  // A chain of 300 edges of 100,000 steps: 4 x its diameter would be a 1.2e8-step episode;
+  // DefaultMaxSteps stops at kMaxEpisodeSteps.
+  auto g = std::make_shared<Graph>(1.0);
+  for (int i = 0; i <= 300; ++i) g->AddNode({});
+  for (int i = 0; i < 300; ++i) g->AddEdge(i, i + 1, kMaxEdgeSteps);
+  const ShortestPaths sp(g);
+  EXPECT_EQ(sp.Distance(0, 300), 300 * kMaxEdgeSteps);
+  EXPECT_EQ(DefaultMaxSteps(sp), kMaxEpisodeSteps);
+}
+
 }  // namespace
 }  // namespace skylane

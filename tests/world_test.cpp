@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/core/task.h"
 
 namespace skylane {
@@ -29,6 +31,46 @@ TEST(StepsFor, CeilWithFloorOfOne) {
   EXPECT_EQ(StepsFor(10.0001, 5.0), 3);
   EXPECT_EQ(StepsFor(4.9, 5.0), 1);
   EXPECT_EQ(StepsFor(0.1 + 0.2, 0.1), 3);  // 3.0000000000000004 is 3 steps, not 4
+}
+
+TEST(StepsFor, RefusesCostsBeyondTheEdgeLimitBeforeConversion) {
+  EXPECT_EQ(StepsFor(kMaxEdgeSteps, 1.0), kMaxEdgeSteps);
+  for (double cost : {1e300, 4.67e9, 2e9, 5e8, kMaxEdgeSteps + 1.0}) {
+    try {
+      StepsFor(cost, 1.0);
+      ADD_FAILURE() << cost;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("limit of 100000 steps per edge"), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_THROW(StepsFor(std::nan(""), 1.0), std::invalid_argument);
+  EXPECT_THROW(StepsFor(1.0, 0.0), std::invalid_argument);
+}
+
+TEST(Graph, EdgeStepLimitsHoldWhenTheStepLengthChanges) {
+  Graph g(1.0);
+  g.AddNode({});
+  g.AddNode({});
+  EXPECT_THROW(g.AddEdge(0, 1, 5e8), std::invalid_argument);
+  g.AddEdge(0, 1, 1000.0);
+  EXPECT_EQ(g.TotalSteps(), 1000);
+  EXPECT_THROW(g.SetStepLength(1e-3), std::invalid_argument);  // 1e6 steps
+  EXPECT_EQ(g.edge(0).steps, 1000);                            // unchanged after the throw
+  EXPECT_DOUBLE_EQ(g.step_length(), 1.0);
+  g.SetStepLength(10.0);
+  EXPECT_EQ(g.edge(0).steps, 100);
+  EXPECT_EQ(g.TotalSteps(), 100);
+}
+
+TEST(World, MaxStepsIsBounded) {
+  auto g = std::make_shared<Graph>(1.0);
+  g->AddNode({});
+  g->AddNode({});
+  g->AddEdge(0, 1, 1.0);
+  EXPECT_THROW(World(g, WorldConfig{true, CollisionMode::kEndEpisode, kMaxEpisodeSteps + 1}),
+               std::invalid_argument);
+  EXPECT_NO_THROW(World(g, WorldConfig{true, CollisionMode::kEndEpisode, kMaxEpisodeSteps}));
 }
 
 TEST(World, VertexCollisionWhenTwoDronesEndAtOneNode) {

@@ -2,13 +2,38 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <stdexcept>
 
 namespace skylane {
 
+namespace {
+
+std::string Number(double v) {
+  std::ostringstream s;
+  s << std::setprecision(17) << v;
+  return s.str();
+}
+
+}  // namespace
+
 int StepsFor(double cost, double step_length) {
+  if (!std::isfinite(cost) || !(cost > 0.0)) {
+    throw std::invalid_argument("cost must be finite and > 0, got " + Number(cost));
+  }
+  if (!std::isfinite(step_length) || !(step_length > 0.0)) {
+    throw std::invalid_argument("step_length must be a finite number > 0, got " +
+                                Number(step_length));
+  }
   const double ratio = cost / step_length;
   const double k = std::ceil(ratio - 1e-9 * std::max(1.0, ratio));
+  // Compared as a double before any conversion: 1e300 or 4.67e9 must not reach the int cast.
+  if (!(k <= static_cast<double>(kMaxEdgeSteps))) {
+    throw std::invalid_argument("cost " + Number(cost) + " at step_length " + Number(step_length) +
+                                " takes " + Number(k) + " steps, more than the limit of " +
+                                std::to_string(kMaxEdgeSteps) + " steps per edge");
+  }
   return std::max(1, static_cast<int>(k));
 }
 
@@ -20,6 +45,9 @@ Graph::Graph(double step_length) : step_length_(step_length) {
 }
 
 NodeId Graph::AddNode(Node node) {
+  if (NumNodes() >= kMaxNodes) {
+    throw std::invalid_argument("too many nodes: the limit is " + std::to_string(kMaxNodes));
+  }
   nodes_.push_back(std::move(node));
   adjacency_.emplace_back();
   return NumNodes() - 1;
@@ -29,13 +57,19 @@ EdgeId Graph::AddEdge(NodeId u, NodeId v, double cost) {
   const std::string what = "edge " + std::to_string(u) + "-" + std::to_string(v);
   if (!ValidNode(u) || !ValidNode(v)) throw std::invalid_argument(what + ": unknown node");
   if (u == v) throw std::invalid_argument(what + ": self loop");
-  if (!std::isfinite(cost) || cost <= 0.0) {
-    throw std::invalid_argument(what + ": cost must be finite and > 0, got " +
-                                std::to_string(cost));
-  }
   if (FindEdge(u, v) != kNoEdge) throw std::invalid_argument(what + ": duplicate edge");
+  int k = 0;
+  try {
+    k = StepsFor(cost, step_length_);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(what + ": " + e.what());
+  }
+  if (total_steps_ + k > kMaxGraphSteps) {
+    throw std::invalid_argument(what + ": the edges' steps add up to more than the limit of " +
+                                std::to_string(kMaxGraphSteps) + " per graph");
+  }
+  total_steps_ += k;
   const EdgeId id = NumEdges();
-  const int k = StepsFor(cost, step_length_);
   edges_.push_back(Edge{u, v, cost, k});
   auto insert = [&](NodeId a, NodeId b) {
     auto& list = adjacency_[a];
@@ -72,8 +106,26 @@ void Graph::SetStepLength(double step_length) {
     throw std::invalid_argument("step_length must be a finite number > 0, got " +
                                 std::to_string(step_length));
   }
+  std::vector<int> steps(edges_.size());
+  int64_t total = 0;
+  for (size_t i = 0; i < edges_.size(); ++i) {
+    const Edge& e = edges_[i];
+    try {
+      steps[i] = StepsFor(e.cost, step_length);
+    } catch (const std::invalid_argument& x) {
+      throw std::invalid_argument("edge " + std::to_string(e.u) + "-" + std::to_string(e.v) + ": " +
+                                  x.what());
+    }
+    total += steps[i];
+    if (total > kMaxGraphSteps) {
+      throw std::invalid_argument("at step_length " + Number(step_length) +
+                                  " the edges' steps add up to more than the limit of " +
+                                  std::to_string(kMaxGraphSteps) + " per graph");
+    }
+  }
   step_length_ = step_length;
-  for (auto& e : edges_) e.steps = StepsFor(e.cost, step_length_);
+  total_steps_ = total;
+  for (size_t i = 0; i < edges_.size(); ++i) edges_[i].steps = steps[i];
   for (auto& list : adjacency_) {
     for (auto& nb : list) nb.steps = edges_[nb.edge].steps;
   }

@@ -1,6 +1,7 @@
 // Undirected weighted graph with dense node ids; each edge knows how many steps it takes to fly.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -10,7 +11,18 @@ namespace skylane {
 
 constexpr double kDefaultStepLength = 1.0;
 
-// k(e) = max(1, ceil(cost / step_length)), with a tolerance so that 10/5 is 2, not 3.
+// The documented limits every map is checked against before any number is converted:
+// an edge takes at most kMaxEdgeSteps steps, the steps of all edges of a graph add up to at most
+// kMaxGraphSteps (so every path length, and 4 times it, fits an int), a graph has at most
+// kMaxNodes nodes, and an episode lasts at most kMaxEpisodeSteps steps.
+constexpr int kMaxEdgeSteps = 100'000;
+constexpr int64_t kMaxGraphSteps = 100'000'000;
+constexpr int kMaxNodes = 1'000'000;
+constexpr int kMaxEpisodeSteps = 10'000'000;
+
+// k(e) = max(1, ceil(cost / step_length)), with a tolerance so that 10/5 is 2, not 3. Throws
+// std::invalid_argument (naming the cost, the step length and the limit) unless cost and
+// step_length are finite and > 0 and k <= kMaxEdgeSteps.
 int StepsFor(double cost, double step_length);
 
 struct Node {
@@ -36,8 +48,10 @@ class Graph {
  public:
   explicit Graph(double step_length = kDefaultStepLength);
 
+  // Throws std::invalid_argument beyond kMaxNodes nodes.
   NodeId AddNode(Node node);
-  // Throws std::invalid_argument on unknown ids, self loops, duplicates, non-finite or <= 0 cost.
+  // Throws std::invalid_argument on unknown ids, self loops, duplicates, non-finite or <= 0 cost,
+  // more than kMaxEdgeSteps steps, or a total beyond kMaxGraphSteps.
   EdgeId AddEdge(NodeId u, NodeId v, double cost);
 
   int NumNodes() const { return static_cast<int>(nodes_.size()); }
@@ -54,12 +68,16 @@ class Graph {
   int Steps(NodeId u, NodeId v) const;  // k of edge u-v; throws when not adjacent
 
   double step_length() const { return step_length_; }
-  void SetStepLength(double step_length);  // recomputes every edge's steps
+  // Recomputes every edge's steps; throws (leaving the graph unchanged) when an edge or the
+  // total would exceed its limit.
+  void SetStepLength(double step_length);
+  int64_t TotalSteps() const { return total_steps_; }  // sum of every edge's k
   bool IsConnected() const;
   int MaxDegree() const;
 
  private:
   double step_length_;
+  int64_t total_steps_ = 0;
   std::vector<Node> nodes_;
   std::vector<Edge> edges_;
   std::vector<std::vector<Neighbor>> adjacency_;

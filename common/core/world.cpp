@@ -48,8 +48,10 @@ const char* ToString(EventType t) {
 World::World(std::shared_ptr<const Graph> graph, WorldConfig config)
     : graph_(std::move(graph)), config_(config) {
   if (!graph_) throw std::invalid_argument("World needs a graph");
-  if (config_.max_steps <= 0) {
-    throw std::invalid_argument("max_steps must be > 0, got " + std::to_string(config_.max_steps));
+  if (config_.max_steps <= 0 || config_.max_steps > kMaxEpisodeSteps) {
+    throw std::invalid_argument("max_steps must be > 0 and at most " +
+                                std::to_string(kMaxEpisodeSteps) + ", got " +
+                                std::to_string(config_.max_steps));
   }
 }
 

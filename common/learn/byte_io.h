@@ -48,17 +48,28 @@ class ByteReader {
   }
   std::string GetBytes() {
     const uint64_t n = Get<uint64_t>();
-    Need(n);
+    Need(n);  // bounded by the input's own length before anything is allocated
     std::string s = in_.substr(pos_, n);
     pos_ += n;
     return s;
   }
   template <typename T>
   void GetArray(T* data, size_t n) {
-    Need(n * sizeof(T));
+    NeedCount(n, sizeof(T), "array");
+    if (n == 0) return;  // data may be null for an empty array; memcpy(nullptr, ..., 0) is UB
     std::memcpy(data, in_.data() + pos_, n * sizeof(T));
     pos_ += n * sizeof(T);
   }
+  // Fails unless `count` items of at least `item_bytes` bytes each can still follow: call it
+  // with a count read from the input before allocating room for that many items.
+  void NeedCount(uint64_t count, size_t item_bytes, const std::string& what) const {
+    if (item_bytes == 0 || count > (in_.size() - pos_) / item_bytes) {
+      Fail(what + " declares " + std::to_string(count) + " entries of " +
+           std::to_string(item_bytes) + " bytes but only " + std::to_string(in_.size() - pos_) +
+           " bytes remain");
+    }
+  }
+  size_t remaining() const { return in_.size() - pos_; }
   size_t pos() const { return pos_; }
   bool AtEnd() const { return pos_ == in_.size(); }
   [[noreturn]] void Fail(const std::string& msg) const {
@@ -74,12 +85,18 @@ class ByteReader {
   size_t pos_ = 0;
 };
 
-// FNV-1a 64-bit checksum of a byte range.
-inline uint64_t Fnv1a(const char* data, size_t n) {
-  uint64_t h = 1469598103934665603ULL;
+constexpr uint64_t kFnv1aOffsetBasis = 14695981039346656037ULL;
+constexpr uint64_t kFnv1aPrime = 1099511628211ULL;
+// What weights format version 1 used by mistake (the offset basis with its last digit missing);
+// kept only so that a version-1 file can be recognised and refused with a clear message.
+constexpr uint64_t kLegacyFnvOffsetBasis = 1469598103934665603ULL;
+
+// FNV-1a 64-bit checksum of a byte range (FNV-1a 64 of "a" is 0xaf63dc4c8601ec8c).
+inline uint64_t Fnv1a(const char* data, size_t n, uint64_t basis = kFnv1aOffsetBasis) {
+  uint64_t h = basis;
   for (size_t i = 0; i < n; ++i) {
     h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ULL;
+    h *= kFnv1aPrime;
   }
   return h;
 }

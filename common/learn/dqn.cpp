@@ -38,6 +38,7 @@ DqnConfig DqnConfig::Default(int num_nodes) {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'K', 'Y', 'D', 'Q', 'N', '0', '1'};
+constexpr int64_t kMaxNetworkParameters = int64_t{1} << 28;
 
 std::vector<int> LayerSizes(int input_size, const std::vector<int>& hidden, int num_actions) {
   std::vector<int> sizes = {input_size};
@@ -66,7 +67,14 @@ Mlp GetNet(ByteReader* r) {
       r->Fail("bad layer size " + std::to_string(sizes[i]));
     if (i > 0) params += static_cast<int64_t>(sizes[i - 1]) * sizes[i];
   }
-  if (params > (int64_t{1} << 28)) r->Fail("implausible parameter count");
+  if (params > kMaxNetworkParameters) {
+    r->Fail("implausible parameter count " + std::to_string(params) + " (limit " +
+            std::to_string(kMaxNetworkParameters) + ")");
+  }
+  // Weights and biases are float32: the input must hold them all before anything is allocated.
+  int64_t biases = 0;
+  for (uint32_t i = 1; i < n; ++i) biases += sizes[i];
+  r->NeedCount(static_cast<uint64_t>(params + biases), sizeof(MlpScalar), "network");
   Mlp net(sizes, 0);
   for (auto& l : net.layers()) {
     r->GetArray(l.w.data(), l.w.size());
@@ -95,6 +103,13 @@ Mlp DeserializeNetwork(const std::string& bytes, std::string* metadata_json,
   r.GetArray(magic, 8);
   if (!std::equal(magic, magic + 8, kMagic)) r.Fail("not a skylane DQN weights file (bad magic)");
   const uint32_t version = r.Get<uint32_t>();
+  if (version == 1) {
+    r.Fail(
+        "weights format version 1 is no longer read: its checksum was not FNV-1a (a wrong "
+        "offset basis); this build reads version " +
+        std::to_string(kDqnWeightsVersion) + ", retrain to get a version-" +
+        std::to_string(kDqnWeightsVersion) + " file");
+  }
   if (version != kDqnWeightsVersion) {
     r.Fail("unsupported weights version " + std::to_string(version) + " (this build reads " +
            std::to_string(kDqnWeightsVersion) + ")");
@@ -310,8 +325,23 @@ void Dqn::RestoreState(const std::string& bytes) {
   adam_.Load(&r);
   updates_ = r.Get<int64_t>();
   rng_ = r.Get<Rng>();
-  memory_ = ReplayMemory::Deserialize(r.GetBytes());
+  ReplayMemory memory = ReplayMemory::Deserialize(r.GetBytes(), config_.replay_capacity);
   if (!r.AtEnd()) r.Fail("trailing bytes");
+  // Every index must fit this network before a kernel reads through it.
+  const auto inputs_fit = [&](const SparseVector& v) {
+    for (const uint32_t i : v.index) {
+      if (i >= static_cast<uint32_t>(input_size())) return false;
+    }
+    return true;
+  };
+  for (int i = 0; i < memory.size(); ++i) {
+    const Transition& t = memory.at(i);
+    bool ok =
+        t.action >= 0 && t.action < num_actions() && inputs_fit(t.state) && inputs_fit(t.next);
+    for (int a : t.next_valid) ok = ok && a >= 0 && a < num_actions();
+    if (!ok) r.Fail("replay transition " + std::to_string(i) + " does not fit the network");
+  }
+  memory_ = std::move(memory);
   grads_ = net_.MakeGradients();
 }
 

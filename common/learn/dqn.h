@@ -55,10 +55,12 @@ struct DqnConfig {
 };
 
 // The bytes of a saved network: "SKYDQN01", version, a JSON metadata string (encoder settings,
-// masking, provenance), the layer sizes and float32 weights, an FNV-1a checksum. These exact
-// bytes are the payload of the network's policy-update message (format tag kDqnWeightsFormat).
+// masking, provenance), the layer sizes and float32 weights, an FNV-1a 64 checksum of all the
+// bytes before it. These exact bytes are the payload of the network's policy-update message
+// (format tag kDqnWeightsFormat). Version 2 fixed the checksum's offset basis (version 1 had a
+// digit missing); version-1 files are refused with a message saying so.
 constexpr const char* kDqnWeightsFormat = "skylane.dqn.v1";
-constexpr uint32_t kDqnWeightsVersion = 1;
+constexpr uint32_t kDqnWeightsVersion = 2;
 std::string SerializeNetwork(const Mlp& net, const std::string& metadata_json);
 // Throws std::runtime_error naming `what` (e.g. the file) on bad magic/version/checksum/size.
 Mlp DeserializeNetwork(const std::string& bytes, std::string* metadata_json,

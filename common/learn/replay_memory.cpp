@@ -17,10 +17,11 @@ ReplayMemory::ReplayMemory(int capacity) {
     throw std::invalid_argument("ReplayMemory: capacity must be > 0, got " +
                                 std::to_string(capacity));
   }
-  slots_.resize(capacity);
+  capacity_ = static_cast<size_t>(capacity);
 }
 
 void ReplayMemory::Push(const Transition& t) {
+  if (next_ == slots_.size()) slots_.emplace_back();  // still filling: next_ == size_
   Transition& slot = slots_[next_];
   // Assigning element-wise keeps the slot's vector capacity: no allocation once warmed up.
   slot.state.index.assign(t.state.index.begin(), t.state.index.end());
@@ -31,8 +32,8 @@ void ReplayMemory::Push(const Transition& t) {
   slot.next.index.assign(t.next.index.begin(), t.next.index.end());
   slot.next.value.assign(t.next.value.begin(), t.next.value.end());
   slot.next_valid.assign(t.next_valid.begin(), t.next_valid.end());
-  next_ = (next_ + 1) % slots_.size();
-  if (size_ < slots_.size()) ++size_;
+  next_ = (next_ + 1) % capacity_;
+  if (size_ < capacity_) ++size_;
 }
 
 void ReplayMemory::Sample(int batch, Rng& rng, std::vector<int>* out) const {
@@ -57,9 +58,13 @@ void PutSparse(const SparseVector& v, ByteWriter* w) {
   w->PutArray(v.value.data(), v.value.size());
 }
 
+// The fewest bytes one serialized transition takes (three counts, action, reward, discount).
+constexpr size_t kMinTransitionBytes = 3 * sizeof(uint32_t) + sizeof(int32_t) + 2 * sizeof(float);
+
 void GetSparse(ByteReader* r, SparseVector* v) {
   const uint32_t n = r->Get<uint32_t>();
   if (n > (1u << 24)) r->Fail("implausible sparse vector size " + std::to_string(n));
+  r->NeedCount(n, sizeof(uint32_t) + sizeof(float), "sparse vector");
   v->index.resize(n);
   v->value.resize(n);
   r->GetArray(v->index.data(), n);
@@ -72,7 +77,7 @@ std::string ReplayMemory::Serialize() const {
   ByteWriter w;
   w.Put(kReplayMagic);
   w.Put(kReplayVersion);
-  w.Put<uint64_t>(slots_.size());
+  w.Put<uint64_t>(capacity_);
   w.Put<uint64_t>(size_);
   w.Put<uint64_t>(next_);
   for (size_t i = 0; i < size_; ++i) {
@@ -88,7 +93,7 @@ std::string ReplayMemory::Serialize() const {
   return w.str();
 }
 
-ReplayMemory ReplayMemory::Deserialize(const std::string& bytes) {
+ReplayMemory ReplayMemory::Deserialize(const std::string& bytes, int expected_capacity) {
   ByteReader r(bytes, "replay memory");
   if (r.Get<uint32_t>() != kReplayMagic) r.Fail("bad magic");
   const uint32_t version = r.Get<uint32_t>();
@@ -96,10 +101,18 @@ ReplayMemory ReplayMemory::Deserialize(const std::string& bytes) {
   const uint64_t capacity = r.Get<uint64_t>();
   const uint64_t size = r.Get<uint64_t>();
   const uint64_t next = r.Get<uint64_t>();
-  if (capacity == 0 || capacity > (1u << 28) || size > capacity || next >= capacity) {
-    r.Fail("inconsistent sizes");
+  if (capacity == 0 || capacity > (1u << 28) || size > capacity || next >= capacity ||
+      (size < capacity && next != size)) {
+    r.Fail("inconsistent sizes (capacity " + std::to_string(capacity) + ", size " +
+           std::to_string(size) + ", next " + std::to_string(next) + ")");
   }
+  if (expected_capacity > 0 && capacity != static_cast<uint64_t>(expected_capacity)) {
+    r.Fail("capacity " + std::to_string(capacity) + " differs from this learner's " +
+           std::to_string(expected_capacity));
+  }
+  r.NeedCount(size, kMinTransitionBytes, "replay memory");
   ReplayMemory m(static_cast<int>(capacity));
+  m.slots_.resize(size);
   for (uint64_t i = 0; i < size; ++i) {
     Transition& t = m.slots_[i];
     GetSparse(&r, &t.state);
@@ -109,6 +122,7 @@ ReplayMemory ReplayMemory::Deserialize(const std::string& bytes) {
     GetSparse(&r, &t.next);
     const uint32_t nv = r.Get<uint32_t>();
     if (nv > (1u << 20)) r.Fail("implausible action count");
+    r.NeedCount(nv, sizeof(int32_t), "valid actions");
     t.next_valid.resize(nv);
     for (auto& a : t.next_valid) a = r.Get<int32_t>();
   }

@@ -47,18 +47,21 @@ class ReplayMemory {
 
   void Push(const Transition& t);  // overwrites the oldest once full
   int size() const { return static_cast<int>(size_); }
-  int capacity() const { return static_cast<int>(slots_.size()); }
+  int capacity() const { return static_cast<int>(capacity_); }
   const Transition& at(int i) const { return slots_[i]; }
   // `batch` indices drawn uniformly with replacement. Requires size() > 0.
   void Sample(int batch, Rng& rng, std::vector<int>* out) const;
   void Clear();
 
-  // Byte form for checkpoints (little-endian, versioned); Load throws on a bad buffer.
+  // Byte form for checkpoints (little-endian, versioned); Deserialize throws on a bad buffer,
+  // allocates only what the buffer holds (slots grow up to the capacity as transitions arrive)
+  // and, when expected_capacity > 0, refuses any other capacity.
   std::string Serialize() const;
-  static ReplayMemory Deserialize(const std::string& bytes);
+  static ReplayMemory Deserialize(const std::string& bytes, int expected_capacity = 0);
 
  private:
-  std::vector<Transition> slots_;
+  size_t capacity_ = 0;
+  std::vector<Transition> slots_;  // grows to capacity_ while the memory fills
   size_t size_ = 0;
   size_t next_ = 0;
 };

@@ -4,18 +4,24 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <unordered_map>
+
+#include "common/maps/json_input.h"
 
 namespace skylane {
 namespace {
 
 using nlohmann::json;
 
+// A node id is a non-empty string or an integer (0.9, 6.9e67 or an object are refused).
 std::string IdText(const json& id) {
   if (id.is_string()) return id.get<std::string>();
-  if (id.is_number_integer()) return std::to_string(id.get<long long>());
+  if (const auto v =
+          IntegerIn(id, std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::max()))
+    return std::to_string(*v);
   return "";
 }
 
@@ -27,7 +33,7 @@ double Number(const json& obj, const char* key, const std::string& where, bool r
     return fallback;
   }
   if (!it->is_number())
-    throw MapError(where + ": \"" + key + "\" must be a number, got " + it->dump());
+    throw MapError(where + ": \"" + key + "\" must be a number, got " + Excerpt(*it));
   return it->get<double>();
 }
 
@@ -36,24 +42,33 @@ double Number(const json& obj, const char* key, const std::string& where, bool r
 Map ParseMap(const std::string& text, const std::string& source, const MapLoadOptions& options) {
   json doc;
   try {
-    doc = json::parse(text);
-  } catch (const json::exception& e) {
-    throw MapError(source + ": invalid JSON: " + e.what());
+    doc = ParseJsonInput(text, source);
+  } catch (const std::runtime_error& e) {
+    throw MapError(e.what());
   }
   if (!doc.is_object()) throw MapError(source + ": top level must be an object");
   Map map;
   map.source = source;
-  map.name = doc.value("name", std::filesystem::path(source).stem().string());
+  map.name = std::filesystem::path(source).stem().string();
+  if (doc.contains("name")) {
+    if (!doc["name"].is_string())
+      throw MapError(source + ": \"name\" must be a string, got " + Excerpt(doc["name"]));
+    map.name = doc["name"].get<std::string>();
+  }
   const double step_length = Number(doc, "step_length", source, false, kDefaultStepLength);
   if (!(step_length > 0) || !std::isfinite(step_length)) {
     throw MapError(source + ": step_length must be a finite number > 0, got " +
-                   doc["step_length"].dump());
+                   Excerpt(doc["step_length"]));
   }
   auto graph = std::make_shared<Graph>(step_length);
   if (!doc.contains("nodes") || !doc["nodes"].is_array()) {
     throw MapError(source + ": missing \"nodes\" array");
   }
   if (doc["nodes"].empty()) throw MapError(source + ": empty map (no nodes)");
+  if (doc["nodes"].size() > static_cast<size_t>(kMaxNodes)) {
+    throw MapError(source + ": nodes: " + std::to_string(doc["nodes"].size()) +
+                   " nodes, more than the limit of " + std::to_string(kMaxNodes));
+  }
   std::unordered_map<std::string, NodeId> ids;
   for (size_t i = 0; i < doc["nodes"].size(); ++i) {
     const json& n = doc["nodes"][i];
@@ -62,8 +77,9 @@ Map ParseMap(const std::string& text, const std::string& source, const MapLoadOp
     if (!n.contains("id")) throw MapError(where + ": missing \"id\"");
     const std::string id = IdText(n["id"]);
     if (id.empty())
-      throw MapError(where + ": \"id\" must be a string or an integer, got " + n["id"].dump());
-    if (ids.count(id)) throw MapError(where + ": duplicate node id " + n["id"].dump());
+      throw MapError(where + ": \"id\" must be a non-empty string or an integer, got " +
+                     Excerpt(n["id"]));
+    if (ids.count(id)) throw MapError(where + ": duplicate node id " + Excerpt(n["id"]));
     Node node;
     node.name = n.contains("name") && n["name"].is_string() ? n["name"].get<std::string>() : id;
     node.x = Number(n, "x", where, false, 0.0);
@@ -85,12 +101,14 @@ Map ParseMap(const std::string& text, const std::string& source, const MapLoadOp
     for (int k = 0; k < 2; ++k) {
       if (!e.contains(keys[k])) throw MapError(where + ": missing \"" + keys[k] + "\"");
       auto it = ids.find(IdText(e[keys[k]]));
-      if (it == ids.end()) throw MapError(where + ": unknown node " + e[keys[k]].dump());
+      if (it == ids.end()) {
+        throw MapError(where + ": unknown node " + Excerpt(e[keys[k]]) + " (\"" + keys[k] + "\")");
+      }
       end[k] = it->second;
     }
-    if (end[0] == end[1]) throw MapError(where + ": self loop on node " + e["u"].dump());
+    if (end[0] == end[1]) throw MapError(where + ": self loop on node " + Excerpt(e["u"]));
     if (graph->Adjacent(end[0], end[1])) {
-      throw MapError(where + ": duplicate edge " + e["u"].dump() + "-" + e["v"].dump());
+      throw MapError(where + ": duplicate edge " + Excerpt(e["u"]) + "-" + Excerpt(e["v"]));
     }
     double cost;
     if (e.contains("cost")) {
@@ -102,13 +120,18 @@ Map ParseMap(const std::string& text, const std::string& source, const MapLoadOp
     }
     if (!std::isfinite(cost) || cost <= 0) {
       throw MapError(where + ": cost must be finite and > 0, got " +
-                     (e.contains("cost") ? e["cost"].dump() : std::to_string(cost)));
+                     (e.contains("cost") ? Excerpt(e["cost"]) : std::to_string(cost)));
     }
-    graph->AddEdge(end[0], end[1], cost);
+    try {
+      graph->AddEdge(end[0], end[1], cost);  // checks the steps against kMaxEdgeSteps
+    } catch (const std::invalid_argument& x) {
+      throw MapError(where + ": \"cost\": " + x.what());
+    }
   }
   if (!options.allow_disconnected && !graph->IsConnected()) {
     throw MapError(source + ": the graph is disconnected (pass allow_disconnected to accept it)");
   }
+  // Nesting is bounded by kMaxJsonDepth, so re-serialising the metadata cannot recurse deeply.
   if (doc.contains("metadata")) map.metadata_json = doc["metadata"].dump();
   map.graph = std::move(graph);
   return map;

@@ -59,8 +59,26 @@ MapKind ParseMapKind(const std::string& text) {
 }
 
 Map GenerateMap(const GenerateOptions& o) {
-  if (o.nodes < 2)
-    throw std::invalid_argument("a map needs at least 2 nodes, got " + std::to_string(o.nodes));
+  if (o.nodes < 2 || o.nodes > kMaxNodes) {
+    throw std::invalid_argument("a map needs 2 to " + std::to_string(kMaxNodes) + " nodes, got " +
+                                std::to_string(o.nodes));
+  }
+  auto check = [](const char* name, double v, double lo, double hi) {
+    if (!(v >= lo && v <= hi)) {
+      throw std::invalid_argument(std::string(name) + " must be in [" + std::to_string(lo) + ", " +
+                                  std::to_string(hi) + "], got " + std::to_string(v));
+    }
+  };
+  check("spacing", o.spacing, 1e-6, 1e6);
+  check("step_length", o.step_length, 1e-6, 1e6);
+  check("jitter", o.jitter, 0.0, 1.0);
+  check("drop_fraction", o.drop_fraction, 0.0, 1.0);
+  if (o.spacing / o.step_length > kMaxEdgeSteps / 10.0) {
+    throw std::invalid_argument("spacing / step_length must be at most " +
+                                std::to_string(kMaxEdgeSteps / 10) + " (edges of at most " +
+                                std::to_string(kMaxEdgeSteps) + " steps), got " +
+                                std::to_string(o.spacing / o.step_length));
+  }
   Rng rng(MixSeed(o.seed, static_cast<uint64_t>(o.kind) * 1000003u + o.nodes));
   auto g = std::make_shared<Graph>(o.step_length);
   const int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(o.nodes))));

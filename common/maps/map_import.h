@@ -16,5 +16,8 @@ struct DrpImportOptions {
 // the CSV row order (0..n-1); edge cost is the Euclidean length. Throws MapError naming the
 // file, the line and the value.
 Map ImportDrpMap(const std::string& dir, const DrpImportOptions& options = {});
+// The same from the two files' contents; `dir` only names them in errors.
+Map ParseDrpMap(const std::string& node_csv, const std::string& edge_csv, const std::string& dir,
+                const DrpImportOptions& options = {});
 
 }  // namespace skylane

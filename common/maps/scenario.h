@@ -9,11 +9,12 @@
 namespace skylane {
 
 struct Scenario {
-  std::string map;  // map name the tasks were written for (informative)
+  std::string map;  // name of the map the tasks were written for ("" = any map)
   std::vector<Task> episodes;
 };
 
-// Throws std::runtime_error naming the file and episode. When num_nodes > 0 every task is
+// Throws std::runtime_error naming the file, episode and field: "map" must be a string, node ids
+// integers in [0, kMaxNodes), nesting at most kMaxJsonDepth. When num_nodes > 0 every task is
 // validated against a map of that size.
 Scenario LoadScenario(const std::string& path, int num_nodes = 0);
 Scenario ParseScenario(const std::string& text, const std::string& source, int num_nodes = 0);

@@ -128,7 +128,9 @@ int DefaultMaxSteps(const ShortestPaths& paths) {
     }
     bound = 2 * ecc;
   }
-  return std::max(100, 4 * bound);
+  // bound <= Graph::TotalSteps() <= kMaxGraphSteps, so 4 * bound fits an int64 (and an int).
+  const int64_t limit = std::max<int64_t>(100, int64_t{4} * bound);
+  return static_cast<int>(std::min<int64_t>(limit, kMaxEpisodeSteps));
 }
 
 }  // namespace skylane

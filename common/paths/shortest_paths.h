@@ -56,7 +56,8 @@ class ShortestPaths {
 // Single-source Dijkstra on step weights (the reference the tests compare Floyd–Warshall with).
 std::vector<int> DijkstraSteps(const Graph& graph, NodeId source);
 
-// A generous episode limit for this map: 4 × (diameter bound), at least 100 steps.
+// A generous episode limit for this map: 4 × (diameter bound), at least 100 steps, at most
+// kMaxEpisodeSteps.
 int DefaultMaxSteps(const ShortestPaths& paths);
 
 }  // namespace skylane

@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
   app.add_option("--drones", drones, "Drones per seeded episode")->check(CLI::PositiveNumber);
   app.add_option("--scenario", scenario_path,
                  "Scenario file with fixed tasks (overrides "
-                 "--episodes and --drones)")
+                 "--episodes and --drones; its \"map\", when set, must name --map)")
       ->check(CLI::ExistingFile);
   app.add_option("--max-steps", max_steps, "Episode step limit (0 = DefaultMaxSteps of the map)")
       ->check(CLI::NonNegativeNumber);
@@ -87,7 +87,14 @@ int main(int argc, char** argv) {
 
     std::vector<Task> tasks;
     if (!scenario_path.empty()) {
-      tasks = LoadScenario(scenario_path, map.graph->NumNodes()).episodes;
+      Scenario scenario = LoadScenario(scenario_path, map.graph->NumNodes());
+      // A scenario names the map its tasks were written for: refuse to run it on another one.
+      if (!scenario.map.empty() && scenario.map != map.name) {
+        throw std::invalid_argument(scenario_path +
+                                    ": \"map\": the scenario was written for map '" + scenario.map +
+                                    "', but --map " + map_arg + " is map '" + map.name + "'");
+      }
+      tasks = std::move(scenario.episodes);
     } else {
       if (drones > map.graph->NumNodes()) {
         throw std::invalid_argument("--drones " + std::to_string(drones) + " exceeds the " +
