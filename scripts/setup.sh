@@ -6,7 +6,8 @@ PKGS=(build-essential cmake ninja-build pkg-config
       libgtest-dev libgmock-dev libcli11-dev libspdlog-dev libbenchmark-dev
       zlib1g-dev python3-protobuf python3-matplotlib docker-compose
       chromium
-      python3-dev pybind11-dev python3-pybind11 python3-numpy python3-torch libopenblas0-pthread)
+      python3-dev pybind11-dev python3-pybind11 python3-numpy python3-torch libopenblas0-pthread
+      clang-14 libclang-rt-14-dev)  # the last two: fuzz/run.sh (libFuzzer) only
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
