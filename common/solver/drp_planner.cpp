@@ -313,7 +313,7 @@ DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& st
   std::vector<int> best_order = order;
   int attempts = 0;
   auto shuffled = [&](std::vector<int> o) {
-    for (int k = n - 1; k > 0; --k) {
+    for (int k = static_cast<int>(o.size()) - 1; k > 0; --k) {
       std::swap(o[k], o[static_cast<int>(rng.Uniform(static_cast<uint64_t>(k) + 1))]);
     }
     return o;
@@ -363,6 +363,54 @@ DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& st
       o.erase(std::find(o.begin(), o.end(), ev.first_failed));
       o.insert(o.begin(), ev.first_failed);
       if (!tried.count(o)) queue.push_back(std::move(o));
+    }
+  }
+  // Large-neighbourhood search around the best: free a few drones (one that lost steps and
+  // others at random), replan them in a random order against all the rest, keep the result when
+  // it is no worse. Every track avoids every other, so the plan stays collision-free.
+  if (best.cost != std::numeric_limits<int>::max() && n >= 2) {
+    for (int it = 0; it < options.lns_iterations && best.cost > bound; ++it) {
+      std::vector<int> delayed;
+      for (int i = 0; i < n; ++i) {
+        const Track& t = best.tracks[i];
+        if (t.arrival == 0 || t.arrival > flights.Steps(starts[i], goals[i])) delayed.push_back(i);
+      }
+      if (delayed.empty()) break;
+      std::vector<char> freed(n, 0);
+      std::vector<int> group = {delayed[rng.Uniform(delayed.size())]};
+      freed[group[0]] = 1;
+      const int size = std::min(n, 2 + static_cast<int>(rng.Uniform(3)));
+      while (static_cast<int>(group.size()) < size) {
+        const int d = static_cast<int>(rng.Uniform(static_cast<uint64_t>(n)));
+        if (!freed[d]) {
+          freed[d] = 1;
+          group.push_back(d);
+        }
+      }
+      group = shuffled(group);
+      Reservations res(flights.speed(), horizon);
+      for (int i = 0; i < n; ++i) {
+        if (!freed[i]) res.Add(best.tracks[i]);
+      }
+      std::vector<Track> replanned(n);
+      int cost = 0;
+      bool ok = true;
+      for (int i = 0; i < n && ok; ++i) {
+        if (!freed[i]) cost += best.tracks[i].arrival > 0 ? best.tracks[i].arrival : horizon;
+      }
+      for (int d : group) {
+        if (!PlanOne(places, starts[d], goals[d], res, horizon, /*survive=*/true, &replanned[d])) {
+          ok = false;
+          break;
+        }
+        cost += replanned[d].arrival > 0 ? replanned[d].arrival : horizon;
+        res.Add(replanned[d]);
+      }
+      if (!ok || cost > best.cost) continue;
+      for (int d : group) best.tracks[d] = std::move(replanned[d]);
+      best.cost = cost;
+      best.complete = std::all_of(best.tracks.begin(), best.tracks.end(),
+                                  [](const Track& t) { return t.arrival > 0; });
     }
   }
   DrpPlan plan;

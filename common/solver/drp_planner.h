@@ -54,8 +54,9 @@ struct DrpPlan {
 
 struct DrpPlannerOptions {
   int time_limit = 100;
-  int max_orders = 400;  // priority orders to try (the first: longest flight first)
-  uint64_t seed = 1;     // for the shuffled orders after the first
+  int max_orders = 400;      // priority orders to try (the first: longest flight first)
+  int lns_iterations = 300;  // then: rounds of freeing and replanning a few drones of the best
+  uint64_t seed = 1;         // for the shuffled orders after the first and the free drones
 };
 
 // Prioritized planning with DRP distance conflicts: drones, in a priority order, each take the
@@ -65,8 +66,9 @@ struct DrpPlannerOptions {
 // clear until the time limit (drones stay pinned at their goal). A drone that cannot arrive
 // gets the collision-free plan ending nearest its goal. Tries up to max_orders priority orders
 // (the longest flight first, then each delayed drone moved to the front, then moves and
-// shuffles around the best) and keeps the cheapest; stops at the lower bound. Exact under the
-// DRP rules because the flights are the rules' own points.
+// shuffles around the best) and keeps the cheapest, then improves it by large-neighbourhood
+// search (a few drones freed and replanned against the rest, kept when no worse); stops at the
+// lower bound. Exact under the DRP rules because the flights are the rules' own points.
 DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& starts,
                         const std::vector<NodeId>& goals, const DrpPlannerOptions& options = {});
 

@@ -36,8 +36,8 @@ def main():
             print(f"FAIL: {line}: {exe} missing")
             failures += 1
             continue
-        # Subcommands (skylane-map generate) have their own --help.
-        sub = [x for x in argv[1:2] if not x.startswith("-")] if name == "skylane-map" else []
+        # Subcommands (skylane-map generate, skylane-drp score) have their own --help.
+        sub = [x for x in argv[1:2] if not x.startswith("-")] if name in ("skylane-map", "skylane-drp") else []
         h = subprocess.run([exe] + sub + ["--help"], capture_output=True, text=True, timeout=30)
         for flag in [x.split("=")[0] for x in argv[1:] if x.startswith("--")]:
             if not re.search(re.escape(flag) + r"\b", h.stdout + h.stderr):

@@ -69,23 +69,28 @@ int main(int argc, char** argv) {
   auto* replay = app.add_subcommand(
       "replay", "Replay recorded episodes (JSON lines, .gz or plain) and compare every field");
   std::string recording;
-  std::string maps_dir;
+  const std::string shipped_maps = std::string(SKYLANE_MAPS_DIR) + "/drp";
+  std::string maps_dir = shipped_maps;
   double tolerance = 1e-6;
   replay->add_option("file", recording, "the recording (FILE.jsonl or FILE.jsonl.gz)")->required();
   replay->add_option("--maps", maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
-      ->required();
+      ->capture_default_str();
   replay->add_option("--tolerance", tolerance, "largest difference of two equal floats")
       ->capture_default_str();
 
   auto* score = app.add_subcommand("score", "Score a policy on the challenge's problems");
   skylane::drp::ScoreOptions so;
-  std::string problems_path;
+  skylane::drp::BenchOptions bo;
+  std::string problems_path = shipped_maps + "/problems.json";
+  so.maps_dir = shipped_maps;
+  bo.maps_dir = shipped_maps;
   std::string actions_out;
   bool json_out = false;
   score->add_option("--policy", so.policy, "planner | search | random")->capture_default_str();
-  score->add_option("--problems", problems_path, "the problems file (problems.json)")->required();
+  score->add_option("--problems", problems_path, "the problems file (the challenge's 30)")
+      ->capture_default_str();
   score->add_option("--maps", so.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
-      ->required();
+      ->capture_default_str();
   score->add_option("--episodes", so.episodes, "episodes per problem")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -99,9 +104,8 @@ int main(int argc, char** argv) {
                     "write every problem's joint actions per step (first episode) as JSON");
 
   auto* bench = app.add_subcommand("bench", "Steps per second with random available actions");
-  skylane::drp::BenchOptions bo;
   bench->add_option("--maps", bo.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
-      ->required();
+      ->capture_default_str();
   bench->add_option("--map", bo.map, "map folder name")->capture_default_str();
   bench->add_option("--drones", bo.drones, "drones")->capture_default_str();
   bench->add_option("--steps", bo.steps, "steps to time")

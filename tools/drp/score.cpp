@@ -212,13 +212,18 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
         on_goal += d.at == d.goal ? 1 : 0;
         distance += d.distance;
       }
-      ps.runtime += seconds / options.episodes;
-      ps.distance += distance / options.episodes;
-      ps.time_step += static_cast<double>(drp_episode.step()) / options.episodes;
-      ps.goal_rate += static_cast<double>(on_goal) / n / options.episodes;
+      // Sums here, means below (as the reference scorer divides once).
+      ps.runtime += seconds;
+      ps.distance += distance;
+      ps.time_step += drp_episode.step();
+      ps.goal_rate += static_cast<double>(on_goal) / n;
       ps.goal_count += on_goal == n ? 1 : 0;
-      ps.subtotal_cost += static_cast<double>(cost) / options.episodes;
+      ps.subtotal_cost += cost;
       ps.collision_episodes += drp_episode.collisions() > 0 ? 1 : 0;
+    }
+    for (double* mean :
+         {&ps.runtime, &ps.distance, &ps.time_step, &ps.goal_rate, &ps.subtotal_cost}) {
+      *mean /= options.episodes;
     }
     score.final_cost += ps.subtotal_cost;
     score.lower_bound += ps.lower_bound;
