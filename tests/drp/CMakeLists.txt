@@ -12,3 +12,9 @@ add_test(NAME drp_replay_reports_a_difference
 set_tests_properties(drp_replay_reports_a_difference PROPERTIES
   PASS_REGULAR_EXPRESSION "first difference: episode 1 .* step 3 field xy\\[0\\]\\[0\\]: recorded 4.62, skylane 4.61"
   TIMEOUT 60)
+# The challenge's scorer runs end to end on the 30 shipped problems (the search module: fast).
+add_test(NAME drp_score_search
+         COMMAND $<TARGET_FILE:skylane-drp> score --policy search --episodes 1
+                 --problems ${drp_maps}/problems.json --maps ${drp_maps})
+set_tests_properties(drp_score_search PROPERTIES
+  PASS_REGULAR_EXPRESSION "final cost [0-9.]+, lower bound 7304, ratio" TIMEOUT 120)

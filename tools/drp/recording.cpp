@@ -36,4 +36,14 @@ std::vector<std::string> ReadJsonLines(const std::string& path) {
   return lines;
 }
 
+std::vector<NodeId> NodeIds(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array()) throw std::runtime_error(where + ": expected an array of node ids");
+  std::vector<NodeId> out;
+  for (const auto& v : j) {
+    if (!v.is_number_integer()) throw std::runtime_error(where + ": not a node id: " + v.dump());
+    out.push_back(v.get<NodeId>());
+  }
+  return out;
+}
+
 }  // namespace skylane::drp

@@ -1,12 +1,18 @@
 // A recording of DRP episodes: one JSON object per line, plain or gzip-compressed (.gz).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "common/core/types.h"
 
 namespace skylane::drp {
 
 // The non-blank lines of FILE (.jsonl or .jsonl.gz). Throws std::runtime_error naming the file.
 std::vector<std::string> ReadJsonLines(const std::string& path);
+
+// A JSON array of node ids; throws std::runtime_error naming `where` and the bad value.
+std::vector<NodeId> NodeIds(const nlohmann::json& j, const std::string& where);
 
 }  // namespace skylane::drp

@@ -9,6 +9,7 @@
 
 #include "common/core/drp_episode.h"
 #include "common/maps/drp_map.h"
+#include "recording.h"
 
 namespace skylane::drp {
 namespace {
@@ -108,16 +109,6 @@ void ComparePlaces(const Comparer& c, const std::string& field, const json& reco
   }
 }
 
-std::vector<NodeId> Nodes(const json& j, const std::string& where) {
-  if (!j.is_array()) throw std::runtime_error(where + ": expected an array of node ids");
-  std::vector<NodeId> out;
-  for (const auto& v : j) {
-    if (!v.is_number_integer()) throw std::runtime_error(where + ": not a node id: " + v.dump());
-    out.push_back(v.get<NodeId>());
-  }
-  return out;
-}
-
 DrpConfig ConfigOf(const json& e, const std::string& where) {
   DrpConfig config;
   config.speed = Field(e, "speed", where).get<double>();
@@ -152,8 +143,8 @@ int ReplayEpisode(const json& e, const std::string& where, const Map& map, const
     c.Number("node_xy[" + key + "][1]", xy.at(1), g.node(v).y);
   }
   DrpEpisode episode(map.graph, ConfigOf(e, where));
-  const auto starts = Nodes(Field(e, "starts", where), where + ": starts");
-  const auto goals = Nodes(Field(e, "goals", where), where + ": goals");
+  const auto starts = NodeIds(Field(e, "starts", where), where + ": starts");
+  const auto goals = NodeIds(Field(e, "goals", where), where + ": goals");
   c.Integer("drones", Field(e, "drones", where), static_cast<long>(starts.size()));
   episode.Reset(starts, goals);
   const json& reset = Field(e, "reset", where);
@@ -164,7 +155,7 @@ int ReplayEpisode(const json& e, const std::string& where, const Map& map, const
   for (const json& s : steps) {
     ++*step;
     if (episode.done()) throw Difference{"done", "episode goes on", "episode ended"};
-    const auto actions = Nodes(Field(s, "actions", where), where + ": actions");
+    const auto actions = NodeIds(Field(s, "actions", where), where + ": actions");
     c.Size("actions", Field(s, "actions", where), n);
     episode.Step(actions.data());
     CompareObservations(c, "obs", Field(s, "obs", where), episode);

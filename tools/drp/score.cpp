@@ -16,6 +16,7 @@
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/drp_planner.h"
+#include "recording.h"
 
 namespace skylane::drp {
 namespace {
@@ -99,16 +100,6 @@ class RandomJoint : public JointPolicy {
   std::vector<NodeId> legal_;
 };
 
-std::vector<NodeId> NodeList(const json& j, const std::string& where) {
-  if (!j.is_array()) throw std::runtime_error(where + ": expected an array of node ids");
-  std::vector<NodeId> out;
-  for (const auto& v : j) {
-    if (!v.is_number_integer()) throw std::runtime_error(where + ": not a node id: " + v.dump());
-    out.push_back(v.get<NodeId>());
-  }
-  return out;
-}
-
 }  // namespace
 
 std::vector<Problem> ReadProblems(const std::string& path) {
@@ -131,8 +122,8 @@ std::vector<Problem> ReadProblems(const std::string& path) {
       Problem pr;
       pr.id = p.at("id").get<int>();
       pr.map = p.at("map").get<std::string>();
-      pr.starts = NodeList(p.at("start"), where + ".start");
-      pr.goals = NodeList(p.at("goal"), where + ".goal");
+      pr.starts = NodeIds(p.at("start"), where + ".start");
+      pr.goals = NodeIds(p.at("goal"), where + ".goal");
       const int drones = p.at("drones").get<int>();
       if (drones != static_cast<int>(pr.starts.size()) || pr.starts.size() != pr.goals.size()) {
         throw std::runtime_error(where + ": drones " + std::to_string(drones) + " but " +
