@@ -16,6 +16,7 @@
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/drp_planner.h"
+#include "recording.h"
 
 namespace skylane::drp {
 namespace {
@@ -99,16 +100,6 @@ class RandomJoint : public JointPolicy {
   std::vector<NodeId> legal_;
 };
 
-std::vector<NodeId> NodeList(const json& j, const std::string& where) {
-  if (!j.is_array()) throw std::runtime_error(where + ": expected an array of node ids");
-  std::vector<NodeId> out;
-  for (const auto& v : j) {
-    if (!v.is_number_integer()) throw std::runtime_error(where + ": not a node id: " + v.dump());
-    out.push_back(v.get<NodeId>());
-  }
-  return out;
-}
-
 }  // namespace
 
 std::vector<Problem> ReadProblems(const std::string& path) {
@@ -131,8 +122,8 @@ std::vector<Problem> ReadProblems(const std::string& path) {
       Problem pr;
       pr.id = p.at("id").get<int>();
       pr.map = p.at("map").get<std::string>();
-      pr.starts = NodeList(p.at("start"), where + ".start");
-      pr.goals = NodeList(p.at("goal"), where + ".goal");
+      pr.starts = NodeIds(p.at("start"), where + ".start");
+      pr.goals = NodeIds(p.at("goal"), where + ".goal");
       const int drones = p.at("drones").get<int>();
       if (drones != static_cast<int>(pr.starts.size()) || pr.starts.size() != pr.goals.size()) {
         throw std::runtime_error(where + ": drones " + std::to_string(drones) + " but " +
@@ -212,13 +203,18 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
         on_goal += d.at == d.goal ? 1 : 0;
         distance += d.distance;
       }
-      ps.runtime += seconds / options.episodes;
-      ps.distance += distance / options.episodes;
-      ps.time_step += static_cast<double>(drp_episode.step()) / options.episodes;
-      ps.goal_rate += static_cast<double>(on_goal) / n / options.episodes;
+      // Sums here, means below (as the reference scorer divides once).
+      ps.runtime += seconds;
+      ps.distance += distance;
+      ps.time_step += drp_episode.step();
+      ps.goal_rate += static_cast<double>(on_goal) / n;
       ps.goal_count += on_goal == n ? 1 : 0;
-      ps.subtotal_cost += static_cast<double>(cost) / options.episodes;
+      ps.subtotal_cost += cost;
       ps.collision_episodes += drp_episode.collisions() > 0 ? 1 : 0;
+    }
+    for (double* mean :
+         {&ps.runtime, &ps.distance, &ps.time_step, &ps.goal_rate, &ps.subtotal_cost}) {
+      *mean /= options.episodes;
     }
     score.final_cost += ps.subtotal_cost;
     score.lower_bound += ps.lower_bound;
