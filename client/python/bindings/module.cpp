@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common/core/graph.h"
@@ -244,29 +245,30 @@ class ParallelCore {
   StepResult last_;
 };
 
-// VectorEnv arrays: copies of the rows of `ids` (every world when ids is empty).
-template <typename T>
-py::array_t<T> Gather(const std::vector<T>& src, const std::vector<int32_t>& ids, int n_envs,
-                      std::vector<py::ssize_t> inner) {
+// VectorEnv arrays: copies of the rows of `ids` (every world when ids is empty), as Out (bool
+// for the 0/1 byte flags: same size, so a plain copy).
+template <typename Out = void, typename T>
+auto Gather(const std::vector<T>& src, const std::vector<int32_t>& ids, int n_envs,
+            std::vector<py::ssize_t> inner) {
+  using O = std::conditional_t<std::is_void_v<Out>, T, Out>;
+  static_assert(sizeof(O) == sizeof(T));
   size_t width = 1;
   for (py::ssize_t s : inner) width *= static_cast<size_t>(s);
   const size_t rows = ids.empty() ? static_cast<size_t>(n_envs) : ids.size();
   std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(rows)};
   shape.insert(shape.end(), inner.begin(), inner.end());
-  py::array_t<T> out(shape);
-  T* dst = out.mutable_data();
+  py::array_t<O> out(shape);
+  void* dst = out.mutable_data();
   if (ids.empty()) {
     std::memcpy(dst, src.data(), src.size() * sizeof(T));
   } else {
     for (size_t r = 0; r < ids.size(); ++r) {
-      std::memcpy(dst + r * width, src.data() + static_cast<size_t>(ids[r]) * width,
-                  width * sizeof(T));
+      std::memcpy(static_cast<char*>(dst) + r * width * sizeof(T),
+                  src.data() + static_cast<size_t>(ids[r]) * width, width * sizeof(T));
     }
   }
   return out;
 }
-
-py::array Bools(py::array_t<uint8_t> a) { return a.attr("view")("bool"); }
 
 class PyVectorEnv {
  public:
@@ -368,13 +370,13 @@ class PyVectorEnv {
     const int n = env_->num_envs();
     const py::ssize_t d = env_->max_drones();
     py::dict info;
-    info["action_mask"] = Bools(Gather(r.mask, ids, n, {d, env_->max_nodes()}));
+    info["action_mask"] = Gather<bool>(r.mask, ids, n, {d, env_->max_nodes()});
     info["legal_actions"] = Gather(r.legal, ids, n, {d, env_->max_legal()});
     info["num_legal"] = Gather(r.num_legal, ids, n, {d});
-    info["active"] = Bools(Gather(r.active, ids, n, {d}));
+    info["active"] = Gather<bool>(r.active, ids, n, {d});
     info["team_reward"] = Gather(r.team_reward, ids, n, {});
-    info["done"] = Bools(Gather(r.done, ids, n, {}));
-    info["first"] = Bools(Gather(r.first, ids, n, {}));
+    info["done"] = Gather<bool>(r.done, ids, n, {});
+    info["first"] = Gather<bool>(r.first, ids, n, {});
     info["episode"] = Gather(r.episode, ids, n, {});
     info["step"] = Gather(r.step, ids, n, {});
     info["team_cost"] = Gather(r.team_cost, ids, n, {});
@@ -387,8 +389,8 @@ class PyVectorEnv {
     }
     info["env_id"] = env_id;
     return py::make_tuple(Gather(r.obs, ids, n, {d, env_->obs_size()}),
-                          Gather(r.reward, ids, n, {d}), Bools(Gather(r.terminated, ids, n, {d})),
-                          Bools(Gather(r.truncated, ids, n, {d})), info);
+                          Gather(r.reward, ids, n, {d}), Gather<bool>(r.terminated, ids, n, {d}),
+                          Gather<bool>(r.truncated, ids, n, {d}), info);
   }
 
   std::unique_ptr<VectorEnv> env_;
