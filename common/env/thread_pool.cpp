@@ -62,6 +62,23 @@ void ThreadPool::Submit(std::function<void()> fn) {
   wake_.notify_one();
 }
 
+void ThreadPool::SubmitMany(std::vector<std::function<void()>> fns) {
+  if (workers_.empty()) {
+    for (auto& fn : fns) fn();
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& fn : fns) jobs_.push_back(std::move(fn));
+    pending_.fetch_add(static_cast<int64_t>(fns.size()), std::memory_order_relaxed);
+  }
+  if (fns.size() > 1) {
+    wake_.notify_all();
+  } else {
+    wake_.notify_one();
+  }
+}
+
 void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
   if (n <= 0) return;
   // Shared with the helper jobs, which may start after this call returned (when the caller did

@@ -30,6 +30,8 @@ class ThreadPool {
 
   // Queues fn to run on a worker (on the caller, at once, when the pool has no workers).
   void Submit(std::function<void()> fn);
+  // Queues several jobs under one lock and one wake-up.
+  void SubmitMany(std::vector<std::function<void()>> fns);
 
  private:
   void WorkerLoop();

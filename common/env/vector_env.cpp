@@ -1,6 +1,7 @@
 #include "common/env/vector_env.h"
 
 #include <algorithm>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -204,19 +205,25 @@ void VectorEnv::Send(const int32_t* actions, const int32_t* env_ids, int count) 
     for (int r = 0; r < count; ++r) worlds_[env_ids[r]].busy = true;
     in_flight_ += count;
   }
+  std::vector<std::function<void()>> jobs;
+  jobs.reserve(count);
   for (int r = 0; r < count; ++r) {
     const int env = env_ids[r];
     LoadActions(env, actions + static_cast<size_t>(r) * max_drones_);
-    pool_.Submit([this, env] {
+    jobs.push_back([this, env] {
       StepWorld(env);
+      bool wake = false;
       {
         std::lock_guard<std::mutex> lock(done_mutex_);
         finished_.push_back(env);
         --in_flight_;
+        // Wake the receiver only when its batch is complete (or nothing is left in flight).
+        wake = static_cast<int>(finished_.size()) >= recv_want_ || in_flight_ == 0;
       }
-      done_cv_.notify_all();
+      if (wake) done_cv_.notify_all();
     });
   }
+  pool_.SubmitMany(std::move(jobs));
 }
 
 std::vector<int32_t> VectorEnv::Recv() {
@@ -224,7 +231,9 @@ std::vector<int32_t> VectorEnv::Recv() {
   const int outstanding = in_flight_ + static_cast<int>(finished_.size());
   if (outstanding == 0) throw std::logic_error("VectorEnv.recv: no world was sent");
   const int want = std::min(batch_size_, outstanding);
+  recv_want_ = want;
   done_cv_.wait(lock, [&] { return static_cast<int>(finished_.size()) >= want; });
+  recv_want_ = 1;
   std::vector<int32_t> ids(finished_.begin(), finished_.begin() + want);
   finished_.erase(finished_.begin(), finished_.begin() + want);
   for (int32_t env : ids) worlds_[env].busy = false;

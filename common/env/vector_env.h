@@ -122,7 +122,8 @@ class VectorEnv {
   std::condition_variable done_cv_;
   std::deque<int32_t> finished_;
   int in_flight_ = 0;
-  ThreadPool pool_;  // last: its workers stop before the rest is destroyed
+  int recv_want_ = 1;  // completions Recv is waiting for (guarded by done_mutex_)
+  ThreadPool pool_;    // last: its workers stop before the rest is destroyed
 };
 
 }  // namespace skylane
