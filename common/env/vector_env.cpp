@@ -1,6 +1,7 @@
 #include "common/env/vector_env.h"
 
 #include <algorithm>
+#include <chrono>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -11,7 +12,7 @@
 namespace skylane {
 
 VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
-    : pool_(std::max(1, config.num_threads), config.spin_us) {
+    : spin_us_(config.spin_us), pool_(std::max(1, config.num_threads), config.spin_us) {
   if (worlds.empty()) throw std::invalid_argument("VectorEnv: no worlds");
   for (size_t i = 0; i < worlds.size(); ++i) {
     const WorldSpec& w = worlds[i];
@@ -81,6 +82,7 @@ void VectorEnv::WaitIdle() {
   done_cv_.wait(lock, [this] { return in_flight_ == 0; });
   for (int32_t env : finished_) worlds_[env].busy = false;
   finished_.clear();
+  finished_count_.store(0, std::memory_order_release);
 }
 
 void VectorEnv::ResetWorld(int env) {
@@ -216,6 +218,7 @@ void VectorEnv::Send(const int32_t* actions, const int32_t* env_ids, int count) 
       {
         std::lock_guard<std::mutex> lock(done_mutex_);
         finished_.push_back(env);
+        finished_count_.store(static_cast<int>(finished_.size()), std::memory_order_release);
         --in_flight_;
         // Wake the receiver only when its batch is complete (or nothing is left in flight).
         wake = static_cast<int>(finished_.size()) >= recv_want_ || in_flight_ == 0;
@@ -231,11 +234,24 @@ std::vector<int32_t> VectorEnv::Recv() {
   const int outstanding = in_flight_ + static_cast<int>(finished_.size());
   if (outstanding == 0) throw std::logic_error("VectorEnv.recv: no world was sent");
   const int want = std::min(batch_size_, outstanding);
+  if (static_cast<int>(finished_.size()) < want && spin_us_ > 0) {
+    // Spin a little before sleeping: a batch is often back within microseconds.
+    lock.unlock();
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(spin_us_);
+    while (finished_count_.load(std::memory_order_acquire) < want &&
+           std::chrono::steady_clock::now() < until) {
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+    }
+    lock.lock();
+  }
   recv_want_ = want;
   done_cv_.wait(lock, [&] { return static_cast<int>(finished_.size()) >= want; });
   recv_want_ = 1;
   std::vector<int32_t> ids(finished_.begin(), finished_.begin() + want);
   finished_.erase(finished_.begin(), finished_.begin() + want);
+  finished_count_.store(static_cast<int>(finished_.size()), std::memory_order_release);
   for (int32_t env : ids) worlds_[env].busy = false;
   return ids;
 }

@@ -1,6 +1,7 @@
 // N worlds (any maps, any drone counts) stepped together, with autoreset and async send/recv.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -32,7 +33,7 @@ struct VectorEnvConfig {
   // on num_threads workers (at least one).
   int num_threads = 1;
   int batch_size = 0;  // worlds Recv returns; 0 = every world
-  int spin_us = 200;   // how long an idle worker spins before it sleeps
+  int spin_us = 200;   // how long an idle worker (and Recv) spins before it sleeps
 };
 
 // The rows of every world, each array world-major: world i's entries start at i * (row width).
@@ -122,8 +123,10 @@ class VectorEnv {
   std::condition_variable done_cv_;
   std::deque<int32_t> finished_;
   int in_flight_ = 0;
-  int recv_want_ = 1;  // completions Recv is waiting for (guarded by done_mutex_)
-  ThreadPool pool_;    // last: its workers stop before the rest is destroyed
+  int recv_want_ = 1;                   // completions Recv is waiting for (guarded by done_mutex_)
+  std::atomic<int> finished_count_{0};  // finished_.size(), read while Recv spins
+  int spin_us_ = 0;
+  ThreadPool pool_;  // last: its workers stop before the rest is destroyed
 };
 
 }  // namespace skylane
