@@ -1,5 +1,5 @@
 # skylane_client (the blocking C++ client library) and the skylane-drone process.
-add_library(skylane_client STATIC client.cpp)
+add_library(skylane_client STATIC client.cpp policy_guard.cpp)
 skylane_include_root(skylane_client PUBLIC client)
 target_link_libraries(skylane_client PUBLIC skylane_proto skylane_core skylane_policy Boost::headers
                                             Threads::Threads)

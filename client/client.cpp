@@ -8,6 +8,7 @@
 #include <boost/asio.hpp>
 #include <cerrno>
 
+#include "client/policy_guard.h"
 #include "proto/wire.h"
 
 namespace skylane::client {
@@ -396,10 +397,10 @@ void Client::ReportPolicy(const std::string& format, uint64_t version, bool acce
                           const std::string& detail) {
   wire::Envelope env;
   auto* r = env.mutable_policy_report();
-  r->set_format(format);
+  r->set_format(PrintableText(format, 128));
   r->set_version(version);
   r->set_accepted(accepted);
-  r->set_detail(detail);
+  r->set_detail(PrintableText(detail));  // may quote the rejected bytes: never raw
   Send(env);
 }
 

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "client/client.h"
+#include "client/policy_guard.h"
 #include "common/learn/dqn.h"
 #include "common/learn/dqn_policy.h"
 #include "common/paths/shortest_paths.h"
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
   std::string weights_path;
   double wait = 10.0;
   int busy_poll_us = 0;
+  uint64_t max_policy_bytes = sc::kDefaultMaxPolicyBytes;
   app.add_option("--host", host, "server address (default 127.0.0.1)");
   app.add_option("-p,--port", port, "server port (default 7415)")->check(CLI::Range(1, 65535));
   app.add_option("-r,--room", room_name, "room to join (default 'default')");
@@ -64,6 +66,9 @@ int main(int argc, char** argv) {
                  "keep reading this long before sleeping on the socket: lower step latency, one "
                  "busy core while the room steps (default 0 = never)")
       ->check(CLI::Range(0, 1000000));
+  app.add_option("--max-policy-bytes", max_policy_bytes,
+                 "refuse relayed policy updates larger than this (default 16777216); DQN updates "
+                 "whose layer sizes do not match their length are refused before any allocation");
   app.add_flag("--list-formats", list_formats, "print the policy formats it accepts and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -142,6 +147,14 @@ int main(int argc, char** argv) {
       spdlog::warn("server: {} {}", skylane::wire::ErrorCode_Name(e.code()), e.message());
     };
     client.on_policy_update = [&](const skylane::wire::PolicyUpdate& u) {
+      if (const auto refused = sc::CheckPolicyUpdate(u.format(), u.data(), max_policy_bytes)) {
+        spdlog::warn(
+            "policy update from {} ({} version {}, {} bytes) refused: {}; keeping {} "
+            "version {}",
+            u.from(), u.format(), u.version(), u.data().size(), *refused, format, version);
+        client.ReportPolicy(format, version, false, *refused);
+        return;
+      }
       try {
         std::map<skylane::DroneId, std::unique_ptr<skylane::Policy>> fresh;
         for (const auto& [d, p] : policies) fresh[d] = registry.Make(u.format(), u.data(), context);

@@ -70,7 +70,13 @@ void Dispatcher::HandleHello(Session& session, const wire::Hello& hello) {
            true);
     return;
   }
-  std::string name = hello.client_name().substr(0, 64);
+  // At most 64 bytes, cut at a UTF-8 character boundary (the name goes into proto strings).
+  std::size_t cut = std::min<std::size_t>(hello.client_name().size(), 64);
+  while (cut > 0 && cut < hello.client_name().size() &&
+         (static_cast<unsigned char>(hello.client_name()[cut]) & 0xC0) == 0x80) {
+    --cut;
+  }
+  std::string name = hello.client_name().substr(0, cut);
   if (name.empty()) name = "client" + std::to_string(session.id());
   const wire::Role role = hello.role() == wire::ROLE_UNSPECIFIED ? wire::ROLE_DRONE : hello.role();
   session.SetHandshake(name, role);

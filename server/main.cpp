@@ -1,14 +1,34 @@
 // skylane-server: the daemon that hosts rooms (worlds) and runs their lockstep over TCP.
+#include <google/protobuf/stubs/logging.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <boost/asio.hpp>
+#include <cstdint>
 #include <iostream>
+#include <optional>
 #include <utility>
+#include <vector>
 
 #include "server/event_loop.h"
 #include "server/server.h"
+
+namespace {
+
+// protobuf logs one line per bad input (e.g. a string field that is not UTF-8): a hostile
+// client could fill the log. The first 10 lines are kept, then every 1000th.
+void RateLimitedProtobufLog(google::protobuf::LogLevel level, const char* file, int line,
+                            const std::string& message) {
+  static std::atomic<uint64_t> count{0};
+  const uint64_t n = ++count;
+  if (n > 10 && n % 1000 != 0) return;
+  spdlog::warn("protobuf{}: {}{}", level >= google::protobuf::LOGLEVEL_ERROR ? " error" : "",
+               message, n > 10 ? " (" + std::to_string(n) + " protobuf messages so far)" : "");
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using skylane::server::ServerConfig;
@@ -23,22 +43,62 @@ int main(int argc, char** argv) {
   std::string maps_dir;
   uint32_t max_frame_size = 0, max_connections = 0, step_timeout_ms = 0, max_rooms = 0;
   int64_t busy_poll_us = -1;
+  // Limits without a dedicated variable: set when given, else the config file's or the default.
+  std::vector<std::pair<std::string, std::optional<uint64_t>>> limit_flags;
+  auto limit = [&](const std::string& flag, uint64_t def, const std::string& what) {
+    limit_flags.emplace_back(flag, std::nullopt);
+    const std::size_t i = limit_flags.size() - 1;
+    app.add_option_function<uint64_t>(
+        "--" + flag, [&limit_flags, i](const uint64_t& v) { limit_flags[i].second = v; },
+        what + " (default " + std::to_string(def) + ")");
+  };
   std::string log_level = "info";
   app.add_option("-c,--config", config_path,
-                 "JSON config file: host, port, maps_dir, limits{...}, rooms[{name, map, "
+                 "JSON config file: host, port, maps_dir, limits{...: every limit flag below, "
+                 "with '_' for '-'}, rooms[{name, map, "
                  "num_drones, seed, vanish_at_goal, on_collision, max_steps, step_timeout_ms, "
                  "max_episodes}] (flags override it)");
   app.add_option("--host", host, "address to bind (default 127.0.0.1, loopback only)");
   app.add_option("-p,--port", port, "TCP port (default 7415; 0 = pick a free one and print it)")
       ->check(CLI::Range(0, 65535));
   app.add_option("--maps-dir", maps_dir,
-                 "directory of map files (default: the shipped maps, " + defaults.maps_dir + ")");
+                 "directory of map files (default: the shipped maps, " + defaults.maps_dir +
+                     "); clients name a map only by its plain name in this folder, config "
+                     "files may give paths");
   app.add_option("--max-frame-size", max_frame_size,
                  "largest frame payload accepted, bytes (default 16777216)");
   app.add_option("--max-connections", max_connections, "connection limit (default 64)");
   app.add_option("--max-rooms", max_rooms, "room limit (default 32)");
   app.add_option("--step-timeout-ms", step_timeout_ms,
                  "default step timeout of rooms: missing drones wait (default 2000)");
+  limit("handshake-timeout-ms", defaults.handshake_timeout_ms, "a client must send Hello within");
+  limit("idle-timeout-ms", defaults.idle_timeout_ms,
+        "close a client that sent nothing this long while in no room or in a room with no "
+        "episode running (0 = never)");
+  limit("frame-timeout-ms", defaults.frame_timeout_ms,
+        "a frame must be complete this long after its first byte, plus its length at "
+        "--min-frame-bytes-per-s (0 = no deadline)");
+  limit("min-frame-bytes-per-s", defaults.min_frame_bytes_per_s,
+        "the slowest rate a large frame may arrive at");
+  limit("max-buffered-bytes", defaults.max_buffered_bytes,
+        "partly received frames of all connections together; the connection that exceeds it is "
+        "closed");
+  limit("max-queued-bytes", defaults.max_queued_bytes,
+        "outgoing queue of an observer or learner that does not read (then SLOW_CONSUMER)");
+  limit("drone-max-queued-bytes", defaults.drone_max_queued_bytes,
+        "outgoing queue of a drone client that does not read (then SLOW_CONSUMER)");
+  limit("max-bad-frames", defaults.max_bad_frames, "invalid messages tolerated per connection");
+  limit("max-drones-per-room", defaults.max_drones_per_room, "drones a room may have");
+  limit("max-rooms-per-client", defaults.max_rooms_per_client,
+        "open rooms one client may have created");
+  limit("room-idle-close-ms", defaults.room_idle_close_ms,
+        "a client's room with no member is closed after this (at once when its creator left)");
+  limit("evict-after-timeouts", defaults.evict_after_timeouts,
+        "consecutive step timeouts after which a client's drones are released (0 = never)");
+  limit("max-policy-bytes", defaults.max_policy_bytes,
+        "largest PolicyUpdate payload relayed (only learners may send one)");
+  limit("max-map-file-bytes", defaults.max_map_file_bytes,
+        "a map file a client names is refused above this size");
   app.add_option("--busy-poll-us", busy_poll_us,
                  "keep polling this long after each event before sleeping: lower step latency, "
                  "one busy core while a room steps (default 0 = never)")
@@ -50,6 +110,7 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("skylane-server"));
   spdlog::set_level(spdlog::level::from_str(log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  google::protobuf::SetLogHandler(&RateLimitedProtobufLog);
   try {
     ServerConfig config =
         config_path.empty() ? defaults : skylane::server::LoadServerConfig(config_path);
@@ -61,6 +122,46 @@ int main(int argc, char** argv) {
     if (max_rooms) config.max_rooms = max_rooms;
     if (step_timeout_ms) config.step_timeout_ms = step_timeout_ms;
     if (busy_poll_us >= 0) config.busy_poll_us = static_cast<uint32_t>(busy_poll_us);
+    for (const auto& [flag, value] : limit_flags) {
+      if (!value) continue;
+      const uint64_t v = *value;
+      auto u32 = [&](uint32_t& out) {
+        if (v > UINT32_MAX)
+          throw std::runtime_error("--" + flag + ": " + std::to_string(v) + " is too large");
+        out = static_cast<uint32_t>(v);
+      };
+      if (flag == "handshake-timeout-ms")
+        u32(config.handshake_timeout_ms);
+      else if (flag == "idle-timeout-ms")
+        u32(config.idle_timeout_ms);
+      else if (flag == "frame-timeout-ms")
+        u32(config.frame_timeout_ms);
+      else if (flag == "min-frame-bytes-per-s")
+        u32(config.min_frame_bytes_per_s);
+      else if (flag == "max-buffered-bytes")
+        config.max_buffered_bytes = v;
+      else if (flag == "max-queued-bytes")
+        config.max_queued_bytes = v;
+      else if (flag == "drone-max-queued-bytes")
+        config.drone_max_queued_bytes = v;
+      else if (flag == "max-bad-frames")
+        u32(config.max_bad_frames);
+      else if (flag == "max-drones-per-room")
+        u32(config.max_drones_per_room);
+      else if (flag == "max-rooms-per-client")
+        u32(config.max_rooms_per_client);
+      else if (flag == "room-idle-close-ms")
+        u32(config.room_idle_close_ms);
+      else if (flag == "evict-after-timeouts")
+        u32(config.evict_after_timeouts);
+      else if (flag == "max-policy-bytes")
+        config.max_policy_bytes = v;
+      else if (flag == "max-map-file-bytes")
+        config.max_map_file_bytes = v;
+    }
+    if (config.min_frame_bytes_per_s == 0) {
+      throw std::runtime_error("--min-frame-bytes-per-s: must be > 0");
+    }
 
     boost::asio::io_context io(1);  // one thread runs it
     skylane::server::Server server(io, config);

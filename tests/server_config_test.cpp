@@ -60,3 +60,33 @@ TEST(ServerConfig, ErrorsNameFileEntryAndValue) {
 
 }  // namespace
 }  // namespace skylane::server
+
+namespace skylane::server {
+namespace {
+
+TEST(ServerConfig, ReadsTheHostileClientLimits) {
+  const auto cfg = ParseServerConfig(R"({"limits": {"idle_timeout_ms": 300, "frame_timeout_ms": 200,
+      "min_frame_bytes_per_s": 4096, "max_buffered_bytes": 65536, "max_rooms_per_client": 1,
+      "room_idle_close_ms": 500, "evict_after_timeouts": 3, "max_policy_bytes": 1024,
+      "drone_max_queued_bytes": 2048, "max_map_file_bytes": 100000}})",
+                                     "limits.json");
+  EXPECT_EQ(cfg.idle_timeout_ms, 300u);
+  EXPECT_EQ(cfg.frame_timeout_ms, 200u);
+  EXPECT_EQ(cfg.min_frame_bytes_per_s, 4096u);
+  EXPECT_EQ(cfg.max_buffered_bytes, 65536u);
+  EXPECT_EQ(cfg.max_rooms_per_client, 1u);
+  EXPECT_EQ(cfg.room_idle_close_ms, 500u);
+  EXPECT_EQ(cfg.evict_after_timeouts, 3u);
+  EXPECT_EQ(cfg.max_policy_bytes, 1024u);
+  EXPECT_EQ(cfg.drone_max_queued_bytes, 2048u);
+  EXPECT_EQ(cfg.max_map_file_bytes, 100000u);
+  try {
+    ParseServerConfig(R"({"limits": {"min_frame_bytes_per_s": 0}})", "limits.json");
+    FAIL() << "a zero rate was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("limits.min_frame_bytes_per_s"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace skylane::server
