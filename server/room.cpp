@@ -128,13 +128,12 @@ void Room::OnStepTimeout(DroneId drone, ParticipantId owner) {
   }
 }
 
-void Room::OnEvicted(ParticipantId owner, const std::vector<DroneId>& drones, int timeouts) {
+void Room::OnEvicted(ParticipantId owner, const std::vector<DroneId>& /*drones*/, int timeouts) {
   if (Participant* p = Member(owner)) {
     p->SendError(wire::EVICTED, "your drone(s) missed " + std::to_string(timeouts) +
                                     " steps in a row and were released; claim again to fly");
     SendClaimed(*p, {});
   }
-  (void)drones;
 }
 
 void Room::OnStepResult(const StepResult& result, const std::vector<wire::Event>& server_events,

@@ -258,6 +258,114 @@ TEST_F(Integration, TwoDroneProcessesAndAPythonClientFlyOneRoomWhileASecondRoomR
   EXPECT_EQ(log.find(" error "), std::string::npos) << log;
 }
 
+// A hostile learner cannot disable drone processes: a 34-byte DQN update declaring a huge layer
+// and malformed search updates with non-UTF-8 bytes are refused by each drone at once (reports in
+// printable text, never counted against the drones), and the room keeps its pace.
+TEST_F(Integration, DronesKeepFlyingWhileALearnerSendsOversizedAndMalformedUpdates) {
+  {
+    std::ofstream cfg(Path("rooms.json"));
+    cfg << R"({"limits": {"step_timeout_ms": 2000},
+               "rooms": [{"name": "a", "map": "near-grid9", "num_drones": 2, "seed": 5,
+                          "max_episodes": 40}]})";
+  }
+  auto server = StartServer({"--port", "0", "--config", Path("rooms.json")});
+  ASSERT_NE(port_, 0);
+  client::Client learner(Options("hostile", wire::ROLE_LEARNER));
+  learner.Connect("127.0.0.1", port_);
+  learner.Join("a");
+  std::vector<wire::PolicyReport> reports;
+  int episodes = 0;
+  learner.on_policy_report = [&](const wire::PolicyReport& r) { reports.push_back(r); };
+  learner.on_episode_end = [&](const wire::EpisodeEnd&) {
+    if (++episodes != 2) return;
+    std::string bomb("SKYDQN01", 8);  // version 1, no metadata, 2 layers of 2^30 - 1, 2 bytes
+    const uint32_t version = 1, layers = 2;
+    const uint64_t meta = 0;
+    const int32_t huge = (1 << 30) - 1;
+    bomb.append(reinterpret_cast<const char*>(&version), 4);
+    bomb.append(reinterpret_cast<const char*>(&meta), 8);
+    bomb.append(reinterpret_cast<const char*>(&layers), 4);
+    bomb.append(reinterpret_cast<const char*>(&huge), 4);
+    bomb.append(reinterpret_cast<const char*>(&huge), 4);
+    bomb.append(2, '\0');
+    learner.SendPolicyUpdate("skylane.dqn.v1", 1, bomb);
+    for (int i = 0; i < 18; ++i) {
+      learner.SendPolicyUpdate("skylane.search.v1", 2 + i, std::string("\xff\xfe rule \x80", 9));
+    }
+  };
+  const auto start = std::chrono::steady_clock::now();
+  auto d1 = Drone("d1", {"--room", "a", "--drones", "1"});
+  auto d2 = Drone("d2", {"--room", "a", "--drones", "1"});
+  std::string learner_error;
+  std::thread listen([&] {
+    try {
+      learner.NextObservation();  // returns when room a closes
+    } catch (const std::exception& e) {
+      learner_error = e.what();
+    }
+  });
+  for (auto* p : {d1.get(), d2.get()}) {
+    const auto rc = p->Wait(120s);
+    ASSERT_TRUE(rc.has_value()) << p->err();
+    EXPECT_EQ(*rc, 0) << p->out() << p->err();
+  }
+  listen.join();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(learner_error, "");
+  EXPECT_NE(d1->out().find(": 40 episodes"), std::string::npos) << d1->out();
+  EXPECT_NE(d2->out().find(": 40 episodes"), std::string::npos) << d2->out();
+  // 40 short episodes take well under a second of stepping; one step per 2 s would take minutes.
+  EXPECT_LT(seconds, 60.0);
+  ASSERT_EQ(reports.size(), 2u * 19u);
+  for (const auto& r : reports) {
+    EXPECT_FALSE(r.accepted());
+    for (char c : r.detail()) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << r.detail();
+  }
+  server->Signal(SIGTERM);
+  ASSERT_TRUE(server->Wait(20s).has_value());
+  const std::string log = server->err();
+  EXPECT_EQ(log.find("MALFORMED_FRAME"), std::string::npos) << log;
+}
+
+// A drone process stopped with SIGSTOP (socket open) loses its drone after the configured number
+// of step timeouts; another process takes the drone over and the room finishes.
+TEST_F(Integration, StoppedDroneProcessIsEvictedAndItsDroneTakenOver) {
+  {
+    std::ofstream cfg(Path("rooms.json"));
+    cfg << R"({"limits": {"step_timeout_ms": 100, "evict_after_timeouts": 3},
+               "rooms": [{"name": "a", "map": "near-grid9", "num_drones": 2, "seed": 5,
+                          "max_episodes": 60}]})";
+  }
+  auto server = StartServer({"--port", "0", "--config", Path("rooms.json")});
+  ASSERT_NE(port_, 0);
+  auto stopped = Drone("stopped", {"--room", "a", "--drone-ids", "0"});
+  auto steady = Drone("steady", {"--room", "a", "--drone-ids", "1"});
+  // Let the room run, then stop the first process.
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (server->err().find("room a: episode 2 ") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);
+  }
+  stopped->Signal(SIGSTOP);
+  while (server->err().find("missed 3 steps in a row") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_NE(server->err().find("missed 3 steps in a row"), std::string::npos) << server->err();
+  auto taker = Drone("taker", {"--room", "a", "--drone-ids", "0", "--wait", "5"});
+  for (auto* p : {steady.get(), taker.get()}) {
+    const auto rc = p->Wait(120s);
+    ASSERT_TRUE(rc.has_value()) << p->err();
+    EXPECT_EQ(*rc, 0) << p->out() << p->err();
+  }
+  EXPECT_NE(taker->out().find("room a closed"), std::string::npos) << taker->out();
+  stopped->Signal(SIGCONT);
+  stopped->Signal(SIGKILL);
+  server->Signal(SIGTERM);
+  ASSERT_TRUE(server->Wait(20s).has_value());
+}
+
 TEST_F(Integration, BareServerRunsTheDefaultRoomAndSaysGoodbyeOnSigint) {
   auto server = StartServer({"--port", "0"});
   ASSERT_NE(port_, 0);
