@@ -31,7 +31,7 @@ class Reader {
 constexpr char kDqnMagic[8] = {'S', 'K', 'Y', 'D', 'Q', 'N', '0', '1'};
 constexpr uint32_t kMaxLayers = 64;
 
-std::optional<std::string> CheckDqnV1(std::string_view data) {
+std::optional<std::string> CheckDqnWeights(std::string_view data) {
   Reader r(data);
   char magic[8];
   for (char& c : magic) {
@@ -40,7 +40,9 @@ std::optional<std::string> CheckDqnV1(std::string_view data) {
   if (std::memcmp(magic, kDqnMagic, 8) != 0) return "not skylane DQN weights (bad magic)";
   uint32_t version = 0;
   if (!r.Get(&version)) return "shorter than the weights header";
-  if (version != 1) return std::nullopt;  // another layout: the registry decides
+  // Versions 1 and 2 share this layout (2 fixed the checksum); another version: the registry
+  // decides (DeserializeNetwork refuses unknown versions before allocating).
+  if (version != 1 && version != 2) return std::nullopt;
   uint64_t meta = 0;
   if (!r.Get(&meta) || !r.Skip(meta)) return "metadata longer than the payload";
   uint32_t layers = 0;
@@ -76,7 +78,7 @@ std::optional<std::string> CheckPolicyUpdate(const std::string& format, std::str
     return "a policy update of " + std::to_string(data.size()) + " bytes exceeds the limit of " +
            std::to_string(max_bytes);
   }
-  if (format == "skylane.dqn.v1") return CheckDqnV1(data);
+  if (format == "skylane.dqn.v1") return CheckDqnWeights(data);
   return std::nullopt;
 }
 
