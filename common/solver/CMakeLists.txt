@@ -1,5 +1,7 @@
-# skylane_solver: the optimal solver (CBS with joint A*), the brute-force oracle, best response.
+# skylane_solver: the optimal solver (CBS with joint A*), the fleet planner (prioritised SIPP), the
+# brute-force oracle, best response.
 skylane_library(solver SOURCES best_response.cpp cbs_conflict.cpp cbs_timeline.cpp joint_astar.cpp
+                               safe_intervals.cpp sipp_planner.cpp
                                joint_search.cpp optimal_solver.cpp space_time_astar.cpp
                                optimum_comparison.cpp
                 DEPS skylane_core skylane_paths skylane_policy)

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -44,7 +45,7 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("skylane-eval"));
 
   CLI::App app{"skylane-eval: evaluate a drone policy on seeded episodes or a scenario"};
-  std::string map_arg, policy_name = "search", scenario_path;
+  std::string map_arg, policy_name = "search", scenario_path, per_episode_path;
   int episodes = 100, drones = 3, max_steps = 0;
   uint64_t seed = 1;
   bool as_json = false, compare = false, stay_at_goal = false, quiet = false;
@@ -72,6 +73,9 @@ int main(int argc, char** argv) {
   app.add_flag("--compare-optimal", compare,
                "Also solve every task optimally; report mean_optimal_cost and cost_ratio");
   app.add_flag("-q,--quiet", quiet, "No progress on stderr");
+  app.add_option("--per-episode", per_episode_path,
+                 "Write one JSON line per episode to FILE (task, cost, arrivals, collisions, "
+                 "deadlock, solver status, lower bound)");
   for (const auto& e : eval::RegisteredPolicies()) {
     if (e.add_options) e.add_options(app);
   }
@@ -109,6 +113,13 @@ int main(int argc, char** argv) {
     World world(map.graph, wc);
     MetricsAccumulator metrics;
     int unplayable = 0;
+    std::ofstream per_episode;
+    if (!per_episode_path.empty()) {
+      per_episode.open(per_episode_path);
+      if (!per_episode) throw std::runtime_error("--per-episode: cannot write " + per_episode_path);
+    }
+    long long bound_sum = 0;          // sum over episodes of the sum of shortest-path steps
+    long long bound_all_arrived = 0;  // the same over episodes where every drone arrived
     std::vector<double> opt_ms, opt_cpu_ms, opt_nodes, policy_ms;
     OptimumComparison comparison;
     const int total = static_cast<int>(tasks.size());
@@ -117,20 +128,46 @@ int main(int argc, char** argv) {
       const Task& task = tasks[k];
       const auto t0 = std::chrono::steady_clock::now();
       EpisodeStats stats;
-      if (policies->Begin(task)) {
+      const bool playable = policies->Begin(task);
+      if (playable) {
         std::vector<Policy*> ps(task.NumDrones());
         for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
         stats = RunEpisode(world, task, ps);
       } else {
         ++unplayable;
         stats.drones = task.NumDrones();
-        stats.truncated = true;  // no plan: counts as not arrived (and as a deadlock)
+        // no plan: no drone arrives; an unsolved task, not a deadlock
       }
+      int bound = 0;  // the lower bound of the team cost: every drone flies a shortest path
+      for (int i = 0; i < task.NumDrones(); ++i) {
+        bound += paths->Distance(task.starts[i], task.goals[i]);
+      }
+      bound_sum += bound;
+      if (stats.AllArrived()) bound_all_arrived += bound;
       policy_ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       metrics.Add(stats);
+      json line;
+      if (per_episode.is_open()) {
+        line = {{"episode", k},
+                {"starts", task.starts},
+                {"goals", task.goals},
+                {"team_cost", stats.team_cost},
+                {"arrived", stats.arrived},
+                {"drones", stats.drones},
+                {"collisions", stats.collisions},
+                {"deadlock", stats.Deadlock()},
+                {"steps", stats.steps},
+                {"planned", playable},
+                {"lower_bound", bound}};
+        policies->AddEpisodeInfo(line);
+      }
       if (solver) {
         const SolveResult r = solver->Solve(task);
+        if (per_episode.is_open()) {
+          line["optimal_status"] = ToString(r.status);
+          if (r.solved()) line["optimal_cost"] = r.cost;
+        }
         opt_ms.push_back(r.ms);
         opt_cpu_ms.push_back(r.cpu_ms);
         opt_nodes.push_back(static_cast<double>(r.high_expanded));
@@ -139,6 +176,7 @@ int main(int argc, char** argv) {
           spdlog::warn("episode {}: optimal solver: {} ({})", k, ToString(r.status), r.message);
         }
       }
+      if (per_episode.is_open()) per_episode << line.dump() << '\n';
       if (!quiet && total >= 50 && ((k + 1) % every == 0 || k + 1 == total)) {
         const EvalMetrics m = metrics.Summary();
         std::fprintf(stderr, "[skylane-eval] %d/%d episodes  goal_rate %.4f  collisions %.4f\n",
@@ -161,7 +199,16 @@ int main(int argc, char** argv) {
     out["collision_rate"] = m.collision_rate;
     out["deadlock_rate"] = m.deadlock_rate;
     out["mean_steps"] = m.mean_steps;
-    out["unplayable_episodes"] = unplayable;
+    out["unplayable_episodes"] = unplayable;  // the policy found no plan: unsolved, no deadlock
+    // the sum of shortest-path steps: no plan can cost less
+    out["mean_lower_bound"] = total > 0 ? static_cast<double>(bound_sum) / total : 0.0;
+    out["mean_lower_bound_all_arrived"] =
+        m.all_arrived_episodes > 0
+            ? json(static_cast<double>(bound_all_arrived) / m.all_arrived_episodes)
+            : json(nullptr);
+    out["cost_over_lower_bound"] =
+        bound_all_arrived > 0 ? json(m.mean_team_cost * m.all_arrived_episodes / bound_all_arrived)
+                              : json(nullptr);
     out["median_episode_ms"] = Median(policy_ms);
     policies->AddStats(out);
     if (solver) {

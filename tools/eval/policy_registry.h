@@ -33,6 +33,9 @@ class EpisodePolicies {
   virtual Policy* ForDrone(DroneId drone) = 0;
   // Extra fields for the JSON summary (e.g. planner statistics).
   virtual void AddStats(nlohmann::json& out) const {}
+  // Extra fields for the last episode's line of --per-episode (e.g. "solver_status", the plan's
+  // cost, a proven bound); called after the episode.
+  virtual void AddEpisodeInfo(nlohmann::json& line) const {}
 };
 
 struct PolicyEntry {

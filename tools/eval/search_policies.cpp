@@ -43,6 +43,9 @@ class OptimalPolicies : public EpisodePolicies {
     ms_.push_back(r.ms);
     nodes_.push_back(static_cast<double>(r.high_expanded));
     drones_.assign(task.NumDrones(), PlanPolicy{});
+    last_status_ = r.status;
+    last_cost_ = r.cost;
+    last_ms_ = r.ms;
     if (!r.solved()) {
       ++unsolved_;
       return false;
@@ -62,12 +65,20 @@ class OptimalPolicies : public EpisodePolicies {
     out["solver_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
     out["solver_median_high_nodes"] = median(nodes_);
   }
+  void AddEpisodeInfo(nlohmann::json& line) const override {
+    line["solver_status"] = ToString(last_status_);
+    line["plan_ms"] = last_ms_;
+    if (last_status_ == SolveStatus::kSolved) line["optimum"] = last_cost_;  // a proven bound
+  }
 
  private:
   OptimalSolver solver_;
   std::vector<PlanPolicy> drones_;
   std::vector<double> ms_, nodes_;
   int unsolved_ = 0;
+  SolveStatus last_status_ = SolveStatus::kLimit;
+  int last_cost_ = 0;
+  double last_ms_ = 0.0;
 };
 
 void AddSolverOptions(CLI::App& app) {

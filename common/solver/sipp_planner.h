@@ -1,0 +1,72 @@
+// The fleet planner: prioritised planning with safe-interval path planning (SIPP) on multi-step
+// edges, anytime.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/core/task.h"
+#include "common/paths/path_checker.h"
+#include "common/paths/shortest_paths.h"
+#include "common/solver/safe_intervals.h"
+
+namespace skylane {
+
+struct PlannerOptions {
+  bool vanish_at_goal = true;      // as WorldConfig::vanish_at_goal
+  int horizon = 1000;              // no drone arrives later than this (the episode's step limit)
+  double time_budget_ms = 1000.0;  // anytime: improve until this much wall-clock time has passed
+  int max_iterations = 200;        // restarts + repairs after the first attempt (0 = only it)
+  bool repair = true;     // large-neighbourhood repair once a plan exists (else restarts only)
+  int neighbourhood = 8;  // drones replanned together by one repair
+  int64_t max_expansions_per_drone = 200000;  // one SIPP search gives up after this many
+  uint64_t seed = 1;                          // priority orders and neighbourhoods
+};
+
+enum class PlannerStatus : uint8_t {
+  kSolved,  // a collision-free plan (not necessarily optimal; optimal when cost == lower_bound)
+  kLimit,   // no priority order found a plan within the budget
+};
+const char* ToString(PlannerStatus s);
+
+struct PlannerResult {
+  PlannerStatus status = PlannerStatus::kLimit;
+  std::vector<TimedPath> paths;  // one per drone when solved
+  int cost = 0;                  // team cost (sum of arrival times)
+  int lower_bound = 0;           // sum over drones of the shortest-path steps
+  int first_cost = 0;            // cost of the first plan found
+  double first_ms = 0.0;         // when it was found
+  double ms = 0.0;               // whole call
+  int attempts = 0;              // priority orders tried from scratch (first + restarts)
+  int repairs = 0;               // repair iterations
+  int improvements = 0;          // iterations that lowered the cost
+  int64_t expansions = 0;        // SIPP states expanded over the call
+  bool solved() const { return status == PlannerStatus::kSolved; }
+};
+
+// One drone's fastest path (minimum arrival time) among the reservations: A* over (node, safe
+// interval) states with the heuristic d(., goal), earliest arrival per state. A drone waits only
+// at nodes; reaching its goal ends the path (with parking, only in a safe interval that never
+// ends). False when no path arrives by `horizon` or the expansion limit ran out.
+bool PlanDroneSipp(const ShortestPaths& sp, const ReservationTable& table, NodeId start,
+                   NodeId goal, bool park_at_goal, int horizon, int64_t max_expansions,
+                   TimedPath* out, int64_t* expansions);
+
+class SippPlanner {
+ public:
+  explicit SippPlanner(std::shared_ptr<const ShortestPaths> paths, PlannerOptions options = {});
+  // First drones in decreasing order of shortest-path length, then random priority orders until
+  // one plans every drone; once a plan exists, repairs: a neighbourhood of drones (delayed ones
+  // and random ones) is replanned in random order against the others, kept when cheaper. Stops at
+  // the time budget, the iteration limit, or when the cost reaches the lower bound.
+  PlannerResult Plan(const Task& task) const;
+  const PlannerOptions& options() const { return options_; }
+
+ private:
+  std::shared_ptr<const ShortestPaths> paths_;
+  PlannerOptions options_;
+};
+
+}  // namespace skylane

@@ -1,0 +1,100 @@
+// Registers --policy planner: the fleet planner (prioritised SIPP, anytime) replayed in the world.
+#include <algorithm>
+
+#include "common/policy/plan_policy.h"
+#include "common/solver/sipp_planner.h"
+#include "policy_registry.h"
+
+namespace skylane::eval {
+namespace {
+
+PlannerOptions g_planner;
+
+void AddPlannerOptions(CLI::App& app) {
+  app.add_option("--planner-ms", g_planner.time_budget_ms,
+                 "planner: anytime budget per task in ms (a first plan is always finished)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--planner-iterations", g_planner.max_iterations,
+                 "planner: restarts + repairs per task after the first attempt")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--planner-neighbourhood", g_planner.neighbourhood,
+                 "planner: drones replanned together by one repair")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("!--planner-no-repair", g_planner.repair,
+               "planner: random restarts of the priority order only, no neighbourhood repair");
+  app.add_option("--planner-seed", g_planner.seed, "planner: seed of orders and neighbourhoods");
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Plans each task with the SippPlanner and replays it, one PlanPolicy per drone.
+class PlannerPolicies : public EpisodePolicies {
+ public:
+  PlannerPolicies(std::shared_ptr<const ShortestPaths> paths, PlannerOptions options)
+      : planner_(std::move(paths), options) {}
+  bool Begin(const Task& task) override {
+    last_ = planner_.Plan(task);
+    ms_.push_back(last_.ms);
+    first_ms_.push_back(last_.first_ms);
+    drones_.assign(task.NumDrones(), PlanPolicy{});
+    if (!last_.solved()) {
+      ++unsolved_;
+      return false;
+    }
+    planned_cost_ += last_.cost;
+    first_cost_ += last_.first_cost;
+    lower_bound_ += last_.lower_bound;
+    ++solved_;
+    for (int i = 0; i < task.NumDrones(); ++i) drones_[i].SetPath(last_.paths[i]);
+    return true;
+  }
+  Policy* ForDrone(DroneId d) override { return &drones_.at(d); }
+  void AddStats(nlohmann::json& out) const override {
+    out["solver_unsolved"] = unsolved_;
+    out["planner_median_ms"] = Median(ms_);
+    out["planner_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
+    out["planner_median_first_ms"] = Median(first_ms_);
+    // over solved tasks: planned cost and first plan's cost against the sum of shortest paths
+    if (solved_ > 0 && lower_bound_ > 0) {
+      out["planner_cost_over_bound"] = static_cast<double>(planned_cost_) / lower_bound_;
+      out["planner_first_cost_over_bound"] = static_cast<double>(first_cost_) / lower_bound_;
+    }
+  }
+  void AddEpisodeInfo(nlohmann::json& line) const override {
+    line["solver_status"] = ToString(last_.status);
+    line["plan_ms"] = last_.ms;
+    if (last_.solved()) {
+      line["plan_cost"] = last_.cost;
+      line["plan_first_cost"] = last_.first_cost;
+    }
+    line["plan_attempts"] = last_.attempts;
+    line["plan_repairs"] = last_.repairs;
+  }
+
+ private:
+  SippPlanner planner_;
+  PlannerResult last_;
+  std::vector<PlanPolicy> drones_;
+  std::vector<double> ms_, first_ms_;
+  long long planned_cost_ = 0, first_cost_ = 0, lower_bound_ = 0;
+  int unsolved_ = 0, solved_ = 0;
+};
+
+std::unique_ptr<EpisodePolicies> MakePlanner(const PolicyContext& ctx) {
+  PlannerOptions o = g_planner;
+  o.vanish_at_goal = ctx.world.vanish_at_goal;
+  o.horizon = ctx.world.max_steps;
+  return std::make_unique<PlannerPolicies>(ctx.paths, o);
+}
+
+const bool kPlannerRegistered = RegisterPolicy(
+    {"planner",
+     "the fleet planner: prioritised planning with safe intervals, restarts and repair (anytime)",
+     AddPlannerOptions, MakePlanner});
+
+}  // namespace
+}  // namespace skylane::eval
