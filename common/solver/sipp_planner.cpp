@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <numeric>
 #include <queue>
 #include <unordered_map>
@@ -15,6 +16,13 @@ using Clock = std::chrono::steady_clock;
 
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// CPU time of the calling thread: the budget's clock (robust on a machine shared with others).
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 // A SIPP state: AT node v somewhere in its safe interval [lo, hi], reached at time g (the
@@ -143,6 +151,7 @@ SippPlanner::SippPlanner(std::shared_ptr<const ShortestPaths> paths, PlannerOpti
 
 PlannerResult SippPlanner::Plan(const Task& task) const {
   const auto t0 = Clock::now();
+  const double cpu0 = ThreadCpuMs();
   const Graph& graph = paths_->graph();
   const int n = task.NumDrones();
   const bool park = !options_.vanish_at_goal;
@@ -182,6 +191,7 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
     if (best.empty()) {
       result.first_cost = cost;
       result.first_ms = MsSince(t0);
+      result.first_cpu_ms = ThreadCpuMs() - cpu0;
     } else {
       ++result.improvements;
     }
@@ -198,7 +208,7 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
 
   for (int iter = 0; iter < options_.max_iterations; ++iter) {
     if (!best.empty() && best_cost == result.lower_bound) break;  // optimal
-    if (MsSince(t0) >= options_.time_budget_ms) break;
+    if (ThreadCpuMs() - cpu0 >= options_.time_budget_ms) break;
     if (best.empty() || !options_.repair) {
       shuffle(order);
       ++result.attempts;
@@ -254,6 +264,7 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
     result.cost = best_cost;
   }
   result.ms = MsSince(t0);
+  result.cpu_ms = ThreadCpuMs() - cpu0;
   return result;
 }
 

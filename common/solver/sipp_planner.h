@@ -15,12 +15,14 @@
 namespace skylane {
 
 struct PlannerOptions {
-  bool vanish_at_goal = true;      // as WorldConfig::vanish_at_goal
-  int horizon = 1000;              // no drone arrives later than this (the episode's step limit)
-  double time_budget_ms = 1000.0;  // anytime: improve until this much wall-clock time has passed
-  int max_iterations = 200;        // restarts + repairs after the first attempt (0 = only it)
-  bool repair = true;     // large-neighbourhood repair once a plan exists (else restarts only)
-  int neighbourhood = 8;  // drones replanned together by one repair
+  bool vanish_at_goal = true;  // as WorldConfig::vanish_at_goal
+  int horizon = 1000;          // no drone arrives later than this (the episode's step limit)
+  // anytime: improve until the planning thread has used this much CPU time (a first plan is
+  // always finished)
+  double time_budget_ms = 1000.0;
+  int max_iterations = 200;  // restarts + repairs after the first attempt (0 = only it)
+  bool repair = true;        // large-neighbourhood repair once a plan exists (else restarts only)
+  int neighbourhood = 8;     // drones replanned together by one repair
   int64_t max_expansions_per_drone = 200000;  // one SIPP search gives up after this many
   uint64_t seed = 1;                          // priority orders and neighbourhoods
 };
@@ -37,8 +39,10 @@ struct PlannerResult {
   int cost = 0;                  // team cost (sum of arrival times)
   int lower_bound = 0;           // sum over drones of the shortest-path steps
   int first_cost = 0;            // cost of the first plan found
-  double first_ms = 0.0;         // when it was found
-  double ms = 0.0;               // whole call
+  double first_ms = 0.0;         // when it was found (wall clock)
+  double first_cpu_ms = 0.0;     // the same in CPU time of the planning thread
+  double ms = 0.0;               // whole call (wall clock)
+  double cpu_ms = 0.0;           // whole call (CPU time)
   int attempts = 0;              // priority orders tried from scratch (first + restarts)
   int repairs = 0;               // repair iterations
   int improvements = 0;          // iterations that lowered the cost

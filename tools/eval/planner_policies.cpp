@@ -12,7 +12,8 @@ PlannerOptions g_planner;
 
 void AddPlannerOptions(CLI::App& app) {
   app.add_option("--planner-ms", g_planner.time_budget_ms,
-                 "planner: anytime budget per task in ms (a first plan is always finished)")
+                 "planner: anytime budget per task in ms of CPU time (a first plan is always "
+                 "finished)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--planner-iterations", g_planner.max_iterations,
                  "planner: restarts + repairs per task after the first attempt")
@@ -40,6 +41,8 @@ class PlannerPolicies : public EpisodePolicies {
     last_ = planner_.Plan(task);
     ms_.push_back(last_.ms);
     first_ms_.push_back(last_.first_ms);
+    cpu_ms_.push_back(last_.cpu_ms);
+    first_cpu_ms_.push_back(last_.first_cpu_ms);
     drones_.assign(task.NumDrones(), PlanPolicy{});
     if (!last_.solved()) {
       ++unsolved_;
@@ -58,6 +61,12 @@ class PlannerPolicies : public EpisodePolicies {
     out["planner_median_ms"] = Median(ms_);
     out["planner_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
     out["planner_median_first_ms"] = Median(first_ms_);
+    out["planner_median_cpu_ms"] = Median(cpu_ms_);
+    out["planner_max_cpu_ms"] =
+        cpu_ms_.empty() ? 0.0 : *std::max_element(cpu_ms_.begin(), cpu_ms_.end());
+    out["planner_median_first_cpu_ms"] = Median(first_cpu_ms_);
+    out["planner_max_first_cpu_ms"] =
+        first_cpu_ms_.empty() ? 0.0 : *std::max_element(first_cpu_ms_.begin(), first_cpu_ms_.end());
     // over solved tasks: planned cost and first plan's cost against the sum of shortest paths
     if (solved_ > 0 && lower_bound_ > 0) {
       out["planner_cost_over_bound"] = static_cast<double>(planned_cost_) / lower_bound_;
@@ -67,6 +76,7 @@ class PlannerPolicies : public EpisodePolicies {
   void AddEpisodeInfo(nlohmann::json& line) const override {
     line["solver_status"] = ToString(last_.status);
     line["plan_ms"] = last_.ms;
+    line["plan_cpu_ms"] = last_.cpu_ms;
     if (last_.solved()) {
       line["plan_cost"] = last_.cost;
       line["plan_first_cost"] = last_.first_cost;
@@ -79,7 +89,7 @@ class PlannerPolicies : public EpisodePolicies {
   SippPlanner planner_;
   PlannerResult last_;
   std::vector<PlanPolicy> drones_;
-  std::vector<double> ms_, first_ms_;
+  std::vector<double> ms_, first_ms_, cpu_ms_, first_cpu_ms_;
   long long planned_cost_ = 0, first_cost_ = 0, lower_bound_ = 0;
   int unsolved_ = 0, solved_ = 0;
 };
