@@ -172,11 +172,15 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
       std::swap(v[i], v[rng.Uniform(static_cast<uint64_t>(i) + 1)]);
     }
   };
-  // Plans `order` one by one against the table; false as soon as one drone finds no path.
+  // Plans `order` one by one against the table; false as soon as one drone finds no path (its
+  // position in `order` goes to `failed`).
+  int failed = -1;
   auto plan_in_order = [&](const std::vector<int>& order, std::vector<TimedPath>& paths) {
-    for (int d : order) {
+    for (size_t j = 0; j < order.size(); ++j) {
+      const int d = order[j];
       if (!PlanDroneSipp(*paths_, table, task.starts[d], task.goals[d], park, options_.horizon,
                          options_.max_expansions_per_drone, &paths[d], &result.expansions)) {
+        failed = static_cast<int>(j);
         return false;
       }
       table.Reserve(paths[d], park);
@@ -210,7 +214,12 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
     if (!best.empty() && best_cost == result.lower_bound) break;  // optimal
     if (ThreadCpuMs() - cpu0 >= options_.time_budget_ms) break;
     if (best.empty() || !options_.repair) {
-      shuffle(order);
+      if (best.empty() && failed > 0 && iter % 2 == 0) {
+        // the drone that found no path goes first, the others keep their order
+        std::rotate(order.begin(), order.begin() + failed, order.begin() + failed + 1);
+      } else {
+        shuffle(order);
+      }
       ++result.attempts;
       table.Clear();
       if (plan_in_order(order, paths)) accept(paths);

@@ -61,8 +61,9 @@ bool PlanDroneSipp(const ShortestPaths& sp, const ReservationTable& table, NodeI
 class SippPlanner {
  public:
   explicit SippPlanner(std::shared_ptr<const ShortestPaths> paths, PlannerOptions options = {});
-  // First drones in decreasing order of shortest-path length, then random priority orders until
-  // one plans every drone; once a plan exists, repairs: a neighbourhood of drones (delayed ones
+  // First drones in decreasing order of shortest-path length, then other priority orders until
+  // one plans every drone (alternately: the drone that found no path moved to the front, and a
+  // random order); once a plan exists, repairs: a neighbourhood of drones (delayed ones
   // and random ones) is replanned in random order against the others, kept when cheaper. Stops at
   // the time budget, the iteration limit, or when the cost reaches the lower bound.
   PlannerResult Plan(const Task& task) const;
