@@ -155,6 +155,68 @@ TEST_F(EvalTest, OptimalPolicyReplaysAtCostRatioOne) {
   EXPECT_TRUE(j.contains("solver_median_ms"));
 }
 
+std::vector<nlohmann::json> ReadLines(const std::string& file) {
+  std::vector<nlohmann::json> lines;
+  std::ifstream f(file);
+  std::string line;
+  while (std::getline(f, line)) lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+TEST_F(EvalTest, PlannerReplaysWithoutCollisionAndWritesOneLinePerEpisode) {
+  const std::string file = (dir_ / "episodes.jsonl").string();
+  const EvalRun r = Eval(
+      "--map near-grid20 --policy planner --drones 8 --episodes 12 --seed 3 "
+      "--planner-iterations 20 --json -q --per-episode " +
+      file);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["collision_rate"].get<double>(), 0.0);
+  EXPECT_EQ(j["solver_unsolved"].get<int>(), 0);
+  const auto lines = ReadLines(file);
+  ASSERT_EQ(lines.size(), 12u);
+  double bound = 0.0;
+  for (const auto& l : lines) {
+    EXPECT_EQ(l["solver_status"], "solved");
+    EXPECT_EQ(l["team_cost"], l["plan_cost"]);  // the world replays the plan at its cost
+    EXPECT_LE(l["plan_cost"].get<int>(), l["plan_first_cost"].get<int>());
+    EXPECT_GE(l["team_cost"].get<int>(), l["lower_bound"].get<int>());
+    EXPECT_EQ(l["starts"].size(), 8u);
+    EXPECT_EQ(l["arrived"], 8);
+    EXPECT_FALSE(l["deadlock"].get<bool>());
+    bound += l["lower_bound"].get<int>();
+  }
+  EXPECT_DOUBLE_EQ(j["mean_lower_bound"].get<double>(), bound / 12);
+  EXPECT_GE(j["cost_over_lower_bound"].get<double>(), 1.0);
+}
+
+TEST_F(EvalTest, ASolverThatGivesUpIsUnsolvedNotADeadlock) {
+  const std::string file = (dir_ / "episodes.jsonl").string();
+  // one CBS node and no joint A*: tasks with a conflict end at the limit
+  const EvalRun r = Eval(
+      "--map aoba43 --policy optimal --drones 10 --episodes 6 --seed 1 "
+      "--solver-nodes 1 --solver-joint-drones 0 --json -q --per-episode " +
+      file);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  const int unsolved = j["unplayable_episodes"].get<int>();
+  EXPECT_GT(unsolved, 0);
+  EXPECT_EQ(j["solver_unsolved"].get<int>(), unsolved);
+  EXPECT_DOUBLE_EQ(j["deadlock_rate"].get<double>(), 0.0);
+  EXPECT_LT(j["goal_rate"].get<double>(), 1.0);
+  int limits = 0;
+  for (const auto& l : ReadLines(file)) {
+    EXPECT_FALSE(l["deadlock"].get<bool>());
+    if (l["solver_status"] == "limit") {
+      ++limits;
+      EXPECT_FALSE(l["planned"].get<bool>());
+      EXPECT_EQ(l["arrived"], 0);
+    }
+  }
+  EXPECT_EQ(limits, unsolved);
+}
+
 TEST_F(EvalTest, ProgressGoesToStderrAndTheLastStdoutLineIsJson) {
   const EvalRun r = Eval("--map near-grid9 --episodes 60 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
