@@ -189,9 +189,11 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
   };
   std::vector<TimedPath> best;
   int best_cost = 0;
+  int since_better = 0;  // iterations since the last better plan
   auto accept = [&](std::vector<TimedPath>& paths) {
     const int cost = PathsCost(paths);
     if (!best.empty() && cost >= best_cost) return;
+    since_better = 0;
     if (best.empty()) {
       result.first_cost = cost;
       result.first_ms = MsSince(t0);
@@ -212,7 +214,9 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
 
   for (int iter = 0; iter < options_.max_iterations; ++iter) {
     if (!best.empty() && best_cost == result.lower_bound) break;  // optimal
+    if (!best.empty() && since_better >= options_.patience) break;
     if (ThreadCpuMs() - cpu0 >= options_.time_budget_ms) break;
+    if (!best.empty()) ++since_better;
     if (best.empty() || !options_.repair) {
       if (best.empty() && failed > 0 && iter % 2 == 0) {
         // the drone that found no path goes first, the others keep their order

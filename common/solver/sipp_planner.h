@@ -20,9 +20,10 @@ struct PlannerOptions {
   // anytime: improve until the planning thread has used this much CPU time (a first plan is
   // always finished)
   double time_budget_ms = 1000.0;
-  int max_iterations = 200;  // restarts + repairs after the first attempt (0 = only it)
-  bool repair = true;        // large-neighbourhood repair once a plan exists (else restarts only)
-  int neighbourhood = 8;     // drones replanned together by one repair
+  int max_iterations = 1000000;  // restarts + repairs after the first attempt (0 = only it)
+  int patience = 200;  // once a plan exists, stop after this many iterations without a better one
+  bool repair = true;  // large-neighbourhood repair once a plan exists (else restarts only)
+  int neighbourhood = 8;                      // drones replanned together by one repair
   int64_t max_expansions_per_drone = 200000;  // one SIPP search gives up after this many
   uint64_t seed = 1;                          // priority orders and neighbourhoods
 };
@@ -65,7 +66,8 @@ class SippPlanner {
   // one plans every drone (alternately: the drone that found no path moved to the front, and a
   // random order); once a plan exists, repairs: a neighbourhood of drones (delayed ones
   // and random ones) is replanned in random order against the others, kept when cheaper. Stops at
-  // the time budget, the iteration limit, or when the cost reaches the lower bound.
+  // the time budget, the iteration limit, after `patience` iterations without improvement, or
+  // when the cost reaches the lower bound.
   PlannerResult Plan(const Task& task) const;
   const PlannerOptions& options() const { return options_; }
 

@@ -18,6 +18,9 @@ void AddPlannerOptions(CLI::App& app) {
   app.add_option("--planner-iterations", g_planner.max_iterations,
                  "planner: restarts + repairs per task after the first attempt")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--planner-patience", g_planner.patience,
+                 "planner: stop after this many iterations without a better plan")
+      ->check(CLI::PositiveNumber);
   app.add_option("--planner-neighbourhood", g_planner.neighbourhood,
                  "planner: drones replanned together by one repair")
       ->check(CLI::PositiveNumber);
