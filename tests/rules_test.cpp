@@ -1,5 +1,6 @@
 // The one source of the world's rules (common/core/rules.h) against the places that use it: on
-// random world states of the shipped maps, the legal actions, their mask, the encoder's valid set,
+// random world states of the shipped maps, the legal actions, their mask, the wire observation's
+// mask, the encoder's valid set,
 // what World::Step does with legal and illegal requests, and node occupancy must all agree.
 #include "common/core/rules.h"
 
@@ -18,6 +19,7 @@
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
+#include "proto/messages.h"
 
 namespace skylane {
 namespace {
@@ -64,6 +66,12 @@ void CheckState(const World& world, const Encoder& neighbors, const Encoder& unb
       ASSERT_EQ(mask[a], in) << "node " << a;
       ASSERT_EQ(IsLegalAction(g, d, a), in) << "node " << a;
     }
+
+    // The wire: the Observation a drone receives carries the same mask.
+    const wire::Envelope env =
+        wire::ObservationMessage("r", 1, world, i, std::vector<bool>(world.NumDrones(), true));
+    ASSERT_EQ(env.observation().action_mask_size(), g.NumNodes());
+    for (NodeId a = 0; a < g.NumNodes(); ++a) ASSERT_EQ(env.observation().action_mask(a), mask[a]);
 
     // The learner's valid set: equal under the neighbours mask, a subset when unblocked.
     SparseVector tau;
