@@ -18,7 +18,7 @@ from pathlib import Path
 FOLDERS = {  # library -> source folder
     "core": "common/core", "maps": "common/maps", "paths": "common/paths",
     "policy": "common/policy", "solver": "common/solver", "learn": "common/learn",
-    "train": "common/train", "replay": "common/replay", "proto": "proto", "server": "server", "client": "client",
+    "train": "common/train", "replay": "common/replay", "env": "common/env", "proto": "proto", "server": "server", "client": "client",
 }
 TARGET = {"skylane_" + k: k for k in FOLDERS}
 TARGET["skylane_server_lib"] = "server"
@@ -30,7 +30,8 @@ WHAT = {
     "solver": "CBS parts, joint A*, best response, cost ratio",
     "learn": "MLP, kernels, Adam, replay, DQN, encoder, frozen policy",
     "train": "environments, MARL-SA trainer, presets, curves",
-    "replay": "replay files: writer, bounded reader, check",
+    "replay": "replay files: writer, bounded reader, check, SVG",
+    "env": "N worlds on a thread pool for Python's VectorEnv",
     "proto": "skylane.proto, wire conversions, frame codec",
     "server": "sessions, dispatcher, rooms, lockstep (Asio)",
     "client": "C++ client library, skylane-drone",
