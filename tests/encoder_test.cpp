@@ -142,6 +142,32 @@ TEST(EncoderTest, FrozenPolicyFromBytesActsLikeTheNetwork) {
   EXPECT_THROW(DqnPolicy(bytes, std::make_shared<ShortestPaths>(other)), std::runtime_error);
 }
 
+TEST(EncoderTest, UntrustedMetadataFieldsAreTypeAndRangeChecked) {
+  Fixture f;
+  auto error_of = [&](const std::string& meta) -> std::string {
+    try {
+      EncoderFromMetadata(meta, f.paths, "w.weights");
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error_of(R"({"encoder":"tau-v1","num_nodes":4})"), "");
+  // 6.9e67 once reached an int conversion; 0.9 and "4" were read as other numbers or threw
+  // exceptions of another kind.
+  for (const char* n : {"6.9e67", "0.9", "\"4\"", "-1", "99999999999999999999"}) {
+    const std::string err = error_of(std::string(R"({"encoder":"tau-v1","num_nodes":)") + n + "}");
+    EXPECT_NE(err.find("w.weights: metadata \"num_nodes\" must be an integer"), std::string::npos)
+        << n << ": " << err;
+  }
+  EXPECT_NE(error_of(R"({"encoder":5})").find("metadata \"encoder\" must be a string"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"encoder":"tau-v1","num_nodes":4,"vanish_at_goal":1})")
+                .find("\"vanish_at_goal\" must be true or false"),
+            std::string::npos);
+  EXPECT_NE(error_of("[1]").find("metadata must be a JSON object"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace skylane
 

@@ -1,5 +1,6 @@
 #include "common/learn/dqn_policy.h"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,30 +18,90 @@ std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int sk
   return j.dump();
 }
 
+namespace {
+
+// The metadata of untrusted weights: each field must have its type (integers in range, finite
+// numbers), checked before any conversion; errors name the file and the field.
+class Metadata {
+ public:
+  Metadata(const std::string& text, std::string what) : what_(std::move(what)) {
+    try {
+      j_ = nlohmann::json::parse(text);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(what_ + ": metadata is not JSON: " + e.what());
+    }
+    if (!j_.is_object()) throw std::runtime_error(what_ + ": metadata must be a JSON object");
+  }
+  std::string String(const char* key, const std::string& fallback) const {
+    const auto* v = Find(key);
+    if (!v) return fallback;
+    if (!v->is_string()) Fail(key, "must be a string");
+    return v->get<std::string>();
+  }
+  bool Bool(const char* key, bool fallback) const {
+    const auto* v = Find(key);
+    if (!v) return fallback;
+    if (!v->is_boolean()) Fail(key, "must be true or false");
+    return v->get<bool>();
+  }
+  double Number(const char* key, double fallback) const {
+    const auto* v = Find(key);
+    if (!v) return fallback;
+    if (!v->is_number() || !std::isfinite(v->get<double>())) Fail(key, "must be a finite number");
+    return v->get<double>();
+  }
+  int Integer(const char* key, int fallback, int lo, int hi) const {
+    const auto* v = Find(key);
+    if (!v) return fallback;
+    int64_t x = 0;
+    bool ok = false;
+    if (v->is_number_unsigned()) {
+      ok = v->get<uint64_t>() <= static_cast<uint64_t>(hi);
+      if (ok) x = static_cast<int64_t>(v->get<uint64_t>());
+    } else if (v->is_number_integer()) {
+      x = v->get<int64_t>();
+      ok = true;
+    }
+    if (!ok || x < lo || x > hi) {
+      Fail(key, "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+    return static_cast<int>(x);
+  }
+
+ private:
+  const nlohmann::json* Find(const char* key) const {
+    const auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+  }
+  [[noreturn]] void Fail(const char* key, const std::string& problem) const {
+    throw std::runtime_error(what_ + ": metadata \"" + key + "\" " + problem);
+  }
+  nlohmann::json j_;
+  std::string what_;
+};
+
+}  // namespace
+
 std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_json,
                                                    std::shared_ptr<const ShortestPaths> paths,
                                                    const std::string& what) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(metadata_json);
-  } catch (const std::exception& e) {
-    throw std::runtime_error(what + ": metadata is not JSON: " + e.what());
+  const Metadata meta(metadata_json, what);
+  const std::string encoder = meta.String("encoder", "");
+  if (encoder != "tau-v1") {
+    throw std::runtime_error(what + ": unknown encoder '" + encoder.substr(0, 40) + "'");
   }
-  if (j.value("encoder", "") != "tau-v1") {
-    throw std::runtime_error(what + ": unknown encoder '" + j.value("encoder", "") + "'");
-  }
-  const int n = j.value("num_nodes", -1);
+  const int n = meta.Integer("num_nodes", -1, 0, kMaxNodes);
   if (n != paths->graph().NumNodes()) {
     throw std::runtime_error(what + ": network was trained for a map of " + std::to_string(n) +
                              " nodes, this map has " + std::to_string(paths->graph().NumNodes()));
   }
   SearchConfig sc;
-  sc.rule = ParseSearchRule(j.value("search_rule", "improved"));
-  sc.vanish_at_goal = j.value("vanish_at_goal", true);
-  sc.beta = j.value("beta", 0.0);
+  sc.rule = ParseSearchRule(meta.String("search_rule", "improved"));
+  sc.vanish_at_goal = meta.Bool("vanish_at_goal", true);
+  sc.beta = meta.Number("beta", 0.0);
   auto search = std::make_shared<SearchPolicy>(paths, sc);
-  return std::make_shared<Encoder>(search, ParseActionMask(j.value("mask", "neighbors")),
-                                   j.value("search_hint", false));
+  return std::make_shared<Encoder>(search, ParseActionMask(meta.String("mask", "neighbors")),
+                                   meta.Bool("search_hint", false));
 }
 
 DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const ShortestPaths> paths,
@@ -48,9 +109,10 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
   std::string meta;
   net_ = DeserializeNetwork(weight_bytes, &meta, what);
   encoder_ = EncoderFromMetadata(meta, std::move(paths), what);
-  input_skip_ = nlohmann::json::parse(meta).value("input_skip", 0.0);
-  skip_offset_ = nlohmann::json::parse(meta).value("skip_offset", 0);
-  shield_ = nlohmann::json::parse(meta).value("shield", false);
+  const Metadata m(meta, what);
+  input_skip_ = m.Number("input_skip", 0.0);
+  skip_offset_ = m.Integer("skip_offset", 0, 0, kMaxNodes * 4);
+  shield_ = m.Bool("shield", false);
   if (net_.input_size() != encoder_->size() || net_.output_size() != encoder_->num_nodes()) {
     throw std::runtime_error(what + ": network shape " + std::to_string(net_.input_size()) + "->" +
                              std::to_string(net_.output_size()) + " does not fit the encoder (" +
