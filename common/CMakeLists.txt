@@ -12,8 +12,12 @@
 #           joint A*, brute force, best response
 #   learn   MLP and kernels, Adam, replay memory, DQN,        core, paths, policy, Eigen
 #           encoder, frozen DQN policy, weights I/O
-#   train   training environments, MARL-SA trainer,           core, paths, policy, solver, learn
-#           presets, episode CSV
+#   train   training environments, MARL-SA trainer,           core, paths, policy, learn
+#           presets, episode CSV, greedy evaluation
+#   replay  replay files: writer, bounded reader, check,      core, nlohmann_json
+#           SVG renderer
+#   env     N worlds on a thread pool (VectorEnv), the        core, paths, policy, learn
+#           observation arrays a Python learner reads
 function(skylane_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   set(lib skylane_${name})
@@ -39,3 +43,5 @@ add_subdirectory(policy)
 add_subdirectory(solver)
 add_subdirectory(learn)
 add_subdirectory(train)
+add_subdirectory(replay)
+add_subdirectory(env)

@@ -7,15 +7,19 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "common/maps/drp_map.h"
 #include "common/maps/map_file.h"
 #include "common/maps/scenario.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"
+#include "common/replay/replay_writer.h"
 #include "common/solver/optimal_solver.h"
+#include "common/solver/optimum_comparison.h"
 #include "policy_registry.h"
 #include "solver_flags.h"
 
@@ -67,10 +71,24 @@ int main(int argc, char** argv) {
   app.add_flag("--stay-at-goal", stay_at_goal, "Drones park at their goal instead of vanishing");
   app.add_option("--on-collision", on_collision, "end_episode or remove_drones")
       ->check(CLI::IsMember({"end_episode", "remove_drones"}));
+  std::string rules = "skylane";
+  std::string drp_collision = "terminated";
+  app.add_option("--rules", rules,
+                 "skylane (docs/WORLD.md) or drp (the DRP environment's rules, docs/DRP.md; "
+                 "--map may then be a map_NAME/ folder of node.csv and edge.csv)")
+      ->check(CLI::IsMember({"skylane", "drp"}));
+  app.add_option("--drp-collision", drp_collision, "drp rules: terminated or bounceback")
+      ->check(CLI::IsMember({"terminated", "bounceback"}));
   app.add_flag("--json", as_json, "Print the summary as one JSON object on the last line");
   app.add_flag("--compare-optimal", compare,
                "Also solve every task optimally; report mean_optimal_cost and cost_ratio");
   app.add_flag("-q,--quiet", quiet, "No progress on stderr");
+  std::string record_path;
+  int record_max = 100;
+  app.add_option("--record", record_path,
+                 "Write a replay file (skylane.replay.v1, docs/REPLAY.md) of the episodes");
+  app.add_option("--record-max", record_max, "Record at most the first N episodes (0 = all)")
+      ->check(CLI::NonNegativeNumber);
   for (const auto& e : eval::RegisteredPolicies()) {
     if (e.add_options) e.add_options(app);
   }
@@ -78,12 +96,21 @@ int main(int argc, char** argv) {
 
   try {
     const auto wall0 = std::chrono::steady_clock::now();
-    const Map map = LoadMap(ResolveMapPath(map_arg));
+    const bool drp = ParseRuleSet(rules) == RuleSet::kDrp;
+    const Map map = drp && std::filesystem::is_directory(map_arg)
+                        ? LoadDrpMap(map_arg)
+                        : LoadMap(ResolveMapPath(map_arg));
     auto paths = std::make_shared<const ShortestPaths>(map.graph);
     WorldConfig wc;
     wc.vanish_at_goal = !stay_at_goal;
     wc.on_collision = ParseCollisionMode(on_collision);
     wc.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*paths);
+    if (drp) {
+      wc.rules = RuleSet::kDrp;
+      wc.vanish_at_goal = false;  // DRP drones stay pinned at their goal
+      wc.drp.collision = ParseDrpCollision(drp_collision);
+      wc.max_steps = max_steps > 0 ? max_steps : wc.drp.time_limit;
+    }
 
     std::vector<Task> tasks;
     if (!scenario_path.empty()) {
@@ -113,11 +140,21 @@ int main(int argc, char** argv) {
     if (compare) solver.emplace(paths, eval::SolverOptionsFromFlags(wc));
 
     World world(map.graph, wc);
+    std::optional<ReplayWriter> recorder;
+    if (!record_path.empty()) {
+      ReplayHeader header;
+      header.map = map.name;
+      header.world = wc;
+      header.seed = seed;
+      header.policy = policy_name;
+      header.version = SKYLANE_VERSION;
+      header.graph = map.graph;
+      recorder.emplace(record_path, header);
+    }
     MetricsAccumulator metrics;
     int unplayable = 0;
     std::vector<double> opt_ms, opt_cpu_ms, opt_nodes, policy_ms;
-    long long opt_cost_sum = 0, both_method = 0, both_opt = 0;
-    int opt_solved = 0, both = 0;
+    OptimumComparison comparison;
     const int total = static_cast<int>(tasks.size());
     const int every = std::max(1, total / 20);
     for (int k = 0; k < total; ++k) {
@@ -127,7 +164,16 @@ int main(int argc, char** argv) {
       if (policies->Begin(task)) {
         std::vector<Policy*> ps(task.NumDrones());
         for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
-        stats = RunEpisode(world, task, ps);
+        EpisodeOptions options;
+        const bool record = recorder && (record_max == 0 || k < record_max);
+        if (record) {
+          recorder->BeginEpisode(k, task);
+          options.on_step = [&](const World& w, const std::vector<NodeId>& a, const StepResult& r) {
+            recorder->Step(w, a, r);
+          };
+        }
+        stats = RunEpisode(world, task, ps, options);
+        if (record) recorder->EndEpisode(world);
       } else {
         ++unplayable;
         stats.drones = task.NumDrones();
@@ -141,15 +187,8 @@ int main(int argc, char** argv) {
         opt_ms.push_back(r.ms);
         opt_cpu_ms.push_back(r.cpu_ms);
         opt_nodes.push_back(static_cast<double>(r.high_expanded));
-        if (r.solved()) {
-          ++opt_solved;
-          opt_cost_sum += r.cost;
-          if (stats.AllArrived()) {
-            ++both;
-            both_method += stats.team_cost;
-            both_opt += r.cost;
-          }
-        } else {
+        comparison.Add(stats, r.solved() ? r.cost : kUnsolvedCost);
+        if (!r.solved()) {
           spdlog::warn("episode {}: optimal solver: {} ({})", k, ToString(r.status), r.message);
         }
       }
@@ -157,6 +196,13 @@ int main(int argc, char** argv) {
         const EvalMetrics m = metrics.Summary();
         std::fprintf(stderr, "[skylane-eval] %d/%d episodes  goal_rate %.4f  collisions %.4f\n",
                      k + 1, total, m.goal_rate, m.collision_rate);
+      }
+    }
+    if (recorder) {
+      recorder->Close();
+      if (!quiet) {
+        std::fprintf(stderr, "[skylane-eval] recorded %d episodes in %s\n", recorder->episodes(),
+                     record_path.c_str());
       }
     }
     const EvalMetrics m = metrics.Summary();
@@ -169,6 +215,7 @@ int main(int argc, char** argv) {
     out["scenario"] = scenario_path;
     out["max_steps"] = wc.max_steps;
     out["vanish_at_goal"] = wc.vanish_at_goal;
+    out["rules"] = ToString(wc.rules);
     out["goal_rate"] = m.goal_rate;
     out["mean_team_cost"] = m.mean_team_cost;
     out["all_arrived_episodes"] = m.all_arrived_episodes;
@@ -179,10 +226,12 @@ int main(int argc, char** argv) {
     out["median_episode_ms"] = Median(policy_ms);
     policies->AddStats(out);
     if (solver) {
-      out["optimal_solved"] = opt_solved;
-      out["mean_optimal_cost"] = opt_solved ? static_cast<double>(opt_cost_sum) / opt_solved : 0.0;
-      out["compared_episodes"] = both;
-      out["cost_ratio"] = both_opt ? static_cast<double>(both_method) / both_opt : 0.0;
+      // null when nothing compares (no task solved, or none where every drone arrived)
+      const auto or_null = [](std::optional<double> v) { return v ? json(*v) : json(nullptr); };
+      out["optimal_solved"] = comparison.solved();
+      out["mean_optimal_cost"] = or_null(comparison.MeanOptimalCostSolved());
+      out["compared_episodes"] = comparison.compared();
+      out["cost_ratio"] = or_null(comparison.CostRatio());
       out["optimal_median_ms"] = Median(opt_ms);
       out["optimal_p95_ms"] = Percentile(opt_ms, 0.95);
       out["optimal_max_ms"] =
@@ -204,10 +253,9 @@ int main(int argc, char** argv) {
               << "  collision_rate " << m.collision_rate << "\n"
               << "  deadlock_rate  " << m.deadlock_rate << "\n";
     if (solver) {
-      std::cout << "  optimal: solved " << opt_solved << "/" << total << ", mean cost "
-                << out["mean_optimal_cost"].get<double>() << ", cost_ratio "
-                << out["cost_ratio"].get<double>() << ", median "
-                << out["optimal_median_ms"].get<double>() << " ms\n";
+      std::cout << "  optimal: solved " << comparison.solved() << "/" << total << ", mean cost "
+                << out["mean_optimal_cost"].dump() << ", cost_ratio " << out["cost_ratio"].dump()
+                << ", median " << out["optimal_median_ms"].get<double>() << " ms\n";
     }
     if (as_json) std::cout << out.dump() << std::endl;
     return 0;
