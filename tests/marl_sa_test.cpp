@@ -1,16 +1,15 @@
 // Tests of MARL-SA training: with a small budget on near-grid9 the learner clearly beats an
 // ε-random drone; checkpoints restore the exact training state; the round switch hands the
 // learner's frozen copy to the other drones.
-#include "common/train/evaluation.h"
-#include "common/train/local_environment.h"
-#include "common/train/trainer.h"
-
 #include <gtest/gtest.h>
 
 #include <iostream>
 
 #include "common/learn/dqn_policy.h"
 #include "common/maps/map_file.h"
+#include "common/train/evaluation.h"
+#include "common/train/local_environment.h"
+#include "common/train/trainer.h"
 
 namespace skylane {
 namespace {
@@ -131,6 +130,78 @@ TEST(MarlSaTest, CheckpointRestoresTheExactState) {
   other.seed = 99;
   Trainer c(paths, other, &env);
   EXPECT_THROW(c.RestoreState(saved), std::runtime_error);
+}
+
+TEST(MarlSaTest, ACheckpointWithOneFlippedBitIsRefusedBeforeUse) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 1;
+  cfg.episodes_per_round = 30;
+  cfg.dqn.learn_starts = 20;
+  std::string saved;
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  {
+    Trainer a(paths, cfg, &env);
+    a.Run(
+        nullptr, [&](const std::string& bytes) { saved = bytes; }, 0);
+  }
+  ASSERT_GT(saved.size(), 100u);
+  // Every 97th byte and the very last, one bit each: the header says what it is not, everything
+  // else fails the checksum, which is checked before any field is used.
+  std::vector<size_t> positions;
+  for (size_t i = 8; i < saved.size(); i += 97) positions.push_back(i);
+  positions.push_back(saved.size() - 1);
+  for (const size_t i : positions) {
+    for (const int bit : {0, 5}) {
+      std::string bad = saved;
+      bad[i] = static_cast<char>(bad[i] ^ (1 << bit));
+      Trainer b(paths, cfg, &env);
+      try {
+        b.RestoreState(bad, "run/marl-sa.ckpt");
+        ADD_FAILURE() << "byte " << i << " bit " << bit << " accepted";
+      } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("run/marl-sa.ckpt: checksum mismatch"),
+                  std::string::npos)
+            << e.what();
+      }
+      EXPECT_EQ(b.episode(), 0) << "nothing restored from a corrupted checkpoint";
+    }
+  }
+  std::string version = saved;
+  version[4] = 2;
+  Trainer v(paths, cfg, &env);
+  try {
+    v.RestoreState(version, "old.ckpt");
+    ADD_FAILURE();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("old.ckpt: unsupported checkpoint version 2"),
+              std::string::npos)
+        << e.what();
+  }
+  Trainer ok(paths, cfg, &env);
+  ok.RestoreState(saved);
+  EXPECT_EQ(ok.episode(), 30);
+}
+
+TEST(MarlSaTest, RunStopsWhenAskedAndCheckpointsFirst) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 1;
+  cfg.episodes_per_round = 40;
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer a(paths, cfg, &env);
+  int seen = 0;
+  std::string saved;
+  const bool finished =
+      a.Run([&](const EpisodeRecord&) { ++seen; }, [&](const std::string& bytes) { saved = bytes; },
+            0, [&] { return seen == 13; });
+  EXPECT_FALSE(finished);
+  EXPECT_EQ(a.episode(), 13);
+  Trainer b(paths, cfg, &env);
+  b.RestoreState(saved);
+  EXPECT_EQ(b.episode(), 13);
+  EXPECT_TRUE(b.Run(nullptr, nullptr, 0));
+  EXPECT_EQ(b.episode(), 40);
 }
 
 TEST(MarlSaTest, TrainEveryRunsOneUpdatePerKTransitions) {

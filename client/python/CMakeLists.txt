@@ -5,6 +5,14 @@
 #
 # The extension is built for Debian's /usr/bin/python3 (it has python3-numpy, python3-protobuf),
 # not for a python3 that comes first on PATH.
+if(SKYLANE_SANITIZE)
+  # An ASan-instrumented extension only loads into a python3 started with the sanitizer runtime
+  # preloaded, and the interpreter's own allocations would drown leak detection: the sanitizer
+  # build (CI's second pass) tests the C++ binaries; the package is tested in the normal build.
+  message(STATUS "skylane: SKYLANE_SANITIZE is on, so the Python extension (and its python_* "
+                 "ctests) is not built in this build")
+  return()
+endif()
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
 endif()

@@ -1,6 +1,7 @@
 #include "common/train/trainer.h"
 
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 
@@ -118,13 +119,17 @@ void Trainer::BeginRound(int round) {
   env_->SetOthersPolicy(kDqnWeightsFormat, others_bytes_, others_version_);
 }
 
-void Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
+bool Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
                   const std::function<void(const std::string&)>& checkpoint,
-                  int64_t checkpoint_every) {
+                  int64_t checkpoint_every, const std::function<bool()>& should_stop) {
   if (config_.method == TrainMethod::kMarlSa && round_started_ > 0) {
     env_->SetOthersPolicy(kDqnWeightsFormat, others_bytes_, others_version_);  // after a resume
   }
   while (episode_ < total_episodes()) {
+    if (should_stop && should_stop()) {
+      if (checkpoint) checkpoint(SerializeState());
+      return false;
+    }
     const int round = RoundOf(episode_);
     if (round != round_started_) BeginRound(round);
     TrainEpisode(on_episode);
@@ -133,6 +138,7 @@ void Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
       checkpoint(SerializeState());
     }
   }
+  return true;
 }
 
 void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode) {
@@ -281,7 +287,9 @@ std::string Trainer::ConfigFingerprint() const {
 
 namespace {
 constexpr uint32_t kTrainerMagic = 0x4c4b5953;  // "SYKL"
-constexpr uint32_t kTrainerVersion = 2;
+// Version 3 ends with an FNV-1a 64 checksum of every byte before it (version 2 had none).
+constexpr uint32_t kTrainerVersion = 3;
+constexpr size_t kChecksumBytes = sizeof(uint64_t);
 }  // namespace
 
 std::string Trainer::SerializeState() const {
@@ -297,20 +305,53 @@ std::string Trainer::SerializeState() const {
   w.Put<uint32_t>(dqns_.size());
   for (const auto& d : dqns_) w.PutBytes(d->SerializeState());
   for (int64_t n : remembered_) w.Put<int64_t>(n);
+  const uint64_t sum = Fnv1a(w.str().data(), w.str().size());
+  w.Put<uint64_t>(sum);
   return w.str();
 }
 
-void Trainer::RestoreState(const std::string& bytes) {
-  ByteReader r(bytes, "checkpoint");
-  if (r.Get<uint32_t>() != kTrainerMagic) r.Fail("not a skylane-learner checkpoint");
-  if (r.Get<uint32_t>() != kTrainerVersion) r.Fail("unsupported checkpoint version");
+void Trainer::RestoreState(const std::string& bytes, const std::string& what) {
+  {
+    // Magic, version and checksum are checked before any field is used: one flipped bit is
+    // refused here instead of reaching the networks.
+    ByteReader head(bytes, what);
+    if (head.Get<uint32_t>() != kTrainerMagic) head.Fail("not a skylane-learner checkpoint");
+    const uint32_t version = head.Get<uint32_t>();
+    if (version != kTrainerVersion) {
+      head.Fail(
+          "unsupported checkpoint version " + std::to_string(version) +
+          " (this build reads version " + std::to_string(kTrainerVersion) +
+          (version == 2 ? "; version 2 has no checksum: train again without --resume)" : ")"));
+    }
+    if (bytes.size() < 2 * sizeof(uint32_t) + kChecksumBytes) head.Fail("truncated checkpoint");
+    uint64_t stored = 0;
+    std::memcpy(&stored, bytes.data() + bytes.size() - kChecksumBytes, kChecksumBytes);
+    if (stored != Fnv1a(bytes.data(), bytes.size() - kChecksumBytes)) {
+      throw std::runtime_error(what +
+                               ": checksum mismatch: the checkpoint is corrupted (a changed, "
+                               "missing or extra byte) and was not used; train again without "
+                               "--resume");
+    }
+  }
+  const std::string body = bytes.substr(0, bytes.size() - kChecksumBytes);
+  ByteReader r(body, what);
+  r.Get<uint32_t>();  // magic and version, checked above
+  r.Get<uint32_t>();
   const std::string fp = r.GetBytes();
   if (fp != ConfigFingerprint()) {
     r.Fail("checkpoint was written by a different configuration: '" + fp + "' vs '" +
            ConfigFingerprint() + "'");
   }
   episode_ = r.Get<int64_t>();
+  if (episode_ < 0 || episode_ > total_episodes()) {
+    r.Fail("episode " + std::to_string(episode_) + " outside 0.." +
+           std::to_string(total_episodes()));
+  }
   round_started_ = r.Get<int32_t>();
+  if (round_started_ < 0 || round_started_ > config_.rounds) {
+    r.Fail("round " + std::to_string(round_started_) + " outside 0.." +
+           std::to_string(config_.rounds));
+  }
   others_version_ = r.Get<int32_t>();
   others_bytes_ = r.GetBytes();
   act_rng_ = r.Get<Rng>();

@@ -34,9 +34,11 @@ class Trainer {
 
   // Runs the remaining episodes (from a restored checkpoint if any). `on_episode` sees every
   // record; `checkpoint` is called every `checkpoint_every` episodes (0 = never) and at round
-  // ends with the trainer state's bytes.
-  void Run(const std::function<void(const EpisodeRecord&)>& on_episode,
-           const std::function<void(const std::string&)>& checkpoint, int64_t checkpoint_every);
+  // ends with the trainer state's bytes. `should_stop` (if set) is asked before every episode:
+  // once it says true, Run checkpoints and returns false. Returns true when every episode ran.
+  bool Run(const std::function<void(const EpisodeRecord&)>& on_episode,
+           const std::function<void(const std::string&)>& checkpoint, int64_t checkpoint_every,
+           const std::function<bool()>& should_stop = {});
 
   int64_t episode() const { return episode_; }
   int64_t total_episodes() const;
@@ -51,8 +53,11 @@ class Trainer {
   // network i mod the number of networks; search: the search module).
   std::vector<std::unique_ptr<Policy>> EvaluationPolicies(int drones) const;
 
+  // The checkpoint bytes: magic, version, the state, an FNV-1a 64 checksum of all before it.
   std::string SerializeState() const;
-  void RestoreState(const std::string& bytes);  // throws on a mismatching configuration
+  // Throws std::runtime_error naming `what` (e.g. the file) on a bad magic, version or checksum
+  // (all checked before any field is used), a field out of range, or a mismatching configuration.
+  void RestoreState(const std::string& bytes, const std::string& what = "checkpoint");
 
  private:
   void TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -31,6 +32,17 @@ using nlohmann::json;
 
 namespace skylane::learner {
 namespace {
+
+// The signal (SIGTERM or SIGINT) that asked the learner to stop, 0 while none has. The trainer
+// polls it before every episode, checkpoints and returns.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+void OnStopSignal(int signo) { g_stop_signal = signo; }
+
+// Thrown out of a method's run once it has checkpointed after a stop signal.
+struct Interrupted {
+  int signo;
+};
 
 std::string ReadText(const fs::path& p) {
   std::ifstream in(p);
@@ -69,7 +81,7 @@ json RunMethod(const RunContext& run, const std::string& mname) {
   const fs::path ckpt_path = run.out / (mname + ".ckpt");
   std::vector<std::string> kept_rows;
   if (o.resume && fs::exists(ckpt_path)) {
-    trainer.RestoreState(ReadWeightsFile(ckpt_path.string()));
+    trainer.RestoreState(ReadWeightsFile(ckpt_path.string()), ckpt_path.string());
     std::ifstream in(csv_path);
     std::string line;
     std::getline(in, line);  // header
@@ -91,8 +103,17 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     csv.flush();
     WriteFileAtomically(ckpt_path.string(), bytes);
   };
-  trainer.Run(on_episode, checkpoint, o.checkpoint_every);
+  const bool finished =
+      trainer.Run(on_episode, checkpoint, o.checkpoint_every, [] { return g_stop_signal != 0; });
   csv.close();
+  if (!finished) {
+    spdlog::info(
+        "{}: stopped by signal {} at episode {}/{}: checkpoint {} written; --resume "
+        "continues from it",
+        mname, static_cast<int>(g_stop_signal), trainer.episode(), trainer.total_episodes(),
+        ckpt_path.string());
+    throw Interrupted{static_cast<int>(g_stop_signal)};
+  }
   const double train_s = progress.elapsed_s();
   for (int i = 0; i < trainer.num_learners(); ++i) {
     const std::string name = trainer.num_learners() == 1
@@ -145,6 +166,8 @@ json RunMethod(const RunContext& run, const std::string& mname) {
 
 int Main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("skylane-learner"));
+  std::signal(SIGTERM, OnStopSignal);
+  std::signal(SIGINT, OnStopSignal);
   int exit_code = 0;
   const std::optional<LearnerOptions> parsed = ParseLearnerOptions(argc, argv, &exit_code);
   if (!parsed) return exit_code;
@@ -240,7 +263,14 @@ int Main(int argc, char** argv) {
         {"median_ms", run.optimal.median_ms}};
   }
   for (const std::string& mname : o.methods) {
-    summary["methods"][mname] = RunMethod(run, mname);
+    try {
+      summary["methods"][mname] = RunMethod(run, mname);
+    } catch (const Interrupted& stop) {
+#ifdef SKYLANE_HAVE_CLIENT
+      if (net_client) net_client->Goodbye("interrupted");
+#endif
+      return 128 + stop.signo;  // the shell's convention for "ended by this signal"
+    }
     WriteFileAtomically(summary_path.string(), summary.dump(2) + "\n");
   }
   std::cout << summary.dump() << std::endl;
