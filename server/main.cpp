@@ -1,5 +1,5 @@
 // skylane-server: the daemon that hosts rooms (worlds) and runs their lockstep over TCP.
-#include <google/protobuf/stubs/logging.h>
+#include <google/protobuf/stubs/logging.h>  // protobuf's SetLogHandler (its header lives in stubs/)
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
