@@ -7,6 +7,7 @@ PKGS=(build-essential cmake ninja-build pkg-config
       zlib1g-dev python3-protobuf python3-matplotlib docker-compose
       chromium
       python3-dev pybind11-dev python3-pybind11 python3-numpy python3-torch libopenblas0-pthread
+      python3-networkx
       clang-14 libclang-rt-14-dev)  # the last two: fuzz/run.sh (libFuzzer) only
 missing=()
 for p in "${PKGS[@]}"; do

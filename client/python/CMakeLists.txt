@@ -33,25 +33,29 @@ set_property(TARGET skylane_core skylane_maps skylane_paths skylane_policy skyla
 
 set(SKYLANE_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/skylane)
 # NO_EXTRAS: no link-time optimisation (slow to link on a small machine, nothing to gain here).
-pybind11_add_module(skylane_python MODULE NO_EXTRAS bindings/module.cpp)
+pybind11_add_module(skylane_python MODULE NO_EXTRAS bindings/module.cpp bindings/drp_env.cpp)
 set_target_properties(skylane_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${SKYLANE_PYTHON_PACKAGE_DIR})
 target_link_libraries(skylane_python PRIVATE skylane_env skylane_maps skylane_paths skylane_core)
 
-# The pure-Python sources, copied into the build tree's package (re-copied when they change).
-file(GLOB SKYLANE_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/skylane/*.py)
+# The pure-Python sources (skylane/ and its subpackages such as skylane/drp/), copied into the
+# build tree's package (re-copied when they change).
+file(GLOB_RECURSE SKYLANE_PY_SOURCES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/skylane
+     ${CMAKE_CURRENT_SOURCE_DIR}/skylane/*.py)
 set(copied)
-foreach(src ${SKYLANE_PY_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/skylane_client.py)
-  get_filename_component(name ${src} NAME)
-  if(name STREQUAL "skylane_client.py")
-    set(dst ${CMAKE_BINARY_DIR}/python/${name})
-  else()
-    set(dst ${SKYLANE_PYTHON_PACKAGE_DIR}/${name})
-  endif()
+foreach(rel ${SKYLANE_PY_SOURCES})
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/skylane/${rel})
+  set(dst ${SKYLANE_PYTHON_PACKAGE_DIR}/${rel})
   add_custom_command(OUTPUT ${dst} COMMAND ${CMAKE_COMMAND} -E copy ${src} ${dst}
-                     DEPENDS ${src} COMMENT "Copying ${name} into build/python")
+                     DEPENDS ${src} COMMENT "Copying ${rel} into build/python/skylane")
   list(APPEND copied ${dst})
 endforeach()
+set(dst ${CMAKE_BINARY_DIR}/python/skylane_client.py)
+add_custom_command(OUTPUT ${dst}
+                   COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/skylane_client.py ${dst}
+                   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/skylane_client.py
+                   COMMENT "Copying skylane_client.py into build/python")
+list(APPEND copied ${dst})
 add_custom_target(skylane_python_sources ALL DEPENDS ${copied})
 add_dependencies(skylane_python skylane_python_sources skylane_proto_python)
 
@@ -59,7 +63,11 @@ set(SKYLANE_PYTHON_INSTALL_DIR
     lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages
     CACHE STRING "Where cmake --install puts the skylane package (relative to the prefix)")
 install(TARGETS skylane_python LIBRARY DESTINATION ${SKYLANE_PYTHON_INSTALL_DIR}/skylane)
-install(FILES ${SKYLANE_PY_SOURCES} DESTINATION ${SKYLANE_PYTHON_INSTALL_DIR}/skylane)
+foreach(rel ${SKYLANE_PY_SOURCES})
+  get_filename_component(sub ${rel} DIRECTORY)
+  install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/skylane/${rel}
+          DESTINATION ${SKYLANE_PYTHON_INSTALL_DIR}/skylane/${sub})
+endforeach()
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/skylane_client.py ${SKYLANE_PYTHON_PB2_DIR}/skylane_pb2.py
         DESTINATION ${SKYLANE_PYTHON_INSTALL_DIR})
 # The shipped maps go inside the package, so names like "aoba43" resolve without the sources.

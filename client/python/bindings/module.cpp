@@ -20,6 +20,7 @@
 #include "common/env/vector_env.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
+#include "drp_env.h"
 
 namespace py = pybind11;
 
@@ -526,4 +527,6 @@ PYBIND11_MODULE(_core, m) {
       .def("world", &PyVectorEnv::world, py::arg("env"),
            py::return_value_policy::reference_internal)
       .def("map", &PyVectorEnv::map, py::arg("env"));
+
+  BindDrp(m);
 }

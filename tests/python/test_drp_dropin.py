@@ -1,0 +1,199 @@
+#!/usr/bin/python3
+"""skylane.drp, the drop-in for the reference drp_env: golden-1's 150 recorded episodes replayed
+through make()/reset()/step() with every returned field compared (obs, rewards, dones, info,
+positions, get_pos_list, get_log), the reference's order of available actions, and what happens
+to odd actions. Run with /usr/bin/python3."""
+
+import gzip
+import json
+import os
+import sys
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.environ.get("SKYLANE_PYTHON_DIR", "build/python"))
+import skylane.drp  # noqa: E402
+
+SOURCE = os.environ.get("SKYLANE_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+GOLDEN = os.path.join(SOURCE, "tests", "data", "drp", "golden-1.jsonl.gz")
+MAPS = os.path.join(SOURCE, "maps", "drp")
+TOL = 1e-6
+
+
+def episodes():
+    with gzip.open(GOLDEN, "rt") as f:
+        for line in f:
+            if line.strip():
+                yield json.loads(line)
+
+
+class GoldenReplayTest(unittest.TestCase):
+    def assert_close(self, recorded, got, where):
+        recorded = np.asarray(recorded, dtype=float)
+        got = np.asarray(got, dtype=float)
+        self.assertEqual(recorded.shape, got.shape, where)
+        if recorded.size:
+            self.assertLessEqual(float(np.max(np.abs(recorded - got))), TOL,
+                                 f"{where}: recorded {recorded.tolist()}, drop-in {got.tolist()}")
+
+    def assert_places(self, recorded, got, where):
+        self.assertEqual(len(recorded), len(got), where)
+        for i, (r, g) in enumerate(zip(recorded, got)):
+            self.assertEqual(r["type"], g["type"], f"{where}[{i}].type")
+            if r["type"] == "n":
+                self.assertEqual(r["pos"], g["pos"], f"{where}[{i}].pos")
+            else:
+                self.assertEqual(tuple(r["pos"]), g["pos"], f"{where}[{i}].pos")
+                self.assertEqual(r["current_start"], g["current_start"], f"{where}[{i}]")
+                self.assertEqual(r["current_goal"], g["current_goal"], f"{where}[{i}]")
+
+    def test_every_recorded_step(self):
+        count = steps = 0
+        for k, e in enumerate(episodes(), start=1):
+            where = f"episode {k} ({e['map']}, {e['collision']})"
+            env = skylane.drp.make(
+                f"drp_env:drp-{e['drones']}agent_{e['map']}-v2", maps_dir=MAPS,
+                state_repre_flag=e["state_repre"], start_ori_array=e["starts"],
+                goal_array=e["goals"], collision=e["collision"], speed=e["speed"],
+                time_limit=e["time_limit"], reward_list=e["reward_list"])
+            self.assertEqual(env.agent_num, e["drones"])
+            self.assertEqual(sorted(int(v) for v in e["node_xy"]), list(range(env.n_nodes)))
+            self.assert_close([e["node_xy"][str(v)] for v in range(env.n_nodes)],
+                              [env.pos[v] for v in range(env.n_nodes)], f"{where} node_xy")
+            obs = env.reset()
+            self.assertIsInstance(obs, np.ndarray)
+            self.assert_close(e["reset"]["obs"], obs, f"{where} reset.obs")
+            self.assert_places(e["reset"]["pos_list"], env.get_pos_list(), f"{where} reset")
+            for t, s in enumerate(e["steps"], start=1):
+                at = f"{where} step {t}"
+                obs, rewards, dones, info = env.step(s["actions"])
+                self.assert_close(s["obs"], obs, f"{at} obs")
+                self.assert_close(s["rewards"], rewards, f"{at} rewards")
+                self.assertEqual(s["dones"], dones, f"{at} dones")
+                self.assertEqual(list(info), ["goal", "collision", "timeup",
+                                              "distance_from_start", "step", "wait"])
+                for key in ("goal", "collision", "timeup", "step"):
+                    self.assertEqual(s["info"][key], info[key], f"{at} info.{key}")
+                self.assert_close(s["info"]["wait"], info["wait"], f"{at} info.wait")
+                self.assert_close(s["info"]["distance_from_start"], info["distance_from_start"],
+                                  f"{at} info.distance_from_start")
+                self.assert_close(s["xy"], [o[:2] for o in env.obs], f"{at} xy")
+                self.assert_places(s["pos_list"], env.get_pos_list(), f"{at} pos_list")
+                steps += 1
+            self.assertTrue(all(dones), f"{where}: not done after the recorded steps")
+            log = env.get_log(1)
+            self.assertEqual(e["result"]["result"], log["result"], f"{where} result")
+            self.assertEqual(e["result"]["termination_time"], log["termination_time"], where)
+            count += 1
+        self.assertEqual(count, 150)
+        self.assertEqual(steps, 6709)
+
+
+class InterfaceTest(unittest.TestCase):
+    def make(self, **kwargs):
+        args = {"maps_dir": MAPS, "start_ori_array": [0, 2, 6], "goal_array": [8, 6, 0]}
+        args.update(kwargs)
+        return skylane.drp.make("drp_env:drp-3agent_map_3x3-v2", **args)
+
+    def test_ids_and_defaults(self):
+        self.assertEqual(skylane.drp.parse_id("drp_env:drp-12agent_map_shibuya-v2"),
+                         (12, "map_shibuya"))
+        self.assertEqual(skylane.drp.parse_id("drp-2agent_map_3x3-v2"), (2, "map_3x3"))
+        with self.assertRaises(ValueError):
+            skylane.drp.parse_id("drp_env:drpDT-2agent_map_3x3-v2")
+        env = self.make()
+        self.assertEqual((env.agent_num, env.n_actions, env.n_nodes), (3, 9, 9))
+        self.assertEqual((env.speed, env.time_limit, env.collision), (5, 100, "terminated"))
+        self.assertEqual(env.goal_array, [8, 6, 0])
+        self.assertEqual(len(env.action_space), 3)
+        with self.assertRaises(ValueError):
+            self.make(state_repre_flag="coordinate")
+        with self.assertRaises(ValueError):
+            self.make(map_name="map_nowhere")
+
+    def test_attributes_after_reset(self):
+        env = self.make()
+        env.reset()
+        self.assertEqual(env.current_start, [0, 2, 6])
+        self.assertEqual(env.current_goal, [None, None, None])
+        self.assertEqual([list(o) for o in env.obs],
+                         [env.pos[0] + [0, 8], env.pos[2] + [2, 6], env.pos[6] + [6, 0]])
+        onehot, avail = env.get_avail_agent_actions(0, env.n_actions)
+        self.assertEqual(avail[-1], 0)
+        self.assertEqual(sorted(np.flatnonzero(onehot).tolist()), sorted(avail))
+        _, _, _, info = env.step([avail[0], 2, 6])
+        self.assertEqual(env.current_goal[0], avail[0])
+        self.assertEqual(env.get_avail_agent_actions(0, env.n_actions)[1], [avail[0]])
+        self.assertEqual(info["wait"].tolist(), [0.0, 1.0, 1.0])
+
+    def test_avail_order_is_networkx_edges_walk(self):
+        try:
+            import networkx as nx  # noqa: F401
+        except ImportError:
+            self.skipTest("networkx is not installed (python3-networkx)")
+        for name in sorted(os.listdir(MAPS)):
+            if not name.startswith("map_"):
+                continue
+            env = skylane.drp.DrpEnv(1, 5, [0], [0], 0.3, "onehot_fov", 100, "terminated",
+                                     map_name=name, maps_dir=MAPS)
+            graph = env.G
+            self.assertEqual(graph.number_of_nodes(), env.n_nodes)
+            for node in graph.nodes():
+                # How the reference collects a node's actions from G.edges().
+                expected = []
+                for edge in graph.edges():
+                    if node in edge:
+                        for end in edge:
+                            if end not in expected and end != node:
+                                expected.append(end)
+                expected.append(node)
+                self.assertEqual(skylane.drp.reference_avail_order(
+                    env.n_nodes, list(graph.edges()))[node], expected, f"{name} node {node}")
+                # ... and what get_avail_agent_actions says for a drone standing there.
+                here = skylane.drp.DrpEnv(1, 5, [node], [(node + 1) % env.n_nodes], 0.3,
+                                          "onehot_fov", 100, "terminated", map_name=name,
+                                          maps_dir=MAPS)
+                here.reset()
+                self.assertEqual(here.get_avail_agent_actions(0, here.n_actions)[1], expected)
+
+    def test_odd_actions_wait(self):
+        env = self.make()
+        env.reset()
+        obs, rewards, dones, info = env.step([None, 2.5, -1])
+        self.assertEqual(rewards, [-50, -50, -50])
+        self.assertEqual(info["wait"].tolist(), [1.0, 1.0, 1.0])
+        self.assertEqual(env.current_start, [0, 2, 6])
+        nxt = env.get_avail_agent_actions(0, env.n_actions)[1][0]
+        env.step(np.array([nxt, 2, 6], dtype=np.int64))
+        self.assertEqual(env.current_goal[0], nxt)
+        env.step((float(nxt), 2, 6))  # 3.0 == 3, as in the reference's `in` test
+        self.assertNotEqual(env.obs[0][0], env.pos[0][0])
+        with self.assertRaises(IndexError):
+            env.step([nxt])
+
+    def test_episode_end_and_log(self):
+        env = self.make(time_limit=3)
+        for episode in (1, 2):
+            env.reset()
+            dones = [False]
+            while not all(dones):
+                _, _, dones, info = env.step([0, 2, 6])
+            self.assertTrue(info["timeup"])
+            self.assertEqual(env.get_log(episode)["result"], "timeup")
+            self.assertEqual(env.get_log(episode)["termination_time"], 3)
+        with self.assertRaises(RuntimeError):
+            env.step([0, 2, 6])
+
+    def test_random_starts_and_goals(self):
+        np.random.seed(3)
+        env = skylane.drp.make("drp-4agent_map_aoba01-v2", maps_dir=MAPS)
+        for _ in range(5):
+            env.reset()
+            nodes = env.start_ori_array + env.goal_array
+            self.assertEqual(len(set(nodes)), 8)
+            self.assertEqual(env.current_start, env.start_ori_array)
+
+
+if __name__ == "__main__":
+    unittest.main()
