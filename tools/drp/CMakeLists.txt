@@ -6,3 +6,10 @@ target_include_directories(skylane-drp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(skylane-drp PRIVATE skylane_maps skylane_core skylane_paths skylane_policy
                                           skylane_solver CLI11::CLI11
                                           nlohmann_json::nlohmann_json ZLIB::ZLIB)
+# --policy FILE.py runs the Python drop-in's scorer (python_policy.cpp): the interpreter the
+# package is built for and the build tree's package folder.
+if(NOT DEFINED Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+target_compile_definitions(skylane-drp PRIVATE SKYLANE_PYTHON_EXECUTABLE="${Python3_EXECUTABLE}"
+                           SKYLANE_PYTHON_PACKAGE_DIR="${CMAKE_BINARY_DIR}/python")

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench.h"
+#include "python_policy.h"
 #include "recording.h"
 #include "replay.h"
 #include "score.h"
@@ -86,7 +87,11 @@ int main(int argc, char** argv) {
   bo.maps_dir = shipped_maps;
   std::string actions_out;
   bool json_out = false;
-  score->add_option("--policy", so.policy, "planner | search | random")->capture_default_str();
+  score
+      ->add_option("--policy", so.policy,
+                   "planner | search | random | FILE.py (a submission defining policy(obs, env), "
+                   "run through the Python drop-in skylane.drp)")
+      ->capture_default_str();
   score->add_option("--problems", problems_path, "the problems file (the challenge's 30)")
       ->capture_default_str();
   score->add_option("--maps", so.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
@@ -132,7 +137,10 @@ int main(int argc, char** argv) {
     }
     if (score->parsed()) {
       const auto problems = skylane::drp::ReadProblems(problems_path);
-      const auto s = skylane::drp::RunScore(problems, so);
+      const auto s =
+          skylane::drp::IsPythonPolicy(so.policy)
+              ? skylane::drp::RunPythonScore(problems, problems_path, so, !actions_out.empty())
+              : skylane::drp::RunScore(problems, so);
       if (json_out) {
         std::cout << ScoreJson(s, so).dump(1) << "\n";
       } else {
