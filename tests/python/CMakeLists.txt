@@ -1,5 +1,6 @@
 # The skylane Python package (skylane._core): PettingZoo-style conformance in process and over the
-# network, VectorEnv, the install tree, the PyTorch example and the DRP drop-in (skylane.drp), each a ctest run with Debian's
+# network, VectorEnv, the install tree, the PyTorch example and the DRP drop-in (skylane.drp:
+# golden replay, a challenge submission against the C++ scorer), each a ctest run with Debian's
 # /usr/bin/python3 on build/python.
 if(NOT TARGET skylane_python)
   return()
