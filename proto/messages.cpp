@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "common/core/drp_episode.h"
 #include "common/core/rules.h"
 #include "proto/frame_codec.h"
 #include "proto/wire.h"
@@ -21,6 +22,13 @@ RoomConfig ToWire(const RoomSpec& spec) {
   c.set_max_steps(spec.max_steps);
   c.set_step_timeout_ms(spec.step_timeout_ms);
   c.set_max_episodes(spec.max_episodes);
+  if (spec.rules == skylane::RuleSet::kDrp) {
+    c.set_rules(RULES_DRP);
+    c.set_drp_collision(spec.drp_collision == skylane::DrpCollision::kBounceback ? DRP_BOUNCEBACK
+                                                                                 : DRP_TERMINATED);
+  }
+  for (NodeId v : spec.starts) c.add_starts(v);
+  for (NodeId v : spec.goals) c.add_goals(v);
   return c;
 }
 
@@ -37,8 +45,38 @@ RoomSpec FromWire(const RoomConfig& c) {
   spec.max_steps = c.max_steps();
   spec.step_timeout_ms = c.step_timeout_ms();
   spec.max_episodes = c.max_episodes();
+  spec.rules = c.rules() == RULES_DRP ? skylane::RuleSet::kDrp : skylane::RuleSet::kSkylane;
+  spec.drp_collision = c.drp_collision() == DRP_BOUNCEBACK ? skylane::DrpCollision::kBounceback
+                                                           : skylane::DrpCollision::kTerminated;
+  spec.starts.assign(c.starts().begin(), c.starts().end());
+  spec.goals.assign(c.goals().begin(), c.goals().end());
   return spec;
 }
+
+namespace {
+
+// DRP rooms: each drone's point and DRP state on its view, every drone's onehot_fov observation.
+template <typename Message>
+void AddDrp(const World& world, Message* m) {
+  const DrpEpisode* drp = world.drp();
+  if (drp == nullptr) return;
+  std::vector<double> obs;
+  for (DroneId i = 0; i < drp->NumDrones(); ++i) {
+    const DrpDrone& d = drp->drones()[i];
+    DroneView* v = m->mutable_drones(i);
+    v->set_x(d.x);
+    v->set_y(d.y);
+    v->set_drp_wait(d.wait);
+    v->set_drp_distance(d.distance);
+    v->set_drp_done(d.done);
+    v->set_drp_start(d.start);
+    v->set_drp_target(d.target == d.start ? -1 : d.target);
+    drp->Observation(i, &obs);
+    for (double x : obs) m->add_drp_obs(x);
+  }
+}
+
+}  // namespace
 
 RoomInfo RoomInfoMessage(const RoomSpec& spec, const std::vector<bool>& claimed, uint64_t episode,
                          bool running, bool closed) {
@@ -77,7 +115,16 @@ Envelope ObservationMessage(const std::string& room, uint64_t episode, const Wor
     *v = ToWire(drones[i], i);
     if (i < static_cast<DroneId>(controlled.size()) && !controlled[i]) v->set_uncontrolled(true);
   }
-  for (bool b : LegalActionMask(world.graph(), drones[drone])) o->add_action_mask(b);
+  if (world.drp() != nullptr) {
+    std::vector<NodeId> legal;
+    LegalActions(world, drone, &legal);
+    std::vector<bool> mask(world.graph().NumNodes(), false);
+    for (NodeId v : legal) mask[v] = true;
+    for (bool b : mask) o->add_action_mask(b);
+    AddDrp(world, o);
+  } else {
+    for (bool b : LegalActionMask(world.graph(), drones[drone])) o->add_action_mask(b);
+  }
   return env;
 }
 
@@ -109,6 +156,11 @@ Envelope StepResultMessage(const std::string& room, uint64_t episode, const skyl
   for (NodeId a : applied) m->add_actions(a);
   const auto& after = world.drones();
   for (DroneId i = 0; i < world.NumDrones(); ++i) *m->add_drones() = ToWire(after[i], i);
+  if (const DrpEpisode* drp = world.drp()) {
+    AddDrp(world, m);
+    m->set_drp_collision(drp->collided());
+    m->set_drp_timeup(drp->timeup());
+  }
   return env;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "common/core/world.h"
 
@@ -19,6 +20,24 @@ struct RoomSpec {
   int max_steps = 0;             // 0 = DefaultMaxSteps of the map
   uint32_t step_timeout_ms = 0;  // 0 = the server's step_timeout_ms
   uint64_t max_episodes = 0;     // 0 = unlimited
+  // DRP rooms: the map is a DRP map folder's name, max_steps the time limit (0 = 100).
+  RuleSet rules = RuleSet::kSkylane;
+  DrpCollision drp_collision = DrpCollision::kTerminated;
+  std::vector<NodeId> starts, goals;  // a fixed task for every episode (DRP rooms; empty = drawn)
 };
+
+// The world configuration of a room.
+inline WorldConfig RoomWorldConfig(const RoomSpec& spec) {
+  WorldConfig c;
+  c.vanish_at_goal = spec.vanish_at_goal;
+  c.on_collision = spec.on_collision;
+  c.max_steps = spec.max_steps;
+  c.rules = spec.rules;
+  if (spec.rules == RuleSet::kDrp) {
+    c.drp.collision = spec.drp_collision;
+    c.drp.time_limit = spec.max_steps;
+  }
+  return c;
+}
 
 }  // namespace skylane

@@ -11,8 +11,7 @@ namespace skylane::server {
 Lockstep::Lockstep(RoomSpec spec, std::shared_ptr<const Graph> graph, LockstepListener& listener,
                    uint32_t evict_after, std::function<Clock::time_point()> clock)
     : spec_(std::move(spec)),
-      world_(std::move(graph),
-             WorldConfig{spec_.vanish_at_goal, spec_.on_collision, spec_.max_steps}),
+      world_(std::move(graph), RoomWorldConfig(spec_)),
       listener_(listener),
       evict_after_(evict_after),
       clock_(std::move(clock)),
@@ -160,7 +159,9 @@ void Lockstep::MaybeStartEpisode() {
 }
 
 void Lockstep::StartEpisode() {
-  const Task task = GenerateTask(world_.graph().NumNodes(), spec_.num_drones, spec_.seed, episode_);
+  const Task task = spec_.starts.empty() ? GenerateTask(world_.graph().NumNodes(), spec_.num_drones,
+                                                        spec_.seed, episode_)
+                                         : Task{spec_.starts, spec_.goals};
   world_.Reset(task);
   running_ = true;
   started_once_ = true;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "common/maps/drp_map.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 
@@ -162,9 +163,39 @@ std::shared_ptr<Session> Server::FindSession(const Session& session) const {
   return it == sessions_.end() ? nullptr : it->second;
 }
 
+namespace {
+
+constexpr char kDrpKey[] = "drp/";  // maps_ key prefix of DRP map folders (never a plain name)
+constexpr int kDrpTimeLimit = 100;
+
+// The maps_ key of a room's map: DRP rooms name a folder of maps_dir/drp.
+std::string MapKey(const RoomSpec& spec) {
+  return spec.rules == RuleSet::kDrp ? kDrpKey + spec.map : spec.map;
+}
+
+// A DRP map folder maps_dir/drp/NAME (NAME is a plain name); the error names no path.
+Map LoadDrpRoomMap(const std::string& maps_dir, const std::string& name) {
+  try {
+    return LoadDrpMapNamed(maps_dir + "/drp", name);
+  } catch (const std::exception& e) {
+    spdlog::warn("DRP map '{}' cannot be loaded: {}", name, e.what());
+    throw MapRequestError("unknown or unreadable DRP map '" + name +
+                          "' (DRP rooms name a map_NAME folder of the server's maps/drp)");
+  }
+}
+
+}  // namespace
+
 const Map& Server::GetMap(const std::string& name) {
   const auto it = maps_.find(name);
   if (it != maps_.end()) return it->second;
+  if (name.rfind(kDrpKey, 0) == 0) {
+    Map map = LoadDrpRoomMap(config_.maps_dir, name.substr(sizeof(kDrpKey) - 1));
+    default_max_steps_[name] = kDrpTimeLimit;
+    spdlog::info("loaded DRP map {} ({} nodes, {} edges)", name, map.graph->NumNodes(),
+                 map.graph->NumEdges());
+    return maps_.emplace(name, std::move(map)).first->second;
+  }
   std::string path = config_.maps_dir + "/" + name + ".json";
   if (!std::filesystem::exists(path)) path = ResolveMapPath(name);
   Map map = LoadMap(path);
@@ -220,7 +251,7 @@ Room* Server::CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& erro
   if (!CheckNewRoom(spec, kNobody, code, error)) return nullptr;
   const Map* map = nullptr;
   try {
-    map = &GetMap(spec.map);
+    map = &GetMap(MapKey(spec));
   } catch (const std::exception& e) {
     code = wire::BAD_ROOM_CONFIG;
     error = "unknown or unreadable map '" + spec.map + "': " + e.what();
@@ -245,7 +276,7 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
          "Welcome.maps for the names");
     return;
   }
-  const auto cached = maps_.find(spec.map);
+  const auto cached = maps_.find(MapKey(spec));
   if (cached != maps_.end()) {
     Room* room = CreateRoomOnMap(std::move(spec), cached->second, owner, code, error);
     done(room, code, error);
@@ -259,8 +290,13 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
     int max_steps = 0;
     std::string load_error;
     try {
-      map = catalog_.LoadForClient(spec.map);
-      max_steps = DefaultMaxSteps(ShortestPaths(map->graph));  // CPU-heavy on big maps
+      if (spec.rules == RuleSet::kDrp) {
+        map = LoadDrpRoomMap(config_.maps_dir, spec.map);
+        max_steps = kDrpTimeLimit;
+      } else {
+        map = catalog_.LoadForClient(spec.map);
+        max_steps = DefaultMaxSteps(ShortestPaths(map->graph));  // CPU-heavy on big maps
+      }
     } catch (const std::exception& e) {
       map.reset();
       load_error = e.what();
@@ -275,12 +311,13 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
         done(nullptr, wire::BAD_ROOM_CONFIG, load_error);
         return;
       }
-      auto it = maps_.find(spec.map);
+      const std::string key = MapKey(spec);
+      auto it = maps_.find(key);
       if (it == maps_.end()) {
-        spdlog::info("loaded map {} for {} ({} nodes, {} edges)", spec.map, s->label(),
+        spdlog::info("loaded map {} for {} ({} nodes, {} edges)", key, s->label(),
                      map->graph->NumNodes(), map->graph->NumEdges());
-        it = maps_.emplace(spec.map, std::move(*map)).first;
-        default_max_steps_[spec.map] = max_steps;
+        it = maps_.emplace(key, std::move(*map)).first;
+        default_max_steps_[key] = max_steps;
       }
       wire::ErrorCode code = wire::ERROR_NONE;
       std::string error;
@@ -309,7 +346,31 @@ Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId c
     error = "max_steps must be >= 0, got " + std::to_string(spec.max_steps);
     return nullptr;
   }
-  if (spec.max_steps == 0) spec.max_steps = default_max_steps_.at(spec.map);
+  if (!spec.starts.empty() || !spec.goals.empty()) {
+    std::string bad;
+    if (spec.rules != RuleSet::kDrp) {
+      bad = "starts/goals (a fixed task) are for DRP rooms only";
+    } else if (spec.starts.size() != static_cast<size_t>(spec.num_drones) ||
+               spec.goals.size() != static_cast<size_t>(spec.num_drones)) {
+      bad = std::to_string(spec.starts.size()) + " starts and " +
+            std::to_string(spec.goals.size()) + " goals for " + std::to_string(spec.num_drones) +
+            " drones";
+    }
+    for (const auto* list : {&spec.starts, &spec.goals}) {
+      for (NodeId v : *list) {
+        if (bad.empty() && (v < 0 || v >= nodes)) {
+          bad = "node " + std::to_string(v) + " of starts/goals is out of range 0.." +
+                std::to_string(nodes - 1);
+        }
+      }
+    }
+    if (!bad.empty()) {
+      code = wire::BAD_ROOM_CONFIG;
+      error = bad;
+      return nullptr;
+    }
+  }
+  if (spec.max_steps == 0) spec.max_steps = default_max_steps_.at(MapKey(spec));
   if (spec.step_timeout_ms == 0) spec.step_timeout_ms = config_.step_timeout_ms;
   Room::Options options;
   options.evict_after_timeouts = config_.evict_after_timeouts;
@@ -317,9 +378,9 @@ Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId c
   options.creator = creator;
   rooms_.push_back(std::make_unique<Room>(io_, spec, *map, options));
   spdlog::info(
-      "room {} created: map {}, {} drones, seed {}, vanish_at_goal {}, on_collision {}, max_steps "
-      "{}, step timeout {} ms, max episodes {}",
-      spec.name, spec.map, spec.num_drones, spec.seed, spec.vanish_at_goal,
+      "room {} created: rules {}, map {}, {} drones, seed {}, vanish_at_goal {}, on_collision {}, "
+      "max_steps {}, step timeout {} ms, max episodes {}",
+      spec.name, ToString(spec.rules), spec.map, spec.num_drones, spec.seed, spec.vanish_at_goal,
       ToString(spec.on_collision), spec.max_steps, spec.step_timeout_ms,
       spec.max_episodes == 0 ? std::string("unlimited") : std::to_string(spec.max_episodes));
   return rooms_.back().get();

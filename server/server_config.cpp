@@ -92,7 +92,7 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
       const std::string entry = "rooms[" + std::to_string(i++) + "]";
       CheckKeys(r,
                 {"name", "map", "num_drones", "seed", "vanish_at_goal", "on_collision", "max_steps",
-                 "step_timeout_ms", "max_episodes"},
+                 "step_timeout_ms", "max_episodes", "rules", "drp_collision", "starts", "goals"},
                 source, entry);
       RoomSpec spec;
       Read(r, "name", spec.name, source, entry);
@@ -110,6 +110,22 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
       Read(r, "max_steps", spec.max_steps, source, entry);
       Read(r, "step_timeout_ms", spec.step_timeout_ms, source, entry);
       Read(r, "max_episodes", spec.max_episodes, source, entry);
+      std::string rules = ToString(spec.rules);
+      Read(r, "rules", rules, source, entry);
+      std::string drp_collision = ToString(spec.drp_collision);
+      Read(r, "drp_collision", drp_collision, source, entry);
+      try {
+        spec.rules = ParseRuleSet(rules);
+      } catch (const std::exception& e) {
+        Fail(source, entry + ".rules", e.what());
+      }
+      try {
+        spec.drp_collision = ParseDrpCollision(drp_collision);
+      } catch (const std::exception& e) {
+        Fail(source, entry + ".drp_collision", e.what());
+      }
+      Read(r, "starts", spec.starts, source, entry);
+      Read(r, "goals", spec.goals, source, entry);
       if (spec.name.empty()) Fail(source, entry + ".name", "must not be empty");
       if (spec.num_drones < 1) {
         Fail(source, entry + ".num_drones", "must be >= 1, got " + std::to_string(spec.num_drones));

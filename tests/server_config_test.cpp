@@ -90,3 +90,40 @@ TEST(ServerConfig, ReadsTheHostileClientLimits) {
 
 }  // namespace
 }  // namespace skylane::server
+
+namespace skylane::server {
+namespace {
+
+TEST(ServerConfig, ReadsDrpRooms) {
+  const auto cfg = ParseServerConfig(
+      R"({"rooms": [{"name": "d", "rules": "drp", "map": "map_3x3", "num_drones": 3,
+          "drp_collision": "bounceback", "starts": [0, 2, 6], "goals": [8, 6, 0]}]})",
+      "drp.json");
+  ASSERT_EQ(cfg.rooms.size(), 1u);
+  const RoomSpec& r = cfg.rooms[0];
+  EXPECT_EQ(r.rules, RuleSet::kDrp);
+  EXPECT_EQ(r.drp_collision, DrpCollision::kBounceback);
+  EXPECT_EQ(r.starts, (std::vector<NodeId>{0, 2, 6}));
+  EXPECT_EQ(r.goals, (std::vector<NodeId>{8, 6, 0}));
+  const WorldConfig w = RoomWorldConfig(r);
+  EXPECT_EQ(w.rules, RuleSet::kDrp);
+  EXPECT_EQ(w.drp.collision, DrpCollision::kBounceback);
+  EXPECT_EQ(
+      ParseServerConfig(R"({"rooms": [{"name": "s", "num_drones": 2}]})", "s.json").rooms[0].rules,
+      RuleSet::kSkylane);
+  for (const auto& [text, entry] :
+       {std::pair<std::string, std::string>{
+            R"({"rooms": [{"name": "d", "num_drones": 2, "rules": "chess"}]})", "rooms[0].rules"},
+        {R"({"rooms": [{"name": "d", "num_drones": 2, "drp_collision": "bounce"}]})",
+         "rooms[0].drp_collision"}}) {
+    try {
+      ParseServerConfig(text, "bad.json");
+      FAIL() << "accepted " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.json: " + entry), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace skylane::server

@@ -8,7 +8,7 @@ endif()
 set(py_env "SKYLANE_PYTHON_DIR=${CMAKE_BINARY_DIR}/python"
            "SKYLANE_SERVER=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/skylane-server"
            "SKYLANE_SOURCE_DIR=${CMAKE_SOURCE_DIR}" "SKYLANE_BUILD_DIR=${CMAKE_BINARY_DIR}")
-foreach(test parallel_env vector_env network_env dqn_example install drp_dropin drp_submission)
+foreach(test parallel_env vector_env network_env dqn_example install drp_dropin drp_submission drp_network)
   add_test(NAME python_skylane_${test}_test
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_${test}.py)
   set_tests_properties(python_skylane_${test}_test PROPERTIES TIMEOUT 300 ENVIRONMENT "${py_env}")

@@ -185,6 +185,38 @@ class InterfaceTest(unittest.TestCase):
         with self.assertRaises(RuntimeError):
             env.step([0, 2, 6])
 
+    def test_registers_the_ids_with_gym_when_it_imports(self):
+        # Neither gym nor gymnasium is packaged in Debian 12: a stand-in registry module records
+        # what register() hands to gym.envs.registration.register.
+        import importlib
+        import types
+        calls = []
+        fake = {name: types.ModuleType(name) for name in ("gym", "gym.envs",
+                                                          "gym.envs.registration")}
+        fake["gym.envs.registration"].register = lambda **kw: calls.append(kw)
+        fake["gym.envs.registration"].registry = {}
+        saved = {name: sys.modules.get(name) for name in fake}
+        sys.modules.update(fake)
+        try:
+            used = skylane.drp.register()
+        finally:
+            for name, module in saved.items():
+                if module is None:
+                    del sys.modules[name]
+                else:
+                    sys.modules[name] = module
+        self.assertIn("gym", used)
+        ids = {c["id"]: c for c in calls}
+        self.assertEqual(len(ids), 29 * 13)
+        c = ids["drp-3agent_map_3x3-v2"]
+        module, _, cls = c["entry_point"].partition(":")
+        env_class = getattr(importlib.import_module(module), cls)
+        env = env_class(state_repre_flag="onehot_fov", maps_dir=MAPS,
+                        **dict(c["kwargs"], start_ori_array=[0, 2, 6], goal_array=[8, 6, 0]))
+        self.assertEqual(env.reset().shape, (3, 18))
+        self.assertEqual(c["kwargs"]["collision"], "terminated")
+        self.assertEqual(c["kwargs"]["time_limit"], 100)
+
     def test_random_starts_and_goals(self):
         np.random.seed(3)
         env = skylane.drp.make("drp-4agent_map_aoba01-v2", maps_dir=MAPS)
