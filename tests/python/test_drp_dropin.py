@@ -128,9 +128,8 @@ class InterfaceTest(unittest.TestCase):
         self.assertEqual(info["wait"].tolist(), [0.0, 1.0, 1.0])
 
     def test_avail_order_is_networkx_edges_walk(self):
-        try:
-            import networkx as nx  # noqa: F401
-        except ImportError:
+        import importlib.util
+        if importlib.util.find_spec("networkx") is None:
             self.skipTest("networkx is not installed (python3-networkx)")
         for name in sorted(os.listdir(MAPS)):
             if not name.startswith("map_"):

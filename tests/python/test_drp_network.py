@@ -112,8 +112,11 @@ class DrpRoomTest(unittest.TestCase):
         with self.assertRaises(skylane_client.SkylaneError) as c:
             skylane.drp.make("drp-2agent_map_nowhere-v2", server=self.address,
                              start_ori_array=[0, 1], goal_array=[2, 3])
-        self.assertIn("map_nowhere", str(c.exception))
-        self.assertNotIn("/", str(c.exception).split("map_nowhere")[0][-30:])
+        message = str(c.exception)
+        self.assertIn("BAD_ROOM_CONFIG", message)
+        self.assertIn("'map_nowhere'", message)
+        for leak in (os.path.abspath(SOURCE), "node.csv", "/maps"):  # no server path on the wire
+            self.assertNotIn(leak, message)
         with self.assertRaises(skylane_client.SkylaneError) as c:
             skylane.drp.make("drp-2agent_map_3x3-v2", server=self.address,
                              start_ori_array=[0, 99], goal_array=[2, 3])
