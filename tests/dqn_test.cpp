@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -187,6 +188,73 @@ TEST(DqnTest, StateRoundTripContinuesIdentically) {
   Dqn b(kChain, 2, ChainConfig(false));
   b.RestoreState(a.SerializeState());
   EXPECT_TRUE(a.net() == b.net());
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(a.Update(), b.Update());
+  EXPECT_TRUE(a.net() == b.net());
+}
+
+// One state, three actions; the teacher takes action 2 and pays -1 (terminal). TD alone learns
+// Q(s, 2) = -1 and leaves the untried actions near their initial ~0, so the greedy action is not
+// the teacher's; with the large-margin loss action 2 scores at least the margin above the others.
+TEST(DqnTest, LargeMarginLossMovesTheGreedyActionToTheTeachers) {
+  for (const double weight : {0.0, 1.0}) {
+    DqnConfig c = DqnConfig::Default(8);
+    c.learn_starts = 1;
+    c.batch_size = 16;
+    c.adam.learning_rate = 5e-3;
+    c.output_init_scale = 0.1;
+    c.demo_weight = weight;
+    c.margin = 0.5;
+    c.seed = 7;
+    Dqn dqn(4, 3, c);
+    Transition t;
+    t.state = OneHot(1);
+    t.action = 2;
+    t.reward = -1.0f;
+    t.discount = 0.0f;
+    t.valid = {0, 1, 2};
+    dqn.RememberDemo(t);
+    EXPECT_EQ(dqn.memory().size(), 0);
+    EXPECT_EQ(dqn.demos().size(), 1);
+    for (int i = 0; i < 400; ++i) ASSERT_GE(dqn.Update(), 0.0);  // demonstrations alone train
+    std::vector<MlpScalar> q;
+    dqn.QValues(t.state, &q);
+    EXPECT_NEAR(q[2], -1.0, 0.1) << "TD still fits the teacher's return, weight " << weight;
+    if (weight == 0.0) {
+      EXPECT_NE(dqn.Greedy(t.state, t.valid), 2) << q[0] << " " << q[1] << " " << q[2];
+    } else {
+      EXPECT_EQ(dqn.Greedy(t.state, t.valid), 2);
+      EXPECT_GE(q[2] - std::max(q[0], q[1]), 0.45) << q[0] << " " << q[1] << " " << q[2];
+      EXPECT_LT(dqn.last_margin_loss(), 0.05);
+    }
+  }
+  // A teacher's action outside its own allowed list is refused.
+  Dqn dqn(4, 3, DqnConfig::Default(8));
+  Transition bad;
+  bad.state = OneHot(0);
+  bad.action = 1;
+  bad.valid = {0, 2};
+  EXPECT_THROW(dqn.RememberDemo(bad), std::invalid_argument);
+}
+
+// Demonstrations are part of the learner's state: a restored learner draws the same mixed
+// minibatches and stays bit-identical.
+TEST(DqnTest, StateWithDemonstrationsRoundTripsIdentically) {
+  Dqn a(kChain, 2, ChainConfig(false));
+  TrainChain(&a, 10);
+  for (int s = 0; s + 1 < kChain; ++s) {
+    Transition t;
+    t.state = OneHot(s);
+    t.action = 1;
+    t.reward = -1.0f;
+    t.discount = s + 2 == kChain ? 0.0f : 0.9f;
+    t.next = OneHot(s + 1);
+    t.next_valid = {0, 1};
+    t.valid = {0, 1};
+    a.RememberDemo(t);
+  }
+  Dqn b(kChain, 2, ChainConfig(false));
+  b.RestoreState(a.SerializeState());
+  EXPECT_EQ(b.demos().size(), kChain - 1);
   for (int i = 0; i < 5; ++i) EXPECT_EQ(a.Update(), b.Update());
   EXPECT_TRUE(a.net() == b.net());
 }

@@ -243,6 +243,48 @@ TEST(MarlSaTest, TrainEveryRunsOneUpdatePerKTransitions) {
   EXPECT_THROW(Trainer(paths, bad, &env), std::invalid_argument);
 }
 
+// The best-response teacher (DQfD) in round 1: with it the learner among search drones flies
+// cheaper runs than the same learner trained without it (same budget, same seed), and what the
+// teacher did is counted.
+TEST(MarlSaTest, TheBestResponseTeacherMakesTheLearnerCheaperAmongSearchDrones) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 1;
+  cfg.episodes_per_round = 1500;
+  cfg.dqn.input_skip = 1.0;
+  cfg.dqn.skip_in_q = false;
+  cfg.dqn.output_init_scale = 0.1;
+  cfg.dqn.hidden = {64};
+  cfg.mask = ActionMask::kNeighbors;
+  double cost[2] = {0, 0};
+  for (const int teacher : {0, 1}) {
+    TrainerConfig c = cfg;
+    c.teacher_episodes = teacher ? 1500 : 0;
+    LocalEnvironment env(paths, c.world, c.search);
+    Trainer t(paths, c, &env);
+    t.Run(nullptr, nullptr, 0);
+    const TeacherStats& ts = t.teacher_stats();
+    if (teacher) {
+      EXPECT_EQ(ts.episodes + ts.unsolved, 1500);
+      EXPECT_GT(ts.episodes, 1400);
+      EXPECT_EQ(t.learner(0).demos().size(), ts.demonstrations);
+      EXPECT_EQ(t.learner(0).memory().size(), 0);  // every episode was the teacher's
+      EXPECT_GT(ts.deviations, 100);               // it often leaves the search module's choice
+      EXPECT_EQ(ts.outside_mask, 0);               // the neighbours mask allows all of them
+    } else {
+      EXPECT_EQ(ts.demonstrations, 0);
+      EXPECT_EQ(t.learner(0).demos().size(), 0);
+    }
+    auto policies = t.EvaluationPolicies(1);
+    const EvalMetrics m = EvalWithSearchOthers(paths, policies[0].get(), t.config().world);
+    cost[teacher] = m.mean_team_cost;
+    std::cout << "teacher " << teacher << ": goal " << m.goal_rate << " cost " << m.mean_team_cost
+              << "\n";
+    EXPECT_GT(m.goal_rate, 0.9);
+  }
+  EXPECT_LT(cost[1], 0.97 * cost[0]);
+}
+
 // Records what the trainer hands to the non-learning drones.
 class SpyEnvironment : public LocalEnvironment {
  public:

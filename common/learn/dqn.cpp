@@ -154,6 +154,7 @@ Dqn::Dqn(int input_size, int num_actions, DqnConfig config)
       target_(net_),
       adam_(net_, config_.adam),
       memory_(config_.replay_capacity),
+      demos_(config_.demo_capacity),
       rng_(MixSeed(config_.seed, 0x64716e)),
       grads_(net_.MakeGradients()) {
   if (config_.hidden.empty()) throw std::invalid_argument("Dqn: at least one hidden layer");
@@ -188,15 +189,39 @@ int Dqn::Act(const SparseVector& state, std::span<const int> valid, double epsil
   return Greedy(state, valid);
 }
 
+void Dqn::RememberDemo(const Transition& t) {
+  if (std::find(t.valid.begin(), t.valid.end(), t.action) == t.valid.end()) {
+    throw std::invalid_argument("Dqn::RememberDemo: the teacher's action " +
+                                std::to_string(t.action) + " is not among the allowed actions");
+  }
+  demos_.Push(t);
+}
+
 double Dqn::Update() {
-  if (memory_.size() < std::max(config_.learn_starts, 1)) return -1.0;
+  const bool with_demos = demos_.size() > 0 && config_.demo_fraction > 0;
+  const int available = memory_.size() + (with_demos ? demos_.size() : 0);
+  if (available < std::max(config_.learn_starts, 1)) return -1.0;
   const int batch = config_.batch_size;
-  memory_.Sample(batch, rng_, &sample_);
+  int n_demo = 0;
+  if (with_demos) {
+    n_demo =
+        memory_.size() == 0
+            ? batch
+            : std::clamp(static_cast<int>(std::lround(batch * config_.demo_fraction)), 1, batch);
+  }
+  const int n_agent = batch - n_demo;
+  sample_.clear();
+  demo_sample_.clear();
+  if (n_agent > 0) memory_.Sample(n_agent, rng_, &sample_);
+  if (n_demo > 0) demos_.Sample(n_demo, rng_, &demo_sample_);
+  batch_.clear();
+  for (int i : sample_) batch_.push_back(&memory_.at(i));
+  for (int i : demo_sample_) batch_.push_back(&demos_.at(i));
   states_.Clear(net_.input_size());
   nexts_.Clear(net_.input_size());
-  for (int i : sample_) {
-    AppendRow(memory_.at(i).state, &states_);
-    AppendRow(memory_.at(i).next, &nexts_);
+  for (const Transition* t : batch_) {
+    AppendRow(t->state, &states_);
+    AppendRow(t->next, &nexts_);
   }
   const Mlp& target = target_net();
   const MlpMatrix& h = net_.ForwardHidden(states_, &cache_);
@@ -223,7 +248,7 @@ double Dqn::Update() {
   if (full_next && skip != 0 && !config_.skip_in_q) q_next_raw = q_next_;
   if (full_next && skip != 0) {
     for (int s = 0; s < batch; ++s) {
-      const SparseVector& nx = memory_.at(sample_[s]).next;
+      const SparseVector& nx = batch_[s]->next;
       for (int k = 0; k < nx.nnz(); ++k) {
         const int a = static_cast<int>(nx.index[k]) - off;
         if (a < 0 || a >= num_actions()) continue;
@@ -245,10 +270,12 @@ double Dqn::Update() {
 
   d_out_.row.resize(batch);
   d_out_.value.resize(batch);
-  double loss = 0.0;
+  if (n_demo > 0) d_full_.setZero(num_actions(), batch);
+  double loss = 0.0, margin_loss = 0.0;
   const MlpScalar scale = MlpScalar(2) / static_cast<MlpScalar>(batch);
+  const MlpScalar margin_scale = static_cast<MlpScalar>(config_.demo_weight) / batch;
   for (int s = 0; s < batch; ++s) {
-    const Transition& t = memory_.at(sample_[s]);
+    const Transition& t = *batch_[s];
     double y = t.reward;
     if (t.discount != 0.0f) {
       double next_value = 0.0;
@@ -281,11 +308,36 @@ double Dqn::Update() {
     loss += td * td;
     d_out_.row[s] = t.action;
     d_out_.value[s] = scale * static_cast<MlpScalar>(td);
+    if (n_demo == 0) continue;
+    d_full_(t.action, s) += scale * static_cast<MlpScalar>(td);
+    if (s < n_agent) continue;
+    // Large margin on the acting score S(τ, a) = MLP(τ)_a + skip·τ[offset + a].
+    const auto score = [&](int a) {
+      return out_at(wt_online_, b_online, h, s, a) + skip * SkipInput(t.state, off, a);
+    };
+    const MlpScalar expert = score(t.action);
+    int a_max = t.action;
+    MlpScalar best = expert;
+    for (int a : t.valid) {
+      if (a == t.action) continue;
+      const MlpScalar v = score(a) + static_cast<MlpScalar>(config_.margin);
+      if (v > best) a_max = a, best = v;
+    }
+    if (a_max != t.action) {
+      margin_loss += best - expert;
+      d_full_(a_max, s) += margin_scale;
+      d_full_(t.action, s) -= margin_scale;
+    }
   }
   grads_.Zero();
-  net_.Backward(states_, cache_, d_out_, &grads_);
+  if (n_demo > 0) {
+    net_.Backward(states_, cache_, d_full_, &grads_);
+  } else {
+    net_.Backward(states_, cache_, d_out_, &grads_);
+  }
   adam_.Step(grads_, &net_);
   ++updates_;
+  last_margin_loss_ = n_demo > 0 ? margin_loss / n_demo : 0.0;
   if (config_.target_network && config_.target_sync > 0 && updates_ % config_.target_sync == 0) {
     SyncTarget();
   }
@@ -294,7 +346,8 @@ double Dqn::Update() {
 
 namespace {
 constexpr uint32_t kStateMagic = 0x54535153;  // "SQST"
-constexpr uint32_t kStateVersion = 1;
+// Version 2 adds the demonstration memory after the replay memory; version 1 is still read.
+constexpr uint32_t kStateVersion = 2;
 }  // namespace
 
 std::string Dqn::SerializeState() const {
@@ -308,13 +361,15 @@ std::string Dqn::SerializeState() const {
   static_assert(std::is_trivially_copyable_v<Rng>);
   w.Put(rng_);
   w.PutBytes(memory_.Serialize());
+  w.PutBytes(demos_.Serialize());
   return w.str();
 }
 
 void Dqn::RestoreState(const std::string& bytes) {
   ByteReader r(bytes, "DQN state");
   if (r.Get<uint32_t>() != kStateMagic) r.Fail("bad magic");
-  if (r.Get<uint32_t>() != kStateVersion) r.Fail("unsupported version");
+  const uint32_t version = r.Get<uint32_t>();
+  if (version != 1 && version != kStateVersion) r.Fail("unsupported version");
   Mlp net = GetNet(&r);
   Mlp target = GetNet(&r);
   if (net.sizes() != net_.sizes() || target.sizes() != net_.sizes()) {
@@ -326,6 +381,8 @@ void Dqn::RestoreState(const std::string& bytes) {
   updates_ = r.Get<int64_t>();
   rng_ = r.Get<Rng>();
   ReplayMemory memory = ReplayMemory::Deserialize(r.GetBytes(), config_.replay_capacity);
+  ReplayMemory demos(config_.demo_capacity);
+  if (version >= 2) demos = ReplayMemory::Deserialize(r.GetBytes(), config_.demo_capacity);
   if (!r.AtEnd()) r.Fail("trailing bytes");
   // Every index must fit this network before a kernel reads through it.
   const auto inputs_fit = [&](const SparseVector& v) {
@@ -334,14 +391,21 @@ void Dqn::RestoreState(const std::string& bytes) {
     }
     return true;
   };
-  for (int i = 0; i < memory.size(); ++i) {
-    const Transition& t = memory.at(i);
-    bool ok =
-        t.action >= 0 && t.action < num_actions() && inputs_fit(t.state) && inputs_fit(t.next);
-    for (int a : t.next_valid) ok = ok && a >= 0 && a < num_actions();
-    if (!ok) r.Fail("replay transition " + std::to_string(i) + " does not fit the network");
+  for (const ReplayMemory* m : {&memory, &demos}) {
+    for (int i = 0; i < m->size(); ++i) {
+      const Transition& t = m->at(i);
+      bool ok =
+          t.action >= 0 && t.action < num_actions() && inputs_fit(t.state) && inputs_fit(t.next);
+      for (int a : t.next_valid) ok = ok && a >= 0 && a < num_actions();
+      for (int a : t.valid) ok = ok && a >= 0 && a < num_actions();
+      if (!ok) {
+        r.Fail(std::string(m == &demos ? "demonstration " : "replay transition ") +
+               std::to_string(i) + " does not fit the network");
+      }
+    }
   }
   memory_ = std::move(memory);
+  demos_ = std::move(demos);
   grads_ = net_.MakeGradients();
 }
 

@@ -1,5 +1,5 @@
-// A deep Q-network learner (docs/LEARNING.md): MLP + replay memory + minibatch squared-TD updates, with
-// optional target network, double DQN and action masking; versioned weight bytes.
+// A deep Q-network learner (docs/LEARNING.md): MLP + replay memory + minibatch squared-TD updates,
+// with optional target network, double DQN and action masking; versioned weight bytes.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +46,18 @@ struct DqnConfig {
   // its Q says another action is better by more than `input_skip`.
   bool skip_in_q = true;  // the skip reads τ[skip_offset + a] (the encoder's coll or hint block)
   double output_init_scale = 1.0;  // multiplies the output layer's initial weights
+
+  // Learning from demonstrations (DQfD, Hester et al. 2018): transitions given to RememberDemo
+  // are kept in a memory of their own that the learner's transitions never overwrite, and
+  // `demo_fraction` of every minibatch is drawn from it once it is not empty. A demonstration
+  // gets the ordinary TD loss plus `demo_weight` × the large-margin loss
+  //   max_a [S(τ, a) + margin·(a ≠ a_E)] − S(τ, a_E)
+  // over the actions allowed in τ, where S is the acting score (Q plus the skip) and a_E the
+  // teacher's action: the teacher's action must score `margin` above every other one.
+  int demo_capacity = 50000;
+  double demo_fraction = 0.25;
+  double demo_weight = 1.0;
+  double margin = 0.8;
 
   // The paper's variant (§4.3, Eq. 3): y = r + γ max_a' Q(τ', a'; θ) with the same θ, no
   // target network, no double DQN, no masking (every node is an action; a non-neighbour waits).
@@ -98,6 +110,12 @@ class Dqn {
   int Act(const SparseVector& state, std::span<const int> valid, double epsilon, Rng& rng) const;
 
   void Remember(const Transition& t) { memory_.Push(t); }
+  // A teacher's transition (t.valid: the actions allowed in t.state, t.action among them).
+  void RememberDemo(const Transition& t);
+  const ReplayMemory& demos() const { return demos_; }
+  void ClearDemos() { demos_.Clear(); }
+  // The large-margin loss of the last Update over its demonstration samples (mean; 0 if none).
+  double last_margin_loss() const { return last_margin_loss_; }
   // One minibatch update when the memory holds >= learn_starts transitions; returns the mean
   // squared TD error before the step, or a negative value when no update was made.
   double Update();
@@ -118,13 +136,17 @@ class Dqn {
   Mlp target_;
   Adam adam_;
   ReplayMemory memory_;
+  ReplayMemory demos_;
   Rng rng_;
   int64_t updates_ = 0;
+  double last_margin_loss_ = 0.0;
   // Scratch space reused across updates (no allocation in the steady state).
   MlpGradients grads_;
   SparseBatch states_, nexts_;
   Mlp::Cache cache_, cache_next_, cache_next_online_;
-  std::vector<int> sample_;
+  std::vector<int> sample_, demo_sample_;
+  std::vector<const Transition*> batch_;
+  MlpMatrix d_full_;
   SelectedOutputGrad d_out_;
   MlpMatrix q_next_;
   MlpMatrix wt_online_, wt_target_;

@@ -32,6 +32,7 @@ void ReplayMemory::Push(const Transition& t) {
   slot.next.index.assign(t.next.index.begin(), t.next.index.end());
   slot.next.value.assign(t.next.value.begin(), t.next.value.end());
   slot.next_valid.assign(t.next_valid.begin(), t.next_valid.end());
+  slot.valid.assign(t.valid.begin(), t.valid.end());
   next_ = (next_ + 1) % capacity_;
   if (size_ < capacity_) ++size_;
 }
@@ -50,7 +51,8 @@ void ReplayMemory::Clear() {
 namespace {
 
 constexpr uint32_t kReplayMagic = 0x50455253;  // "SREP"
-constexpr uint32_t kReplayVersion = 1;
+// Version 2 adds each transition's own valid actions (demonstrations); version 1 is still read.
+constexpr uint32_t kReplayVersion = 2;
 
 void PutSparse(const SparseVector& v, ByteWriter* w) {
   w->Put<uint32_t>(v.index.size());
@@ -89,6 +91,8 @@ std::string ReplayMemory::Serialize() const {
     PutSparse(t.next, &w);
     w.Put<uint32_t>(t.next_valid.size());
     for (int a : t.next_valid) w.Put<int32_t>(a);
+    w.Put<uint32_t>(t.valid.size());
+    for (int a : t.valid) w.Put<int32_t>(a);
   }
   return w.str();
 }
@@ -97,7 +101,8 @@ ReplayMemory ReplayMemory::Deserialize(const std::string& bytes, int expected_ca
   ByteReader r(bytes, "replay memory");
   if (r.Get<uint32_t>() != kReplayMagic) r.Fail("bad magic");
   const uint32_t version = r.Get<uint32_t>();
-  if (version != kReplayVersion) r.Fail("unsupported version " + std::to_string(version));
+  if (version != 1 && version != kReplayVersion)
+    r.Fail("unsupported version " + std::to_string(version));
   const uint64_t capacity = r.Get<uint64_t>();
   const uint64_t size = r.Get<uint64_t>();
   const uint64_t next = r.Get<uint64_t>();
@@ -125,6 +130,13 @@ ReplayMemory ReplayMemory::Deserialize(const std::string& bytes, int expected_ca
     r.NeedCount(nv, sizeof(int32_t), "valid actions");
     t.next_valid.resize(nv);
     for (auto& a : t.next_valid) a = r.Get<int32_t>();
+    if (version >= 2) {
+      const uint32_t ns = r.Get<uint32_t>();
+      if (ns > (1u << 20)) r.Fail("implausible action count");
+      r.NeedCount(ns, sizeof(int32_t), "valid actions");
+      t.valid.resize(ns);
+      for (auto& a : t.valid) a = r.Get<int32_t>();
+    }
   }
   m.size_ = size;
   m.next_ = next;

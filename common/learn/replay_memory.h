@@ -38,6 +38,9 @@ struct Transition {
   float discount = 0.0f;
   SparseVector next;
   std::vector<int> next_valid;  // actions allowed in τ' (used with action masking)
+  // Actions allowed in τ itself: kept for demonstrations only (the large-margin loss compares
+  // the teacher's action with every other allowed one); empty for the learner's own transitions.
+  std::vector<int> valid;
   bool operator==(const Transition&) const = default;
 };
 

@@ -1,5 +1,6 @@
 #include "common/train/trainer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -9,6 +10,7 @@
 #include "common/core/task.h"
 #include "common/learn/byte_io.h"
 #include "common/learn/dqn_policy.h"
+#include "common/solver/best_response.h"
 
 namespace skylane {
 
@@ -114,7 +116,11 @@ void Trainer::BeginRound(int round) {
     // The non-learning drones copy the learner's network, frozen; only the learner trains on.
     others_bytes_ = WeightBytes(0);
     others_version_ = round - 1;
-    if (config_.clear_memory_each_round) dqns_[0]->memory().Clear();
+    if (config_.clear_memory_each_round) {
+      dqns_[0]->memory().Clear();
+      // The demonstrations were against search drones: not this round's environment.
+      dqns_[0]->ClearDemos();
+    }
   }
   env_->SetOthersPolicy(kDqnWeightsFormat, others_bytes_, others_version_);
 }
@@ -141,10 +147,34 @@ bool Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
   return true;
 }
 
+std::vector<NodeId> Trainer::TeacherActions(const Task& task) {
+  if (config_.method != TrainMethod::kMarlSa || config_.teacher_episodes <= 0) return {};
+  if (RoundOf(episode_) != 1 || episode_ >= config_.teacher_episodes) return {};
+  if (!teacher_world_) {
+    teacher_world_ = std::make_unique<World>(paths_->graph_ptr(), config_.world);
+    teacher_search_ = std::make_unique<SearchPolicy>(paths_, config_.search);
+  }
+  teacher_world_->Reset(task);
+  std::vector<Policy*> others(task.NumDrones(), teacher_search_.get());
+  others[0] = nullptr;
+  const BestResponseResult r =
+      SolveBestResponse(*teacher_world_, 0, others, config_.teacher_states);
+  teacher_stats_.states_expanded += r.expanded;
+  if (!r.solved) {
+    ++teacher_stats_.unsolved;
+    return {};
+  }
+  ++teacher_stats_.episodes;
+  return r.actions;
+}
+
 void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode) {
   const int n = paths_->graph().NumNodes();
   const int nd = config_.drones;
   const Task task = GenerateTask(n, nd, config_.seed, static_cast<uint64_t>(episode_));
+  // Drone 0 flies the teacher's actions (demonstrations) in the teacher's episodes.
+  const std::vector<NodeId> teacher = TeacherActions(task);
+  const bool demo = !teacher.empty();
   const bool baseline =
       config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared;
   std::vector<bool> controlled(nd, false);
@@ -183,7 +213,12 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
       p.t.next_valid.clear();
     }
     Dqn& dqn = dqn_of(i);
-    dqn.Remember(p.t);
+    if (demo && i == 0) {
+      dqn.RememberDemo(p.t);
+      ++teacher_stats_.demonstrations;
+    } else {
+      dqn.Remember(p.t);
+    }
     const int64_t seen = ++remembered_[net_of(i)];
     const int updates = seen % train_every == 0 ? config_.updates_per_transition : 0;
     for (int u = 0; u < updates; ++u) {
@@ -210,8 +245,23 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
       const Observation obs{i, env_->step(), drones};
       encoder_->Encode(obs, &tau, &valid);
       if (pend[i].open) close(i, &tau, &valid, false);
-      const int a = dqn_of(i).Act(tau, valid, eps, act_rng_);
       Pending& p = pend[i];
+      int a;
+      if (demo && i == 0) {
+        const size_t t = static_cast<size_t>(env_->step());
+        a = t < teacher.size() ? teacher[t] : d.pos.node;
+        p.t.valid = valid;
+        if (config_.dqn.action_mask && std::find(valid.begin(), valid.end(), a) == valid.end()) {
+          p.t.valid.push_back(a);  // the margin still ranks it first among the allowed ones
+          ++teacher_stats_.outside_mask;
+        }
+        if (config_.search_hint && SkipInput(tau, encoder_->layout().hint(), a) == 0) {
+          ++teacher_stats_.deviations;
+        }
+      } else {
+        a = dqn_of(i).Act(tau, valid, eps, act_rng_);
+        p.t.valid.clear();
+      }
       p.open = true;
       p.t.state = tau;
       p.t.action = a;
@@ -282,6 +332,11 @@ std::string Trainer::ConfigFingerprint() const {
     << " skip=" << config_.dqn.input_skip << " shield=" << config_.shield
     << " train_every=" << config_.train_every << "/" << config_.baseline_train_every << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
+  if (config_.teacher_episodes > 0) {
+    s << " teacher=" << config_.teacher_episodes << "/" << config_.teacher_states
+      << " margin=" << config_.dqn.margin << "/" << config_.dqn.demo_weight << "/"
+      << config_.dqn.demo_fraction;
+  }
   return s.str();
 }
 

@@ -20,6 +20,16 @@
 
 namespace skylane {
 
+// What the best-response teacher did (MARL-SA round 1, TrainerConfig::teacher_episodes).
+struct TeacherStats {
+  int64_t episodes = 0;         // episodes flown by the teacher
+  int64_t unsolved = 0;         // tasks it did not solve within teacher_states (learner flew)
+  int64_t demonstrations = 0;   // transitions stored as demonstrations
+  int64_t deviations = 0;       // of those, where the teacher left the search module's choice
+  int64_t outside_mask = 0;     // of those, where its action was outside the action mask
+  int64_t states_expanded = 0;  // world states the teacher expanded in total
+};
+
 struct TrainerProgress {
   int64_t episode = 0;
   int64_t total = 0;
@@ -41,6 +51,7 @@ class Trainer {
            const std::function<bool()>& should_stop = {});
 
   int64_t episode() const { return episode_; }
+  const TeacherStats& teacher_stats() const { return teacher_stats_; }
   int64_t total_episodes() const;
   const TrainerConfig& config() const { return config_; }
   const Encoder& encoder() const { return *encoder_; }
@@ -78,5 +89,11 @@ class Trainer {
   int round_started_ = 0;  // last round whose BeginRound ran
   int others_version_ = 0;
   std::string others_bytes_;  // the frozen copy the non-learning drones fly (MARL-SA rounds 2..)
+  // The teacher's own world and search drones (only with teacher_episodes > 0).
+  std::unique_ptr<World> teacher_world_;
+  std::unique_ptr<SearchPolicy> teacher_search_;
+  TeacherStats teacher_stats_;
+  // The teacher's action sequence for this episode, or empty when the learner flies.
+  std::vector<NodeId> TeacherActions(const Task& task);
 };
 }  // namespace skylane

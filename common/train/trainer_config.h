@@ -41,7 +41,13 @@ struct TrainerConfig {
   // frequency"; Mnih et al. 2015 used 4). 1 = after every transition.
   int train_every = 1;
   int baseline_train_every = 0;  // the same for independent/shared (0 = train_every)
-  WorldConfig world;             // max_steps 0 = DefaultMaxSteps(paths)
+  // MARL-SA round 1 with a teacher: the first `teacher_episodes` episodes of round 1 are flown by
+  // the best response of drone 0 against the search-module drones (SolveBestResponse, at most
+  // `teacher_states` world states per task; a task it does not solve is flown by the learner as
+  // usual) and stored as demonstrations (DqnConfig's demo_* and margin). 0 = no teacher.
+  int teacher_episodes = 0;
+  int64_t teacher_states = 20000;
+  WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)
   SearchConfig search;
 };
 }  // namespace skylane

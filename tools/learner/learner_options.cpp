@@ -83,6 +83,23 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_flag("--shield", tc.shield,
                "Frozen DQN copies (and the evaluation) leave the search module's choice only "
                "where no other drone is at, flying to, or predicted to enter that node");
+  std::string teacher = "none";
+  int teacher_episodes = -1;
+  app.add_option("--teacher", teacher,
+                 "none | best-response: in MARL-SA round 1 the exact best response of drone 0 "
+                 "against the search drones flies the first --teacher-episodes episodes, kept "
+                 "as demonstrations (DQfD: their own memory, TD + large-margin loss)");
+  app.add_option("--teacher-episodes", teacher_episodes,
+                 "Round-1 episodes the teacher flies (default with --teacher: a third of round 1)");
+  app.add_option("--teacher-states", tc.teacher_states,
+                 "World states the teacher may expand per task (unsolved: the learner flies)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--margin", tc.dqn.margin,
+                 "Large-margin loss: the teacher's action must score this much above the others");
+  app.add_option("--demo-weight", tc.dqn.demo_weight, "Weight of the large-margin loss");
+  app.add_option("--demo-fraction", tc.dqn.demo_fraction,
+                 "Fraction of each minibatch drawn from the demonstrations")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--train-every", tc.train_every,
                  "Run the updates after every K-th transition of a network (DQN's update "
                  "frequency; 1 = every transition)")
@@ -113,6 +130,13 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   if (!hidden.empty()) tc.dqn.hidden = hidden;
   if (no_target) tc.dqn.target_network = false;
   if (o.paper) ApplyPaperPreset(&tc);
+  if (teacher == "best-response") {
+    tc.teacher_episodes = teacher_episodes >= 0 ? teacher_episodes : tc.episodes_per_round / 3;
+  } else if (teacher != "none") {
+    throw std::invalid_argument("--teacher: expected none or best-response, got '" + teacher + "'");
+  } else if (teacher_episodes > 0) {
+    throw std::invalid_argument("--teacher-episodes needs --teacher best-response");
+  }
 
   if (methods_arg == "all") {
     o.methods = {"search", "marl-sa", "independent", "shared"};

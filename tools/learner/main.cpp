@@ -17,6 +17,7 @@
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"
+#include "common/policy/search_policy.h"
 #include "common/solver/optimum_comparison.h"
 #include "common/train/local_environment.h"
 #include "common/train/trainer.h"
@@ -156,6 +157,42 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     entry["cost_ratio"] = nullptr;
   }
   if (trainer.num_learners() > 0) entry["updates"] = trainer.learner(0).updates();
+  if (cfg.method == TrainMethod::kMarlSa) {
+    // Round 1's configuration: the learner as drone 0 among search drones (what the round-1
+    // bound, skylane-eval --policy best-response, is the best of).
+    std::vector<std::unique_ptr<Policy>> mixed;
+    mixed.push_back(std::move(owned[0]));
+    for (int i = 1; i < cfg.drones; ++i) {
+      mixed.push_back(std::make_unique<SearchPolicy>(run.paths, cfg.search));
+    }
+    std::vector<Policy*> mp;
+    for (auto& p : mixed) mp.push_back(p.get());
+    MetricsAccumulator macc;
+    OptimumComparison mcomp;
+    for (size_t k = 0; k < run.eval_tasks.size(); ++k) {
+      const EpisodeStats st = RunEpisode(world, run.eval_tasks[k], mp);
+      macc.Add(st);
+      if (!run.optimal.cost.empty()) mcomp.Add(st, run.optimal.cost[k]);
+    }
+    const EvalMetrics mm = macc.Summary();
+    const std::optional<double> mr = mcomp.CostRatio();
+    entry["among_search"] = {{"goal_rate", mm.goal_rate},
+                             {"mean_team_cost", mm.mean_team_cost},
+                             {"collision_rate", mm.collision_rate},
+                             {"deadlock_rate", mm.deadlock_rate},
+                             {"cost_ratio", mr ? json(*mr) : json(nullptr)}};
+    spdlog::info("{}: drone 0 among search drones: goal {:.4f} ratio {}", mname, mm.goal_rate,
+                 mr ? std::to_string(*mr) : "n/a");
+    if (cfg.teacher_episodes > 0) {
+      const TeacherStats& ts = trainer.teacher_stats();
+      entry["teacher"] = {{"episodes", ts.episodes},
+                          {"unsolved", ts.unsolved},
+                          {"demonstrations", ts.demonstrations},
+                          {"deviations", ts.deviations},
+                          {"outside_mask", ts.outside_mask},
+                          {"states_expanded", ts.states_expanded}};
+    }
+  }
   spdlog::info(
       "{}: greedy eval on {} tasks: goal {:.4f} cost {:.2f} ratio {} collisions {:.4f} "
       "deadlocks {:.4f} ({} training)",
