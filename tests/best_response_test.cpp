@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "common/core/task.h"
+#include "common/learn/dqn_policy.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"
@@ -117,6 +118,76 @@ TEST(BestResponse, NeverWorseThanSearchAndReplaysOnNearGrid9) {
     EXPECT_EQ(again.team_cost, r.team_cost) << "task " << k;
   }
   EXPECT_GT(better, 5);  // the search module is not already a best response everywhere
+}
+
+// A frozen network as the other drones' policy (what they fly in MARL-SA rounds 2..): an untrained
+// MLP with a small skip toward the search module's decision, so it neither is the search module
+// nor flies at random.
+std::unique_ptr<DqnPolicy> FrozenNetwork(const std::shared_ptr<const ShortestPaths>& paths,
+                                         uint64_t seed) {
+  auto search = std::make_shared<const SearchPolicy>(paths);
+  auto encoder = std::make_shared<const Encoder>(search, ActionMask::kUnblocked, true);
+  const int n = paths->graph().NumNodes();
+  Mlp net({encoder->size(), 16, n}, seed);
+  return std::make_unique<DqnPolicy>(std::move(net), encoder, 0.5, encoder->layout().hint());
+}
+
+TEST(BestResponse, AgainstAFrozenNetworkMatchesBruteForce) {
+  auto g = MakeGraph(6, {{0, 1, 1}, {1, 2, 1}, {2, 3, 2}, {3, 4, 1}, {2, 5, 1}});
+  auto paths = std::make_shared<const ShortestPaths>(g);
+  const auto frozen = FrozenNetwork(paths, 11);
+  SearchPolicy search(paths);
+  WorldConfig wc;
+  wc.max_steps = 30;
+  World w(g, wc);
+  int checked = 0, differs_from_search = 0;
+  for (uint64_t k = 0; k < 40; ++k) {
+    const Task task = GenerateTask(g->NumNodes(), 2, 7, k);
+    w.Reset(task);
+    std::vector<Policy*> policies = {nullptr, frozen.get()};
+    differs_from_search += frozen->Act(Observe(w, 1)) != search.Act(Observe(w, 1));
+    const BestResponseResult r = SolveBestResponse(w, 0, policies, 100000);
+    constexpr int kDepth = 8;
+    const int brute = BruteForce(w, policies, kDepth);
+    if (brute == std::numeric_limits<int>::max()) {
+      EXPECT_TRUE(!r.solved || static_cast<int>(r.actions.size()) > kDepth) << "task " << k;
+      continue;
+    }
+    ASSERT_TRUE(r.solved) << "task " << k;
+    EXPECT_EQ(r.team_cost, brute) << "task " << k;
+    ++checked;
+  }
+  EXPECT_GT(checked, 15);             // the untrained network deadlocks some tasks within the depth
+  EXPECT_GT(differs_from_search, 0);  // the network is not the search module in disguise
+}
+
+TEST(BestResponse, AgainstAFrozenNetworkNeverWorseThanTheNetworkItself) {
+  ShippedSetup f("near-grid9");
+  const auto frozen = FrozenNetwork(f.paths, 5);
+  World w = f.NewWorld(), replay = f.NewWorld();
+  int compared = 0, better = 0;
+  for (uint64_t k = 0; k < 60; ++k) {
+    const Task task = GenerateTask(f.map.graph->NumNodes(), 3, 2, k);
+    std::vector<Policy*> all(3, frozen.get());
+    const EpisodeStats team = RunEpisode(replay, task, all);
+    w.Reset(task);
+    std::vector<Policy*> others = {nullptr, frozen.get(), frozen.get()};
+    const BestResponseResult r = SolveBestResponse(w, 0, others, 200000);
+    if (team.AllArrived() && !team.collision) {
+      ASSERT_TRUE(r.solved) << "task " << k;
+      EXPECT_LE(r.team_cost, team.team_cost) << "task " << k;
+      ++compared;
+      better += r.team_cost < team.team_cost;
+    }
+    if (!r.solved) continue;
+    ActionSequencePolicy learner(r.actions);
+    std::vector<Policy*> mixed = {&learner, frozen.get(), frozen.get()};
+    const EpisodeStats again = RunEpisode(replay, task, mixed);
+    EXPECT_TRUE(again.AllArrived()) << "task " << k;
+    EXPECT_EQ(again.team_cost, r.team_cost) << "task " << k;
+  }
+  EXPECT_GT(compared, 10);  // tasks the untrained team itself finishes
+  EXPECT_GT(better, 3);
 }
 
 TEST(BestResponse, AloneItIsTheShortestPath) {

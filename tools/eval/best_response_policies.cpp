@@ -1,26 +1,37 @@
-// Registers --policy best-response: drone 0 flies the best action sequence against search drones.
+// Registers --policy best-response: drone 0 flies the best action sequence against drones that
+// fly the search module or a frozen DQN (--others search|dqn --weights FILE).
 #include <algorithm>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
+#include "common/learn/dqn_policy.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/best_response.h"
 #include "policy_registry.h"
 
 namespace skylane::eval {
+
+const std::string& DqnWeightsFlag();  // --weights, defined with --policy dqn (dqn_policies.cpp)
+
 namespace {
 
 int64_t g_best_response_states = 300000;
+std::string g_others = "search";
 
 void AddBestResponseOptions(CLI::App& app) {
   app.add_option("--best-response-states", g_best_response_states,
                  "best-response: world states to expand per task before giving up")
       ->check(CLI::PositiveNumber);
+  app.add_option("--others", g_others,
+                 "best-response: what drones 1.. fly: search (round 1's bound) or dqn (the frozen "
+                 "network of --weights FILE: the bound of the round that flies it)");
 }
 
-// Drone 0 replays the cheapest joint run it can force while drones 1.. follow the search module
-// (SolveBestResponse); the others fly the search module live, so the replay reproduces that run.
-// This is what a perfect MARL-SA learner could reach in round 1.
+// Drone 0 replays the cheapest joint run it can force while drones 1.. follow a deterministic
+// policy (SolveBestResponse); the others fly that policy live, so the replay reproduces that run.
+// With the search module this is what a perfect MARL-SA learner could reach in round 1; with the
+// frozen network of round k it is the bound of round k + 1 (whose other drones fly it).
 class BestResponsePolicies : public EpisodePolicies {
  public:
   BestResponsePolicies(const PolicyContext& ctx)
@@ -28,10 +39,22 @@ class BestResponsePolicies : public EpisodePolicies {
           SearchConfig c;
           c.vanish_at_goal = ctx.world.vanish_at_goal;
           return SearchPolicy(ctx.paths, c);
-        }()) {}
+        }()) {
+    if (g_others == "dqn") {
+      const std::string& file = DqnWeightsFlag();
+      if (file.empty())
+        throw std::runtime_error("--policy best-response --others dqn needs --weights FILE");
+      dqn_ = std::make_unique<DqnPolicy>(ReadWeightsFile(file), ctx.paths, file);
+      others_ = dqn_.get();
+    } else if (g_others == "search") {
+      others_ = &search_;
+    } else {
+      throw std::runtime_error("--others: expected search or dqn, got '" + g_others + "'");
+    }
+  }
   bool Begin(const Task& task) override {
     world_.Reset(task);
-    std::vector<Policy*> policies(task.NumDrones(), &search_);
+    std::vector<Policy*> policies(task.NumDrones(), others_);
     policies[0] = nullptr;
     const BestResponseResult r = SolveBestResponse(world_, 0, policies, g_best_response_states);
     expanded_.push_back(static_cast<double>(r.expanded));
@@ -43,11 +66,12 @@ class BestResponsePolicies : public EpisodePolicies {
     return true;
   }
   Policy* ForDrone(DroneId d) override {
-    return d == 0 ? static_cast<Policy*>(&learner_) : &search_;
+    return d == 0 ? static_cast<Policy*>(&learner_) : others_;
   }
   void AddStats(nlohmann::json& out) const override {
     std::vector<double> v = expanded_;
     std::sort(v.begin(), v.end());
+    out["best_response_others"] = g_others;
     out["best_response_unsolvable"] = unsolved_;
     out["best_response_limit_hit"] = limit_hit_;
     out["best_response_median_states"] = v.empty() ? 0.0 : v[v.size() / 2];
@@ -57,6 +81,8 @@ class BestResponsePolicies : public EpisodePolicies {
  private:
   World world_;
   SearchPolicy search_;
+  std::unique_ptr<DqnPolicy> dqn_;
+  Policy* others_ = nullptr;  // what drones 1.. fly: search_ or *dqn_
   ActionSequencePolicy learner_;
   std::vector<double> expanded_;
   int unsolved_ = 0;
@@ -69,8 +95,8 @@ std::unique_ptr<EpisodePolicies> MakeBestResponse(const PolicyContext& ctx) {
 
 const bool kBestResponseRegistered = RegisterPolicy(
     {"best-response",
-     "drone 0 flies its best action sequence against search-module drones (an exact bound on "
-     "what one learner among them can reach)",
+     "drone 0 flies its best action sequence against drones flying the search module or a "
+     "frozen DQN (--others; an exact bound on what one learner among them can reach)",
      AddBestResponseOptions, MakeBestResponse});
 
 }  // namespace

@@ -3,9 +3,15 @@
 #include "policy_registry.h"
 
 namespace skylane::eval {
-namespace {
 
+namespace {
 std::string g_weights;
+}  // namespace
+
+// The value of --weights, for other policies that fly a frozen DQN (best-response --others dqn).
+const std::string& DqnWeightsFlag() { return g_weights; }
+
+namespace {
 
 void AddDqnOptions(CLI::App& app) {
   app.add_option("--weights", g_weights, "dqn: weights file written by skylane-learner");
