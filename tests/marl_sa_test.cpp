@@ -285,6 +285,57 @@ TEST(MarlSaTest, TheBestResponseTeacherMakesTheLearnerCheaperAmongSearchDrones) 
   EXPECT_LT(cost[1], 0.97 * cost[0]);
 }
 
+// n-step returns: with no update made (the network never changes, so both runs fly the same
+// episodes), the 3-step memory holds exactly the one-step transitions folded three at a time:
+// the discounted reward sum, the product of the discounts, the state three decisions later, and
+// fewer steps at an episode's end.
+TEST(MarlSaTest, NStepTransitionsFoldTheOneStepOnes) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 1;
+  cfg.episodes_per_round = 30;
+  cfg.dqn.learn_starts = 1000000;  // no update: both runs act identically
+  cfg.dqn.replay_capacity = 100000;
+  std::vector<Transition> one, three;
+  for (const int n : {1, 3}) {
+    TrainerConfig c = cfg;
+    c.n_step = n;
+    LocalEnvironment env(paths, c.world, c.search);
+    Trainer t(paths, c, &env);
+    t.Run(nullptr, nullptr, 0);
+    EXPECT_EQ(t.learner(0).updates(), 0);
+    std::vector<Transition>& out = n == 1 ? one : three;
+    for (int i = 0; i < t.learner(0).memory().size(); ++i)
+      out.push_back(t.learner(0).memory().at(i));
+  }
+  ASSERT_GT(one.size(), 60u);
+  ASSERT_EQ(one.size(), three.size());
+  // An episode ends after a terminal transition or where the next state is not the next one's.
+  auto ends_after = [&](size_t j) {
+    return one[j].discount == 0.0f || j + 1 == one.size() || !(one[j].next == one[j + 1].state);
+  };
+  int folded_three = 0, shorter = 0;
+  for (size_t j = 0; j < one.size(); ++j) {
+    double reward = 0.0, discount = 1.0;
+    size_t last = j;
+    for (size_t m = j; m < j + 3; ++m) {
+      reward += discount * one[m].reward;
+      discount *= one[m].discount;
+      last = m;
+      if (ends_after(m)) break;
+    }
+    (last == j + 2 ? folded_three : shorter) += 1;
+    EXPECT_TRUE(three[j].state == one[j].state) << j;
+    EXPECT_EQ(three[j].action, one[j].action) << j;
+    EXPECT_NEAR(three[j].reward, reward, 1e-5) << j;
+    EXPECT_NEAR(three[j].discount, discount, 1e-6) << j;
+    EXPECT_TRUE(three[j].next == one[last].next) << j;
+    EXPECT_EQ(three[j].next_valid, one[last].next_valid) << j;
+  }
+  EXPECT_GT(folded_three, 10);
+  EXPECT_GT(shorter, 20);  // the last two decisions of every episode
+}
+
 // Records what the trainer hands to the non-learning drones.
 class SpyEnvironment : public LocalEnvironment {
  public:

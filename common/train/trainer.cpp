@@ -199,6 +199,42 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   auto dqn_of = [&](int i) -> Dqn& { return *dqns_[net_of(i)]; };
   double loss_sum = 0.0;
   int loss_n = 0;
+  // Hands a finished transition to drone i's network and runs the updates that are due.
+  auto emit = [&](int i, const Transition& t) {
+    Dqn& dqn = dqn_of(i);
+    if (demo && i == 0) {
+      dqn.RememberDemo(t);
+      ++teacher_stats_.demonstrations;
+    } else {
+      dqn.Remember(t);
+    }
+    const int64_t seen = ++remembered_[net_of(i)];
+    const int updates = seen % train_every == 0 ? config_.updates_per_transition : 0;
+    for (int u = 0; u < updates; ++u) {
+      const double loss = dqn.Update();
+      if (loss >= 0) loss_sum += loss, ++loss_n;
+    }
+  };
+  // n-step returns: the last n one-decision transitions of each drone; the oldest is emitted
+  // with the discounted sum of their rewards and the state n decisions later.
+  const int n_step = std::max(1, config_.n_step);
+  std::vector<std::vector<Transition>> chain(n_step > 1 ? nd : 0);
+  auto emit_oldest = [&](int i) {
+    std::vector<Transition>& c = chain[i];
+    Transition t = c.front();
+    double reward = 0.0, discount = 1.0;
+    for (const Transition& m : c) {
+      reward += discount * m.reward;
+      discount *= m.discount;
+      t.next = m.next;
+      t.next_valid = m.next_valid;
+      if (m.discount == 0.0f) break;  // terminal: nothing after it counts
+    }
+    t.reward = static_cast<float>(reward);
+    t.discount = static_cast<float>(discount);
+    emit(i, t);
+    c.erase(c.begin());
+  };
   auto close = [&](int i, const SparseVector* next, const std::vector<int>* next_valid,
                    bool terminal) {
     Pending& p = pend[i];
@@ -212,20 +248,13 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
       p.t.next.Clear();
       p.t.next_valid.clear();
     }
-    Dqn& dqn = dqn_of(i);
-    if (demo && i == 0) {
-      dqn.RememberDemo(p.t);
-      ++teacher_stats_.demonstrations;
-    } else {
-      dqn.Remember(p.t);
-    }
-    const int64_t seen = ++remembered_[net_of(i)];
-    const int updates = seen % train_every == 0 ? config_.updates_per_transition : 0;
-    for (int u = 0; u < updates; ++u) {
-      const double loss = dqn.Update();
-      if (loss >= 0) loss_sum += loss, ++loss_n;
-    }
     p.open = false;
+    if (n_step == 1) {
+      emit(i, p.t);
+      return;
+    }
+    chain[i].push_back(p.t);
+    if (static_cast<int>(chain[i].size()) == n_step) emit_oldest(i);
   };
 
   std::vector<NodeId> actions(nd, kNoNode);
@@ -291,6 +320,9 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
       close(i, nullptr, nullptr, true);
     }
   }
+  for (int i = 0; i < static_cast<int>(chain.size()); ++i) {
+    while (!chain[i].empty()) emit_oldest(i);
+  }
 
   EpisodeRecord rec;
   rec.episode = episode_;
@@ -332,6 +364,7 @@ std::string Trainer::ConfigFingerprint() const {
     << " skip=" << config_.dqn.input_skip << " shield=" << config_.shield
     << " train_every=" << config_.train_every << "/" << config_.baseline_train_every << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
+  if (config_.n_step > 1) s << " n_step=" << config_.n_step;
   if (config_.teacher_episodes > 0) {
     s << " teacher=" << config_.teacher_episodes << "/" << config_.teacher_states
       << " margin=" << config_.dqn.margin << "/" << config_.dqn.demo_weight << "/"

@@ -46,6 +46,9 @@ struct TrainerConfig {
   // `teacher_states` world states per task; a task it does not solve is flown by the learner as
   // usual) and stored as demonstrations (DqnConfig's demo_* and margin). 0 = no teacher.
   int teacher_episodes = 0;
+  // n-step returns: a transition's target is the discounted reward of the next n decisions plus
+  // the discounted value n decisions later (1 = one-step TD).
+  int n_step = 1;
   int64_t teacher_states = 20000;
   WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)
   SearchConfig search;

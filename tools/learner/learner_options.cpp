@@ -100,6 +100,9 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_option("--demo-fraction", tc.dqn.demo_fraction,
                  "Fraction of each minibatch drawn from the demonstrations")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--n-step", tc.n_step,
+                 "n-step returns: targets sum the rewards of the next K decisions (1 = one-step)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--train-every", tc.train_every,
                  "Run the updates after every K-th transition of a network (DQN's update "
                  "frequency; 1 = every transition)")
