@@ -96,9 +96,18 @@ json RunMethod(const RunContext& run, const std::string& mname) {
   for (const auto& r : kept_rows) csv << r << '\n';
 
   ProgressLog progress(mname, cfg.rounds, trainer.episode(), trainer.total_episodes());
+  // MARL-SA: the learner's network at the end of each round (METHOD.roundK.weights), for the
+  // per-round evaluation below and the per-round bounds (skylane-eval --others dqn).
+  std::vector<std::string> round_bytes;
   auto on_episode = [&](const EpisodeRecord& r) {
     csv << EpisodeCsvRow(r) << '\n';
     progress.Add(r);
+    if (cfg.method == TrainMethod::kMarlSa && (r.episode + 1) % cfg.episodes_per_round == 0) {
+      round_bytes.push_back(trainer.WeightBytes(0));
+      WriteFileAtomically(
+          (run.out / (mname + ".round" + std::to_string(r.round) + ".weights")).string(),
+          round_bytes.back());
+    }
   };
   auto checkpoint = [&](const std::string& bytes) {
     csv.flush();
@@ -183,6 +192,40 @@ json RunMethod(const RunContext& run, const std::string& mname) {
                              {"cost_ratio", mr ? json(*mr) : json(nullptr)}};
     spdlog::info("{}: drone 0 among search drones: goal {:.4f} ratio {}", mname, mm.goal_rate,
                  mr ? std::to_string(*mr) : "n/a");
+    // Each round's learner in that round's configuration: drone 0 flies the round's network, the
+    // others the search module (round 1) or the previous round's frozen copy (rounds 2..).
+    // Complete only for a run that was not resumed (the rounds before a resume are not kept).
+    json rounds = json::array();
+    for (size_t k = 0; k < round_bytes.size(); ++k) {
+      std::vector<std::unique_ptr<Policy>> rp;
+      rp.push_back(std::make_unique<DqnPolicy>(round_bytes[k], run.paths, "round weights"));
+      for (int i = 1; i < cfg.drones; ++i) {
+        if (k == 0) {
+          rp.push_back(std::make_unique<SearchPolicy>(run.paths, cfg.search));
+        } else {
+          rp.push_back(std::make_unique<DqnPolicy>(round_bytes[k - 1], run.paths, "round weights"));
+        }
+      }
+      std::vector<Policy*> rptr;
+      for (auto& p : rp) rptr.push_back(p.get());
+      MetricsAccumulator racc;
+      OptimumComparison rcomp;
+      for (size_t t = 0; t < run.eval_tasks.size(); ++t) {
+        const EpisodeStats st = RunEpisode(world, run.eval_tasks[t], rptr);
+        racc.Add(st);
+        if (!run.optimal.cost.empty()) rcomp.Add(st, run.optimal.cost[t]);
+      }
+      const EvalMetrics rm = racc.Summary();
+      const std::optional<double> rr = rcomp.CostRatio();
+      rounds.push_back({{"round", static_cast<int>(k) + 1},
+                        {"others", k == 0 ? "search" : "round " + std::to_string(k)},
+                        {"goal_rate", rm.goal_rate},
+                        {"mean_team_cost", rm.mean_team_cost},
+                        {"collision_rate", rm.collision_rate},
+                        {"deadlock_rate", rm.deadlock_rate},
+                        {"cost_ratio", rr ? json(*rr) : json(nullptr)}});
+    }
+    entry["rounds"] = rounds;
     if (cfg.teacher_episodes > 0) {
       const TeacherStats& ts = trainer.teacher_stats();
       entry["teacher"] = {{"episodes", ts.episodes},
