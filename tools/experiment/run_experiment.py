@@ -10,6 +10,12 @@ Uses /usr/bin/python3 (Debian's, which has python3-matplotlib), not the python3 
   /usr/bin/python3 tools/experiment/run_experiment.py --episodes-per-round 30000   # the paper's
 
 Everything else is passed to skylane-learner after `--`, e.g. `-- --input-skip 3`.
+
+`--bounds` adds, per MARL-SA run and round, the round's exact bound: the best response of drone 0
+against that round's other drones (round 1: the search module; round k: the frozen network of
+round k - 1), from `skylane-eval --policy best-response --others search|dqn` on the same
+evaluation tasks; the round table then shows each round's learner (drone 0 among that round's
+other drones) next to its bound.
 """
 import argparse
 import csv
@@ -60,6 +66,43 @@ def run_one(args, learner, map_name, seed, method, extra):
           flush=True)
     with open(os.path.join(out, "summary.json")) as f:
         return json.load(f)
+
+
+def find_eval(learner):
+    p = os.path.join(os.path.dirname(learner), "skylane-eval")
+    if not os.path.exists(p):
+        sys.exit("skylane-eval not found next to %s" % learner)
+    return p
+
+
+def run_bounds(args, learner, map_name, seed, summary):
+    """Each round's bound for one MARL-SA run (skylane-eval best-response on its eval tasks)."""
+    out = run_dir(args, map_name, seed, "marl-sa")
+    m = summary.get("methods", {}).get("marl-sa")
+    if not m:
+        return summary
+    episodes = min(args.bound_episodes, args.eval_episodes)
+    for k, r in enumerate(m.get("rounds", []), start=1):
+        cmd = [find_eval(learner), "--map", map_name, "--policy", "best-response",
+               "--drones", str(args.drones), "--episodes", str(episodes),
+               "--seed", str(summary["eval_seed"]), "--compare-optimal", "--json", "--quiet",
+               "--best-response-states", str(args.bound_states)]
+        if k == 1:
+            cmd += ["--others", "search"]
+        else:
+            cmd += ["--others", "dqn", "--weights",
+                    os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise RuntimeError("%s failed: %s" % (" ".join(cmd), res.stderr[-500:]))
+        b = json.loads(res.stdout.strip().splitlines()[-1])
+        r["bound"] = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
+                      "episodes": episodes, "limit_hit": b.get("best_response_limit_hit"),
+                      "unsolvable": b.get("best_response_unsolvable")}
+    print("  %-12s seed %d bounds: %s" % (map_name, seed, ", ".join(
+        "round %d %s" % (k, r["bound"]["cost_ratio"]) for k, r in
+        enumerate(m.get("rounds", []), start=1))), flush=True)
+    return summary
 
 
 def merge(summaries):
@@ -178,6 +221,18 @@ def aggregate(args, results):
                     xs = [x for x in xs if x > 0]
                 agg[key] = sum(xs) / len(xs) if xs else None
                 agg[key + "_per_repeat"] = [v.get(key) for v in vals]
+            if method == "marl-sa":
+                agg["rounds"] = []
+                for k in range(args.rounds):
+                    rr = [v["rounds"][k] for v in vals if len(v.get("rounds", [])) > k]
+                    ra = {}
+                    for key in ["goal_rate", "cost_ratio", "collision_rate", "deadlock_rate"]:
+                        xs = [x[key] for x in rr if x.get(key) is not None]
+                        ra[key] = sum(xs) / len(xs) if xs else None
+                    bs = [x["bound"]["cost_ratio"] for x in rr
+                          if x.get("bound", {}).get("cost_ratio") is not None]
+                    ra["bound"] = sum(bs) / len(bs) if bs else None
+                    agg["rounds"].append(ra)
             entry["methods"][method] = agg
         summaries[map_name] = entry
     return summaries
@@ -208,6 +263,20 @@ def table(args, summaries, seconds, command):
                 f(m["train_seconds"], 0)))
         lines.append("| %s | optimal (CBS) | 1.0000 | %s | 1.000 | 0 | 0 | - |" % (
             map_name, f(s["optimal_mean"], 2)))
+    if "marl-sa" in args.methods:
+        lines += ["", "MARL-SA per round: drone 0 flies the round's network among that round's "
+                  "other drones (round 1: the search module; round k: round k - 1's frozen copy); "
+                  "bound = the best response of drone 0 against the same other drones "
+                  "(`--bounds`; n/a: not run).", "",
+                  "| map | round | others | goal rate | cost ratio | bound | collision rate | "
+                  "deadlock rate |", "|---|---|---|---|---|---|---|---|"]
+        for map_name in args.maps:
+            m = summaries[map_name]["methods"].get("marl-sa")
+            for k, r in enumerate((m or {}).get("rounds", []), start=1):
+                lines.append("| %s | %d | %s | %s | %s | %s | %s | %s |" % (
+                    map_name, k, "search" if k == 1 else "round %d copy" % (k - 1),
+                    f(r["goal_rate"], 4), f(r["cost_ratio"], 3), f(r["bound"], 3),
+                    f(r["collision_rate"], 4), f(r["deadlock_rate"], 4)))
     lines += ["", "Mean team cost and cost ratio average the repeats in which at least one "
               "evaluation episode finished with every drone arrived (n/a: none did).", "",
               "Figures: `fig5_goal_rate.png`, `fig6_team_cost.png` (all maps) and "
@@ -237,6 +306,12 @@ def main():
     ap.add_argument("--learner", default=None)
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--plot-only", action="store_true", help="re-plot existing runs")
+    ap.add_argument("--bounds", action="store_true",
+                    help="each MARL-SA round's exact bound (skylane-eval best-response)")
+    ap.add_argument("--bound-episodes", type=int, default=1000,
+                    help="evaluation tasks the bounds are computed on (the first N)")
+    ap.add_argument("--bound-states", type=int, default=300000,
+                    help="best-response states per task before it gives up")
     args = ap.parse_args(argv)
     if args.quick:
         if "--episodes-per-round" not in argv:
@@ -277,6 +352,11 @@ def main():
             for j, fut in futures.items():
                 per_run.setdefault((j[0], j[1]), []).append(fut.result())
     results = {k: merge(v) for k, v in per_run.items()}
+    if args.bounds and "marl-sa" in args.methods:
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            futures = {k: pool.submit(run_bounds, args, learner, k[0], k[1], r)
+                       for k, r in results.items()}
+            results = {k: fut.result() for k, fut in futures.items()}
     seconds = time.time() - t0
     summaries = aggregate(args, results)
     with open(os.path.join(args.out, "results.json"), "w") as f:
