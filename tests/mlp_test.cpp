@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "common/core/rng.h"
 #include "common/learn/adam.h"
@@ -233,6 +234,31 @@ TEST(ReplayMemoryTest, APartlyFilledMemoryRoundTripsAndKeepsFilling) {
   for (int i = 0; i < 5; ++i) copy.Push(t);
   EXPECT_EQ(copy.size(), 4);
   EXPECT_THROW(ReplayMemory::Deserialize(m.Serialize(), 5), std::runtime_error);
+}
+
+// Demonstrations carry their own valid actions (version 2); a memory without any is written as
+// version 1, so a version-1 memory re-serialises to exactly the bytes it was read from.
+TEST(ReplayMemoryTest, ValidActionsRoundTripAndVersionOneStaysVersionOne) {
+  ReplayMemory m(4);
+  Transition t;
+  t.state.Add(1, 1.0f);
+  t.next_valid = {0, 1};
+  m.Push(t);
+  const std::string v1 = m.Serialize();
+  uint32_t version = 0;
+  std::memcpy(&version, v1.data() + 4, 4);
+  EXPECT_EQ(version, 1u);
+  EXPECT_EQ(ReplayMemory::Deserialize(v1).Serialize(), v1);
+  t.valid = {1, 2};
+  m.Push(t);
+  const std::string v2 = m.Serialize();
+  std::memcpy(&version, v2.data() + 4, 4);
+  EXPECT_EQ(version, 2u);
+  const ReplayMemory back = ReplayMemory::Deserialize(v2);
+  ASSERT_EQ(back.size(), 2);
+  EXPECT_TRUE(back.at(0).valid.empty());
+  EXPECT_EQ(back.at(1).valid, (std::vector<int>{1, 2}));
+  EXPECT_EQ(back.Serialize(), v2);
 }
 
 TEST(ReplayMemoryTest, DeclaredSizesAreBoundedByTheBufferBeforeAllocating) {

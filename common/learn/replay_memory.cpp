@@ -76,9 +76,13 @@ void GetSparse(ByteReader* r, SparseVector* v) {
 }  // namespace
 
 std::string ReplayMemory::Serialize() const {
+  uint32_t version = version_;
+  for (size_t i = 0; i < size_ && version < 2; ++i) {
+    if (!slots_[i].valid.empty()) version = 2;
+  }
   ByteWriter w;
   w.Put(kReplayMagic);
-  w.Put(kReplayVersion);
+  w.Put(version);
   w.Put<uint64_t>(capacity_);
   w.Put<uint64_t>(size_);
   w.Put<uint64_t>(next_);
@@ -91,6 +95,7 @@ std::string ReplayMemory::Serialize() const {
     PutSparse(t.next, &w);
     w.Put<uint32_t>(t.next_valid.size());
     for (int a : t.next_valid) w.Put<int32_t>(a);
+    if (version < 2) continue;
     w.Put<uint32_t>(t.valid.size());
     for (int a : t.valid) w.Put<int32_t>(a);
   }
@@ -140,6 +145,7 @@ ReplayMemory ReplayMemory::Deserialize(const std::string& bytes, int expected_ca
   }
   m.size_ = size;
   m.next_ = next;
+  m.version_ = version;
   if (!r.AtEnd()) r.Fail("trailing bytes");
   return m;
 }

@@ -67,6 +67,9 @@ class ReplayMemory {
   std::vector<Transition> slots_;  // grows to capacity_ while the memory fills
   size_t size_ = 0;
   size_t next_ = 0;
+  // The byte form's version: 1 unless the memory was read from version 2 or holds a transition
+  // with its own valid actions (then 2), so a version-1 buffer re-serialises to the same bytes.
+  uint32_t version_ = 1;
 };
 
 }  // namespace skylane
