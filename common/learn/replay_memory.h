@@ -38,6 +38,9 @@ struct Transition {
   float discount = 0.0f;
   SparseVector next;
   std::vector<int> next_valid;  // actions allowed in τ' (used with action masking)
+  // Actions allowed in τ itself: kept for demonstrations only (the large-margin loss compares
+  // the teacher's action with every other allowed one); empty for the learner's own transitions.
+  std::vector<int> valid;
   bool operator==(const Transition&) const = default;
 };
 
@@ -64,6 +67,9 @@ class ReplayMemory {
   std::vector<Transition> slots_;  // grows to capacity_ while the memory fills
   size_t size_ = 0;
   size_t next_ = 0;
+  // The byte form's version: 1 unless the memory was read from version 2 or holds a transition
+  // with its own valid actions (then 2), so a version-1 buffer re-serialises to the same bytes.
+  uint32_t version_ = 1;
 };
 
 }  // namespace skylane

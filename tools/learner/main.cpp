@@ -17,6 +17,7 @@
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"
+#include "common/policy/search_policy.h"
 #include "common/solver/optimum_comparison.h"
 #include "common/train/local_environment.h"
 #include "common/train/trainer.h"
@@ -95,9 +96,18 @@ json RunMethod(const RunContext& run, const std::string& mname) {
   for (const auto& r : kept_rows) csv << r << '\n';
 
   ProgressLog progress(mname, cfg.rounds, trainer.episode(), trainer.total_episodes());
+  // MARL-SA: the learner's network at the end of each round (METHOD.roundK.weights), for the
+  // per-round evaluation below and the per-round bounds (skylane-eval --others dqn).
+  std::vector<std::string> round_bytes;
   auto on_episode = [&](const EpisodeRecord& r) {
     csv << EpisodeCsvRow(r) << '\n';
     progress.Add(r);
+    if (cfg.method == TrainMethod::kMarlSa && (r.episode + 1) % cfg.episodes_per_round == 0) {
+      round_bytes.push_back(trainer.WeightBytes(0));
+      WriteFileAtomically(
+          (run.out / (mname + ".round" + std::to_string(r.round) + ".weights")).string(),
+          round_bytes.back());
+    }
   };
   auto checkpoint = [&](const std::string& bytes) {
     csv.flush();
@@ -156,6 +166,76 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     entry["cost_ratio"] = nullptr;
   }
   if (trainer.num_learners() > 0) entry["updates"] = trainer.learner(0).updates();
+  if (cfg.method == TrainMethod::kMarlSa) {
+    // Round 1's configuration: the learner as drone 0 among search drones (what the round-1
+    // bound, skylane-eval --policy best-response, is the best of).
+    std::vector<std::unique_ptr<Policy>> mixed;
+    mixed.push_back(std::move(owned[0]));
+    for (int i = 1; i < cfg.drones; ++i) {
+      mixed.push_back(std::make_unique<SearchPolicy>(run.paths, cfg.search));
+    }
+    std::vector<Policy*> mp;
+    for (auto& p : mixed) mp.push_back(p.get());
+    MetricsAccumulator macc;
+    OptimumComparison mcomp;
+    for (size_t k = 0; k < run.eval_tasks.size(); ++k) {
+      const EpisodeStats st = RunEpisode(world, run.eval_tasks[k], mp);
+      macc.Add(st);
+      if (!run.optimal.cost.empty()) mcomp.Add(st, run.optimal.cost[k]);
+    }
+    const EvalMetrics mm = macc.Summary();
+    const std::optional<double> mr = mcomp.CostRatio();
+    entry["among_search"] = {{"goal_rate", mm.goal_rate},
+                             {"mean_team_cost", mm.mean_team_cost},
+                             {"collision_rate", mm.collision_rate},
+                             {"deadlock_rate", mm.deadlock_rate},
+                             {"cost_ratio", mr ? json(*mr) : json(nullptr)}};
+    spdlog::info("{}: drone 0 among search drones: goal {:.4f} ratio {}", mname, mm.goal_rate,
+                 mr ? std::to_string(*mr) : "n/a");
+    // Each round's learner in that round's configuration: drone 0 flies the round's network, the
+    // others the search module (round 1) or the previous round's frozen copy (rounds 2..).
+    // Complete only for a run that was not resumed (the rounds before a resume are not kept).
+    json rounds = json::array();
+    for (size_t k = 0; k < round_bytes.size(); ++k) {
+      std::vector<std::unique_ptr<Policy>> rp;
+      rp.push_back(std::make_unique<DqnPolicy>(round_bytes[k], run.paths, "round weights"));
+      for (int i = 1; i < cfg.drones; ++i) {
+        if (k == 0) {
+          rp.push_back(std::make_unique<SearchPolicy>(run.paths, cfg.search));
+        } else {
+          rp.push_back(std::make_unique<DqnPolicy>(round_bytes[k - 1], run.paths, "round weights"));
+        }
+      }
+      std::vector<Policy*> rptr;
+      for (auto& p : rp) rptr.push_back(p.get());
+      MetricsAccumulator racc;
+      OptimumComparison rcomp;
+      for (size_t t = 0; t < run.eval_tasks.size(); ++t) {
+        const EpisodeStats st = RunEpisode(world, run.eval_tasks[t], rptr);
+        racc.Add(st);
+        if (!run.optimal.cost.empty()) rcomp.Add(st, run.optimal.cost[t]);
+      }
+      const EvalMetrics rm = racc.Summary();
+      const std::optional<double> rr = rcomp.CostRatio();
+      rounds.push_back({{"round", static_cast<int>(k) + 1},
+                        {"others", k == 0 ? "search" : "round " + std::to_string(k)},
+                        {"goal_rate", rm.goal_rate},
+                        {"mean_team_cost", rm.mean_team_cost},
+                        {"collision_rate", rm.collision_rate},
+                        {"deadlock_rate", rm.deadlock_rate},
+                        {"cost_ratio", rr ? json(*rr) : json(nullptr)}});
+    }
+    entry["rounds"] = rounds;
+    if (cfg.teacher_episodes > 0) {
+      const TeacherStats& ts = trainer.teacher_stats();
+      entry["teacher"] = {{"episodes", ts.episodes},
+                          {"unsolved", ts.unsolved},
+                          {"demonstrations", ts.demonstrations},
+                          {"deviations", ts.deviations},
+                          {"outside_mask", ts.outside_mask},
+                          {"states_expanded", ts.states_expanded}};
+    }
+  }
   spdlog::info(
       "{}: greedy eval on {} tasks: goal {:.4f} cost {:.2f} ratio {} collisions {:.4f} "
       "deadlocks {:.4f} ({} training)",
