@@ -48,15 +48,18 @@ struct DrpPlan {
   bool complete = false;
   std::vector<std::vector<NodeId>> actions;
   std::vector<int> arrival;
-  int cost = 0;          // sum of arrival steps, time_limit for a drone that never arrives
-  int orders_tried = 0;  // priority orders tried
+  int cost = 0;            // sum of arrival steps, time_limit for a drone that never arrives
+  int orders_tried = 0;    // priority orders tried
+  int lns_iterations = 0;  // rounds of large-neighbourhood search run
 };
 
 struct DrpPlannerOptions {
   int time_limit = 100;
-  int max_orders = 400;      // priority orders to try (the first: longest flight first)
-  int lns_iterations = 300;  // then: rounds of freeing and replanning a few drones of the best
-  uint64_t seed = 1;         // for the shuffled orders after the first and the free drones
+  int max_orders = 400;       // priority orders to try (the first: longest flight first)
+  int lns_iterations = 3000;  // then: rounds of freeing and replanning a few drones of the best
+  int lns_max_group = 8;      // at most this many drones freed per round (at least 2)
+  double time_budget_seconds = 0;  // > 0: stop both phases after this much wall-clock time
+  uint64_t seed = 1;               // for the shuffled orders after the first and the free drones
 };
 
 // Prioritized planning with DRP distance conflicts: drones, in a priority order, each take the
@@ -70,6 +73,10 @@ struct DrpPlannerOptions {
 // search (a few drones freed and replanned against the rest, kept when no worse); stops at the
 // lower bound. Exact under the DRP rules because the flights are the rules' own points.
 DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& starts,
+                        const std::vector<NodeId>& goals, const DrpPlannerOptions& options = {});
+class DrpPlaces;  // common/solver/drp_space_time.h
+// The same on places already built from the flights (they are reused across problems).
+DrpPlan PlanPrioritized(const DrpPlaces& places, const std::vector<NodeId>& starts,
                         const std::vector<NodeId>& goals, const DrpPlannerOptions& options = {});
 
 // Sum over drones of the fewest steps to the goal (collisions ignored): a lower bound.

@@ -29,14 +29,23 @@ nlohmann::json ScoreJson(const skylane::drp::Score& s, const skylane::drp::Score
                         {"subtotal_cost", p.subtotal_cost},
                         {"lower_bound", p.lower_bound},
                         {"collision_episodes", p.collision_episodes}});
+    if (p.optimum_bound >= 0) {
+      problems.back()["optimum_bound"] = p.optimum_bound;
+      problems.back()["proven_optimal"] = p.proven;
+    }
   }
-  return {{"policy", o.policy},
-          {"episodes", o.episodes},
-          {"Score", problems},
-          {"final cost", s.final_cost},
-          {"lower_bound", s.lower_bound},
-          {"ratio", s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0},
-          {"public_best", kPublicBest}};
+  nlohmann::json out = {{"policy", o.policy},
+                        {"episodes", o.episodes},
+                        {"Score", problems},
+                        {"final cost", s.final_cost},
+                        {"lower_bound", s.lower_bound},
+                        {"ratio", s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0},
+                        {"public_best", kPublicBest}};
+  if (s.optimum_bound >= 0) {
+    out["optimum_bound"] = s.optimum_bound;
+    out["proven_optimal"] = s.proven;
+  }
+  return out;
 }
 
 void PrintScore(const skylane::drp::Score& s, const skylane::drp::ScoreOptions& o) {
@@ -58,6 +67,17 @@ void PrintScore(const skylane::drp::Score& s, const skylane::drp::ScoreOptions& 
             << (s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0) << ", episodes with a "
             << "collision " << collisions << " (public best " << std::setprecision(1) << kPublicBest
             << ")\n";
+  if (s.optimum_bound >= 0) {
+    std::cout << "optimal: " << s.proven << " of " << s.problems.size()
+              << " problems proven optimal; proven lower bound on the optimum " << s.optimum_bound
+              << "\n";
+    for (const auto& p : s.problems) {
+      if (!p.proven) {
+        std::cout << "  problem " << p.problem.id << ": not proven, optimum in [" << p.optimum_bound
+                  << ", " << p.subtotal_cost << "]\n";
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -86,7 +106,8 @@ int main(int argc, char** argv) {
   bo.maps_dir = shipped_maps;
   std::string actions_out;
   bool json_out = false;
-  score->add_option("--policy", so.policy, "planner | search | random")->capture_default_str();
+  score->add_option("--policy", so.policy, "planner | optimal | search | random")
+      ->capture_default_str();
   score->add_option("--problems", problems_path, "the problems file (the challenge's 30)")
       ->capture_default_str();
   score->add_option("--maps", so.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
@@ -97,6 +118,22 @@ int main(int argc, char** argv) {
   score->add_option("--seed", so.seed, "seed of the random policy / the planner's shuffles")
       ->capture_default_str();
   score->add_option("--planner-orders", so.planner_orders, "planner: priority orders to try")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  score
+      ->add_option("--planner-iterations", so.planner_iterations,
+                   "planner: rounds of large-neighbourhood search after the orders")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  score
+      ->add_option("--time-budget", so.time_budget_seconds,
+                   "seconds of planning per problem (0: no limit; then the plan depends on the "
+                   "seed alone)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  score
+      ->add_option("--optimal-budget", so.optimal_budget_seconds,
+                   "optimal: seconds of conflict-based search per problem (after the planner)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   score->add_flag("--json", json_out, "print the score as JSON (the challenge's fields)");

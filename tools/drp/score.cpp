@@ -1,5 +1,6 @@
 #include "score.h"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <map>
@@ -15,7 +16,9 @@
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
+#include "common/solver/drp_optimal.h"
 #include "common/solver/drp_planner.h"
+#include "common/solver/drp_space_time.h"
 #include "recording.h"
 
 namespace skylane::drp {
@@ -34,12 +37,12 @@ class JointPolicy {
 // The prioritized planner with DRP distance conflicts: plans at the start, then replays.
 class PlannerPolicy : public JointPolicy {
  public:
-  PlannerPolicy(std::shared_ptr<const DrpFlights> flights, DrpPlannerOptions options)
-      : flights_(std::move(flights)), options_(options) {}
+  PlannerPolicy(std::shared_ptr<const DrpPlaces> places, DrpPlannerOptions options)
+      : places_(std::move(places)), options_(options) {}
   void Begin(const World& world) override {
     // The plan depends on the task alone: the problem's later episodes reuse it.
     if (planned_ && world.task() == planned_task_) return;
-    plan_ = PlanPrioritized(*flights_, world.task().starts, world.task().goals, options_);
+    plan_ = PlanPrioritized(*places_, world.task().starts, world.task().goals, options_);
     planned_ = true;
     planned_task_ = world.task();
     if (plan_.actions.empty()) {
@@ -56,8 +59,51 @@ class PlannerPolicy : public JointPolicy {
   }
 
  private:
-  std::shared_ptr<const DrpFlights> flights_;
+  std::shared_ptr<const DrpPlaces> places_;
   DrpPlannerOptions options_;
+  DrpPlan plan_;
+  bool planned_ = false;
+  Task planned_task_;
+};
+
+// The optimal solver: the planner's plan as the incumbent, then conflict-based search, which
+// either proves it optimal, finds a cheaper optimal plan, or stops at its budget with a bound.
+class OptimalPolicy : public JointPolicy {
+ public:
+  OptimalPolicy(std::shared_ptr<const DrpPlaces> places, DrpPlannerOptions planner,
+                double budget_seconds)
+      : places_(std::move(places)), planner_(planner), budget_(budget_seconds) {}
+  void Begin(const World& world) override {
+    if (planned_ && world.task() == planned_task_) return;
+    const auto& starts = world.task().starts;
+    const auto& goals = world.task().goals;
+    plan_ = PlanPrioritized(*places_, starts, goals, planner_);
+    DrpOptimalOptions o;
+    o.time_limit = planner_.time_limit;
+    o.time_budget_seconds = budget_;
+    o.incumbent = plan_.actions.empty() ? 0 : plan_.cost;
+    const DrpOptimalResult r = SolveDrpOptimal(*places_, starts, goals, o);
+    bound = r.lower_bound;
+    proven = r.proven;
+    if (r.proven && !r.plan.actions.empty()) plan_ = r.plan;
+    planned_ = true;
+    planned_task_ = world.task();
+    if (plan_.actions.empty()) throw std::runtime_error("optimal: no collision-free plan found");
+  }
+  void Act(const World& world, std::vector<NodeId>* actions) override {
+    const int t = world.step();
+    for (int i = 0; i < world.NumDrones(); ++i) {
+      (*actions)[i] =
+          t < static_cast<int>(plan_.actions.size()) ? plan_.actions[t][i] : world.task().goals[i];
+    }
+  }
+  int bound = 0;
+  bool proven = false;
+
+ private:
+  std::shared_ptr<const DrpPlaces> places_;
+  DrpPlannerOptions planner_;
+  double budget_;
   DrpPlan plan_;
   bool planned_ = false;
   Task planned_task_;
@@ -142,6 +188,7 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
   struct MapData {
     Map map;
     std::shared_ptr<const DrpFlights> flights;
+    std::shared_ptr<const DrpPlaces> places;
     std::shared_ptr<const ShortestPaths> paths;
   };
   std::map<std::string, MapData> maps;
@@ -154,24 +201,32 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
       MapData m;
       m.map = LoadDrpMapNamed(options.maps_dir, p.map, drp.speed);
       m.flights = std::make_shared<DrpFlights>(m.map.graph, drp.speed);
+      m.places = std::make_shared<DrpPlaces>(*m.flights);
       m.paths = std::make_shared<ShortestPaths>(m.map.graph);
       it = maps.emplace(p.map, std::move(m)).first;
     }
     const MapData& m = it->second;
     std::unique_ptr<JointPolicy> policy;
+    OptimalPolicy* optimal = nullptr;
+    DrpPlannerOptions po;
+    po.time_limit = drp.time_limit;
+    po.max_orders = options.planner_orders;
+    po.lns_iterations = options.planner_iterations;
+    po.time_budget_seconds = options.time_budget_seconds;
+    po.seed = options.seed;
     if (options.policy == "planner") {
-      DrpPlannerOptions po;
-      po.time_limit = drp.time_limit;
-      po.max_orders = options.planner_orders;
-      po.seed = options.seed;
-      policy = std::make_unique<PlannerPolicy>(m.flights, po);
+      policy = std::make_unique<PlannerPolicy>(m.places, po);
+    } else if (options.policy == "optimal") {
+      auto o = std::make_unique<OptimalPolicy>(m.places, po, options.optimal_budget_seconds);
+      optimal = o.get();
+      policy = std::move(o);
     } else if (options.policy == "search") {
       policy = std::make_unique<SearchJoint>(m.paths);
     } else if (options.policy == "random") {
       policy = std::make_unique<RandomJoint>(seeds.Next());
     } else {
       throw std::runtime_error("unknown policy '" + options.policy +
-                               "' (expected planner, search or random)");
+                               "' (expected planner, optimal, search or random)");
     }
     WorldConfig config;
     config.rules = RuleSet::kDrp;
@@ -215,6 +270,12 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
     for (double* mean :
          {&ps.runtime, &ps.distance, &ps.time_step, &ps.goal_rate, &ps.subtotal_cost}) {
       *mean /= options.episodes;
+    }
+    if (optimal != nullptr) {
+      ps.optimum_bound = optimal->bound;
+      ps.proven = optimal->proven;
+      score.optimum_bound = std::max(0, score.optimum_bound) + ps.optimum_bound;
+      score.proven += ps.proven ? 1 : 0;
     }
     score.final_cost += ps.subtotal_cost;
     score.lower_bound += ps.lower_bound;

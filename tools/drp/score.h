@@ -20,11 +20,14 @@ struct Problem {
 std::vector<Problem> ReadProblems(const std::string& path);
 
 struct ScoreOptions {
-  std::string policy = "planner";  // planner | search | random
+  std::string policy = "planner";  // planner | optimal | search | random
   std::string maps_dir;
   int episodes = 10;
   uint64_t seed = 1;  // random: the action stream; planner: the shuffled priority orders
   int planner_orders = 400;
+  int planner_iterations = 3000;       // rounds of large-neighbourhood search
+  double time_budget_seconds = 0;      // > 0: the planner's budget per problem (0: none)
+  double optimal_budget_seconds = 10;  // optimal: the search's budget per problem
 };
 
 // One problem's line of the challenge's score file, plus what skylane adds.
@@ -38,6 +41,10 @@ struct ProblemScore {
   double subtotal_cost = 0;  // mean over episodes of the sum of arrival steps (100: never)
   int lower_bound = 0;       // sum of the drones' fewest steps, collisions ignored
   int collision_episodes = 0;
+  // optimal: a proven lower bound on the problem's optimal cost, and whether the plan flown is
+  // proven optimal (then optimum_bound is its cost). -1 for the other policies.
+  int optimum_bound = -1;
+  bool proven = false;
   std::vector<std::vector<NodeId>> actions;  // the first episode's joint actions per step
 };
 
@@ -45,6 +52,8 @@ struct Score {
   std::vector<ProblemScore> problems;
   double final_cost = 0;
   int lower_bound = 0;
+  int optimum_bound = -1;  // optimal: the sum of the proven lower bounds
+  int proven = 0;          // optimal: problems whose plan is proven optimal
 };
 
 Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options);

@@ -1,0 +1,180 @@
+#include "common/solver/drp_optimal.h"
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <memory>
+#include <queue>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+
+namespace skylane {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A constraint: drone `drone` may not be at `place` after step `step`; chained to its parent's.
+struct Constraint {
+  int drone = 0;
+  int place = 0;
+  int step = 0;
+  std::shared_ptr<const Constraint> parent;
+};
+
+struct CbsNode {
+  std::vector<std::shared_ptr<const DrpTrack>> tracks;
+  std::shared_ptr<const Constraint> constraints;
+  int cost = 0;
+  int conflicts = 0;  // colliding (pair, step)s: the tie-break
+};
+
+int TrackCost(const DrpTrack& t, int horizon) { return t.arrival > 0 ? t.arrival : horizon; }
+
+int LastStep(const std::vector<std::shared_ptr<const DrpTrack>>& tracks, int horizon) {
+  int last = 0;
+  for (const auto& t : tracks) last = std::max(last, TrackCost(*t, horizon));
+  return last;
+}
+
+// The colliding (pair, step)s up to the episode's last step, and the first one.
+int CountConflicts(const DrpPlaces& places, const std::vector<std::shared_ptr<const DrpTrack>>& tr,
+                   int horizon, DrpTrackConflict* first) {
+  const double speed = places.flights().speed();
+  const int n = static_cast<int>(tr.size());
+  const int last = LastStep(tr, horizon);
+  int count = 0;
+  *first = {};
+  for (int t = 1; t <= last; ++t) {
+    for (int a = 0; a < n; ++a) {
+      const DrpPoint& pa = places.point(tr[a]->places[t]);
+      for (int b = a + 1; b < n; ++b) {
+        const DrpPoint& pb = places.point(tr[b]->places[t]);
+        if (DrpDistance(pa.x, pa.y, pb.x, pb.y) < speed) {
+          if (count++ == 0) *first = {t, a, b};
+        }
+      }
+    }
+  }
+  return count;
+}
+
+}  // namespace
+
+DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<NodeId>& starts,
+                                 const std::vector<NodeId>& goals,
+                                 const DrpOptimalOptions& options) {
+  const int n = static_cast<int>(starts.size());
+  if (goals.size() != starts.size()) throw std::invalid_argument("starts and goals differ");
+  for (size_t i = 0; i < starts.size(); ++i) {
+    if (!places.flights().graph().ValidNode(starts[i]) ||
+        !places.flights().graph().ValidNode(goals[i])) {
+      throw std::invalid_argument("drone " + std::to_string(i) + ": start or goal is not a node");
+    }
+  }
+  const auto t0 = Clock::now();
+  const int horizon = options.time_limit;
+  DrpOptimalResult result;
+  DrpOccupancy hard(places, horizon), soft(places, horizon);
+  DrpSearchSpace space;
+  // Replans drone i under the constraints of `c`, avoiding the others' tracks where it can.
+  auto replan = [&](const CbsNode& node, int i, const Constraint* c, DrpTrack* out) {
+    std::vector<std::pair<int, int>> marked;
+    for (const Constraint* k = c; k != nullptr; k = k->parent.get()) {
+      if (k->drone == i) {
+        hard.Mark(k->place, k->step);
+        marked.emplace_back(k->place, k->step);
+      }
+    }
+    for (int j = 0; j < n; ++j) {
+      if (j != i && node.tracks[j]) soft.Add(*node.tracks[j]);
+    }
+    const bool ok =
+        PlanDrone(places, starts[i], goals[i], horizon, &hard, &soft, true, &space, out);
+    for (auto [p, t] : marked) hard.Mark(p, t, -1);
+    for (int j = 0; j < n; ++j) {
+      if (j != i && node.tracks[j]) soft.Remove(*node.tracks[j]);
+    }
+    return ok;
+  };
+  auto order = [](const std::shared_ptr<CbsNode>& a, const std::shared_ptr<CbsNode>& b) {
+    return std::tie(a->cost, a->conflicts) > std::tie(b->cost, b->conflicts);
+  };
+  std::priority_queue<std::shared_ptr<CbsNode>, std::vector<std::shared_ptr<CbsNode>>,
+                      decltype(order)>
+      open(order);
+  {
+    auto root = std::make_shared<CbsNode>();
+    root->tracks.resize(n);
+    for (int i = 0; i < n; ++i) {
+      auto t = std::make_shared<DrpTrack>();
+      if (!replan(*root, i, nullptr, t.get())) {
+        result.proven = true;  // no drone i track at all: nothing is collision-free
+        result.lower_bound = std::numeric_limits<int>::max();
+        return result;
+      }
+      root->cost += TrackCost(*t, horizon);
+      root->tracks[i] = std::move(t);
+    }
+    DrpTrackConflict first;
+    root->conflicts = CountConflicts(places, root->tracks, horizon, &first);
+    open.push(std::move(root));
+  }
+  while (!open.empty()) {
+    std::shared_ptr<CbsNode> node = open.top();
+    result.lower_bound = node->cost;
+    if (options.incumbent > 0 && node->cost >= options.incumbent) {
+      result.lower_bound = options.incumbent;
+      result.proven = true;
+      break;
+    }
+    const bool out_of_time =
+        (options.time_budget_seconds > 0 &&
+         std::chrono::duration<double>(Clock::now() - t0).count() > options.time_budget_seconds) ||
+        result.nodes >= options.max_nodes;
+    if (out_of_time) break;
+    open.pop();
+    ++result.nodes;
+    DrpTrackConflict conflict;
+    if (CountConflicts(places, node->tracks, horizon, &conflict) == 0) {
+      result.proven = true;
+      std::vector<DrpTrack> tracks;
+      for (const auto& t : node->tracks) tracks.push_back(*t);
+      DrpPlan& plan = result.plan;
+      plan.cost = node->cost;
+      plan.complete = true;
+      for (const DrpTrack& t : tracks) {
+        plan.arrival.push_back(t.arrival);
+        plan.complete = plan.complete && t.arrival > 0;
+      }
+      plan.actions = DrpActions(places, tracks, LastStep(node->tracks, horizon));
+      break;
+    }
+    for (int side = 0; side < 2; ++side) {
+      const int i = side == 0 ? conflict.a : conflict.b;
+      auto c = std::make_shared<Constraint>();
+      c->drone = i;
+      c->place = node->tracks[i]->places[conflict.step];
+      c->step = conflict.step;
+      c->parent = node->constraints;
+      auto track = std::make_shared<DrpTrack>();
+      if (!replan(*node, i, c.get(), track.get())) continue;
+      auto child = std::make_shared<CbsNode>();
+      child->tracks = node->tracks;
+      child->cost = node->cost - TrackCost(*node->tracks[i], horizon) + TrackCost(*track, horizon);
+      child->tracks[i] = std::move(track);
+      child->constraints = std::move(c);
+      DrpTrackConflict first;
+      child->conflicts = CountConflicts(places, child->tracks, horizon, &first);
+      open.push(std::move(child));
+    }
+  }
+  if (open.empty() && !result.proven) {
+    result.proven = true;  // every branch is infeasible: no collision-free episode
+    result.lower_bound = std::numeric_limits<int>::max();
+  }
+  result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace skylane

@@ -1,0 +1,204 @@
+// The optimal solver under DRP rules against an exhaustive search through the rules themselves.
+#include "common/solver/drp_optimal.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+
+#include "common/core/drp_episode.h"
+#include "common/maps/drp_map.h"
+#include "common/solver/drp_planner.h"
+#include "common/solver/drp_space_time.h"
+
+namespace skylane {
+namespace {
+
+const std::string kMaps = std::string(SKYLANE_SOURCE_DIR) + "/maps/drp";
+
+// A plus-shaped map: node 0 at the centre, arms 1..4 at distance 10 (two steps each), and a
+// spur 5 beyond arm 1 (a dead end to step aside into).
+std::shared_ptr<const Graph> Plus() {
+  auto g = std::make_shared<Graph>(5.0);
+  g->AddNode(Node{"", 0, 0});
+  g->AddNode(Node{"", 10, 0});
+  g->AddNode(Node{"", -10, 0});
+  g->AddNode(Node{"", 0, 10});
+  g->AddNode(Node{"", 0, -10});
+  g->AddNode(Node{"", 17, 0});
+  for (NodeId v = 1; v <= 4; ++v) g->AddEdge(0, v, 10.0);
+  g->AddEdge(1, 5, 7.0);
+  return g;
+}
+
+// The optimal cost by exhaustive search over every joint available action, stepping the DRP
+// episode itself (independent of the solver's places and flights); states with the same points
+// and targets after the same step are merged, keeping the cheaper arrivals so far. -1: none.
+int BruteForce(const std::shared_ptr<const Graph>& graph, const std::vector<NodeId>& starts,
+               const std::vector<NodeId>& goals, int limit) {
+  DrpConfig config;
+  config.time_limit = limit;
+  DrpEpisode first(graph, config);
+  first.Reset(starts, goals);
+  const int n = static_cast<int>(starts.size());
+  auto key = [&](const DrpEpisode& e) {
+    std::vector<double> k;
+    for (const DrpDrone& d : e.drones()) {
+      k.push_back(d.x);
+      k.push_back(d.y);
+      k.push_back(d.at == kNoNode ? d.target : -1);
+    }
+    return k;
+  };
+  int best = std::numeric_limits<int>::max();
+  std::map<std::vector<double>, std::pair<int, DrpEpisode>> layer;
+  layer.emplace(key(first), std::make_pair(0, first));
+  std::vector<std::vector<NodeId>> avail(n);
+  std::vector<NodeId> actions(n);
+  while (!layer.empty()) {
+    std::map<std::vector<double>, std::pair<int, DrpEpisode>> next;
+    for (const auto& [k, entry] : layer) {
+      const DrpEpisode& e = entry.second;
+      for (int i = 0; i < n; ++i) e.AvailActions(i, &avail[i]);
+      std::vector<size_t> pick(n, 0);
+      while (true) {
+        for (int i = 0; i < n; ++i) actions[i] = avail[i][pick[i]];
+        DrpEpisode f = e;
+        f.Step(actions.data());
+        if (!f.collided()) {
+          int arrived = 0, cost = 0;
+          for (const DrpDrone& d : f.drones()) {
+            arrived += d.arrival_step > 0 ? d.arrival_step : 0;
+            cost += d.arrival_step > 0 ? d.arrival_step : limit;
+          }
+          if (f.done()) {
+            best = std::min(best, cost);
+          } else {
+            auto [it, fresh] = next.try_emplace(key(f), arrived, f);
+            if (!fresh && arrived < it->second.first) it->second = {arrived, f};
+          }
+        }
+        int i = 0;
+        while (i < n && ++pick[i] == avail[i].size()) pick[i++] = 0;
+        if (i == n) break;
+      }
+    }
+    layer = std::move(next);
+  }
+  return best == std::numeric_limits<int>::max() ? -1 : best;
+}
+
+// Flies the plan through the DRP episode: no collision, and the cost it claims.
+int Fly(const std::shared_ptr<const Graph>& graph, const std::vector<NodeId>& starts,
+        const std::vector<NodeId>& goals, int limit, const DrpPlan& plan) {
+  DrpConfig config;
+  config.time_limit = limit;
+  DrpEpisode e(graph, config);
+  e.Reset(starts, goals);
+  for (const auto& a : plan.actions) {
+    if (e.done()) break;
+    e.Step(a.data());
+    EXPECT_FALSE(e.collided()) << "step " << e.step();
+  }
+  while (!e.done()) e.Step(goals.data());  // drones that never arrive: wherever they are
+  int cost = 0;
+  for (const DrpDrone& d : e.drones()) cost += d.arrival_step > 0 ? d.arrival_step : limit;
+  return cost;
+}
+
+struct Case {
+  std::vector<NodeId> starts, goals;
+};
+
+TEST(DrpOptimal, MatchesTheExhaustiveSearchOnTinyProblems) {
+  const auto graph = Plus();
+  const DrpFlights flights(graph, 5.0);
+  const DrpPlaces places(flights);
+  constexpr int kLimit = 14;
+  const std::vector<Case> cases = {
+      {{1, 2}, {2, 1}},        // a head-on swap through the centre
+      {{1, 3}, {3, 1}},        // a swap around the corner
+      {{1, 2}, {0, 4}},        // one parks on the centre the other must cross
+      {{5, 2}, {2, 5}},        // a swap along the whole line
+      {{1, 2, 3}, {2, 3, 1}},  // a rotation of three
+      {{1, 2, 3}, {2, 1, 0}},  // a swap and a drone parking on the crossing
+      {{5, 3, 4}, {2, 4, 3}},  // two crossings
+  };
+  for (const Case& c : cases) {
+    const int brute = BruteForce(graph, c.starts, c.goals, kLimit);
+    DrpOptimalOptions o;
+    o.time_limit = kLimit;
+    o.time_budget_seconds = 0;
+    o.max_nodes = 200000;
+    const DrpOptimalResult r = SolveDrpOptimal(places, c.starts, c.goals, o);
+    ASSERT_TRUE(r.proven) << "starts " << c.starts[0] << "," << c.starts[1];
+    ASSERT_GE(brute, 0);
+    EXPECT_EQ(r.lower_bound, brute) << "starts " << c.starts[0] << "," << c.starts[1];
+    ASSERT_FALSE(r.plan.actions.empty());
+    EXPECT_EQ(r.plan.cost, brute);
+    EXPECT_EQ(Fly(graph, c.starts, c.goals, kLimit, r.plan), brute);
+    // The planner never beats the optimum; with it as the incumbent the search proves its bound.
+    DrpPlannerOptions po;
+    po.time_limit = kLimit;
+    const DrpPlan plan = PlanPrioritized(places, c.starts, c.goals, po);
+    if (!plan.actions.empty()) {
+      EXPECT_GE(plan.cost, brute);
+      EXPECT_EQ(Fly(graph, c.starts, c.goals, kLimit, plan), plan.cost);
+      o.incumbent = plan.cost;
+      const DrpOptimalResult with = SolveDrpOptimal(places, c.starts, c.goals, o);
+      EXPECT_TRUE(with.proven);
+      EXPECT_EQ(with.lower_bound, brute);
+    }
+  }
+}
+
+TEST(DrpOptimal, ABudgetLeavesAProvenLowerBound) {
+  const auto graph = Plus();
+  const DrpFlights flights(graph, 5.0);
+  const DrpPlaces places(flights);
+  DrpOptimalOptions o;
+  o.time_limit = 14;
+  o.time_budget_seconds = 0;
+  o.max_nodes = 0;  // the root only
+  const std::vector<NodeId> starts = {1, 2, 3, 4}, goals = {2, 1, 4, 3};
+  const DrpOptimalResult r = SolveDrpOptimal(places, starts, goals, o);
+  EXPECT_FALSE(r.proven);
+  EXPECT_TRUE(r.plan.actions.empty());
+  EXPECT_EQ(r.lower_bound, DrpLowerBound(flights, starts, goals));
+  o.max_nodes = 200000;
+  const DrpOptimalResult full = SolveDrpOptimal(places, starts, goals, o);
+  ASSERT_TRUE(full.proven);
+  EXPECT_LE(r.lower_bound, full.lower_bound);
+  EXPECT_GT(full.lower_bound, r.lower_bound);  // the two swaps cost waits
+}
+
+TEST(DrpOptimal, ProvesTheSmallChallengeProblems) {
+  std::ifstream in(kMaps + "/problems.json");
+  const auto j = nlohmann::json::parse(in);
+  const Map m = LoadDrpMapNamed(kMaps, "map_3x3");
+  const DrpFlights flights(m.graph, 5.0);
+  const DrpPlaces places(flights);
+  int problems = 0;
+  for (const auto& p : j["instances"]) {
+    if (p["map"] != "map_3x3") continue;
+    const auto starts = p["start"].get<std::vector<NodeId>>();
+    const auto goals = p["goal"].get<std::vector<NodeId>>();
+    DrpOptimalOptions o;
+    o.time_budget_seconds = 0;
+    o.max_nodes = 100000;
+    const DrpOptimalResult r = SolveDrpOptimal(places, starts, goals, o);
+    ASSERT_TRUE(r.proven) << "problem " << p["id"];
+    ASSERT_FALSE(r.plan.actions.empty());
+    EXPECT_GE(r.lower_bound, DrpLowerBound(flights, starts, goals));
+    EXPECT_EQ(Fly(m.graph, starts, goals, 100, r.plan), r.lower_bound) << "problem " << p["id"];
+    ++problems;
+  }
+  EXPECT_EQ(problems, 10);
+}
+
+}  // namespace
+}  // namespace skylane
