@@ -1,6 +1,7 @@
 #include "common/solver/drp_optimal.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <limits>
 #include <memory>
@@ -14,11 +15,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// A constraint: drone `drone` may not be at `place` after step `step`; chained to its parent's.
+// A constraint: drone `drone` may not be at `place` (with `near`: at any place closer than the
+// collision distance to it) after any step of step..last; chained to its parent's.
 struct Constraint {
   int drone = 0;
   int place = 0;
   int step = 0;
+  int last = 0;
+  bool near = false;
   std::shared_ptr<const Constraint> parent;
 };
 
@@ -39,12 +43,18 @@ int LastStep(const std::vector<std::shared_ptr<const DrpTrack>>& tracks, int hor
 
 // The colliding (pair, step)s up to the episode's last step, and the first one.
 int CountConflicts(const DrpPlaces& places, const std::vector<std::shared_ptr<const DrpTrack>>& tr,
-                   int horizon, DrpTrackConflict* first) {
+                   int horizon, DrpTrackConflict* first,
+                   std::vector<DrpTrackConflict>* pairs = nullptr) {
   const double speed = places.flights().speed();
   const int n = static_cast<int>(tr.size());
   const int last = LastStep(tr, horizon);
   int count = 0;
   *first = {};
+  std::vector<char> seen;
+  if (pairs != nullptr) {
+    pairs->clear();
+    seen.assign(static_cast<size_t>(n) * n, 0);
+  }
   for (int t = 1; t <= last; ++t) {
     for (int a = 0; a < n; ++a) {
       const DrpPoint& pa = places.point(tr[a]->places[t]);
@@ -52,6 +62,10 @@ int CountConflicts(const DrpPlaces& places, const std::vector<std::shared_ptr<co
         const DrpPoint& pb = places.point(tr[b]->places[t]);
         if (DrpDistance(pa.x, pa.y, pb.x, pb.y) < speed) {
           if (count++ == 0) *first = {t, a, b};
+          if (pairs != nullptr && !seen[static_cast<size_t>(a) * n + b]) {
+            seen[static_cast<size_t>(a) * n + b] = 1;
+            pairs->push_back({t, a, b});
+          }
         }
       }
     }
@@ -81,9 +95,17 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
   auto replan = [&](const CbsNode& node, int i, const Constraint* c, DrpTrack* out) {
     std::vector<std::pair<int, int>> marked;
     for (const Constraint* k = c; k != nullptr; k = k->parent.get()) {
-      if (k->drone == i) {
-        hard.Mark(k->place, k->step);
-        marked.emplace_back(k->place, k->step);
+      if (k->drone != i) continue;
+      for (int t = k->step; t <= k->last; ++t) {
+        if (k->near) {
+          for (int q : places.Near(k->place)) {
+            hard.Mark(q, t);
+            marked.emplace_back(q, t);
+          }
+        } else {
+          hard.Mark(k->place, t);
+          marked.emplace_back(k->place, t);
+        }
       }
     }
     for (int j = 0; j < n; ++j) {
@@ -136,7 +158,8 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
     open.pop();
     ++result.nodes;
     DrpTrackConflict conflict;
-    if (CountConflicts(places, node->tracks, horizon, &conflict) == 0) {
+    std::vector<DrpTrackConflict> pairs;
+    if (CountConflicts(places, node->tracks, horizon, &conflict, &pairs) == 0) {
       result.proven = true;
       std::vector<DrpTrack> tracks;
       for (const auto& t : node->tracks) tracks.push_back(*t);
@@ -150,20 +173,65 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
       plan.actions = DrpActions(places, tracks, LastStep(node->tracks, horizon));
       break;
     }
-    for (int side = 0; side < 2; ++side) {
-      const int i = side == 0 ? conflict.a : conflict.b;
-      auto c = std::make_shared<Constraint>();
-      c->drone = i;
-      c->place = node->tracks[i]->places[conflict.step];
-      c->step = conflict.step;
-      c->parent = node->constraints;
-      auto track = std::make_shared<DrpTrack>();
-      if (!replan(*node, i, c.get(), track.get())) continue;
+    // Branch on the conflict whose children raise the cost most (a cardinal one when there is
+    // one): the first conflict of each colliding pair, earliest first, a few of them.
+    struct Branch {
+      std::shared_ptr<Constraint> constraint;
+      std::shared_ptr<DrpTrack> track;  // null: this child has no plan at all
+      int delta = 0;
+    };
+    constexpr int kInfeasible = std::numeric_limits<int>::max() / 4;
+    std::pair<int, int> best_key{-1, -1};
+    std::array<Branch, 2> chosen;
+    const int candidates = std::min(static_cast<int>(pairs.size()), options.branch_candidates);
+    for (int k = 0; k < candidates; ++k) {
+      const DrpTrackConflict& cf = pairs[k];
+      std::array<Branch, 2> branch;
+      // A drone parked at its goal (a target conflict): either it arrives after this step, or
+      // it has arrived by then and the other drone keeps away from its goal from then on.
+      auto parked = [&](int d) {
+        const DrpTrack& t = *node->tracks[d];
+        return t.arrival > 0 && t.arrival <= cf.step;
+      };
+      const int target = parked(cf.a) ? cf.a : (parked(cf.b) ? cf.b : -1);
+      for (int side = 0; side < 2; ++side) {
+        const int i = side == 0 ? cf.a : cf.b;
+        Branch& br = branch[side];
+        br.constraint = std::make_shared<Constraint>();
+        br.constraint->drone = i;
+        br.constraint->place = node->tracks[i]->places[cf.step];
+        br.constraint->step = cf.step;
+        br.constraint->last = cf.step;
+        if (target >= 0 && i != target) {
+          br.constraint->place = goals[target];  // a node: its place id
+          br.constraint->last = horizon;
+          br.constraint->near = true;
+        }
+        br.constraint->parent = node->constraints;
+        br.track = std::make_shared<DrpTrack>();
+        if (replan(*node, i, br.constraint.get(), br.track.get())) {
+          br.delta = TrackCost(*br.track, horizon) - TrackCost(*node->tracks[i], horizon);
+        } else {
+          br.track.reset();
+          br.delta = kInfeasible;
+        }
+      }
+      const std::pair<int, int> key{std::min(branch[0].delta, branch[1].delta),
+                                    std::max(branch[0].delta, branch[1].delta)};
+      if (key > best_key) {
+        best_key = key;
+        chosen = branch;
+      }
+      if (key.first > 0) break;  // cardinal: both children cost more
+    }
+    for (Branch& br : chosen) {
+      if (!br.track) continue;
+      const int i = br.constraint->drone;
       auto child = std::make_shared<CbsNode>();
       child->tracks = node->tracks;
-      child->cost = node->cost - TrackCost(*node->tracks[i], horizon) + TrackCost(*track, horizon);
-      child->tracks[i] = std::move(track);
-      child->constraints = std::move(c);
+      child->cost = node->cost + br.delta;
+      child->tracks[i] = std::move(br.track);
+      child->constraints = std::move(br.constraint);
       DrpTrackConflict first;
       child->conflicts = CountConflicts(places, child->tracks, horizon, &first);
       open.push(std::move(child));

@@ -17,6 +17,9 @@ struct DrpOptimalOptions {
   // A known collision-free cost (e.g. the planner's): the search stops as soon as its lower bound
   // reaches it, which proves that cost optimal. 0: none.
   int incumbent = 0;
+  // Conflicts (the first of each colliding pair) whose children are tried before branching; the
+  // one raising the cost most is branched on. 1: always the earliest conflict.
+  int branch_candidates = 4;
 };
 
 struct DrpOptimalResult {

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "actions_check.h"
 #include "bench.h"
 #include "recording.h"
 #include "replay.h"
@@ -140,6 +141,16 @@ int main(int argc, char** argv) {
   score->add_option("--actions-out", actions_out,
                     "write every problem's joint actions per step (first episode) as JSON");
 
+  auto* check = app.add_subcommand(
+      "check-actions", "Replay a --actions-out file through the DRP world: collisions and cost");
+  std::string actions_file;
+  check->add_option("file", actions_file, "the joint actions (skylane-drp score --actions-out)")
+      ->required();
+  check->add_option("--problems", problems_path, "the problems file (the challenge's 30)")
+      ->capture_default_str();
+  check->add_option("--maps", maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
+      ->capture_default_str();
+
   auto* bench = app.add_subcommand("bench", "Steps per second with random available actions");
   bench->add_option("--maps", bo.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
       ->capture_default_str();
@@ -185,6 +196,15 @@ int main(int argc, char** argv) {
         f << out.dump() << "\n";
       }
       return 0;
+    }
+    if (check->parsed()) {
+      const auto problems = skylane::drp::ReadProblems(problems_path);
+      const auto c = skylane::drp::CheckActions(actions_file, problems, maps_dir);
+      std::cout << c.problems << " problems replayed: " << c.collisions << " with a collision, "
+                << c.all_arrived << " with every drone arrived, final cost " << std::fixed
+                << std::setprecision(1) << c.final_cost << "\n";
+      if (!c.first_collision.empty()) std::cout << "first collision: " << c.first_collision << "\n";
+      return c.collisions == 0 && c.problems > 0 ? 0 : 1;
     }
     if (bench->parsed()) {
       const auto r = skylane::drp::RunBench(bo);
