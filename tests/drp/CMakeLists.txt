@@ -18,3 +18,33 @@ add_test(NAME drp_score_search
                  --problems ${drp_maps}/problems.json --maps ${drp_maps})
 set_tests_properties(drp_score_search PROPERTIES
   PASS_REGULAR_EXPRESSION "final cost [0-9.]+, lower bound 7304, ratio" TIMEOUT 120)
+# The planner's plans of the ten map_3x3 problems, written with --actions-out, replay through the
+# DRP world without a collision and with every drone arriving, at the cost the scorer reported.
+add_test(NAME drp_score_planner_3x3
+         COMMAND $<TARGET_FILE:skylane-drp> score --policy planner --episodes 2
+                 --problems ${drp_data}/problems-3x3.json --maps ${drp_maps}
+                 --actions-out ${CMAKE_CURRENT_BINARY_DIR}/planner-3x3-actions.json)
+set_tests_properties(drp_score_planner_3x3 PROPERTIES
+  PASS_REGULAR_EXPRESSION "final cost 264.0, lower bound 255, ratio [0-9.]+, episodes with a collision 0"
+  FIXTURES_SETUP drp_planner_3x3_actions TIMEOUT 120)
+add_test(NAME drp_check_planner_3x3_actions
+         COMMAND $<TARGET_FILE:skylane-drp> check-actions
+                 ${CMAKE_CURRENT_BINARY_DIR}/planner-3x3-actions.json
+                 --problems ${drp_data}/problems-3x3.json --maps ${drp_maps})
+set_tests_properties(drp_check_planner_3x3_actions PROPERTIES
+  PASS_REGULAR_EXPRESSION "^10 problems replayed: 0 with a collision, 10 with every drone arrived, final cost 264.0"
+  FIXTURES_REQUIRED drp_planner_3x3_actions TIMEOUT 60)
+# A collision in an actions file is found: the random policy's actions collide.
+add_test(NAME drp_score_random_3x3
+         COMMAND $<TARGET_FILE:skylane-drp> score --policy random --episodes 1
+                 --problems ${drp_data}/problems-3x3.json --maps ${drp_maps}
+                 --actions-out ${CMAKE_CURRENT_BINARY_DIR}/random-3x3-actions.json)
+set_tests_properties(drp_score_random_3x3 PROPERTIES FIXTURES_SETUP drp_random_3x3_actions
+  TIMEOUT 60)
+add_test(NAME drp_check_random_3x3_actions
+         COMMAND $<TARGET_FILE:skylane-drp> check-actions
+                 ${CMAKE_CURRENT_BINARY_DIR}/random-3x3-actions.json
+                 --problems ${drp_data}/problems-3x3.json --maps ${drp_maps})
+set_tests_properties(drp_check_random_3x3_actions PROPERTIES
+  PASS_REGULAR_EXPRESSION "with a collision.*first collision: problem [0-9]+ step [0-9]+"
+  FIXTURES_REQUIRED drp_random_3x3_actions TIMEOUT 60)
