@@ -176,6 +176,25 @@ TEST(DrpOptimal, ABudgetLeavesAProvenLowerBound) {
   EXPECT_GT(full.lower_bound, r.lower_bound);  // the two swaps cost waits
 }
 
+TEST(DrpOptimal, ThePairwiseBoundLiesBetweenTheFlightsAloneAndTheOptimum) {
+  const auto graph = Plus();
+  const DrpFlights flights(graph, 5.0);
+  const DrpPlaces places(flights);
+  DrpOptimalOptions o;
+  o.time_limit = 14;
+  o.time_budget_seconds = 0;
+  o.max_nodes = 200000;
+  const std::vector<Case> cases = {
+      {{1, 2}, {2, 1}}, {{1, 2, 3}, {2, 1, 0}}, {{5, 3, 4}, {2, 4, 3}}};
+  for (const Case& c : cases) {
+    const int bound = DrpPairwiseBound(places, c.starts, c.goals, o);
+    const int brute = BruteForce(graph, c.starts, c.goals, 14);
+    EXPECT_GT(bound, DrpLowerBound(flights, c.starts, c.goals));  // each case has a blocked pair
+    EXPECT_LE(bound, brute);
+    if (c.starts.size() == 2) EXPECT_EQ(bound, brute);
+  }
+}
+
 TEST(DrpOptimal, ProvesTheSmallChallengeProblems) {
   std::ifstream in(kMaps + "/problems.json");
   const auto j = nlohmann::json::parse(in);

@@ -245,4 +245,42 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
   return result;
 }
 
+int DrpPairwiseBound(const DrpPlaces& places, const std::vector<NodeId>& starts,
+                     const std::vector<NodeId>& goals, const DrpOptimalOptions& pair_options) {
+  const int n = static_cast<int>(starts.size());
+  if (n > 20) throw std::invalid_argument("DrpPairwiseBound: more than 20 drones");
+  const int horizon = pair_options.time_limit;
+  std::vector<int> alone(n);
+  for (int i = 0; i < n; ++i) {
+    const int s = places.flights().Steps(starts[i], goals[i]);
+    alone[i] = s < 0 ? horizon : std::min(s, horizon);
+  }
+  std::vector<int> gain(static_cast<size_t>(n) * n, 0);  // a pair's cost above its drones alone
+  for (int a = 0; a < n; ++a) {
+    for (int b = a + 1; b < n; ++b) {
+      DrpOptimalOptions o = pair_options;
+      o.incumbent = 0;
+      const DrpOptimalResult r =
+          SolveDrpOptimal(places, {starts[a], starts[b]}, {goals[a], goals[b]}, o);
+      const int bound = std::min(r.lower_bound, 2 * horizon);
+      gain[static_cast<size_t>(a) * n + b] = std::max(0, bound - alone[a] - alone[b]);
+    }
+  }
+  // The best disjoint pairs: over subsets of drones, the lowest one either alone or paired.
+  std::vector<int> best(static_cast<size_t>(1) << n, 0);
+  for (uint32_t mask = 1; mask < best.size(); ++mask) {
+    const int a = __builtin_ctz(mask);
+    const uint32_t rest = mask & (mask - 1);
+    int v = best[rest];
+    for (uint32_t m = rest; m != 0; m &= m - 1) {
+      const int b = __builtin_ctz(m);
+      v = std::max(v, gain[static_cast<size_t>(a) * n + b] + best[rest & ~(1u << b)]);
+    }
+    best[mask] = v;
+  }
+  int sum = 0;
+  for (int i = 0; i < n; ++i) sum += alone[i];
+  return sum + best.back();
+}
+
 }  // namespace skylane

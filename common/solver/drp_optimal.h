@@ -43,4 +43,12 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
                                  const std::vector<NodeId>& goals,
                                  const DrpOptimalOptions& options = {});
 
+// A lower bound on the optimal cost from pairs: every pair of drones is solved alone (as above,
+// `pair_options` each; a pair's proven lower bound is used when it is not finished), and the
+// bound is the best sum over disjoint pairs (and single drones at their fewest steps) — valid
+// because removing drones never makes the others' cost higher. Often tighter than the full
+// search's bound when a few pairs block each other badly.
+int DrpPairwiseBound(const DrpPlaces& places, const std::vector<NodeId>& starts,
+                     const std::vector<NodeId>& goals, const DrpOptimalOptions& pair_options);
+
 }  // namespace skylane

@@ -48,3 +48,11 @@ add_test(NAME drp_check_random_3x3_actions
 set_tests_properties(drp_check_random_3x3_actions PROPERTIES
   PASS_REGULAR_EXPRESSION "with a collision.*first collision: problem [0-9]+ step [0-9]+"
   FIXTURES_REQUIRED drp_random_3x3_actions TIMEOUT 60)
+# The planner's joint actions for all 30 problems (skylane-drp score --policy planner
+# --actions-out, docs/DRP.md) replay through the DRP world: no collision, the published cost.
+add_test(NAME drp_check_planner_actions
+         COMMAND $<TARGET_FILE:skylane-drp> check-actions ${drp_data}/planner-actions.json
+                 --problems ${drp_maps}/problems.json --maps ${drp_maps})
+set_tests_properties(drp_check_planner_actions PROPERTIES
+  PASS_REGULAR_EXPRESSION "^30 problems replayed: 0 with a collision, 22 with every drone arrived, final cost 8284.0"
+  TIMEOUT 60)

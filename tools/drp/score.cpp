@@ -85,6 +85,14 @@ class OptimalPolicy : public JointPolicy {
     const DrpOptimalResult r = SolveDrpOptimal(*places_, starts, goals, o);
     bound = r.lower_bound;
     proven = r.proven;
+    if (!proven) {  // the pairs' bound may be tighter than the whole search's
+      DrpOptimalOptions pairs = o;
+      pairs.time_budget_seconds = budget_ / 20;
+      pairs.max_nodes = 50000;
+      bound = std::max(bound, DrpPairwiseBound(*places_, starts, goals, pairs));
+      proven = o.incumbent > 0 && bound >= o.incumbent;
+      if (proven) bound = o.incumbent;
+    }
     if (r.proven && !r.plan.actions.empty()) plan_ = r.plan;
     planned_ = true;
     planned_task_ = world.task();
