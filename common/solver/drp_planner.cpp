@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <queue>
@@ -227,7 +228,9 @@ DrpPlan PlanPrioritized(const DrpPlaces& places, const std::vector<NodeId>& star
     for (const DrpTrack& t : best.tracks) occ.Add(t);
     DrpTrack ideal;
     std::vector<DrpTrack> replanned(n);
-    for (int it = 0; it < options.lns_iterations && best.cost > bound && !out_of_time(); ++it) {
+    Solution incumbent = best;  // `best` is the current solution; with a temperature it may worsen
+    for (int it = 0; it < options.lns_iterations && incumbent.cost > bound && !out_of_time();
+         ++it) {
       ++lns_done;
       std::vector<int> delayed;
       for (int i = 0; i < n; ++i) {
@@ -289,7 +292,12 @@ DrpPlan PlanPrioritized(const DrpPlaces& places, const std::vector<NodeId>& star
         cost += TrackCost(replanned[j], horizon);
         occ.Add(replanned[j]);
       }
-      const bool keep = planned == group.size() && cost <= best.cost;
+      const double temperature =
+          options.lns_temperature * (1.0 - static_cast<double>(it) / options.lns_iterations);
+      const bool keep =
+          planned == group.size() &&
+          (cost <= best.cost ||
+           (temperature > 0 && rng.Bernoulli(std::exp(-(cost - best.cost) / temperature))));
       for (size_t k = 0; k < planned; ++k) {
         if (!keep) occ.Remove(replanned[group[k]]);
       }
@@ -301,7 +309,9 @@ DrpPlan PlanPrioritized(const DrpPlaces& places, const std::vector<NodeId>& star
         }
       }
       if (keep) best.cost = cost;
+      if (best.cost < incumbent.cost) incumbent = best;
     }
+    best = std::move(incumbent);
   }
   DrpPlan plan;
   plan.orders_tried = attempts;

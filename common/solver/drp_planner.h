@@ -58,6 +58,9 @@ struct DrpPlannerOptions {
   int max_orders = 400;       // priority orders to try (the first: longest flight first)
   int lns_iterations = 3000;  // then: rounds of freeing and replanning a few drones of the best
   int lns_max_group = 8;      // at most this many drones freed per round (at least 2)
+  // > 0: a round that costs d more is still taken with probability exp(-d / T), T falling
+  // linearly from this to 0 over the rounds (simulated annealing); the best plan seen is kept.
+  double lns_temperature = 0;
   double time_budget_seconds = 0;  // > 0: stop both phases after this much wall-clock time
   uint64_t seed = 1;               // for the shuffled orders after the first and the free drones
 };

@@ -127,6 +127,12 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   score
+      ->add_option("--planner-temperature", so.planner_temperature,
+                   "planner: > 0 takes worse LNS rounds with probability exp(-d/T), T falling "
+                   "to 0 (the best plan seen is kept)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  score
       ->add_option("--time-budget", so.time_budget_seconds,
                    "seconds of planning per problem (0: no limit; then the plan depends on the "
                    "seed alone)")

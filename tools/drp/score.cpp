@@ -220,6 +220,7 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
     po.time_limit = drp.time_limit;
     po.max_orders = options.planner_orders;
     po.lns_iterations = options.planner_iterations;
+    po.lns_temperature = options.planner_temperature;
     po.time_budget_seconds = options.time_budget_seconds;
     po.seed = options.seed;
     if (options.policy == "planner") {

@@ -26,6 +26,7 @@ struct ScoreOptions {
   uint64_t seed = 1;  // random: the action stream; planner: the shuffled priority orders
   int planner_orders = 400;
   int planner_iterations = 3000;       // rounds of large-neighbourhood search
+  double planner_temperature = 0;      // > 0: simulated annealing in those rounds
   double time_budget_seconds = 0;      // > 0: the planner's budget per problem (0: none)
   double optimal_budget_seconds = 10;  // optimal: the search's budget per problem
 };
