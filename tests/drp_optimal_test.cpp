@@ -156,6 +156,29 @@ TEST(DrpOptimal, MatchesTheExhaustiveSearchOnTinyProblems) {
   }
 }
 
+TEST(DrpOptimal, MatchesTheExhaustiveSearchWhenSomeDroneCannotArriveInTime) {
+  const auto graph = Plus();
+  const DrpFlights flights(graph, 5.0);
+  const DrpPlaces places(flights);
+  const std::vector<Case> cases = {
+      {{5, 2}, {2, 5}}, {{1, 2, 3}, {2, 1, 0}}, {{5, 3, 4}, {2, 4, 3}}};
+  for (int limit : {5, 7, 9}) {
+    for (const Case& c : cases) {
+      const int brute = BruteForce(graph, c.starts, c.goals, limit);
+      DrpOptimalOptions o;
+      o.time_limit = limit;
+      o.time_budget_seconds = 0;
+      o.max_nodes = 200000;
+      const DrpOptimalResult r = SolveDrpOptimal(places, c.starts, c.goals, o);
+      ASSERT_TRUE(r.proven);
+      ASSERT_GE(brute, 0);
+      EXPECT_EQ(r.lower_bound, brute) << "limit " << limit << " starts " << c.starts[0];
+      EXPECT_EQ(Fly(graph, c.starts, c.goals, limit, r.plan), brute);
+      EXPECT_LE(DrpPairwiseBound(places, c.starts, c.goals, o), brute);
+    }
+  }
+}
+
 TEST(DrpOptimal, ABudgetLeavesAProvenLowerBound) {
   const auto graph = Plus();
   const DrpFlights flights(graph, 5.0);
