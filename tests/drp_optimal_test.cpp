@@ -218,6 +218,84 @@ TEST(DrpOptimal, ThePairwiseBoundLiesBetweenTheFlightsAloneAndTheOptimum) {
   }
 }
 
+// The optimal cost of two drones by exhaustive joint search over their places (every joint move,
+// layer by layer to the time limit, merging equal place pairs with the cheaper arrivals so far).
+int ExhaustivePair(const DrpPlaces& pl, NodeId sa, NodeId sb, NodeId ga, NodeId gb, int limit) {
+  const int np = pl.size();
+  const double speed = pl.flights().speed();
+  auto successors = [&](int p, NodeId g, std::vector<int>* out) {
+    out->assign(1, p);
+    if (pl.node(p) == g) return;  // pinned
+    if (pl.node(p) == kNoNode) {
+      out->push_back(pl.next(p));
+    } else {
+      for (int q : pl.first(pl.node(p))) out->push_back(q);
+    }
+  };
+  std::vector<int> layer(static_cast<size_t>(np) * np, -1), next;
+  layer[static_cast<size_t>(sa) * np + sb] = 0;
+  int best = std::numeric_limits<int>::max();
+  std::vector<int> as, bs;
+  for (int t = 1; t <= limit; ++t) {
+    next.assign(layer.size(), -1);
+    for (size_t s = 0; s < layer.size(); ++s) {
+      if (layer[s] < 0) continue;
+      const int a = static_cast<int>(s / np), b = static_cast<int>(s % np);
+      successors(a, ga, &as);
+      successors(b, gb, &bs);
+      for (int qa : as) {
+        for (int qb : bs) {
+          const DrpPoint &x = pl.point(qa), &y = pl.point(qb);
+          if (DrpDistance(x.x, x.y, y.x, y.y) < speed) continue;
+          const bool at_a = pl.node(qa) == ga, at_b = pl.node(qb) == gb;
+          const int cost =
+              layer[s] + (at_a && pl.node(a) != ga ? t : 0) + (at_b && pl.node(b) != gb ? t : 0);
+          if (at_a && at_b) {
+            best = std::min(best, cost);
+          } else if (t == limit) {
+            best = std::min(best, cost + (at_a ? 0 : limit) + (at_b ? 0 : limit));
+          } else {
+            int& v = next[static_cast<size_t>(qa) * np + qb];
+            if (v < 0 || cost < v) v = cost;
+          }
+        }
+      }
+    }
+    layer.swap(next);
+  }
+  return best;
+}
+
+TEST(DrpOptimal, PairsOfAChallengeProblemAgreeWithAnExhaustiveJointSearch) {
+  // Problem 19 (map_aoba01, 8 drones): pairs that block each other. Where the search proves a
+  // pair's optimum it equals the exhaustive one; its bound never exceeds it.
+  std::ifstream in(kMaps + "/problems.json");
+  const auto j = nlohmann::json::parse(in);
+  const Map m = LoadDrpMapNamed(kMaps, "map_aoba01");
+  const DrpFlights flights(m.graph, 5.0);
+  const DrpPlaces places(flights);
+  const auto& p = j["instances"][18];
+  ASSERT_EQ(p["id"], 19);
+  const auto starts = p["start"].get<std::vector<NodeId>>();
+  const auto goals = p["goal"].get<std::vector<NodeId>>();
+  int proven = 0;
+  for (auto [a, b] : {std::pair{1, 2}, {3, 6}, {4, 6}}) {
+    DrpOptimalOptions o;
+    o.time_budget_seconds = 0;
+    o.max_nodes = 20000;
+    const DrpOptimalResult r =
+        SolveDrpOptimal(places, {starts[a], starts[b]}, {goals[a], goals[b]}, o);
+    const int exhaustive = ExhaustivePair(places, starts[a], starts[b], goals[a], goals[b], 100);
+    EXPECT_GT(exhaustive, flights.Steps(starts[a], goals[a]) + flights.Steps(starts[b], goals[b]));
+    EXPECT_LE(r.lower_bound, exhaustive) << "pair " << a << ", " << b;
+    if (r.proven) {
+      EXPECT_EQ(r.lower_bound, exhaustive) << "pair " << a << ", " << b;
+      ++proven;
+    }
+  }
+  EXPECT_GE(proven, 2);
+}
+
 TEST(DrpOptimal, ProvesTheSmallChallengeProblems) {
   std::ifstream in(kMaps + "/problems.json");
   const auto j = nlohmann::json::parse(in);
