@@ -6,6 +6,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "actions_check.h"
 #include "bench.h"
 #include "python_policy.h"
 #include "recording.h"
@@ -30,14 +31,23 @@ nlohmann::json ScoreJson(const skylane::drp::Score& s, const skylane::drp::Score
                         {"subtotal_cost", p.subtotal_cost},
                         {"lower_bound", p.lower_bound},
                         {"collision_episodes", p.collision_episodes}});
+    if (p.optimum_bound >= 0) {
+      problems.back()["optimum_bound"] = p.optimum_bound;
+      problems.back()["proven_optimal"] = p.proven;
+    }
   }
-  return {{"policy", o.policy},
-          {"episodes", o.episodes},
-          {"Score", problems},
-          {"final cost", s.final_cost},
-          {"lower_bound", s.lower_bound},
-          {"ratio", s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0},
-          {"public_best", kPublicBest}};
+  nlohmann::json out = {{"policy", o.policy},
+                        {"episodes", o.episodes},
+                        {"Score", problems},
+                        {"final cost", s.final_cost},
+                        {"lower_bound", s.lower_bound},
+                        {"ratio", s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0},
+                        {"public_best", kPublicBest}};
+  if (s.optimum_bound >= 0) {
+    out["optimum_bound"] = s.optimum_bound;
+    out["proven_optimal"] = s.proven;
+  }
+  return out;
 }
 
 void PrintScore(const skylane::drp::Score& s, const skylane::drp::ScoreOptions& o) {
@@ -59,6 +69,17 @@ void PrintScore(const skylane::drp::Score& s, const skylane::drp::ScoreOptions& 
             << (s.lower_bound > 0 ? s.final_cost / s.lower_bound : 0.0) << ", episodes with a "
             << "collision " << collisions << " (public best " << std::setprecision(1) << kPublicBest
             << ")\n";
+  if (s.optimum_bound >= 0) {
+    std::cout << "optimal: " << s.proven << " of " << s.problems.size()
+              << " problems proven optimal; proven lower bound on the optimum " << s.optimum_bound
+              << "\n";
+    for (const auto& p : s.problems) {
+      if (!p.proven) {
+        std::cout << "  problem " << p.problem.id << ": not proven, optimum in [" << p.optimum_bound
+                  << ", " << p.subtotal_cost << "]\n";
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -89,8 +110,8 @@ int main(int argc, char** argv) {
   bool json_out = false;
   score
       ->add_option("--policy", so.policy,
-                   "planner | search | random | FILE.py (a submission defining policy(obs, env), "
-                   "run through the Python drop-in skylane.drp)")
+                   "planner | optimal | search | random | FILE.py (a submission defining "
+                   "policy(obs, env), run through the Python drop-in skylane.drp)")
       ->capture_default_str();
   score->add_option("--problems", problems_path, "the problems file (the challenge's 30)")
       ->capture_default_str();
@@ -104,9 +125,41 @@ int main(int argc, char** argv) {
   score->add_option("--planner-orders", so.planner_orders, "planner: priority orders to try")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  score
+      ->add_option("--planner-iterations", so.planner_iterations,
+                   "planner: rounds of large-neighbourhood search after the orders")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  score
+      ->add_option("--planner-temperature", so.planner_temperature,
+                   "planner: > 0 takes worse LNS rounds with probability exp(-d/T), T falling "
+                   "to 0 (the best plan seen is kept)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  score
+      ->add_option("--time-budget", so.time_budget_seconds,
+                   "seconds of planning per problem (0: no limit; then the plan depends on the "
+                   "seed alone)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  score
+      ->add_option("--optimal-budget", so.optimal_budget_seconds,
+                   "optimal: seconds of conflict-based search per problem (after the planner)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   score->add_flag("--json", json_out, "print the score as JSON (the challenge's fields)");
   score->add_option("--actions-out", actions_out,
                     "write every problem's joint actions per step (first episode) as JSON");
+
+  auto* check = app.add_subcommand(
+      "check-actions", "Replay a --actions-out file through the DRP world: collisions and cost");
+  std::string actions_file;
+  check->add_option("file", actions_file, "the joint actions (skylane-drp score --actions-out)")
+      ->required();
+  check->add_option("--problems", problems_path, "the problems file (the challenge's 30)")
+      ->capture_default_str();
+  check->add_option("--maps", maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
+      ->capture_default_str();
 
   auto* bench = app.add_subcommand("bench", "Steps per second with random available actions");
   bench->add_option("--maps", bo.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")
@@ -156,6 +209,15 @@ int main(int argc, char** argv) {
         f << out.dump() << "\n";
       }
       return 0;
+    }
+    if (check->parsed()) {
+      const auto problems = skylane::drp::ReadProblems(problems_path);
+      const auto c = skylane::drp::CheckActions(actions_file, problems, maps_dir);
+      std::cout << c.problems << " problems replayed: " << c.collisions << " with a collision, "
+                << c.all_arrived << " with every drone arrived, final cost " << std::fixed
+                << std::setprecision(1) << c.final_cost << "\n";
+      if (!c.first_collision.empty()) std::cout << "first collision: " << c.first_collision << "\n";
+      return c.collisions == 0 && c.problems > 0 ? 0 : 1;
     }
     if (bench->parsed()) {
       const auto r = skylane::drp::RunBench(bo);
