@@ -1,9 +1,16 @@
-# skylane_server_lib (sessions, dispatcher, rooms, server) and the skylane-server daemon.
+# skylane_server_lib (sessions, dispatcher, rooms, server, the HTTP viewer endpoint) and the
+# skylane-server daemon.
 add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp lockstep.cpp room.cpp server.cpp
-                                      server_config.cpp event_loop.cpp map_catalog.cpp)
+                                      server_config.cpp event_loop.cpp map_catalog.cpp
+                                      http_server.cpp http_session.cpp)
 skylane_include_root(skylane_server_lib PUBLIC server)
 target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_core skylane_maps skylane_paths Boost::headers
-                                                spdlog::spdlog Threads::Threads)
+                                                spdlog::spdlog Threads::Threads
+                                         PRIVATE skylane_replay nlohmann_json::nlohmann_json)
+# The viewer page the HTTP endpoint serves (tools/viewer; --viewer-dir overrides it).
+target_compile_definitions(skylane_server_lib PUBLIC
+                           SKYLANE_VIEWER_DIR="${CMAKE_SOURCE_DIR}/tools/viewer")
+target_compile_definitions(skylane_server_lib PRIVATE SKYLANE_VERSION="${PROJECT_VERSION}")
 add_executable(skylane-server main.cpp)
 target_link_libraries(skylane-server PRIVATE skylane_server_lib CLI11::CLI11)
 # Boost 1.74's asio/awaitable.hpp uses std::exchange without including <utility> (fails in C++20

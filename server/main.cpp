@@ -103,6 +103,34 @@ int main(int argc, char** argv) {
                  "keep polling this long after each event before sleeping: lower step latency, "
                  "one busy core while a room steps (default 0 = never)")
       ->check(CLI::Range(0, 1000000));
+  int http_port = -2;
+  std::string http_host, viewer_dir, replay_dir;
+  uint64_t http_max_connections = 0, viewer_max_queued_bytes = 0, http_max_request_bytes = 0,
+           max_replay_bytes = 0;
+  int64_t http_idle_timeout_ms = -1;
+  app.add_option(
+         "--http-port", http_port,
+         "serve the browser viewer, GET /rooms and each room's WebSocket stream (/ws?room=) "
+         "on this port (0 = pick a free one and print it; default: no HTTP)")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--http-host", http_host, "address of the HTTP endpoint (default 127.0.0.1)");
+  app.add_option("--viewer-dir", viewer_dir,
+                 "folder of the viewer page (index.html, viewer.js; default " +
+                     defaults.http.viewer_dir + ")");
+  app.add_option("--replay-dir", replay_dir,
+                 "serve replay files of this folder by plain name: GET /replays, "
+                 "/replay?path=NAME (default: none)");
+  app.add_option("--http-max-connections", http_max_connections,
+                 "HTTP and WebSocket connections (default 32)");
+  app.add_option("--viewer-max-queued-bytes", viewer_max_queued_bytes,
+                 "unsent bytes of a WebSocket viewer before it is dropped (default 8388608)");
+  app.add_option("--http-max-request-bytes", http_max_request_bytes,
+                 "largest HTTP request head or body, and WebSocket message in (default 16384)");
+  app.add_option("--http-idle-timeout-ms", http_idle_timeout_ms,
+                 "close an idle HTTP connection; ping a WebSocket viewer and close it when it does "
+                 "not answer (default 30000; 0 = never)");
+  app.add_option("--max-replay-bytes", max_replay_bytes,
+                 "a larger replay file is not served (default 67108864)");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error (default info)");
   CLI11_PARSE(app, argc, argv);
 
@@ -159,6 +187,18 @@ int main(int argc, char** argv) {
       else if (flag == "max-map-file-bytes")
         config.max_map_file_bytes = v;
     }
+    if (http_port >= 0) config.http.port = http_port;
+    if (!http_host.empty()) config.http.host = http_host;
+    if (!viewer_dir.empty()) config.http.viewer_dir = viewer_dir;
+    if (!replay_dir.empty()) config.http.replay_dir = replay_dir;
+    if (http_max_connections)
+      config.http.max_connections = static_cast<uint32_t>(http_max_connections);
+    if (viewer_max_queued_bytes) config.http.viewer_max_queued_bytes = viewer_max_queued_bytes;
+    if (http_max_request_bytes)
+      config.http.max_request_bytes = static_cast<uint32_t>(http_max_request_bytes);
+    if (http_idle_timeout_ms >= 0)
+      config.http.idle_timeout_ms = static_cast<uint32_t>(http_idle_timeout_ms);
+    if (max_replay_bytes) config.http.max_replay_bytes = max_replay_bytes;
     if (config.min_frame_bytes_per_s == 0) {
       throw std::runtime_error("--min-frame-bytes-per-s: must be > 0");
     }
@@ -167,6 +207,10 @@ int main(int argc, char** argv) {
     skylane::server::Server server(io, config);
     const uint16_t bound = server.Listen();
     std::cout << "skylane-server listening on " << config.host << ":" << bound << std::endl;
+    if (server.http_port() != 0) {
+      std::cout << "skylane-server viewer at http://" << config.http.host << ":"
+                << server.http_port() << "/" << std::endl;
+    }
     boost::asio::signal_set signals(io, SIGINT, SIGTERM);
     signals.async_wait([&](const boost::system::error_code& ec, int sig) {
       if (ec) return;

@@ -111,6 +111,7 @@ void Room::OnAction(Participant& member, const wire::Action& a) {
 
 void Room::OnEpisodeStart(uint64_t episode, const Task& task) {
   Broadcast(wire::EpisodeStartMessage(spec(), episode, task));
+  for (RoomObserver* o : observers_) o->OnRoomEpisodeStart(*this, episode, task);
 }
 
 void Room::OnObservationDue(DroneId drone, ParticipantId owner) {
@@ -140,10 +141,12 @@ void Room::OnStepResult(const StepResult& result, const std::vector<wire::Event>
                         const std::vector<NodeId>& applied) {
   Broadcast(wire::StepResultMessage(name(), lockstep_.episode(), result, server_events, applied,
                                     lockstep_.world()));
+  for (RoomObserver* o : observers_) o->OnRoomStep(*this, applied, result);
 }
 
 void Room::OnEpisodeEnd(uint64_t episode, bool aborted, uint64_t transcript_hash) {
   Broadcast(wire::EpisodeEndMessage(name(), episode, lockstep_.world(), aborted, transcript_hash));
+  for (RoomObserver* o : observers_) o->OnRoomEpisodeEnd(*this, episode, aborted);
 }
 
 void Room::OnDeadlineSet() { ArmStepTimer(); }
@@ -221,6 +224,17 @@ void Room::Close(const std::string& reason) {
   env.mutable_room_closed()->set_reason(reason);
   Broadcast(env);
   spdlog::info("room {}: closed ({})", name(), reason);
+  const auto observers = observers_;  // an observer may remove itself
+  for (RoomObserver* o : observers) o->OnRoomClosed(*this, reason);
+}
+
+void Room::AddObserver(RoomObserver* observer) {
+  if (std::find(observers_.begin(), observers_.end(), observer) == observers_.end())
+    observers_.push_back(observer);
+}
+
+void Room::RemoveObserver(RoomObserver* observer) {
+  observers_.erase(std::remove(observers_.begin(), observers_.end(), observer), observers_.end());
 }
 
 }  // namespace skylane::server

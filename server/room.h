@@ -12,6 +12,7 @@
 #include "proto/wire.h"
 #include "server/lockstep.h"
 #include "server/participant.h"
+#include "server/room_observer.h"
 #include "server/server_config.h"
 
 namespace skylane::server {
@@ -51,6 +52,14 @@ class Room : public LockstepListener {
 
   uint64_t episodes_finished() const { return lockstep_.episodes_finished(); }
 
+  // Observer hook (the HTTP viewer stream, the recorder): called after each episode start, step,
+  // episode end and on closing. The observer must outlive the room or be removed first.
+  void AddObserver(RoomObserver* observer);
+  void RemoveObserver(RoomObserver* observer);
+  const Map& map() const { return map_; }
+  const World& world() const { return lockstep_.world(); }
+  uint64_t episode() const { return lockstep_.episode(); }
+
  private:
   // LockstepListener
   void OnEpisodeStart(uint64_t episode, const Task& task) override;
@@ -82,6 +91,7 @@ class Room : public LockstepListener {
   bool timer_armed_ = false;
   std::shared_ptr<bool> alive_;
   std::vector<std::shared_ptr<Participant>> members_;
+  std::vector<RoomObserver*> observers_;
 };
 
 }  // namespace skylane::server

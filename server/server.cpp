@@ -8,6 +8,7 @@
 
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
+#include "server/http_server.h"
 
 namespace skylane::server {
 
@@ -32,6 +33,7 @@ Server::Server(asio::io_context& io, ServerConfig config)
 }
 
 Server::~Server() {
+  http_.reset();  // it watches the rooms
   *alive_ = false;
   loader_.join();
 }
@@ -52,7 +54,30 @@ uint16_t Server::Listen() {
                config_.host, port_, rooms_.size(), config_.max_connections, config_.max_frame_size);
   Accept();
   StartSweep();
+  if (config_.http.port >= 0) {
+    http_ = std::make_unique<HttpServer>(io_, *this, config_.http);
+    http_->Listen();
+  }
   return port_;
+}
+
+uint16_t Server::http_port() const { return http_ ? http_->port() : 0; }
+
+void Server::AddRoomObserver(RoomObserver* observer) {
+  room_observers_.push_back(observer);
+  for (auto& r : rooms_) r->AddObserver(observer);
+}
+
+void Server::RemoveRoomObserver(RoomObserver* observer) {
+  room_observers_.erase(std::remove(room_observers_.begin(), room_observers_.end(), observer),
+                        room_observers_.end());
+  for (auto& r : rooms_) r->RemoveObserver(observer);
+}
+
+std::vector<const Room*> Server::Rooms() const {
+  std::vector<const Room*> out;
+  for (const auto& r : rooms_) out.push_back(r.get());
+  return out;
 }
 
 std::chrono::milliseconds Server::SweepPeriod() const {
@@ -316,6 +341,7 @@ Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId c
   options.max_policy_bytes = config_.max_policy_bytes;
   options.creator = creator;
   rooms_.push_back(std::make_unique<Room>(io_, spec, *map, options));
+  for (RoomObserver* o : room_observers_) rooms_.back()->AddObserver(o);
   spdlog::info(
       "room {} created: map {}, {} drones, seed {}, vanish_at_goal {}, on_collision {}, max_steps "
       "{}, step timeout {} ms, max episodes {}",
@@ -362,6 +388,7 @@ void Server::Shutdown(const std::string& reason) {
   accept_backoff_.cancel();
   sweep_timer_.cancel();
   for (auto& r : rooms_) r->Close("server shutting down: " + reason);
+  if (http_) http_->Shutdown();
   wire::Envelope bye;
   bye.mutable_goodbye()->set_reason("server shutting down: " + reason);
   const auto sessions = sessions_;

@@ -14,10 +14,13 @@
 #include "server/dispatcher.h"
 #include "server/map_catalog.h"
 #include "server/room.h"
+#include "server/room_observer.h"
 #include "server/server_config.h"
 #include "server/session.h"
 
 namespace skylane::server {
+
+class HttpServer;
 
 class Server {
  public:
@@ -25,9 +28,17 @@ class Server {
   Server(boost::asio::io_context& io, ServerConfig config);
   ~Server();  // waits for a map load in progress (bounded by the file size cap)
 
-  // Binds and listens; returns the bound port (the chosen one when config.port == 0).
+  // Binds and listens; returns the bound port (the chosen one when config.port == 0). Also
+  // starts the viewer's HTTP endpoint when config.http.port >= 0.
   uint16_t Listen();
   uint16_t port() const { return port_; }
+  // The HTTP endpoint's bound port (0 when there is none) and the endpoint itself.
+  uint16_t http_port() const;
+  HttpServer* http() const { return http_.get(); }
+  // Every room, present and future, calls `observer` (which must be removed before it dies).
+  void AddRoomObserver(RoomObserver* observer);
+  void RemoveRoomObserver(RoomObserver* observer);
+  std::vector<const Room*> Rooms() const;
   // Says Goodbye to every client, closes the rooms and the acceptor; the io_context then runs
   // out of work (sockets are force-closed after 2 s at the latest).
   void Shutdown(const std::string& reason);
@@ -83,6 +94,8 @@ class Server {
   MapCatalog catalog_;
   std::vector<std::unique_ptr<Room>> rooms_;
   std::map<const Room*, std::chrono::steady_clock::time_point> empty_since_;  // clients' rooms
+  std::vector<RoomObserver*> room_observers_;
+  std::unique_ptr<HttpServer> http_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
   boost::asio::thread_pool loader_{1};  // loads maps clients name; last member: joined first
 };

@@ -47,8 +47,8 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
   } catch (const json::exception& e) {
     Fail(source, "<root>", std::string("invalid JSON: ") + e.what());
   }
-  CheckKeys(root, {"name", "host", "port", "maps_dir", "busy_poll_us", "limits", "rooms"}, source,
-            "<root>");
+  CheckKeys(root, {"name", "host", "port", "maps_dir", "busy_poll_us", "limits", "rooms", "http"},
+            source, "<root>");
   Read(root, "name", cfg.name, source, "<root>");
   Read(root, "host", cfg.host, source, "<root>");
   Read(root, "port", cfg.port, source, "<root>");
@@ -83,6 +83,28 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
     Read(l, "evict_after_timeouts", cfg.evict_after_timeouts, source, "limits");
     Read(l, "max_policy_bytes", cfg.max_policy_bytes, source, "limits");
     if (cfg.min_frame_bytes_per_s == 0) Fail(source, "limits.min_frame_bytes_per_s", "must be > 0");
+  }
+  if (root.contains("http")) {
+    const json& h = root["http"];
+    CheckKeys(
+        h,
+        {"port", "host", "viewer_dir", "replay_dir", "max_connections", "max_request_bytes",
+         "idle_timeout_ms", "viewer_max_queued_bytes", "max_replay_bytes", "max_history_bytes"},
+        source, "http");
+    Read(h, "port", cfg.http.port, source, "http");
+    Read(h, "host", cfg.http.host, source, "http");
+    Read(h, "viewer_dir", cfg.http.viewer_dir, source, "http");
+    Read(h, "replay_dir", cfg.http.replay_dir, source, "http");
+    Read(h, "max_connections", cfg.http.max_connections, source, "http");
+    Read(h, "max_request_bytes", cfg.http.max_request_bytes, source, "http");
+    Read(h, "idle_timeout_ms", cfg.http.idle_timeout_ms, source, "http");
+    Read(h, "viewer_max_queued_bytes", cfg.http.viewer_max_queued_bytes, source, "http");
+    Read(h, "max_replay_bytes", cfg.http.max_replay_bytes, source, "http");
+    Read(h, "max_history_bytes", cfg.http.max_history_bytes, source, "http");
+    if (cfg.http.port < -1 || cfg.http.port > 65535) {
+      Fail(source, "http.port",
+           "must be -1 (off) or 0..65535, got " + std::to_string(cfg.http.port));
+    }
   }
   if (root.contains("rooms")) {
     if (!root["rooms"].is_array()) Fail(source, "rooms", "expected an array");

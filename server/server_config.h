@@ -13,6 +13,21 @@ namespace skylane::server {
 
 using skylane::RoomSpec;
 
+// The browser viewer's HTTP and WebSocket endpoint (server/http_server.h); off unless a port is
+// set.
+struct HttpConfig {
+  int port = -1;  // -1 = no HTTP endpoint; 0 = pick a free port
+  std::string host = "127.0.0.1";
+  std::string viewer_dir = SKYLANE_VIEWER_DIR;  // index.html and viewer.js, nothing else is served
+  std::string replay_dir;              // GET /replay?path=NAME serves NAME from here ("" = none)
+  uint32_t max_connections = 32;       // HTTP and WebSocket connections together
+  uint32_t max_request_bytes = 16384;  // request head and body; WebSocket messages in
+  uint32_t idle_timeout_ms = 30000;    // HTTP keep-alive; a WebSocket viewer is pinged
+  uint64_t viewer_max_queued_bytes = 8u << 20;  // unsent bytes of a viewer; above it: dropped
+  uint64_t max_replay_bytes = 64u << 20;        // a larger replay file is refused
+  uint64_t max_history_bytes = 4u << 20;  // per room: the running episode kept for late viewers
+};
+
 struct ServerConfig {
   std::string name = "skylane-server";
   std::string host = "127.0.0.1";
@@ -41,12 +56,14 @@ struct ServerConfig {
   uint64_t max_policy_bytes = 4u << 20;  // PolicyUpdate.data limit (only learners may send one)
   uint32_t busy_poll_us = 0;    // poll without sleeping this long after each event (0 = never)
   std::vector<RoomSpec> rooms;  // created at start; empty = one default room
+  HttpConfig http;
 };
 
 // The embedded default room: "default" on near-grid9, 3 drones, seed 1.
 RoomSpec DefaultRoom();
 
-// Reads a JSON config: {"host":..,"port":..,"limits":{...},"rooms":[{"name":..,"map":..}]}.
+// Reads a JSON config: {"host":..,"port":..,"limits":{...},"rooms":[{"name":..,"map":..}],
+// "http":{...}}.
 // Unknown keys are errors. Throws std::runtime_error naming the file, the entry and the value.
 ServerConfig LoadServerConfig(const std::string& path, ServerConfig base = {});
 ServerConfig ParseServerConfig(const std::string& text, const std::string& source,

@@ -1,0 +1,64 @@
+#include "common/replay/replay_lines.h"
+
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace skylane {
+
+using nlohmann::json;
+
+std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extra_json_fields) {
+  if (!header.graph) throw std::invalid_argument("replay header without a graph");
+  const Graph& g = *header.graph;
+  json nodes = json::array(), edges = json::array();
+  for (const Node& n : g.nodes()) nodes.push_back({n.x, n.y});
+  for (const Edge& e : g.edges()) edges.push_back({e.u, e.v, e.cost, e.steps});
+  const json h{{"format", kReplayFormat},
+               {"map", header.map},
+               {"map_hash", MapHash(g)},
+               {"rules", header.rules},
+               {"vanish_at_goal", header.world.vanish_at_goal},
+               {"on_collision", ToString(header.world.on_collision)},
+               {"max_steps", header.world.max_steps},
+               {"seed", header.seed},
+               {"policy", header.policy},
+               {"version", header.version},
+               {"step_length", g.step_length()},
+               {"nodes", nodes},
+               {"edges", edges}};
+  std::string line = h.dump();
+  if (!extra_json_fields.empty()) line.insert(line.size() - 1, "," + extra_json_fields);
+  return line;
+}
+
+std::string ReplayEpisodeLine(int64_t episode, const Task& task) {
+  return json{{"episode", episode}, {"starts", task.starts}, {"goals", task.goals}}.dump();
+}
+
+std::string ReplayStepLine(const World& world, const std::vector<NodeId>& actions,
+                           const StepResult& result) {
+  json drones = json::array(), events = json::array();
+  for (const DroneState& d : world.drones()) {
+    drones.push_back(
+        {d.pos.node, d.pos.next, d.pos.progress, d.pos.edge_steps, static_cast<int>(d.status)});
+  }
+  for (const Event& e : result.events) {
+    events.push_back({ToString(e.type), e.drone, e.other, e.node, e.node2});
+  }
+  return json{{"t", result.step},
+              {"actions", actions},
+              {"drones", drones},
+              {"events", events},
+              {"team_reward", result.team_reward}}
+      .dump();
+}
+
+std::string ReplayEndLine(const World& world) {
+  return json{{"end", true},
+              {"terminated", world.terminated()},
+              {"truncated", world.truncated()},
+              {"team_cost", world.team_cost()}}
+      .dump();
+}
+
+}  // namespace skylane

@@ -1,0 +1,324 @@
+#include "server/http_server.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common/replay/replay_lines.h"
+#include "server/http_session.h"
+#include "server/room.h"
+#include "server/server.h"
+
+namespace skylane::server {
+
+namespace asio = boost::asio;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr std::size_t kMaxListedReplays = 1000;
+
+HttpReply Text(int status, const std::string& body) {
+  return {status, "text/plain; charset=utf-8", body + "\n"};
+}
+
+HttpReply Json(const json& j) { return {200, "application/json", j.dump() + "\n"}; }
+
+// A file name that cannot leave its folder: letters, digits, '.', '-', '_', not starting with '.'.
+bool IsPlainFileName(const std::string& name) {
+  if (name.empty() || name.size() > 255 || name[0] == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '.' || c == '-' || c == '_';
+  });
+}
+
+}  // namespace
+
+std::string HttpPath(const std::string& target) { return target.substr(0, target.find('?')); }
+
+std::string HttpQueryParam(const std::string& target, const std::string& key) {
+  const auto q = target.find('?');
+  if (q == std::string::npos) return "";
+  std::istringstream query(target.substr(q + 1));
+  std::string part;
+  while (std::getline(query, part, '&')) {
+    const auto eq = part.find('=');
+    if (eq == std::string::npos || part.substr(0, eq) != key) continue;
+    const std::string v = part.substr(eq + 1);
+    std::string out;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (v[i] == '%' && i + 2 < v.size() && std::isxdigit(static_cast<unsigned char>(v[i + 1])) &&
+          std::isxdigit(static_cast<unsigned char>(v[i + 2]))) {
+        out.push_back(static_cast<char>(std::stoi(v.substr(i + 1, 2), nullptr, 16)));
+        i += 2;
+      } else {
+        out.push_back(v[i] == '+' ? ' ' : v[i]);
+      }
+    }
+    return out;
+  }
+  return "";
+}
+
+HttpServer::HttpServer(asio::io_context& io, Server& server, HttpConfig config)
+    : io_(io), server_(server), config_(std::move(config)), acceptor_(io) {}
+
+HttpServer::~HttpServer() {
+  *alive_ = false;
+  server_.RemoveRoomObserver(this);
+}
+
+uint16_t HttpServer::Listen() {
+  const auto address = asio::ip::make_address(config_.host);
+  const asio::ip::tcp::endpoint endpoint(address, static_cast<uint16_t>(config_.port));
+  acceptor_.open(endpoint.protocol());
+  acceptor_.set_option(asio::ip::tcp::acceptor::reuse_address(true));
+  acceptor_.bind(endpoint);
+  acceptor_.listen();
+  port_ = acceptor_.local_endpoint().port();
+  if (!address.is_loopback()) {
+    spdlog::warn("http: bound to {}, which is not a loopback address: other machines can watch",
+                 config_.host);
+  }
+  server_.AddRoomObserver(this);
+  spdlog::info("http: viewer at http://{}:{}/ (max {} connections, viewer queue {} bytes)",
+               config_.host, port_, config_.max_connections, config_.viewer_max_queued_bytes);
+  Accept();
+  return port_;
+}
+
+void HttpServer::Accept() {
+  acceptor_.async_accept([this](const boost::system::error_code& ec, asio::ip::tcp::socket s) {
+    if (ec == asio::error::operation_aborted || shutting_down_) return;
+    if (!ec) StartHttpSession(std::move(s), *this, alive_);
+    Accept();
+  });
+}
+
+void HttpServer::Shutdown() {
+  if (shutting_down_) return;
+  shutting_down_ = true;
+  boost::system::error_code ignored;
+  acceptor_.close(ignored);
+  server_.RemoveRoomObserver(this);
+  const auto connections = connections_;
+  for (const auto& weak : connections) {
+    if (auto c = weak.lock()) c->Stop();
+  }
+  connections_.clear();
+  feeds_.clear();
+}
+
+void HttpServer::Register(const std::shared_ptr<HttpConnection>& connection) {
+  connections_.erase(std::remove_if(connections_.begin(), connections_.end(),
+                                    [](const auto& w) { return w.expired(); }),
+                     connections_.end());
+  connections_.push_back(connection);
+}
+
+std::size_t HttpServer::num_connections() const {
+  return static_cast<std::size_t>(std::count_if(connections_.begin(), connections_.end(),
+                                                [](const auto& w) { return !w.expired(); }));
+}
+
+std::size_t HttpServer::num_viewers(const std::string& room) const {
+  const auto it = feeds_.find(room);
+  if (it == feeds_.end()) return 0;
+  return static_cast<std::size_t>(
+      std::count_if(it->second.viewers.begin(), it->second.viewers.end(), [](const Viewer& v) {
+        const auto p = v.viewer.lock();
+        return p && !p->closed();
+      }));
+}
+
+HttpReply HttpServer::Get(const std::string& target) const {
+  const std::string path = HttpPath(target);
+  if (path == "/" || path == "/index.html")
+    return StaticFile("index.html", "text/html; charset=utf-8");
+  if (path == "/viewer.js") return StaticFile("viewer.js", "text/javascript; charset=utf-8");
+  if (path == "/rooms") return Rooms();
+  if (path == "/replays") return Replays();
+  if (path == "/replay") return ReplayFile(HttpQueryParam(target, "path"));
+  return Text(404, "not found");
+}
+
+HttpReply HttpServer::StaticFile(const std::string& file, const std::string& type) const {
+  std::ifstream in(fs::path(config_.viewer_dir) / file, std::ios::binary);
+  if (!in) {
+    spdlog::error("http: cannot read {}/{}", config_.viewer_dir, file);
+    return Text(500, "the viewer page is not installed on this server");
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return {200, type, ss.str()};
+}
+
+HttpReply HttpServer::Rooms() const {
+  json rooms = json::array();
+  for (const Room* r : server_.Rooms()) {
+    rooms.push_back({{"name", r->name()},
+                     {"map", r->spec().map},
+                     {"drones", r->spec().num_drones},
+                     {"episode", r->episode()},
+                     {"step", r->world().step()},
+                     {"running", r->running()},
+                     {"closed", r->closed()},
+                     {"viewers", num_viewers(r->name())}});
+  }
+  return Json({{"rooms", rooms}, {"replays", !config_.replay_dir.empty()}});
+}
+
+HttpReply HttpServer::Replays() const {
+  json names = json::array();
+  if (!config_.replay_dir.empty()) {
+    std::vector<std::string> found;
+    std::error_code ec;
+    for (fs::directory_iterator it(config_.replay_dir, ec), end; !ec && it != end;
+         it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (IsPlainFileName(name) && it->is_regular_file(ec) && !it->is_symlink(ec)) {
+        found.push_back(name);
+      }
+    }
+    std::sort(found.begin(), found.end());
+    if (found.size() > kMaxListedReplays) found.resize(kMaxListedReplays);
+    for (auto& n : found) names.push_back(n);
+  }
+  return Json({{"replays", names}});
+}
+
+HttpReply HttpServer::ReplayFile(const std::string& name) const {
+  if (config_.replay_dir.empty()) return Text(404, "this server serves no replay files");
+  if (!IsPlainFileName(name)) {
+    return Text(
+        400,
+        "a replay is named by a plain file name (letters, digits, '.', '-', '_'): see /replays");
+  }
+  const fs::path path = fs::path(config_.replay_dir) / name;
+  std::error_code ec;
+  const auto status = fs::symlink_status(path, ec);
+  if (ec || !fs::is_regular_file(status)) return Text(404, "no replay named '" + name + "'");
+  const auto size = fs::file_size(path, ec);
+  if (ec) return Text(404, "no replay named '" + name + "'");
+  if (size > config_.max_replay_bytes) {
+    return Text(413, "replay '" + name + "' is larger than " +
+                         std::to_string(config_.max_replay_bytes) + " bytes");
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::string first;
+  if (!in || !std::getline(in, first)) return Text(404, "no replay named '" + name + "'");
+  const json header = json::parse(first, nullptr, /*allow_exceptions=*/false);
+  if (!header.is_object() || header.value("format", "") != std::string(kReplayFormat)) {
+    return Text(415, "'" + name + "' is not a " + std::string(kReplayFormat) + " file");
+  }
+  in.seekg(0);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return {200, "application/x-ndjson", ss.str()};
+}
+
+HttpServer::Feed& HttpServer::FeedOf(const Room& room) {
+  Feed& feed = feeds_[room.name()];
+  if (!feed.header) {
+    ReplayHeader h;
+    h.map = room.spec().map;
+    h.world = room.world().config();
+    h.seed = room.spec().seed;
+    h.policy = "live";
+    h.version = SKYLANE_VERSION;
+    h.graph = room.map().graph;
+    const std::string extra = "\"room\":" + json(room.name()).dump() + ",\"live\":true";
+    feed.header = std::make_shared<const std::string>(ReplayHeaderLine(h, extra));
+  }
+  return feed;
+}
+
+std::optional<std::string> HttpServer::Subscribe(const std::string& room_name,
+                                                 const std::shared_ptr<HttpViewer>& viewer) {
+  Room* room = shutting_down_ ? nullptr : server_.FindRoom(room_name);
+  if (room == nullptr || room->closed()) {
+    return json{{"error", "no open room named '" + room_name + "': see /rooms"}}.dump();
+  }
+  Feed& feed = FeedOf(*room);
+  if (!viewer->Push(feed.header)) return std::nullopt;
+  Viewer v{viewer, false};
+  if (room->running()) {
+    if (feed.episode_complete) {
+      for (const auto& line : feed.episode) {
+        if (!viewer->Push(line)) return std::nullopt;
+      }
+    } else {
+      v.waiting = true;
+    }
+  }
+  feed.viewers.push_back(std::move(v));
+  return std::nullopt;
+}
+
+void HttpServer::Publish(Feed& feed, const std::string& line, bool keep) {
+  auto message = std::make_shared<const std::string>(line);
+  if (keep && feed.episode_complete) {
+    feed.episode_bytes += message->size();
+    if (feed.episode_bytes > config_.max_history_bytes) {
+      feed.episode.clear();  // too long to keep: later viewers start with the next episode
+      feed.episode_complete = false;
+    } else {
+      feed.episode.push_back(message);
+    }
+  }
+  auto& viewers = feed.viewers;
+  for (auto& v : viewers) {
+    const auto p = v.viewer.lock();
+    if (p && !v.waiting && !p->closed()) p->Push(message);
+  }
+  viewers.erase(std::remove_if(viewers.begin(), viewers.end(),
+                               [](const Viewer& v) {
+                                 const auto p = v.viewer.lock();
+                                 return !p || p->closed();
+                               }),
+                viewers.end());
+}
+
+void HttpServer::OnRoomEpisodeStart(const Room& room, uint64_t episode, const Task& task) {
+  Feed& feed = FeedOf(room);
+  feed.episode.clear();
+  feed.episode_bytes = 0;
+  feed.episode_complete = true;
+  for (auto& v : feed.viewers) v.waiting = false;
+  Publish(feed, ReplayEpisodeLine(static_cast<int64_t>(episode), task), true);
+}
+
+void HttpServer::OnRoomStep(const Room& room, const std::vector<NodeId>& applied,
+                            const StepResult& result) {
+  Feed& feed = FeedOf(room);
+  if (feed.viewers.empty() && !feed.episode_complete) return;
+  Publish(feed, ReplayStepLine(room.world(), applied, result), true);
+}
+
+void HttpServer::OnRoomEpisodeEnd(const Room& room, uint64_t /*episode*/, bool aborted) {
+  Feed& feed = FeedOf(room);
+  std::string line = ReplayEndLine(room.world());
+  if (aborted) line.insert(line.size() - 1, ",\"aborted\":true");
+  Publish(feed, line, false);
+  feed.episode.clear();
+  feed.episode_bytes = 0;
+  feed.episode_complete = false;
+}
+
+void HttpServer::OnRoomClosed(const Room& room, const std::string& reason) {
+  const auto it = feeds_.find(room.name());
+  if (it == feeds_.end()) return;
+  Publish(it->second, json{{"closed", true}, {"reason", reason}}.dump(), false);
+  for (auto& v : it->second.viewers) {
+    if (auto p = v.viewer.lock()) p->Finish();
+  }
+  feeds_.erase(it);
+}
+
+}  // namespace skylane::server

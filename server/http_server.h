@@ -1,0 +1,119 @@
+// The browser viewer's endpoint: serves the viewer page, GET /rooms, replay files from one
+// folder, and a WebSocket observer stream of any room's steps (replay-format JSON lines).
+#pragma once
+
+#include <atomic>
+#include <boost/asio.hpp>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "server/room_observer.h"
+#include "server/server_config.h"
+
+namespace skylane::server {
+
+class Server;
+
+// One connection of the endpoint (HTTP or WebSocket), as the server sees it.
+class HttpConnection {
+ public:
+  virtual ~HttpConnection() = default;
+  virtual void Stop() = 0;  // closes at once
+};
+
+// One WebSocket viewer as the feeds see it: a bounded queue of messages to send.
+class HttpViewer : public HttpConnection {
+ public:
+  // Queues a message; never blocks. A viewer whose queue would pass its cap is dropped (returns
+  // false, and it is closed at once).
+  virtual bool Push(std::shared_ptr<const std::string> message) = 0;
+  // Sends what is queued, then closes.
+  virtual void Finish() = 0;
+  virtual bool closed() const = 0;
+};
+
+// A served response: status, content type and body.
+struct HttpReply {
+  int status = 200;
+  std::string content_type = "text/plain; charset=utf-8";
+  std::string body;
+};
+
+// The path of a request target ("/ws?room=a" -> "/ws") and one query parameter's value,
+// percent-decoded ("" when absent).
+std::string HttpPath(const std::string& target);
+std::string HttpQueryParam(const std::string& target, const std::string& key);
+
+class HttpServer : public RoomObserver {
+ public:
+  HttpServer(boost::asio::io_context& io, Server& server, HttpConfig config);
+  ~HttpServer() override;
+
+  // Binds and listens; returns the bound port. Watches every room of `server` from now on.
+  uint16_t Listen();
+  uint16_t port() const { return port_; }
+  // Closes the acceptor and every connection.
+  void Shutdown();
+  const HttpConfig& config() const { return config_; }
+
+  // The answer to a GET of `target` (path and query) other than the WebSocket upgrade.
+  HttpReply Get(const std::string& target) const;
+  // A viewer asks for `room`'s stream: it gets the header (the map) and the running episode so
+  // far, then every step. Returns an error message when there is no such room.
+  std::optional<std::string> Subscribe(const std::string& room,
+                                       const std::shared_ptr<HttpViewer>& viewer);
+  // Connection accounting (HTTP and WebSocket together; max_connections is checked on accept).
+  void Register(const std::shared_ptr<HttpConnection>& connection);
+  void CountDropped() { ++viewers_dropped_; }
+
+  uint64_t viewers_dropped() const { return viewers_dropped_.load(); }
+  std::size_t num_viewers(const std::string& room) const;
+  std::size_t num_connections() const;
+
+  // RoomObserver
+  void OnRoomEpisodeStart(const Room& room, uint64_t episode, const Task& task) override;
+  void OnRoomStep(const Room& room, const std::vector<NodeId>& applied,
+                  const StepResult& result) override;
+  void OnRoomEpisodeEnd(const Room& room, uint64_t episode, bool aborted) override;
+  void OnRoomClosed(const Room& room, const std::string& reason) override;
+
+ private:
+  struct Viewer {
+    std::weak_ptr<HttpViewer> viewer;
+    bool waiting = false;  // joined when the episode's start was no longer kept: from the next one
+  };
+  // A room's stream: the header line, the running episode's lines (while within the cap), and
+  // the viewers.
+  struct Feed {
+    std::shared_ptr<const std::string> header;
+    std::vector<std::shared_ptr<const std::string>> episode;
+    uint64_t episode_bytes = 0;
+    bool episode_complete = false;  // `episode` holds the running episode from its start
+    std::vector<Viewer> viewers;
+  };
+  Feed& FeedOf(const Room& room);
+  // Pushes to every viewer not waiting; drops the closed ones.
+  void Publish(Feed& feed, const std::string& line, bool keep);
+  void Accept();
+  HttpReply Rooms() const;
+  HttpReply Replays() const;
+  HttpReply ReplayFile(const std::string& name) const;
+  HttpReply StaticFile(const std::string& file, const std::string& type) const;
+
+  boost::asio::io_context& io_;
+  Server& server_;
+  HttpConfig config_;
+  boost::asio::ip::tcp::acceptor acceptor_;
+  uint16_t port_ = 0;
+  bool shutting_down_ = false;
+  std::atomic<uint64_t> viewers_dropped_{0};  // read by tests from other threads
+  std::map<std::string, Feed> feeds_;         // by room name
+  std::vector<std::weak_ptr<HttpConnection>> connections_;
+  std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
+};
+
+}  // namespace skylane::server

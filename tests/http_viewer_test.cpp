@@ -1,0 +1,263 @@
+// The viewer's HTTP endpoint: the page and nothing else, GET /rooms, replay files from one folder,
+// and the WebSocket stream of a room's steps; a viewer that never reads is dropped while the room
+// keeps stepping.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+
+#include <atomic>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "client/client.h"
+#include "common/maps/map_file.h"
+#include "common/replay/replay_lines.h"
+#include "net_test_support.h"
+#include "server/http_server.h"
+#include "server/server.h"
+
+namespace skylane {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using nlohmann::json;
+
+// A server with its HTTP endpoint, its io_context on a background thread.
+class HttpTestServer {
+ public:
+  explicit HttpTestServer(server::ServerConfig config) {
+    config.host = "127.0.0.1";
+    config.port = 0;
+    config.http.port = 0;
+    server_ = std::make_unique<server::Server>(io_, config);
+    port_ = server_->Listen();
+    http_port_ = server_->http_port();
+    thread_ = std::thread([this] { io_.run(); });
+  }
+  ~HttpTestServer() {
+    asio::post(io_, [this] { server_->Shutdown("test over"); });
+    thread_.join();
+  }
+  uint16_t port() const { return port_; }
+  uint16_t http_port() const { return http_port_; }
+  uint64_t dropped() const { return server_->http()->viewers_dropped(); }
+
+ private:
+  asio::io_context io_;
+  std::unique_ptr<server::Server> server_;
+  uint16_t port_ = 0, http_port_ = 0;
+  std::thread thread_;
+};
+
+void ReceiveTimeout(tcp::socket& s, int seconds) {
+  timeval tv{seconds, 0};
+  ::setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+}
+
+// One GET over a fresh connection: status and body.
+std::pair<int, std::string> Get(uint16_t port, const std::string& target) {
+  asio::io_context io;
+  tcp::socket s(io);
+  s.connect({asio::ip::make_address("127.0.0.1"), port});
+  ReceiveTimeout(s, 10);
+  http::request<http::empty_body> req{http::verb::get, target, 11};
+  req.set(http::field::host, "127.0.0.1");
+  http::write(s, req);
+  beast::flat_buffer buf;
+  http::response<http::string_body> res;
+  http::read(s, buf, res);
+  return {static_cast<int>(res.result_int()), res.body()};
+}
+
+// A WebSocket viewer of `room`; `receive_buffer` > 0 shrinks its socket's receive buffer.
+struct WsViewer {
+  asio::io_context io;
+  websocket::stream<tcp::socket> ws{io};
+  WsViewer(uint16_t port, const std::string& room, int receive_buffer = 0) {
+    auto& s = ws.next_layer();
+    s.open(tcp::v4());
+    if (receive_buffer > 0) s.set_option(asio::socket_base::receive_buffer_size(receive_buffer));
+    s.connect({asio::ip::make_address("127.0.0.1"), port});
+    ReceiveTimeout(s, 10);
+    ws.handshake("127.0.0.1", "/ws?room=" + room);
+  }
+  // The next message as JSON; null when the stream ends.
+  json Next() {
+    beast::flat_buffer buf;
+    beast::error_code ec;
+    ws.read(buf, ec);
+    if (ec) return nullptr;
+    return json::parse(beast::buffers_to_string(buf.data()));
+  }
+};
+
+server::RoomSpec Spec(const std::string& name, const std::string& map, int drones) {
+  server::RoomSpec spec;
+  spec.name = name;
+  spec.map = map;
+  spec.num_drones = drones;
+  spec.seed = 3;
+  spec.step_timeout_ms = 3000;
+  return spec;
+}
+
+TEST(HttpViewer, ServesThePageAndNothingElse) {
+  HttpTestServer server(nettest::Config({Spec("r", "near-grid9", 2)}));
+  const auto page = Get(server.http_port(), "/");
+  EXPECT_EQ(page.first, 200);
+  EXPECT_NE(page.second.find("<canvas id=\"map\""), std::string::npos);
+  EXPECT_EQ(Get(server.http_port(), "/index.html").second, page.second);
+  EXPECT_EQ(Get(server.http_port(), "/viewer.js").first, 200);
+  for (const char* bad :
+       {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "/viewer.js/../index.html",
+        "/tools/viewer/index.html", "//etc/passwd", "/index.html%00", "/..%2fCMakeLists.txt"}) {
+    const auto r = Get(server.http_port(), bad);
+    EXPECT_EQ(r.first, 404) << bad;
+    EXPECT_EQ(r.second.find("cmake"), std::string::npos) << bad;
+  }
+}
+
+TEST(HttpViewer, ListsRooms) {
+  HttpTestServer server(nettest::Config({Spec("a", "near-grid9", 2), Spec("b", "aoba18", 3)}));
+  const auto r = Get(server.http_port(), "/rooms");
+  ASSERT_EQ(r.first, 200);
+  const json j = json::parse(r.second);
+  ASSERT_EQ(j["rooms"].size(), 2u);
+  EXPECT_EQ(j["rooms"][1]["name"], "b");
+  EXPECT_EQ(j["rooms"][1]["map"], "aoba18");
+  EXPECT_EQ(j["rooms"][1]["drones"], 3);
+  EXPECT_EQ(j["rooms"][0]["step"], 0);
+  EXPECT_EQ(j["rooms"][0]["running"], false);
+}
+
+TEST(HttpViewer, ServesReplaysOnlyFromItsFolderByPlainName) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skylane-http-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const Map map = LoadMap(ResolveMapPath("near-grid9"));
+  ReplayHeader header;
+  header.map = "near-grid9";
+  header.graph = map.graph;
+  std::ofstream(dir / "one.jsonl") << ReplayHeaderLine(header) << "\n";
+  std::ofstream(dir / "notes.txt") << "not a replay\n";
+  std::ofstream(dir / "big.jsonl") << ReplayHeaderLine(header) << "\n" << std::string(5000, ' ');
+  auto config = nettest::Config({Spec("r", "near-grid9", 2)});
+  config.http.replay_dir = dir.string();
+  config.http.max_replay_bytes = 4000;
+  HttpTestServer server(config);
+  const auto list = Get(server.http_port(), "/replays");
+  EXPECT_EQ(json::parse(list.second)["replays"],
+            json::array({"big.jsonl", "notes.txt", "one.jsonl"}));
+  const auto one = Get(server.http_port(), "/replay?path=one.jsonl");
+  EXPECT_EQ(one.first, 200);
+  EXPECT_EQ(json::parse(one.second.substr(0, one.second.find('\n')))["format"],
+            "skylane.replay.v1");
+  EXPECT_EQ(Get(server.http_port(), "/replay?path=notes.txt").first, 415);
+  EXPECT_EQ(Get(server.http_port(), "/replay?path=big.jsonl").first, 413);
+  for (const char* bad :
+       {"../CMakeLists.txt", "%2e%2e%2fCMakeLists.txt", "/etc/passwd", ".", "..", ""}) {
+    const auto r = Get(server.http_port(), std::string("/replay?path=") + bad);
+    EXPECT_EQ(r.first, 400) << bad;
+    EXPECT_EQ(r.second.find(dir.string()), std::string::npos) << bad;
+  }
+  const auto missing = Get(server.http_port(), "/replay?path=nope.jsonl");
+  EXPECT_EQ(missing.first, 404);
+  EXPECT_EQ(missing.second.find(dir.string()), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(HttpViewer, WebSocketViewerReceivesEveryStepOfARunningRoom) {
+  HttpTestServer server(nettest::Config({Spec("r", "near-grid9", 2)}));
+  WsViewer viewer(server.http_port(), "r");
+  const json header = viewer.Next();
+  EXPECT_EQ(header["format"], "skylane.replay.v1");
+  EXPECT_EQ(header["room"], "r");
+  EXPECT_EQ(header["live"], true);
+  EXPECT_EQ(header["nodes"].size(), 9u);
+  std::thread fly([&] { EXPECT_EQ(nettest::GoodClientFlies(server.port(), "r", 2, 3), 3); });
+  int episodes = 0, steps = 0, expected_t = 0;
+  while (episodes < 3) {
+    const json m = viewer.Next();
+    ASSERT_FALSE(m.is_null()) << "stream ended after " << episodes << " episodes";
+    if (m.contains("episode")) {
+      EXPECT_EQ(m["episode"], episodes);
+      EXPECT_EQ(m["starts"].size(), 2u);
+      expected_t = 1;
+    } else if (m.contains("t")) {
+      EXPECT_EQ(m["t"], expected_t++);  // every step, in order
+      EXPECT_EQ(m["drones"].size(), 2u);
+      EXPECT_EQ(m["actions"].size(), 2u);
+      ++steps;
+    } else if (m.contains("end")) {
+      EXPECT_GT(m["team_cost"].get<int>(), 0);
+      ++episodes;
+    }
+  }
+  fly.join();
+  EXPECT_GT(steps, 3);
+  // A viewer of a room that does not exist is told so.
+  WsViewer nobody(server.http_port(), "nope");
+  EXPECT_NE(nobody.Next().value("error", "").find("no open room"), std::string::npos);
+}
+
+TEST(HttpViewer, ViewerThatNeverReadsIsDroppedWhileTheRoomKeepsStepping) {
+  auto config = nettest::Config({Spec("big", "aoba43", 10)});
+  config.http.viewer_max_queued_bytes = 16 << 10;
+  auto server = std::make_unique<HttpTestServer>(config);
+  WsViewer reader(server->http_port(), "big");
+  WsViewer stalled(server->http_port(), "big", /*receive_buffer=*/4096);
+  ASSERT_FALSE(stalled.Next().is_null());  // the header; then it never reads again
+  std::map<uint64_t, int> seen;            // episode -> its last step, as the reader saw them
+  bool in_order = true;
+  std::thread read([&] {
+    int64_t episode = -1;
+    int expected_t = 0;
+    while (true) {
+      const json m = reader.Next();
+      if (m.is_null() || m.contains("closed")) break;
+      if (m.contains("episode")) {
+        episode = m["episode"].get<int64_t>();
+        expected_t = 1;
+      }
+      if (m.contains("t")) {
+        in_order = in_order && m["t"] == expected_t++;
+        seen[episode] = m["t"].get<int>();
+      }
+    }
+  });
+  client::Client c(nettest::Options("drones"));
+  c.Connect("127.0.0.1", server->port());
+  const auto handle = c.Join("big");
+  c.Claim(10);
+  std::map<uint64_t, int> flown_steps;  // episode -> its last step, as the drones flew them
+  c.on_step_result = [&](const wire::StepResult& r) { flown_steps[r.episode()] = r.step(); };
+  int flown = 0, episodes_after_drop = 0;
+  constexpr int kMaxEpisodes = 300;  // bounded: the drop comes long before
+  while (flown < kMaxEpisodes && episodes_after_drop < 5) {
+    flown += nettest::Fly(c, handle, 1);
+    if (server->dropped() > 0) ++episodes_after_drop;
+  }
+  EXPECT_EQ(server->dropped(), 1u)
+      << "the stalled viewer was not dropped in " << flown << " episodes";
+  EXPECT_EQ(episodes_after_drop, 5);  // the room went on stepping after the drop
+  std::cout << "stalled viewer dropped; " << flown << " episodes flown\n";
+  server.reset();  // the room closes: the reader's stream ends
+  read.join();
+  // The reading viewer saw every step of every episode the drones flew, in order.
+  EXPECT_TRUE(in_order);
+  for (int e = 0; e < flown; ++e) EXPECT_EQ(seen[e], flown_steps[e]) << "episode " << e;
+}
+
+}  // namespace
+}  // namespace skylane
