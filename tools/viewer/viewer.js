@@ -40,6 +40,15 @@ function parseReplay(text) {
 
 function load(text, name) {
   replay = parseReplay(text);
+  fillEpisodes();
+  $("drop").hidden = true;
+  $("app").hidden = false;
+  $("title").textContent = `${name}: ${replay.header.map}, policy ${replay.header.policy}, ${replay.episodes.length} episode(s)`;
+  statusEl.dataset.episodes = String(replay.episodes.length);
+  showEpisode(0);
+}
+
+function fillEpisodes() {
   const sel = $("episode");
   sel.innerHTML = "";
   replay.episodes.forEach((e, k) => {
@@ -48,31 +57,60 @@ function load(text, name) {
     o.textContent = `${e.episode} (${e.steps.length} steps)`;
     sel.appendChild(o);
   });
-  $("drop").hidden = true;
-  $("app").hidden = false;
-  $("title").textContent = `${name}: ${replay.header.map}, policy ${replay.header.policy}, ${replay.episodes.length} episode(s)`;
-  statusEl.dataset.episodes = String(replay.episodes.length);
-  showEpisode(0);
 }
 
 function showEpisode(k) {
   ep = replay.episodes[k];
   t = 0;
   selected = -1;
-  $("scrub").max = String(ep.steps.length);
   statusEl.dataset.drones = String(ep.starts.length);
   fit();
+  matchCompared();
+  summary();
+  draw();
+}
+
+// The compared replay shows the episode of the same index (same seed: the same task).
+function matchCompared() {
+  let length = ep.steps.length;
+  if (cmp) {
+    cmp.ep = cmp.replay.episodes.find((e) => e.episode === ep.episode) || null;
+    if (cmp.ep) {
+      withCompared(() => { fit($("map2")); cmp.view = view; });
+      length = Math.max(length, cmp.ep.steps.length);
+    }
+    statusEl.dataset.compared = cmp.ep ? String(cmp.ep.episode) : "none";
+  }
+  $("scrub").max = String(length);
+  return length;
+}
+
+// A length for playback: the longer of the two episodes.
+const endOf = () => (cmp && cmp.ep ? Math.max(ep.steps.length, cmp.ep.steps.length) : ep.steps.length);
+
+let cmp = null;  // {replay, ep, view}: a second replay drawn beside the first, same episode index
+function loadCompared(text, name) {
+  cmp = { replay: parseReplay(text), ep: null, view: null, name };
+  $("map2").hidden = false;
+  $("cap2").hidden = false;
+  if (ep) { matchCompared(); draw(); }
+}
+
+function summary() {
   const end = ep.end || {};
   $("summary").textContent =
     `map ${replay.header.map} (${replay.header.nodes.length} nodes)\n` +
     `policy ${replay.header.policy}, seed ${replay.header.seed}\n` +
-    `${ep.starts.length} drones, ${ep.steps.length} steps\n` +
-    `team cost ${end.team_cost ?? "?"}${end.truncated ? ", step limit" : ""}`;
-  draw();
+    `${ep.starts.length} drones, ${ep.steps.length} steps${live && !ep.end ? " so far" : ""}\n` +
+    `team cost ${end.team_cost ?? "?"}${end.truncated ? ", step limit" : ""}${end.aborted ? ", aborted" : ""}`;
 }
 
-function fit() {
-  const c = $("map");
+function caption(rep, e) {
+  const end = e.end || {};
+  return `${rep.header.policy}: episode ${e.episode}, ${e.steps.length} steps, team cost ${end.team_cost ?? "?"}`;
+}
+
+function fit(c = $("map")) {
   const xs = replay.header.nodes.map((n) => n[0]);
   const ys = replay.header.nodes.map((n) => n[1]);
   const minX = Math.min(...xs), maxX = Math.max(...xs), minY = Math.min(...ys), maxY = Math.max(...ys);
@@ -81,12 +119,13 @@ function fit() {
   const ox = m + ((c.width - 2 * m) - (maxX - minX) * s) / 2;
   const oy = m + ((c.height - 2 * m) - (maxY - minY) * s) / 2;
   view = { X: (x) => ox + (x - minX) * s, Y: (y) => oy + (maxY - y) * s };
+  return view;
 }
 
 // The drone's drawn position at step k (0 = the start): at its node, or along its edge.
 function placeAt(i, k) {
   const nodes = replay.header.nodes;
-  if (k <= 0) { const n = nodes[ep.starts[i]]; return [view.X(n[0]), view.Y(n[1])]; }
+  if (k <= 0 || ep.steps.length === 0) { const n = nodes[ep.starts[i]]; return [view.X(n[0]), view.Y(n[1])]; }
   const d = ep.steps[Math.min(k, ep.steps.length) - 1].drones[i];
   const a = nodes[d[0]];
   if (d[1] < 0 || d[3] <= 0) return [view.X(a[0]), view.Y(a[1])];
@@ -96,7 +135,7 @@ function placeAt(i, k) {
 }
 
 function stateAt(i, k) {
-  if (k <= 0) return [ep.starts[i], -1, 0, 0, 0];
+  if (k <= 0 || ep.steps.length === 0) return [ep.starts[i], -1, 0, 0, 0];
   return ep.steps[Math.min(k, ep.steps.length) - 1].drones[i];
 }
 
@@ -112,32 +151,83 @@ function edgeUse(upTo) {  // drone-steps spent on each edge (either direction) u
   return use;
 }
 
-function draw() {
-  if (!ep) return;
-  const c = $("map"), g = c.getContext("2d");
+// The map without drones (edges, their lengths, nodes), drawn once per canvas, replay, view and
+// label setting into an offscreen canvas: a frame then copies it (10,000 edges stay cheap).
+const layers = new Map();
+function mapLayer(c) {
+  const key = [replay, view, $("labels").checked, c.width, c.height];
+  const old = layers.get(c.id);
+  if (old && old.key.every((x, i) => x === key[i])) return old.canvas;
+  const layer = document.createElement("canvas");
+  layer.width = c.width; layer.height = c.height;
+  const g = layer.getContext("2d");
   const H = replay.header, nodes = H.nodes;
-  g.clearRect(0, 0, c.width, c.height);
-  const k0 = Math.floor(t), frac = t - k0;
-  const heat = $("heat").checked ? edgeUse(k0) : null;
-  const maxUse = heat ? Math.max(1, ...heat.values()) : 1;
-  g.lineCap = "round";
-  for (const [u, v, , steps] of H.edges) {
+  g.lineCap = "round"; g.strokeStyle = "#b8c4d0"; g.lineWidth = H.edges.length > 3000 ? 1 : 3;
+  g.beginPath();
+  for (const [u, v] of H.edges) {
     const a = nodes[u], b = nodes[v];
-    const use = heat ? heat.get(Math.min(u, v) + "-" + Math.max(u, v)) || 0 : 0;
-    g.strokeStyle = heat && use ? `rgba(220,80,0,${0.25 + 0.75 * use / maxUse})` : "#b8c4d0";
-    g.lineWidth = heat && use ? 3 + 6 * use / maxUse : 3;
-    g.beginPath(); g.moveTo(view.X(a[0]), view.Y(a[1])); g.lineTo(view.X(b[0]), view.Y(b[1])); g.stroke();
-    if ($("labels").checked) {
-      g.fillStyle = "#789"; g.font = "10px sans-serif"; g.textAlign = "center";
+    g.moveTo(view.X(a[0]), view.Y(a[1])); g.lineTo(view.X(b[0]), view.Y(b[1]));
+  }
+  g.stroke();
+  if ($("labels").checked && H.edges.length <= 3000) {  // more labels than that are unreadable
+    g.fillStyle = "#789"; g.font = "10px sans-serif"; g.textAlign = "center";
+    for (const [u, v, , steps] of H.edges) {
+      const a = nodes[u], b = nodes[v];
       g.fillText(String(steps), view.X((a[0] + b[0]) / 2), view.Y((a[1] + b[1]) / 2) - 4);
     }
   }
   const small = nodes.length > 300;
-  for (let v = 0; v < nodes.length; ++v) {
-    const x = view.X(nodes[v][0]), y = view.Y(nodes[v][1]);
-    g.fillStyle = "#fff"; g.strokeStyle = "#567"; g.lineWidth = 1;
-    g.beginPath(); g.arc(x, y, small ? 2 : 7, 0, 2 * Math.PI); g.fill(); g.stroke();
-    if (!small) { g.fillStyle = "#345"; g.font = "8px sans-serif"; g.textAlign = "center"; g.fillText(String(v), x, y + 3); }
+  g.fillStyle = "#fff"; g.strokeStyle = "#567"; g.lineWidth = 1;
+  if (small) {  // one path for all
+    g.beginPath();
+    for (const [x0, y0] of nodes) { const x = view.X(x0), y = view.Y(y0); g.moveTo(x + 2, y); g.arc(x, y, 2, 0, 2 * Math.PI); }
+    g.fill(); g.stroke();
+  } else {
+    for (let v = 0; v < nodes.length; ++v) {
+      const x = view.X(nodes[v][0]), y = view.Y(nodes[v][1]);
+      g.fillStyle = "#fff"; g.beginPath(); g.arc(x, y, 7, 0, 2 * Math.PI); g.fill(); g.stroke();
+      g.fillStyle = "#345"; g.font = "8px sans-serif"; g.textAlign = "center"; g.fillText(String(v), x, y + 3);
+    }
+  }
+  layers.set(c.id, { key, canvas: layer });
+  return layer;
+}
+
+// Per episode and length (a live episode grows): the collisions and the event lines, computed
+// once instead of per frame.
+function episodeIndex() {
+  if (ep._index && ep._index.length === ep.steps.length) return ep._index;
+  const collisions = [], events = [];
+  ep.steps.forEach((st, q) => {
+    for (const e of st.events) {
+      if (e[0] === "vertex_collision" || e[0] === "edge_collision") collisions.push([q, e]);
+      events.push([q, `t${q + 1} ${e[0]} drone ${e[1]}${e[2] >= 0 ? " & " + e[2] : ""} @${e[3]}`]);
+    }
+  });
+  ep._index = { length: ep.steps.length, collisions, events };
+  return ep._index;
+}
+
+// Draws the map, goals, collisions and drones of the current replay/episode/view (the globals)
+// on canvas `c` at time `at`; returns [drone, x, y] of every drone drawn.
+function drawMap(c, at) {
+  const g = c.getContext("2d");
+  const H = replay.header, nodes = H.nodes;
+  g.clearRect(0, 0, c.width, c.height);
+  const k0 = Math.floor(at), frac = at - k0;
+  g.drawImage(mapLayer(c), 0, 0);
+  if ($("heat").checked) {  // used edges on top of the plain map, by drone-steps so far
+    const heat = edgeUse(k0);
+    const maxUse = Math.max(1, ...heat.values());
+    g.lineCap = "round";
+    for (const [u, v] of H.edges) {
+      const use = heat.get(Math.min(u, v) + "-" + Math.max(u, v)) || 0;
+      if (!use) continue;
+      const a = nodes[u], b = nodes[v];
+      g.strokeStyle = `rgba(220,80,0,${0.25 + 0.75 * use / maxUse})`;
+      g.lineWidth = 3 + 6 * use / maxUse;
+      g.beginPath(); g.moveTo(view.X(a[0]), view.Y(a[1])); g.lineTo(view.X(b[0]), view.Y(b[1])); g.stroke();
+    }
   }
   const n = ep.starts.length;
   const r = n > 200 ? 2.5 : 6;
@@ -146,14 +236,12 @@ function draw() {
     g.strokeStyle = color(i); g.lineWidth = 2;
     g.strokeRect(view.X(gq[0]) - r - 3, view.Y(gq[1]) - r - 3, 2 * r + 6, 2 * r + 6);
   }
-  // Collision and wait markers up to now.
-  for (let k = 0; k < Math.min(k0, ep.steps.length); ++k) {
-    for (const e of ep.steps[k].events) {
-      if (e[0] !== "vertex_collision" && e[0] !== "edge_collision") continue;
-      let [x, y] = [view.X(nodes[e[3]][0]), view.Y(nodes[e[3]][1])];
-      if (e[0] === "edge_collision" && e[4] >= 0) { x = (x + view.X(nodes[e[4]][0])) / 2; y = (y + view.Y(nodes[e[4]][1])) / 2; }
-      g.strokeStyle = "#d00"; g.lineWidth = 3; g.beginPath(); g.arc(x, y, 14, 0, 2 * Math.PI); g.stroke();
-    }
+  // Collision markers up to now.
+  for (const [k, e] of episodeIndex().collisions) {
+    if (k >= Math.min(k0, ep.steps.length)) break;
+    let [x, y] = [view.X(nodes[e[3]][0]), view.Y(nodes[e[3]][1])];
+    if (e[0] === "edge_collision" && e[4] >= 0) { x = (x + view.X(nodes[e[4]][0])) / 2; y = (y + view.Y(nodes[e[4]][1])) / 2; }
+    g.strokeStyle = "#d00"; g.lineWidth = 3; g.beginPath(); g.arc(x, y, 14, 0, 2 * Math.PI); g.stroke();
   }
   const drawn = [];
   for (let i = 0; i < n; ++i) {
@@ -168,15 +256,39 @@ function draw() {
     if (waiting && r > 3) { g.fillStyle = "#fff"; g.fillRect(x - 2, y - 3, 1.5, 6); g.fillRect(x + 0.5, y - 3, 1.5, 6); }
     drawn.push([i, x, y]);
   }
+  return drawn;
+}
+
+// Runs `f` with the compared replay's episode and view as the globals.
+function withCompared(f) {
+  const saved = [replay, ep, view, selected];
+  [replay, ep, view] = [cmp.replay, cmp.ep, cmp.view];
+  try { return f(); } finally { [replay, ep, view, selected] = saved; }
+}
+
+function draw() {
+  if (!ep) return;
+  const k0 = Math.floor(t), frac = t - k0;
+  const drawn = drawMap($("map"), t);
   window.__drawn = drawn;  // for tests: where each drone is on the canvas
+  if (cmp && cmp.ep) {
+    const other = withCompared(() => drawMap($("map2"), Math.min(t, ep.steps.length)));
+    statusEl.dataset.comparedDrawn = String(other.length);
+    $("cap2").textContent = caption(cmp.replay, cmp.ep);
+  }
+  $("cap1").textContent = caption(replay, ep);
   drawMarey(k0 + frac);
   $("scrub").value = String(t);
-  $("clock").textContent = `step ${k0} / ${ep.steps.length}`;
+  $("clock").textContent = `step ${k0} / ${ep.steps.length}${cmp && cmp.ep ? ` (other: ${cmp.ep.steps.length})` : ""}`;
   statusEl.dataset.step = String(k0);
   statusEl.dataset.frames = String(++frames);
   statusEl.dataset.drawn = String(drawn.length);
   statusEl.dataset.maxDrawn = String(Math.max(Number(statusEl.dataset.maxDrawn || 0), drawn.length));
-  if (drawn.length > 0) statusEl.dataset.first = `${drawn[0][1].toFixed(1)},${drawn[0][2].toFixed(1)}`;
+  if (drawn.length > 0) {
+    const first = `${drawn[0][1].toFixed(1)},${drawn[0][2].toFixed(1)}`;
+    if (first !== statusEl.dataset.first) statusEl.dataset.moves = String(Number(statusEl.dataset.moves || 0) + 1);
+    statusEl.dataset.first = first;
+  }
   showDrone(k0);
   showEvents(k0);
 }
@@ -184,7 +296,20 @@ function draw() {
 // Time-distance (Marey) strip: each drone's distance flown (in steps of edge length) over time.
 function drawMarey(now) {
   const c = $("marey"), g = c.getContext("2d");
+  const T = Math.max(1, ep.steps.length);
+  const X = (k) => 40 + (c.width - 50) * k / T;
   g.clearRect(0, 0, c.width, c.height);
+  g.drawImage(mareyLayer(c), 0, 0);
+  g.strokeStyle = "#000"; g.lineWidth = 1; g.beginPath(); g.moveTo(X(now), 10); g.lineTo(X(now), c.height - 20); g.stroke();
+}
+
+// The strip without the time cursor, drawn once per episode, length and selection.
+let mareyCache = null;
+function mareyLayer(c) {
+  if (mareyCache && mareyCache.ep === ep && mareyCache.length === ep.steps.length && mareyCache.selected === selected) return mareyCache.canvas;
+  const layer = document.createElement("canvas");
+  layer.width = c.width; layer.height = c.height;
+  const g = layer.getContext("2d");
   const T = Math.max(1, ep.steps.length), n = ep.starts.length;
   const flown = [];
   let maxD = 1;
@@ -203,12 +328,15 @@ function drawMarey(now) {
   g.strokeStyle = "#ccd"; g.beginPath(); g.moveTo(40, 10); g.lineTo(40, c.height - 20); g.lineTo(c.width - 10, c.height - 20); g.stroke();
   g.fillStyle = "#567"; g.font = "10px sans-serif"; g.textAlign = "left";
   g.fillText("steps flown (flat = waiting)", 44, 12); g.textAlign = "right"; g.fillText(`t = ${T}`, c.width - 10, c.height - 6);
-  for (let i = 0; i < n && i < 300; ++i) {
+  const shown = Math.min(n, 300);  // more lines than that are a blur; the selected one is added
+  for (let i = 0; i < n; ++i) {
+    if (i >= shown && i !== selected) continue;
     g.strokeStyle = color(i); g.lineWidth = i === selected ? 3 : 1.2; g.beginPath();
     flown[i].forEach((d, k) => (k ? g.lineTo(X(k), Y(d)) : g.moveTo(X(k), Y(d))));
     g.stroke();
   }
-  g.strokeStyle = "#000"; g.lineWidth = 1; g.beginPath(); g.moveTo(X(now), 10); g.lineTo(X(now), c.height - 20); g.stroke();
+  mareyCache = { ep, length: ep.steps.length, selected, canvas: layer };
+  return layer;
 }
 
 function showDrone(k) {
@@ -229,10 +357,11 @@ function showDrone(k) {
 
 function showEvents(k) {
   const out = [];
-  for (let q = 0; q < Math.min(k, ep.steps.length); ++q) {
-    for (const e of ep.steps[q].events) out.push(`t${q + 1} ${e[0]} drone ${e[1]}${e[2] >= 0 ? " & " + e[2] : ""} @${e[3]}`);
+  const events = episodeIndex().events;
+  for (let j = events.length - 1; j >= 0 && out.length < 12; --j) {
+    if (events[j][0] < Math.min(k, ep.steps.length)) out.unshift(events[j][1]);
   }
-  $("events").textContent = out.slice(-12).join("\n") || "-";
+  $("events").textContent = out.join("\n") || "-";
 }
 
 // Playback runs on a timer (about 60 frames per second) rather than on animation frames, so it
@@ -240,20 +369,27 @@ function showEvents(k) {
 let last = null;
 function tick() {
   const ts = performance.now();
-  if (playing && ep) {
-    if (last !== null) t = Math.min(ep.steps.length, t + (ts - last) / 1000 * Number($("speed").value));
-    if (t >= ep.steps.length) { playing = false; $("play").textContent = "play"; }
+  if (live && ep && live.follow && ep === replay.episodes[replay.episodes.length - 1]) {
+    // Follow the room: move smoothly towards its latest step, never more than a step behind.
+    const target = ep.steps.length;
+    if (last !== null && t < target) t = Math.max(target - 1, Math.min(target, t + (ts - last) / 1000 * Math.max(Number($("speed").value), 10)));
+    if (t > target) t = target;
+    if (live.dirty || t !== live.drawnAt) { live.dirty = false; live.drawnAt = t; summary(); draw(); }
+  } else if (playing && ep) {
+    if (last !== null) t = Math.min(endOf(), t + (ts - last) / 1000 * Number($("speed").value));
+    if (t >= endOf()) { playing = false; $("play").textContent = "play"; }
     draw();
   }
   last = ts;
   setTimeout(tick, 16);
 }
 
-$("play").onclick = () => { if (!ep) return; if (t >= ep.steps.length) t = 0; playing = !playing; $("play").textContent = playing ? "pause" : "play"; };
-$("back").onclick = () => { playing = false; t = Math.max(0, Math.ceil(t) - 1); draw(); };
-$("fwd").onclick = () => { playing = false; t = Math.min(ep.steps.length, Math.floor(t) + 1); draw(); };
-$("scrub").oninput = (e) => { playing = false; t = Number(e.target.value); draw(); };
-$("episode").onchange = (e) => showEpisode(Number(e.target.value));
+$("play").onclick = () => { if (!ep) return; if (live) { live.follow = !live.follow; $("play").textContent = live.follow ? "pause" : "follow"; return; } if (t >= endOf()) t = 0; playing = !playing; $("play").textContent = playing ? "pause" : "play"; };
+$("back").onclick = () => { playing = false; if (live) { live.follow = false; $("play").textContent = "follow"; } t = Math.max(0, Math.ceil(t) - 1); draw(); };
+$("fwd").onclick = () => { playing = false; if (live) { live.follow = false; $("play").textContent = "follow"; } t = Math.min(endOf(), Math.floor(t) + 1); draw(); };
+$("scrub").oninput = (e) => { playing = false; if (live) { live.follow = false; $("play").textContent = "follow"; } t = Number(e.target.value); draw(); };
+$("episode").onchange = (e) => { if (live) { live.follow = Number(e.target.value) === replay.episodes.length - 1; $("play").textContent = live.follow ? "pause" : "follow"; } showEpisode(Number(e.target.value)); };
+$("room").onchange = (e) => { if (e.target.value) goLive(e.target.value); };
 $("heat").onchange = draw;
 $("labels").onchange = draw;
 $("map").onclick = (e) => {
@@ -264,16 +400,135 @@ $("map").onclick = (e) => {
   selected = best;
   draw();
 };
+$("file2").onchange = (e) => { const f = e.target.files[0]; if (f) f.text().then((txt) => loadCompared(txt, f.name)); };
 $("file").onchange = (e) => { const f = e.target.files[0]; if (f) f.text().then((txt) => load(txt, f.name)); };
 document.body.ondragover = (e) => e.preventDefault();
 document.body.ondrop = (e) => { e.preventDefault(); const f = e.dataTransfer.files[0]; if (f) f.text().then((txt) => load(txt, f.name)); };
 
+// Live mode: follows a server room through its WebSocket stream (/ws?room=NAME), whose messages
+// are the lines of a replay file: the header (the map), then each episode's start, steps and end.
+const MAX_LIVE_EPISODES = 20;  // older episodes are forgotten
+let live = null;  // {room, socket, follow, dirty}
+function goLive(room) {
+  if (live && live.socket) live.socket.close();
+  playing = false;
+  live = { room, socket: null, follow: true, dirty: true, drawnAt: -1, steps: 0 };
+  statusEl.dataset.room = room;
+  statusEl.dataset.liveSteps = "0";
+  const proto = location.protocol === "https:" ? "wss:" : "ws:";
+  const socket = new WebSocket(`${proto}//${location.host}/ws?room=${encodeURIComponent(room)}`);
+  live.socket = socket;
+  const mine = live;
+  socket.onmessage = (m) => { if (live === mine) onLive(JSON.parse(m.data)); };
+  socket.onclose = () => { if (live === mine) { $("title").textContent += " (stream ended)"; statusEl.dataset.closed = "1"; } };
+}
+
+function onLive(j) {
+  if (j.error) { $("title").textContent = "live: " + j.error; statusEl.dataset.liveError = j.error; return; }
+  if (j.format) {
+    replay = { header: j, episodes: [] };
+    $("drop").hidden = true;
+    $("app").hidden = false;
+    $("title").textContent = `live: room ${j.room}, map ${j.map} (${j.nodes.length} nodes)`;
+    return;
+  }
+  if (!replay) return;
+  if ("episode" in j) {
+    replay.episodes.push({ episode: j.episode, starts: j.starts, goals: j.goals, steps: [], end: null });
+    if (replay.episodes.length > MAX_LIVE_EPISODES) replay.episodes.shift();
+    fillEpisodes();
+    statusEl.dataset.episodes = String(replay.episodes.length);
+    statusEl.dataset.liveEpisode = String(j.episode);
+    statusEl.dataset.liveStep = "0";
+    const sel = $("episode");
+    if (live.follow || !ep) { sel.value = String(replay.episodes.length - 1); showEpisode(replay.episodes.length - 1); }
+    else if (!replay.episodes.includes(ep)) { live.follow = true; showEpisode(replay.episodes.length - 1); }
+    return;
+  }
+  const open = replay.episodes[replay.episodes.length - 1];
+  if (!open) return;
+  if ("t" in j) {
+    open.steps.push(j);
+    statusEl.dataset.liveStep = String(j.t);
+    statusEl.dataset.liveSteps = String(++live.steps);
+    if (open === ep) { $("scrub").max = String(ep.steps.length); live.dirty = true; }
+  } else if ("end" in j) {
+    open.end = j;
+    const sel = $("episode");
+    const k = replay.episodes.indexOf(open);
+    if (sel.options[k]) sel.options[k].textContent = `${open.episode} (${open.steps.length} steps)`;
+    if (open === ep) live.dirty = true;
+  } else if (j.closed) {
+    $("title").textContent += ` (room closed: ${j.reason})`;
+  }
+}
+
+async function listRooms() {
+  const r = await fetch("rooms");
+  if (!r.ok) return;
+  const { rooms } = await r.json();
+  const sel = $("room");
+  sel.innerHTML = "<option value=''>-</option>";
+  for (const room of rooms) {
+    const o = document.createElement("option");
+    o.value = room.name;
+    o.textContent = `${room.name}: ${room.map}, ${room.drones} drones${room.running ? `, step ${room.step}` : ""}${room.closed ? " (closed)" : ""}`;
+    sel.appendChild(o);
+  }
+  $("live").hidden = false;
+  statusEl.dataset.rooms = String(rooms.length);
+  if (live) sel.value = live.room;
+}
+
+// ?bench=N: the page's own timing (tools/viewer/bench_viewer.py reads it): the time from
+// navigation to the first drawn frame, then N frames drawn at evenly spaced times of the episode.
+function bench(n) {
+  playing = false;
+  statusEl.dataset.benchLoadMs = performance.now().toFixed(1);
+  const times = [];
+  const T = endOf();
+  for (let i = 0; i < n; ++i) {
+    t = (T * i) / Math.max(1, n - 1);
+    const t0 = performance.now();
+    draw();
+    times.push(performance.now() - t0);
+  }
+  times.sort((a, b) => a - b);
+  statusEl.dataset.benchFrames = String(n);
+  statusEl.dataset.benchMedianMs = times[Math.floor(n / 2)].toFixed(2);
+  statusEl.dataset.benchP95Ms = times[Math.min(n - 1, Math.floor(n * 0.95))].toFixed(2);
+}
+
 const params = new URLSearchParams(location.search);
-if (params.get("replay")) {
+if (params.get("replay") && params.get("bench")) {
+  // Synchronous load so that the page's load event (when headless Chromium dumps the DOM) comes
+  // after the measurement, and the clocks are real, not a virtual time budget's.
+  const x = new XMLHttpRequest();
+  x.open("GET", params.get("replay"), false);
+  x.send();
+  load(x.responseText, params.get("replay"));
+  bench(Number(params.get("bench")));
+} else if (params.get("replay")) {
   fetch(params.get("replay")).then((r) => { if (!r.ok) throw new Error(`${r.status} ${r.statusText}`); return r.text(); })
-    .then((txt) => { load(txt, params.get("replay")); if (params.get("play") !== "0") { playing = true; $("play").textContent = "pause"; } if (params.get("speed")) $("speed").value = params.get("speed");
-      if (params.get("t")) { t = Math.min(ep.steps.length, Number(params.get("t"))); draw(); }
+    .then(async (txt) => {
+      if (params.get("compare")) {
+        const r2 = await fetch(params.get("compare"));
+        if (!r2.ok) throw new Error(`${params.get("compare")}: ${r2.status} ${r2.statusText}`);
+        const text2 = await r2.text();
+        load(txt, params.get("replay"));
+        loadCompared(text2, params.get("compare"));
+      } else {
+        load(txt, params.get("replay"));
+      }
+      if (params.get("episode")) { $("episode").value = params.get("episode"); showEpisode(Number(params.get("episode"))); } if (params.get("play") !== "0") { playing = true; $("play").textContent = "pause"; } if (params.get("speed")) $("speed").value = params.get("speed");
+      if (params.get("t")) { t = Math.min(endOf(), Number(params.get("t"))); draw(); }
       if (params.get("heat") === "1") { $("heat").checked = true; draw(); } })
     .catch((err) => { statusEl.dataset.errors = String(Number(statusEl.dataset.errors) + 1); statusEl.dataset.lastError = String(err); $("drop").textContent = "could not load " + params.get("replay") + ": " + err; });
+}
+if (location.protocol.startsWith("http") && !params.get("replay")) {
+  // Served by skylane-server --http-port: offer its rooms, and follow ?room=NAME at once.
+  listRooms().catch(() => {});
+  setInterval(() => listRooms().catch(() => {}), 5000);
+  if (params.get("room")) { goLive(params.get("room")); $("play").textContent = "pause"; }
 }
 tick();
