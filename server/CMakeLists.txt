@@ -2,7 +2,7 @@
 # skylane-server daemon.
 add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp lockstep.cpp room.cpp server.cpp
                                       server_config.cpp event_loop.cpp map_catalog.cpp
-                                      http_server.cpp http_session.cpp)
+                                      http_server.cpp http_session.cpp room_recorder.cpp)
 skylane_include_root(skylane_server_lib PUBLIC server)
 target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_core skylane_maps skylane_paths Boost::headers
                                                 spdlog::spdlog Threads::Threads

@@ -12,6 +12,7 @@
 #include "common/replay/replay_lines.h"
 #include "server/http_session.h"
 #include "server/room.h"
+#include "server/room_recorder.h"
 #include "server/server.h"
 
 namespace skylane::server {
@@ -72,6 +73,7 @@ HttpServer::HttpServer(asio::io_context& io, Server& server, HttpConfig config)
 HttpServer::~HttpServer() {
   *alive_ = false;
   server_.RemoveRoomObserver(this);
+  for (auto& [name, recorder] : recordings_) server_.RemoveRoomObserver(recorder.get());
 }
 
 uint16_t HttpServer::Listen() {
@@ -107,6 +109,7 @@ void HttpServer::Shutdown() {
   boost::system::error_code ignored;
   acceptor_.close(ignored);
   server_.RemoveRoomObserver(this);
+  for (auto& [name, recorder] : recordings_) server_.RemoveRoomObserver(recorder.get());
   const auto connections = connections_;
   for (const auto& weak : connections) {
     if (auto c = weak.lock()) c->Stop();
@@ -223,6 +226,54 @@ HttpReply HttpServer::ReplayFile(const std::string& name) const {
   return {200, "application/x-ndjson", ss.str()};
 }
 
+std::optional<std::string> HttpServer::OnViewerMessage(const std::string& room_name,
+                                                       const std::string& text) {
+  const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object() || !j.contains("record")) return std::nullopt;  // anything else is ignored
+  const auto answer = [](const std::string& key, const std::string& value) {
+    return json{{key, value}}.dump();
+  };
+  const json& n = j["record"];
+  if (!n.is_number_integer() || n.get<int64_t>() < 1 || n.get<int64_t>() > kMaxRequestedEpisodes) {
+    return answer("record_error",
+                  "record: a number of episodes in 1.." + std::to_string(kMaxRequestedEpisodes));
+  }
+  if (config_.replay_dir.empty()) {
+    return answer("record_error", "this server has no replay folder (--replay-dir)");
+  }
+  Room* room = server_.FindRoom(room_name);
+  if (room == nullptr || room->closed()) return answer("record_error", "the room is closed");
+  const auto it = recordings_.find(room_name);
+  if (it != recordings_.end()) {
+    if (!static_cast<RoomRecorder&>(*it->second).done()) {
+      return answer("record_error", "this room is being recorded already");
+    }
+    room->RemoveObserver(it->second.get());
+    recordings_.erase(it);
+  }
+  // A file name of plain characters only, new: room-NAME-N.jsonl.
+  std::string safe;
+  for (unsigned char c : room_name) safe.push_back(std::isalnum(c) || c == '-' ? c : '_');
+  std::string name;
+  for (int k = 1; k < 1000000; ++k) {
+    name = "room-" + safe.substr(0, 64) + "-" + std::to_string(k) + ".jsonl";
+    std::error_code ec;
+    if (!fs::exists(fs::path(config_.replay_dir) / name, ec)) break;
+  }
+  try {
+    auto recorder = std::make_unique<RoomRecorder>(
+        *room, (fs::path(config_.replay_dir) / name).string(), static_cast<int>(n.get<int64_t>()));
+    room->AddObserver(recorder.get());
+    recordings_[room_name] = std::move(recorder);
+  } catch (const std::exception& e) {
+    spdlog::error("http: cannot record room {}: {}", room_name, e.what());
+    return answer("record_error", "the server could not open a replay file");
+  }
+  spdlog::info("http: a viewer asked to record {} episode(s) of room {} into {}", n.get<int64_t>(),
+               room_name, name);
+  return answer("recording", name);
+}
+
 HttpServer::Feed& HttpServer::FeedOf(const Room& room) {
   Feed& feed = feeds_[room.name()];
   if (!feed.header) {
@@ -303,9 +354,7 @@ void HttpServer::OnRoomStep(const Room& room, const std::vector<NodeId>& applied
 
 void HttpServer::OnRoomEpisodeEnd(const Room& room, uint64_t /*episode*/, bool aborted) {
   Feed& feed = FeedOf(room);
-  std::string line = ReplayEndLine(room.world());
-  if (aborted) line.insert(line.size() - 1, ",\"aborted\":true");
-  Publish(feed, line, false);
+  Publish(feed, ReplayEndLine(room.world(), aborted), false);
   feed.episode.clear();
   feed.episode_bytes = 0;
   feed.episode_complete = false;

@@ -66,6 +66,11 @@ class HttpServer : public RoomObserver {
   // far, then every step. Returns an error message when there is no such room.
   std::optional<std::string> Subscribe(const std::string& room,
                                        const std::shared_ptr<HttpViewer>& viewer);
+  // A viewer's message: {"record": N} records the room's next N episodes (at most
+  // kMaxRequestedEpisodes) into a new file of replay_dir; returns the answer to send, if any.
+  std::optional<std::string> OnViewerMessage(const std::string& room, const std::string& text);
+  static constexpr int kMaxRequestedEpisodes = 100;
+
   // Connection accounting (HTTP and WebSocket together; max_connections is checked on accept).
   void Register(const std::shared_ptr<HttpConnection>& connection);
   void CountDropped() { ++viewers_dropped_; }
@@ -112,6 +117,8 @@ class HttpServer : public RoomObserver {
   bool shutting_down_ = false;
   std::atomic<uint64_t> viewers_dropped_{0};  // read by tests from other threads
   std::map<std::string, Feed> feeds_;         // by room name
+  // Recordings viewers asked for, by room name (one at a time per room).
+  std::map<std::string, std::unique_ptr<RoomObserver>> recordings_;
   std::vector<std::weak_ptr<HttpConnection>> connections_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
 };

@@ -90,7 +90,12 @@ class ViewerSession : public HttpViewer, public std::enable_shared_from_this<Vie
     if (!queue_.empty() && !writing_) Write();
     ws_.async_read(in_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
       if (ec) return self->Stop();
+      const std::string text = beast::buffers_to_string(self->in_.data());
       self->in_.consume(self->in_.size());
+      if (self->alive_.expired()) return self->Stop();
+      if (auto answer = self->http_.OnViewerMessage(self->room_, text)) {
+        self->Push(std::make_shared<const std::string>(*answer));
+      }
       self->Read();
     });
   }
@@ -102,8 +107,10 @@ class ViewerSession : public HttpViewer, public std::enable_shared_from_this<Vie
       return;
     }
     writing_ = true;
-    ws_.async_write(asio::buffer(*queue_.front()),
-                    [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    // The message stays alive until the write completes, even when Stop clears the queue.
+    auto message = queue_.front();
+    ws_.async_write(asio::buffer(*message),
+                    [self = shared_from_this(), message](beast::error_code ec, std::size_t) {
                       self->writing_ = false;
                       if (ec || self->closed_) return self->Stop();
                       self->queued_bytes_ -= self->queue_.front()->size();

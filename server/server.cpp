@@ -9,6 +9,7 @@
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "server/http_server.h"
+#include "server/room_recorder.h"
 
 namespace skylane::server {
 
@@ -26,8 +27,13 @@ Server::Server(asio::io_context& io, ServerConfig config)
   for (const auto& spec : config_.rooms) {
     wire::ErrorCode code;
     std::string error;
-    if (CreateRoom(spec, code, error) == nullptr) {
-      throw std::runtime_error("room '" + spec.name + "': " + error);
+    Room* room = CreateRoom(spec, code, error);
+    if (room == nullptr) throw std::runtime_error("room '" + spec.name + "': " + error);
+    const auto record = config_.record.find(spec.name);
+    if (record != config_.record.end()) {
+      recorders_.push_back(std::make_unique<RoomRecorder>(*room, record->second));
+      room->AddObserver(recorders_.back().get());
+      spdlog::info("room {}: recording into {}", spec.name, record->second);
     }
   }
 }

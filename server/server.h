@@ -96,6 +96,7 @@ class Server {
   std::map<const Room*, std::chrono::steady_clock::time_point> empty_since_;  // clients' rooms
   std::vector<RoomObserver*> room_observers_;
   std::unique_ptr<HttpServer> http_;
+  std::vector<std::unique_ptr<RoomObserver>> recorders_;  // rooms with "record" in the config
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
   boost::asio::thread_pool loader_{1};  // loads maps clients name; last member: joined first
 };

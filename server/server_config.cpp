@@ -109,12 +109,13 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
   if (root.contains("rooms")) {
     if (!root["rooms"].is_array()) Fail(source, "rooms", "expected an array");
     cfg.rooms.clear();
+    cfg.record.clear();
     int i = 0;
     for (const json& r : root["rooms"]) {
       const std::string entry = "rooms[" + std::to_string(i++) + "]";
       CheckKeys(r,
                 {"name", "map", "num_drones", "seed", "vanish_at_goal", "on_collision", "max_steps",
-                 "step_timeout_ms", "max_episodes"},
+                 "step_timeout_ms", "max_episodes", "record"},
                 source, entry);
       RoomSpec spec;
       Read(r, "name", spec.name, source, entry);
@@ -138,6 +139,12 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
       }
       if (spec.max_steps < 0) {
         Fail(source, entry + ".max_steps", "must be >= 0, got " + std::to_string(spec.max_steps));
+      }
+      if (r.contains("record")) {
+        std::string path;
+        Read(r, "record", path, source, entry);
+        if (path.empty()) Fail(source, entry + ".record", "must name a replay file");
+        cfg.record[spec.name] = path;
       }
       cfg.rooms.push_back(spec);
     }

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,7 @@ struct ServerConfig {
   uint32_t busy_poll_us = 0;    // poll without sleeping this long after each event (0 = never)
   std::vector<RoomSpec> rooms;  // created at start; empty = one default room
   HttpConfig http;
+  std::map<std::string, std::string> record;  // room name -> replay file ("record" of a room)
 };
 
 // The embedded default room: "default" on near-grid9, 3 drones, seed 1.

@@ -18,7 +18,9 @@
 
 #include "client/client.h"
 #include "common/maps/map_file.h"
+#include "common/replay/replay_check.h"
 #include "common/replay/replay_lines.h"
+#include "common/replay/replay_reader.h"
 #include "net_test_support.h"
 #include "server/http_server.h"
 #include "server/server.h"
@@ -92,6 +94,7 @@ struct WsViewer {
     ReceiveTimeout(s, 10);
     ws.handshake("127.0.0.1", "/ws?room=" + room);
   }
+  void Send(const std::string& text) { ws.write(asio::buffer(text)); }
   // The next message as JSON; null when the stream ends.
   json Next() {
     beast::flat_buffer buf;
@@ -257,6 +260,32 @@ TEST(HttpViewer, ViewerThatNeverReadsIsDroppedWhileTheRoomKeepsStepping) {
   // The reading viewer saw every step of every episode the drones flew, in order.
   EXPECT_TRUE(in_order);
   for (int e = 0; e < flown; ++e) EXPECT_EQ(seen[e], flown_steps[e]) << "episode " << e;
+}
+
+TEST(HttpViewer, ViewerAsksToRecordTheNextEpisodes) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skylane-http-rec-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto config = nettest::Config({Spec("r", "aoba18", 3)});
+  config.http.replay_dir = dir.string();
+  auto server = std::make_unique<HttpTestServer>(config);
+  WsViewer viewer(server->http_port(), "r");
+  ASSERT_EQ(viewer.Next()["format"], "skylane.replay.v1");
+  viewer.Send(R"({"record": 0})");
+  EXPECT_TRUE(viewer.Next().contains("record_error"));
+  viewer.Send(R"({"record": 2})");
+  const json answer = viewer.Next();
+  ASSERT_TRUE(answer.contains("recording")) << answer.dump();
+  const std::string name = answer["recording"];
+  EXPECT_EQ(name, "room-r-1.jsonl");
+  EXPECT_EQ(nettest::GoodClientFlies(server->port(), "r", 3, 3), 3);
+  server.reset();
+  const Replay replay = ReadReplay((dir / name).string());
+  ASSERT_EQ(replay.episodes.size(), 2u);  // the next two episodes, then the file is closed
+  EXPECT_EQ(replay.episodes[0].episode, 0);
+  const ReplayCheck check = CheckReplay(replay);
+  EXPECT_TRUE(check.ok()) << check.first_diff;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -68,6 +68,32 @@ TEST(Replay, RoundTripAndCheck) {
   EXPECT_THROW(RenderEpisodeSvg(r, 1, {}), std::invalid_argument);
 }
 
+TEST(Replay, AnAbortedEpisodeChecksOnlyWhenMarkedSo) {
+  const std::string path = ::testing::TempDir() + "/square-cut.jsonl";
+  ReplayHeader h;
+  h.map = "square";
+  h.graph = Square();
+  h.world.max_steps = 20;
+  {
+    ReplayWriter w(path, h);
+    World world(h.graph, h.world);
+    const Task task{{0, 3}, {3, 0}};
+    world.Reset(task);
+    w.BeginEpisode(0, task);
+    const std::vector<NodeId> a = {1, 2};
+    const StepResult r = world.Step(a);  // one step, then cut (a room closing)
+    w.Step(world, a, r);
+    w.EndEpisode(world, /*aborted=*/true);
+    w.Close();
+  }
+  Replay r = ReadReplay(path);
+  ASSERT_EQ(r.episodes.size(), 1u);
+  EXPECT_TRUE(r.episodes[0].aborted);
+  EXPECT_TRUE(CheckReplay(r).ok()) << CheckReplay(r).first_diff;
+  r.episodes[0].aborted = false;  // the same end claimed as a finished episode: a difference
+  EXPECT_NE(CheckReplay(r).first_diff.find("end:"), std::string::npos);
+}
+
 TEST(Replay, CheckFindsADifferentWorld) {
   const std::string path = ::testing::TempDir() + "/square2.jsonl";
   Record(path);

@@ -41,6 +41,7 @@ struct ReplayEpisode {
   std::vector<ReplayStep> steps;
   bool terminated = false;
   bool truncated = false;
+  bool aborted = false;  // cut before the world was done (a room closing, a trainer's limit)
   int team_cost = 0;
 };
 

@@ -60,7 +60,7 @@ ReplayCheck CheckReplay(const Replay& replay) {
       }
       if (!same) break;
     }
-    if (same && (!world.done() || world.terminated() != ep.terminated ||
+    if (same && ((!world.done() && !ep.aborted) || world.terminated() != ep.terminated ||
                  world.truncated() != ep.truncated || world.team_cost() != ep.team_cost)) {
       diff(static_cast<int>(ep.steps.size()),
            "end: recorded terminated " + std::to_string(ep.terminated) + " truncated " +

@@ -53,12 +53,13 @@ std::string ReplayStepLine(const World& world, const std::vector<NodeId>& action
       .dump();
 }
 
-std::string ReplayEndLine(const World& world) {
-  return json{{"end", true},
-              {"terminated", world.terminated()},
-              {"truncated", world.truncated()},
-              {"team_cost", world.team_cost()}}
-      .dump();
+std::string ReplayEndLine(const World& world, bool aborted) {
+  json end{{"end", true},
+           {"terminated", world.terminated()},
+           {"truncated", world.truncated()},
+           {"team_cost", world.team_cost()}};
+  if (aborted) end["aborted"] = true;
+  return end.dump();
 }
 
 }  // namespace skylane

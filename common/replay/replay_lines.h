@@ -20,6 +20,7 @@ std::string ReplayEpisodeLine(int64_t episode, const Task& task);
 // After world.Step(actions) returned `result`.
 std::string ReplayStepLine(const World& world, const std::vector<NodeId>& actions,
                            const StepResult& result);
-std::string ReplayEndLine(const World& world);
+// `aborted`: the episode was cut before the world was done (the line says "aborted": true).
+std::string ReplayEndLine(const World& world, bool aborted = false);
 
 }  // namespace skylane

@@ -231,6 +231,7 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
       open->terminated = r.Bool(r.Field(j, "terminated"), "terminated");
       open->truncated = r.Bool(r.Field(j, "truncated"), "truncated");
       open->team_cost = static_cast<int>(r.Int(r.Field(j, "team_cost"), "team_cost", 0, kIntMax));
+      if (j.contains("aborted")) open->aborted = r.Bool(j["aborted"], "aborted");
       open = nullptr;
     } else {
       r.Fail("a line is a header, an episode start, a step or an end");

@@ -23,8 +23,8 @@ void ReplayWriter::Step(const World& world, const std::vector<NodeId>& actions,
   out_ << ReplayStepLine(world, actions, result) << '\n';
 }
 
-void ReplayWriter::EndEpisode(const World& world) {
-  out_ << ReplayEndLine(world) << '\n';
+void ReplayWriter::EndEpisode(const World& world, bool aborted) {
+  out_ << ReplayEndLine(world, aborted) << '\n';
   ++episodes_;
   Check();
 }

@@ -20,7 +20,8 @@ class ReplayWriter {
   void BeginEpisode(int64_t episode, const Task& task);
   // After world.Step(actions) returned `result`.
   void Step(const World& world, const std::vector<NodeId>& actions, const StepResult& result);
-  void EndEpisode(const World& world);
+  // `aborted`: cut before the world was done.
+  void EndEpisode(const World& world, bool aborted = false);
   void Close();
   int episodes() const { return episodes_; }
 

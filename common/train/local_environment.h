@@ -26,6 +26,8 @@ class LocalEnvironment : public TrainingEnvironment {
   StepResult Step(const std::vector<NodeId>& actions) override;
   void SetOthersPolicy(const std::string& format, const std::string& bytes, int version) override;
   const World& world() const { return world_; }
+  // The joint action the last Step applied (the trainer's drones and the others').
+  const std::vector<NodeId>& last_joint_action() const { return joint_; }
 
  private:
   std::shared_ptr<const ShortestPaths> paths_;

@@ -65,6 +65,20 @@ expect(r1.returncode == 0 and still.read_text().startswith("<svg"), "render: sti
 expect(r2.returncode == 0 and anim.read_text().count('attributeName="cx"') == 3,
        "render: animated SVG moves 3 drones")
 
+# The learner records every N-th training episode; the file replays identically.
+learn = work / "learn"
+r = run(bin_dir / "skylane-learner", "--local", "--map", "near-grid9", "--drones", "3", "--rounds",
+        "1", "--episodes-per-round", "30", "--eval-episodes", "10", "--record-every", "10",
+        "--seed", "2", "--out", learn)
+expect(r.returncode == 0, "skylane-learner --record-every runs" + ("" if r.returncode == 0 else r.stderr[-500:]))
+lrec = learn / "marl-sa.replay.jsonl"
+r = run(bin_dir / "skylane-replay", "check", lrec)
+expect(r.returncode == 0 and "3/3 episodes identical" in r.stdout,
+       "learner recording: episodes 0, 10, 20 replay identically (" + r.stdout.strip() + ")")
+if lrec.exists():
+    eps = [json.loads(line)["episode"] for line in lrec.read_text().splitlines() if '"episode"' in line[:12]]
+    expect(eps == [0, 10, 20], f"learner recording: episodes {eps}")
+
 chromium = shutil.which("chromium") or shutil.which("chromium-browser")
 expect(chromium is not None, "chromium is installed (scripts/setup.sh)")
 if chromium:
@@ -86,6 +100,24 @@ if chromium:
     expect(paused.get("step") == "0" and paused.get("drawn") == "3", "viewer: paused stays at 0")
     missing = status(f"{page}?replay={(work / 'nope.jsonl').as_uri()}")
     expect(missing.get("errors") == "1", "viewer: a missing replay is reported")
+    # Two replays side by side on the same seed: search against the optimum, same episode.
+    opt = work / "optimal.jsonl"
+    r = run(bin_dir / "skylane-eval", "--map", "aoba18", "--policy", "optimal", "--drones", "3",
+            "--episodes", "5", "--seed", "1", "--record", opt, "--quiet", "--json")
+    expect(r.returncode == 0 and opt.exists(), "skylane-eval --record of the optimum")
+    both = status(f"{page}?replay={rec.as_uri()}&compare={opt.as_uri()}&episode=2&play=0&t=3")
+    print("   compare status:", both)
+    expect(both.get("errors") == "0" and both.get("compared") == "2"
+           and both.get("compared-drawn") == "3" and both.get("drawn") == "3",
+           "viewer: a second replay beside the first, on the same episode")
+    shot2 = work / "viewer-compare.png"
+    run(*base, "--window-size=1600,900", f"--screenshot={shot2}",
+        f"{page}?replay={rec.as_uri()}&compare={opt.as_uri()}&episode=2&play=0&t=6")
+    expect(shot2.exists() and shot2.stat().st_size > 10000, f"viewer: screenshot {shot2}")
+    png = work / "still.png"
+    r = run(bin_dir / "skylane-render", rec, "-o", png, "--episode", "1")
+    expect(r.returncode == 0 and png.exists() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n",
+           "render: PNG through headless chromium")
     shot = work / "viewer.png"
     run(*base, "--window-size=1360,900", f"--screenshot={shot}",
         f"{page}?replay={rec.as_uri()}&speed=30")

@@ -43,6 +43,10 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_option("--checkpoint-every", o.checkpoint_every,
                  "Checkpoint every N episodes (0 = rounds only)");
   app.add_flag("--resume", o.resume, "Continue from OUT/METHOD.ckpt when it exists");
+  app.add_option("--record-every", o.record_every,
+                 "Record every N-th training episode (0, N, 2N, ...) into OUT/METHOD.replay.jsonl "
+                 "(skylane.replay.v1, docs/REPLAY.md; needs --local; default 0 = off)")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag(
       "--paper", o.paper,
       "The paper's DQN variant: γ=0.9 per transition, no target network, no masking, no hint or "

@@ -27,6 +27,7 @@ struct LearnerOptions {
   std::string room = "default";
   double solver_ms = 5000;
   double train_steps_scale = 1.0;
+  int64_t record_every = 0;  // every N-th training episode into OUT/METHOD.replay.jsonl (0 = off)
 };
 
 // Parses argv. Returns nothing when the program should exit (--help, or a bad flag: CLI11 has

@@ -23,6 +23,7 @@
 #include "learner_options.h"
 #include "optimal_cache.h"
 #include "progress_log.h"
+#include "recording_environment.h"
 #ifdef SKYLANE_HAVE_CLIENT
 #include "network_environment.h"
 #endif
@@ -76,6 +77,23 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     local_env = std::make_unique<LocalEnvironment>(run.paths, cfg.world, cfg.search);
     env = local_env.get();
   }
+  std::unique_ptr<RecordingEnvironment> recorder;  // --record-every: wraps the local environment
+  const fs::path replay_path = run.out / (mname + ".replay.jsonl");
+  auto start_recording = [&](int64_t first_episode) {
+    if (o.record_every <= 0) return;
+    if (!local_env) throw std::invalid_argument("--record-every needs --local");
+    ReplayHeader header;
+    header.map = run.map.name;
+    header.world = cfg.world;
+    header.seed = cfg.seed;
+    header.policy = mname + " (training)";
+    header.version = SKYLANE_VERSION;
+    header.graph = run.map.graph;
+    recorder = std::make_unique<RecordingEnvironment>(*local_env, replay_path.string(), header,
+                                                      o.record_every, first_episode);
+    env = recorder.get();
+  };
+  start_recording(0);
   Trainer trainer(run.paths, cfg, env);
   const fs::path csv_path = run.out / (mname + ".csv");
   const fs::path ckpt_path = run.out / (mname + ".ckpt");
@@ -89,6 +107,7 @@ json RunMethod(const RunContext& run, const std::string& mname) {
       kept_rows.push_back(line);
     }
     spdlog::info("{}: resumed at episode {}", mname, trainer.episode());
+    if (recorder) recorder->set_next_episode(trainer.episode());
   }
   std::ofstream csv(csv_path, std::ios::trunc);
   csv << EpisodeCsvHeader() << '\n';
@@ -105,6 +124,11 @@ json RunMethod(const RunContext& run, const std::string& mname) {
   };
   const bool finished =
       trainer.Run(on_episode, checkpoint, o.checkpoint_every, [] { return g_stop_signal != 0; });
+  if (recorder) {
+    recorder->Close();
+    spdlog::info("{}: recorded {} training episode(s) into {}", mname, recorder->recorded(),
+                 replay_path.string());
+  }
   csv.close();
   if (!finished) {
     spdlog::info(

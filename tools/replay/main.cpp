@@ -9,6 +9,7 @@
 #include "common/replay/replay_check.h"
 #include "common/replay/replay_reader.h"
 #include "common/replay/replay_svg.h"
+#include "png_export.h"
 
 namespace skylane {
 namespace {
@@ -22,14 +23,19 @@ int Render(const std::string& file, const std::string& out, int episode, bool an
   o.width = width;
   o.height = height;
   const std::string svg = RenderEpisodeSvg(replay, episode, o);
-  if (out.size() < 4 || out.compare(out.size() - 4, 4, ".svg") != 0) {
-    throw std::invalid_argument("-o " + out +
-                                ": only .svg is written (convert it to PNG with "
-                                "e.g. rsvg-convert)");
+  auto ends_with = [&](const char* ext) {
+    const std::size_t n = std::strlen(ext);
+    return out.size() >= n && out.compare(out.size() - n, n, ext) == 0;
+  };
+  if (ends_with(".png")) {
+    WritePngWithChromium(svg, out, width, height);  // the first frame when animated
+  } else if (ends_with(".svg")) {
+    std::ofstream f(out, std::ios::trunc);
+    f << svg;
+    if (!f) throw std::runtime_error(out + ": cannot write");
+  } else {
+    throw std::invalid_argument("-o " + out + ": write .svg or .png");
   }
-  std::ofstream f(out, std::ios::trunc);
-  f << svg;
-  if (!f) throw std::runtime_error(out + ": cannot write");
   std::cerr << "wrote " << out << " (episode " << episode << " of " << replay.episodes.size()
             << ", " << (animate ? "animated" : "still") << ")\n";
   return 0;
@@ -56,9 +62,11 @@ int Main(int argc, char** argv) {
   bool animate = false;
   double step_seconds = 0.25;
   if (render_only) {
-    CLI::App app{"skylane-render: draw a recorded episode (skylane-eval --record) as SVG"};
+    CLI::App app{
+        "skylane-render: draw a recorded episode (skylane-eval --record) as SVG or PNG (PNG: "
+        "rasterised by headless chromium)"};
     app.add_option("file", file, "Replay file (skylane.replay.v1)")->required();
-    app.add_option("-o,--out", out, "Output .svg");
+    app.add_option("-o,--out", out, "Output .svg or .png");
     app.add_option("--episode", episode, "Index of the episode in the file (0 = the first)");
     app.add_flag("--animate", animate, "A self-contained animated SVG (drones move step by step)");
     app.add_option("--step-seconds", step_seconds, "Seconds per step when animated");
@@ -74,7 +82,7 @@ int Main(int argc, char** argv) {
   check->add_option("file", file, "Replay file")->required();
   CLI::App* render = app.add_subcommand("render", "The same as skylane-render");
   render->add_option("file", file, "Replay file")->required();
-  render->add_option("-o,--out", out, "Output .svg");
+  render->add_option("-o,--out", out, "Output .svg or .png");
   render->add_option("--episode", episode, "Index of the episode in the file");
   render->add_flag("--animate", animate, "Animated SVG");
   render->add_option("--step-seconds", step_seconds, "Seconds per step when animated");

@@ -91,8 +91,7 @@ const endOf = () => (cmp && cmp.ep ? Math.max(ep.steps.length, cmp.ep.steps.leng
 let cmp = null;  // {replay, ep, view}: a second replay drawn beside the first, same episode index
 function loadCompared(text, name) {
   cmp = { replay: parseReplay(text), ep: null, view: null, name };
-  $("map2").hidden = false;
-  $("cap2").hidden = false;
+  $("pane2").hidden = false;
   if (ep) { matchCompared(); draw(); }
 }
 
@@ -389,6 +388,7 @@ $("back").onclick = () => { playing = false; if (live) { live.follow = false; $(
 $("fwd").onclick = () => { playing = false; if (live) { live.follow = false; $("play").textContent = "follow"; } t = Math.min(endOf(), Math.floor(t) + 1); draw(); };
 $("scrub").oninput = (e) => { playing = false; if (live) { live.follow = false; $("play").textContent = "follow"; } t = Number(e.target.value); draw(); };
 $("episode").onchange = (e) => { if (live) { live.follow = Number(e.target.value) === replay.episodes.length - 1; $("play").textContent = live.follow ? "pause" : "follow"; } showEpisode(Number(e.target.value)); };
+$("rec").onclick = () => { if (live && live.socket && live.socket.readyState === 1) live.socket.send(JSON.stringify({ record: 5 })); };
 $("room").onchange = (e) => { if (e.target.value) goLive(e.target.value); };
 $("heat").onchange = draw;
 $("labels").onchange = draw;
@@ -425,6 +425,8 @@ function goLive(room) {
 
 function onLive(j) {
   if (j.error) { $("title").textContent = "live: " + j.error; statusEl.dataset.liveError = j.error; return; }
+  if (j.recording) { $("title").textContent += ` (recording into ${j.recording}: /replay?path=${j.recording})`; return; }
+  if (j.record_error) { $("title").textContent += ` (no recording: ${j.record_error})`; return; }
   if (j.format) {
     replay = { header: j, episodes: [] };
     $("drop").hidden = true;
