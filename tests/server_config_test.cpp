@@ -88,5 +88,29 @@ TEST(ServerConfig, ReadsTheHostileClientLimits) {
   }
 }
 
+TEST(ServerConfig, ReadsTheViewerEndpointAndRecordings) {
+  const auto cfg = ParseServerConfig(R"({"http": {"port": 0, "host": "127.0.0.1",
+      "replay_dir": "/tmp/r", "max_connections": 4, "max_request_bytes": 1024,
+      "idle_timeout_ms": 500, "viewer_max_queued_bytes": 4096, "max_replay_bytes": 8192,
+      "max_history_bytes": 2048},
+      "rooms": [{"name": "a", "record": "/tmp/a.jsonl"}, {"name": "b"}]})",
+                                     "http.json");
+  EXPECT_EQ(cfg.http.port, 0);
+  EXPECT_EQ(cfg.http.replay_dir, "/tmp/r");
+  EXPECT_EQ(cfg.http.max_connections, 4u);
+  EXPECT_EQ(cfg.http.max_request_bytes, 1024u);
+  EXPECT_EQ(cfg.http.idle_timeout_ms, 500u);
+  EXPECT_EQ(cfg.http.viewer_max_queued_bytes, 4096u);
+  EXPECT_EQ(cfg.http.max_replay_bytes, 8192u);
+  EXPECT_EQ(cfg.http.max_history_bytes, 2048u);
+  EXPECT_EQ(cfg.record.size(), 1u);
+  EXPECT_EQ(cfg.record.at("a"), "/tmp/a.jsonl");
+  EXPECT_EQ(ParseServerConfig("{}", "x.json").http.port, -1);  // off unless asked for
+  for (const char* bad : {R"({"http": {"port": 70000}})", R"({"http": {"nope": 1}})",
+                          R"({"rooms": [{"name": "a", "record": ""}]})"}) {
+    EXPECT_THROW(ParseServerConfig(bad, "bad.json"), std::runtime_error) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace skylane::server
