@@ -9,6 +9,8 @@
 #include "common/maps/drp_map.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
+#include "server/http_server.h"
+#include "server/room_recorder.h"
 
 namespace skylane::server {
 
@@ -26,13 +28,19 @@ Server::Server(asio::io_context& io, ServerConfig config)
   for (const auto& spec : config_.rooms) {
     wire::ErrorCode code;
     std::string error;
-    if (CreateRoom(spec, code, error) == nullptr) {
-      throw std::runtime_error("room '" + spec.name + "': " + error);
+    Room* room = CreateRoom(spec, code, error);
+    if (room == nullptr) throw std::runtime_error("room '" + spec.name + "': " + error);
+    const auto record = config_.record.find(spec.name);
+    if (record != config_.record.end()) {
+      recorders_.push_back(std::make_unique<RoomRecorder>(*room, record->second));
+      room->AddObserver(recorders_.back().get());
+      spdlog::info("room {}: recording into {}", spec.name, record->second);
     }
   }
 }
 
 Server::~Server() {
+  http_.reset();  // it watches the rooms
   *alive_ = false;
   loader_.join();
 }
@@ -53,7 +61,30 @@ uint16_t Server::Listen() {
                config_.host, port_, rooms_.size(), config_.max_connections, config_.max_frame_size);
   Accept();
   StartSweep();
+  if (config_.http.port >= 0) {
+    http_ = std::make_unique<HttpServer>(io_, *this, config_.http);
+    http_->Listen();
+  }
   return port_;
+}
+
+uint16_t Server::http_port() const { return http_ ? http_->port() : 0; }
+
+void Server::AddRoomObserver(RoomObserver* observer) {
+  room_observers_.push_back(observer);
+  for (auto& r : rooms_) r->AddObserver(observer);
+}
+
+void Server::RemoveRoomObserver(RoomObserver* observer) {
+  room_observers_.erase(std::remove(room_observers_.begin(), room_observers_.end(), observer),
+                        room_observers_.end());
+  for (auto& r : rooms_) r->RemoveObserver(observer);
+}
+
+std::vector<const Room*> Server::Rooms() const {
+  std::vector<const Room*> out;
+  for (const auto& r : rooms_) out.push_back(r.get());
+  return out;
 }
 
 std::chrono::milliseconds Server::SweepPeriod() const {
@@ -377,6 +408,7 @@ Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId c
   options.max_policy_bytes = config_.max_policy_bytes;
   options.creator = creator;
   rooms_.push_back(std::make_unique<Room>(io_, spec, *map, options));
+  for (RoomObserver* o : room_observers_) rooms_.back()->AddObserver(o);
   spdlog::info(
       "room {} created: rules {}, map {}, {} drones, seed {}, vanish_at_goal {}, on_collision {}, "
       "max_steps {}, step timeout {} ms, max episodes {}",
@@ -423,6 +455,7 @@ void Server::Shutdown(const std::string& reason) {
   accept_backoff_.cancel();
   sweep_timer_.cancel();
   for (auto& r : rooms_) r->Close("server shutting down: " + reason);
+  if (http_) http_->Shutdown();
   wire::Envelope bye;
   bye.mutable_goodbye()->set_reason("server shutting down: " + reason);
   const auto sessions = sessions_;
