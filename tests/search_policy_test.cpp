@@ -274,5 +274,88 @@ TEST(SearchPolicy, StayAtGoalModeRoutesAroundParkedDrones) {
   EXPECT_EQ(paper.Act(Obs(drones, 0)), 0);  // the literal rule waits forever
 }
 
+// The fleet rule (priority inheritance over reservations).
+
+TEST(SearchPolicy, FleetRuleParsesAndKeepsTheImprovedColl) {
+  EXPECT_EQ(ParseSearchRule("fleet"), SearchRule::kFleet);
+  EXPECT_STREQ(ToString(SearchRule::kFleet), "fleet");
+  EXPECT_THROW(ParseSearchRule("pibt"), std::invalid_argument);
+  const Map m = LoadMap(ResolveMapPath("aoba18"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  SearchPolicy fleet(sp, SearchConfig{0.0, true, SearchRule::kFleet});
+  SearchPolicy improved(sp, SearchConfig{0.0, true, SearchRule::kImproved});
+  EXPECT_EQ(fleet.name(), "search-fleet");
+  World w(m.graph, WorldConfig{true, CollisionMode::kEndEpisode, DefaultMaxSteps(*sp)});
+  for (uint64_t ep = 0; ep < 10; ++ep) {
+    w.Reset(GenerateTask(m.graph->NumNodes(), 4, 3, ep));
+    while (!w.done()) {
+      const std::vector<NodeId> joint = fleet.JointActions(Observe(w, 0));
+      std::vector<NodeId> actions(4);
+      for (DroneId i = 0; i < 4; ++i) {
+        actions[i] = fleet.Act(Observe(w, i));
+        if (w.drones()[i].Active()) EXPECT_EQ(actions[i], joint[i]);
+        EXPECT_EQ(fleet.Coll(Observe(w, i)), improved.Coll(Observe(w, i)));
+      }
+      w.Step(actions);
+    }
+  }
+}
+
+TEST(SearchPolicy, FleetRulePassesOnACorridorWithASiding) {
+  for (double k : {1.0, 2.0, 3.0}) {
+    PathRecorder rec;
+    const EpisodeStats s = RunCorridor(k, SearchRule::kFleet, &rec);
+    EXPECT_FALSE(s.collision) << "k=" << k;
+    EXPECT_EQ(s.arrived, 2) << "k=" << k;
+    auto g = MakeGraph(6, {{0, 1, k}, {1, 2, k}, {2, 3, k}, {3, 4, k}, {2, 5, k}});
+    const CheckResult c = CheckPaths(*g, Task{{0, 4}, {4, 0}}, rec.paths());
+    EXPECT_TRUE(c.ok) << c.Summary();
+  }
+}
+
+TEST(SearchPolicy, FleetRuleResolvesTheAoba18Standoff) {
+  // Under the improved rule none of these three drones arrives within the episode's 352 steps;
+  // the optimum is 126.
+  const Map m = LoadMap(ResolveMapPath("aoba18"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  const Task task{{10, 2, 9}, {9, 14, 4}};
+  for (SearchRule rule : {SearchRule::kImproved, SearchRule::kFleet}) {
+    SearchPolicy p(sp, SearchConfig{0.0, true, rule});
+    World w(m.graph, WorldConfig{true, CollisionMode::kEndEpisode, DefaultMaxSteps(*sp)});
+    std::vector<Policy*> ps(3, &p);
+    PathRecorder rec;
+    EpisodeOptions opt;
+    opt.recorder = &rec;
+    const EpisodeStats s = RunEpisode(w, task, ps, opt);
+    EXPECT_FALSE(s.collision) << ToString(rule);
+    if (rule == SearchRule::kImproved) {
+      EXPECT_EQ(s.arrived, 0);
+      continue;
+    }
+    EXPECT_EQ(s.arrived, 3);
+    const CheckResult c = CheckPaths(*m.graph, task, rec.paths());
+    EXPECT_TRUE(c.ok) << c.Summary();
+    EXPECT_GE(s.team_cost, 126);
+  }
+}
+
+TEST(SearchPolicy, FleetRuleIsCollisionFreeWithTenDronesOnTheShippedMaps) {
+  for (const char* name : {"near-grid9", "aoba18", "near-grid20", "aoba43"}) {
+    const Map m = LoadMap(ResolveMapPath(name));
+    auto sp = std::make_shared<const ShortestPaths>(m.graph);
+    SearchPolicy p(sp, SearchConfig{0.0, true, SearchRule::kFleet});
+    World w(m.graph, WorldConfig{true, CollisionMode::kEndEpisode, DefaultMaxSteps(*sp)});
+    MetricsAccumulator acc;
+    const int drones = m.graph->NumNodes() >= 20 ? 10 : 5;
+    for (uint64_t ep = 0; ep < 50; ++ep) {
+      std::vector<Policy*> ps(drones, &p);
+      acc.Add(RunEpisode(w, GenerateTask(m.graph->NumNodes(), drones, 7, ep), ps));
+    }
+    const EvalMetrics r = acc.Summary();
+    EXPECT_EQ(r.collision_rate, 0.0) << name;
+    EXPECT_GE(r.goal_rate, 0.9) << name;
+  }
+}
+
 }  // namespace
 }  // namespace skylane

@@ -1,4 +1,4 @@
 # skylane_policy: the Policy interface, the search module, plan replay, the episode runner and
 # the policy-format registry drones use for relayed policies.
-skylane_library(policy SOURCES episode_runner.cpp policy_registry.cpp search_policy.cpp
+skylane_library(policy SOURCES episode_runner.cpp fleet_step.cpp policy_registry.cpp search_policy.cpp
                 DEPS skylane_core skylane_paths)

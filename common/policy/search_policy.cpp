@@ -11,10 +11,22 @@ namespace skylane {
 SearchRule ParseSearchRule(const std::string& text) {
   if (text == "paper") return SearchRule::kPaper;
   if (text == "improved") return SearchRule::kImproved;
-  throw std::invalid_argument("unknown search rule '" + text + "' (expected paper or improved)");
+  if (text == "fleet") return SearchRule::kFleet;
+  throw std::invalid_argument("unknown search rule '" + text +
+                              "' (expected paper, improved or fleet)");
 }
 
-const char* ToString(SearchRule rule) { return rule == SearchRule::kPaper ? "paper" : "improved"; }
+const char* ToString(SearchRule rule) {
+  switch (rule) {
+    case SearchRule::kPaper:
+      return "paper";
+    case SearchRule::kImproved:
+      return "improved";
+    case SearchRule::kFleet:
+      return "fleet";
+  }
+  return "improved";
+}
 
 struct SearchPolicy::Plan {
   std::vector<char> decided;
@@ -34,10 +46,34 @@ SearchPolicy::SearchPolicy(std::shared_ptr<const ShortestPaths> paths, SearchCon
   for (const Edge& e : paths_->graph().edges()) max_k = std::max(max_k, e.steps);
   const double auto_beta = 2.0 * max_k + 1.0;
   beta_ = config_.beta > 0.0 ? config_.beta : auto_beta;
+  if (config_.rule == SearchRule::kFleet) {
+    fleet_ = std::make_shared<FleetStep>(paths_, config_.vanish_at_goal);
+  }
+}
+
+// Copies get their own scratch space and an empty cache, so copies can run in separate threads.
+SearchPolicy::SearchPolicy(const SearchPolicy& other)
+    : paths_(other.paths_), config_(other.config_), beta_(other.beta_) {
+  if (other.fleet_) fleet_ = std::make_shared<FleetStep>(*other.fleet_);
+}
+
+SearchPolicy& SearchPolicy::operator=(const SearchPolicy& other) {
+  if (this != &other) {
+    SearchPolicy copy(other);
+    *this = std::move(copy);
+  }
+  return *this;
 }
 
 std::string SearchPolicy::name() const {
-  return config_.rule == SearchRule::kPaper ? "search-paper" : "search";
+  switch (config_.rule) {
+    case SearchRule::kPaper:
+      return "search-paper";
+    case SearchRule::kFleet:
+      return "search-fleet";
+    default:
+      return "search";
+  }
 }
 
 SearchPriority SearchPolicy::Priority(const Observation& obs, DroneId drone) const {
@@ -363,12 +399,30 @@ NodeId SearchPolicy::Act(const Observation& obs) {
   const DroneState& me = obs.me();
   if (!me.Active()) return me.pos.node;
   if (me.pos.OnEdge()) return me.pos.next;
+  if (config_.rule == SearchRule::kFleet) {
+    const auto same = [](const DroneState& a, const DroneState& b) {
+      return a.pos == b.pos && a.status == b.status && a.start == b.start && a.goal == b.goal;
+    };
+    if (obs.step != cached_step_ || cached_drones_.size() != obs.drones.size() ||
+        !std::equal(obs.drones.begin(), obs.drones.end(), cached_drones_.begin(), same)) {
+      fleet_->Decide(obs.drones, &cached_actions_);
+      cached_drones_.assign(obs.drones.begin(), obs.drones.end());
+      cached_step_ = obs.step;
+    }
+    return cached_actions_[obs.self];
+  }
   Plan plan;
   Simulate(obs, obs.self, &plan);
   return plan.action[obs.self];
 }
 
 std::vector<NodeId> SearchPolicy::JointActions(const Observation& obs) const {
+  if (config_.rule == SearchRule::kFleet) {
+    FleetStep step(paths_, config_.vanish_at_goal);
+    std::vector<NodeId> actions;
+    step.Decide(obs.drones, &actions);
+    return actions;
+  }
   Plan plan;
   Simulate(obs, kNoDrone, &plan);
   return plan.action;

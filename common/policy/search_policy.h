@@ -1,4 +1,5 @@
-// The search module (docs/SEARCH.md): coll(V) evaluation plus a decentralised, priority-based move rule.
+// The search module (docs/SEARCH.md): coll(V) evaluation plus a decentralised, priority-based move
+// rule.
 #pragma once
 
 #include <memory>
@@ -6,12 +7,14 @@
 #include <vector>
 
 #include "common/paths/shortest_paths.h"
+#include "common/policy/fleet_step.h"
 #include "common/policy/policy.h"
 
 namespace skylane {
 
 enum class SearchRule : uint8_t {
-  // The paper's rule read literally: blocked = a drone AT v, a drone on v->u, or a higher-priority drone
+  // The paper's rule read literally: blocked = a drone AT v, a drone on v->u, or a higher-priority
+  // drone
   // whose shortest-path next hop is v; argmax; wait when everything is blocked. Deadlocks.
   kPaper,
   // The default (docs/SEARCH.md): every drone simulates the same rule for all drones in priority
@@ -19,9 +22,13 @@ enum class SearchRule : uint8_t {
   // drone is flying toward are reserved, a drone may follow one that is leaving, and a drone
   // that stands in the way of a waiting higher-priority drone steps aside (yields).
   kImproved,
+  // For fleets (docs/SEARCH.md, "The fleet rule"): priority inheritance with backtracking over
+  // reservations (FleetStep), near-linear in the drones per step; resolves corridor standoffs by
+  // pushing the lower-priority drone back. coll(V) is the improved rule's.
+  kFleet,
 };
 
-SearchRule ParseSearchRule(const std::string& text);  // "paper" | "improved"
+SearchRule ParseSearchRule(const std::string& text);  // "paper" | "improved" | "fleet"
 const char* ToString(SearchRule rule);
 
 struct SearchConfig {
@@ -46,9 +53,9 @@ class SearchPolicy : public Policy {
 
   // argmax coll(V) for obs.self (its own node = wait). A drone on an edge gets its edge's end.
   NodeId Act(const Observation& obs) override;
-  // coll(V) for obs.self, size |V| (docs/SEARCH.md): 0 for the on-path neighbour, -extra/beta for other
-  // neighbours and for waiting at its own node, -1 for non-adjacent and blocked nodes. A drone on
-  // an edge u->v: 0 at v, -1 elsewhere. An inactive drone: all -1.
+  // coll(V) for obs.self, size |V| (docs/SEARCH.md): 0 for the on-path neighbour, -extra/beta for
+  // other neighbours and for waiting at its own node, -1 for non-adjacent and blocked nodes. A
+  // drone on an edge u->v: 0 at v, -1 elsewhere. An inactive drone: all -1.
   std::vector<double> Coll(const Observation& obs) const;
   // The decision of every drone in the observation under this rule (what each search drone
   // predicts the others will do). Act(obs) == JointActions(obs)[obs.self].
@@ -70,6 +77,18 @@ class SearchPolicy : public Policy {
   std::shared_ptr<const ShortestPaths> paths_;
   SearchConfig config_;
   double beta_ = 1.0;
+  // The fleet rule decides for all drones at once; Act reuses that decision for the other drones
+  // of the same observation (compared state by state).
+  std::shared_ptr<FleetStep> fleet_;  // per copy (see the copy operations)
+  int cached_step_ = -1;
+  std::vector<DroneState> cached_drones_;
+  std::vector<NodeId> cached_actions_;
+
+ public:
+  SearchPolicy(const SearchPolicy& other);
+  SearchPolicy& operator=(const SearchPolicy& other);
+  SearchPolicy(SearchPolicy&&) noexcept = default;
+  SearchPolicy& operator=(SearchPolicy&&) noexcept = default;
 };
 
 }  // namespace skylane

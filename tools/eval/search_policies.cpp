@@ -18,9 +18,11 @@ double g_solver_ms = 0.0;
 int g_solver_joint_drones = SolverOptions{}.joint_max_drones;
 
 void AddSearchOptions(CLI::App& app) {
-  app.add_option("--search-rule", g_search_rule,
-                 "search: 'improved' (default) or 'paper' (the paper's rule read literally)")
-      ->check(CLI::IsMember({"improved", "paper"}));
+  app.add_option(
+         "--search-rule", g_search_rule,
+         "search: 'improved' (default), 'paper' (the paper's rule read literally) or 'fleet' "
+         "(priority inheritance over reservations, for fleets)")
+      ->check(CLI::IsMember({"improved", "paper", "fleet"}));
   app.add_option("--search-beta", g_search_beta, "search: detour scale beta (0 = automatic)")
       ->check(CLI::NonNegativeNumber);
 }

@@ -1,0 +1,221 @@
+#include "common/policy/fleet_step.h"
+
+#include <algorithm>
+#include <functional>
+#include <queue>
+#include <stdexcept>
+#include <tuple>
+
+namespace skylane {
+
+namespace {
+
+uint64_t FlightKey(NodeId from, NodeId to) {
+  return (static_cast<uint64_t>(static_cast<uint32_t>(from)) << 32) | static_cast<uint32_t>(to);
+}
+
+// Steps left for a drone (the paper's priority key): the rest of its edge plus d(next, goal), or
+// d(node, goal).
+int Remaining(const ShortestPaths& sp, const DroneState& d) {
+  if (d.pos.OnEdge()) return d.pos.edge_steps - d.pos.progress + sp.Distance(d.pos.next, d.goal);
+  return sp.Distance(d.pos.node, d.goal);
+}
+
+}  // namespace
+
+FleetStep::FleetStep(std::shared_ptr<const ShortestPaths> paths, bool vanish_at_goal)
+    : paths_(std::move(paths)), vanish_at_goal_(vanish_at_goal) {
+  if (!paths_) throw std::invalid_argument("FleetStep needs shortest paths");
+  const size_t n = static_cast<size_t>(paths_->graph().NumNodes());
+  occupant_.assign(n, kNoDrone);
+  claim_.assign(n, kNoDrone);
+  occ_stamp_.assign(n, 0);
+  claim_stamp_.assign(n, 0);
+  path_stamp_.assign(n, 0);
+  seen_stamp_.assign(n, 0);
+  esc_dist_.assign(n, 0);
+  esc_hop_.assign(n, kNoNode);
+}
+
+int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
+  const Graph& g = paths_->graph();
+  if (++search_stamp_ == 0) {
+    std::fill(path_stamp_.begin(), path_stamp_.end(), 0);
+    std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0);
+    search_stamp_ = 1;
+  }
+  const uint32_t mark = search_stamp_;
+  const NodeId pa = drones_[a].pos.node;
+  const NodeId pb = drones_[b].pos.node;
+  const std::span<const int> db = paths_->DistancesTo(drones_[b].goal);
+  // Nodes on some shortest path of b: reachable from pb along tight edges.
+  std::vector<NodeId> stack{pb};
+  path_stamp_[pb] = mark;
+  while (!stack.empty()) {
+    const NodeId x = stack.back();
+    stack.pop_back();
+    for (const Neighbor& nb : g.Neighbors(x)) {
+      if (path_stamp_[nb.node] != mark && Tight(x, nb.node, nb.steps, db)) {
+        path_stamp_[nb.node] = mark;
+        stack.push_back(nb.node);
+      }
+    }
+  }
+  using Item = std::pair<int, NodeId>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  seen_stamp_[pa] = mark;
+  esc_dist_[pa] = 0;
+  esc_hop_[pa] = kNoNode;
+  heap.emplace(0, pa);
+  while (!heap.empty()) {
+    const auto [dx, x] = heap.top();
+    heap.pop();
+    if (dx > esc_dist_[x]) continue;
+    if (x != pa && path_stamp_[x] != mark) {
+      *hop = esc_hop_[x];
+      return dx;
+    }
+    for (const Neighbor& nb : g.Neighbors(x)) {
+      const NodeId y = nb.node;
+      if (y == pb || y == pa) continue;
+      if (OccupantAt(y) != kNoDrone || ClaimAt(y) != kNoDrone) continue;
+      if (x == pa && InFlight(y, pa)) continue;
+      const int dy = dx + nb.steps;
+      if (seen_stamp_[y] != mark || dy < esc_dist_[y]) {
+        seen_stamp_[y] = mark;
+        esc_dist_[y] = dy;
+        esc_hop_[y] = x == pa ? y : esc_hop_[x];
+        heap.emplace(dy, y);
+      }
+    }
+  }
+  *hop = kNoNode;
+  return kUnreachable;
+}
+
+void FleetStep::Claim(NodeId v, DroneId d) {
+  claim_stamp_[v] = stamp_;
+  claim_[v] = d;
+}
+
+bool FleetStep::InFlight(NodeId from, NodeId to) const {
+  return std::binary_search(flights_.begin(), flights_.end(), FlightKey(from, to));
+}
+
+void FleetStep::Decide(std::span<const DroneState> drones, std::vector<NodeId>* actions) {
+  drones_ = drones;
+  actions_ = actions;
+  const int n = static_cast<int>(drones.size());
+  actions->assign(n, kNoNode);
+  decided_.assign(n, 1);
+  if (++stamp_ == 0) {  // wrapped: clear the stamps once
+    std::fill(occ_stamp_.begin(), occ_stamp_.end(), 0);
+    std::fill(claim_stamp_.begin(), claim_stamp_.end(), 0);
+    stamp_ = 1;
+  }
+  flights_.clear();
+  order_.clear();
+  for (DroneId i = 0; i < n; ++i) {
+    const DroneState& d = drones[i];
+    if (d.pos.OnEdge()) {
+      (*actions)[i] = d.pos.next;
+      if (d.Active()) {
+        flights_.push_back(FlightKey(d.pos.node, d.pos.next));
+        Claim(d.pos.next, i);  // reserved until it arrives
+      }
+      continue;
+    }
+    (*actions)[i] = d.pos.node;
+    if (d.Active()) {
+      occ_stamp_[d.pos.node] = stamp_;
+      occupant_[d.pos.node] = i;
+      decided_[i] = 0;
+      order_.push_back(i);
+    } else if (d.status == DroneStatus::kArrived && !vanish_at_goal_) {
+      occ_stamp_[d.pos.node] = stamp_;
+      occupant_[d.pos.node] = kParked;
+    }
+  }
+  std::sort(flights_.begin(), flights_.end());
+  std::vector<std::pair<int, DroneId>> keyed;
+  keyed.reserve(order_.size());
+  for (DroneId i : order_) keyed.emplace_back(Remaining(*paths_, drones[i]), i);
+  std::sort(keyed.begin(), keyed.end());
+  priority_.assign(n, n);
+  for (size_t r = 0; r < keyed.size(); ++r) priority_[keyed[r].second] = static_cast<int>(r);
+  for (const auto& [remaining, i] : keyed) {
+    if (!decided_[i]) Push(i, false);
+  }
+}
+
+bool FleetStep::Push(DroneId i, bool must_leave) {
+  const DroneState& me = drones_[i];
+  const NodeId u = me.pos.node;
+  const std::span<const int> dist = paths_->DistancesTo(me.goal);
+  // (estimated arrival, held by another drone, is the wait, node)
+  using Candidate = std::tuple<int64_t, int, int, NodeId>;
+  Candidate buf[64];
+  std::vector<Candidate> heap_buf;
+  const std::vector<Neighbor>& nbs = paths_->graph().Neighbors(u);
+  Candidate* cands = buf;
+  if (nbs.size() + 1 > std::size(buf)) {
+    heap_buf.resize(nbs.size() + 1);
+    cands = heap_buf.data();
+  }
+  size_t count = 0;
+  for (const Neighbor& nb : nbs) {
+    const DroneId occ = OccupantAt(nb.node);
+    cands[count++] = {static_cast<int64_t>(nb.steps) + dist[nb.node], occ != kNoDrone ? 1 : 0, 0,
+                      nb.node};
+  }
+  if (!must_leave) cands[count++] = {1 + static_cast<int64_t>(dist[u]), 0, 1, u};
+  std::sort(cands, cands + count);
+  decided_[i] = 1;
+  for (size_t c = 0; c < count; ++c) {
+    const NodeId v = std::get<3>(cands[c]);
+    if (v == u) {
+      const DroneId claim = ClaimAt(u);
+      if (claim != kNoDrone && claim != i) continue;  // someone flies in: waiting is unsafe
+      (*actions_)[i] = u;
+      Claim(u, i);
+      return true;
+    }
+    if (ClaimAt(v) != kNoDrone) continue;  // reserved: a drone flies toward it or decided for it
+    if (InFlight(v, u)) continue;          // head-on with a drone on v->u
+    const DroneId occ = OccupantAt(v);
+    if (occ == kParked) continue;
+    if (occ != kNoDrone && decided_[occ] && (*actions_)[occ] == u) continue;  // a swap
+    if (!must_leave && occ >= 0 && !decided_[occ] &&
+        Tight(u, v, paths_->graph().Steps(u, v), dist)) {
+      const std::span<const int> dj = paths_->DistancesTo(drones_[occ].goal);
+      if (Tight(v, u, paths_->graph().Steps(u, v), dj)) {
+        // A standoff: the drone with the cheaper escape steps aside (ties: the later one).
+        NodeId hop_i = kNoNode, hop_j = kNoNode;
+        const int ei = Escape(i, occ, &hop_i);
+        const int ej = Escape(occ, i, &hop_j);
+        const bool i_yields =
+            ei < ej || (ei == ej && ei < kUnreachable && priority_[i] > priority_[occ]);
+        if (i_yields && hop_i != kNoNode) {
+          (*actions_)[i] = hop_i;
+          Claim(hop_i, i);
+          Push(occ, false);  // it follows into u (if nothing better)
+          return true;
+        }
+      }
+    }
+    (*actions_)[i] = v;
+    Claim(v, i);
+    if (occ != kNoDrone && !decided_[occ] && !Push(occ, true)) {
+      // It could not make way (it waits at v now and holds the claim).
+      if (ClaimAt(v) == i) claim_stamp_[v] = 0;
+      continue;
+    }
+    return true;
+  }
+  // Nothing worked: wait (a failed push leaves every drone it touched waiting, so u is free).
+  (*actions_)[i] = u;
+  Claim(u, i);
+  return false;
+}
+
+}  // namespace skylane

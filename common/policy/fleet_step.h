@@ -1,0 +1,65 @@
+// The fleet search rule's joint decision: priority inheritance with backtracking (PIBT) on
+// multi-step edges.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "common/core/world.h"
+#include "common/paths/shortest_paths.h"
+
+namespace skylane {
+
+// Decides every drone's action for one step from the common observation, in time near-linear in
+// the drones (docs/SEARCH.md, "The fleet rule"). Drones AT nodes decide in priority order (fewer
+// remaining steps first, then lower id); each takes its best candidate (k(u,v) + d(v,g); waiting
+// 1 + d(u,g); free nodes before occupied ones on ties) that no drone is flying toward, that no
+// higher-priority drone claimed, and that is not a head-on move. When the candidate is held by a
+// drone that has not decided yet, that drone inherits the priority and must move away first
+// (recursively); if it cannot, the next candidate is tried. A drone that finds nothing waits.
+// A standoff (two drones each on the other's shortest path, facing each other) is settled first
+// by escape cost, as in the improved rule: the drone that reaches a node off the other's shortest
+// paths in fewer steps steps aside along that route and the other follows, whatever their
+// priorities (so a drone in a dead end is never pushed back into it).
+// Keeps scratch arrays between calls (not thread-safe; copy one per thread).
+class FleetStep {
+ public:
+  FleetStep(std::shared_ptr<const ShortestPaths> paths, bool vanish_at_goal);
+  // actions[i] = the node drone i names this step (its own node = wait; on an edge, its end).
+  void Decide(std::span<const DroneState> drones, std::vector<NodeId>* actions);
+
+ private:
+  static constexpr DroneId kParked = -2;  // a parked drone (stay-at-goal): never moves again
+  bool Push(DroneId i, bool must_leave);
+  DroneId OccupantAt(NodeId v) const { return occ_stamp_[v] == stamp_ ? occupant_[v] : kNoDrone; }
+  DroneId ClaimAt(NodeId v) const { return claim_stamp_[v] == stamp_ ? claim_[v] : kNoDrone; }
+  void Claim(NodeId v, DroneId d);
+  bool InFlight(NodeId from, NodeId to) const;
+  // Steps drone a needs to reach a node off every shortest path of drone b, never entering b's
+  // node or a node held or claimed by another drone; the first hop in *hop. kUnreachable if none.
+  int Escape(DroneId a, DroneId b, NodeId* hop);
+  bool Tight(NodeId from, NodeId to, int steps, std::span<const int> dist) const {
+    return dist[from] < kUnreachable && steps + dist[to] == dist[from];
+  }
+
+  std::shared_ptr<const ShortestPaths> paths_;
+  bool vanish_at_goal_ = true;
+  std::span<const DroneState> drones_;
+  std::vector<NodeId>* actions_ = nullptr;
+  std::vector<DroneId> occupant_, claim_;
+  std::vector<uint32_t> occ_stamp_, claim_stamp_;
+  uint32_t stamp_ = 0;
+  std::vector<char> decided_;
+  std::vector<uint64_t> flights_;  // (from << 32 | to) of drones on an edge, sorted
+  std::vector<DroneId> order_;
+  std::vector<int> priority_;  // rank in this step's priority order (smaller = first)
+  // Escape searches: on-path marks of the other drone, distances and first hops.
+  std::vector<uint32_t> path_stamp_, seen_stamp_;
+  std::vector<int> esc_dist_;
+  std::vector<NodeId> esc_hop_;
+  uint32_t search_stamp_ = 0;
+};
+
+}  // namespace skylane
