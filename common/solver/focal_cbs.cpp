@@ -1,0 +1,220 @@
+#include "common/solver/focal_cbs.h"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <deque>
+#include <set>
+#include <stdexcept>
+#include <tuple>
+
+#include "common/solver/cbs_conflict.h"
+#include "common/solver/cbs_constraint.h"
+#include "common/solver/cbs_plan.h"
+#include "common/solver/cbs_timeline.h"
+#include "common/solver/conflict_table.h"
+#include "common/solver/space_time_astar.h"
+
+namespace skylane {
+
+namespace {
+
+struct FocalNode {
+  int parent = -1;
+  cbs::Constraint constraint;  // added by this node (none at the root)
+  cbs::Plan plan;              // the replanned path of constraint.agent
+  int cost = 0;
+  int conflicts = 0;
+  int depth = 0;
+};
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
+
+FocalCbs::FocalCbs(std::shared_ptr<const ShortestPaths> paths, FocalOptions options)
+    : paths_(std::move(paths)), options_(options) {
+  if (!paths_) throw std::invalid_argument("FocalCbs needs shortest paths");
+  if (!(options_.weight >= 1.0) || !std::isfinite(options_.weight)) {
+    throw std::invalid_argument("FocalOptions.weight must be a finite number >= 1, got " +
+                                std::to_string(options_.weight));
+  }
+}
+
+FocalResult FocalCbs::Solve(const Task& task) const {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const double cpu0 = ThreadCpuMs();
+  const Graph& g = paths_->graph();
+  const std::string problem = ValidateTask(task, g.NumNodes());
+  if (!problem.empty()) throw std::invalid_argument("FocalCbs: invalid task: " + problem);
+  const int n = task.NumDrones();
+  const bool vanish = options_.vanish_at_goal;
+  FocalResult result;
+  cbs::LowLevelStats low;
+  low.budget = options_.max_low_expansions;
+  auto elapsed_ms = [&] {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
+  auto finish = [&](SolveStatus status, std::string message) {
+    result.status = status;
+    result.message = std::move(message);
+    result.low_expansions = low.expansions;
+    result.ms = elapsed_ms();
+    result.cpu_ms = ThreadCpuMs() - cpu0;
+    return result;
+  };
+
+  std::deque<FocalNode> nodes;  // plans stay put while children are added
+  std::vector<cbs::Plan> root_plans(n);
+  {
+    cbs::AgentConstraints none;
+    none.num_nodes = g.NumNodes();
+    std::vector<cbs::Timeline> planned;
+    for (int i = 0; i < n; ++i) {
+      const cbs::ConflictTable cat(g.NumNodes(), planned, vanish);
+      if (!cbs::PlanAgent(*paths_, task.starts[i], task.goals[i], none, cat, vanish, &low,
+                          &root_plans[i])) {
+        if (low.expansions > low.budget) return finish(SolveStatus::kLimit, "low-level budget");
+        return finish(SolveStatus::kInfeasible,
+                      "drone " + std::to_string(i) + " cannot reach its goal");
+      }
+      planned.push_back(cbs::MakeTimeline(root_plans[i], task.starts[i], task.goals[i]));
+    }
+  }
+  auto plans_of = [&](int id) {
+    std::vector<const cbs::Plan*> plans(n, nullptr);
+    for (int x = id; x > 0; x = nodes[x].parent) {
+      const DroneId a = nodes[x].constraint.agent;
+      if (!plans[a]) plans[a] = &nodes[x].plan;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!plans[i]) plans[i] = &root_plans[i];
+    }
+    return plans;
+  };
+  auto timelines_of = [&](const std::vector<const cbs::Plan*>& plans) {
+    std::vector<cbs::Timeline> tls;
+    tls.reserve(n);
+    for (int i = 0; i < n; ++i)
+      tls.push_back(cbs::MakeTimeline(*plans[i], task.starts[i], task.goals[i]));
+    return tls;
+  };
+  // open: every unexpanded node by (cost, id); focal: those with cost <= weight * lower bound,
+  // by (conflicts, cost, deeper first, id).
+  std::set<std::pair<int, int>> open;
+  std::set<std::tuple<int, int, int, int>> focal;
+  auto focal_key = [&](int id) {
+    const FocalNode& x = nodes[id];
+    return std::make_tuple(x.conflicts, x.cost, -x.depth, id);
+  };
+  const double w = options_.weight;
+  auto within = [&](int cost, int bound) {
+    return static_cast<double>(cost) <= w * static_cast<double>(bound) + 1e-9;
+  };
+  int bound = 0;  // smallest cost in open
+  auto add = [&](int id) {
+    open.emplace(nodes[id].cost, id);
+    if (within(nodes[id].cost, bound)) focal.insert(focal_key(id));
+  };
+  {
+    FocalNode root;
+    for (const cbs::Plan& p : root_plans) root.cost += cbs::Arrival(p);
+    std::vector<const cbs::Plan*> plans(n);
+    for (int i = 0; i < n; ++i) plans[i] = &root_plans[i];
+    cbs::FoundConflict fc;
+    root.conflicts = cbs::FindConflicts(timelines_of(plans), vanish, &fc);
+    nodes.push_back(std::move(root));
+    bound = nodes[0].cost;
+    add(0);
+    result.high_generated = 1;
+  }
+  result.lower_bound = bound;
+  while (!open.empty()) {
+    // Raise the bound to the smallest open cost and let the nodes it admits into focal.
+    const int new_bound = open.begin()->first;
+    if (new_bound > bound) {
+      for (auto it = open.upper_bound({static_cast<int>(std::floor(w * bound + 1e-9)), INT32_MAX});
+           it != open.end() && within(it->first, new_bound); ++it) {
+        focal.insert(focal_key(it->second));
+      }
+      bound = new_bound;
+    }
+    result.lower_bound = bound;
+    if (result.high_expanded >= options_.max_high_nodes) {
+      return finish(SolveStatus::kLimit,
+                    "node limit " + std::to_string(options_.max_high_nodes) + " reached");
+    }
+    if (options_.time_limit_ms > 0.0 && elapsed_ms() > options_.time_limit_ms) {
+      return finish(SolveStatus::kLimit, "time limit reached");
+    }
+    const int id = std::get<3>(*focal.begin());
+    focal.erase(focal.begin());
+    open.erase({nodes[id].cost, id});
+    ++result.high_expanded;
+    const std::vector<const cbs::Plan*> plans = plans_of(id);
+    const std::vector<cbs::Timeline> tls = timelines_of(plans);
+    cbs::FoundConflict fc;
+    if (cbs::FindConflicts(tls, vanish, &fc) == 0) {
+      result.cost = nodes[id].cost;
+      for (int i = 0; i < n; ++i) {
+        result.paths.push_back(cbs::ToTimedPath(*plans[i], task.starts[i]));
+      }
+      return finish(SolveStatus::kSolved, "");
+    }
+    cbs::Constraint children[2];
+    if (fc.vertex) {
+      children[0] = cbs::Constraint{true, fc.a, fc.u, kNoNode, fc.time, fc.time};
+      children[1] = cbs::Constraint{true, fc.b, fc.u, kNoNode, fc.time, fc.time};
+    } else {
+      const int k = g.Steps(fc.u, fc.v);
+      children[0] = cbs::Constraint{false, fc.a, fc.u, fc.v, fc.ta, fc.tb + k - 1};
+      children[1] = cbs::Constraint{false, fc.b, fc.v, fc.u, fc.tb, fc.ta + k - 1};
+    }
+    for (const cbs::Constraint& c : children) {
+      const DroneId a = c.agent;
+      cbs::AgentConstraints ac;
+      ac.num_nodes = g.NumNodes();
+      ac.Add(c, task.goals[a]);
+      for (int x = id; x > 0; x = nodes[x].parent) {
+        if (nodes[x].constraint.agent == a) ac.Add(nodes[x].constraint, task.goals[a]);
+      }
+      FocalNode child;
+      std::vector<cbs::Timeline> others;
+      for (int i = 0; i < n; ++i) {
+        if (i != a) others.push_back(tls[i]);
+      }
+      const cbs::ConflictTable cat(g.NumNodes(), others, vanish);
+      if (!cbs::PlanAgent(*paths_, task.starts[a], task.goals[a], ac, cat, vanish, &low,
+                          &child.plan)) {
+        if (low.expansions > low.budget) {
+          return finish(SolveStatus::kLimit, "low-level expansion limit reached");
+        }
+        continue;  // this branch has no solution
+      }
+      child.parent = id;
+      child.constraint = c;
+      child.depth = nodes[id].depth + 1;
+      child.cost = nodes[id].cost - cbs::Arrival(*plans[a]) + cbs::Arrival(child.plan);
+      std::vector<const cbs::Plan*> child_plans = plans;
+      child_plans[a] = &child.plan;
+      cbs::FoundConflict ignored;
+      child.conflicts = cbs::FindConflicts(timelines_of(child_plans), vanish, &ignored);
+      nodes.push_back(std::move(child));
+      add(static_cast<int>(nodes.size()) - 1);
+      ++result.high_generated;
+    }
+    if (focal.empty() && !open.empty()) {
+      // Every node within the bound was expanded: the bound rises at the top of the loop; make
+      // sure the cheapest open node is in focal (it always qualifies).
+      focal.insert(focal_key(open.begin()->second));
+    }
+  }
+  return finish(SolveStatus::kInfeasible, "every branch of the constraint tree is infeasible");
+}
+
+}  // namespace skylane

@@ -1,0 +1,88 @@
+// Bounded-suboptimal CBS (focal search): cost within weight x the exact optimum, a proven lower
+// bound at or below the optimum, and plans the path checker accepts and the world replays.
+#include "common/solver/focal_cbs.h"
+
+#include <gtest/gtest.h>
+
+#include "common/maps/map_file.h"
+#include "common/policy/episode_runner.h"
+#include "common/policy/plan_policy.h"
+#include "common/solver/optimal_solver.h"
+#include "graph_fixtures.h"
+
+namespace skylane {
+namespace {
+
+using testing_fixtures::MakeGraph;
+
+void ExpectReplays(const std::shared_ptr<const Graph>& graph, const Task& task,
+                   const std::vector<TimedPath>& paths, int max_steps) {
+  WorldConfig wc;
+  wc.max_steps = max_steps;
+  World world(graph, wc);
+  std::vector<PlanPolicy> drones(task.NumDrones());
+  std::vector<Policy*> ps;
+  for (int i = 0; i < task.NumDrones(); ++i) {
+    drones[i].SetPath(paths[i]);
+    ps.push_back(&drones[i]);
+  }
+  const EpisodeStats stats = RunEpisode(world, task, ps);
+  EXPECT_EQ(stats.collisions, 0);
+  EXPECT_TRUE(stats.AllArrived());
+  EXPECT_EQ(stats.team_cost, PathsCost(paths));
+}
+
+TEST(FocalCbs, RejectsAWeightBelowOne) {
+  auto sp = std::make_shared<const ShortestPaths>(MakeGraph(2, {{0, 1, 1.0}}));
+  FocalOptions o;
+  o.weight = 0.9;
+  EXPECT_THROW(FocalCbs(sp, o), std::invalid_argument);
+}
+
+TEST(FocalCbs, CorridorWithASidingIsSolvedAtTheOptimumWithWeightOne) {
+  // 0-1-2-3-4 with a siding 2-5; two drones face each other.
+  auto g = MakeGraph(6, {{0, 1, 1.0}, {1, 2, 1.0}, {2, 3, 1.0}, {3, 4, 1.0}, {2, 5, 1.0}});
+  auto sp = std::make_shared<const ShortestPaths>(g);
+  const Task task{{0, 4}, {4, 0}};
+  const SolveResult exact = OptimalSolver(sp).Solve(task);
+  ASSERT_TRUE(exact.solved());
+  FocalOptions o;
+  o.weight = 1.0;
+  const FocalResult r = FocalCbs(sp, o).Solve(task);
+  ASSERT_TRUE(r.solved()) << r.message;
+  EXPECT_EQ(r.cost, exact.cost);
+  EXPECT_EQ(r.lower_bound, exact.cost);
+  const CheckResult c = CheckPaths(*g, task, r.paths);
+  EXPECT_TRUE(c.ok) << c.Summary();
+}
+
+TEST(FocalCbs, WithinTheWeightOfTheOptimumOnAobaTasks) {
+  const Map m = LoadMap(ResolveMapPath("aoba18"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  const OptimalSolver exact(sp);
+  int compared = 0;
+  for (double w : {1.0, 1.02, 1.2}) {
+    FocalOptions o;
+    o.weight = w;
+    o.time_limit_ms = 5000.0;
+    const FocalCbs focal(sp, o);
+    for (uint64_t ep = 0; ep < 30; ++ep) {
+      const Task task = GenerateTask(m.graph->NumNodes(), 4, 21, ep);
+      const SolveResult opt = exact.Solve(task);
+      const FocalResult r = focal.Solve(task);
+      if (!opt.solved() || !r.solved()) continue;
+      ++compared;
+      EXPECT_LE(r.lower_bound, opt.cost) << "episode " << ep;
+      EXPECT_GE(r.cost, opt.cost) << "episode " << ep;
+      EXPECT_LE(r.cost, w * opt.cost + 1e-9) << "episode " << ep << " w " << w;
+      EXPECT_LE(r.cost, w * r.lower_bound + 1e-9) << "episode " << ep << " w " << w;
+      const CheckResult c = CheckPaths(*m.graph, task, r.paths);
+      EXPECT_TRUE(c.ok) << c.Summary();
+      ExpectReplays(m.graph, task, r.paths, DefaultMaxSteps(*sp));
+    }
+  }
+  EXPECT_GE(compared, 80);  // most of the 3 x 30 tasks are solved by both
+}
+
+}  // namespace
+}  // namespace skylane

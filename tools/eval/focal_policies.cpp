@@ -1,0 +1,98 @@
+// Registers --policy bounded-cbs: focal CBS (cost <= w x optimum) replayed in the world.
+#include <algorithm>
+
+#include "common/policy/plan_policy.h"
+#include "common/solver/focal_cbs.h"
+#include "policy_registry.h"
+
+namespace skylane::eval {
+namespace {
+
+FocalOptions g_focal;
+
+void AddFocalOptions(CLI::App& app) {
+  app.add_option("--focal-weight", g_focal.weight,
+                 "bounded-cbs: suboptimality bound w (cost <= w x optimum), default 1.02")
+      ->check(CLI::Range(1.0, 100.0));
+  app.add_option("--focal-nodes", g_focal.max_high_nodes,
+                 "bounded-cbs: constraint-tree node limit per task")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--focal-time-ms", g_focal.time_limit_ms,
+                 "bounded-cbs: time limit per task in ms (0 = none)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Solves each task with FocalCbs and replays the plan, one PlanPolicy per drone.
+class FocalPolicies : public EpisodePolicies {
+ public:
+  FocalPolicies(std::shared_ptr<const ShortestPaths> paths, FocalOptions options)
+      : solver_(std::move(paths), options) {}
+  bool Begin(const Task& task) override {
+    last_ = solver_.Solve(task);
+    ms_.push_back(last_.ms);
+    cpu_ms_.push_back(last_.cpu_ms);
+    nodes_.push_back(static_cast<double>(last_.high_expanded));
+    drones_.assign(task.NumDrones(), PlanPolicy{});
+    if (!last_.solved()) {
+      ++unsolved_;
+      return false;
+    }
+    cost_ += last_.cost;
+    bound_ += last_.lower_bound;
+    worst_ = std::max(worst_, static_cast<double>(last_.cost) / std::max(1, last_.lower_bound));
+    for (int i = 0; i < task.NumDrones(); ++i) drones_[i].SetPath(last_.paths[i]);
+    return true;
+  }
+  Policy* ForDrone(DroneId d) override { return &drones_.at(d); }
+  void AddStats(nlohmann::json& out) const override {
+    out["solver_unsolved"] = unsolved_;
+    out["focal_weight"] = solver_.options().weight;
+    out["focal_median_ms"] = Median(ms_);
+    out["focal_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
+    out["focal_median_cpu_ms"] = Median(cpu_ms_);
+    out["focal_max_cpu_ms"] =
+        cpu_ms_.empty() ? 0.0 : *std::max_element(cpu_ms_.begin(), cpu_ms_.end());
+    out["focal_median_high_nodes"] = Median(nodes_);
+    // over solved tasks: plan cost against the proven lower bound (an upper bound of cost/optimum)
+    if (bound_ > 0) out["focal_cost_over_proven_bound"] = static_cast<double>(cost_) / bound_;
+    out["focal_max_cost_over_proven_bound"] = worst_;
+  }
+  void AddEpisodeInfo(nlohmann::json& line) const override {
+    line["solver_status"] = ToString(last_.status);
+    line["plan_ms"] = last_.ms;
+    line["plan_cpu_ms"] = last_.cpu_ms;
+    line["proven_bound"] = last_.lower_bound;  // optimum >= this
+    if (last_.solved()) line["plan_cost"] = last_.cost;
+    line["plan_high_nodes"] = last_.high_expanded;
+  }
+
+ private:
+  FocalCbs solver_;
+  FocalResult last_;
+  std::vector<PlanPolicy> drones_;
+  std::vector<double> ms_, cpu_ms_, nodes_;
+  long long cost_ = 0, bound_ = 0;
+  double worst_ = 0.0;
+  int unsolved_ = 0;
+};
+
+std::unique_ptr<EpisodePolicies> MakeFocal(const PolicyContext& ctx) {
+  FocalOptions o = g_focal;
+  o.vanish_at_goal = ctx.world.vanish_at_goal;
+  return std::make_unique<FocalPolicies>(ctx.paths, o);
+}
+
+const bool kFocalRegistered = RegisterPolicy(
+    {"bounded-cbs",
+     "bounded-suboptimal CBS (focal search, cost <= --focal-weight x optimum) replayed in the "
+     "world",
+     AddFocalOptions, MakeFocal});
+
+}  // namespace
+}  // namespace skylane::eval
