@@ -12,11 +12,21 @@ bool ByLo(const TimeInterval& a, const TimeInterval& b) { return a.lo < b.lo; }
 }  // namespace
 
 ReservationTable::ReservationTable(const Graph& graph)
-    : graph_(graph), busy_(graph.NumNodes()), flights_(2 * static_cast<size_t>(graph.NumEdges())) {}
+    : graph_(graph),
+      busy_(graph.NumNodes()),
+      flights_(2 * static_cast<size_t>(graph.NumEdges())),
+      node_touched_(graph.NumNodes(), 0),
+      flight_touched_(2 * static_cast<size_t>(graph.NumEdges()), 0) {}
 
 void ReservationTable::Clear() {
-  for (NodeId v : touched_nodes_) busy_[v].clear();
-  for (int f : touched_flights_) flights_[f].clear();
+  for (NodeId v : touched_nodes_) {
+    busy_[v].clear();
+    node_touched_[v] = 0;
+  }
+  for (int f : touched_flights_) {
+    flights_[f].clear();
+    flight_touched_[f] = 0;
+  }
   touched_nodes_.clear();
   touched_flights_.clear();
 }
@@ -27,7 +37,10 @@ int ReservationTable::Direction(EdgeId e, NodeId from) const {
 
 void ReservationTable::AddBusy(NodeId v, TimeInterval busy) {
   auto& list = busy_[v];
-  if (list.empty()) touched_nodes_.push_back(v);
+  if (!node_touched_[v]) {
+    node_touched_[v] = 1;
+    touched_nodes_.push_back(v);
+  }
   list.insert(std::upper_bound(list.begin(), list.end(), busy, ByLo), busy);
 }
 
@@ -35,14 +48,19 @@ void ReservationTable::AddFlight(NodeId from, NodeId to, TimeInterval steps) {
   const EdgeId e = graph_.FindEdge(from, to);
   const int index = 2 * e + Direction(e, from);
   auto& list = flights_[index];
-  if (list.empty()) touched_flights_.push_back(index);
+  if (!flight_touched_[index]) {
+    flight_touched_[index] = 1;
+    touched_flights_.push_back(index);
+  }
   list.insert(std::upper_bound(list.begin(), list.end(), steps, ByLo), steps);
 }
 
-void ReservationTable::Reserve(const TimedPath& path, bool park_at_goal) {
+template <typename BusyFn, typename FlightFn>
+void ReservationTable::ForEachReservation(const TimedPath& path, bool park_at_goal, BusyFn busy,
+                                          FlightFn flight) {
   const auto& s = path.states;
   if (s.empty() || s.back().OnEdge()) {
-    throw std::invalid_argument("ReservationTable::Reserve: a path must end AT a node");
+    throw std::invalid_argument("ReservationTable: a reserved path must end AT a node");
   }
   const int last = static_cast<int>(s.size()) - 1;
   int t = 0;
@@ -52,14 +70,39 @@ void ReservationTable::Reserve(const TimedPath& path, bool park_at_goal) {
     int run_end = t;
     while (run_end + 1 <= last && !s[run_end + 1].OnEdge() && s[run_end + 1].node == u) ++run_end;
     const bool final_run = run_end == last;
-    AddBusy(u, {t, final_run && park_at_goal ? kForever : run_end});
+    busy(u, TimeInterval{t, final_run && park_at_goal ? kForever : run_end});
     if (final_run) break;
     // a flight leaving u at run_end, arriving AT the next node
     int arrive = run_end + 1;
     while (s[arrive].OnEdge()) ++arrive;
-    AddFlight(u, s[arrive].node, {run_end, arrive - 1});
+    flight(u, s[arrive].node, TimeInterval{run_end, arrive - 1});
     t = arrive;
   }
+}
+
+void ReservationTable::Reserve(const TimedPath& path, bool park_at_goal) {
+  ForEachReservation(
+      path, park_at_goal, [this](NodeId v, TimeInterval b) { AddBusy(v, b); },
+      [this](NodeId from, NodeId to, TimeInterval f) { AddFlight(from, to, f); });
+}
+
+void ReservationTable::Unreserve(const TimedPath& path, bool park_at_goal) {
+  auto remove = [](std::vector<TimeInterval>& list, TimeInterval x) {
+    auto it = std::lower_bound(list.begin(), list.end(), x, ByLo);
+    for (; it != list.end() && it->lo == x.lo; ++it) {
+      if (it->hi == x.hi) {
+        list.erase(it);
+        return;
+      }
+    }
+    throw std::logic_error("ReservationTable::Unreserve: the path was not reserved");
+  };
+  ForEachReservation(
+      path, park_at_goal, [&](NodeId v, TimeInterval b) { remove(busy_[v], b); },
+      [&](NodeId from, NodeId to, TimeInterval f) {
+        const EdgeId e = graph_.FindEdge(from, to);
+        remove(flights_[2 * e + Direction(e, from)], f);
+      });
 }
 
 int ReservationTable::EarliestDeparture(NodeId from, NodeId /*to*/, EdgeId e, int k, int lo,

@@ -32,6 +32,9 @@ class ReservationTable {
   void Clear();
   // Reserves a well-formed path that ends AT its goal (the planner's own output).
   void Reserve(const TimedPath& path, bool park_at_goal);
+  // Removes the reservations of a path reserved before with the same park_at_goal (throws
+  // std::logic_error when one of them is not there).
+  void Unreserve(const TimedPath& path, bool park_at_goal);
 
   // Busy intervals of node v, sorted and disjoint: the safe intervals are the gaps between them.
   const std::vector<TimeInterval>& Busy(NodeId v) const { return busy_[v]; }
@@ -44,6 +47,10 @@ class ReservationTable {
  private:
   void AddBusy(NodeId v, TimeInterval busy);
   void AddFlight(NodeId from, NodeId to, TimeInterval steps);
+  // Calls busy(node, interval) and flight(from, to, steps) for every reservation of the path.
+  template <typename BusyFn, typename FlightFn>
+  static void ForEachReservation(const TimedPath& path, bool park_at_goal, BusyFn busy,
+                                 FlightFn flight);
   int Direction(EdgeId e, NodeId from) const;  // 0 when from is the edge's u, else 1
 
   const Graph& graph_;
@@ -51,6 +58,7 @@ class ReservationTable {
   std::vector<std::vector<TimeInterval>> flights_;  // per (edge, direction), sorted by lo
   std::vector<NodeId> touched_nodes_;
   std::vector<int> touched_flights_;
+  std::vector<char> node_touched_, flight_touched_;  // in the touched lists since Clear()
 };
 
 }  // namespace skylane

@@ -209,6 +209,9 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dist[a] > dist[b]; });
   std::vector<TimedPath> paths(n);
+  bool table_is_best = false;              // the table holds exactly the best plan's reservations
+  std::vector<std::vector<int>> visitors;  // per node: the drones whose best path visits it
+  std::vector<char> chosen(n, 0), near_mark(n, 0);
   ++result.attempts;
   if (plan_in_order(order, paths)) accept(paths);
 
@@ -225,18 +228,33 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
         shuffle(order);
       }
       ++result.attempts;
+      table_is_best = false;
       table.Clear();
       if (plan_in_order(order, paths)) accept(paths);
       continue;
     }
-    // Repair: one delayed drone, drones that visit nodes of its path, random others.
+    // Repair: one delayed drone, drones that visit nodes of its path, random others. The table
+    // holds the best plan's reservations; only the neighbourhood's are taken out and put back.
     ++result.repairs;
+    if (!table_is_best) {
+      table.Clear();
+      for (int d = 0; d < n; ++d) table.Reserve(best[d], park);
+      visitors.assign(graph.NumNodes(), {});
+      for (int d = 0; d < n; ++d) {
+        for (const Position& p : best[d].states) {
+          if (visitors[p.node].empty() || visitors[p.node].back() != d) {
+            visitors[p.node].push_back(d);
+          }
+        }
+      }
+      table_is_best = true;
+    }
     std::vector<int> delayed;
     for (int i = 0; i < n; ++i) {
       if (static_cast<int>(best[i].states.size()) - 1 > dist[i]) delayed.push_back(i);
     }
     const int size = std::min(n, std::max(1, options_.neighbourhood));
-    std::vector<char> chosen(n, 0);
+    std::fill(chosen.begin(), chosen.end(), 0);
     std::vector<int> hood;
     auto add = [&](int d) {
       if (!chosen[d] && static_cast<int>(hood.size()) < size) {
@@ -247,29 +265,35 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
     if (!delayed.empty()) {
       const int a = delayed[rng.Uniform(delayed.size())];
       add(a);
-      std::vector<char> on_path(graph.NumNodes(), 0);
-      for (const Position& p : best[a].states) on_path[p.node] = 1;
       std::vector<int> near;
-      for (int d = 0; d < n; ++d) {
-        if (d == a) continue;
-        for (const Position& p : best[d].states) {
-          if (on_path[p.node]) {
+      for (const Position& p : best[a].states) {
+        for (int d : visitors[p.node]) {
+          if (d != a && !near_mark[d]) {
+            near_mark[d] = 1;
             near.push_back(d);
-            break;
           }
         }
       }
+      for (int d : near) near_mark[d] = 0;
       shuffle(near);
       for (int d : near) add(d);
     }
     while (static_cast<int>(hood.size()) < size) add(static_cast<int>(rng.Uniform(n)));
-    table.Clear();
-    for (int d = 0; d < n; ++d) {
-      if (!chosen[d]) table.Reserve(best[d], park);
-    }
+    for (int d : hood) table.Unreserve(best[d], park);
     paths = best;
     shuffle(hood);
-    if (plan_in_order(hood, paths)) accept(paths);
+    failed = -1;
+    const bool planned = plan_in_order(hood, paths);
+    const int before = best_cost;
+    if (planned) accept(paths);
+    if (planned && best_cost < before) {
+      table_is_best = false;  // rebuilt (with the visitors) before the next repair
+      continue;
+    }
+    // Rejected: take the neighbourhood's new reservations out, put the best plan's back.
+    const int reserved = planned ? static_cast<int>(hood.size()) : failed;
+    for (int j = 0; j < reserved; ++j) table.Unreserve(paths[hood[j]], park);
+    for (int d : hood) table.Reserve(best[d], park);
   }
   if (!best.empty()) {
     result.status = PlannerStatus::kSolved;
