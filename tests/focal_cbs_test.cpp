@@ -65,6 +65,7 @@ TEST(FocalCbs, WithinTheWeightOfTheOptimumOnAobaTasks) {
     FocalOptions o;
     o.weight = w;
     o.time_limit_ms = 5000.0;
+    o.incumbent_ms = w == 1.02 ? 0.0 : 20.0;  // the search alone, and with the planner's plan
     const FocalCbs focal(sp, o);
     for (uint64_t ep = 0; ep < 30; ++ep) {
       const Task task = GenerateTask(m.graph->NumNodes(), 4, 21, ep);

@@ -13,6 +13,8 @@
 #include "common/solver/cbs_plan.h"
 #include "common/solver/cbs_timeline.h"
 #include "common/solver/conflict_table.h"
+#include "common/solver/focal_astar.h"
+#include "common/solver/sipp_planner.h"
 #include "common/solver/space_time_astar.h"
 
 namespace skylane {
@@ -23,7 +25,9 @@ struct FocalNode {
   int parent = -1;
   cbs::Constraint constraint;  // added by this node (none at the root)
   cbs::Plan plan;              // the replanned path of constraint.agent
+  int plan_bound = 0;          // its low-level lower bound
   int cost = 0;
+  int bound = 0;  // sum of the drones' low-level lower bounds: no plan below it in this subtree
   int conflicts = 0;
   int depth = 0;
 };
@@ -60,6 +64,7 @@ FocalResult FocalCbs::Solve(const Task& task) const {
   auto elapsed_ms = [&] {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   };
+  const double w = options_.weight;
   auto finish = [&](SolveStatus status, std::string message) {
     result.status = status;
     result.message = std::move(message);
@@ -69,16 +74,37 @@ FocalResult FocalCbs::Solve(const Task& task) const {
     return result;
   };
 
+  // The incumbent: the fleet planner's plan, if it finds one.
+  PlannerResult incumbent;
+  if (options_.incumbent_ms > 0.0) {
+    PlannerOptions po;
+    po.vanish_at_goal = vanish;
+    po.horizon = options_.horizon;
+    po.time_budget_ms = options_.incumbent_ms;
+    incumbent = SippPlanner(paths_, po).Plan(task);
+  }
+  auto take_incumbent = [&]() {
+    result.cost = incumbent.cost;
+    result.paths = incumbent.paths;
+    result.method = "incumbent";
+    return finish(SolveStatus::kSolved, "");
+  };
+  auto incumbent_proven = [&](int lower) {
+    return incumbent.solved() &&
+           static_cast<double>(incumbent.cost) <= options_.weight * lower + 1e-9;
+  };
+
   std::deque<FocalNode> nodes;  // plans stay put while children are added
   std::vector<cbs::Plan> root_plans(n);
+  std::vector<int> root_bounds(n, 0);
   {
     cbs::AgentConstraints none;
     none.num_nodes = g.NumNodes();
     std::vector<cbs::Timeline> planned;
     for (int i = 0; i < n; ++i) {
       const cbs::ConflictTable cat(g.NumNodes(), planned, vanish);
-      if (!cbs::PlanAgent(*paths_, task.starts[i], task.goals[i], none, cat, vanish, &low,
-                          &root_plans[i])) {
+      if (!cbs::PlanAgentFocal(*paths_, task.starts[i], task.goals[i], none, cat, vanish, w, &low,
+                               &root_plans[i], &root_bounds[i])) {
         if (low.expansions > low.budget) return finish(SolveStatus::kLimit, "low-level budget");
         return finish(SolveStatus::kInfeasible,
                       "drone " + std::to_string(i) + " cannot reach its goal");
@@ -86,11 +112,15 @@ FocalResult FocalCbs::Solve(const Task& task) const {
       planned.push_back(cbs::MakeTimeline(root_plans[i], task.starts[i], task.goals[i]));
     }
   }
-  auto plans_of = [&](int id) {
+  auto plans_of = [&](int id, std::vector<int>* bounds) {
     std::vector<const cbs::Plan*> plans(n, nullptr);
+    *bounds = root_bounds;
     for (int x = id; x > 0; x = nodes[x].parent) {
       const DroneId a = nodes[x].constraint.agent;
-      if (!plans[a]) plans[a] = &nodes[x].plan;
+      if (!plans[a]) {
+        plans[a] = &nodes[x].plan;
+        (*bounds)[a] = nodes[x].plan_bound;
+      }
     }
     for (int i = 0; i < n; ++i) {
       if (!plans[i]) plans[i] = &root_plans[i];
@@ -104,62 +134,65 @@ FocalResult FocalCbs::Solve(const Task& task) const {
       tls.push_back(cbs::MakeTimeline(*plans[i], task.starts[i], task.goals[i]));
     return tls;
   };
-  // open: every unexpanded node by (cost, id); focal: those with cost <= weight * lower bound,
-  // by (conflicts, cost, deeper first, id).
+  // open: every unexpanded node by (bound, id); focal: those with cost <= weight * (smallest
+  // open bound), by (conflicts, cost, deeper first, id).
   std::set<std::pair<int, int>> open;
   std::set<std::tuple<int, int, int, int>> focal;
   auto focal_key = [&](int id) {
     const FocalNode& x = nodes[id];
     return std::make_tuple(x.conflicts, x.cost, -x.depth, id);
   };
-  const double w = options_.weight;
   auto within = [&](int cost, int bound) {
     return static_cast<double>(cost) <= w * static_cast<double>(bound) + 1e-9;
   };
-  int bound = 0;  // smallest cost in open
+  int bound = 0;  // smallest bound in open
   auto add = [&](int id) {
-    open.emplace(nodes[id].cost, id);
+    open.emplace(nodes[id].bound, id);
     if (within(nodes[id].cost, bound)) focal.insert(focal_key(id));
   };
   {
     FocalNode root;
     for (const cbs::Plan& p : root_plans) root.cost += cbs::Arrival(p);
+    for (int b : root_bounds) root.bound += b;
     std::vector<const cbs::Plan*> plans(n);
     for (int i = 0; i < n; ++i) plans[i] = &root_plans[i];
     cbs::FoundConflict fc;
     root.conflicts = cbs::FindConflicts(timelines_of(plans), vanish, &fc);
     nodes.push_back(std::move(root));
-    bound = nodes[0].cost;
+    bound = nodes[0].bound;
     add(0);
     result.high_generated = 1;
   }
   result.lower_bound = bound;
   while (!open.empty()) {
-    // Raise the bound to the smallest open cost and let the nodes it admits into focal.
+    // Raise the bound to the smallest open bound and let the nodes it admits into focal (open
+    // is sorted by bound, not cost, so every node is checked; this happens rarely).
     const int new_bound = open.begin()->first;
     if (new_bound > bound) {
-      for (auto it = open.upper_bound({static_cast<int>(std::floor(w * bound + 1e-9)), INT32_MAX});
-           it != open.end() && within(it->first, new_bound); ++it) {
-        focal.insert(focal_key(it->second));
-      }
       bound = new_bound;
+      for (const auto& [b, id] : open) {
+        if (within(nodes[id].cost, bound)) focal.insert(focal_key(id));
+      }
     }
     result.lower_bound = bound;
+    if (incumbent_proven(bound)) return take_incumbent();
     if (result.high_expanded >= options_.max_high_nodes) {
       return finish(SolveStatus::kLimit,
                     "node limit " + std::to_string(options_.max_high_nodes) + " reached");
     }
-    if (options_.time_limit_ms > 0.0 && elapsed_ms() > options_.time_limit_ms) {
+    if (options_.time_limit_ms > 0.0 && ThreadCpuMs() - cpu0 > options_.time_limit_ms) {
       return finish(SolveStatus::kLimit, "time limit reached");
     }
     const int id = std::get<3>(*focal.begin());
     focal.erase(focal.begin());
-    open.erase({nodes[id].cost, id});
+    open.erase({nodes[id].bound, id});
     ++result.high_expanded;
-    const std::vector<const cbs::Plan*> plans = plans_of(id);
+    std::vector<int> bounds;
+    const std::vector<const cbs::Plan*> plans = plans_of(id, &bounds);
     const std::vector<cbs::Timeline> tls = timelines_of(plans);
     cbs::FoundConflict fc;
     if (cbs::FindConflicts(tls, vanish, &fc) == 0) {
+      if (incumbent.solved() && incumbent.cost < nodes[id].cost) return take_incumbent();
       result.cost = nodes[id].cost;
       for (int i = 0; i < n; ++i) {
         result.paths.push_back(cbs::ToTimedPath(*plans[i], task.starts[i]));
@@ -189,8 +222,8 @@ FocalResult FocalCbs::Solve(const Task& task) const {
         if (i != a) others.push_back(tls[i]);
       }
       const cbs::ConflictTable cat(g.NumNodes(), others, vanish);
-      if (!cbs::PlanAgent(*paths_, task.starts[a], task.goals[a], ac, cat, vanish, &low,
-                          &child.plan)) {
+      if (!cbs::PlanAgentFocal(*paths_, task.starts[a], task.goals[a], ac, cat, vanish, w, &low,
+                               &child.plan, &child.plan_bound)) {
         if (low.expansions > low.budget) {
           return finish(SolveStatus::kLimit, "low-level expansion limit reached");
         }
@@ -200,6 +233,9 @@ FocalResult FocalCbs::Solve(const Task& task) const {
       child.constraint = c;
       child.depth = nodes[id].depth + 1;
       child.cost = nodes[id].cost - cbs::Arrival(*plans[a]) + cbs::Arrival(child.plan);
+      // A constraint only removes paths: the drone's bound cannot drop below its parent's.
+      child.plan_bound = std::max(child.plan_bound, bounds[a]);
+      child.bound = nodes[id].bound - bounds[a] + child.plan_bound;
       std::vector<const cbs::Plan*> child_plans = plans;
       child_plans[a] = &child.plan;
       cbs::FoundConflict ignored;
@@ -209,9 +245,12 @@ FocalResult FocalCbs::Solve(const Task& task) const {
       ++result.high_generated;
     }
     if (focal.empty() && !open.empty()) {
-      // Every node within the bound was expanded: the bound rises at the top of the loop; make
-      // sure the cheapest open node is in focal (it always qualifies).
-      focal.insert(focal_key(open.begin()->second));
+      // Every node within the bound was expanded: raise the bound to the smallest open one.
+      bound = open.begin()->first;
+      for (const auto& [b, x] : open) {
+        if (within(nodes[x].cost, bound)) focal.insert(focal_key(x));
+      }
+      // (Never empty: the node with the smallest bound costs at most weight times it.)
     }
   }
   return finish(SolveStatus::kInfeasible, "every branch of the constraint tree is infeasible");

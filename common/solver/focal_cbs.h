@@ -18,30 +18,39 @@ struct FocalOptions {
   double weight = 1.02;                   // suboptimality bound w >= 1: cost <= w * optimum
   int64_t max_high_nodes = 1000000;       // constraint-tree nodes expanded before giving up
   int64_t max_low_expansions = 50000000;  // space-time A* expansions over the whole solve
-  double time_limit_ms = 0.0;             // wall-clock limit; 0 = none
+  double time_limit_ms = 0.0;             // CPU-time limit of the solving thread; 0 = none
+  // An incumbent from the fleet planner (SippPlanner with this CPU budget; 0 = none): returned as
+  // soon as the search's proven bound shows that it costs at most weight x the optimum.
+  double incumbent_ms = 20.0;
+  int horizon = 100000;  // the planner's latest arrival (the episode's step limit)
 };
 
 struct FocalResult {
   SolveStatus status = SolveStatus::kLimit;
   std::vector<TimedPath> paths;  // one per drone when solved
   int cost = 0;                  // team cost of the plan (sum of arrival times)
-  // Proven lower bound on the optimum: the smallest cost in the open list when the plan was
-  // found (cost <= weight * lower_bound); on a limit, the best bound reached so far.
+  // Proven lower bound on the optimum: the smallest node bound in the open list when the plan
+  // was found (cost <= weight * lower_bound); on a limit, the best bound reached so far.
   int lower_bound = 0;
   int64_t high_expanded = 0;
   int64_t high_generated = 0;
   int64_t low_expansions = 0;
-  double ms = 0.0;      // wall clock
-  double cpu_ms = 0.0;  // CPU time of the solving thread
-  std::string message;  // why it stopped, when not solved
+  std::string method = "focal";  // "focal" (the search's own plan) or "incumbent" (the planner's)
+  double ms = 0.0;               // wall clock
+  double cpu_ms = 0.0;           // CPU time of the solving thread
+  std::string message;           // why it stopped, when not solved
   bool solved() const { return status == SolveStatus::kSolved; }
 };
 
-// CBS on the world's rules (the optimal solver's constraints and optimal low level, docs/SEARCH.md)
-// whose high level expands, among the open nodes with cost <= weight * (smallest open cost), the
-// one with the fewest conflicts (then the lower cost). Every node's cost is a lower bound of its
-// subtree, so the returned plan costs at most weight times the optimum. weight 1 expands like the
-// exact solver's CBS (without its joint A* hand-over).
+// ECBS-style bounded CBS on the world's rules (the optimal solver's constraints,
+// docs/SEARCH.md). Low level: focal space-time A* (PlanAgentFocal: a path within weight x the
+// drone's best under its constraints, with the fewest conflicts; it also returns that best's lower
+// bound). High level: a node's bound is the sum of its drones' low-level bounds (no plan in its
+// subtree costs less); among the open nodes with cost <= weight * (smallest open bound) it expands
+// the one with the fewest conflicts. So the plan costs at most weight times the optimum, and the
+// smallest open bound is a proven lower bound. weight 1 gives optimal plans (without the exact
+// solver's joint A* hand-over). With an incumbent (a collision-free plan of the fleet planner),
+// the search stops as soon as incumbent cost <= weight * bound and returns the cheaper of the two.
 class FocalCbs {
  public:
   explicit FocalCbs(std::shared_ptr<const ShortestPaths> paths, FocalOptions options = {});

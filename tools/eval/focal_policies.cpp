@@ -18,7 +18,10 @@ void AddFocalOptions(CLI::App& app) {
                  "bounded-cbs: constraint-tree node limit per task")
       ->check(CLI::PositiveNumber);
   app.add_option("--focal-time-ms", g_focal.time_limit_ms,
-                 "bounded-cbs: time limit per task in ms (0 = none)")
+                 "bounded-cbs: CPU-time limit per task in ms (0 = none)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--focal-incumbent-ms", g_focal.incumbent_ms,
+                 "bounded-cbs: CPU budget of the fleet planner's incumbent plan (0 = none)")
       ->check(CLI::NonNegativeNumber);
 }
 
@@ -43,6 +46,7 @@ class FocalPolicies : public EpisodePolicies {
       ++unsolved_;
       return false;
     }
+    if (last_.method == "incumbent") ++by_incumbent_;
     cost_ += last_.cost;
     bound_ += last_.lower_bound;
     worst_ = std::max(worst_, static_cast<double>(last_.cost) / std::max(1, last_.lower_bound));
@@ -52,6 +56,7 @@ class FocalPolicies : public EpisodePolicies {
   Policy* ForDrone(DroneId d) override { return &drones_.at(d); }
   void AddStats(nlohmann::json& out) const override {
     out["solver_unsolved"] = unsolved_;
+    out["focal_by_incumbent"] = by_incumbent_;  // solved tasks whose plan is the planner's
     out["focal_weight"] = solver_.options().weight;
     out["focal_median_ms"] = Median(ms_);
     out["focal_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
@@ -70,6 +75,7 @@ class FocalPolicies : public EpisodePolicies {
     line["proven_bound"] = last_.lower_bound;  // optimum >= this
     if (last_.solved()) line["plan_cost"] = last_.cost;
     line["plan_high_nodes"] = last_.high_expanded;
+    line["plan_method"] = last_.method;
   }
 
  private:
@@ -79,12 +85,13 @@ class FocalPolicies : public EpisodePolicies {
   std::vector<double> ms_, cpu_ms_, nodes_;
   long long cost_ = 0, bound_ = 0;
   double worst_ = 0.0;
-  int unsolved_ = 0;
+  int unsolved_ = 0, by_incumbent_ = 0;
 };
 
 std::unique_ptr<EpisodePolicies> MakeFocal(const PolicyContext& ctx) {
   FocalOptions o = g_focal;
   o.vanish_at_goal = ctx.world.vanish_at_goal;
+  o.horizon = ctx.world.max_steps;
   return std::make_unique<FocalPolicies>(ctx.paths, o);
 }
 
