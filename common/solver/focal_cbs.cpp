@@ -82,6 +82,7 @@ FocalResult FocalCbs::Solve(const Task& task) const {
     po.horizon = options_.horizon;
     po.time_budget_ms = options_.incumbent_ms;
     incumbent = SippPlanner(paths_, po).Plan(task);
+    if (incumbent.solved()) result.incumbent_cost = incumbent.cost;
   }
   auto take_incumbent = [&]() {
     result.cost = incumbent.cost;
@@ -183,8 +184,16 @@ FocalResult FocalCbs::Solve(const Task& task) const {
     if (options_.time_limit_ms > 0.0 && ThreadCpuMs() - cpu0 > options_.time_limit_ms) {
       return finish(SolveStatus::kLimit, "time limit reached");
     }
-    const int id = std::get<3>(*focal.begin());
-    focal.erase(focal.begin());
+    // With an incumbent the search only has to raise the bound: every other expansion takes the
+    // node with the smallest bound (best-first on the bound), the rest come from focal.
+    int id;
+    if (incumbent.solved() && result.high_expanded % 2 == 1) {
+      id = open.begin()->second;
+      focal.erase(focal_key(id));
+    } else {
+      id = std::get<3>(*focal.begin());
+      focal.erase(focal.begin());
+    }
     open.erase({nodes[id].bound, id});
     ++result.high_expanded;
     std::vector<int> bounds;

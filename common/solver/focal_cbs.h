@@ -35,6 +35,7 @@ struct FocalResult {
   int64_t high_expanded = 0;
   int64_t high_generated = 0;
   int64_t low_expansions = 0;
+  int incumbent_cost = 0;        // the planner's plan cost (0 when it found none), proven or not
   std::string method = "focal";  // "focal" (the search's own plan) or "incumbent" (the planner's)
   double ms = 0.0;               // wall clock
   double cpu_ms = 0.0;           // CPU time of the solving thread

@@ -76,6 +76,7 @@ class FocalPolicies : public EpisodePolicies {
     if (last_.solved()) line["plan_cost"] = last_.cost;
     line["plan_high_nodes"] = last_.high_expanded;
     line["plan_method"] = last_.method;
+    if (last_.incumbent_cost > 0) line["incumbent_cost"] = last_.incumbent_cost;
   }
 
  private:
