@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # The fleet benchmark: goal rate, deadlocks, unsolved tasks, cost over the lower bound (the sum of
 # shortest paths) and over the exact optimum where CBS proves it, and time per plan / per step,
-# for the search module, the fleet planner (prioritised SIPP) and exact CBS, on aoba43 and
-# near-grid20 with 5/10/15/20 drones and on generated road maps (1,000 nodes: 30/100/300 drones;
-# 10,000 nodes: 1,000 drones). Every run is `skylane-eval ... --json --per-episode FILE`; the
-# report (tools/bench/fleet_report.py) writes the fleet section of docs/BENCHMARKS.md.
+# for the search module (default and fleet rule), the fleet planner (prioritised SIPP), bounded
+# CBS (focal, --focal-weight 1.02) and exact CBS, on aoba43 and near-grid20 with 5/10/15/20
+# drones and on generated road maps (1,000 nodes: 30/100/300 drones of the planner and the fleet
+# rule; 10,000 nodes: 1,000 drones). Every run is `skylane-eval ... --json --per-episode FILE`;
+# the report (tools/bench/fleet_report.py) writes the fleet section of docs/BENCHMARKS.md.
 #
 #   tools/bench/fleet_bench.sh                 # the published run (build/bin, about 10 minutes)
 #   EPISODES=5 tools/bench/fleet_bench.sh      # shorter
 #   BIN=... OUT=... DOC=... override the binaries, result folder and document.
 #
 # A run that exceeds its wall-clock cap (RUN_CAP seconds, default 120) is killed and reported as
-# "did not finish". CBS runs alongside the planner (--compare-optimal with --solver-time-ms).
+# "did not finish". CBS runs alongside the planner (--compare-optimal with --solver-time-ms);
+# bounded CBS gets the same limit in CPU time (--focal-time-ms).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 BIN=${BIN:-$ROOT/build/bin}
@@ -48,8 +50,12 @@ run() {
 for map in aoba43 near-grid20; do
   for n in 5 10 15 20; do
     run "$map-$n-search" --map "$map" --policy search --drones "$n" --episodes "$EPISODES" --seed 1
+    run "$map-$n-fleet" --map "$map" --policy search --search-rule fleet --drones "$n" \
+      --episodes "$EPISODES" --seed 1
     run "$map-$n-planner" --map "$map" --policy planner --drones "$n" --episodes "$EPISODES" \
       --seed 1 --planner-ms "$PLANNER_MS" --compare-optimal --solver-time-ms "$CBS_MS"
+    run "$map-$n-bounded" --map "$map" --policy bounded-cbs --drones "$n" --episodes "$EPISODES" \
+      --seed 1 --focal-time-ms "$CBS_MS"
   done
 done
 
@@ -60,7 +66,11 @@ for n in 30 100 300; do
   run "road1000-$n-planner" --map "$OUT/road1000.json" --policy planner --drones "$n" \
     --episodes "$road_episodes" --seed 1 --planner-ms "$PLANNER_MS"
 done
-# The search module simulates every drone for every decision: 30 drones only, fewer episodes.
+for n in 30 100 300; do
+  run "road1000-$n-fleet" --map "$OUT/road1000.json" --policy search --search-rule fleet \
+    --drones "$n" --episodes "$road_episodes" --seed 1
+done
+# The default rule simulates every drone for every decision: 30 drones only, fewer episodes.
 run "road1000-30-search" --map "$OUT/road1000.json" --policy search --drones 30 --episodes 2 --seed 1
 run "road10000-1000-planner" --map "$OUT/road10000.json" --policy planner --drones 1000 \
   --episodes 1 --seed 1 --planner-ms 0

@@ -41,6 +41,9 @@ def fmt_ms(v):
     return f"{v:.3g} ms" if v < 1000 else f"{v / 1000:.3g} s"
 
 
+ORDER = ("search", "fleet", "planner", "bounded")  # run-name suffixes, in table order
+
+
 def rows_for(out, name, cbs_lines):
     """Table rows for one run: (method, fields...)."""
     summary = load(os.path.join(out, name + ".json")) or {}
@@ -65,11 +68,18 @@ def rows_for(out, name, cbs_lines):
             fmt_ms(summary.get("planner_median_cpu_ms")))
         if summary.get("planner_max_first_cpu_ms", 0) > 2 * summary.get("planner_median_first_cpu_ms", 1):
             timing += ", first plan max %s" % fmt_ms(summary.get("planner_max_first_cpu_ms"))
+    elif method == "bounded":
+        timing = "%s median, %s max (CPU); cost / proven bound %s" % (
+            fmt_ms(summary.get("focal_median_cpu_ms")), fmt_ms(summary.get("focal_max_cpu_ms")),
+            ratio(sum(e["plan_cost"] for e in eps if "plan_cost" in e),
+                  sum(e["proven_bound"] for e in eps if "plan_cost" in e)))
     else:
         steps = sum(e["steps"] for e in eps)
         timing = "%s per step (median episode / mean steps)" % fmt_ms(
             summary["median_episode_ms"] / max(1e-9, steps / max(1, n)))
-    row = [method, str(n), f"{arrived / drones:.4f}" if drones else "—", str(deadlocks), str(unsolved),
+    label = {"fleet": "search (fleet rule)", "bounded": "bounded CBS (w %s)" % summary.get(
+        "focal_weight", "?")}.get(method, method)
+    row = [label, str(n), f"{arrived / drones:.4f}" if drones else "—", str(deadlocks), str(unsolved),
            ratio(cost, bound),
            (ratio(sum(e["team_cost"] for e in both), sum(opt[e["episode"]] for e in both)) +
             f" ({len(both)})") if both else "—",
@@ -91,10 +101,10 @@ def main():
     out, doc = sys.argv[1], sys.argv[2]
     run = load(os.path.join(out, "run.json")) or {}
     names = sorted(f[:-5] for f in os.listdir(out)
-                   if f.endswith(".json") and f[:-5].rsplit("-", 1)[-1] in ("search", "planner"))
+                   if f.endswith(".json") and f[:-5].rsplit("-", 1)[-1] in ORDER)
     def key(name):
         m = re.match(r"(.*)-(\d+)-(\w+)$", name)
-        return (m.group(1), int(m.group(2)), m.group(3) != "search")
+        return (m.group(1), int(m.group(2)), ORDER.index(m.group(3)))
     names.sort(key=key)
     table = ["| map | drones | method | episodes | goal rate | deadlocks | unsolved | cost / lower bound | "
              "cost / optimum (tasks compared) | at the optimum | time |",
