@@ -189,13 +189,11 @@ bool FleetStep::Push(DroneId i, bool must_leave) {
         Tight(u, v, paths_->graph().Steps(u, v), dist)) {
       const std::span<const int> dj = paths_->DistancesTo(drones_[occ].goal);
       if (Tight(v, u, paths_->graph().Steps(u, v), dj)) {
-        // A standoff: the drone with the cheaper escape steps aside (ties: the later one).
+        // A standoff where the other drone cannot get off this drone's way (a dead end, or
+        // nothing free around it): this one steps aside along its escape route, if it has one.
         NodeId hop_i = kNoNode, hop_j = kNoNode;
-        const int ei = Escape(i, occ, &hop_i);
-        const int ej = Escape(occ, i, &hop_j);
-        const bool i_yields =
-            ei < ej || (ei == ej && ei < kUnreachable && priority_[i] > priority_[occ]);
-        if (i_yields && hop_i != kNoNode) {
+        const bool j_stuck = Escape(occ, i, &hop_j) >= kUnreachable;
+        if (j_stuck && Escape(i, occ, &hop_i) < kUnreachable && hop_i != kNoNode) {
           (*actions_)[i] = hop_i;
           Claim(hop_i, i);
           Push(occ, false);  // it follows into u (if nothing better)
