@@ -118,7 +118,7 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                  "Training episodes stop at this fraction of the step limit (evaluation: the full "
                  "limit); < 1 speeds up untrained baselines that fly until the limit");
   app.add_option("--max-steps", o.max_steps, "Episode step limit (0 = DefaultMaxSteps of the map)");
-  app.add_option("--search-rule", search_rule, "Search module rule: improved | paper");
+  app.add_option("--search-rule", search_rule, "Search module rule: improved | paper | fleet");
   app.add_flag("--no-optimal", o.no_optimal, "Skip the optimal solver (no cost_ratio)");
   app.add_option("--solver-time-ms", o.solver_ms, "Optimal solver time limit per task");
   try {
