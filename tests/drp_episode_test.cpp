@@ -137,6 +137,107 @@ TEST(DrpEpisode, BouncebackRejectsTheMovesAndClearsEveryDoneFlag) {
   EXPECT_EQ(e.outcome(), DrpOutcome::kCollision);
 }
 
+// The log's result is decided by the last step alone: a bounceback episode whose collisions
+// stopped before the step limit ends `timeup`.
+TEST(DrpEpisode, BouncebackWhoseCollisionsStoppedEndsTimeup) {
+  DrpConfig config;
+  config.collision = DrpCollision::kBounceback;
+  DrpEpisode e(Line({{0, 0}, {4, 0}, {30, 0}}), config);
+  e.Reset({1, 2}, {0, 1});
+  std::vector<NodeId> a = {0, 1};
+  for (int k = 0; k < 6; ++k) e.Step(a.data());  // the sixth step collides (as above)
+  ASSERT_TRUE(e.collided());
+  a = {0, 2};  // drone 1, mid-edge toward node 1, asks for node 2: it waits there
+  while (!e.done()) {
+    e.Step(a.data());
+    EXPECT_FALSE(e.collided());
+    EXPECT_FALSE(e.goal());
+  }
+  EXPECT_EQ(e.step(), 100);
+  EXPECT_EQ(e.collisions(), 1);
+  EXPECT_EQ(e.outcome(), DrpOutcome::kTimeup);
+  EXPECT_STREQ(ToString(e.outcome()), "timeup");
+}
+
+// info.goal needs every done flag: once a bounceback collision cleared a parked drone's flag,
+// it never holds again, even when every drone ends on its goal.
+TEST(DrpEpisode, GoalNeedsEveryDoneFlagNotOnlyEveryDroneAtItsGoal) {
+  auto g = std::make_shared<Graph>(5.0);
+  for (auto [x, y] : std::vector<std::pair<double, double>>{{0, 0}, {0, -4}, {8, 0}, {30, 0}}) {
+    g->AddNode(Node{"", x, y});
+  }
+  g->AddEdge(1, 0, 4.0);   // D - A
+  g->AddEdge(0, 2, 8.0);   // A - B
+  g->AddEdge(2, 3, 22.0);  // B - C
+  DrpConfig config;
+  config.collision = DrpCollision::kBounceback;
+  DrpEpisode e(g, config);
+  e.Reset({1, 2}, {0, 3});
+  std::vector<NodeId> a = {0, 2};
+  e.Step(a.data());  // drone 0 parks at A; drone 1 waits at B, 8 away
+  ASSERT_TRUE(e.drones()[0].done);
+  a = {0, 0};
+  e.Step(a.data());  // drone 1 would be 3 from A: collision, drone 0's flag cleared
+  ASSERT_TRUE(e.collided());
+  EXPECT_FALSE(e.drones()[0].done);
+  a = {0, 3};
+  for (int k = 0; k < 5; ++k) e.Step(a.data());  // 22 units to C: 5 steps
+  EXPECT_EQ(e.drones()[1].arrival_step, 7);
+  EXPECT_TRUE(e.AllReached());
+  EXPECT_FALSE(e.goal());
+  EXPECT_FALSE(e.done());
+  while (!e.done()) e.Step(a.data());
+  EXPECT_EQ(e.step(), 100);
+  EXPECT_FALSE(e.goal());
+  EXPECT_EQ(e.outcome(), DrpOutcome::kTimeup);  // the last step: no goal, no collision
+
+  WorldConfig wc;
+  wc.rules = RuleSet::kDrp;
+  wc.drp.collision = DrpCollision::kBounceback;
+  World w(g, wc);
+  w.Reset(Task{{1, 2}, {0, 3}});
+  w.Step({0, 2});
+  w.Step({0, 0});
+  StepResult r;
+  while (!w.done()) r = w.Step({0, 3});
+  EXPECT_FALSE(r.terminated);  // the step limit ended it, not the goal
+  EXPECT_TRUE(r.truncated);
+}
+
+// A drone placed on its goal at reset is pinned by its point (it has not arrived: no +100, no
+// done flag; it earns the wait reward).
+TEST(DrpEpisode, ADroneStartingOnItsGoalIsPinned) {
+  DrpConfig config;
+  config.time_limit = 3;
+  DrpEpisode e(Line({{0, 0}, {12, 0}}), config);
+  e.Reset({0}, {0});
+  EXPECT_TRUE(e.Pinned(0));
+  std::vector<NodeId> avail;
+  e.AvailActions(0, &avail);
+  EXPECT_EQ(avail, std::vector<NodeId>{0});
+  EXPECT_FALSE(e.IsAvailable(0, 1));
+  const NodeId leave = 1;
+  e.Step(&leave);  // asks to leave: it stays
+  EXPECT_EQ(e.drones()[0].at, 0);
+  EXPECT_DOUBLE_EQ(e.drones()[0].x, 0.0);
+  EXPECT_EQ(e.rewards()[0], -50.0);
+  EXPECT_EQ(e.drones()[0].wait, 1.0);
+  EXPECT_FALSE(e.drones()[0].reached);
+  EXPECT_FALSE(e.drones()[0].done);
+  e.Step(&leave);
+  e.Step(&leave);
+  EXPECT_TRUE(e.done());
+  EXPECT_EQ(e.outcome(), DrpOutcome::kTimeup);
+
+  WorldConfig wc;
+  wc.rules = RuleSet::kDrp;
+  World w(Line({{0, 0}, {12, 0}}), wc);
+  w.Reset(Task{{0}, {0}});
+  std::vector<NodeId> legal;
+  LegalActions(w, 0, &legal);
+  EXPECT_EQ(legal, std::vector<NodeId>{0});
+}
+
 TEST(DrpEpisode, ParkedDronesStayPinned) {
   DrpEpisode e(Line({{0, 0}, {4, 0}, {30, 0}}), DrpConfig{});
   e.Reset({1, 2}, {0, 1});

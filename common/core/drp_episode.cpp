@@ -137,13 +137,18 @@ void DrpEpisode::Reset(const std::vector<NodeId>& starts, const std::vector<Node
   step_ = 0;
   reached_count_ = 0;
   collision_steps_ = 0;
-  collided_ = timeup_ = false;
+  collided_ = timeup_ = goal_ = false;
   done_ = n == 0;
+}
+
+bool DrpEpisode::Pinned(DroneId i) const {
+  const DrpDrone& d = drones_[i];
+  return d.reached || (d.at != kNoNode && d.at == canonical_[d.goal]);
 }
 
 bool DrpEpisode::IsAvailable(DroneId i, NodeId a) const {
   const DrpDrone& d = drones_[i];
-  if (d.reached) return a == d.goal;
+  if (Pinned(i)) return a == d.goal;
   if (d.at == kNoNode) return a == d.target;
   return a == d.at || graph_->Adjacent(d.at, a);
 }
@@ -151,7 +156,7 @@ bool DrpEpisode::IsAvailable(DroneId i, NodeId a) const {
 void DrpEpisode::AvailActions(DroneId i, std::vector<NodeId>* out) const {
   out->clear();
   const DrpDrone& d = drones_[i];
-  if (d.reached) {
+  if (Pinned(i)) {
     out->push_back(d.goal);
   } else if (d.at == kNoNode) {
     out->push_back(d.target);
@@ -175,7 +180,7 @@ void DrpEpisode::Step(const NodeId* actions) {
     new_y_[i] = d.y;
     moving_to_[i] = kNoNode;
     bool moves;
-    if (d.reached) {
+    if (Pinned(i)) {
       moves = false;
     } else if (d.at == kNoNode) {
       moves = a == d.target;
@@ -268,6 +273,9 @@ void DrpEpisode::Step(const NodeId* actions) {
     }
   }
 
+  // info["goal"]: every flag set by the moves themselves, before the step limit sets them all.
+  goal_ = !collided_ &&
+          std::all_of(drones_.begin(), drones_.end(), [](const DrpDrone& d) { return d.done; });
   timeup_ = step_ >= config_.time_limit;
   if (timeup_) {
     for (auto& d : drones_) d.done = true;
@@ -277,8 +285,8 @@ void DrpEpisode::Step(const NodeId* actions) {
 
 DrpOutcome DrpEpisode::outcome() const {
   if (!done_) return DrpOutcome::kRunning;
-  if (AllReached()) return DrpOutcome::kGoal;
-  if (collision_steps_ > 0) return DrpOutcome::kCollision;
+  if (goal_) return DrpOutcome::kGoal;
+  if (collided_) return DrpOutcome::kCollision;
   return DrpOutcome::kTimeup;
 }
 

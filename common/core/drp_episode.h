@@ -32,8 +32,9 @@ struct DrpConfig {
   int time_limit = 100;  // the episode ends after this many steps
 };
 
-// How a DRP episode ended (the reference's log): still running, all at their goals, a collision
-// (in bounceback mode: any collision during the episode), or the step limit.
+// How a DRP episode ended (the reference's log), decided by its last step alone: still running;
+// `goal` when that step's info.goal holds; else `collision` when that step collided; else the
+// step limit (a bounceback episode whose collisions stopped before the limit is `timeup`).
 enum class DrpOutcome : uint8_t { kRunning, kGoal, kCollision, kTimeup };
 const char* ToString(DrpOutcome o);
 
@@ -111,6 +112,14 @@ class DrpEpisode {
   bool collided() const { return collided_; }  // in the last step
   bool timeup() const { return timeup_; }      // the last step hit the time limit
   bool AllReached() const { return reached_count_ == NumDrones(); }
+  // The reference's info["goal"] of the last step: no collision and every done flag set by an
+  // arrival (not by the step limit). A bounceback collision clears the flags of drones parked at
+  // their goal for good, so after one of those this never holds again, even with all at goal.
+  bool goal() const { return goal_; }
+  // Drone i is pinned at its goal (its only action is its goal, anything else waits): it has
+  // reached it, or its point is on its goal's coordinates (also a drone placed there at reset,
+  // which has not "arrived": no +100, no done flag, it earns the wait reward).
+  bool Pinned(DroneId i) const;
   int collisions() const { return collision_steps_; }  // steps with a collision so far
   DrpOutcome outcome() const;
   // The node whose coordinates are exactly (x, y), the lowest id; kNoNode when none.
@@ -132,6 +141,7 @@ class DrpEpisode {
   int reached_count_ = 0;
   int collision_steps_ = 0;
   bool done_ = true;
+  bool goal_ = false;
   bool collided_ = false;
   bool timeup_ = false;
 };

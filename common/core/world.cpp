@@ -283,8 +283,8 @@ StepResult World::StepDrp(const std::vector<NodeId>& actions) {
   MirrorDrp();
   done_ = drp_->done();
   if (done_) {
-    terminated_ = drp_->AllReached() ||
-                  (drp_->collided() && drp_->config().collision == DrpCollision::kTerminated);
+    terminated_ =
+        drp_->goal() || (drp_->collided() && drp_->config().collision == DrpCollision::kTerminated);
     truncated_ = !terminated_;
     if (drp_->collided() && drp_->config().collision == DrpCollision::kTerminated) {
       for (auto& d : drones_) {

@@ -7,7 +7,10 @@ to odd actions. Run with /usr/bin/python3."""
 import gzip
 import json
 import os
+import random
+import subprocess
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -18,6 +21,8 @@ import skylane.drp  # noqa: E402
 SOURCE = os.environ.get("SKYLANE_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 GOLDEN = os.path.join(SOURCE, "tests", "data", "drp", "golden-1.jsonl.gz")
 MAPS = os.path.join(SOURCE, "maps", "drp")
+BUILD = os.environ.get("SKYLANE_BUILD_DIR", os.path.join(SOURCE, "build"))
+REPLAY_TOOL = os.path.join(BUILD, "bin", "skylane-drp")
 TOL = 1e-6
 
 
@@ -88,6 +93,162 @@ class GoldenReplayTest(unittest.TestCase):
             count += 1
         self.assertEqual(count, 150)
         self.assertEqual(steps, 6709)
+
+
+def tiny_map(folder, points, edges):
+    """A map_NAME/ folder of a hand-made map. Named map_3x3, one of the reference's maps whose
+    coordinates are not scaled, so the points stay as given."""
+    path = os.path.join(folder, "map_3x3")
+    os.makedirs(path)
+    with open(os.path.join(path, "node.csv"), "w", encoding="utf-8") as f:
+        f.write("ID(ignored),x,y,z,station\n")
+        for v, (x, y) in enumerate(points):
+            f.write(f"{v}, {x}, {y}, 0, 0\n")
+    with open(os.path.join(path, "edge.csv"), "w", encoding="utf-8") as f:
+        f.write("from,to\n")
+        for a, b in edges:
+            f.write(f"{a}, {b}\n")
+
+
+class ReferenceCasesTest(unittest.TestCase):
+    """The three cases golden-1 does not cover, on the maps of tests/drp_episode_test.cpp: the
+    drop-in gives what the C++ core decides."""
+
+    def env(self, points, edges, starts, goals, collision="bounceback", time_limit=100):
+        tmp = tempfile.TemporaryDirectory()  # pylint: disable=consider-using-with
+        self.addCleanup(tmp.cleanup)
+        tiny_map(tmp.name, points, edges)
+        return skylane.drp.DrpEnv(len(starts), 5, starts, goals, 0, "onehot_fov", time_limit,
+                                  collision, map_name="map_3x3", maps_dir=tmp.name)
+
+    def run_to_end(self, env, actions):
+        infos = []
+        done = [False]
+        while not all(done):
+            _, _, done, info = env.step(actions)
+            infos.append(dict(info))
+        return infos
+
+    def test_bounceback_whose_collisions_stopped_ends_timeup(self):
+        env = self.env([(0, 0), (4, 0), (30, 0)], [(0, 1), (1, 2)], [1, 2], [0, 1])
+        env.reset()
+        for _ in range(6):
+            _, _, _, info = env.step([0, 1])
+        self.assertTrue(info["collision"])
+        infos = self.run_to_end(env, [0, 2])  # drone 1 waits mid-edge
+        self.assertFalse(any(i["collision"] or i["goal"] for i in infos))
+        self.assertEqual(env.get_log(1)["result"], "timeup")
+        self.assertEqual(env.get_log(1)["termination_time"], 100)
+
+    def test_goal_needs_every_done_flag(self):
+        env = self.env([(0, 0), (0, -4), (8, 0), (30, 0)], [(1, 0), (0, 2), (2, 3)], [1, 2],
+                       [0, 3])
+        env.reset()
+        env.step([0, 2])
+        _, _, dones, info = env.step([0, 0])
+        self.assertTrue(info["collision"])
+        self.assertEqual(dones, [False, False])
+        infos = self.run_to_end(env, [0, 3])
+        self.assertEqual([o[:2].tolist() for o in env.obs], [[0.0, 0.0], [30.0, 0.0]])
+        self.assertFalse(any(i["goal"] for i in infos))
+        self.assertEqual(infos[-1]["step"], 100)
+        self.assertEqual(env.get_log(1)["result"], "timeup")
+
+    def test_a_drone_starting_on_its_goal_is_pinned(self):
+        env = self.env([(0, 0), (12, 0)], [(0, 1)], [0], [0], collision="terminated",
+                       time_limit=3)
+        env.reset()
+        onehot, avail = env.get_avail_agent_actions(0, env.n_actions)
+        self.assertEqual(avail, [0])
+        self.assertEqual(onehot.tolist(), [1.0, 0.0])
+        _, rewards, dones, info = env.step([1])  # asks to leave: it stays
+        self.assertEqual(env.get_pos_list()[0]["pos"], 0)
+        self.assertEqual(rewards, [-50])
+        self.assertEqual(dones, [False])
+        self.assertEqual(info["wait"].tolist(), [1.0])
+        self.run_to_end(env, [1])
+        self.assertEqual(env.get_log(1)["result"], "timeup")
+
+
+def places(pos_list):
+    out = []
+    for p in pos_list:
+        if p["type"] == "n":
+            out.append({"type": "n", "pos": int(p["pos"])})
+        else:
+            out.append({"type": "e", "pos": [int(v) for v in p["pos"]],
+                        "current_start": int(p["current_start"]),
+                        "current_goal": int(p["current_goal"])})
+    return out
+
+
+class RandomEpisodesTest(unittest.TestCase):
+    """A property test: random episodes (fixed seeds; both collision modes; three maps; 2-6
+    drones, some placed on their goal; mostly random available actions, some unavailable ones)
+    stepped through the drop-in are written in golden-1's format, and `skylane-drp replay` steps
+    them through the C++ DRP episode and compares every field: all must be identical."""
+
+    def record(self, rng, map_name, collision):
+        probe = skylane.drp.DrpEnv(2, 5, [0, 1], [1, 0], 0, "onehot_fov", 100, collision,
+                                   map_name=map_name, maps_dir=MAPS)
+        n_nodes = probe.n_nodes
+        drones = rng.randint(2, min(6, n_nodes // 2))
+        starts = rng.sample(range(n_nodes), drones)
+        goals = rng.sample(range(n_nodes), drones)
+        if rng.random() < 0.3:  # a drone placed on its goal
+            k = rng.randrange(drones)
+            if starts[k] not in goals:
+                goals[k] = starts[k]
+        env = skylane.drp.DrpEnv(drones, 5, starts, goals, 0, "onehot_fov", 100, collision,
+                                 map_name=map_name, maps_dir=MAPS)
+        e = {"map": map_name, "drones": drones, "starts": starts, "goals": goals,
+             "collision": collision, "speed": 5, "time_limit": 100,
+             "reward_list": dict(env.reward_list), "state_repre": "onehot_fov",
+             "node_xy": {str(v): list(env.pos[v]) for v in range(n_nodes)}}
+        obs = env.reset()
+        e["reset"] = {"obs": obs.tolist(), "pos_list": places(env.get_pos_list())}
+        e["steps"] = []
+        done = [False]
+        while not all(done):
+            actions = []
+            for i in range(drones):
+                _, avail = env.get_avail_agent_actions(i, env.n_actions)
+                u = rng.random()
+                actions.append(rng.randrange(n_nodes) if u < 0.1 else rng.choice(avail))
+            obs, rewards, done, info = env.step(actions)
+            e["steps"].append({
+                "actions": actions, "obs": obs.tolist(), "rewards": list(rewards),
+                "dones": list(done),
+                "info": {"goal": info["goal"], "collision": info["collision"],
+                         "timeup": info["timeup"], "step": info["step"],
+                         "wait": info["wait"].tolist(),
+                         "distance_from_start": info["distance_from_start"].tolist()},
+                "xy": [o[:2].tolist() for o in env.obs],
+                "pos_list": places(env.get_pos_list())})
+        log = env.get_log(1)
+        e["result"] = {"result": log["result"], "termination_time": log["termination_time"]}
+        return e
+
+    def test_random_episodes_equal_the_cpp_episode(self):
+        if not os.path.exists(REPLAY_TOOL):
+            self.skipTest(f"{REPLAY_TOOL} is not built")
+        rng = random.Random(13)
+        recorded = []
+        for seed_round in range(8):
+            for map_name in ("map_3x3", "map_aoba01", "map_shibuya"):
+                for collision in ("terminated", "bounceback"):
+                    recorded.append(self.record(rng, map_name, collision))
+        results = {r["result"]["result"] for r in recorded}
+        self.assertEqual(results, {"goal", "collision", "timeup"}, "every result occurs")
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "random.jsonl")
+            with open(path, "w", encoding="utf-8") as f:
+                for r in recorded:
+                    f.write(json.dumps(r) + "\n")
+            run = subprocess.run([REPLAY_TOOL, "replay", path, "--maps", MAPS],
+                                 capture_output=True, text=True, timeout=120, check=False)
+        self.assertEqual(run.returncode, 0, run.stdout + run.stderr)
+        self.assertIn(f"{len(recorded)}/{len(recorded)} episodes identical", run.stdout)
 
 
 class InterfaceTest(unittest.TestCase):

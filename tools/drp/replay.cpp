@@ -166,7 +166,7 @@ int ReplayEpisode(const json& e, const std::string& where, const Map& map, const
     c.Size("dones", dones, n);
     for (int i = 0; i < n; ++i) c.Bool(Index("dones", i), dones[i], episode.drones()[i].done);
     const json& info = Field(s, "info", where);
-    c.Bool("info.goal", Field(info, "goal", where), episode.AllReached());
+    c.Bool("info.goal", Field(info, "goal", where), episode.goal());
     c.Bool("info.collision", Field(info, "collision", where), episode.collided());
     c.Bool("info.timeup", Field(info, "timeup", where), episode.timeup());
     c.Integer("info.step", Field(info, "step", where), episode.step());

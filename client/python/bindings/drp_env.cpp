@@ -110,9 +110,6 @@ class DrpCore {
     const auto& drones = episode_->drones();
     double* w = wait_.mutable_data();
     double* dist = distance_.mutable_data();
-    // info["goal"]: no collision and every done flag set by the moves themselves (before the
-    // step limit sets them all): a flag set now is an arrival, and drones keep flags otherwise.
-    bool goal = !episode_->collided();
     py::list rewards(n);
     py::list dones(n);
     for (int i = 0; i < n; ++i) {
@@ -123,23 +120,18 @@ class DrpCore {
       rewards[i] = int_rewards_ ? py::reinterpret_steal<py::object>(PyLong_FromDouble(r))
                                 : py::reinterpret_steal<py::object>(PyFloat_FromDouble(r));
       dones[i] = Bool(d.done);
-      goal = goal && d.reached && (d.arrival_step == episode_->step() || prev_done_[i]);
     }
-    for (int i = 0; i < n; ++i) prev_done_[i] = drones[i].done;
     py::dict info;
-    info[keys_[0]] = Bool(goal);
+    info[keys_[0]] = Bool(episode_->goal());
     info[keys_[1]] = Bool(episode_->collided());
     info[keys_[2]] = Bool(episode_->timeup());
     info[keys_[3]] = distance_;
     info[keys_[4]] = py::int_(episode_->step());
     info[keys_[5]] = wait_;
     if (episode_->done()) {
-      // The reference's log entry: its result is decided by this last step's info alone.
+      // The reference's log entry (the core decides its result from this last step).
       py::dict entry;
-      entry[key_result_] = py::str(goal                   ? "goal"
-                                   : episode_->collided() ? "collision"
-                                   : episode_->timeup()   ? "timeup"
-                                                          : "exception");
+      entry[key_result_] = py::str(ToString(episode_->outcome()));
       entry[key_time_] = py::int_(episode_->step());
       entry[keys_[3]] = distance_;
       log_[py::int_(episode_count_)] = entry;
@@ -151,9 +143,8 @@ class DrpCore {
   py::tuple Avail(int i, int n_actions) const {
     CheckDrone(i);
     const DrpDrone& d = episode_->drones()[i];
-    const Node& gp = graph_->node(d.goal);
     NodeId single = kNoNode;
-    if (d.reached || (d.x == gp.x && d.y == gp.y)) {
+    if (episode_->Pinned(i)) {
       single = d.goal;
     } else if (d.at == kNoNode) {
       single = d.target;
@@ -279,9 +270,6 @@ class DrpCore {
       if (static_cast<int>(py::len(s)) < n) TooFew(py::len(s), n);
       for (int i = 0; i < n; ++i) actions_[i] = ToNode(s[i].ptr(), nv);
     }
-    if (prev_done_.size() != static_cast<size_t>(n) || episode_->step() == 0) {
-      prev_done_.assign(n, false);
-    }
   }
 
   [[noreturn]] static void TooFew(size_t got, int n) {
@@ -324,7 +312,6 @@ class DrpCore {
   py::dict log_;
   int episode_count_ = 0;
   std::vector<NodeId> actions_;
-  std::vector<bool> prev_done_;
   mutable std::vector<double> buf_;
 };
 
