@@ -32,7 +32,11 @@ Server::Server(asio::io_context& io, ServerConfig config)
     if (room == nullptr) throw std::runtime_error("room '" + spec.name + "': " + error);
     const auto record = config_.record.find(spec.name);
     if (record != config_.record.end()) {
-      recorders_.push_back(std::make_unique<RoomRecorder>(*room, record->second));
+      try {
+        recorders_.push_back(std::make_unique<RoomRecorder>(*room, record->second));
+      } catch (const std::exception& e) {
+        throw std::runtime_error("room '" + spec.name + "': record: " + e.what());
+      }
       room->AddObserver(recorders_.back().get());
       spdlog::info("room {}: recording into {}", spec.name, record->second);
     }

@@ -11,6 +11,7 @@
 #include <boost/beast/websocket.hpp>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -54,6 +55,12 @@ class HttpTestServer {
   uint16_t port() const { return port_; }
   uint16_t http_port() const { return http_port_; }
   uint64_t dropped() const { return server_->http()->viewers_dropped(); }
+  // A viewer's message, handled on the server's thread as a WebSocket message is.
+  std::optional<std::string> ViewerMessage(const std::string& room, const std::string& text) {
+    std::promise<std::optional<std::string>> answer;
+    asio::post(io_, [&] { answer.set_value(server_->http()->OnViewerMessage(room, text)); });
+    return answer.get_future().get();
+  }
 
  private:
   asio::io_context io_;
@@ -285,6 +292,38 @@ TEST(HttpViewer, ViewerAsksToRecordTheNextEpisodes) {
   EXPECT_EQ(replay.episodes[0].episode, 0);
   const ReplayCheck check = CheckReplay(replay);
   EXPECT_TRUE(check.ok()) << check.first_diff;
+  std::filesystem::remove_all(dir);
+}
+
+// The replay format holds skylane-rules worlds only: a DRP room is neither streamed nor recorded,
+// and both refusals say why without naming a server path; the room itself plays on.
+TEST(HttpViewer, DrpRoomIsRefusedToViewersAndToRecording) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skylane-http-drp-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  server::RoomSpec drp = Spec("d", "map_3x3", 2);
+  drp.rules = RuleSet::kDrp;
+  auto config = nettest::Config({drp});
+  config.http.replay_dir = dir.string();
+  HttpTestServer server(config);
+  WsViewer viewer(server.http_port(), "d");
+  const json refused = viewer.Next();
+  const std::string error = refused.value("error", "");
+  EXPECT_NE(error.find("cannot be observed"), std::string::npos) << refused.dump();
+  EXPECT_NE(error.find("skylane-rules worlds only"), std::string::npos) << error;
+  EXPECT_EQ(error.find(config.maps_dir), std::string::npos) << error;
+  EXPECT_EQ(error.find(dir.string()), std::string::npos) << error;
+  EXPECT_TRUE(viewer.Next().is_null());  // no header, no steps: the stream ends
+  const auto answer = server.ViewerMessage("d", R"({"record": 2})");
+  ASSERT_TRUE(answer.has_value());
+  const json record = json::parse(*answer);
+  EXPECT_NE(record.value("record_error", "").find("skylane-rules worlds only"), std::string::npos)
+      << *answer;
+  EXPECT_EQ(answer->find(dir.string()), std::string::npos) << *answer;
+  EXPECT_TRUE(std::filesystem::is_empty(dir));  // no replay file was started
+  const auto [status, body] = Get(server.http_port(), "/rooms");
+  EXPECT_EQ(status, 200);
+  EXPECT_EQ(json::parse(body)["rooms"][0]["rules"], "drp");
   std::filesystem::remove_all(dir);
 }
 

@@ -9,6 +9,7 @@
 #include "common/core/task.h"
 #include "common/core/world.h"
 #include "common/replay/replay_check.h"
+#include "common/replay/replay_lines.h"
 #include "common/replay/replay_reader.h"
 #include "common/replay/replay_svg.h"
 #include "common/replay/replay_writer.h"
@@ -103,6 +104,31 @@ TEST(Replay, CheckFindsADifferentWorld) {
   const ReplayCheck c = CheckReplay(r);
   EXPECT_FALSE(c.ok());
   EXPECT_NE(c.first_diff.find("episode 7 step 1: drone 0"), std::string::npos) << c.first_diff;
+}
+
+TEST(Replay, WriterRefusesADrpWorldBeforeWritingAnything) {
+  const std::string path = ::testing::TempDir() + "/drp-refused.jsonl";
+  std::filesystem::remove(path);
+  ReplayHeader h;
+  h.map = "square";
+  h.graph = Square();
+  h.world.rules = RuleSet::kDrp;
+  EXPECT_NE(ReplayUnsupported(h.world), "");
+  try {
+    ReplayWriter w(path, h);
+    FAIL() << "a DRP world was recorded";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("skylane-rules worlds only"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));               // no file, not even a header
+  EXPECT_THROW(ReplayHeaderLine(h), std::invalid_argument);  // nor a header line for a stream
+  h.world.rules = RuleSet::kSkylane;
+  EXPECT_EQ(ReplayUnsupported(h.world), "");
+  h.rules = "drp";  // a header that claims other rules than its world's
+  EXPECT_THROW(ReplayWriter(path, h), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 TEST(Replay, ReaderRefusesBadInput) {

@@ -19,6 +19,12 @@ void MixValue(uint64_t* h, T v) {
 }
 }  // namespace
 
+std::string ReplayUnsupported(const WorldConfig& config) {
+  if (config.rules == RuleSet::kSkylane) return "";
+  return std::string("the replay format ") + kReplayFormat +
+         " records skylane-rules worlds only, not " + ToString(config.rules) + " (DRP) worlds";
+}
+
 std::string MapHash(const Graph& graph) {
   uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64 offset basis
   MixValue(&h, graph.step_length());

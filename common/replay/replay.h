@@ -50,6 +50,10 @@ struct Replay {
   std::vector<ReplayEpisode> episodes;
 };
 
+// Why a skylane.replay.v1 file cannot hold a world of `config` (empty when it can): the format
+// records skylane-rules worlds only; a DRP world (RuleSet::kDrp) is refused, never written wrong.
+std::string ReplayUnsupported(const WorldConfig& config);
+
 // FNV-1a (64 bit) over the graph's step length, nodes (x, y) and edges (u, v, cost, steps), as
 // 16 hex digits: two files of the same map carry the same hash.
 std::string MapHash(const Graph& graph);

@@ -9,6 +9,8 @@ using nlohmann::json;
 
 std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extra_json_fields) {
   if (!header.graph) throw std::invalid_argument("replay header without a graph");
+  const std::string why = ReplayUnsupported(header.world);
+  if (!why.empty()) throw std::invalid_argument("replay header: " + why);
   const Graph& g = *header.graph;
   json nodes = json::array(), edges = json::array();
   for (const Node& n : g.nodes()) nodes.push_back({n.x, n.y});

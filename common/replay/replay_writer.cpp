@@ -6,8 +6,21 @@
 
 namespace skylane {
 
+namespace {
+// `path` when `header` can be recorded; throws before the file is opened (so no file is left
+// behind) when it cannot.
+const std::string& Writable(const std::string& path, const ReplayHeader& header) {
+  const std::string why = ReplayUnsupported(header.world);
+  if (!why.empty()) throw std::invalid_argument(path + ": cannot record: " + why);
+  if (header.rules != "skylane") {
+    throw std::invalid_argument(path + ": cannot record: unsupported rules '" + header.rules + "'");
+  }
+  return path;
+}
+}  // namespace
+
 ReplayWriter::ReplayWriter(const std::string& path, const ReplayHeader& header)
-    : path_(path), out_(path, std::ios::trunc) {
+    : path_(Writable(path, header)), out_(path, std::ios::trunc) {
   if (!out_) throw std::runtime_error(path + ": cannot write the replay file");
   if (!header.graph) throw std::invalid_argument("ReplayWriter: header without a graph");
   out_ << ReplayHeaderLine(header) << '\n';

@@ -35,6 +35,14 @@ lines = rec.read_text().splitlines()
 header = json.loads(lines[0])
 expect(header["format"] == "skylane.replay.v1" and len(header["nodes"]) == 18, "header: format, map")
 
+# A DRP world cannot be recorded yet: refused before anything is written.
+drp_rec = work / "drp.jsonl"
+drp_rec.unlink(missing_ok=True)
+r = run(bin_dir / "skylane-eval", "--rules", "drp", "--map", src / "maps" / "drp" / "map_3x3",
+        "--policy", "search", "--drones", "2", "--episodes", "2", "--record", drp_rec, "--quiet")
+expect(r.returncode != 0 and "skylane-rules worlds only" in r.stderr and not drp_rec.exists(),
+       "skylane-eval --rules drp --record is refused, no file written")
+
 r = run(bin_dir / "skylane-replay", "check", rec)
 expect(r.returncode == 0 and "5/5 episodes identical" in r.stdout, "check: 5/5 identical")
 
