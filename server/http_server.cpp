@@ -244,9 +244,6 @@ std::optional<std::string> HttpServer::OnViewerMessage(const std::string& room_n
   }
   Room* room = server_.FindRoom(room_name);
   if (room == nullptr || room->closed()) return answer("record_error", "the room is closed");
-  if (const std::string why = ReplayUnsupported(room->world().config()); !why.empty()) {
-    return answer("record_error", "this room cannot be recorded: " + why);
-  }
   const auto it = recordings_.find(room_name);
   if (it != recordings_.end()) {
     if (!static_cast<RoomRecorder&>(*it->second).done()) {
@@ -278,10 +275,6 @@ std::optional<std::string> HttpServer::OnViewerMessage(const std::string& room_n
   return answer("recording", name);
 }
 
-bool HttpServer::Streamable(const Room& room) {
-  return ReplayUnsupported(room.world().config()).empty();
-}
-
 HttpServer::Feed& HttpServer::FeedOf(const Room& room) {
   Feed& feed = feeds_[room.name()];
   if (!feed.header) {
@@ -303,9 +296,6 @@ std::optional<std::string> HttpServer::Subscribe(const std::string& room_name,
   Room* room = shutting_down_ ? nullptr : server_.FindRoom(room_name);
   if (room == nullptr || room->closed()) {
     return json{{"error", "no open room named '" + room_name + "': see /rooms"}}.dump();
-  }
-  if (const std::string why = ReplayUnsupported(room->world().config()); !why.empty()) {
-    return json{{"error", "room '" + room_name + "' cannot be observed: " + why}}.dump();
   }
   Feed& feed = FeedOf(*room);
   if (!viewer->Push(feed.header)) return std::nullopt;
@@ -348,7 +338,6 @@ void HttpServer::Publish(Feed& feed, const std::string& line, bool keep) {
 }
 
 void HttpServer::OnRoomEpisodeStart(const Room& room, uint64_t episode, const Task& task) {
-  if (!Streamable(room)) return;
   Feed& feed = FeedOf(room);
   feed.episode.clear();
   feed.episode_bytes = 0;
@@ -359,14 +348,12 @@ void HttpServer::OnRoomEpisodeStart(const Room& room, uint64_t episode, const Ta
 
 void HttpServer::OnRoomStep(const Room& room, const std::vector<NodeId>& applied,
                             const StepResult& result) {
-  if (!Streamable(room)) return;
   Feed& feed = FeedOf(room);
   if (feed.viewers.empty() && !feed.episode_complete) return;
   Publish(feed, ReplayStepLine(room.world(), applied, result), true);
 }
 
 void HttpServer::OnRoomEpisodeEnd(const Room& room, uint64_t /*episode*/, bool aborted) {
-  if (!Streamable(room)) return;
   Feed& feed = FeedOf(room);
   Publish(feed, ReplayEndLine(room.world(), aborted), false);
   feed.episode.clear();

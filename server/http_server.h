@@ -101,8 +101,6 @@ class HttpServer : public RoomObserver {
     std::vector<Viewer> viewers;
   };
   Feed& FeedOf(const Room& room);
-  // Whether the room's world fits the replay format (a DRP room is neither streamed nor recorded).
-  static bool Streamable(const Room& room);
   // Pushes to every viewer not waiting; drops the closed ones.
   void Publish(Feed& feed, const std::string& line, bool keep);
   void Accept();

@@ -161,11 +161,6 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
         std::string path;
         Read(r, "record", path, source, entry);
         if (path.empty()) Fail(source, entry + ".record", "must name a replay file");
-        if (spec.rules == RuleSet::kDrp) {
-          Fail(source, entry + ".record",
-               "a \"rules\": \"drp\" room cannot be recorded: the replay format "
-               "skylane.replay.v1 records skylane-rules worlds only");
-        }
         cfg.record[spec.name] = path;
       }
       cfg.rooms.push_back(spec);

@@ -11,7 +11,6 @@
 #include <boost/beast/websocket.hpp>
 #include <filesystem>
 #include <fstream>
-#include <future>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -55,12 +54,6 @@ class HttpTestServer {
   uint16_t port() const { return port_; }
   uint16_t http_port() const { return http_port_; }
   uint64_t dropped() const { return server_->http()->viewers_dropped(); }
-  // A viewer's message, handled on the server's thread as a WebSocket message is.
-  std::optional<std::string> ViewerMessage(const std::string& room, const std::string& text) {
-    std::promise<std::optional<std::string>> answer;
-    asio::post(io_, [&] { answer.set_value(server_->http()->OnViewerMessage(room, text)); });
-    return answer.get_future().get();
-  }
 
  private:
   asio::io_context io_;
@@ -295,35 +288,35 @@ TEST(HttpViewer, ViewerAsksToRecordTheNextEpisodes) {
   std::filesystem::remove_all(dir);
 }
 
-// The replay format holds skylane-rules worlds only: a DRP room is neither streamed nor recorded,
-// and both refusals say why without naming a server path; the room itself plays on.
-TEST(HttpViewer, DrpRoomIsRefusedToViewersAndToRecording) {
+// A DRP room streams and records like any other: its header says rules "drp" with the DRP
+// collision mode and speed (its steps carry every drone's DRP point, tests/replay_test.cpp).
+TEST(HttpViewer, DrpRoomIsStreamedAndRecorded) {
   const auto dir =
       std::filesystem::temp_directory_path() / ("skylane-http-drp-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   server::RoomSpec drp = Spec("d", "map_3x3", 2);
   drp.rules = RuleSet::kDrp;
+  drp.drp_collision = DrpCollision::kBounceback;
   auto config = nettest::Config({drp});
   config.http.replay_dir = dir.string();
-  HttpTestServer server(config);
-  WsViewer viewer(server.http_port(), "d");
-  const json refused = viewer.Next();
-  const std::string error = refused.value("error", "");
-  EXPECT_NE(error.find("cannot be observed"), std::string::npos) << refused.dump();
-  EXPECT_NE(error.find("skylane-rules worlds only"), std::string::npos) << error;
-  EXPECT_EQ(error.find(config.maps_dir), std::string::npos) << error;
-  EXPECT_EQ(error.find(dir.string()), std::string::npos) << error;
-  EXPECT_TRUE(viewer.Next().is_null());  // no header, no steps: the stream ends
-  const auto answer = server.ViewerMessage("d", R"({"record": 2})");
-  ASSERT_TRUE(answer.has_value());
-  const json record = json::parse(*answer);
-  EXPECT_NE(record.value("record_error", "").find("skylane-rules worlds only"), std::string::npos)
-      << *answer;
-  EXPECT_EQ(answer->find(dir.string()), std::string::npos) << *answer;
-  EXPECT_TRUE(std::filesystem::is_empty(dir));  // no replay file was started
-  const auto [status, body] = Get(server.http_port(), "/rooms");
+  auto server = std::make_unique<HttpTestServer>(config);
+  WsViewer viewer(server->http_port(), "d");
+  const json header = viewer.Next();
+  EXPECT_EQ(header["format"], "skylane.replay.v1");
+  EXPECT_EQ(header["rules"], "drp");
+  EXPECT_EQ(header["drp_collision"], "bounceback");
+  EXPECT_GT(header["drp_speed"].get<double>(), 0.0);
+  EXPECT_EQ(header["nodes"].size(), 9u);
+  viewer.Send(R"({"record": 2})");
+  const json answer = viewer.Next();
+  ASSERT_TRUE(answer.contains("recording")) << answer.dump();
+  const auto [status, body] = Get(server->http_port(), "/rooms");
   EXPECT_EQ(status, 200);
   EXPECT_EQ(json::parse(body)["rooms"][0]["rules"], "drp");
+  server.reset();
+  const Replay replay = ReadReplay((dir / answer["recording"].get<std::string>()).string());
+  EXPECT_EQ(replay.header.world.rules, RuleSet::kDrp);
+  EXPECT_EQ(replay.header.world.drp.collision, DrpCollision::kBounceback);
   std::filesystem::remove_all(dir);
 }
 

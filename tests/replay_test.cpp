@@ -106,29 +106,81 @@ TEST(Replay, CheckFindsADifferentWorld) {
   EXPECT_NE(c.first_diff.find("episode 7 step 1: drone 0"), std::string::npos) << c.first_diff;
 }
 
-TEST(Replay, WriterRefusesADrpWorldBeforeWritingAnything) {
-  const std::string path = ::testing::TempDir() + "/drp-refused.jsonl";
-  std::filesystem::remove(path);
+// A DRP world on a 10-unit square (speed 5: two steps per edge, drones between nodes at points).
+std::shared_ptr<const Graph> DrpSquare() {
+  auto g = std::make_shared<Graph>(1.0);
+  for (int i = 0; i < 4; ++i) g->AddNode({"", 10.0 * (i % 2), 10.0 * (i / 2)});
+  g->AddEdge(0, 1, 10.0);
+  g->AddEdge(1, 3, 10.0);
+  g->AddEdge(3, 2, 10.0);
+  g->AddEdge(2, 0, 10.0);
+  return g;
+}
+
+TEST(Replay, DrpEpisodeRoundTripsAndChecks) {
+  const std::string path = ::testing::TempDir() + "/drp-square.jsonl";
   ReplayHeader h;
-  h.map = "square";
-  h.graph = Square();
+  h.map = "drp-square";
+  h.policy = "fixed";
+  h.version = "test";
+  h.graph = DrpSquare();
   h.world.rules = RuleSet::kDrp;
-  EXPECT_NE(ReplayUnsupported(h.world), "");
-  try {
+  h.world.vanish_at_goal = false;
+  h.world.max_steps = 20;
+  h.world.drp.collision = DrpCollision::kBounceback;
+  const Task task{{0, 3}, {3, 0}};
+  {
     ReplayWriter w(path, h);
-    FAIL() << "a DRP world was recorded";
-  } catch (const std::invalid_argument& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find("skylane-rules worlds only"), std::string::npos) << what;
+    World world(h.graph, h.world);
+    w.BeginEpisode(0, task);
+    world.Reset(task);
+    // Drone 0 flies 0->1->3, drone 1 flies 3->2->0; each edge takes two steps.
+    const std::vector<std::vector<NodeId>> plan = {{1, 2}, {1, 2}, {3, 0}, {3, 0}, {3, 0}};
+    for (const auto& a : plan) {
+      if (world.done()) break;
+      const StepResult r = world.Step(a);
+      w.Step(world, a, r);
+    }
+    w.EndEpisode(world);
+    w.Close();
   }
-  EXPECT_FALSE(std::filesystem::exists(path));               // no file, not even a header
-  EXPECT_THROW(ReplayHeaderLine(h), std::invalid_argument);  // nor a header line for a stream
+  const Replay r = ReadReplay(path);
+  EXPECT_EQ(r.header.rules, "drp");
+  EXPECT_EQ(r.header.world.rules, RuleSet::kDrp);
+  EXPECT_EQ(r.header.world.drp.collision, DrpCollision::kBounceback);
+  EXPECT_EQ(r.header.world.drp.speed, h.world.drp.speed);
+  ASSERT_EQ(r.episodes.size(), 1u);
+  ASSERT_GE(r.episodes[0].steps.size(), 2u);
+  const ReplayDrpDrone& mid = r.episodes[0].steps[0].drp[0];  // halfway along 0->1
+  EXPECT_EQ(mid.x, 5.0);
+  EXPECT_EQ(mid.y, 0.0);
+  EXPECT_EQ(mid.at, kNoNode);
+  EXPECT_EQ(mid.target, 1);
+  const ReplayCheck ok = CheckReplay(r);
+  EXPECT_TRUE(ok.ok()) << ok.first_diff;
+  EXPECT_EQ(ok.identical, 1);
+  // A DRP point moved by a hundredth is caught and named.
+  Replay bad = r;
+  bad.episodes[0].steps[0].drp[1].x += 0.01;
+  const ReplayCheck c = CheckReplay(bad);
+  EXPECT_FALSE(c.ok());
+  EXPECT_NE(c.first_diff.find("drone 1 DRP state"), std::string::npos) << c.first_diff;
+  // A DRP file without its DRP state is refused by the reader.
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string stripped = text.str();
+  const auto at = stripped.find(",\"drp\":[[");
+  ASSERT_NE(at, std::string::npos);
+  stripped.erase(at, stripped.find("]]", at) + 2 - at);
+  EXPECT_THROW(ParseReplay(stripped, "stripped"), std::runtime_error);
+  // A header claiming other rules than its world's is refused before a file is written.
+  const std::string other = ::testing::TempDir() + "/claims-drp.jsonl";
+  std::filesystem::remove(other);
   h.world.rules = RuleSet::kSkylane;
-  EXPECT_EQ(ReplayUnsupported(h.world), "");
-  h.rules = "drp";  // a header that claims other rules than its world's
-  EXPECT_THROW(ReplayWriter(path, h), std::invalid_argument);
-  EXPECT_FALSE(std::filesystem::exists(path));
+  h.rules = "drp";
+  EXPECT_THROW(ReplayWriter(other, h), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(other));
 }
 
 TEST(Replay, ReaderRefusesBadInput) {

@@ -139,11 +139,7 @@ TEST(ServerConfig, ReadsDrpRooms) {
        {std::pair<std::string, std::string>{
             R"({"rooms": [{"name": "d", "num_drones": 2, "rules": "chess"}]})", "rooms[0].rules"},
         {R"({"rooms": [{"name": "d", "num_drones": 2, "drp_collision": "bounce"}]})",
-         "rooms[0].drp_collision"},
-        // The replay format holds skylane-rules worlds only: a DRP room's "record" is refused.
-        {R"({"rooms": [{"name": "s", "num_drones": 2}, {"name": "d", "rules": "drp",
-            "map": "map_3x3", "num_drones": 2, "record": "d.jsonl"}]})",
-         "rooms[1].record: a \"rules\": \"drp\" room cannot be recorded"}}) {
+         "rooms[0].drp_collision"}}) {
     try {
       ParseServerConfig(text, "bad.json");
       FAIL() << "accepted " << text;

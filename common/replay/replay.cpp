@@ -19,10 +19,8 @@ void MixValue(uint64_t* h, T v) {
 }
 }  // namespace
 
-std::string ReplayUnsupported(const WorldConfig& config) {
-  if (config.rules == RuleSet::kSkylane) return "";
-  return std::string("the replay format ") + kReplayFormat +
-         " records skylane-rules worlds only, not " + ToString(config.rules) + " (DRP) worlds";
+ReplayDrpDrone ToReplay(const DrpDrone& d) {
+  return {d.x, d.y, d.at, d.start, d.target, d.reached, d.done};
 }
 
 std::string MapHash(const Graph& graph) {

@@ -16,14 +16,27 @@ namespace skylane {
 constexpr const char* kReplayFormat = "skylane.replay.v1";
 
 struct ReplayHeader {
-  std::string map;       // the map's name
-  std::string map_hash;  // MapHash of the graph below
-  std::string rules = "skylane";
+  std::string map;                // the map's name
+  std::string map_hash;           // MapHash of the graph below
+  std::string rules = "skylane";  // as read; a writer writes ToString(world.rules)
   WorldConfig world;
   uint64_t seed = 0;
   std::string policy;
   std::string version;  // skylane's version that wrote the file
   std::shared_ptr<const Graph> graph;
+};
+
+// A DRP drone as a DRP world left it after a step (DrpEpisode's DrpDrone): its continuous point
+// and the state the DRP rules step from.
+struct ReplayDrpDrone {
+  double x = 0.0;
+  double y = 0.0;
+  NodeId at = kNoNode;      // the node it is at, kNoNode between nodes
+  NodeId start = kNoNode;   // the node of its last arrival
+  NodeId target = kNoNode;  // the node it last flew toward
+  bool reached = false;     // pinned at its goal
+  bool done = false;        // the per-drone done flag
+  bool operator==(const ReplayDrpDrone&) const = default;
 };
 
 // One step as the world left it: the joint action sent, every drone afterwards, the events.
@@ -33,6 +46,7 @@ struct ReplayStep {
   std::vector<DroneState> drones;
   std::vector<Event> events;
   double team_reward = 0.0;
+  std::vector<ReplayDrpDrone> drp;  // DRP worlds only: every drone's DRP state, else empty
 };
 
 struct ReplayEpisode {
@@ -50,9 +64,8 @@ struct Replay {
   std::vector<ReplayEpisode> episodes;
 };
 
-// Why a skylane.replay.v1 file cannot hold a world of `config` (empty when it can): the format
-// records skylane-rules worlds only; a DRP world (RuleSet::kDrp) is refused, never written wrong.
-std::string ReplayUnsupported(const WorldConfig& config);
+// A DRP drone's recorded state.
+ReplayDrpDrone ToReplay(const DrpDrone& d);
 
 // FNV-1a (64 bit) over the graph's step length, nodes (x, y) and edges (u, v, cost, steps), as
 // 16 hex digits: two files of the same map carry the same hash.

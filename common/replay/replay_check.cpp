@@ -11,6 +11,13 @@ std::string Describe(const DroneState& d) {
     << "," << ToString(d.status) << "]";
   return s.str();
 }
+std::string Describe(const ReplayDrpDrone& d) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "[" << d.x << "," << d.y << "," << d.at << "," << d.start << "," << d.target << ","
+    << d.reached << "," << d.done << "]";
+  return s.str();
+}
 }  // namespace
 
 ReplayCheck CheckReplay(const Replay& replay) {
@@ -46,6 +53,20 @@ ReplayCheck CheckReplay(const Replay& replay) {
           diff(s.t, "drone " + std::to_string(i) + ": recorded " + Describe(f) + ", world " +
                         Describe(w));
           same = false;
+        }
+      }
+      if (const DrpEpisode* drp = world.drp(); drp != nullptr && same) {
+        if (s.drp.size() != drp->drones().size()) {
+          diff(s.t, "no DRP state recorded for a DRP world");
+          same = false;
+        }
+        for (size_t i = 0; i < s.drp.size() && same; ++i) {
+          const ReplayDrpDrone w = ToReplay(drp->drones()[i]);
+          if (!(w == s.drp[i])) {
+            diff(s.t, "drone " + std::to_string(i) + " DRP state: recorded " + Describe(s.drp[i]) +
+                          ", world " + Describe(w));
+            same = false;
+          }
         }
       }
       if (same && r.events != s.events) {

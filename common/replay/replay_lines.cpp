@@ -9,25 +9,32 @@ using nlohmann::json;
 
 std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extra_json_fields) {
   if (!header.graph) throw std::invalid_argument("replay header without a graph");
-  const std::string why = ReplayUnsupported(header.world);
-  if (!why.empty()) throw std::invalid_argument("replay header: " + why);
   const Graph& g = *header.graph;
   json nodes = json::array(), edges = json::array();
   for (const Node& n : g.nodes()) nodes.push_back({n.x, n.y});
   for (const Edge& e : g.edges()) edges.push_back({e.u, e.v, e.cost, e.steps});
-  const json h{{"format", kReplayFormat},
-               {"map", header.map},
-               {"map_hash", MapHash(g)},
-               {"rules", header.rules},
-               {"vanish_at_goal", header.world.vanish_at_goal},
-               {"on_collision", ToString(header.world.on_collision)},
-               {"max_steps", header.world.max_steps},
-               {"seed", header.seed},
-               {"policy", header.policy},
-               {"version", header.version},
-               {"step_length", g.step_length()},
-               {"nodes", nodes},
-               {"edges", edges}};
+  json h{{"format", kReplayFormat},
+         {"map", header.map},
+         {"map_hash", MapHash(g)},
+         {"rules", ToString(header.world.rules)},
+         {"vanish_at_goal", header.world.vanish_at_goal},
+         {"on_collision", ToString(header.world.on_collision)},
+         {"max_steps", header.world.max_steps},
+         {"seed", header.seed},
+         {"policy", header.policy},
+         {"version", header.version},
+         {"step_length", g.step_length()},
+         {"nodes", nodes},
+         {"edges", edges}};
+  if (header.world.rules == RuleSet::kDrp) {  // keys sort: a skylane header is unchanged
+    const DrpConfig& d = header.world.drp;
+    h["drp_collision"] = ToString(d.collision);
+    h["drp_speed"] = d.speed;
+    h["drp_rewards"] = {{"goal", d.rewards.goal},
+                        {"collision", d.rewards.collision},
+                        {"wait", d.rewards.wait},
+                        {"move", d.rewards.move}};
+  }
   std::string line = h.dump();
   if (!extra_json_fields.empty()) line.insert(line.size() - 1, "," + extra_json_fields);
   return line;
@@ -47,12 +54,19 @@ std::string ReplayStepLine(const World& world, const std::vector<NodeId>& action
   for (const Event& e : result.events) {
     events.push_back({ToString(e.type), e.drone, e.other, e.node, e.node2});
   }
-  return json{{"t", result.step},
-              {"actions", actions},
-              {"drones", drones},
-              {"events", events},
-              {"team_reward", result.team_reward}}
-      .dump();
+  json step{{"t", result.step},
+            {"actions", actions},
+            {"drones", drones},
+            {"events", events},
+            {"team_reward", result.team_reward}};
+  if (const DrpEpisode* drp = world.drp()) {
+    json points = json::array();
+    for (const DrpDrone& d : drp->drones()) {
+      points.push_back({d.x, d.y, d.at, d.start, d.target, d.reached, d.done});
+    }
+    step["drp"] = points;
+  }
+  return step.dump();
 }
 
 std::string ReplayEndLine(const World& world, bool aborted) {

@@ -13,7 +13,7 @@
 namespace skylane {
 
 // The header line (map, hash, rules, world configuration, seed, policy, version, nodes, edges).
-// Throws std::invalid_argument for a world the format cannot hold (ReplayUnsupported).
+// A DRP world's header adds drp_collision, drp_speed and drp_rewards.
 // `header.graph` must be set; `extra_json_fields`, when not empty, is inserted as more fields
 // (e.g. `"room":"a","live":true`, already valid JSON object members).
 std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extra_json_fields = "");

@@ -127,7 +127,26 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
       h.map = r.Str(r.Field(j, "map"), "map");
       h.map_hash = r.Str(r.Field(j, "map_hash"), "map_hash");
       h.rules = r.Str(r.Field(j, "rules"), "rules");
-      if (h.rules != "skylane") r.Fail("unsupported rules '" + h.rules + "'");
+      try {
+        h.world.rules = ParseRuleSet(h.rules);
+      } catch (const std::exception& e) {
+        r.Fail("unsupported rules '" + h.rules + "'");
+      }
+      if (h.world.rules == RuleSet::kDrp) {
+        DrpConfig& d = h.world.drp;
+        try {
+          d.collision = ParseDrpCollision(r.Str(r.Field(j, "drp_collision"), "drp_collision"));
+        } catch (const std::exception& e) {
+          r.Fail(e.what());
+        }
+        d.speed = r.Real(r.Field(j, "drp_speed"), "drp_speed");
+        if (!(d.speed > 0)) r.Fail("'drp_speed' must be > 0");
+        const json& rw = r.Field(j, "drp_rewards");
+        d.rewards.goal = r.Real(r.Field(rw, "goal"), "drp_rewards.goal");
+        d.rewards.collision = r.Real(r.Field(rw, "collision"), "drp_rewards.collision");
+        d.rewards.wait = r.Real(r.Field(rw, "wait"), "drp_rewards.wait");
+        d.rewards.move = r.Real(r.Field(rw, "move"), "drp_rewards.move");
+      }
       h.world.vanish_at_goal = r.Bool(r.Field(j, "vanish_at_goal"), "vanish_at_goal");
       try {
         h.world.on_collision =
@@ -225,6 +244,23 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
         s.events.push_back(ev);
       }
       s.team_reward = r.Real(r.Field(j, "team_reward"), "team_reward");
+      if (replay.header.world.rules == RuleSet::kDrp) {
+        const json& ps = r.Array(r.Field(j, "drp"), "drp", drones);
+        if (static_cast<int>(ps.size()) != drones) r.Fail("one DRP state per drone expected");
+        for (const json& p : ps) {
+          r.Array(p, "drp[i]", 7);
+          if (p.size() != 7) r.Fail("a DRP state is [x, y, at, start, target, reached, done]");
+          ReplayDrpDrone d;
+          d.x = r.Real(p[0], "x");
+          d.y = r.Real(p[1], "y");
+          d.at = static_cast<NodeId>(r.Int(p[2], "at", -1, nn - 1));
+          d.start = static_cast<NodeId>(r.Int(p[3], "start", -1, nn - 1));
+          d.target = static_cast<NodeId>(r.Int(p[4], "target", -1, nn - 1));
+          d.reached = r.Bool(p[5], "reached");
+          d.done = r.Bool(p[6], "done");
+          s.drp.push_back(d);
+        }
+      }
       open->steps.push_back(std::move(s));
     } else if (j.contains("end")) {
       if (!open) r.Fail("end outside an episode");

@@ -8,12 +8,11 @@ namespace skylane {
 
 namespace {
 // `path` when `header` can be recorded; throws before the file is opened (so no file is left
-// behind) when it cannot.
+// behind) when the header claims other rules than its world's.
 const std::string& Writable(const std::string& path, const ReplayHeader& header) {
-  const std::string why = ReplayUnsupported(header.world);
-  if (!why.empty()) throw std::invalid_argument(path + ": cannot record: " + why);
-  if (header.rules != "skylane") {
-    throw std::invalid_argument(path + ": cannot record: unsupported rules '" + header.rules + "'");
+  if (header.rules != "skylane" && header.rules != ToString(header.world.rules)) {
+    throw std::invalid_argument(path + ": cannot record: the header says rules '" + header.rules +
+                                "', its world plays " + ToString(header.world.rules));
   }
   return path;
 }

@@ -16,7 +16,7 @@ class ReplayWriter {
  public:
   // Opens (truncates) `path` and writes the header (graph and world from `header`); throws
   // std::runtime_error naming the file when it cannot be written, std::invalid_argument (before
-  // opening it) when the header's world is one the format cannot hold (ReplayUnsupported).
+  // opening it) when header.rules contradicts header.world.rules. Skylane and DRP worlds both.
   ReplayWriter(const std::string& path, const ReplayHeader& header);
   void BeginEpisode(int64_t episode, const Task& task);
   // After world.Step(actions) returned `result`.

@@ -35,13 +35,20 @@ lines = rec.read_text().splitlines()
 header = json.loads(lines[0])
 expect(header["format"] == "skylane.replay.v1" and len(header["nodes"]) == 18, "header: format, map")
 
-# A DRP world cannot be recorded yet: refused before anything is written.
+# A DRP world records too: header rules "drp", every step with each drone's DRP point; it checks.
 drp_rec = work / "drp.jsonl"
-drp_rec.unlink(missing_ok=True)
 r = run(bin_dir / "skylane-eval", "--rules", "drp", "--map", src / "maps" / "drp" / "map_3x3",
-        "--policy", "search", "--drones", "2", "--episodes", "2", "--record", drp_rec, "--quiet")
-expect(r.returncode != 0 and "skylane-rules worlds only" in r.stderr and not drp_rec.exists(),
-       "skylane-eval --rules drp --record is refused, no file written")
+        "--policy", "search", "--drones", "2", "--episodes", "3", "--seed", "2", "--record", drp_rec,
+        "--quiet", "--json")
+expect(r.returncode == 0 and drp_rec.exists(), "skylane-eval --rules drp --record writes a replay")
+if drp_rec.exists():
+    drp_lines = drp_rec.read_text().splitlines()
+    drp_header = json.loads(drp_lines[0])
+    drp_step = next(json.loads(l) for l in drp_lines if '"t":' in l)
+    expect(drp_header["rules"] == "drp" and "drp_speed" in drp_header
+           and len(drp_step["drp"]) == 2, "DRP header and per-step DRP points")
+    r = run(bin_dir / "skylane-replay", "check", drp_rec)
+    expect(r.returncode == 0 and "3/3 episodes identical" in r.stdout, "check: DRP 3/3 identical")
 
 r = run(bin_dir / "skylane-replay", "check", rec)
 expect(r.returncode == 0 and "5/5 episodes identical" in r.stdout, "check: 5/5 identical")
@@ -106,6 +113,11 @@ if chromium:
     expect(int(s.get("step", "0")) > 0, "viewer: the step counter advances while playing")
     paused = status(f"{page}?replay={rec.as_uri()}&play=0")
     expect(paused.get("step") == "0" and paused.get("drawn") == "3", "viewer: paused stays at 0")
+    if drp_rec.exists():  # a DRP recording: drones drawn at their DRP points, mid-episode
+        d = status(f"{page}?replay={drp_rec.as_uri()}&play=0&t=1")
+        print("   DRP viewer status:", d)
+        expect(d.get("errors") == "0" and d.get("rules") == "drp" and d.get("drawn") == "2",
+               "viewer: a DRP recording plays, 2 drones drawn")
     missing = status(f"{page}?replay={(work / 'nope.jsonl').as_uri()}")
     expect(missing.get("errors") == "1", "viewer: a missing replay is reported")
     # Two replays side by side on the same seed: search against the optimum, same episode.

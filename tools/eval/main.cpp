@@ -101,12 +101,6 @@ int main(int argc, char** argv) {
   try {
     const auto wall0 = std::chrono::steady_clock::now();
     const bool drp = ParseRuleSet(rules) == RuleSet::kDrp;
-    if (drp && !record_path.empty()) {
-      throw std::invalid_argument(
-          "--record " + record_path +
-          " with --rules drp: the replay format skylane.replay.v1 records skylane-rules worlds "
-          "only (drop --record, or record with --rules skylane)");
-    }
     const Map map = drp && std::filesystem::is_directory(map_arg)
                         ? LoadDrpMap(map_arg)
                         : LoadMap(ResolveMapPath(map_arg));

@@ -45,6 +45,7 @@ function load(text, name) {
   $("app").hidden = false;
   $("title").textContent = `${name}: ${replay.header.map}, policy ${replay.header.policy}, ${replay.episodes.length} episode(s)`;
   statusEl.dataset.episodes = String(replay.episodes.length);
+  statusEl.dataset.rules = replay.header.rules || "skylane";
   showEpisode(0);
 }
 
@@ -121,11 +122,14 @@ function fit(c = $("map")) {
   return view;
 }
 
-// The drone's drawn position at step k (0 = the start): at its node, or along its edge.
+// The drone's drawn position at step k (0 = the start): at its node, or along its edge (a DRP
+// recording's drone at its exact continuous point).
 function placeAt(i, k) {
   const nodes = replay.header.nodes;
   if (k <= 0 || ep.steps.length === 0) { const n = nodes[ep.starts[i]]; return [view.X(n[0]), view.Y(n[1])]; }
-  const d = ep.steps[Math.min(k, ep.steps.length) - 1].drones[i];
+  const step = ep.steps[Math.min(k, ep.steps.length) - 1];
+  if (step.drp) { const p = step.drp[i]; return [view.X(p[0]), view.Y(p[1])]; }  // DRP: its point
+  const d = step.drones[i];
   const a = nodes[d[0]];
   if (d[1] < 0 || d[3] <= 0) return [view.X(a[0]), view.Y(a[1])];
   const b = nodes[d[1]];
@@ -440,6 +444,7 @@ function onLive(j) {
     if (replay.episodes.length > MAX_LIVE_EPISODES) replay.episodes.shift();
     fillEpisodes();
     statusEl.dataset.episodes = String(replay.episodes.length);
+    statusEl.dataset.rules = replay.header.rules || "skylane";
     statusEl.dataset.liveEpisode = String(j.episode);
     statusEl.dataset.liveStep = "0";
     const sel = $("episode");
