@@ -167,6 +167,7 @@ HttpReply HttpServer::Rooms() const {
   for (const Room* r : server_.Rooms()) {
     rooms.push_back({{"name", r->name()},
                      {"map", r->spec().map},
+                     {"rules", ToString(r->spec().rules)},
                      {"drones", r->spec().num_drones},
                      {"episode", r->episode()},
                      {"step", r->world().step()},

@@ -288,5 +288,37 @@ TEST(HttpViewer, ViewerAsksToRecordTheNextEpisodes) {
   std::filesystem::remove_all(dir);
 }
 
+// A DRP room streams and records like any other: its header says rules "drp" with the DRP
+// collision mode and speed (its steps carry every drone's DRP point, tests/replay_test.cpp).
+TEST(HttpViewer, DrpRoomIsStreamedAndRecorded) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skylane-http-drp-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  server::RoomSpec drp = Spec("d", "map_3x3", 2);
+  drp.rules = RuleSet::kDrp;
+  drp.drp_collision = DrpCollision::kBounceback;
+  auto config = nettest::Config({drp});
+  config.http.replay_dir = dir.string();
+  auto server = std::make_unique<HttpTestServer>(config);
+  WsViewer viewer(server->http_port(), "d");
+  const json header = viewer.Next();
+  EXPECT_EQ(header["format"], "skylane.replay.v1");
+  EXPECT_EQ(header["rules"], "drp");
+  EXPECT_EQ(header["drp_collision"], "bounceback");
+  EXPECT_GT(header["drp_speed"].get<double>(), 0.0);
+  EXPECT_EQ(header["nodes"].size(), 9u);
+  viewer.Send(R"({"record": 2})");
+  const json answer = viewer.Next();
+  ASSERT_TRUE(answer.contains("recording")) << answer.dump();
+  const auto [status, body] = Get(server->http_port(), "/rooms");
+  EXPECT_EQ(status, 200);
+  EXPECT_EQ(json::parse(body)["rooms"][0]["rules"], "drp");
+  server.reset();
+  const Replay replay = ReadReplay((dir / answer["recording"].get<std::string>()).string());
+  EXPECT_EQ(replay.header.world.rules, RuleSet::kDrp);
+  EXPECT_EQ(replay.header.world.drp.collision, DrpCollision::kBounceback);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace skylane

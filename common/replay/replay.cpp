@@ -19,6 +19,10 @@ void MixValue(uint64_t* h, T v) {
 }
 }  // namespace
 
+ReplayDrpDrone ToReplay(const DrpDrone& d) {
+  return {d.x, d.y, d.at, d.start, d.target, d.reached, d.done};
+}
+
 std::string MapHash(const Graph& graph) {
   uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64 offset basis
   MixValue(&h, graph.step_length());

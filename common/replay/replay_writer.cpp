@@ -6,8 +6,20 @@
 
 namespace skylane {
 
+namespace {
+// `path` when `header` can be recorded; throws before the file is opened (so no file is left
+// behind) when the header claims other rules than its world's.
+const std::string& Writable(const std::string& path, const ReplayHeader& header) {
+  if (header.rules != "skylane" && header.rules != ToString(header.world.rules)) {
+    throw std::invalid_argument(path + ": cannot record: the header says rules '" + header.rules +
+                                "', its world plays " + ToString(header.world.rules));
+  }
+  return path;
+}
+}  // namespace
+
 ReplayWriter::ReplayWriter(const std::string& path, const ReplayHeader& header)
-    : path_(path), out_(path, std::ios::trunc) {
+    : path_(Writable(path, header)), out_(path, std::ios::trunc) {
   if (!out_) throw std::runtime_error(path + ": cannot write the replay file");
   if (!header.graph) throw std::invalid_argument("ReplayWriter: header without a graph");
   out_ << ReplayHeaderLine(header) << '\n';
