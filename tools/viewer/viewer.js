@@ -458,7 +458,13 @@ function onLive(j) {
     open.steps.push(j);
     statusEl.dataset.liveStep = String(j.t);
     statusEl.dataset.liveSteps = String(++live.steps);
-    if (open === ep) { $("scrub").max = String(ep.steps.length); live.dirty = true; }
+    if (open === ep) {
+      $("scrub").max = String(ep.steps.length);
+      live.dirty = true;
+      // Following: never more than a step behind the stream, even when the timer that animates
+      // the last step runs late (a loaded machine, a throttled tab).
+      if (live.follow && t < ep.steps.length - 1) { t = ep.steps.length - 1; live.drawnAt = t; summary(); draw(); }
+    }
   } else if ("end" in j) {
     open.end = j;
     const sel = $("episode");
