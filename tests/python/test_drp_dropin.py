@@ -272,6 +272,11 @@ class InterfaceTest(unittest.TestCase):
             self.make(state_repre_flag="coordinate")
         with self.assertRaises(ValueError):
             self.make(map_name="map_nowhere")
+        with self.assertRaises(ValueError):
+            self.make(collision="bounce")
+        with self.assertRaises(ValueError) as v:
+            self.make(reward_list={"goal": 100})
+        self.assertIn("reward_list has no", str(v.exception))
 
     def test_attributes_after_reset(self):
         env = self.make()

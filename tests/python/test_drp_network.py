@@ -123,6 +123,16 @@ class DrpRoomTest(unittest.TestCase):
         self.assertIn("out of range", str(c.exception))
         with self.assertRaises(ValueError):
             skylane.drp.make("drp-2agent_map_3x3-v2", server=self.address, speed=3)
+        with self.assertRaises(ValueError) as v:
+            skylane.drp.make("drp-2agent_map_3x3-v2", server=self.address, collision="bounce")
+        self.assertIn("'bounce'", str(v.exception))
+
+    def test_graph_is_the_in_process_envs(self):
+        local, remote = self.pair(recorded(1)[0])
+        self.assertEqual(sorted(local.G.nodes), sorted(remote.G.nodes))
+        self.assertEqual(sorted(local.G.edges(data="weight")),
+                         sorted(remote.G.edges(data="weight")))
+        self.assertGreater(local.G.number_of_edges(), 0)
 
 
 if __name__ == "__main__":

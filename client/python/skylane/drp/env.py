@@ -51,6 +51,34 @@ def reference_avail_order(num_nodes, edges):
     return order
 
 
+def checked_arguments(state_repre_flag, collision, reward_list):
+    """The reward table to use (the default where reward_list is None), after checking the
+    constructor's arguments both DrpEnv and RemoteDrpEnv take; ValueError naming the bad one."""
+    if state_repre_flag not in STATE_REPRESENTATIONS:
+        raise ValueError(f"state_repre_flag {state_repre_flag!r}: only "
+                         f"{', '.join(STATE_REPRESENTATIONS)} is offered")
+    if collision not in ("terminated", "bounceback"):
+        raise ValueError(f"collision {collision!r}: expected 'terminated' or 'bounceback'")
+    reward_list = dict(DEFAULT_REWARDS if reward_list is None else reward_list)
+    for key in DEFAULT_REWARDS:
+        if key not in reward_list:
+            raise ValueError(f"reward_list has no {key!r} entry")
+    return reward_list
+
+
+def reference_graph(num_nodes, edges, pos):
+    """The map as a networkx Graph (nodes 0..num_nodes-1, edges with their Euclidean `weight`),
+    built as the reference builds it; needs networkx (python3-networkx)."""
+    import networkx as nx  # pylint: disable=import-outside-toplevel
+    graph = nx.Graph()
+    graph.add_nodes_from(range(num_nodes))
+    graph.add_edges_from(edges)
+    graph.add_weighted_edges_from(
+        (u, v, np.sqrt((pos[u][0] - pos[v][0]) ** 2 + (pos[u][1] - pos[v][1]) ** 2))
+        for u, v in edges)
+    return graph
+
+
 def _spaces(num_nodes, agent_num):
     try:  # the reference's types when gym is there
         import gym  # noqa: F401  pylint: disable=import-outside-toplevel
@@ -81,15 +109,7 @@ class DrpEnv:
     def __init__(self, agent_num, speed, start_ori_array, goal_array, visu_delay,
                  state_repre_flag, time_limit, collision, map_name="map_3x3", reward_list=None,
                  maps_dir=None):
-        if state_repre_flag not in STATE_REPRESENTATIONS:
-            raise ValueError(f"state_repre_flag {state_repre_flag!r}: only "
-                             f"{', '.join(STATE_REPRESENTATIONS)} is offered")
-        if collision not in ("terminated", "bounceback"):
-            raise ValueError(f"collision {collision!r}: expected 'terminated' or 'bounceback'")
-        reward_list = dict(DEFAULT_REWARDS if reward_list is None else reward_list)
-        for key in DEFAULT_REWARDS:
-            if key not in reward_list:
-                raise ValueError(f"reward_list has no {key!r} entry")
+        reward_list = checked_arguments(state_repre_flag, collision, reward_list)
         self.agent_num = int(agent_num)
         self.n_agents = self.agent_num
         self.speed = speed
@@ -238,15 +258,7 @@ class DrpEnv:
         """The map as a networkx Graph (nodes, edges with their Euclidean `weight`), built as the
         reference builds it; needs networkx (python3-networkx)."""
         if self._graph is None:
-            import networkx as nx  # pylint: disable=import-outside-toplevel
-            graph = nx.Graph()
-            graph.add_nodes_from(range(self.n_nodes))
-            graph.add_edges_from(self._edges)
-            graph.add_weighted_edges_from(
-                (u, v, np.sqrt((self.pos[u][0] - self.pos[v][0]) ** 2 +
-                               (self.pos[u][1] - self.pos[v][1]) ** 2))
-                for u, v in self._edges)
-            self._graph = graph
+            self._graph = reference_graph(self.n_nodes, self._edges, self.pos)
         return self._graph
 
     @property

@@ -14,7 +14,8 @@ import os
 import numpy as np
 
 from ..parallel_env import _import_client
-from .env import DEFAULT_REWARDS, STATE_REPRESENTATIONS, reference_avail_order
+from .env import (DEFAULT_REWARDS, checked_arguments, reference_avail_order,
+                  reference_graph)
 
 _rooms = itertools.count()
 
@@ -26,12 +27,7 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
                  state_repre_flag, time_limit, collision, map_name="map_3x3", reward_list=None,
                  server=None, room=None, timeout=30.0, maps_dir=None):
         del maps_dir  # the server's maps
-        if state_repre_flag not in STATE_REPRESENTATIONS:
-            raise ValueError(f"state_repre_flag {state_repre_flag!r}: only "
-                             f"{', '.join(STATE_REPRESENTATIONS)} is offered")
-        if collision not in ("terminated", "bounceback"):
-            raise ValueError(f"collision {collision!r}: expected 'terminated' or 'bounceback'")
-        reward_list = dict(DEFAULT_REWARDS if reward_list is None else reward_list)
+        reward_list = checked_arguments(state_repre_flag, collision, reward_list)
         if speed != 5 or reward_list != DEFAULT_REWARDS:
             raise ValueError("a DRP room of a skylane-server flies at speed 5 with the default "
                              "reward table")
@@ -292,15 +288,7 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
     @property
     def G(self):  # pylint: disable=invalid-name
         if self._graph is None:
-            import networkx as nx  # pylint: disable=import-outside-toplevel
-            graph = nx.Graph()
-            graph.add_nodes_from(range(self.n_nodes))
-            graph.add_edges_from(self._edges)
-            graph.add_weighted_edges_from(
-                (u, v, np.sqrt((self.pos[u][0] - self.pos[v][0]) ** 2 +
-                               (self.pos[u][1] - self.pos[v][1]) ** 2))
-                for u, v in self._edges)
-            self._graph = graph
+            self._graph = reference_graph(self.n_nodes, self._edges, self.pos)
         return self._graph
 
 
