@@ -2,6 +2,10 @@
 # includes directly (common/<lib>/ -> skylane_<lib>; proto/, server/, client/ -> their libraries)
 # and nothing else, so a world test never links the DQN and never waits on the network layers.
 include(GoogleTest)
+# Tests build WorldConfig and other option structs with (designated) aggregate initializers that
+# leave the remaining members to their default member initializers, as those structs are meant to
+# be used; GCC 12's -Wextra still warns on that (GCC 13 stops for designated initializers).
+add_compile_options(-Wno-missing-field-initializers)
 file(GLOB SKYLANE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(SKYLANE_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 foreach(src ${SKYLANE_TEST_SOURCES})

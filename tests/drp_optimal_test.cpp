@@ -214,7 +214,9 @@ TEST(DrpOptimal, ThePairwiseBoundLiesBetweenTheFlightsAloneAndTheOptimum) {
     const int brute = BruteForce(graph, c.starts, c.goals, 14);
     EXPECT_GT(bound, DrpLowerBound(flights, c.starts, c.goals));  // each case has a blocked pair
     EXPECT_LE(bound, brute);
-    if (c.starts.size() == 2) EXPECT_EQ(bound, brute);
+    if (c.starts.size() == 2) {
+      EXPECT_EQ(bound, brute);
+    }
   }
 }
 

@@ -94,7 +94,9 @@ TEST_F(EvalTest, JsonSummaryMatchesTheScenarioRunByHand) {
   auto sp = std::make_shared<const ShortestPaths>(m.graph);
   SearchPolicy policy(sp, {});
   const OptimalSolver solver(sp);
-  World w(m.graph, WorldConfig{true, CollisionMode::kEndEpisode, DefaultMaxSteps(*sp)});
+  World w(m.graph, WorldConfig{.vanish_at_goal = true,
+                               .on_collision = CollisionMode::kEndEpisode,
+                               .max_steps = DefaultMaxSteps(*sp)});
   MetricsAccumulator acc;
   double opt_sum = 0, both_method = 0, both_opt = 0;
   for (const Task& t : sc.episodes) {
@@ -129,7 +131,9 @@ TEST_F(EvalTest, SeededEpisodesMatchGenerateTask) {
   const Map m = LoadMap(ResolveMapPath("aoba18"));
   auto sp = std::make_shared<const ShortestPaths>(m.graph);
   SearchPolicy policy(sp, {});
-  World w(m.graph, WorldConfig{true, CollisionMode::kEndEpisode, DefaultMaxSteps(*sp)});
+  World w(m.graph, WorldConfig{.vanish_at_goal = true,
+                               .on_collision = CollisionMode::kEndEpisode,
+                               .max_steps = DefaultMaxSteps(*sp)});
   MetricsAccumulator acc;
   for (uint64_t k = 0; k < 40; ++k) {
     std::vector<Policy*> ps(3, &policy);

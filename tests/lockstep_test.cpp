@@ -172,7 +172,9 @@ TEST_F(LockstepTest, StalledControllerIsEvictedAfterConsecutiveTimeoutsAndItsDro
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(lockstep_->running());
     ASSERT_EQ(rec_.evictions.size(), 0u) << "after " << i << " timeouts";
-    if (lockstep_->Awaiting(1)) ASSERT_TRUE(Act(8, 1, Wait(1)).ok());
+    if (lockstep_->Awaiting(1)) {
+      ASSERT_TRUE(Act(8, 1, Wait(1)).ok());
+    }
     now_ += std::chrono::milliseconds(101);
     ASSERT_TRUE(lockstep_->OnDeadline());
   }
@@ -226,7 +228,9 @@ TEST_F(LockstepTest, SameTranscriptAsTheWorldAndFinishesAfterMaxEpisodes) {
   ClaimAndFly(7, {0, 1, 2});
   auto paths = std::make_shared<ShortestPaths>(map_.graph);
   SearchPolicy policy(paths);
-  World world(map_.graph, WorldConfig{true, CollisionMode::kEndEpisode, 40});
+  World world(map_.graph, WorldConfig{.vanish_at_goal = true,
+                                      .on_collision = CollisionMode::kEndEpisode,
+                                      .max_steps = 40});
   for (uint64_t k = 0; k < 2; ++k) {
     ASSERT_TRUE(lockstep_->running());
     world.Reset(GenerateTask(map_.graph->NumNodes(), 3, 3, k));
@@ -235,7 +239,9 @@ TEST_F(LockstepTest, SameTranscriptAsTheWorldAndFinishesAfterMaxEpisodes) {
       std::vector<NodeId> joint(3);
       for (DroneId d = 0; d < 3; ++d) joint[d] = policy.Act(Observe(lockstep_->world(), d));
       for (DroneId d = 0; d < 3; ++d) {
-        if (lockstep_->Awaiting(d)) ASSERT_TRUE(Act(7, d, joint[d]).ok());
+        if (lockstep_->Awaiting(d)) {
+          ASSERT_TRUE(Act(7, d, joint[d]).ok());
+        }
       }
       if (lockstep_->running() && rec_.idle_step) {
         rec_.idle_step = false;

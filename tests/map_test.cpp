@@ -218,7 +218,9 @@ TEST(MapGenerator, SeededConnectedAndSized) {
       const Map b = GenerateMap(o);
       EXPECT_EQ(SerializeMap(a), SerializeMap(b));
       o.seed = 6;
-      if (n > 4) EXPECT_NE(SerializeMap(a), SerializeMap(GenerateMap(o)));
+      if (n > 4) {
+        EXPECT_NE(SerializeMap(a), SerializeMap(GenerateMap(o)));
+      }
     }
   }
   GenerateOptions bad;

@@ -71,7 +71,9 @@ void ExpectSameAsInProcess(const server::RoomSpec& spec, int episodes) {
   ASSERT_EQ(static_cast<int>(records.size()), episodes);
 
   const Map map = LoadMap(ResolveMapPath(spec.map));
-  World world(map.graph, WorldConfig{spec.vanish_at_goal, spec.on_collision, spec.max_steps});
+  World world(map.graph, WorldConfig{.vanish_at_goal = spec.vanish_at_goal,
+                                     .on_collision = spec.on_collision,
+                                     .max_steps = spec.max_steps});
   auto paths = std::make_shared<ShortestPaths>(map.graph);
   SearchConfig sc;
   sc.vanish_at_goal = spec.vanish_at_goal;

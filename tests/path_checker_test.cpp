@@ -82,7 +82,8 @@ TEST(PathCheckerProperty, AgreesWithTheWorldOnRandomEpisodes) {
     const Graph& g = *map.graph;
     for (const bool vanish : {true, false}) {
       for (const CollisionMode mode : {CollisionMode::kEndEpisode, CollisionMode::kRemoveDrones}) {
-        World world(map.graph, WorldConfig{vanish, mode, 30});
+        World world(map.graph,
+                    WorldConfig{.vanish_at_goal = vanish, .on_collision = mode, .max_steps = 30});
         Rng rng(MixSeed(m, vanish * 2 + (mode == CollisionMode::kRemoveDrones)));
         for (int ep = 0; ep < 250; ++ep) {
           const int drones = 2 + static_cast<int>(rng.Uniform(std::min(4, g.NumNodes() - 1)));

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "common/core/task.h"
@@ -67,6 +68,46 @@ TEST(Replay, RoundTripAndCheck) {
   const std::string svg = RenderEpisodeSvg(r, 0, {});
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_THROW(RenderEpisodeSvg(r, 1, {}), std::invalid_argument);
+}
+
+TEST(Replay, SvgGivesEveryDroneBeyondThePaletteAWholeColour) {
+  // 30 drones on a line of 60 nodes: drones past the fixed palette get hsl() colours, and every
+  // one of them must be complete (a 16-byte buffer once cut "hsl(137,70%,45%)" to 15 chars).
+  auto g = std::make_shared<Graph>(1.0);
+  for (int i = 0; i < 60; ++i) g->AddNode({"", double(i), 0.0});
+  for (int i = 0; i + 1 < 60; ++i) g->AddEdge(i, i + 1, 1.0);
+  ReplayHeader h;
+  h.map = "line60";
+  h.policy = "fixed";
+  h.version = "test";
+  h.graph = g;
+  h.world.max_steps = 5;
+  const std::string path = ::testing::TempDir() + "/line60.jsonl";
+  Task task;
+  for (int d = 0; d < 30; ++d) {
+    task.starts.push_back(2 * d);
+    task.goals.push_back(2 * d + 1);
+  }
+  {
+    ReplayWriter w(path, h);
+    World world(h.graph, h.world);
+    world.Reset(task);
+    w.BeginEpisode(0, task);
+    const StepResult r = world.Step(task.goals);
+    w.Step(world, task.goals, r);
+    w.EndEpisode(world);
+    w.Close();
+  }
+  const std::string svg = RenderEpisodeSvg(ReadReplay(path), 0, {});
+  const std::regex colour(R"(hsl\([0-9]{1,3},70%,45%\))");
+  int opened = 0, whole = 0;
+  for (size_t at = svg.find("hsl("); at != std::string::npos; at = svg.find("hsl(", at + 1)) {
+    ++opened;
+    const size_t quote = svg.find('"', at);  // a colour is an attribute value
+    if (std::regex_match(svg.substr(at, quote - at), colour)) ++whole;
+  }
+  EXPECT_GT(opened, 0) << "no drone past the palette was drawn";
+  EXPECT_EQ(whole, opened);
 }
 
 TEST(Replay, AnAbortedEpisodeChecksOnlyWhenMarkedSo) {

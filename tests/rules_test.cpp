@@ -56,7 +56,9 @@ void CheckState(const World& world, const Encoder& neighbors, const Encoder& unb
     ASSERT_TRUE(std::is_sorted(legal.begin(), legal.end()));
     ASSERT_EQ(std::adjacent_find(legal.begin(), legal.end()), legal.end()) << "duplicates";
     ASSERT_EQ(legal.empty(), !d.Active());
-    if (d.Active() && d.pos.OnEdge()) ASSERT_EQ(legal, std::vector<NodeId>{d.pos.next});
+    if (d.Active() && d.pos.OnEdge()) {
+      ASSERT_EQ(legal, std::vector<NodeId>{d.pos.next});
+    }
 
     // The mask over node ids (what the wire's Observation.action_mask carries) is the same set.
     const std::vector<bool> mask = LegalActionMask(g, d);

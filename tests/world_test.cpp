@@ -68,9 +68,13 @@ TEST(World, MaxStepsIsBounded) {
   g->AddNode({});
   g->AddNode({});
   g->AddEdge(0, 1, 1.0);
-  EXPECT_THROW(World(g, WorldConfig{true, CollisionMode::kEndEpisode, kMaxEpisodeSteps + 1}),
+  EXPECT_THROW(World(g, WorldConfig{.vanish_at_goal = true,
+                                    .on_collision = CollisionMode::kEndEpisode,
+                                    .max_steps = kMaxEpisodeSteps + 1}),
                std::invalid_argument);
-  EXPECT_NO_THROW(World(g, WorldConfig{true, CollisionMode::kEndEpisode, kMaxEpisodeSteps}));
+  EXPECT_NO_THROW(World(g, WorldConfig{.vanish_at_goal = true,
+                                       .on_collision = CollisionMode::kEndEpisode,
+                                       .max_steps = kMaxEpisodeSteps}));
 }
 
 TEST(World, VertexCollisionWhenTwoDronesEndAtOneNode) {

@@ -172,7 +172,8 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
         if (p.size() != 2) r.Fail("a node is [x, y]");
         g->AddNode(Node{"", r.Real(p[0], "x"), r.Real(p[1], "y")});
       }
-      const json& edges = r.Array(r.Field(j, "edges"), "edges", size_t{limits.max_nodes} * 16);
+      const json& edges =
+          r.Array(r.Field(j, "edges"), "edges", static_cast<size_t>(limits.max_nodes) * 16);
       for (const json& e : edges) {
         r.Array(e, "edges[i]", 4);
         if (e.size() != 4) r.Fail("an edge is [u, v, cost, steps]");

@@ -17,7 +17,7 @@ constexpr const char* kPalette[] = {"#e6194b", "#3cb44b", "#4363d8", "#f58231", 
 std::string Color(int i) {
   const int n = static_cast<int>(sizeof kPalette / sizeof kPalette[0]);
   if (i < n) return kPalette[i];
-  char buf[16];
+  char buf[32];
   std::snprintf(buf, sizeof buf, "hsl(%d,70%%,45%%)", (i * 137) % 360);
   return buf;
 }

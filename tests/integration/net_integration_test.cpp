@@ -236,7 +236,9 @@ TEST_F(Integration, TwoDroneProcessesAndAPythonClientFlyOneRoomWhileASecondRoomR
   // Room b's transcript equals an in-process World's for the same seed and actions.
   ASSERT_EQ(episodes_b.size(), 20u);
   const Map map = LoadMap(ResolveMapPath("aoba18"));
-  World world(map.graph, WorldConfig{true, CollisionMode::kEndEpisode, 400});
+  World world(map.graph, WorldConfig{.vanish_at_goal = true,
+                                     .on_collision = CollisionMode::kEndEpisode,
+                                     .max_steps = 400});
   for (std::size_t k = 0; k < episodes_b.size(); ++k) {
     const auto& e = episodes_b[k];
     ASSERT_FALSE(e.aborted);
