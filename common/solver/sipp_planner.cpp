@@ -4,8 +4,6 @@
 #include <chrono>
 #include <ctime>
 #include <numeric>
-#include <queue>
-#include <unordered_map>
 
 #include "common/core/rng.h"
 
@@ -25,47 +23,6 @@ double ThreadCpuMs() {
   return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-// A SIPP state: AT node v somewhere in its safe interval [lo, hi], reached at time g (the
-// earliest known), having left the parent state's node at time depart.
-struct SippState {
-  NodeId v = kNoNode;
-  int lo = 0;
-  int hi = 0;
-  int g = 0;
-  int depart = 0;
-  int parent = -1;
-};
-
-struct OpenEntry {
-  int f;
-  int g;
-  int index;
-  // priority_queue pops the largest: smallest f first, then the latest g (deepest).
-  bool operator<(const OpenEntry& o) const { return f != o.f ? f > o.f : g < o.g; }
-};
-
-uint64_t Key(NodeId v, int lo) {
-  return (static_cast<uint64_t>(static_cast<uint32_t>(v)) << 32) | static_cast<uint32_t>(lo);
-}
-
-void Reconstruct(const std::vector<SippState>& states, int index, TimedPath* out) {
-  std::vector<int> chain;
-  for (int i = index; i >= 0; i = states[i].parent) chain.push_back(i);
-  std::reverse(chain.begin(), chain.end());
-  out->states.clear();
-  out->crashed = false;
-  for (size_t j = 0; j + 1 < chain.size(); ++j) {
-    const SippState& a = states[chain[j]];
-    const SippState& b = states[chain[j + 1]];
-    const int k = b.g - b.depart;
-    while (static_cast<int>(out->states.size()) <= b.depart) {
-      out->states.push_back(Position{a.v, kNoNode, 0, 0});
-    }
-    for (int p = 1; p < k; ++p) out->states.push_back(Position{a.v, b.v, p, k});
-  }
-  out->states.push_back(Position{states[index].v, kNoNode, 0, 0});
-}
-
 }  // namespace
 
 const char* ToString(PlannerStatus s) {
@@ -81,28 +38,68 @@ const char* ToString(PlannerStatus s) {
 bool PlanDroneSipp(const ShortestPaths& sp, const ReservationTable& table, NodeId start,
                    NodeId goal, bool park_at_goal, int horizon, int64_t max_expansions,
                    TimedPath* out, int64_t* expansions) {
-  const Graph& graph = sp.graph();
-  const std::span<const int> h = sp.DistancesTo(goal);
+  return SippSearch(sp).Plan(table, start, goal, park_at_goal, horizon, max_expansions, out,
+                             expansions);
+}
+
+SippSearch::SippSearch(const ShortestPaths& sp) : sp_(sp), seen_(sp.graph().NumNodes()) {}
+
+int* SippSearch::SeenG(NodeId v, int lo) {
+  for (Seen& s : seen_[v]) {
+    if (s.lo == lo) return &s.g;
+  }
+  return nullptr;
+}
+
+void SippSearch::Reconstruct(int index, TimedPath* out) {
+  std::vector<int>& chain = chain_;
+  chain.clear();
+  for (int i = index; i >= 0; i = states_[i].parent) chain.push_back(i);
+  std::reverse(chain.begin(), chain.end());
+  out->states.clear();
+  out->crashed = false;
+  for (size_t j = 0; j + 1 < chain.size(); ++j) {
+    const State& a = states_[chain[j]];
+    const State& b = states_[chain[j + 1]];
+    const int k = b.g - b.depart;
+    while (static_cast<int>(out->states.size()) <= b.depart) {
+      out->states.push_back(Position{a.v, kNoNode, 0, 0});
+    }
+    for (int p = 1; p < k; ++p) out->states.push_back(Position{a.v, b.v, p, k});
+  }
+  out->states.push_back(Position{states_[index].v, kNoNode, 0, 0});
+}
+
+bool SippSearch::Plan(const ReservationTable& table, NodeId start, NodeId goal, bool park_at_goal,
+                      int horizon, int64_t max_expansions, TimedPath* out, int64_t* expansions) {
+  const Graph& graph = sp_.graph();
+  const std::span<const int> h = sp_.DistancesTo(goal);
   if (h[start] >= kUnreachable || h[start] > horizon) return false;
   const auto& busy0 = table.Busy(start);
   if (!busy0.empty() && busy0.front().lo == 0) return false;  // someone else is AT the start
 
-  std::vector<SippState> states;
-  std::priority_queue<OpenEntry> open;
-  std::unordered_map<uint64_t, int> best;
-  states.push_back({start, 0, busy0.empty() ? kForever : busy0.front().lo - 1, 0, 0, -1});
-  best[Key(start, 0)] = 0;
-  open.push({h[start], 0, 0});
+  for (NodeId v : touched_) seen_[v].clear();
+  touched_.clear();
+  states_.clear();
+  open_.clear();
+  // the heap pops the smallest f first, then the latest g (deepest)
+  auto later = [](const Open& a, const Open& b) { return a.f != b.f ? a.f > b.f : a.g < b.g; };
+  states_.push_back({start, 0, busy0.empty() ? kForever : busy0.front().lo - 1, 0, 0, -1});
+  seen_[start].push_back({0, 0});
+  touched_.push_back(start);
+  open_.push_back({h[start], 0, 0});
   int64_t expanded = 0;
-  while (!open.empty()) {
-    const OpenEntry top = open.top();
-    open.pop();
-    const SippState st = states[top.index];
-    if (best[Key(st.v, st.lo)] < st.g) continue;  // a stale entry
+  bool found = false;
+  while (!open_.empty()) {
+    std::pop_heap(open_.begin(), open_.end(), later);
+    const Open top = open_.back();
+    open_.pop_back();
+    const State st = states_[top.index];
+    if (*SeenG(st.v, st.lo) < st.g) continue;  // a stale entry
     if (st.v == goal) {
-      Reconstruct(states, top.index, out);
-      if (expansions) *expansions += expanded;
-      return true;
+      Reconstruct(top.index, out);
+      found = true;
+      break;
     }
     if (++expanded > max_expansions) break;
     for (const Neighbor& nb : graph.Neighbors(st.v)) {
@@ -132,18 +129,21 @@ bool PlanDroneSipp(const ShortestPaths& sp, const ReservationTable& table, NodeI
         const int s = table.EarliestDeparture(st.v, v, nb.edge, k, s_lo, s_hi);
         if (s < 0) continue;
         const int g = s + k;
-        auto [it, inserted] = best.try_emplace(Key(v, gap_lo), g);
-        if (!inserted) {
-          if (it->second <= g) continue;
-          it->second = g;
+        if (int* seen = SeenG(v, gap_lo)) {
+          if (*seen <= g) continue;
+          *seen = g;
+        } else {
+          if (seen_[v].empty()) touched_.push_back(v);
+          seen_[v].push_back({gap_lo, g});
         }
-        states.push_back({v, gap_lo, gap_hi, g, s, top.index});
-        open.push({g + h[v], g, static_cast<int>(states.size()) - 1});
+        states_.push_back({v, gap_lo, gap_hi, g, s, top.index});
+        open_.push_back({g + h[v], g, static_cast<int>(states_.size()) - 1});
+        std::push_heap(open_.begin(), open_.end(), later);
       }
     }
   }
   if (expansions) *expansions += expanded;
-  return false;
+  return found;
 }
 
 SippPlanner::SippPlanner(std::shared_ptr<const ShortestPaths> paths, PlannerOptions options)
@@ -167,139 +167,152 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
   }
   Rng rng(MixSeed(options_.seed, static_cast<uint64_t>(n)));
   ReservationTable table(graph);
+  SippSearch search(*paths_);
   auto shuffle = [&rng](std::vector<int>& v) {
     for (int i = static_cast<int>(v.size()) - 1; i > 0; --i) {
       std::swap(v[i], v[rng.Uniform(static_cast<uint64_t>(i) + 1)]);
     }
   };
-  // Plans `order` one by one against the table; false as soon as one drone finds no path (its
-  // position in `order` goes to `failed`).
-  int failed = -1;
-  auto plan_in_order = [&](const std::vector<int>& order, std::vector<TimedPath>& paths) {
-    for (size_t j = 0; j < order.size(); ++j) {
-      const int d = order[j];
-      if (!PlanDroneSipp(*paths_, table, task.starts[d], task.goals[d], park, options_.horizon,
-                         options_.max_expansions_per_drone, &paths[d], &result.expansions)) {
-        failed = static_cast<int>(j);
-        return false;
-      }
-      table.Reserve(paths[d], park);
-    }
-    return true;
+  auto plan_drone = [&](int d, int horizon, TimedPath* out) {
+    return search.Plan(table, task.starts[d], task.goals[d], park, horizon,
+                       options_.max_expansions_per_drone, out, &result.expansions);
   };
-  std::vector<TimedPath> best;
-  int best_cost = 0;
-  int since_better = 0;  // iterations since the last better plan
-  auto accept = [&](std::vector<TimedPath>& paths) {
-    const int cost = PathsCost(paths);
-    if (!best.empty() && cost >= best_cost) return;
-    since_better = 0;
-    if (best.empty()) {
-      result.first_cost = cost;
-      result.first_ms = MsSince(t0);
-      result.first_cpu_ms = ThreadCpuMs() - cpu0;
-    } else {
-      ++result.improvements;
-    }
-    best = paths;
-    best_cost = cost;
-  };
+  auto out_of_budget = [&] { return ThreadCpuMs() - cpu0 >= options_.time_budget_ms; };
 
+  // 1. Priority orders from scratch until one plans every drone: first by decreasing shortest
+  // path, then alternately the drone that found no path moved to the front and a random order.
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dist[a] > dist[b]; });
-  std::vector<TimedPath> paths(n);
-  bool table_is_best = false;              // the table holds exactly the best plan's reservations
-  std::vector<std::vector<int>> visitors;  // per node: the drones whose best path visits it
-  std::vector<char> chosen(n, 0), near_mark(n, 0);
-  ++result.attempts;
-  if (plan_in_order(order, paths)) accept(paths);
-
-  for (int iter = 0; iter < options_.max_iterations; ++iter) {
-    if (!best.empty() && best_cost == result.lower_bound) break;  // optimal
-    if (!best.empty() && since_better >= options_.patience) break;
-    if (ThreadCpuMs() - cpu0 >= options_.time_budget_ms) break;
-    if (!best.empty()) ++since_better;
-    if (best.empty() || !options_.repair) {
-      if (best.empty() && failed > 0 && iter % 2 == 0) {
-        // the drone that found no path goes first, the others keep their order
-        std::rotate(order.begin(), order.begin() + failed, order.begin() + failed + 1);
+  std::vector<TimedPath> best(n);
+  int iter = 0;
+  bool solved = false;
+  while (true) {
+    ++result.attempts;
+    table.Clear();
+    int failed = -1;
+    for (int j = 0; j < n && failed < 0; ++j) {
+      if (plan_drone(order[j], options_.horizon, &best[order[j]])) {
+        table.Reserve(best[order[j]], park);
       } else {
-        shuffle(order);
+        failed = j;
       }
+    }
+    if (failed < 0) {
+      solved = true;
+      break;
+    }
+    if (iter >= options_.max_iterations || out_of_budget()) break;
+    if (failed > 0 && iter % 2 == 0) {
+      std::rotate(order.begin(), order.begin() + failed, order.begin() + failed + 1);
+    } else {
+      shuffle(order);
+    }
+    ++iter;
+  }
+  if (!solved) {
+    result.ms = MsSince(t0);
+    result.cpu_ms = ThreadCpuMs() - cpu0;
+    return result;
+  }
+  int best_cost = PathsCost(best);
+  result.first_cost = best_cost;
+  result.first_ms = MsSince(t0);
+  result.first_cpu_ms = ThreadCpuMs() - cpu0;
+
+  // 2. Improve while the budget lasts. The table holds exactly the best plan's reservations.
+  std::vector<int> delay(n);
+  for (int d = 0; d < n; ++d) delay[d] = static_cast<int>(best[d].states.size()) - 1 - dist[d];
+  int since_better = 0;  // iterations since the last better plan
+  auto stop = [&] {
+    return iter >= options_.max_iterations || best_cost == result.lower_bound ||
+           since_better >= options_.patience || out_of_budget();
+  };
+  if (!options_.repair) {
+    // random restarts only
+    std::vector<TimedPath> paths(n);
+    while (!stop()) {
+      ++iter;
+      ++since_better;
+      shuffle(order);
       ++result.attempts;
-      table_is_best = false;
       table.Clear();
-      if (plan_in_order(order, paths)) accept(paths);
-      continue;
-    }
-    // Repair: one delayed drone, drones that visit nodes of its path, random others. The table
-    // holds the best plan's reservations; only the neighbourhood's are taken out and put back.
-    ++result.repairs;
-    if (!table_is_best) {
-      table.Clear();
-      for (int d = 0; d < n; ++d) table.Reserve(best[d], park);
-      visitors.assign(graph.NumNodes(), {});
-      for (int d = 0; d < n; ++d) {
-        for (const Position& p : best[d].states) {
-          if (visitors[p.node].empty() || visitors[p.node].back() != d) {
-            visitors[p.node].push_back(d);
-          }
+      bool planned = true;
+      int cost = 0;
+      for (int j = 0; j < n && planned; ++j) {
+        const int d = order[j];
+        planned = plan_drone(d, options_.horizon, &paths[d]);
+        if (planned) {
+          table.Reserve(paths[d], park);
+          cost += static_cast<int>(paths[d].states.size()) - 1;
         }
       }
-      table_is_best = true;
+      if (planned && cost < best_cost) {
+        best.swap(paths);
+        best_cost = cost;
+        ++result.improvements;
+        since_better = 0;
+      }
     }
-    std::vector<int> delayed;
-    for (int i = 0; i < n; ++i) {
-      if (static_cast<int>(best[i].states.size()) - 1 > dist[i]) delayed.push_back(i);
-    }
-    const int size = std::min(n, std::max(1, options_.neighbourhood));
-    std::fill(chosen.begin(), chosen.end(), 0);
+  } else {
+    // Large-neighbourhood repair: a neighbourhood's reservations are taken out and its drones
+    // replanned in random order against the rest; kept when the team cost drops, else the old
+    // paths go back. A replanned drone may only arrive as late as still allows a cheaper total
+    // (the others of the neighbourhood need at least their shortest paths), so a repair that
+    // cannot win stops early.
+    VisitIndex visits(graph.NumNodes(), n);
+    for (int d = 0; d < n; ++d) visits.Set(d, best[d]);
+    NeighbourhoodSelector selector(*paths_, task, options_.neighbourhood, options_.adaptive,
+                                   options_.neighbourhood_kinds);
     std::vector<int> hood;
-    auto add = [&](int d) {
-      if (!chosen[d] && static_cast<int>(hood.size()) < size) {
-        chosen[d] = 1;
-        hood.push_back(d);
+    std::vector<TimedPath> fresh;
+    while (!stop()) {
+      ++iter;
+      ++since_better;
+      ++result.repairs;
+      const NeighbourhoodKind kind = selector.Choose(best, delay, visits, rng, &hood);
+      ++result.kind_repairs[static_cast<int>(kind)];
+      shuffle(hood);
+      const int m = static_cast<int>(hood.size());
+      int old_cost = 0, rest = 0;
+      for (int d : hood) {
+        old_cost += static_cast<int>(best[d].states.size()) - 1;
+        rest += dist[d];
+        table.Unreserve(best[d], park);
       }
-    };
-    if (!delayed.empty()) {
-      const int a = delayed[rng.Uniform(delayed.size())];
-      add(a);
-      std::vector<int> near;
-      for (const Position& p : best[a].states) {
-        for (int d : visitors[p.node]) {
-          if (d != a && !near_mark[d]) {
-            near_mark[d] = 1;
-            near.push_back(d);
-          }
+      if (static_cast<int>(fresh.size()) < m) fresh.resize(m);
+      int new_cost = 0, planned = 0;
+      for (; planned < m; ++planned) {
+        const int d = hood[planned];
+        rest -= dist[d];
+        const int limit = std::min(options_.horizon, old_cost - 1 - new_cost - rest);
+        if (limit < dist[d] || !plan_drone(d, limit, &fresh[planned])) break;
+        table.Reserve(fresh[planned], park);
+        new_cost += static_cast<int>(fresh[planned].states.size()) - 1;
+      }
+      if (planned == m) {  // cheaper by construction
+        const int gain = old_cost - new_cost;
+        for (int j = 0; j < m; ++j) {
+          const int d = hood[j];
+          best[d].states.swap(fresh[j].states);
+          delay[d] = static_cast<int>(best[d].states.size()) - 1 - dist[d];
+          visits.Set(d, best[d]);
         }
+        best_cost -= gain;
+        ++result.improvements;
+        result.kind_gain[static_cast<int>(kind)] += gain;
+        selector.Reward(kind, gain, m);
+        since_better = 0;
+        continue;
       }
-      for (int d : near) near_mark[d] = 0;
-      shuffle(near);
-      for (int d : near) add(d);
+      selector.Reward(kind, 0, m);
+      for (int j = 0; j < planned; ++j) table.Unreserve(fresh[j], park);
+      for (int d : hood) table.Reserve(best[d], park);
     }
-    while (static_cast<int>(hood.size()) < size) add(static_cast<int>(rng.Uniform(n)));
-    for (int d : hood) table.Unreserve(best[d], park);
-    paths = best;
-    shuffle(hood);
-    failed = -1;
-    const bool planned = plan_in_order(hood, paths);
-    const int before = best_cost;
-    if (planned) accept(paths);
-    if (planned && best_cost < before) {
-      table_is_best = false;  // rebuilt (with the visitors) before the next repair
-      continue;
-    }
-    // Rejected: take the neighbourhood's new reservations out, put the best plan's back.
-    const int reserved = planned ? static_cast<int>(hood.size()) : failed;
-    for (int j = 0; j < reserved; ++j) table.Unreserve(paths[hood[j]], park);
-    for (int d : hood) table.Reserve(best[d], park);
   }
-  if (!best.empty()) {
-    result.status = PlannerStatus::kSolved;
-    result.paths = std::move(best);
-    result.cost = best_cost;
-  }
+  result.status = PlannerStatus::kSolved;
+  result.cost = best_cost;
+  result.paths = std::move(best);
   result.ms = MsSince(t0);
   result.cpu_ms = ThreadCpuMs() - cpu0;
   return result;

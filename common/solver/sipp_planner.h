@@ -2,6 +2,7 @@
 // edges, anytime.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -10,6 +11,7 @@
 #include "common/core/task.h"
 #include "common/paths/path_checker.h"
 #include "common/paths/shortest_paths.h"
+#include "common/solver/lns_neighbourhood.h"
 #include "common/solver/safe_intervals.h"
 
 namespace skylane {
@@ -23,7 +25,11 @@ struct PlannerOptions {
   int max_iterations = 1000000;  // restarts + repairs after the first attempt (0 = only it)
   int patience = 200;  // once a plan exists, stop after this many iterations without a better one
   bool repair = true;  // large-neighbourhood repair once a plan exists (else restarts only)
-  int neighbourhood = 8;                      // drones replanned together by one repair
+  int neighbourhood = 8;  // drones replanned together by one repair
+  // neighbourhood kinds a repair may draw (bit k: NeighbourhoodKind k; 0 = all) and whether the
+  // draw adapts to the gains of each kind
+  uint32_t neighbourhood_kinds = 0;
+  bool adaptive = true;
   int64_t max_expansions_per_drone = 200000;  // one SIPP search gives up after this many
   uint64_t seed = 1;                          // priority orders and neighbourhoods
 };
@@ -47,7 +53,10 @@ struct PlannerResult {
   int attempts = 0;              // priority orders tried from scratch (first + restarts)
   int repairs = 0;               // repair iterations
   int improvements = 0;          // iterations that lowered the cost
-  int64_t expansions = 0;        // SIPP states expanded over the call
+  // per NeighbourhoodKind: repairs drawn and the cost they removed
+  std::array<int, kNumNeighbourhoodKinds> kind_repairs{};
+  std::array<int, kNumNeighbourhoodKinds> kind_gain{};
+  int64_t expansions = 0;  // SIPP states expanded over the call
   bool solved() const { return status == PlannerStatus::kSolved; }
 };
 
@@ -58,6 +67,44 @@ struct PlannerResult {
 bool PlanDroneSipp(const ShortestPaths& sp, const ReservationTable& table, NodeId start,
                    NodeId goal, bool park_at_goal, int horizon, int64_t max_expansions,
                    TimedPath* out, int64_t* expansions);
+
+// PlanDroneSipp with its buffers kept from one search to the next (one per planning thread).
+class SippSearch {
+ public:
+  explicit SippSearch(const ShortestPaths& sp);
+  bool Plan(const ReservationTable& table, NodeId start, NodeId goal, bool park_at_goal,
+            int horizon, int64_t max_expansions, TimedPath* out, int64_t* expansions);
+
+ private:
+  // AT node v somewhere in its safe interval [lo, hi], reached at time g (the earliest known),
+  // having left the parent state's node at time depart.
+  struct State {
+    NodeId v = kNoNode;
+    int lo = 0;
+    int hi = 0;
+    int g = 0;
+    int depart = 0;
+    int parent = -1;
+  };
+  struct Open {
+    int f;
+    int g;
+    int index;
+  };
+  struct Seen {
+    int lo;  // the safe interval's start
+    int g;   // its earliest arrival so far
+  };
+  int* SeenG(NodeId v, int lo);  // the entry of (v, lo), nullptr when not seen
+  void Reconstruct(int index, TimedPath* out);
+
+  const ShortestPaths& sp_;
+  std::vector<State> states_;
+  std::vector<Open> open_;               // a binary heap
+  std::vector<std::vector<Seen>> seen_;  // per node
+  std::vector<NodeId> touched_;          // nodes with a non-empty seen_ list
+  std::vector<int> chain_;
+};
 
 class SippPlanner {
  public:

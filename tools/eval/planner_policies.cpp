@@ -24,6 +24,12 @@ void AddPlannerOptions(CLI::App& app) {
   app.add_option("--planner-neighbourhood", g_planner.neighbourhood,
                  "planner: drones replanned together by one repair")
       ->check(CLI::PositiveNumber);
+  app.add_option("--planner-kinds", g_planner.neighbourhood_kinds,
+                 "planner: neighbourhood kinds a repair may draw, bits 1 blocking, 2 junction, "
+                 "4 random (0 = all)")
+      ->check(CLI::Range(0, 7));
+  app.add_flag("!--planner-fixed-weights", g_planner.adaptive,
+               "planner: draw the neighbourhood kinds uniformly instead of by their past gains");
   app.add_flag("!--planner-no-repair", g_planner.repair,
                "planner: random restarts of the priority order only, no neighbourhood repair");
   app.add_option("--planner-seed", g_planner.seed, "planner: seed of orders and neighbourhoods");
@@ -86,6 +92,11 @@ class PlannerPolicies : public EpisodePolicies {
     }
     line["plan_attempts"] = last_.attempts;
     line["plan_repairs"] = last_.repairs;
+    for (int k = 0; k < kNumNeighbourhoodKinds; ++k) {
+      const std::string kind = ToString(static_cast<NeighbourhoodKind>(k));
+      line["plan_repairs_" + kind] = last_.kind_repairs[k];
+      line["plan_gain_" + kind] = last_.kind_gain[k];
+    }
   }
 
  private:
