@@ -75,8 +75,36 @@ NeighbourhoodSelector::NeighbourhoodSelector(const ShortestPaths& paths, const T
       adaptive_(adaptive),
       kinds_(kinds == 0 ? (1u << kNumNeighbourhoodKinds) - 1 : kinds),
       chosen_(task.NumDrones(), 0) {
+  for (int i = 0; i < kNumSizes; ++i) sizes_[i] = std::min(task.NumDrones(), size_ << i);
   weights_.fill(1.0);
+  size_weights_.fill(1.0);
 }
+
+namespace {
+
+// Roulette over `weights` (each at least kMinKindShare of their sum; 0 where not enabled).
+template <size_t N>
+int Roulette(const std::array<double, N>& weights, const std::array<bool, N>& enabled,
+             double min_share, Rng& rng) {
+  double sum = 0.0;
+  for (size_t k = 0; k < N; ++k) sum += enabled[k] ? weights[k] : 0.0;
+  std::array<double, N> p{};
+  double total = 0.0;
+  int last = 0;
+  for (size_t k = 0; k < N; ++k) {
+    p[k] = enabled[k] ? std::max(weights[k], min_share * sum) : 0.0;
+    total += p[k];
+    if (enabled[k]) last = static_cast<int>(k);
+  }
+  double r = rng.UniformReal() * total;
+  for (size_t k = 0; k < N; ++k) {
+    if (p[k] > 0.0 && r < p[k]) return static_cast<int>(k);
+    r -= p[k];
+  }
+  return last;
+}
+
+}  // namespace
 
 bool NeighbourhoodSelector::Add(int d) {
   if (Full() || chosen_[d]) return false;
@@ -191,16 +219,14 @@ NeighbourhoodKind NeighbourhoodSelector::Choose(const std::vector<TimedPath>& pl
                                                 std::vector<int>* hood) {
   hood_ = hood;
   hood->clear();
-  const double sum = std::accumulate(weights_.begin(), weights_.end(), 0.0);
-  std::array<double, kNumNeighbourhoodKinds> p{};
-  double total = 0.0;
-  for (int k = 0; k < kNumNeighbourhoodKinds; ++k) {
-    p[k] = (kinds_ >> k) & 1u ? std::max(weights_[k], kMinKindShare * sum) : 0.0;
-    total += p[k];
-  }
-  double r = rng.UniformReal() * total;
-  int kind = 0;
-  while (kind + 1 < kNumNeighbourhoodKinds && (r >= p[kind] || p[kind] == 0.0)) r -= p[kind++];
+  std::array<bool, kNumNeighbourhoodKinds> kinds{};
+  for (int k = 0; k < kNumNeighbourhoodKinds; ++k) kinds[k] = (kinds_ >> k) & 1u;
+  const int kind = Roulette(weights_, kinds, kMinKindShare, rng);
+  std::array<bool, kNumSizes> sizes{};
+  sizes[0] = true;
+  for (int i = 1; i < kNumSizes; ++i) sizes[i] = adaptive_ && sizes_[i] > sizes_[i - 1];
+  size_arm_ = Roulette(size_weights_, sizes, kMinKindShare, rng);
+  size_ = sizes_[size_arm_];
   auto chosen_kind = static_cast<NeighbourhoodKind>(kind);
   const int a = chosen_kind == NeighbourhoodKind::kRandom ? -1 : PickDelayed(delay, rng);
   if (a < 0) {
@@ -222,9 +248,10 @@ NeighbourhoodKind NeighbourhoodSelector::Choose(const std::vector<TimedPath>& pl
 
 void NeighbourhoodSelector::Reward(NeighbourhoodKind k, int gain, int drones) {
   if (!adaptive_) return;
-  double& w = weights_[static_cast<int>(k)];
-  w = (1.0 - kReaction) * w + kReaction * static_cast<double>(gain) / std::max(1, drones);
-  w = std::max(w, kMinWeight);
+  const double per_drone = static_cast<double>(gain) / std::max(1, drones);
+  for (double* w : {&weights_[static_cast<int>(k)], &size_weights_[size_arm_]}) {
+    *w = std::max(kMinWeight, (1.0 - kReaction) * *w + kReaction * per_drone);
+  }
 }
 
 }  // namespace skylane

@@ -45,26 +45,29 @@ enum class NeighbourhoodKind : uint8_t {
 constexpr int kNumNeighbourhoodKinds = 3;
 const char* ToString(NeighbourhoodKind k);
 
-// Chooses the neighbourhood of each repair. The kind is drawn by roulette over weights that
-// follow the cost each kind removed per replanned drone (adaptive large-neighbourhood search);
-// every enabled kind keeps at least kMinKindShare of the draws. Without a delayed drone the
-// neighbourhood is random.
+// Chooses the neighbourhood of each repair. Adaptive (large-neighbourhood search): the kind and
+// the size (size, 2 size or 4 size drones) are drawn by roulette over weights that follow the
+// cost a repair removed per replanned drone (a drone replanned is the unit of work); every
+// enabled kind and every size keeps at least kMinKindShare of the draws. Not adaptive: kinds
+// uniformly, always `size` drones. Without a delayed drone the neighbourhood is random.
 class NeighbourhoodSelector {
  public:
   static constexpr double kReaction = 0.1;       // weight <- (1-r) weight + r * gain per drone
-  static constexpr double kMinKindShare = 0.05;  // probability floor of each kind
+  static constexpr double kMinKindShare = 0.05;  // probability floor of each kind and size
+  static constexpr int kNumSizes = 3;            // size, 2 size, 4 size
 
   // `kinds`: bit k set when NeighbourhoodKind k may be drawn (0 = all).
   NeighbourhoodSelector(const ShortestPaths& paths, const Task& task, int size, bool adaptive,
                         uint32_t kinds = 0);
 
-  // Fills `hood` with min(size, drones) distinct drones; `plan` is the current plan, `delay` its
-  // delay per drone (arrival minus shortest path), `visits` its visit index.
+  // Fills `hood` with the drawn number of distinct drones (at most all); `plan` is the current
+  // plan, `delay` its delay per drone (arrival minus shortest path), `visits` its visit index.
   NeighbourhoodKind Choose(const std::vector<TimedPath>& plan, const std::vector<int>& delay,
                            const VisitIndex& visits, Rng& rng, std::vector<int>* hood);
   // The repair of kind `k` over `drones` drones lowered the team cost by `gain` (0 when rejected).
   void Reward(NeighbourhoodKind k, int gain, int drones);
   const std::array<double, kNumNeighbourhoodKinds>& weights() const { return weights_; }
+  const std::array<double, kNumSizes>& size_weights() const { return size_weights_; }
 
  private:
   int PickDelayed(const std::vector<int>& delay, Rng& rng) const;  // by delay; -1 when none
@@ -75,10 +78,13 @@ class NeighbourhoodSelector {
 
   const ShortestPaths& paths_;
   const Task& task_;
-  int size_;
+  int size_;  // of the neighbourhood being chosen
+  std::array<int, kNumSizes> sizes_;
+  int size_arm_ = 0;  // the size of the last choice
   bool adaptive_;
   uint32_t kinds_;
   std::array<double, kNumNeighbourhoodKinds> weights_;
+  std::array<double, kNumSizes> size_weights_;
   std::vector<char> chosen_;
   std::vector<int>* hood_ = nullptr;
   std::vector<int> scratch_;

@@ -107,11 +107,15 @@ void ReservationTable::Unreserve(const TimedPath& path, bool park_at_goal) {
 
 int ReservationTable::EarliestDeparture(NodeId from, NodeId /*to*/, EdgeId e, int k, int lo,
                                         int hi) const {
-  const int opposite = 2 * e + (1 - Direction(e, from));
+  const auto& flights = flights_[2 * e + (1 - Direction(e, from))];
   int s = lo;
-  // Sorted by start: a flight that does not overlap [s, s+k-1] now cannot overlap it once s has
-  // grown, so one pass finds the earliest departure.
-  for (const TimeInterval& f : flights_[opposite]) {
+  // Every flight over one edge lasts its k steps, so sorted by start is sorted by end: skip those
+  // that end before lo. A flight that does not overlap [s, s+k-1] now cannot overlap it once s
+  // has grown, so one pass over the rest finds the earliest departure.
+  auto first = std::lower_bound(flights.begin(), flights.end(), lo,
+                                [](const TimeInterval& f, int t) { return f.hi < t; });
+  for (auto it = first; it != flights.end(); ++it) {
+    const TimeInterval& f = *it;
     if (s > hi) return -1;
     if (f.lo > s + k - 1) break;
     if (f.hi >= s) s = f.hi + 1;

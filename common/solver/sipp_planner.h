@@ -25,7 +25,7 @@ struct PlannerOptions {
   int max_iterations = 1000000;  // restarts + repairs after the first attempt (0 = only it)
   int patience = 200;  // once a plan exists, stop after this many iterations without a better one
   bool repair = true;  // large-neighbourhood repair once a plan exists (else restarts only)
-  int neighbourhood = 8;  // drones replanned together by one repair
+  int neighbourhood = 16;  // drones replanned by one repair (adaptive: also 2x and 4x as many)
   // neighbourhood kinds a repair may draw (bit k: NeighbourhoodKind k; 0 = all) and whether the
   // draw adapts to the gains of each kind
   uint32_t neighbourhood_kinds = 0;
