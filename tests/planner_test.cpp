@@ -256,12 +256,12 @@ TEST(NeighbourhoodSelector, AdaptiveWeightsFollowTheGains) {
   BlockedFixture f;
   ShortestPaths sp(f.graph);
   NeighbourhoodSelector s(sp, f.task, 2, true);
-  s.Reward(NeighbourhoodKind::kBlocking, 10, 2);
-  s.Reward(NeighbourhoodKind::kRandom, 0, 2);
+  s.Reward(NeighbourhoodKind::kBlocking, 10, 200);
+  s.Reward(NeighbourhoodKind::kRandom, 0, 200);
   EXPECT_GT(s.weights()[0], 1.0);
   EXPECT_LT(s.weights()[2], 1.0);
   NeighbourhoodSelector fixed(sp, f.task, 2, false);
-  fixed.Reward(NeighbourhoodKind::kBlocking, 10, 2);
+  fixed.Reward(NeighbourhoodKind::kBlocking, 10, 200);
   EXPECT_EQ(fixed.weights()[0], 1.0);
 }
 

@@ -246,11 +246,12 @@ NeighbourhoodKind NeighbourhoodSelector::Choose(const std::vector<TimedPath>& pl
   return chosen_kind;
 }
 
-void NeighbourhoodSelector::Reward(NeighbourhoodKind k, int gain, int drones) {
+void NeighbourhoodSelector::Reward(NeighbourhoodKind k, int gain, int64_t work) {
   if (!adaptive_) return;
-  const double per_drone = static_cast<double>(gain) / std::max(1, drones);
+  const double per_work =
+      static_cast<double>(gain) * kWorkUnit / static_cast<double>(std::max<int64_t>(1, work));
   for (double* w : {&weights_[static_cast<int>(k)], &size_weights_[size_arm_]}) {
-    *w = std::max(kMinWeight, (1.0 - kReaction) * *w + kReaction * per_drone);
+    *w = std::max(kMinWeight, (1.0 - kReaction) * *w + kReaction * per_work);
   }
 }
 

@@ -47,12 +47,13 @@ const char* ToString(NeighbourhoodKind k);
 
 // Chooses the neighbourhood of each repair. Adaptive (large-neighbourhood search): the kind and
 // the size (size, 2 size or 4 size drones) are drawn by roulette over weights that follow the
-// cost a repair removed per replanned drone (a drone replanned is the unit of work); every
+// cost a repair removed per unit of work (kWorkUnit SIPP expansions); every
 // enabled kind and every size keeps at least kMinKindShare of the draws. Not adaptive: kinds
 // uniformly, always `size` drones. Without a delayed drone the neighbourhood is random.
 class NeighbourhoodSelector {
  public:
-  static constexpr double kReaction = 0.1;       // weight <- (1-r) weight + r * gain per drone
+  static constexpr double kReaction = 0.1;  // weight <- (1-r) weight + r * gain per work unit
+  static constexpr double kWorkUnit = 1000.0;
   static constexpr double kMinKindShare = 0.05;  // probability floor of each kind and size
   static constexpr int kNumSizes = 3;            // size, 2 size, 4 size
 
@@ -64,8 +65,9 @@ class NeighbourhoodSelector {
   // plan, `delay` its delay per drone (arrival minus shortest path), `visits` its visit index.
   NeighbourhoodKind Choose(const std::vector<TimedPath>& plan, const std::vector<int>& delay,
                            const VisitIndex& visits, Rng& rng, std::vector<int>* hood);
-  // The repair of kind `k` over `drones` drones lowered the team cost by `gain` (0 when rejected).
-  void Reward(NeighbourhoodKind k, int gain, int drones);
+  // The last repair, of kind `k`, lowered the team cost by `gain` (0 when rejected) for `work`
+  // SIPP expansions.
+  void Reward(NeighbourhoodKind k, int gain, int64_t work);
   const std::array<double, kNumNeighbourhoodKinds>& weights() const { return weights_; }
   const std::array<double, kNumSizes>& size_weights() const { return size_weights_; }
 

@@ -270,6 +270,7 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
       ++iter;
       ++since_better;
       ++result.repairs;
+      const int64_t expansions_before = result.expansions;
       const NeighbourhoodKind kind = selector.Choose(best, delay, visits, rng, &hood);
       ++result.kind_repairs[static_cast<int>(kind)];
       shuffle(hood);
@@ -301,11 +302,11 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
         best_cost -= gain;
         ++result.improvements;
         result.kind_gain[static_cast<int>(kind)] += gain;
-        selector.Reward(kind, gain, m);
+        selector.Reward(kind, gain, result.expansions - expansions_before + m);
         since_better = 0;
         continue;
       }
-      selector.Reward(kind, 0, m);
+      selector.Reward(kind, 0, result.expansions - expansions_before + m);
       for (int j = 0; j < planned; ++j) table.Unreserve(fresh[j], park);
       for (int d : hood) table.Reserve(best[d], park);
     }
