@@ -96,7 +96,7 @@ TEST(SippPlanner, CorridorWithoutASidingHasNoPlan) {
       SippPlanner(std::make_shared<const ShortestPaths>(line), o).Plan(Task{{0, 2}, {2, 0}});
   EXPECT_FALSE(r.solved());
   EXPECT_TRUE(r.paths.empty());
-  EXPECT_EQ(r.attempts, 21);  // the first order and 20 restarts
+  EXPECT_EQ(r.attempts, 22);  // the two first orders and 20 restarts
 }
 
 TEST(SippPlanner, ValidAndNearOptimalOnTinyInstances) {
@@ -300,7 +300,7 @@ TEST(SippPlanner, EveryRepairKindKeepsThePlanValidAndNeverWorse) {
     EXPECT_EQ(gain, r.first_cost - r.cost);
     EXPECT_EQ(repairs, r.repairs);
     if (r.cost > r.lower_bound) {
-      EXPECT_EQ(r.attempts - 1 + r.repairs, 150);
+      EXPECT_EQ(r.attempts - 2 + r.repairs, 150);
     }
     ExpectReplays(map.graph, task, r.paths, true, o.horizon);
   }

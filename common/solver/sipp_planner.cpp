@@ -179,36 +179,56 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
   };
   auto out_of_budget = [&] { return ThreadCpuMs() - cpu0 >= options_.time_budget_ms; };
 
-  // 1. Priority orders from scratch until one plans every drone: first by decreasing shortest
-  // path, then alternately the drone that found no path moved to the front and a random order.
+  // 1. The first plan: the cheaper of two orders, by decreasing shortest path (often better in
+  // sparse fleets) and by increasing shortest path (often better in dense ones). When neither
+  // plans every drone, other orders until one does, from the increasing one: alternately the
+  // drone that found no path moved to the front and a random order.
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dist[a] > dist[b]; });
-  std::vector<TimedPath> best(n);
-  int iter = 0;
-  bool solved = false;
-  while (true) {
+  std::vector<int> ascending(order.rbegin(), order.rend());
+  std::vector<TimedPath> best(n), other(n);
+  // Plans `o` from an empty table into `paths`; the position in `o` of the drone that found no
+  // path, or -1.
+  auto plan_order = [&](const std::vector<int>& o, std::vector<TimedPath>& paths) {
     ++result.attempts;
     table.Clear();
-    int failed = -1;
-    for (int j = 0; j < n && failed < 0; ++j) {
-      if (plan_drone(order[j], options_.horizon, &best[order[j]])) {
-        table.Reserve(best[order[j]], park);
-      } else {
-        failed = j;
-      }
+    for (int j = 0; j < n; ++j) {
+      if (!plan_drone(o[j], options_.horizon, &paths[o[j]])) return j;
+      table.Reserve(paths[o[j]], park);
     }
-    if (failed < 0) {
+    return -1;
+  };
+  int failed = plan_order(order, best);
+  bool solved = failed < 0;
+  const int failed_ascending = n > 1 ? plan_order(ascending, other) : 0;
+  if (n > 1 && failed_ascending < 0) {
+    if (!solved || PathsCost(other) < PathsCost(best)) {
+      best.swap(other);
       solved = true;
-      break;
+      failed = -1;
+    } else {
+      table.Clear();
+      for (int d = 0; d < n; ++d) table.Reserve(best[d], park);
     }
-    if (iter >= options_.max_iterations || out_of_budget()) break;
+  } else if (solved && n > 1) {
+    table.Clear();
+    for (int d = 0; d < n; ++d) table.Reserve(best[d], park);
+  }
+  if (!solved && n > 1) {  // the restarts start from the increasing order (fewer of them needed)
+    order = ascending;
+    failed = failed_ascending;
+  }
+  int iter = 0;
+  while (!solved && iter < options_.max_iterations && !out_of_budget()) {
     if (failed > 0 && iter % 2 == 0) {
       std::rotate(order.begin(), order.begin() + failed, order.begin() + failed + 1);
     } else {
       shuffle(order);
     }
     ++iter;
+    failed = plan_order(order, best);
+    solved = failed < 0;
   }
   if (!solved) {
     result.ms = MsSince(t0);

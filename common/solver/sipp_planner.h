@@ -109,12 +109,12 @@ class SippSearch {
 class SippPlanner {
  public:
   explicit SippPlanner(std::shared_ptr<const ShortestPaths> paths, PlannerOptions options = {});
-  // First drones in decreasing order of shortest-path length, then other priority orders until
-  // one plans every drone (alternately: the drone that found no path moved to the front, and a
-  // random order); once a plan exists, repairs: a neighbourhood of drones (delayed ones
-  // and random ones) is replanned in random order against the others, kept when cheaper. Stops at
-  // the time budget, the iteration limit, after `patience` iterations without improvement, or
-  // when the cost reaches the lower bound.
+  // First the cheaper plan of two priority orders, by decreasing and by increasing shortest-path
+  // length; when neither plans every drone, other priority orders until one does (alternately: the
+  // drone that found no path moved to the front, and a random order); once a plan exists, repairs:
+  // a neighbourhood of drones (delayed ones and random ones) is replanned in random order against
+  // the others, kept when cheaper. Stops at the time budget, the iteration limit, after `patience`
+  // iterations without improvement, or when the cost reaches the lower bound.
   PlannerResult Plan(const Task& task) const;
   const PlannerOptions& options() const { return options_; }
 
