@@ -94,8 +94,34 @@ int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
 }
 
 void FleetStep::Claim(NodeId v, DroneId d) {
+  undo_.push_back({Undo::kClaim, v, claim_stamp_[v], claim_[v]});
   claim_stamp_[v] = stamp_;
   claim_[v] = d;
+}
+
+void FleetStep::Unclaim(NodeId v) {
+  undo_.push_back({Undo::kClaim, v, claim_stamp_[v], claim_[v]});
+  claim_stamp_[v] = 0;
+}
+
+void FleetStep::Set(DroneId i, NodeId action) {
+  undo_.push_back({Undo::kDrone, i, static_cast<uint32_t>(decided_[i]), (*actions_)[i]});
+  decided_[i] = 1;
+  (*actions_)[i] = action;
+}
+
+void FleetStep::Rollback(size_t mark) {
+  while (undo_.size() > mark) {
+    const Undo& e = undo_.back();
+    if (e.kind == Undo::kClaim) {
+      claim_stamp_[e.index] = e.stamp;
+      claim_[e.index] = e.value;
+    } else {
+      decided_[e.index] = static_cast<char>(e.stamp);
+      (*actions_)[e.index] = e.value;
+    }
+    undo_.pop_back();
+  }
 }
 
 bool FleetStep::InFlight(NodeId from, NodeId to) const {
@@ -115,6 +141,7 @@ void FleetStep::Decide(std::span<const DroneState> drones, std::vector<NodeId>* 
   }
   flights_.clear();
   order_.clear();
+  undo_.clear();
   for (DroneId i = 0; i < n; ++i) {
     const DroneState& d = drones[i];
     if (d.pos.OnEdge()) {
@@ -148,7 +175,7 @@ void FleetStep::Decide(std::span<const DroneState> drones, std::vector<NodeId>* 
   }
 }
 
-bool FleetStep::Push(DroneId i, bool must_leave) {
+bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
   const DroneState& me = drones_[i];
   const NodeId u = me.pos.node;
   const std::span<const int> dist = paths_->DistancesTo(me.goal);
@@ -164,19 +191,20 @@ bool FleetStep::Push(DroneId i, bool must_leave) {
   }
   size_t count = 0;
   for (const Neighbor& nb : nbs) {
+    if (nb.node == avoid) continue;
     const DroneId occ = OccupantAt(nb.node);
     cands[count++] = {static_cast<int64_t>(nb.steps) + dist[nb.node], occ != kNoDrone ? 1 : 0, 0,
                       nb.node};
   }
   if (!must_leave) cands[count++] = {1 + static_cast<int64_t>(dist[u]), 0, 1, u};
   std::sort(cands, cands + count);
-  decided_[i] = 1;
+  Set(i, u);
   for (size_t c = 0; c < count; ++c) {
     const NodeId v = std::get<3>(cands[c]);
     if (v == u) {
       const DroneId claim = ClaimAt(u);
       if (claim != kNoDrone && claim != i) continue;  // someone flies in: waiting is unsafe
-      (*actions_)[i] = u;
+      Set(i, u);
       Claim(u, i);
       return true;
     }
@@ -194,24 +222,40 @@ bool FleetStep::Push(DroneId i, bool must_leave) {
         NodeId hop_i = kNoNode, hop_j = kNoNode;
         const bool j_stuck = Escape(occ, i, &hop_j) >= kUnreachable;
         if (j_stuck && Escape(i, occ, &hop_i) < kUnreachable && hop_i != kNoNode) {
-          (*actions_)[i] = hop_i;
+          Set(i, hop_i);
           Claim(hop_i, i);
           Push(occ, false);  // it follows into u (if nothing better)
           return true;
         }
+        if (j_stuck) {
+          // Neither has a free escape. Push the other back; if that fails (it is boxed in by
+          // drones that cannot make way either), retreat instead, pushing whoever stands behind
+          // this drone, and let the other come out through u.
+          const size_t mark = undo_.size();
+          Set(i, v);
+          Claim(v, i);
+          if (Push(occ, true)) return true;
+          Rollback(mark);
+          if (Push(i, true, v)) {
+            Push(occ, false);
+            return true;
+          }
+          Rollback(mark);
+          continue;
+        }
       }
     }
-    (*actions_)[i] = v;
+    Set(i, v);
     Claim(v, i);
     if (occ != kNoDrone && !decided_[occ] && !Push(occ, true)) {
       // It could not make way (it waits at v now and holds the claim).
-      if (ClaimAt(v) == i) claim_stamp_[v] = 0;
+      if (ClaimAt(v) == i) Unclaim(v);
       continue;
     }
     return true;
   }
   // Nothing worked: wait (a failed push leaves every drone it touched waiting, so u is free).
-  (*actions_)[i] = u;
+  Set(i, u);
   Claim(u, i);
   return false;
 }

@@ -32,10 +32,16 @@ class FleetStep {
 
  private:
   static constexpr DroneId kParked = -2;  // a parked drone (stay-at-goal): never moves again
-  bool Push(DroneId i, bool must_leave);
+  // Decides drone i (must_leave: waiting is not an option; avoid: a node it may not take).
+  bool Push(DroneId i, bool must_leave, NodeId avoid = kNoNode);
   DroneId OccupantAt(NodeId v) const { return occ_stamp_[v] == stamp_ ? occupant_[v] : kNoDrone; }
   DroneId ClaimAt(NodeId v) const { return claim_stamp_[v] == stamp_ ? claim_[v] : kNoDrone; }
+  // Every change of a claim, a decision or an action goes through these and is logged, so a
+  // failed attempt can be undone (Rollback to the log's size before it).
   void Claim(NodeId v, DroneId d);
+  void Unclaim(NodeId v);
+  void Set(DroneId i, NodeId action);  // decided, with this action
+  void Rollback(size_t mark);
   bool InFlight(NodeId from, NodeId to) const;
   // Steps drone a needs to reach a node off every shortest path of drone b, never entering b's
   // node or a node held or claimed by another drone; the first hop in *hop. kUnreachable if none.
@@ -54,6 +60,13 @@ class FleetStep {
   std::vector<char> decided_;
   std::vector<uint64_t> flights_;  // (from << 32 | to) of drones on an edge, sorted
   std::vector<DroneId> order_;
+  struct Undo {
+    enum Kind : uint8_t { kClaim, kDrone } kind;
+    int32_t index;   // node (claim) or drone
+    uint32_t stamp;  // claim stamp, or decided
+    int32_t value;   // claiming drone, or action
+  };
+  std::vector<Undo> undo_;
   std::vector<int> priority_;  // rank in this step's priority order (smaller = first)
   // Escape searches: on-path marks of the other drone, distances and first hops.
   std::vector<uint32_t> path_stamp_, seen_stamp_;
