@@ -75,5 +75,35 @@ TEST(FleetStep, AFullRoomWhoseDoorwayIsTakenFromOutsideEmptiesWithoutCollision) 
   EXPECT_EQ(PathsCost(rec.paths()), s.team_cost);
 }
 
+// 0 -3- 1 -3- 2 (steps). Drone 0 flies from 2 to its goal 1; drone 1 goes from 0 to 2 through 1.
+// A node a drone is flying toward is reserved until it arrives, but drone 0 vanishes on arrival:
+// drone 1 may set off as soon as it would arrive after drone 0 (one step after the start, not
+// three steps later). The team cost is then the optimum, 3 + 7.
+TEST(FleetStep, ADroneMayFlyTowardANodeWhoseInboundDroneVanishesThereFirst) {
+  auto g = MakeGraph(3, {{0, 1, 3.0}, {1, 2, 3.0}});
+  auto sp = std::make_shared<const ShortestPaths>(g);
+  const Task task{{2, 0}, {1, 2}};
+  SearchPolicy p(sp, SearchConfig{0.0, true, SearchRule::kFleet});
+  World w(g, WorldConfig{true, CollisionMode::kEndEpisode, 50});
+  std::vector<Policy*> ps(2, &p);
+  PathRecorder rec;
+  EpisodeOptions opt;
+  opt.recorder = &rec;
+  const EpisodeStats s = RunEpisode(w, task, ps, opt);
+  EXPECT_FALSE(s.collision);
+  EXPECT_EQ(s.arrived, 2);
+  EXPECT_EQ(s.team_cost, 10);  // waiting for drone 0 to arrive first cost 12
+  const CheckResult c = CheckPaths(*g, task, rec.paths());
+  EXPECT_TRUE(c.ok) << c.Summary();
+  // With parking at the goal the node stays taken: drone 1 has no way to its goal and must not
+  // fly into the parked drone.
+  SearchPolicy stay(sp, SearchConfig{0.0, false, SearchRule::kFleet});
+  World ws(g, WorldConfig{false, CollisionMode::kEndEpisode, 50});
+  std::vector<Policy*> pss(2, &stay);
+  const EpisodeStats t = RunEpisode(ws, task, pss);
+  EXPECT_FALSE(t.collision);
+  EXPECT_EQ(t.arrived, 1);
+}
+
 }  // namespace
 }  // namespace skylane

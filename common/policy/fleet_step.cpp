@@ -21,6 +21,26 @@ int Remaining(const ShortestPaths& sp, const DroneState& d) {
   return sp.Distance(d.pos.node, d.goal);
 }
 
+// With vanish-at-goal, a drone AT u may take v although drone f (the claimant) is flying toward
+// it, when f is the only drone flying toward v and either v is f's goal and the drone arrives
+// after f (f will have vanished), or v is the drone's own goal and it arrives first (it vanishes
+// before f arrives).
+bool PassesVanishingFlyer(const Graph& g, std::span<const DroneState> drones,
+                          const std::vector<uint64_t>& flights, DroneId f, DroneId i, NodeId v) {
+  if (f < 0) return false;
+  const DroneState& fly = drones[f];
+  if (!fly.pos.OnEdge() || fly.pos.next != v) return false;  // a decided drone's claim
+  int inbound = 0;
+  for (const Neighbor& nb : g.Neighbors(v)) {
+    const auto [lo, hi] = std::equal_range(flights.begin(), flights.end(), FlightKey(nb.node, v));
+    inbound += static_cast<int>(hi - lo);
+  }
+  if (inbound != 1) return false;
+  const int flyer_left = fly.pos.edge_steps - fly.pos.progress;
+  const int mine = g.Steps(drones[i].pos.node, v);
+  return (fly.goal == v && mine > flyer_left) || (drones[i].goal == v && mine < flyer_left);
+}
+
 }  // namespace
 
 FleetStep::FleetStep(std::shared_ptr<const ShortestPaths> paths, bool vanish_at_goal)
@@ -208,8 +228,12 @@ bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
       Claim(u, i);
       return true;
     }
-    if (ClaimAt(v) != kNoDrone) continue;  // reserved: a drone flies toward it or decided for it
-    if (InFlight(v, u)) continue;          // head-on with a drone on v->u
+    if (ClaimAt(v) != kNoDrone &&  // reserved: a drone flies toward it or decided for it
+        !(vanish_at_goal_ &&
+          PassesVanishingFlyer(paths_->graph(), drones_, flights_, ClaimAt(v), i, v))) {
+      continue;
+    }
+    if (InFlight(v, u)) continue;  // head-on with a drone on v->u
     const DroneId occ = OccupantAt(v);
     if (occ == kParked) continue;
     if (occ != kNoDrone && decided_[occ] && (*actions_)[occ] == u) continue;  // a swap
@@ -245,11 +269,18 @@ bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
         }
       }
     }
+    const DroneId prior = ClaimAt(v);  // a vanishing flyer's claim, or none
     Set(i, v);
     Claim(v, i);
     if (occ != kNoDrone && !decided_[occ] && !Push(occ, true)) {
       // It could not make way (it waits at v now and holds the claim).
-      if (ClaimAt(v) == i) Unclaim(v);
+      if (ClaimAt(v) == i) {
+        if (prior != kNoDrone) {
+          Claim(v, prior);
+        } else {
+          Unclaim(v);
+        }
+      }
       continue;
     }
     return true;
