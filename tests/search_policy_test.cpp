@@ -293,7 +293,9 @@ TEST(SearchPolicy, FleetRuleParsesAndKeepsTheImprovedColl) {
       std::vector<NodeId> actions(4);
       for (DroneId i = 0; i < 4; ++i) {
         actions[i] = fleet.Act(Observe(w, i));
-        if (w.drones()[i].Active()) EXPECT_EQ(actions[i], joint[i]);
+        if (w.drones()[i].Active()) {
+          EXPECT_EQ(actions[i], joint[i]);
+        }
         EXPECT_EQ(fleet.Coll(Observe(w, i)), improved.Coll(Observe(w, i)));
       }
       w.Step(actions);

@@ -22,7 +22,10 @@ namespace skylane {
 // A standoff (two drones each on the other's shortest path, facing each other) is settled first
 // by escape cost, as in the improved rule: the drone that reaches a node off the other's shortest
 // paths in fewer steps steps aside along that route and the other follows, whatever their
-// priorities (so a drone in a dead end is never pushed back into it).
+// priorities (so a drone in a dead end is never pushed back into it). When neither can step
+// aside and the other cannot be pushed back, the stronger one retreats, pushing the drones behind
+// it, so the other comes out (a failed attempt is undone through a log). With vanish at goal, a
+// drone may head for a node one drone flies toward when one of the two vanishes there first.
 // Keeps scratch arrays between calls (not thread-safe; copy one per thread).
 class FleetStep {
  public:
