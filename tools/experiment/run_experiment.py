@@ -43,18 +43,40 @@ def find_learner(explicit):
     sys.exit("skylane-learner not found: build it or pass --learner PATH")
 
 
-def run_dir(args, map_name, seed, method):
-    return os.path.join(args.out, "runs", map_name, "seed%d" % seed, method)
+def run_dir(args, map_name, drones, seed, method):
+    return os.path.join(args.out, "runs", map_name, "%dd" % drones, "seed%d" % seed, method)
 
 
-def run_one(args, learner, map_name, seed, method, extra):
-    """One learner process per (map, repeat, method), so that 2 jobs keep 2 cores busy."""
-    out = run_dir(args, map_name, seed, method)
+def eval_episodes(args, map_name, drones):
+    """Evaluation tasks of one (map, drone count): --eval-episodes unless --eval-episodes-for
+    names the map (MAP=N) or the map and drone count (MAP:DRONES=N, which wins)."""
+    n = args.eval_episodes
+    for key in (map_name, "%s:%d" % (map_name, drones)):
+        if key in args.eval_for:
+            n = args.eval_for[key]
+    return n
+
+
+def parse_eval_for(items):
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not value.isdigit() or int(value) <= 0:
+            sys.exit("--eval-episodes-for: expected MAP=N or MAP:DRONES=N with N > 0, got '%s'"
+                     % item)
+        out[key] = int(value)
+    return out
+
+
+def run_one(args, learner, map_name, drones, seed, method, extra):
+    """One learner process per (map, drones, repeat, method), so that 2 jobs keep 2 cores busy."""
+    out = run_dir(args, map_name, drones, seed, method)
     os.makedirs(out, exist_ok=True)
-    cmd = [learner, "--local", "--map", map_name, "--drones", str(args.drones),
+    cmd = [learner, "--local", "--map", map_name, "--drones", str(drones),
            "--rounds", str(args.rounds), "--episodes-per-round", str(args.episodes_per_round),
            "--seed", str(seed), "--method", method, "--out", out,
-           "--eval-episodes", str(args.eval_episodes), "--checkpoint-every", "0"] + extra
+           "--eval-episodes", str(eval_episodes(args, map_name, drones)),
+           "--checkpoint-every", "0"] + extra
     if args.resume:
         cmd.append("--resume")
     t0 = time.time()
@@ -62,8 +84,8 @@ def run_one(args, learner, map_name, seed, method, extra):
         r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=log)
     if r.returncode != 0:
         raise RuntimeError("%s failed (%d), see %s/learner.log" % (" ".join(cmd), r.returncode, out))
-    print("  %-12s seed %d %-12s done in %.0fs" % (map_name, seed, method, time.time() - t0),
-          flush=True)
+    print("  %-12s %2d drones seed %d %-12s done in %.0fs" % (
+        map_name, drones, seed, method, time.time() - t0), flush=True)
     with open(os.path.join(out, "summary.json")) as f:
         return json.load(f)
 
@@ -75,38 +97,84 @@ def find_eval(learner):
     return p
 
 
-def run_bounds(args, learner, map_name, seed, summary):
-    """Each round's bound for one MARL-SA run (skylane-eval best-response on its eval tasks)."""
-    out = run_dir(args, map_name, seed, "marl-sa")
+def run_eval(cmd, timeout):
+    """One skylane-eval run: its JSON summary line, or None when it ran out of --bound-timeout."""
+    try:
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout or None)
+    except subprocess.TimeoutExpired:
+        return None
+    if res.returncode != 0:
+        raise RuntimeError("%s failed: %s" % (" ".join(cmd), res.stderr[-500:]))
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def run_bounds(args, learner, map_name, drones, seed, summary):
+    """Each round's bound for one MARL-SA run (skylane-eval best-response on its eval tasks).
+
+    Kept in the run's bounds.json (re-used by --plot-only and --resume); the round-1 bound (the
+    other drones fly the search module, so it depends on the tasks only) also in --bound-cache,
+    where another setting's run on the same tasks finds it."""
+    out = run_dir(args, map_name, drones, seed, "marl-sa")
     m = summary.get("methods", {}).get("marl-sa")
     if not m:
         return summary
-    episodes = min(args.bound_episodes, args.eval_episodes)
+    episodes = min(args.bound_episodes, eval_episodes(args, map_name, drones))
+    params = {"map": map_name, "drones": drones, "eval_seed": summary["eval_seed"],
+              "episodes": episodes, "states": args.bound_states}
+    saved_path = os.path.join(out, "bounds.json")
+    saved = {}
+    if (args.plot_only or args.resume) and os.path.exists(saved_path):
+        with open(saved_path) as f:
+            data = json.load(f)
+        if data.get("params") == params:
+            saved = data.get("rounds", {})
+    cache = os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d.json" % (
+        map_name, drones, summary["eval_seed"], episodes, args.bound_states))
     for k, r in enumerate(m.get("rounds", []), start=1):
+        if k > args.bound_rounds:
+            break
+        if str(k) in saved:
+            r["bound"] = saved[str(k)]
+            continue
+        if k == 1 and os.path.exists(cache):
+            with open(cache) as f:
+                r["bound"] = json.load(f)
+            saved["1"] = r["bound"]
+            continue
         cmd = [find_eval(learner), "--map", map_name, "--policy", "best-response",
-               "--drones", str(args.drones), "--episodes", str(episodes),
+               "--drones", str(drones), "--episodes", str(episodes),
                "--seed", str(summary["eval_seed"]), "--compare-optimal", "--json", "--quiet",
-               "--best-response-states", str(args.bound_states)]
+               "--best-response-states", str(args.bound_states),
+               "--solver-time-ms", str(args.solver_time_ms)]
         if k == 1:
             cmd += ["--others", "search"]
         else:
             cmd += ["--others", "dqn", "--weights",
                     os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
-        res = subprocess.run(cmd, capture_output=True, text=True)
-        if res.returncode != 0:
-            raise RuntimeError("%s failed: %s" % (" ".join(cmd), res.stderr[-500:]))
-        b = json.loads(res.stdout.strip().splitlines()[-1])
-        r["bound"] = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
-                      "episodes": episodes, "limit_hit": b.get("best_response_limit_hit"),
-                      "unsolvable": b.get("best_response_unsolvable")}
-    print("  %-12s seed %d bounds: %s" % (map_name, seed, ", ".join(
+        t0 = time.time()
+        b = run_eval(cmd, args.bound_timeout)
+        if b is None:
+            r["bound"] = {"cost_ratio": None, "episodes": episodes, "timeout": args.bound_timeout}
+        else:
+            r["bound"] = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
+                          "episodes": episodes, "limit_hit": b.get("best_response_limit_hit"),
+                          "unsolvable": b.get("best_response_unsolvable"),
+                          "seconds": time.time() - t0}
+        saved[str(k)] = r["bound"]
+        if k == 1 and b is not None:
+            os.makedirs(args.bound_cache, exist_ok=True)
+            with open(cache, "w") as f:
+                json.dump(r["bound"], f)
+    with open(saved_path, "w") as f:
+        json.dump({"params": params, "rounds": saved}, f, indent=1)
+    print("  %-12s %2d drones seed %d bounds: %s" % (map_name, drones, seed, ", ".join(
         "round %d %s" % (k, r["bound"]["cost_ratio"]) for k, r in
-        enumerate(m.get("rounds", []), start=1))), flush=True)
+        enumerate(m.get("rounds", []), start=1) if "bound" in r)), flush=True)
     return summary
 
 
 def merge(summaries):
-    """The per-method summaries of one (map, repeat) as one summary with every method."""
+    """The per-method summaries of one (map, drones, repeat) as one summary with every method."""
     merged = {"methods": {}}
     for s in summaries:
         for k, v in s.items():
@@ -114,6 +182,78 @@ def merge(summaries):
                 merged.setdefault(k, v)
         merged["methods"].update(s.get("methods", {}))
     return merged
+
+
+def read_lines(path):
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def run_references(args, learner, map_name, drones, seed, summary):
+    """The many-drone references of one (map, drones, repeat), on the run's evaluation tasks, per
+    task from `skylane-eval --per-episode`: the reference cost (the CBS optimum where it proves
+    it within --solver-time-ms, else the best proven lower bound: the lower bound of
+    --policy bounded-cbs or the sum of shortest paths, whichever is larger), the search module
+    with the default and the fleet rule, and MARL-SA's deployed network (every drone flies it).
+    Each policy's cost ratio is its total team cost over the reference's total, on the tasks it
+    finished with every drone arrived; where the reference is a lower bound the ratio is an upper
+    bound of the ratio to the optimum."""
+    out = os.path.join(run_dir(args, map_name, drones, seed, "marl-sa"
+                               if "marl-sa" in args.methods else "search"), "references")
+    os.makedirs(out, exist_ok=True)
+    episodes = eval_episodes(args, map_name, drones)
+    base = ["--map", map_name, "--drones", str(drones), "--episodes",
+            str(episodes), "--seed", str(summary["eval_seed"]), "--json", "--quiet"]
+    policies = {"reference": ["--policy", "bounded-cbs", "--compare-optimal",
+                              "--solver-time-ms", str(args.solver_time_ms),
+                              "--focal-time-ms", str(args.solver_time_ms)],
+                "search": ["--policy", "search"],
+                "search (fleet)": ["--policy", "search", "--search-rule", "fleet"]}
+    weights = os.path.join(run_dir(args, map_name, drones, seed, "marl-sa"), "marl-sa.weights")
+    if "marl-sa" in args.methods and os.path.exists(weights):
+        policies["marl-sa deployed"] = ["--policy", "dqn", "--weights", weights]
+    lines = {}
+    for name, flags in policies.items():
+        path = os.path.join(out, name.replace(" ", "_").replace("(", "").replace(")", "")
+                            + ".jsonl")
+        if not ((args.plot_only or args.resume) and os.path.exists(path)):
+            t0 = time.time()
+            if run_eval([find_eval(learner)] + base + flags +
+                        ["--per-episode", path + ".tmp"], 0) is None:
+                continue
+            os.replace(path + ".tmp", path)
+            print("  %-12s %2d drones seed %d reference %-16s %.0fs" % (
+                map_name, drones, seed, name, time.time() - t0), flush=True)
+        lines[name] = read_lines(path)
+    ref = []
+    for e in lines["reference"]:
+        if e.get("optimal_cost") is not None:
+            ref.append((e["optimal_cost"], True))
+        else:
+            ref.append((max(e.get("proven_bound") or 0, e["lower_bound"]), False))
+    refs = {"tasks": len(ref), "optimal_proven": sum(1 for _, exact in ref if exact),
+            "mean_reference": sum(c for c, _ in ref) / len(ref) if ref else None,
+            "policies": {}}
+    for name, eps in lines.items():
+        if name == "reference":
+            continue
+        n = len(eps)
+        done = [k for k, e in enumerate(eps) if e["arrived"] == e["drones"]]
+        cost = sum(eps[k]["team_cost"] for k in done)
+        bound = sum(ref[k][0] for k in done)
+        refs["policies"][name] = {
+            "goal_rate": sum(e["arrived"] for e in eps) / max(1, sum(e["drones"] for e in eps)),
+            "collision_rate": sum(1 for e in eps if e["collisions"] > 0) / max(1, n),
+            "deadlock_rate": sum(1 for e in eps if e["deadlock"]) / max(1, n),
+            "cost_over_reference": cost / bound if bound > 0 else None,
+            "finished": len(done)}
+    summary["references"] = refs
+    return summary
+
+
+def mean(xs):
+    xs = [x for x in xs if x is not None]
+    return sum(xs) / len(xs) if xs else None
 
 
 def read_curve(path):
@@ -138,7 +278,12 @@ def moving_average(values, window):
     return out
 
 
-def plot(args, summaries):
+def suffix(drones):
+    """File-name suffix of a drone count: none for the paper's 3 drones."""
+    return "" if drones == 3 else "_%dd" % drones
+
+
+def plot(args, summaries, drones):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -154,7 +299,7 @@ def plot(args, summaries):
         for method in args.methods:
             curves_g, curves_c = [], []
             for seed in range(1, args.repeats + 1):
-                p = os.path.join(run_dir(args, map_name, seed, method), method + ".csv")
+                p = os.path.join(run_dir(args, map_name, drones, seed, method), method + ".csv")
                 if os.path.exists(p):
                     g, c = read_curve(p)
                     curves_g.append(moving_average(g, window))
@@ -162,15 +307,15 @@ def plot(args, summaries):
             if not curves_g:
                 continue
             n = min(len(c) for c in curves_g)
-            mean = lambda cs, i: (lambda v: sum(v) / len(v) if v else float("nan"))(
-                [c[i] for c in cs if c[i] == c[i]])
-            g = [mean(curves_g, i) for i in range(n)]
-            c = [mean(curves_c, i) for i in range(n)]
+            g = [mean([c[i] for c in curves_g if c[i] == c[i]]) for i in range(n)]
+            c = [mean([c[i] for c in curves_c if c[i] == c[i]]) for i in range(n)]
+            g = [float("nan") if x is None else x for x in g]
+            c = [float("nan") if x is None else x for x in c]
             for ax, y in ((maxes[0], g), (figs["goal_rate"][1][mi], g)):
                 ax.plot(range(n), y, label=method, color=COLORS.get(method), lw=1.2)
             for ax, y in ((maxes[1], c), (figs["team_cost"][1][mi], c)):
                 ax.plot(range(n), y, label=method, color=COLORS.get(method), lw=1.2)
-        opt = summaries[map_name].get("optimal_mean")
+        opt = summaries[(map_name, drones)].get("optimal_mean")
         for ax in (maxes[1], figs["team_cost"][1][mi]):
             if opt:
                 ax.axhline(opt, color="black", ls="--", lw=0.8, label="optimal (eval tasks)")
@@ -179,12 +324,13 @@ def plot(args, summaries):
                 ax.axvline(r * args.episodes_per_round, color="0.8", lw=0.8)
         for ax, title in ((maxes[0], "goal rate"), (maxes[1], "team cost (all arrived)")):
             ax.set_xlabel("episode")
-            ax.set_title("%s: %s" % (map_name, title))
+            ax.set_title("%s, %d drones: %s" % (map_name, drones, title))
             ax.grid(alpha=0.3)
         maxes[0].set_ylim(0, 1.02)
         maxes[0].legend(fontsize=8)
         mfig.tight_layout()
-        mfig.savefig(os.path.join(args.out, "curves_%s.png" % map_name), dpi=110)
+        mfig.savefig(os.path.join(args.out, "curves_%s%s.png" % (map_name, suffix(drones))),
+                     dpi=110)
         plt.close(mfig)
         figs["goal_rate"][1][mi].set_title(map_name)
         figs["team_cost"][1][mi].set_title(map_name)
@@ -195,47 +341,97 @@ def plot(args, summaries):
             ax.set_xlabel("episode")
             ax.grid(alpha=0.3)
         axes[0].set_ylabel("goal rate" if kind == "goal_rate" else "team cost (all arrived)")
-        fig.suptitle("moving average over %d episodes, mean of %d repeats" % (window, args.repeats))
+        fig.suptitle("%d drones, moving average over %d episodes, mean of %d repeats" % (
+            drones, window, args.repeats))
         fig.tight_layout()
-        fig.savefig(os.path.join(args.out, "fig%s_%s.png" % ("5" if kind == "goal_rate" else "6",
-                                                             kind)), dpi=110)
+        fig.savefig(os.path.join(args.out, "fig%s_%s%s.png" % (
+            "5" if kind == "goal_rate" else "6", kind, suffix(drones))), dpi=110)
         plt.close(fig)
 
 
 def aggregate(args, results):
+    """Per (map, drones): every method's mean over the repeats (and the per-repeat values)."""
     summaries = {}
     for map_name in args.maps:
-        runs = [r for (m, _), r in results.items() if m == map_name]
-        entry = {"methods": {}}
-        opts = [r["optimal"]["mean_team_cost"] for r in runs if "optimal" in r]
-        entry["optimal_mean"] = sum(opts) / len(opts) if opts else None
-        for method in args.methods:
-            vals = [r["methods"][method] for r in runs if method in r.get("methods", {})]
-            if not vals:
-                continue
-            agg = {}
-            for key in ["goal_rate", "mean_team_cost", "cost_ratio", "collision_rate",
-                        "deadlock_rate", "train_seconds"]:
-                xs = [v[key] for v in vals if v.get(key) is not None]
-                if key == "mean_team_cost":  # a repeat where no episode finished has no cost
-                    xs = [x for x in xs if x > 0]
-                agg[key] = sum(xs) / len(xs) if xs else None
-                agg[key + "_per_repeat"] = [v.get(key) for v in vals]
-            if method == "marl-sa":
-                agg["rounds"] = []
-                for k in range(args.rounds):
-                    rr = [v["rounds"][k] for v in vals if len(v.get("rounds", [])) > k]
-                    ra = {}
-                    for key in ["goal_rate", "cost_ratio", "collision_rate", "deadlock_rate"]:
-                        xs = [x[key] for x in rr if x.get(key) is not None]
-                        ra[key] = sum(xs) / len(xs) if xs else None
-                    bs = [x["bound"]["cost_ratio"] for x in rr
-                          if x.get("bound", {}).get("cost_ratio") is not None]
-                    ra["bound"] = sum(bs) / len(bs) if bs else None
-                    agg["rounds"].append(ra)
-            entry["methods"][method] = agg
-        summaries[map_name] = entry
+        for drones in args.drones:
+            runs = [r for (m, d, _), r in sorted(results.items()) if m == map_name and d == drones]
+            entry = {"map": map_name, "drones": drones, "methods": {},
+                     "eval_episodes": eval_episodes(args, map_name, drones)}
+            entry["optimal_mean"] = mean([r["optimal"]["mean_team_cost"] for r in runs
+                                          if r.get("optimal", {}).get("solved")])
+            entry["optimal_solved"] = [r.get("optimal", {}).get("solved") for r in runs]
+            for method in args.methods:
+                vals = [r["methods"][method] for r in runs if method in r.get("methods", {})]
+                if not vals:
+                    continue
+                agg = {}
+                for key in ["goal_rate", "mean_team_cost", "cost_ratio", "collision_rate",
+                            "deadlock_rate", "train_seconds"]:
+                    xs = [v.get(key) for v in vals]
+                    if key == "mean_team_cost":  # a repeat where no episode finished has no cost
+                        xs = [x for x in xs if x is not None and x > 0]
+                    agg[key] = mean(xs)
+                    agg[key + "_per_repeat"] = [v.get(key) for v in vals]
+                if method == "marl-sa":
+                    agg["among_search"] = {
+                        key: mean([v.get("among_search", {}).get(key) for v in vals])
+                        for key in ["goal_rate", "cost_ratio", "collision_rate", "deadlock_rate"]}
+                    agg["rounds"] = []
+                    for k in range(args.rounds):
+                        rr = [v["rounds"][k] for v in vals if len(v.get("rounds", [])) > k]
+                        ra = {}
+                        for key in ["goal_rate", "cost_ratio", "collision_rate", "deadlock_rate"]:
+                            ra[key] = mean([x.get(key) for x in rr])
+                            ra[key + "_per_repeat"] = [x.get(key) for x in rr]
+                        bs = [x["bound"] for x in rr if "bound" in x]
+                        ra["bound"] = mean([b.get("cost_ratio") for b in bs])
+                        ra["bound_per_repeat"] = [b.get("cost_ratio") for b in bs]
+                        ra["bound_goal_rate"] = mean([b.get("goal_rate") for b in bs])
+                        ra["bound_limit_hit"] = sum(b.get("limit_hit") or 0 for b in bs)
+                        ra["bound_timeouts"] = sum(1 for b in bs if "timeout" in b)
+                        ra["bound_episodes"] = bs[0]["episodes"] if bs else None
+                        ra["bound_seconds"] = [b.get("seconds") for b in bs]
+                        agg["rounds"].append(ra)
+                    teach = [v["teacher"] for v in vals if "teacher" in v]
+                    if teach:
+                        agg["teacher"] = teach
+                entry["methods"][method] = agg
+            refs = [r["references"] for r in runs if "references" in r]
+            if refs:
+                entry["references"] = {
+                    "tasks": sum(x["tasks"] for x in refs),
+                    "optimal_proven": sum(x["optimal_proven"] for x in refs),
+                    "mean_reference": mean([x["mean_reference"] for x in refs]),
+                    "policies": {}}
+                for name in refs[0]["policies"]:
+                    ps = [x["policies"][name] for x in refs if name in x["policies"]]
+                    entry["references"]["policies"][name] = {
+                        key: mean([q.get(key) for q in ps]) for key in
+                        ["goal_rate", "collision_rate", "deadlock_rate", "cost_over_reference"]}
+                    entry["references"]["policies"][name]["finished"] = sum(
+                        q["finished"] for q in ps)
+            summaries[(map_name, drones)] = entry
     return summaries
+
+
+def targets(args, summaries, drones):
+    """The issue's 3-drone targets, met or missed: round 1 within 0.01 of its bound at a goal
+    rate >= 0.999 with no more collisions than search (per map); the final round below the
+    round-1 bound on at least two maps."""
+    rows, below = [], 0
+    for map_name in args.maps:
+        m = summaries[(map_name, drones)]["methods"].get("marl-sa")
+        s = summaries[(map_name, drones)]["methods"].get("search")
+        if not m or not m["rounds"] or m["rounds"][0]["bound"] is None:
+            continue
+        r1, last = m["rounds"][0], m["rounds"][-1]
+        ok = (r1["cost_ratio"] is not None and r1["cost_ratio"] <= r1["bound"] + 0.01
+              and r1["goal_rate"] >= 0.999
+              and (s is None or r1["collision_rate"] <= s["collision_rate"]))
+        fin = last["cost_ratio"] is not None and last["cost_ratio"] < r1["bound"]
+        below += fin
+        rows.append((map_name, r1, last, ok, fin, len(m["rounds"])))
+    return rows, below
 
 
 def table(args, summaries, seconds, command):
@@ -243,44 +439,125 @@ def table(args, summaries, seconds, command):
     lines = ["# skylane: the paper's experiment (MARL-SA and baselines)", "",
              "Command: `%s`" % command, "",
              "Every skylane-learner run also got `%s` (the script's defaults plus what came"
-             " after `--`)." % " ".join(args.learner_flags), "",
-             "%d drones, %d rounds x %d episodes per round, %d repeats (seeds 1..%d); greedy "
-             "evaluation of each method's final policy on %d held-back seeded tasks per repeat; "
-             "cost ratio = method team cost / optimal team cost on the tasks both finished. "
-             "Wall time %.0f s." % (args.drones, args.rounds, args.episodes_per_round,
-                                    args.repeats, args.repeats, args.eval_episodes, seconds), "",
-             "| map | method | goal rate | mean team cost | cost ratio | collision rate | "
-             "deadlock rate | train s |", "|---|---|---|---|---|---|---|---|"]
-    for map_name in args.maps:
-        s = summaries[map_name]
-        for method in args.methods:
-            m = s["methods"].get(method)
-            if not m:
-                continue
-            lines.append("| %s | %s | %s | %s | %s | %s | %s | %s |" % (
-                map_name, method, f(m["goal_rate"], 4), f(m["mean_team_cost"], 2),
-                f(m["cost_ratio"], 3), f(m["collision_rate"], 4), f(m["deadlock_rate"], 4),
-                f(m["train_seconds"], 0)))
-        lines.append("| %s | optimal (CBS) | 1.0000 | %s | 1.000 | 0 | 0 | - |" % (
-            map_name, f(s["optimal_mean"], 2)))
-    if "marl-sa" in args.methods:
-        lines += ["", "MARL-SA per round: drone 0 flies the round's network among that round's "
-                  "other drones (round 1: the search module; round k: round k - 1's frozen copy); "
-                  "bound = the best response of drone 0 against the same other drones "
-                  "(`--bounds`; n/a: not run).", "",
-                  "| map | round | others | goal rate | cost ratio | bound | collision rate | "
-                  "deadlock rate |", "|---|---|---|---|---|---|---|---|"]
+             " after `--`)." % " ".join(args.learner_flags), ""]
+    ev = sorted(set(summaries[k]["eval_episodes"] for k in summaries))
+    lines += ["%s drones, %d rounds x %d episodes per round, %d repeats (seeds 1..%d); greedy "
+              "evaluation of each method's final policy on %s held-back seeded tasks per repeat "
+              "(per map: %s); cost ratio = method team cost / optimal team cost on the tasks both "
+              "finished. Wall time %.0f s." % (
+                  " / ".join(str(d) for d in args.drones), args.rounds, args.episodes_per_round,
+                  args.repeats, args.repeats, " / ".join(str(e) for e in ev), ", ".join(
+                      "%s %d drones %d" % (m, d, summaries[(m, d)]["eval_episodes"])
+                      for m in args.maps for d in args.drones), seconds), ""]
+    lines += ["| map | drones | method | goal rate | mean team cost | cost ratio | collision rate |"
+              " deadlock rate | train s |", "|---|---|---|---|---|---|---|---|---|"]
+    for drones in args.drones:
         for map_name in args.maps:
-            m = summaries[map_name]["methods"].get("marl-sa")
-            for k, r in enumerate((m or {}).get("rounds", []), start=1):
-                lines.append("| %s | %d | %s | %s | %s | %s | %s | %s |" % (
-                    map_name, k, "search" if k == 1 else "round %d copy" % (k - 1),
-                    f(r["goal_rate"], 4), f(r["cost_ratio"], 3), f(r["bound"], 3),
-                    f(r["collision_rate"], 4), f(r["deadlock_rate"], 4)))
+            s = summaries[(map_name, drones)]
+            for method in args.methods:
+                m = s["methods"].get(method)
+                if not m:
+                    continue
+                lines.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s |" % (
+                    map_name, drones, method, f(m["goal_rate"], 4), f(m["mean_team_cost"], 2),
+                    f(m["cost_ratio"], 3), f(m["collision_rate"], 4), f(m["deadlock_rate"], 4),
+                    f(m["train_seconds"], 0)))
+            lines.append("| %s | %d | optimal (CBS) | 1.0000 | %s | 1.000 | 0 | 0 | - |" % (
+                map_name, drones, f(s["optimal_mean"], 2)))
+    if "marl-sa" in args.methods:
+        lines += ["", "Per map: the search module, MARL-SA's learner after each round (drone 0 "
+                  "flies the round's network among that round's other drones: round 1 the search "
+                  "module, round k round k - 1's frozen copy), each round's bound (the best "
+                  "response of drone 0 against the same other drones, `--bounds`; n/a: not run) "
+                  "and the optimum (1.000 by definition of the ratio; its mean team cost in "
+                  "brackets). Goal rate, collisions and deadlocks: MARL-SA deployed (every drone "
+                  "flies the final network).", "",
+                  "| map | drones | search | " + " | ".join(
+                      "round %d | bound %d" % (k, k) for k in range(1, args.rounds + 1)) +
+                  " | optimum | MARL-SA deployed | goal rate | collision rate | deadlock rate |",
+                  "|---|---|---|" + "---|---|" * args.rounds + "---|---|---|---|---|"]
+        for drones in args.drones:
+            for map_name in args.maps:
+                s = summaries[(map_name, drones)]
+                m = s["methods"].get("marl-sa")
+                if not m:
+                    continue
+                srch = s["methods"].get("search", {})
+                cells = []
+                for r in m["rounds"]:
+                    cells += [f(r["cost_ratio"]), f(r["bound"])]
+                lines.append("| %s | %d | %s | %s | 1.000 (%s) | %s | %s | %s | %s |" % (
+                    map_name, drones, f(srch.get("cost_ratio")), " | ".join(cells),
+                    f(s["optimal_mean"], 2), f(m["cost_ratio"]), f(m["goal_rate"], 4),
+                    f(m["collision_rate"], 4), f(m["deadlock_rate"], 4)))
+        lines += ["", "Each round's learner among its round's other drones, with its bound:", "",
+                  "| map | drones | round | others | goal rate | cost ratio | bound | bound: tasks,"
+                  " over the state limit | collision rate | deadlock rate |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for drones in args.drones:
+            for map_name in args.maps:
+                m = summaries[(map_name, drones)]["methods"].get("marl-sa")
+                for k, r in enumerate((m or {}).get("rounds", []), start=1):
+                    bnote = "-" if r["bound_episodes"] is None else "%d x %d repeats, %d%s" % (
+                        r["bound_episodes"], len(r["bound_per_repeat"]), r["bound_limit_hit"],
+                        ", %d timed out" % r["bound_timeouts"] if r["bound_timeouts"] else "")
+                    lines.append("| %s | %d | %d | %s | %s | %s | %s | %s | %s | %s |" % (
+                        map_name, drones, k, "search" if k == 1 else "round %d copy" % (k - 1),
+                        f(r["goal_rate"], 4), f(r["cost_ratio"], 3), f(r["bound"], 3), bnote,
+                        f(r["collision_rate"], 4), f(r["deadlock_rate"], 4)))
+        for drones in args.drones:
+            rows, below = targets(args, summaries, drones)
+            if not rows:
+                continue
+            lines += ["", "Targets (%d drones): round 1 within 0.01 of its bound at a goal rate "
+                      ">= 0.999 and no more collisions than search; round %d (the final round, "
+                      "its learner among round %d's copies) below the round-1 bound on at least "
+                      "two maps." % (drones, args.rounds, args.rounds - 1), "",
+                      "| map | round 1 | bound 1 | round 1 goal rate | round 1 target | round %d |"
+                      " below bound 1 |" % args.rounds, "|---|---|---|---|---|---|---|"]
+            for map_name, r1, last, ok, fin, _ in rows:
+                lines.append("| %s | %s | %s | %s | %s | %s | %s |" % (
+                    map_name, f(r1["cost_ratio"]), f(r1["bound"]), f(r1["goal_rate"], 4),
+                    "met" if ok else "missed", f(last["cost_ratio"]), "yes" if fin else "no"))
+            lines += ["", "Final round below the round-1 bound on %d of %d maps: %s." % (
+                below, len(rows), "met" if below >= 2 else "missed")]
+    if any("references" in summaries[k] for k in summaries):
+        lines += ["", "References per map and drone count (`--references`), per task from "
+                  "`skylane-eval --per-episode` on the same evaluation tasks: reference = the CBS "
+                  "optimum where it proves it within %d ms, else the best proven lower bound "
+                  "(bounded-cbs's or the sum of shortest paths); cost = total team cost / total "
+                  "reference on the tasks the policy finished with every drone arrived (an upper "
+                  "bound of the ratio to the optimum where the reference is a lower bound). "
+                  "Cells: goal rate / collision rate / deadlock rate / cost." % args.solver_time_ms,
+                  "", "| map | drones | tasks (optimum proven) | search | search (fleet) | "
+                  "MARL-SA deployed | MARL-SA round 1 among search: goal / ratio | bound 1 |",
+                  "|---|---|---|---|---|---|---|---|"]
+        cell = lambda p: "n/a" if p is None else "%s / %s / %s / %s" % (
+            f(p["goal_rate"], 4), f(p["collision_rate"], 3), f(p["deadlock_rate"], 3),
+            f(p["cost_over_reference"]))
+        for drones in args.drones:
+            for map_name in args.maps:
+                s = summaries[(map_name, drones)]
+                ref = s.get("references")
+                if not ref:
+                    continue
+                m = s["methods"].get("marl-sa")
+                r1 = m["rounds"][0] if m and m["rounds"] else None
+                lines.append("| %s | %d | %d (%d) | %s | %s | %s | %s | %s |" % (
+                    map_name, drones, ref["tasks"], ref["optimal_proven"],
+                    cell(ref["policies"].get("search")), cell(ref["policies"].get("search (fleet)")),
+                    cell(ref["policies"].get("marl-sa deployed")),
+                    "n/a" if not r1 else "%s / %s" % (f(r1["goal_rate"], 4), f(r1["cost_ratio"])),
+                    "n/a" if not r1 else f(r1["bound"]) + (
+                        " (%d over the limit, %d timed out)" % (r1["bound_limit_hit"],
+                                                               r1["bound_timeouts"])
+                        if r1["bound_limit_hit"] or r1["bound_timeouts"] else "")))
     lines += ["", "Mean team cost and cost ratio average the repeats in which at least one "
-              "evaluation episode finished with every drone arrived (n/a: none did).", "",
+              "evaluation episode finished with every drone arrived (n/a: none did); the learner's "
+              "cost ratios are over the tasks the optimal solver proved (with many drones not "
+              "all: see `optimal_solved` in results.json).", "",
               "Figures: `fig5_goal_rate.png`, `fig6_team_cost.png` (all maps) and "
-              "`curves_MAP.png` (one per map).", ""]
+              "`curves_MAP.png` (one per map); `_Nd` before `.png` for N drones other than 3.", ""]
     with open(os.path.join(args.out, "RESULTS.md"), "w") as fh:
         fh.write("\n".join(lines))
     print("\n".join(lines))
@@ -296,9 +573,11 @@ def main():
     ap.add_argument("--quick", action="store_true", help="episodes per round 300, eval 200")
     ap.add_argument("--episodes-per-round", type=int, default=30000)
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--drones", type=int, default=3)
+    ap.add_argument("--drones", type=int, nargs="+", default=[3])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--eval-episodes", type=int, default=1000)
+    ap.add_argument("--eval-episodes-for", nargs="+", default=[], metavar="MAP[:DRONES]=N",
+                    help="fewer (or more) evaluation tasks for a map or a map and drone count")
     ap.add_argument("--maps", nargs="+", default=MAPS)
     ap.add_argument("--methods", nargs="+", default=METHODS)
     ap.add_argument("--jobs", type=int, default=2, help="learner processes in parallel")
@@ -312,7 +591,21 @@ def main():
                     help="evaluation tasks the bounds are computed on (the first N)")
     ap.add_argument("--bound-states", type=int, default=300000,
                     help="best-response states per task before it gives up")
+    ap.add_argument("--bound-rounds", type=int, default=1000,
+                    help="bounds for the first K rounds only")
+    ap.add_argument("--bound-timeout", type=float, default=0,
+                    help="seconds one bound may take (0 = no limit); over it: not finished")
+    ap.add_argument("--bound-cache", default=None,
+                    help="folder of round-1 bounds shared between settings (default OUT/bounds)")
+    ap.add_argument("--references", action="store_true",
+                    help="per task references (optimum or proven lower bound), the search module "
+                    "with the fleet rule and the deployed network, from skylane-eval")
+    ap.add_argument("--solver-time-ms", type=int, default=1000,
+                    help="the optimal solver's limit per task (bounds, references)")
     args = ap.parse_args(argv)
+    args.eval_for = parse_eval_for(args.eval_episodes_for)
+    if args.bound_cache is None:
+        args.bound_cache = os.path.join(args.out, "bounds")
     if args.quick:
         if "--episodes-per-round" not in argv:
             args.episodes_per_round = 300
@@ -328,40 +621,46 @@ def main():
     if not any(a.startswith("--baseline-train-every") for a in extra):
         every = "4" if args.episodes_per_round > 1000 else "1"
         extra = ["--baseline-train-every", every] + extra
+    if not any(a.startswith("--solver-time-ms") for a in extra):
+        extra = extra + ["--solver-time-ms", str(args.solver_time_ms)]
     args.learner_flags = extra
     learner = find_learner(args.learner)
     os.makedirs(args.out, exist_ok=True)
     command = "/usr/bin/python3 tools/experiment/run_experiment.py " + " ".join(sys.argv[1:])
     t0 = time.time()
-    # Largest maps first: the longest jobs start first and the short ones fill in.
+    # Largest maps and fleets first: the longest jobs start first and the short ones fill in.
     order = sorted(args.maps, key=lambda m: -MAPS.index(m) if m in MAPS else 0)
     slow_first = sorted(args.methods, key=lambda x: ["independent", "shared", "marl-sa",
                                                      "search"].index(x) if x in METHODS else 0)
-    jobs = [(m, s, meth) for m in order for meth in slow_first
-            for s in range(1, args.repeats + 1)]
+    jobs = [(m, d, s, meth) for d in sorted(args.drones, reverse=True) for m in order
+            for meth in slow_first for s in range(1, args.repeats + 1)]
     per_run = {}
     if args.plot_only:
-        for m, s, meth in jobs:
-            with open(os.path.join(run_dir(args, m, s, meth), "summary.json")) as f:
-                per_run.setdefault((m, s), []).append(json.load(f))
+        for m, d, s, meth in jobs:
+            with open(os.path.join(run_dir(args, m, d, s, meth), "summary.json")) as f:
+                per_run.setdefault((m, d, s), []).append(json.load(f))
     else:
         print("running %d learner jobs (%d at a time) into %s" % (len(jobs), args.jobs, args.out))
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {j: pool.submit(run_one, args, learner, j[0], j[1], j[2], extra)
-                       for j in jobs}
+            futures = {j: pool.submit(run_one, args, learner, *j, extra) for j in jobs}
             for j, fut in futures.items():
-                per_run.setdefault((j[0], j[1]), []).append(fut.result())
+                per_run.setdefault(j[:3], []).append(fut.result())
     results = {k: merge(v) for k, v in per_run.items()}
+    steps = []
     if args.bounds and "marl-sa" in args.methods:
+        steps.append(run_bounds)
+    if args.references:
+        steps.append(run_references)
+    for step in steps:
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {k: pool.submit(run_bounds, args, learner, k[0], k[1], r)
-                       for k, r in results.items()}
+            futures = {k: pool.submit(step, args, learner, *k, r) for k, r in results.items()}
             results = {k: fut.result() for k, fut in futures.items()}
     seconds = time.time() - t0
     summaries = aggregate(args, results)
     with open(os.path.join(args.out, "results.json"), "w") as f:
-        json.dump(summaries, f, indent=2)
-    plot(args, summaries)
+        json.dump({"%s:%dd" % k: v for k, v in summaries.items()}, f, indent=2)
+    for drones in args.drones:
+        plot(args, summaries, drones)
     table(args, summaries, seconds, command)
 
 
