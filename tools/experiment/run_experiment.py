@@ -78,6 +78,9 @@ def run_one(args, learner, map_name, drones, seed, method, extra):
            "--eval-episodes", str(eval_episodes(args, map_name, drones)),
            "--checkpoint-every", "0"] + extra
     if args.resume:
+        if os.path.exists(os.path.join(out, "summary.json")):  # finished: kept as it is
+            with open(os.path.join(out, "summary.json")) as f:
+                return json.load(f)
         cmd.append("--resume")
     t0 = time.time()
     with open(os.path.join(out, "learner.log"), "w") as log:
@@ -108,69 +111,76 @@ def run_eval(cmd, timeout):
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def run_bounds(args, learner, map_name, drones, seed, summary):
-    """Each round's bound for one MARL-SA run (skylane-eval best-response on its eval tasks).
+def bound_params(args, map_name, drones, summary):
+    return {"map": map_name, "drones": drones, "eval_seed": summary["eval_seed"],
+            "episodes": min(args.bound_episodes, eval_episodes(args, map_name, drones)),
+            "states": args.bound_states}
 
-    Kept in the run's bounds.json (re-used by --plot-only and --resume); the round-1 bound (the
-    other drones fly the search module, so it depends on the tasks only) also in --bound-cache,
-    where another setting's run on the same tasks finds it."""
+
+def run_bound(args, learner, map_name, drones, seed, summary, k):
+    """Round k's bound of one MARL-SA run: the best response of drone 0 on the run's evaluation
+    tasks (skylane-eval best-response) against round k's other drones (round 1: the search module;
+    round k: round k - 1's frozen network). Kept in the run's bound_roundK.json (re-used by
+    --resume and --plot-only; --plot-only never computes one); the round-1 bound depends on the
+    tasks only, so it is also kept in --bound-cache, where another setting's run on the same tasks
+    finds it. Returns None when it is not there (--plot-only)."""
     out = run_dir(args, map_name, drones, seed, "marl-sa")
-    m = summary.get("methods", {}).get("marl-sa")
-    if not m:
-        return summary
-    episodes = min(args.bound_episodes, eval_episodes(args, map_name, drones))
-    params = {"map": map_name, "drones": drones, "eval_seed": summary["eval_seed"],
-              "episodes": episodes, "states": args.bound_states}
-    saved_path = os.path.join(out, "bounds.json")
-    saved = {}
-    if (args.plot_only or args.resume) and os.path.exists(saved_path):
-        with open(saved_path) as f:
-            data = json.load(f)
-        if data.get("params") == params:
-            saved = data.get("rounds", {})
+    params = bound_params(args, map_name, drones, summary)
+    path = os.path.join(out, "bound_round%d.json" % k)
     cache = os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d.json" % (
-        map_name, drones, summary["eval_seed"], episodes, args.bound_states))
-    for k, r in enumerate(m.get("rounds", []), start=1):
-        if k > args.bound_rounds:
-            break
-        if str(k) in saved:
-            r["bound"] = saved[str(k)]
-            continue
-        if k == 1 and os.path.exists(cache):
-            with open(cache) as f:
-                r["bound"] = json.load(f)
-            saved["1"] = r["bound"]
-            continue
-        cmd = [find_eval(learner), "--map", map_name, "--policy", "best-response",
-               "--drones", str(drones), "--episodes", str(episodes),
-               "--seed", str(summary["eval_seed"]), "--compare-optimal", "--json", "--quiet",
-               "--best-response-states", str(args.bound_states),
-               "--solver-time-ms", str(args.solver_time_ms)]
-        if k == 1:
-            cmd += ["--others", "search"]
-        else:
-            cmd += ["--others", "dqn", "--weights",
-                    os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
-        t0 = time.time()
-        b = run_eval(cmd, args.bound_timeout)
-        if b is None:
-            r["bound"] = {"cost_ratio": None, "episodes": episodes, "timeout": args.bound_timeout}
-        else:
-            r["bound"] = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
-                          "episodes": episodes, "limit_hit": b.get("best_response_limit_hit"),
-                          "unsolvable": b.get("best_response_unsolvable"),
-                          "seconds": time.time() - t0}
-        saved[str(k)] = r["bound"]
-        if k == 1 and b is not None:
-            os.makedirs(args.bound_cache, exist_ok=True)
-            with open(cache, "w") as f:
-                json.dump(r["bound"], f)
-    with open(saved_path, "w") as f:
-        json.dump({"params": params, "rounds": saved}, f, indent=1)
-    print("  %-12s %2d drones seed %d bounds: %s" % (map_name, drones, seed, ", ".join(
-        "round %d %s" % (k, r["bound"]["cost_ratio"]) for k, r in
-        enumerate(m.get("rounds", []), start=1) if "bound" in r)), flush=True)
-    return summary
+        map_name, drones, summary["eval_seed"], params["episodes"], params["states"]))
+    for p in ([path] if args.plot_only or args.resume else []) + ([cache] if k == 1 else []):
+        if os.path.exists(p):
+            with open(p) as f:
+                data = json.load(f)
+            if data.get("params") == params:
+                return data["bound"]
+    if args.plot_only:
+        return None
+    cmd = [find_eval(learner), "--map", map_name, "--policy", "best-response",
+           "--drones", str(drones), "--episodes", str(params["episodes"]),
+           "--seed", str(summary["eval_seed"]), "--compare-optimal", "--json", "--quiet",
+           "--best-response-states", str(args.bound_states),
+           "--solver-time-ms", str(args.solver_time_ms)]
+    if k == 1:
+        cmd += ["--others", "search"]
+    else:
+        cmd += ["--others", "dqn", "--weights", os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
+    t0 = time.time()
+    b = run_eval(cmd, args.bound_timeout)
+    if b is None:
+        bound = {"cost_ratio": None, "episodes": params["episodes"], "timeout": args.bound_timeout}
+    else:
+        bound = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
+                 "episodes": params["episodes"], "limit_hit": b.get("best_response_limit_hit"),
+                 "unsolvable": b.get("best_response_unsolvable"), "seconds": time.time() - t0}
+    targets_ = [path] + ([cache] if k == 1 and b is not None else [])
+    for p in targets_:
+        os.makedirs(os.path.dirname(p), exist_ok=True)
+        with open(p + ".tmp", "w") as f:
+            json.dump({"params": params, "bound": bound}, f, indent=1)
+        os.replace(p + ".tmp", p)
+    print("  %-12s %2d drones seed %d round %d bound %s (%.0fs)" % (
+        map_name, drones, seed, k, bound["cost_ratio"], time.time() - t0), flush=True)
+    return bound
+
+
+def run_bounds(args, learner, results):
+    """Every MARL-SA run's bounds: all round-1 bounds first, the cheap maps first (the round-1
+    bound is what the targets need), then the later rounds."""
+    runs = [key for key in results if "marl-sa" in results[key].get("methods", {})]
+    todo = [(key, k) for k in range(1, min(args.rounds, args.bound_rounds) + 1) for key in runs
+            if len(results[key]["methods"]["marl-sa"].get("rounds", [])) >= k]
+    order = {"near-grid9": 0, "near-grid20": 1, "aoba18": 2, "aoba43": 3}  # cheapest first
+    todo.sort(key=lambda t: (t[1], t[0][1], order.get(t[0][0], len(order)), t[0][2]))
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {t: pool.submit(run_bound, args, learner, *t[0], results[t[0]], t[1])
+                   for t in todo}
+        for (key, k), fut in futures.items():
+            bound = fut.result()
+            if bound is not None:
+                results[key]["methods"]["marl-sa"]["rounds"][k - 1]["bound"] = bound
+    return results
 
 
 def merge(summaries):
@@ -216,6 +226,8 @@ def run_references(args, learner, map_name, drones, seed, summary):
     for name, flags in policies.items():
         path = os.path.join(out, name.replace(" ", "_").replace("(", "").replace(")", "")
                             + ".jsonl")
+        if args.plot_only and not os.path.exists(path):
+            continue
         if not ((args.plot_only or args.resume) and os.path.exists(path)):
             t0 = time.time()
             if run_eval([find_eval(learner)] + base + flags +
@@ -225,6 +237,8 @@ def run_references(args, learner, map_name, drones, seed, summary):
             print("  %-12s %2d drones seed %d reference %-16s %.0fs" % (
                 map_name, drones, seed, name, time.time() - t0), flush=True)
         lines[name] = read_lines(path)
+    if "reference" not in lines:
+        return summary
     ref = []
     for e in lines["reference"]:
         if e.get("optimal_cost") is not None:
@@ -583,7 +597,8 @@ def main():
     ap.add_argument("--jobs", type=int, default=2, help="learner processes in parallel")
     ap.add_argument("--out", default=os.path.join(ROOT, "experiment-out"))
     ap.add_argument("--learner", default=None)
-    ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep finished runs, their bounds and references; resume the others")
     ap.add_argument("--plot-only", action="store_true", help="re-plot existing runs")
     ap.add_argument("--bounds", action="store_true",
                     help="each MARL-SA round's exact bound (skylane-eval best-response)")
@@ -646,14 +661,12 @@ def main():
             for j, fut in futures.items():
                 per_run.setdefault(j[:3], []).append(fut.result())
     results = {k: merge(v) for k, v in per_run.items()}
-    steps = []
     if args.bounds and "marl-sa" in args.methods:
-        steps.append(run_bounds)
+        results = run_bounds(args, learner, results)
     if args.references:
-        steps.append(run_references)
-    for step in steps:
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {k: pool.submit(step, args, learner, *k, r) for k, r in results.items()}
+            futures = {k: pool.submit(run_references, args, learner, *k, r)
+                       for k, r in results.items()}
             results = {k: fut.result() for k, fut in futures.items()}
     seconds = time.time() - t0
     summaries = aggregate(args, results)
