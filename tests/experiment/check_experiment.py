@@ -77,6 +77,8 @@ def main():
                    "| near-grid9 | 4 | 20 (20) |"):
         if needle not in text:
             fail("RESULTS.md lacks '%s':\n%s" % (needle, text))
+    if "Targets (4 drones)" in text:
+        fail("RESULTS.md has a targets table for 4 drones (the targets are for 3)")
     for png in ("fig5_goal_rate.png", "fig6_team_cost_4d.png", "curves_near-grid9_4d.png"):
         if not os.path.exists(os.path.join(work, png)):
             fail("no " + png)
@@ -93,7 +95,7 @@ def main():
         fail("--plot-only failed:\n" + r.stdout[-2000:] + r.stderr[-2000:])
     with open(os.path.join(work, "RESULTS.md")) as f:
         again = f.read()
-    strip = lambda t: [l for l in t.splitlines() if "Wall time" not in l and "Command:" not in l]
+    strip = lambda t: [l for l in t.splitlines() if "drones, 2 rounds" not in l and "Command:" not in l]
     if strip(again) != strip(text):
         fail("--plot-only tables differ from the first run's")
     print("ok: bounds, references and tables for 3 and 4 drones")

@@ -458,11 +458,13 @@ def table(args, summaries, seconds, command):
     lines += ["%s drones, %d rounds x %d episodes per round, %d repeats (seeds 1..%d); greedy "
               "evaluation of each method's final policy on %s held-back seeded tasks per repeat "
               "(per map: %s); cost ratio = method team cost / optimal team cost on the tasks both "
-              "finished. Wall time %.0f s." % (
+              "finished. %s" % (
                   " / ".join(str(d) for d in args.drones), args.rounds, args.episodes_per_round,
                   args.repeats, args.repeats, " / ".join(str(e) for e in ev), ", ".join(
                       "%s %d drones %d" % (m, d, summaries[(m, d)]["eval_episodes"])
-                      for m in args.maps for d in args.drones), seconds), ""]
+                      for m in args.maps for d in args.drones),
+                  "Re-made from the saved runs (--plot-only)." if seconds is None else
+                  "Wall time %.0f s." % seconds), ""]
     lines += ["| map | drones | method | goal rate | mean team cost | cost ratio | collision rate |"
               " deadlock rate | train s |", "|---|---|---|---|---|---|---|---|---|"]
     for drones in args.drones:
@@ -519,7 +521,7 @@ def table(args, summaries, seconds, command):
                         map_name, drones, k, "search" if k == 1 else "round %d copy" % (k - 1),
                         f(r["goal_rate"], 4), f(r["cost_ratio"], 3), f(r["bound"], 3), bnote,
                         f(r["collision_rate"], 4), f(r["deadlock_rate"], 4)))
-        for drones in args.drones:
+        for drones in [d for d in args.drones if d == 3]:  # the targets are for 3 drones
             rows, below = targets(args, summaries, drones)
             if not rows:
                 continue
@@ -668,7 +670,7 @@ def main():
             futures = {k: pool.submit(run_references, args, learner, *k, r)
                        for k, r in results.items()}
             results = {k: fut.result() for k, fut in futures.items()}
-    seconds = time.time() - t0
+    seconds = None if args.plot_only else time.time() - t0
     summaries = aggregate(args, results)
     with open(os.path.join(args.out, "results.json"), "w") as f:
         json.dump({"%s:%dd" % k: v for k, v in summaries.items()}, f, indent=2)
