@@ -15,7 +15,16 @@ Everything else is passed to skylane-learner after `--`, e.g. `-- --input-skip 3
 against that round's other drones (round 1: the search module; round k: the frozen network of
 round k - 1), from `skylane-eval --policy best-response --others search|dqn` on the same
 evaluation tasks; the round table then shows each round's learner (drone 0 among that round's
-other drones) next to its bound.
+other drones) next to its bound. Each bound is one skylane-eval process on every evaluation
+task of the run (fewer with --bound-episodes; --eval-episodes-for MAP=N gives a map fewer tasks,
+which keeps the learner and its bound on the same tasks where the bound is slow), kept in the
+run's folder as it finishes; all round-1 bounds run first, the cheap maps first.
+
+`--drones 5 10 15` runs every size; `--references` adds, per task of each size, the reference
+cost (the CBS optimum where it proves it within --solver-time-ms, else the best proven lower
+bound), the search module with the fleet rule and MARL-SA's deployed network, each as its cost
+over the reference. `--resume` keeps what finished (runs, bounds, references); `--plot-only`
+re-makes the tables and figures from it.
 """
 import argparse
 import csv
