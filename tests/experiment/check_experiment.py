@@ -95,7 +95,8 @@ def main():
         fail("--plot-only failed:\n" + r.stdout[-2000:] + r.stderr[-2000:])
     with open(os.path.join(work, "RESULTS.md")) as f:
         again = f.read()
-    strip = lambda t: [l for l in t.splitlines() if "drones, 2 rounds" not in l and "Command:" not in l]
+    strip = lambda t: [l for l in t.splitlines()
+                       if "drones, 2 rounds" not in l and "Command:" not in l]
     if strip(again) != strip(text):
         fail("--plot-only tables differ from the first run's")
     print("ok: bounds, references and tables for 3 and 4 drones")

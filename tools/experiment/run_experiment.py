@@ -154,7 +154,8 @@ def run_bound(args, learner, map_name, drones, seed, summary, k):
     if k == 1:
         cmd += ["--others", "search"]
     else:
-        cmd += ["--others", "dqn", "--weights", os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
+        cmd += ["--others", "dqn", "--weights",
+                os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
     t0 = time.time()
     b = run_eval(cmd, args.bound_timeout)
     if b is None:
@@ -163,8 +164,7 @@ def run_bound(args, learner, map_name, drones, seed, summary, k):
         bound = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
                  "episodes": params["episodes"], "limit_hit": b.get("best_response_limit_hit"),
                  "unsolvable": b.get("best_response_unsolvable"), "seconds": time.time() - t0}
-    targets_ = [path] + ([cache] if k == 1 and b is not None else [])
-    for p in targets_:
+    for p in [path] + ([cache] if k == 1 and b is not None else []):
         os.makedirs(os.path.dirname(p), exist_ok=True)
         with open(p + ".tmp", "w") as f:
             json.dump({"params": params, "bound": bound}, f, indent=1)
@@ -570,7 +570,8 @@ def table(args, summaries, seconds, command):
                 r1 = m["rounds"][0] if m and m["rounds"] else None
                 lines.append("| %s | %d | %d (%d) | %s | %s | %s | %s | %s |" % (
                     map_name, drones, ref["tasks"], ref["optimal_proven"],
-                    cell(ref["policies"].get("search")), cell(ref["policies"].get("search (fleet)")),
+                    cell(ref["policies"].get("search")),
+                    cell(ref["policies"].get("search (fleet)")),
                     cell(ref["policies"].get("marl-sa deployed")),
                     "n/a" if not r1 else "%s / %s" % (f(r1["goal_rate"], 4), f(r1["cost_ratio"])),
                     "n/a" if not r1 else f(r1["bound"]) + (
