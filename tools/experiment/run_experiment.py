@@ -464,12 +464,14 @@ def table(args, summaries, seconds, command):
              "Every skylane-learner run also got `%s` (the script's defaults plus what came"
              " after `--`)." % " ".join(args.learner_flags), ""]
     ev = sorted(set(summaries[k]["eval_episodes"] for k in summaries))
-    lines += ["%s drones, %d rounds x %d episodes per round, %d repeats (seeds 1..%d); greedy "
+    repeats = "1 repeat (seed 1)" if args.repeats == 1 else "%d repeats (seeds 1..%d)" % (
+        args.repeats, args.repeats)
+    lines += ["%s drones, %d rounds x %d episodes per round, %s; greedy "
               "evaluation of each method's final policy on %s held-back seeded tasks per repeat "
               "(per map: %s); cost ratio = method team cost / optimal team cost on the tasks both "
               "finished. %s" % (
                   " / ".join(str(d) for d in args.drones), args.rounds, args.episodes_per_round,
-                  args.repeats, args.repeats, " / ".join(str(e) for e in ev), ", ".join(
+                  repeats, " / ".join(str(e) for e in ev), ", ".join(
                       "%s %d drones %d" % (m, d, summaries[(m, d)]["eval_episodes"])
                       for m in args.maps for d in args.drones),
                   "Re-made from the saved runs (--plot-only)." if seconds is None else
