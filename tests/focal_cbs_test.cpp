@@ -9,28 +9,13 @@
 #include "common/policy/plan_policy.h"
 #include "common/solver/optimal_solver.h"
 #include "graph_fixtures.h"
+#include "plan_replay.h"
 
 namespace skylane {
 namespace {
 
+using testing_fixtures::ExpectReplays;
 using testing_fixtures::MakeGraph;
-
-void ExpectReplays(const std::shared_ptr<const Graph>& graph, const Task& task,
-                   const std::vector<TimedPath>& paths, int max_steps) {
-  WorldConfig wc;
-  wc.max_steps = max_steps;
-  World world(graph, wc);
-  std::vector<PlanPolicy> drones(task.NumDrones());
-  std::vector<Policy*> ps;
-  for (int i = 0; i < task.NumDrones(); ++i) {
-    drones[i].SetPath(paths[i]);
-    ps.push_back(&drones[i]);
-  }
-  const EpisodeStats stats = RunEpisode(world, task, ps);
-  EXPECT_EQ(stats.collisions, 0);
-  EXPECT_TRUE(stats.AllArrived());
-  EXPECT_EQ(stats.team_cost, PathsCost(paths));
-}
 
 TEST(FocalCbs, RejectsAWeightBelowOne) {
   auto sp = std::make_shared<const ShortestPaths>(MakeGraph(2, {{0, 1, 1.0}}));
@@ -79,7 +64,7 @@ TEST(FocalCbs, WithinTheWeightOfTheOptimumOnAobaTasks) {
       EXPECT_LE(r.cost, w * r.lower_bound + 1e-9) << "episode " << ep << " w " << w;
       const CheckResult c = CheckPaths(*m.graph, task, r.paths);
       EXPECT_TRUE(c.ok) << c.Summary();
-      ExpectReplays(m.graph, task, r.paths, DefaultMaxSteps(*sp));
+      ExpectReplays(m.graph, task, r.paths, true, DefaultMaxSteps(*sp));
     }
   }
   EXPECT_GE(compared, 80);  // most of the 3 x 30 tasks are solved by both

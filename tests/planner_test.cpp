@@ -11,31 +11,13 @@
 #include "common/solver/joint_search.h"
 #include "common/solver/sipp_planner.h"
 #include "graph_fixtures.h"
+#include "plan_replay.h"
 
 namespace skylane {
 namespace {
 
+using testing_fixtures::ExpectReplays;
 using testing_fixtures::MakeGraph;
-
-// Replays `paths` in a World and expects every drone to arrive with no collision at the planned
-// cost.
-void ExpectReplays(const std::shared_ptr<const Graph>& graph, const Task& task,
-                   const std::vector<TimedPath>& paths, bool vanish, int max_steps) {
-  WorldConfig wc;
-  wc.vanish_at_goal = vanish;
-  wc.max_steps = max_steps;
-  World world(graph, wc);
-  std::vector<PlanPolicy> drones(task.NumDrones());
-  std::vector<Policy*> ps;
-  for (int i = 0; i < task.NumDrones(); ++i) {
-    drones[i].SetPath(paths[i]);
-    ps.push_back(&drones[i]);
-  }
-  const EpisodeStats stats = RunEpisode(world, task, ps);
-  EXPECT_EQ(stats.collisions, 0);
-  EXPECT_TRUE(stats.AllArrived());
-  EXPECT_EQ(stats.team_cost, PathsCost(paths));
-}
 
 TEST(ReservationTable, OppositeFlightsBlockTheirWholeSpan) {
   // 0 -(3 steps)- 1

@@ -5,5 +5,5 @@ skylane_library(solver SOURCES best_response.cpp cbs_conflict.cpp cbs_timeline.c
                                drp_planner.cpp drp_space_time.cpp focal_astar.cpp focal_cbs.cpp
                                joint_astar.cpp joint_search.cpp optimal_solver.cpp
                                optimum_comparison.cpp safe_intervals.cpp sipp_planner.cpp
-                               space_time_astar.cpp
+                               space_time_astar.cpp cbs_heuristic.cpp
                 DEPS skylane_core skylane_paths skylane_policy)

@@ -73,20 +73,7 @@ bool PlanAgentFocal(const ShortestPaths& sp, NodeId start, NodeId goal, const Ag
       for (int64_t x = k; x != -1; x = labels.at(x).parent) {
         states.emplace_back(static_cast<NodeId>(x % n), static_cast<int>(x / n));
       }
-      std::reverse(states.begin(), states.end());
-      NodeId x = u;
-      int tx = t;
-      while (x != goal) {
-        const NodeId y = sp.NextHop(x, goal);
-        tx += g.Steps(x, y);
-        x = y;
-        states.emplace_back(x, tx);
-      }
-      out->clear();
-      for (size_t i = 1; i < states.size(); ++i) {
-        out->push_back(
-            Move{states[i - 1].first, states[i].first, states[i - 1].second, states[i].second});
-      }
+      BuildPlan(sp, goal, std::move(states), out);
       return true;
     }
     if (!c.VertexBlocked(u, t + 1)) relax(u, t + 1, k, conf + cat.At(u, t + 1));

@@ -1,5 +1,7 @@
 #include "common/solver/focal_cbs.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -10,6 +12,7 @@
 
 #include "common/solver/cbs_conflict.h"
 #include "common/solver/cbs_constraint.h"
+#include "common/solver/cbs_heuristic.h"
 #include "common/solver/cbs_plan.h"
 #include "common/solver/cbs_timeline.h"
 #include "common/solver/conflict_table.h"
@@ -27,7 +30,10 @@ struct FocalNode {
   cbs::Plan plan;              // the replanned path of constraint.agent
   int plan_bound = 0;          // its low-level lower bound
   int cost = 0;
-  int bound = 0;  // sum of the drones' low-level lower bounds: no plan below it in this subtree
+  int bound_sum = 0;  // sum of the drones' low-level lower bounds
+  // No plan below this node costs less: bound_sum (each drone's bound raised to its exact
+  // optimum where the heuristic computed it) plus the pairwise heuristic, at least the parent's.
+  int bound = 0;
   int conflicts = 0;
   int depth = 0;
 };
@@ -96,6 +102,23 @@ FocalResult FocalCbs::Solve(const Task& task) const {
   };
 
   std::deque<FocalNode> nodes;  // plans stay put while children are added
+  cbs::PairwiseHeuristic heuristic(*paths_, task, vanish, options_.pair_max_nodes);
+  const bool use_h = options_.pairwise_heuristic && n > 1;
+  // A node's bound from its drones' low-level bounds and the heuristic; false: no solution below.
+  auto node_bound = [&](const std::vector<std::vector<cbs::Constraint>>& cs,
+                        const std::vector<cbs::Timeline>& tls, const std::vector<int>& lbs,
+                        int* out) {
+    int sum = 0;
+    for (int b : lbs) sum += b;
+    *out = sum;
+    if (!use_h) return true;
+    const cbs::PairwiseHeuristic::Value v = heuristic.Evaluate(cs, tls);
+    if (v.infeasible) return false;
+    sum = v.h;
+    for (int i = 0; i < n; ++i) sum += std::max(lbs[i], v.individual[i]);
+    *out = sum;
+    return true;
+  };
   std::vector<cbs::Plan> root_plans(n);
   std::vector<int> root_bounds(n, 0);
   {
@@ -154,11 +177,17 @@ FocalResult FocalCbs::Solve(const Task& task) const {
   {
     FocalNode root;
     for (const cbs::Plan& p : root_plans) root.cost += cbs::Arrival(p);
-    for (int b : root_bounds) root.bound += b;
+    for (int b : root_bounds) root.bound_sum += b;
     std::vector<const cbs::Plan*> plans(n);
     for (int i = 0; i < n; ++i) plans[i] = &root_plans[i];
     cbs::FoundConflict fc;
-    root.conflicts = cbs::FindConflicts(timelines_of(plans), vanish, &fc);
+    const std::vector<cbs::Timeline> tls = timelines_of(plans);
+    root.conflicts = cbs::FindConflicts(tls, vanish, &fc);
+    root.bound = root.bound_sum;
+    if (root.conflicts > 0 &&
+        !node_bound(std::vector<std::vector<cbs::Constraint>>(n), tls, root_bounds, &root.bound)) {
+      return finish(SolveStatus::kInfeasible, "two drones cannot both reach their goals");
+    }
     nodes.push_back(std::move(root));
     bound = nodes[0].bound;
     add(0);
@@ -208,15 +237,23 @@ FocalResult FocalCbs::Solve(const Task& task) const {
       }
       return finish(SolveStatus::kSolved, "");
     }
-    cbs::Constraint children[2];
-    if (fc.vertex) {
-      children[0] = cbs::Constraint{true, fc.a, fc.u, kNoNode, fc.time, fc.time};
-      children[1] = cbs::Constraint{true, fc.b, fc.u, kNoNode, fc.time, fc.time};
-    } else {
-      const int k = g.Steps(fc.u, fc.v);
-      children[0] = cbs::Constraint{false, fc.a, fc.u, fc.v, fc.ta, fc.tb + k - 1};
-      children[1] = cbs::Constraint{false, fc.b, fc.v, fc.u, fc.tb, fc.ta + k - 1};
+    std::vector<std::vector<cbs::Constraint>> node_constraints;
+    if (use_h) {
+      // Split the earliest conflict of the most dependent pair (the heuristic's largest weight).
+      node_constraints = cbs::ConstraintsOf(nodes, id, n);
+      const cbs::PairwiseHeuristic::Value v = heuristic.Evaluate(node_constraints, tls);
+      int best_a = fc.a, best_b = fc.b, best_w = -1;
+      for (const auto& [a, b, w] : v.weights) {
+        if (w > best_w) best_a = a, best_b = b, best_w = w;
+      }
+      if (best_a != fc.a || best_b != fc.b) {
+        int ignored = 0;
+        for (const cbs::FoundConflict& pc : cbs::ConflictsPerPair(tls, vanish, &ignored)) {
+          if (pc.a == best_a && pc.b == best_b) fc = pc;
+        }
+      }
     }
+    const std::array<cbs::Constraint, 2> children = cbs::SplitConflict(g, fc);
     for (const cbs::Constraint& c : children) {
       const DroneId a = c.agent;
       cbs::AgentConstraints ac;
@@ -244,11 +281,21 @@ FocalResult FocalCbs::Solve(const Task& task) const {
       child.cost = nodes[id].cost - cbs::Arrival(*plans[a]) + cbs::Arrival(child.plan);
       // A constraint only removes paths: the drone's bound cannot drop below its parent's.
       child.plan_bound = std::max(child.plan_bound, bounds[a]);
-      child.bound = nodes[id].bound - bounds[a] + child.plan_bound;
-      std::vector<const cbs::Plan*> child_plans = plans;
-      child_plans[a] = &child.plan;
+      child.bound_sum = nodes[id].bound_sum - bounds[a] + child.plan_bound;
+      std::vector<cbs::Timeline> child_tls = tls;
+      child_tls[a] = cbs::MakeTimeline(child.plan, task.starts[a], task.goals[a]);
       cbs::FoundConflict ignored;
-      child.conflicts = cbs::FindConflicts(timelines_of(child_plans), vanish, &ignored);
+      child.conflicts = cbs::FindConflicts(child_tls, vanish, &ignored);
+      child.bound = child.bound_sum;
+      if (use_h && child.conflicts > 0) {
+        std::vector<std::vector<cbs::Constraint>> cs = node_constraints;
+        cs[a].push_back(c);
+        std::vector<int> lbs = bounds;
+        lbs[a] = child.plan_bound;
+        if (!node_bound(cs, child_tls, lbs, &child.bound)) continue;  // no solution below
+      }
+      // The child's subtree is part of its parent's: the parent's bound holds for it too.
+      child.bound = std::max(child.bound, nodes[id].bound);
       nodes.push_back(std::move(child));
       add(static_cast<int>(nodes.size()) - 1);
       ++result.high_generated;

@@ -23,6 +23,9 @@ struct FocalOptions {
   // soon as the search's proven bound shows that it costs at most weight x the optimum.
   double incumbent_ms = 20.0;
   int horizon = 100000;  // the planner's latest arrival (the episode's step limit)
+  // The pairwise dependency heuristic on the node bounds (as SolverOptions).
+  bool pairwise_heuristic = true;
+  int64_t pair_max_nodes = 64;
 };
 
 struct FocalResult {

@@ -1,6 +1,7 @@
 #include "common/solver/optimal_solver.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <ctime>
 #include <deque>
@@ -12,6 +13,7 @@
 
 #include "common/solver/cbs_conflict.h"
 #include "common/solver/cbs_constraint.h"
+#include "common/solver/cbs_heuristic.h"
 #include "common/solver/cbs_plan.h"
 #include "common/solver/cbs_timeline.h"
 #include "common/solver/conflict_table.h"
@@ -41,6 +43,7 @@ struct HighNode {
   Constraint constraint;  // the constraint added by this node (none at the root)
   Plan plan;              // the replanned path of constraint.agent
   int cost = 0;
+  int h = 0;  // admissible estimate of the cost still to add (the pairwise heuristic)
   int conflicts = 0;
   int depth = 0;
 };
@@ -132,8 +135,12 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
       tls.push_back(MakeTimeline(*plans[i], task.starts[i], task.goals[i]));
     return tls;
   };
+  // The pairwise dependency heuristic (or none): h and which conflict to split.
+  PairwiseHeuristic heuristic(*paths_, task, vanish, options_.pair_max_nodes);
+  const bool use_h = options_.pairwise_heuristic && n > 1;
+  auto constraints_of = [&](int id) { return ConstraintsOf(nodes, id, n); };
   struct OpenItem {
-    int cost, conflicts, depth, id;
+    int cost, conflicts, depth, id;  // cost: the node's f = cost + h
   };
   auto worse = [](const OpenItem& a, const OpenItem& b) {
     if (a.cost != b.cost) return a.cost > b.cost;
@@ -148,9 +155,18 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
     std::vector<const Plan*> plans(n);
     for (int i = 0; i < n; ++i) plans[i] = &root_plans[i];
     FoundConflict fc;
-    root.conflicts = FindConflicts(timelines_of(plans), vanish, &fc);
+    const std::vector<Timeline> tls = timelines_of(plans);
+    root.conflicts = FindConflicts(tls, vanish, &fc);
+    if (use_h && root.conflicts > 0) {
+      const PairwiseHeuristic::Value v =
+          heuristic.Evaluate(std::vector<std::vector<Constraint>>(n), tls);
+      if (v.infeasible) {
+        return finish(SolveStatus::kInfeasible, "two drones cannot both reach their goals");
+      }
+      root.h = v.h;
+    }
     nodes.push_back(std::move(root));
-    open.push(OpenItem{nodes[0].cost, nodes[0].conflicts, 0, 0});
+    open.push(OpenItem{nodes[0].cost + nodes[0].h, nodes[0].conflicts, 0, 0});
     result.high_generated = 1;
   }
   while (!open.empty()) {
@@ -172,20 +188,28 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
     const std::vector<Timeline> tls = timelines_of(plans);
     const int count = FindConflicts(tls, vanish, &fc);
     if (count == 0) {
-      result.cost = item.cost;
+      result.cost = nodes[item.id].cost;
       result.paths.clear();
       for (int i = 0; i < n; ++i) result.paths.push_back(ToTimedPath(*plans[i], task.starts[i]));
       return finish(SolveStatus::kSolved, "");
     }
-    Constraint children[2];
-    if (fc.vertex) {
-      children[0] = Constraint{true, fc.a, fc.u, kNoNode, fc.time, fc.time};
-      children[1] = Constraint{true, fc.b, fc.u, kNoNode, fc.time, fc.time};
-    } else {
-      const int k = g.Steps(fc.u, fc.v);
-      children[0] = Constraint{false, fc.a, fc.u, fc.v, fc.ta, fc.tb + k - 1};
-      children[1] = Constraint{false, fc.b, fc.v, fc.u, fc.tb, fc.ta + k - 1};
+    std::vector<std::vector<Constraint>> node_constraints;
+    if (use_h) {
+      // Split the earliest conflict of the most dependent pair (the heuristic's largest weight).
+      node_constraints = constraints_of(item.id);
+      const PairwiseHeuristic::Value v = heuristic.Evaluate(node_constraints, tls);
+      int best_a = fc.a, best_b = fc.b, best_w = -1;
+      for (const auto& [a, b, w] : v.weights) {
+        if (w > best_w) best_a = a, best_b = b, best_w = w;
+      }
+      if (best_a != fc.a || best_b != fc.b) {
+        int ignored = 0;
+        for (const FoundConflict& pc : ConflictsPerPair(tls, vanish, &ignored)) {
+          if (pc.a == best_a && pc.b == best_b) fc = pc;
+        }
+      }
     }
+    const std::array<Constraint, 2> children = SplitConflict(g, fc);
     for (const Constraint& c : children) {
       const DroneId a = c.agent;
       AgentConstraints ac;
@@ -209,14 +233,24 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
       child.parent = item.id;
       child.constraint = c;
       child.depth = nodes[item.id].depth + 1;
-      child.cost = item.cost - Arrival(*plans[a]) + Arrival(child.plan);
+      child.cost = nodes[item.id].cost - Arrival(*plans[a]) + Arrival(child.plan);
       std::vector<const Plan*> child_plans = plans;
       child_plans[a] = &child.plan;
       FoundConflict ignored;
-      child.conflicts = FindConflicts(timelines_of(child_plans), vanish, &ignored);
+      std::vector<Timeline> child_tls = tls;
+      child_tls[a] = MakeTimeline(child.plan, task.starts[a], task.goals[a]);
+      child.conflicts = FindConflicts(child_tls, vanish, &ignored);
+      if (use_h && child.conflicts > 0) {
+        std::vector<std::vector<Constraint>> cs = node_constraints;
+        cs[a].push_back(c);
+        const PairwiseHeuristic::Value v = heuristic.Evaluate(cs, child_tls);
+        if (v.infeasible) continue;  // no solution below this node
+        // The child's subtree is part of its parent's: the parent's f bounds it too.
+        child.h = std::max(v.h, item.cost - child.cost);
+      }
       nodes.push_back(std::move(child));
       const int id = static_cast<int>(nodes.size()) - 1;
-      open.push(OpenItem{nodes[id].cost, nodes[id].conflicts, nodes[id].depth, id});
+      open.push(OpenItem{nodes[id].cost + nodes[id].h, nodes[id].conflicts, nodes[id].depth, id});
       ++result.high_generated;
     }
   }

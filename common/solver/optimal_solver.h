@@ -1,5 +1,6 @@
 // Optimal multi-drone planner on the world's rules: conflict-based search (CBS) with a space-time
-// A* low level that knows multi-step edges and range constraints for head-on conflicts (docs/SEARCH.md).
+// A* low level that knows multi-step edges and range constraints for head-on conflicts
+// (docs/SEARCH.md).
 #pragma once
 
 #include <cstdint>
@@ -23,6 +24,10 @@ struct SolverOptions {
   int joint_max_drones = 4;
   int64_t cbs_nodes_before_joint = 200;
   int64_t max_joint_states = 3000000;  // about 60 bytes each
+  // The pairwise dependency heuristic (cached two-drone sub-solves of at most pair_max_nodes
+  // nodes each) on the constraint tree: an admissible h, so plans stay optimal.
+  bool pairwise_heuristic = true;
+  int64_t pair_max_nodes = 64;
 };
 
 enum class SolveStatus : uint8_t {

@@ -7,6 +7,25 @@
 
 namespace skylane::cbs {
 
+void BuildPlan(const ShortestPaths& sp, NodeId goal, std::vector<std::pair<NodeId, int>> states,
+               Plan* out) {
+  const Graph& g = sp.graph();
+  std::reverse(states.begin(), states.end());
+  NodeId x = states.back().first;
+  int tx = states.back().second;
+  while (x != goal) {
+    const NodeId y = sp.NextHop(x, goal);
+    tx += g.Steps(x, y);
+    x = y;
+    states.emplace_back(x, tx);
+  }
+  out->clear();
+  for (size_t i = 1; i < states.size(); ++i) {
+    out->push_back(
+        Move{states[i - 1].first, states[i].first, states[i - 1].second, states[i].second});
+  }
+}
+
 // Space-time A* for one drone: states (node, t), actions wait or fly a whole edge; arriving at
 // the goal ends the path. Optimal for the constraints (consistent heuristic d(., goal); every
 // path into (node, t) costs t); among optimal paths it takes one with the fewest conflicts with
@@ -58,25 +77,12 @@ bool PlanAgent(const ShortestPaths& sp, NodeId start, NodeId goal, const AgentCo
     if (labels.at(key(u, t)).conflicts != cur.conflicts) continue;  // stale
     if (++stats->expansions > stats->budget) return false;
     if (u == goal || t > free_after) {
-      // Rebuild the prefix, then (past the constraints) finish along a shortest path.
+      // The prefix from the parent links, then (past the constraints) a shortest path.
       std::vector<std::pair<NodeId, int>> states;
       for (int64_t k = key(u, t); k != -1; k = labels.at(k).parent) {
         states.emplace_back(static_cast<NodeId>(k % n), static_cast<int>(k / n));
       }
-      std::reverse(states.begin(), states.end());
-      NodeId x = u;
-      int tx = t;
-      while (x != goal) {
-        const NodeId y = sp.NextHop(x, goal);
-        tx += g.Steps(x, y);
-        x = y;
-        states.emplace_back(x, tx);
-      }
-      out->clear();
-      for (size_t i = 1; i < states.size(); ++i) {
-        out->push_back(
-            Move{states[i - 1].first, states[i].first, states[i - 1].second, states[i].second});
-      }
+      BuildPlan(sp, goal, std::move(states), out);
       return true;
     }
     const int64_t here = key(u, t);

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 #include "common/core/types.h"
 #include "common/paths/shortest_paths.h"
@@ -25,5 +27,10 @@ struct LowLevelStats {
 // is finite and "no path" is detected.
 bool PlanAgent(const ShortestPaths& sp, NodeId start, NodeId goal, const AgentConstraints& c,
                const ConflictTable& cat, bool vanish, LowLevelStats* stats, Plan* out);
+
+// The plan through `states` (node, time), listed from the last state back to the start as the
+// parent links give them, finished from the last state along a shortest path to `goal`.
+void BuildPlan(const ShortestPaths& sp, NodeId goal, std::vector<std::pair<NodeId, int>> states,
+               Plan* out);
 
 }  // namespace skylane::cbs

@@ -1,9 +1,8 @@
 // Registers --policy bounded-cbs: focal CBS (cost <= w x optimum) replayed in the world.
 #include <algorithm>
 
-#include "common/policy/plan_policy.h"
 #include "common/solver/focal_cbs.h"
-#include "policy_registry.h"
+#include "plan_replay_policies.h"
 
 namespace skylane::eval {
 namespace {
@@ -20,49 +19,34 @@ void AddFocalOptions(CLI::App& app) {
   app.add_option("--focal-time-ms", g_focal.time_limit_ms,
                  "bounded-cbs: CPU-time limit per task in ms (0 = none)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--focal-pair-nodes", g_focal.pair_max_nodes,
+                 "bounded-cbs: node limit of the pairwise heuristic's two-drone sub-solves (0 = no "
+                 "heuristic)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--focal-incumbent-ms", g_focal.incumbent_ms,
                  "bounded-cbs: CPU budget of the fleet planner's incumbent plan (0 = none)")
       ->check(CLI::NonNegativeNumber);
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 // Solves each task with FocalCbs and replays the plan, one PlanPolicy per drone.
-class FocalPolicies : public EpisodePolicies {
+class FocalPolicies : public PlanReplayPolicies {
  public:
   FocalPolicies(std::shared_ptr<const ShortestPaths> paths, FocalOptions options)
       : solver_(std::move(paths), options) {}
   bool Begin(const Task& task) override {
     last_ = solver_.Solve(task);
-    ms_.push_back(last_.ms);
-    cpu_ms_.push_back(last_.cpu_ms);
     nodes_.push_back(static_cast<double>(last_.high_expanded));
-    drones_.assign(task.NumDrones(), PlanPolicy{});
-    if (!last_.solved()) {
-      ++unsolved_;
-      return false;
-    }
+    if (!Start(task, last_.solved(), last_.paths, last_.ms, last_.cpu_ms)) return false;
     if (last_.method == "incumbent") ++by_incumbent_;
     cost_ += last_.cost;
     bound_ += last_.lower_bound;
     worst_ = std::max(worst_, static_cast<double>(last_.cost) / std::max(1, last_.lower_bound));
-    for (int i = 0; i < task.NumDrones(); ++i) drones_[i].SetPath(last_.paths[i]);
     return true;
   }
-  Policy* ForDrone(DroneId d) override { return &drones_.at(d); }
   void AddStats(nlohmann::json& out) const override {
-    out["solver_unsolved"] = unsolved_;
+    AddPlanStats(out, "focal_");
     out["focal_by_incumbent"] = by_incumbent_;  // solved tasks whose plan is the planner's
     out["focal_weight"] = solver_.options().weight;
-    out["focal_median_ms"] = Median(ms_);
-    out["focal_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
-    out["focal_median_cpu_ms"] = Median(cpu_ms_);
-    out["focal_max_cpu_ms"] =
-        cpu_ms_.empty() ? 0.0 : *std::max_element(cpu_ms_.begin(), cpu_ms_.end());
     out["focal_median_high_nodes"] = Median(nodes_);
     // over solved tasks: plan cost against the proven lower bound (an upper bound of cost/optimum)
     if (bound_ > 0) out["focal_cost_over_proven_bound"] = static_cast<double>(cost_) / bound_;
@@ -82,15 +66,15 @@ class FocalPolicies : public EpisodePolicies {
  private:
   FocalCbs solver_;
   FocalResult last_;
-  std::vector<PlanPolicy> drones_;
-  std::vector<double> ms_, cpu_ms_, nodes_;
+  std::vector<double> nodes_;
   long long cost_ = 0, bound_ = 0;
   double worst_ = 0.0;
-  int unsolved_ = 0, by_incumbent_ = 0;
+  int by_incumbent_ = 0;
 };
 
 std::unique_ptr<EpisodePolicies> MakeFocal(const PolicyContext& ctx) {
   FocalOptions o = g_focal;
+  o.pairwise_heuristic = o.pair_max_nodes > 0;
   o.vanish_at_goal = ctx.world.vanish_at_goal;
   o.horizon = ctx.world.max_steps;
   return std::make_unique<FocalPolicies>(ctx.paths, o);

@@ -1,9 +1,6 @@
 // Registers --policy planner: the fleet planner (prioritised SIPP, anytime) replayed in the world.
-#include <algorithm>
-
-#include "common/policy/plan_policy.h"
 #include "common/solver/sipp_planner.h"
-#include "policy_registry.h"
+#include "plan_replay_policies.h"
 
 namespace skylane::eval {
 namespace {
@@ -29,47 +26,27 @@ void AddPlannerOptions(CLI::App& app) {
   app.add_option("--planner-seed", g_planner.seed, "planner: seed of orders and neighbourhoods");
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 // Plans each task with the SippPlanner and replays it, one PlanPolicy per drone.
-class PlannerPolicies : public EpisodePolicies {
+class PlannerPolicies : public PlanReplayPolicies {
  public:
   PlannerPolicies(std::shared_ptr<const ShortestPaths> paths, PlannerOptions options)
       : planner_(std::move(paths), options) {}
   bool Begin(const Task& task) override {
     last_ = planner_.Plan(task);
-    ms_.push_back(last_.ms);
     first_ms_.push_back(last_.first_ms);
-    cpu_ms_.push_back(last_.cpu_ms);
     first_cpu_ms_.push_back(last_.first_cpu_ms);
-    drones_.assign(task.NumDrones(), PlanPolicy{});
-    if (!last_.solved()) {
-      ++unsolved_;
-      return false;
-    }
+    if (!Start(task, last_.solved(), last_.paths, last_.ms, last_.cpu_ms)) return false;
     planned_cost_ += last_.cost;
     first_cost_ += last_.first_cost;
     lower_bound_ += last_.lower_bound;
     ++solved_;
-    for (int i = 0; i < task.NumDrones(); ++i) drones_[i].SetPath(last_.paths[i]);
     return true;
   }
-  Policy* ForDrone(DroneId d) override { return &drones_.at(d); }
   void AddStats(nlohmann::json& out) const override {
-    out["solver_unsolved"] = unsolved_;
-    out["planner_median_ms"] = Median(ms_);
-    out["planner_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
+    AddPlanStats(out, "planner_");
     out["planner_median_first_ms"] = Median(first_ms_);
-    out["planner_median_cpu_ms"] = Median(cpu_ms_);
-    out["planner_max_cpu_ms"] =
-        cpu_ms_.empty() ? 0.0 : *std::max_element(cpu_ms_.begin(), cpu_ms_.end());
     out["planner_median_first_cpu_ms"] = Median(first_cpu_ms_);
-    out["planner_max_first_cpu_ms"] =
-        first_cpu_ms_.empty() ? 0.0 : *std::max_element(first_cpu_ms_.begin(), first_cpu_ms_.end());
+    out["planner_max_first_cpu_ms"] = Max(first_cpu_ms_);
     // over solved tasks: planned cost and first plan's cost against the sum of shortest paths
     if (solved_ > 0 && lower_bound_ > 0) {
       out["planner_cost_over_bound"] = static_cast<double>(planned_cost_) / lower_bound_;
@@ -91,10 +68,9 @@ class PlannerPolicies : public EpisodePolicies {
  private:
   SippPlanner planner_;
   PlannerResult last_;
-  std::vector<PlanPolicy> drones_;
-  std::vector<double> ms_, first_ms_, cpu_ms_, first_cpu_ms_;
+  std::vector<double> first_ms_, first_cpu_ms_;
   long long planned_cost_ = 0, first_cost_ = 0, lower_bound_ = 0;
-  int unsolved_ = 0, solved_ = 0;
+  int solved_ = 0;
 };
 
 std::unique_ptr<EpisodePolicies> MakePlanner(const PolicyContext& ctx) {

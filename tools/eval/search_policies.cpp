@@ -16,6 +16,7 @@ double g_search_beta = 0.0;
 int64_t g_solver_nodes = SolverOptions{}.max_high_nodes;
 double g_solver_ms = 0.0;
 int g_solver_joint_drones = SolverOptions{}.joint_max_drones;
+int64_t g_solver_pair_nodes = SolverOptions{}.pair_max_nodes;
 
 void AddSearchOptions(CLI::App& app) {
   app.add_option(
@@ -90,6 +91,10 @@ void AddSolverOptions(CLI::App& app) {
   app.add_option("--solver-joint-drones", g_solver_joint_drones,
                  "optimal / --compare-optimal: hand CBS over to joint A* up to this many drones")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--solver-pair-nodes", g_solver_pair_nodes,
+                 "optimal / --compare-optimal: node limit of the pairwise heuristic's two-drone "
+                 "sub-solves (0 = no heuristic)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--solver-time-ms", g_solver_ms,
                  "optimal / --compare-optimal: time limit per task in ms (0 = none)")
       ->check(CLI::NonNegativeNumber);
@@ -112,6 +117,8 @@ SolverOptions SolverOptionsFromFlags(const WorldConfig& world) {
   o.max_high_nodes = g_solver_nodes;
   o.time_limit_ms = g_solver_ms;
   o.joint_max_drones = g_solver_joint_drones;
+  o.pair_max_nodes = g_solver_pair_nodes;
+  o.pairwise_heuristic = g_solver_pair_nodes > 0;
   return o;
 }
 
