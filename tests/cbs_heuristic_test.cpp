@@ -107,7 +107,7 @@ TEST(PairwiseHeuristic, RootValueNeverExceedsTheOptimumMinusTheIndividualCosts) 
       sum += cbs::Arrival(plan);
       tls.push_back(cbs::MakeTimeline(plan, task.starts[i], task.goals[i]));
     }
-    cbs::PairwiseHeuristic h(*sp, task, true);
+    cbs::PairwiseHeuristic h(*sp, task, true, nullptr);
     const auto v = h.Evaluate(std::vector<std::vector<cbs::Constraint>>(task.NumDrones()), tls);
     EXPECT_FALSE(v.infeasible);
     EXPECT_LE(sum + v.h, opt.cost) << "episode " << ep;

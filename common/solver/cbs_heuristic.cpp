@@ -257,6 +257,9 @@ PairwiseHeuristic::Value PairwiseHeuristic::Evaluate(
     auto it = cache_.find(key);
     if (it != cache_.end()) {
       ++stats_.cache_hits;
+    } else if (main_ && stats_.low_expansions > share_ * main_->expansions + kFloor) {
+      v.weights.emplace_back(a, b, 0);
+      continue;
     } else {
       ++stats_.sub_solves;
       PairBound pb = SolvePair(sp_, task_.starts[a], task_.goals[a], task_.starts[b],

@@ -53,11 +53,19 @@ struct HeuristicStats {
 // is at least the sum of the individual optima plus h.
 class PairwiseHeuristic {
  public:
+  // The sub-solves may spend `share` times the main search's space-time A* expansions (`main`,
+  // read at every evaluation; nullptr: no limit) plus kFloor; past that, pairs not in the cache
+  // count as independent (weight 0: still admissible, only weaker). This keeps the heuristic from
+  // multiplying the cost of a search that cannot end (e.g. an infeasible stay-at-goal task).
+  static constexpr int64_t kFloor = 200000;
   PairwiseHeuristic(const ShortestPaths& sp, const Task& task, bool vanish,
-                    int64_t pair_max_nodes = 64, int64_t pair_max_low_expansions = 200000)
+                    const LowLevelStats* main, int64_t share = 4, int64_t pair_max_nodes = 64,
+                    int64_t pair_max_low_expansions = 200000)
       : sp_(sp),
         task_(task),
         vanish_(vanish),
+        main_(main),
+        share_(share),
         pair_max_nodes_(pair_max_nodes),
         pair_max_low_(pair_max_low_expansions) {}
 
@@ -79,6 +87,8 @@ class PairwiseHeuristic {
   const ShortestPaths& sp_;
   const Task& task_;
   bool vanish_;
+  const LowLevelStats* main_;
+  int64_t share_;
   int64_t pair_max_nodes_;
   int64_t pair_max_low_;
   std::unordered_map<std::string, PairBound> cache_;

@@ -102,7 +102,8 @@ FocalResult FocalCbs::Solve(const Task& task) const {
   };
 
   std::deque<FocalNode> nodes;  // plans stay put while children are added
-  cbs::PairwiseHeuristic heuristic(*paths_, task, vanish, options_.pair_max_nodes);
+  cbs::PairwiseHeuristic heuristic(*paths_, task, vanish, &low, options_.heuristic_share,
+                                   options_.pair_max_nodes);
   const bool use_h = options_.pairwise_heuristic && n > 1;
   // A node's bound from its drones' low-level bounds and the heuristic; false: no solution below.
   auto node_bound = [&](const std::vector<std::vector<cbs::Constraint>>& cs,

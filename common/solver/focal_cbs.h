@@ -26,6 +26,7 @@ struct FocalOptions {
   // The pairwise dependency heuristic on the node bounds (as SolverOptions).
   bool pairwise_heuristic = true;
   int64_t pair_max_nodes = 64;
+  int64_t heuristic_share = 100;  // (the search is time-limited; its own expansions are few)
 };
 
 struct FocalResult {

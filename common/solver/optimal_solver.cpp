@@ -136,7 +136,8 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
     return tls;
   };
   // The pairwise dependency heuristic (or none): h and which conflict to split.
-  PairwiseHeuristic heuristic(*paths_, task, vanish, options_.pair_max_nodes);
+  PairwiseHeuristic heuristic(*paths_, task, vanish, &low, options_.heuristic_share,
+                              options_.pair_max_nodes);
   const bool use_h = options_.pairwise_heuristic && n > 1;
   auto constraints_of = [&](int id) { return ConstraintsOf(nodes, id, n); };
   struct OpenItem {

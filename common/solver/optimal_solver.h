@@ -28,6 +28,7 @@ struct SolverOptions {
   // nodes each) on the constraint tree: an admissible h, so plans stay optimal.
   bool pairwise_heuristic = true;
   int64_t pair_max_nodes = 64;
+  int64_t heuristic_share = 4;  // its sub-solves' expansions <= this x the search's + 200,000
 };
 
 enum class SolveStatus : uint8_t {
