@@ -222,5 +222,46 @@ TEST(OptimalSolver, EveryThreeDroneEpisodeOnTheShippedMapsIsSolved) {
   }
 }
 
+TEST(OptimalSolver, PairwiseHeuristicSolvesAFormerlyUnsolvedSixDroneAoba18Task) {
+  // Seeded aoba18 x 6, seed 1, episode 26: plain CBS gave up at its 100,000-node default
+  // limit; with the pairwise heuristic it is proved within a few hundred nodes.
+  const Map m = LoadMap(ResolveMapPath("aoba18"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  const Task task = GenerateTask(m.graph->NumNodes(), 6, 1, 26);
+  ASSERT_EQ(task.starts, (std::vector<NodeId>{15, 5, 16, 2, 4, 9}));
+  const SolveResult r = OptimalSolver(sp).Solve(task);
+  ASSERT_TRUE(r.solved()) << r.message;
+  EXPECT_EQ(r.cost, 253);
+  EXPECT_LT(r.high_expanded, 5000);
+  const CheckResult check = CheckPaths(*m.graph, task, r.paths);
+  EXPECT_TRUE(check.ok) << check.Summary();
+  SolverOptions plain;
+  plain.pairwise_heuristic = false;
+  plain.max_high_nodes = 2000;
+  EXPECT_EQ(OptimalSolver(sp, plain).Solve(task).status, SolveStatus::kLimit);
+}
+
+TEST(OptimalSolver, PairwiseHeuristicKeepsTheOptimumOnAobaTasks) {
+  // CBS alone (no joint A*) with and without the heuristic: the same optimum wherever both
+  // prove one (exactness on tiny instances is the brute-force comparison above).
+  const Map m = LoadMap(ResolveMapPath("aoba18"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  SolverOptions with;
+  with.joint_max_drones = 0;
+  with.max_high_nodes = 3000;
+  SolverOptions without = with;
+  without.pairwise_heuristic = false;
+  int compared = 0;
+  for (uint64_t ep = 0; ep < 20; ++ep) {
+    const Task task = GenerateTask(m.graph->NumNodes(), 4, 7, ep);
+    const SolveResult a = OptimalSolver(sp, with).Solve(task);
+    const SolveResult b = OptimalSolver(sp, without).Solve(task);
+    if (!a.solved() || !b.solved()) continue;
+    ++compared;
+    EXPECT_EQ(a.cost, b.cost) << "episode " << ep;
+  }
+  EXPECT_GE(compared, 15);
+}
+
 }  // namespace
 }  // namespace skylane
