@@ -16,7 +16,7 @@ namespace skylane {
 
 struct SolverOptions {
   bool vanish_at_goal = true;             // as WorldConfig::vanish_at_goal
-  int64_t max_high_nodes = 100000;        // CBS nodes expanded before giving up
+  int64_t max_high_nodes = 500000;        // CBS nodes expanded before giving up (~1 KB each)
   int64_t max_low_expansions = 50000000;  // space-time A* expansions over the whole solve
   double time_limit_ms = 0.0;             // wall-clock limit; 0 = none
   // With at most joint_max_drones drones, CBS hands over to an optimal joint-state A* after
