@@ -1,5 +1,6 @@
 // Optimal multi-drone planner on the world's rules: conflict-based search (CBS) with a space-time
-// A* low level that knows multi-step edges and range constraints for head-on conflicts (docs/SEARCH.md).
+// A* low level that knows multi-step edges and range constraints for head-on conflicts
+// (docs/SEARCH.md).
 #pragma once
 
 #include <cstdint>
@@ -15,7 +16,7 @@ namespace skylane {
 
 struct SolverOptions {
   bool vanish_at_goal = true;             // as WorldConfig::vanish_at_goal
-  int64_t max_high_nodes = 100000;        // CBS nodes expanded before giving up
+  int64_t max_high_nodes = 500000;        // CBS nodes expanded before giving up (~1 KB each)
   int64_t max_low_expansions = 50000000;  // space-time A* expansions over the whole solve
   double time_limit_ms = 0.0;             // wall-clock limit; 0 = none
   // With at most joint_max_drones drones, CBS hands over to an optimal joint-state A* after
@@ -23,6 +24,11 @@ struct SolverOptions {
   int joint_max_drones = 4;
   int64_t cbs_nodes_before_joint = 200;
   int64_t max_joint_states = 3000000;  // about 60 bytes each
+  // The pairwise dependency heuristic (cached two-drone sub-solves of at most pair_max_nodes
+  // nodes each) on the constraint tree: an admissible h, so plans stay optimal.
+  bool pairwise_heuristic = true;
+  int64_t pair_max_nodes = 64;
+  int64_t heuristic_share = 4;  // its sub-solves' expansions <= this x the search's + 200,000
 };
 
 enum class SolveStatus : uint8_t {
