@@ -267,5 +267,98 @@ TEST(DqnTest, EpsilonScheduleIsLinearThenConstant) {
   EXPECT_DOUBLE_EQ(e.At(1000), 0.1);
 }
 
+// Prioritised replay: the learner learns the chain with it as without it.
+TEST(DqnTest, PrioritizedReplayLearnsChainToOptimum) {
+  DqnConfig c = ChainConfig(false);
+  c.prioritized = true;
+  c.priority_beta_updates = 3000;
+  Dqn dqn(kChain, 2, c);
+  TrainChain(&dqn, 300);
+  ExpectOptimal(dqn);
+}
+
+// Prioritised replay on a memory of 20 terminal transitions, one of them with a large reward
+// (a large TD error): new transitions enter at the largest priority so far; an update draws in
+// proportion to p^alpha, weighs each draw by (N P(i))^-beta over the batch's largest such weight,
+// and stores (|TD| + eps)^alpha as the drawn transitions' new priority; the surprising transition
+// is then drawn far more often than uniformly.
+TEST(DqnTest, PrioritizedReplayDrawsByTdErrorWithImportanceWeights) {
+  DqnConfig c = DqnConfig::Default(8);
+  c.learn_starts = 1;
+  c.batch_size = 8;
+  c.adam.learning_rate = 1e-4;
+  c.prioritized = true;
+  c.priority_alpha = 0.7;
+  c.priority_beta = 0.5;
+  c.priority_beta_updates = 100;
+  c.priority_eps = 0.01;
+  c.seed = 5;
+  Dqn dqn(20, 2, c);
+  constexpr int kN = 20;
+  constexpr int kSurprise = 7;
+  for (int s = 0; s < kN; ++s) {
+    Transition t;
+    t.state = OneHot(s);
+    t.action = 0;
+    t.reward = s == kSurprise ? 50.0f : 0.0f;
+    t.discount = 0.0f;
+    dqn.Remember(t);
+    EXPECT_DOUBLE_EQ(dqn.priority(s), 1.0) << "new transitions: the largest p so far (1)";
+  }
+  EXPECT_DOUBLE_EQ(dqn.Beta(), 0.5);
+  std::vector<int> drawn(kN, 0);
+  for (int u = 0; u < 200; ++u) {
+    std::vector<double> before(kN);
+    double total = 0.0;
+    for (int i = 0; i < kN; ++i) before[i] = dqn.priority(i), total += before[i];
+    const double beta = dqn.Beta();
+    std::vector<MlpScalar> q_before(kN);
+    std::vector<MlpScalar> q;
+    for (int i = 0; i < kN; ++i) dqn.QValues(OneHot(i), &q), q_before[i] = q[0];
+    ASSERT_GE(dqn.Update(), 0.0);
+    const std::vector<int>& samples = dqn.last_samples();
+    const std::vector<double>& w = dqn.last_weights();
+    ASSERT_EQ(samples.size(), 8u);
+    ASSERT_EQ(w.size(), 8u);
+    double w_max = 0.0;
+    std::vector<double> raw(8);
+    for (int j = 0; j < 8; ++j) {
+      raw[j] = std::pow(kN * before[samples[j]] / total, -beta);
+      w_max = std::max(w_max, raw[j]);
+    }
+    for (int j = 0; j < 8; ++j) {
+      EXPECT_NEAR(w[j], raw[j] / w_max, 1e-9) << "update " << u << " sample " << j;
+      ++drawn[samples[j]];
+      // The new priority is the TD error before the step (Q was q_before, the target the reward).
+      const double td = std::abs(q_before[samples[j]] - (samples[j] == kSurprise ? 50.0 : 0.0));
+      EXPECT_NEAR(dqn.priority(samples[j]), std::pow(td + 0.01, 0.7), 1e-3 * (1 + td));
+    }
+  }
+  EXPECT_DOUBLE_EQ(dqn.Beta(), 1.0);  // annealed after priority_beta_updates
+  // Uniform drawing would give the surprise 1,600 / 20 = 80 draws.
+  EXPECT_GT(drawn[kSurprise], 400) << "the large-TD transition is replayed more";
+}
+
+// A prioritised learner's checkpoint keeps the priorities: the restored one draws the same
+// batches and stays bit-identical; a checkpoint of the other kind is refused.
+TEST(DqnTest, PrioritizedStateRoundTripsIdentically) {
+  DqnConfig c = ChainConfig(false);
+  c.prioritized = true;
+  Dqn a(kChain, 2, c);
+  TrainChain(&a, 20);
+  Dqn b(kChain, 2, c);
+  b.RestoreState(a.SerializeState());
+  for (int i = 0; i < a.memory().size(); ++i) EXPECT_EQ(a.priority(i), b.priority(i));
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(a.Update(), b.Update());
+  EXPECT_TRUE(a.net() == b.net());
+  Dqn uniform(kChain, 2, ChainConfig(false));
+  EXPECT_THROW(uniform.RestoreState(a.SerializeState()), std::runtime_error);
+  EXPECT_THROW(b.RestoreState(uniform.SerializeState()), std::runtime_error);
+  // Clearing the memory clears its priorities.
+  a.ClearMemory();
+  EXPECT_EQ(a.memory().size(), 0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(a.priority(i), 0.0);
+}
+
 }  // namespace
 }  // namespace skylane

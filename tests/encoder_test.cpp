@@ -227,3 +227,66 @@ TEST(DqnPolicyShield, DeviationsOnlyWhereNoOtherDroneCanBe) {
 
 }  // namespace
 }  // namespace skylane
+
+namespace skylane {
+namespace {
+
+// Drone 0 flies an untrained network with a weak pull toward the search module among two search
+// drones (MARL-SA's round 1), so it deviates often. The lookahead shield steps the world ahead
+// from each observation; among search drones that model is exact, so it removes the deviations'
+// collisions (at most the search module's own remain), keeps more deviations than the nearby
+// shield does, and its horizon round-trips through the weights' metadata.
+TEST(DqnPolicyShield, LookaheadKeepsDeviationsThatStaySafeAmongSearchDrones) {
+  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
+  auto paths = std::make_shared<const ShortestPaths>(map.graph);
+  auto search = std::make_shared<SearchPolicy>(paths);
+  auto enc = std::make_shared<Encoder>(search, ActionMask::kNeighbors, true);
+  DqnConfig c = DqnConfig::Default(map.graph->NumNodes());
+  c.seed = 5;
+  Dqn dqn(enc->size(), map.graph->NumNodes(), c);
+  const double skip = 0.05;
+  const int offset = enc->layout().hint();
+  WorldConfig wc;
+  wc.max_steps = DefaultMaxSteps(*paths);
+  World w(map.graph, wc);
+  SearchPolicy s1(paths), s2(paths);
+  // mode 0: no shield, 1: the nearby shield, 2: lookahead 8 steps, 3: drone 0 on search too.
+  auto run = [&](int mode, int* collisions, int* deviations) {
+    const std::string bytes = SerializeNetwork(
+        dqn.net(), PolicyMetadataJson(*enc, skip, offset, mode == 1, mode == 2 ? 8 : 0));
+    DqnPolicy learner(bytes, paths);
+    EXPECT_EQ(learner.shield_lookahead(), mode == 2 ? 8 : 0);
+    SearchPolicy s0(paths);
+    std::vector<Policy*> policies = {mode == 3 ? static_cast<Policy*>(&s0) : &learner, &s1, &s2};
+    *collisions = 0;
+    *deviations = 0;
+    std::vector<NodeId> actions(3);
+    for (uint64_t k = 0; k < 150; ++k) {
+      w.Reset(GenerateTask(map.graph->NumNodes(), 3, 2, k));
+      while (!w.done()) {
+        for (int i = 0; i < 3; ++i) {
+          const Observation obs = Observe(w, i);
+          actions[i] = policies[i]->Act(obs);
+          const DroneState& d = w.drones()[i];
+          if (i == 0 && d.Active() && !d.pos.OnEdge() &&
+              actions[i] != search->JointActions(obs)[i]) {
+            ++*deviations;
+          }
+        }
+        *collisions += w.Step(actions).collisions;
+      }
+    }
+  };
+  int col[4], dev[4];
+  for (int mode = 0; mode < 4; ++mode) run(mode, &col[mode], &dev[mode]);
+  std::cout << "collisions / deviations: plain " << col[0] << " / " << dev[0] << ", nearby "
+            << col[1] << " / " << dev[1] << ", lookahead " << col[2] << " / " << dev[2]
+            << ", search " << col[3] << " / " << dev[3] << "\n";
+  EXPECT_GT(col[0], 10);  // the untrained deviations do collide
+  EXPECT_LE(col[2], col[3] + 1);
+  EXPECT_GT(dev[2], 300);
+  EXPECT_GT(dev[2], dev[1]);
+}
+
+}  // namespace
+}  // namespace skylane

@@ -7,6 +7,7 @@
 
 #include "common/learn/dqn_policy.h"
 #include "common/maps/map_file.h"
+#include "common/solver/best_response.h"
 #include "common/train/evaluation.h"
 #include "common/train/local_environment.h"
 #include "common/train/trainer.h"
@@ -367,6 +368,112 @@ TEST(MarlSaTest, RoundsHandTheFrozenCopyToTheOthers) {
   EXPECT_EQ(env.calls[1].format, kDqnWeightsFormat);
   EXPECT_NO_THROW(DqnPolicy(env.calls[2].bytes, paths));
   EXPECT_TRUE(env.calls[1].bytes != env.calls[2].bytes);  // the learner kept training
+}
+
+}  // namespace
+}  // namespace skylane
+
+namespace skylane {
+namespace {
+
+// Σ over the steps of (team reward − penalty × collisions) of `task` with drone 0 flying
+// `actions` (one per step; the idle action once they run out or on an edge) or, when empty, the
+// search module, and the other drones the search module.
+double EpisodeReturn(const std::shared_ptr<const ShortestPaths>& paths, const WorldConfig& wc,
+                     const Task& task, const std::vector<NodeId>& actions, double penalty) {
+  World w(paths->graph_ptr(), wc);
+  w.Reset(task);
+  SearchPolicy search(paths);
+  std::vector<NodeId> joint(task.NumDrones());
+  double sum = 0.0;
+  while (!w.done()) {
+    for (int i = 0; i < w.NumDrones(); ++i) joint[i] = search.Act(Observe(w, i));
+    const DroneState& d0 = w.drones()[0];
+    if (!actions.empty() && d0.Active() && !d0.pos.OnEdge()) {
+      const size_t t = static_cast<size_t>(w.step());
+      joint[0] = t < actions.size() ? actions[t] : d0.pos.node;
+    }
+    const StepResult r = w.Step(joint);
+    sum += r.team_reward - penalty * r.collisions;
+  }
+  return sum;
+}
+
+TrainerConfig DifferenceConfig() {
+  TrainerConfig c = SmallConfig();
+  c.rounds = 1;
+  c.episodes_per_round = 40;
+  c.difference_reward = true;
+  c.reward_scale = 1.0;  // rewards in steps
+  c.dqn.gamma = 1.0;     // undiscounted: an episode's rewards sum to its return
+  c.dqn.learn_starts = 1000000;
+  return c;
+}
+
+// Difference rewards give the learner the team's gain over the search module: with the
+// best-response teacher flying every episode, each episode's demonstrations sum to the team
+// return of the teacher's run minus that of the all-search run of the same task (computed here
+// on a world of its own), never negative and positive where the teacher found a better plan.
+TEST(MarlSaTest, DifferenceRewardsSumToTheTeamsGainOverTheSearchModule) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = DifferenceConfig();
+  cfg.teacher_episodes = cfg.episodes_per_round;
+  cfg.mask = ActionMask::kNeighbors;
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer t(paths, cfg, &env);
+  t.Run(nullptr, nullptr, 0);
+  ASSERT_EQ(t.teacher_stats().unsolved, 0);
+  const ReplayMemory& demos = t.learner(0).demos();
+  ASSERT_EQ(t.learner(0).memory().size(), 0);
+  const WorldConfig wc = t.config().world;
+  int episode = 0, positive = 0;
+  double sum = 0.0;
+  for (int i = 0; i < demos.size(); ++i) {
+    sum += demos.at(i).reward;
+    if (demos.at(i).discount != 0.0f) continue;  // the episode's last (terminal) transition
+    const Task task = GenerateTask(9, 3, cfg.seed, episode);
+    World w(paths->graph_ptr(), wc);
+    w.Reset(task);
+    SearchPolicy search(paths);
+    std::vector<Policy*> others = {nullptr, &search, &search};
+    const BestResponseResult br = SolveBestResponse(w, 0, others, cfg.teacher_states);
+    ASSERT_TRUE(br.solved);
+    const double gain = EpisodeReturn(paths, wc, task, br.actions, cfg.collision_penalty) -
+                        EpisodeReturn(paths, wc, task, {}, cfg.collision_penalty);
+    EXPECT_NEAR(sum, gain, 1e-4) << "episode " << episode;
+    EXPECT_GE(sum, -1e-4) << "episode " << episode;
+    positive += sum > 0.5;
+    sum = 0.0;
+    ++episode;
+  }
+  EXPECT_EQ(episode, cfg.episodes_per_round);
+  EXPECT_GT(positive, 3);  // the teacher beats the search module on some tasks
+}
+
+// A learner that flies exactly the search module's choice (greedy, ε = 0, a skip that dominates)
+// changes nothing, so every difference reward is 0; the plain team reward mostly is not.
+TEST(MarlSaTest, DifferenceRewardsAreZeroForTheSearchModulesOwnActions) {
+  auto paths = NearGrid9();
+  for (const bool difference : {true, false}) {
+    TrainerConfig cfg = DifferenceConfig();
+    cfg.difference_reward = difference;
+    cfg.eps_start_first = 0.0;
+    cfg.eps_end = 0.0;
+    cfg.dqn.input_skip = 1000.0;
+    cfg.dqn.skip_in_q = false;
+    LocalEnvironment env(paths, cfg.world, cfg.search);
+    Trainer t(paths, cfg, &env);
+    t.Run(nullptr, nullptr, 0);
+    const ReplayMemory& m = t.learner(0).memory();
+    ASSERT_GT(m.size(), 60);
+    int nonzero = 0;
+    for (int i = 0; i < m.size(); ++i) nonzero += m.at(i).reward != 0.0f;
+    if (difference) {
+      EXPECT_EQ(nonzero, 0);
+    } else {
+      EXPECT_GT(nonzero, m.size() / 2);  // 0 only where arrivals cancel the step's cost
+    }
+  }
 }
 
 }  // namespace

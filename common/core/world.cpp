@@ -67,6 +67,29 @@ World::World(std::shared_ptr<const Graph> graph, WorldConfig config)
   }
 }
 
+void World::Restore(const std::vector<DroneState>& drones, int step) {
+  if (drp_) throw std::logic_error("World::Restore: not under DRP rules");
+  const int n = graph_->NumNodes();
+  for (const DroneState& d : drones) {
+    if (d.pos.node < 0 || d.pos.node >= n || d.pos.next >= n || d.start < 0 || d.start >= n ||
+        d.goal < 0 || d.goal >= n) {
+      throw std::invalid_argument("World::Restore: a drone outside the map");
+    }
+  }
+  task_.starts.clear();
+  task_.goals.clear();
+  for (const DroneState& d : drones) {
+    task_.starts.push_back(d.start);
+    task_.goals.push_back(d.goal);
+  }
+  drones_ = drones;
+  step_ = step;
+  total_collisions_ = 0;
+  terminated_ = false;
+  truncated_ = false;
+  done_ = false;
+}
+
 void World::Reset(const Task& task) {
   if (drp_) {
     drp_->Reset(task.starts, task.goals);  // throws std::invalid_argument on a bad task

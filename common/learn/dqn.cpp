@@ -155,10 +155,18 @@ Dqn::Dqn(int input_size, int num_actions, DqnConfig config)
       adam_(net_, config_.adam),
       memory_(config_.replay_capacity),
       demos_(config_.demo_capacity),
+      priorities_(config_.prioritized ? config_.replay_capacity : 1),
       rng_(MixSeed(config_.seed, 0x64716e)),
       grads_(net_.MakeGradients()) {
   if (config_.hidden.empty()) throw std::invalid_argument("Dqn: at least one hidden layer");
   if (config_.batch_size <= 0) throw std::invalid_argument("Dqn: batch_size must be > 0");
+  if (config_.prioritized && (!(config_.priority_alpha >= 0) || !(config_.priority_beta >= 0) ||
+                              config_.priority_beta > 1 || !(config_.priority_eps > 0))) {
+    throw std::invalid_argument(
+        "Dqn: prioritised replay needs alpha >= 0, beta in [0, 1] and eps > 0 (got alpha " +
+        std::to_string(config_.priority_alpha) + ", beta " + std::to_string(config_.priority_beta) +
+        ", eps " + std::to_string(config_.priority_eps) + ")");
+  }
   if (config_.output_init_scale != 1.0) {
     net_.layers().back().w *= static_cast<MlpScalar>(config_.output_init_scale);
     target_ = net_;
@@ -189,6 +197,26 @@ int Dqn::Act(const SparseVector& state, std::span<const int> valid, double epsil
   return Greedy(state, valid);
 }
 
+void Dqn::Remember(const Transition& t) {
+  const int slot = memory_.Push(t);
+  if (config_.prioritized) {
+    priorities_.Set(slot, std::pow(max_priority_, config_.priority_alpha));
+  }
+}
+
+void Dqn::ClearMemory() {
+  memory_.Clear();
+  if (config_.prioritized) priorities_.Clear();
+}
+
+double Dqn::Beta() const {
+  if (!config_.prioritized) return 0.0;
+  if (config_.priority_beta_updates <= 0) return 1.0;
+  const double f = std::min(
+      1.0, static_cast<double>(updates_) / static_cast<double>(config_.priority_beta_updates));
+  return config_.priority_beta + (1.0 - config_.priority_beta) * f;
+}
+
 void Dqn::RememberDemo(const Transition& t) {
   if (std::find(t.valid.begin(), t.valid.end(), t.action) == t.valid.end()) {
     throw std::invalid_argument("Dqn::RememberDemo: the teacher's action " +
@@ -212,7 +240,25 @@ double Dqn::Update() {
   const int n_agent = batch - n_demo;
   sample_.clear();
   demo_sample_.clear();
-  if (n_agent > 0) memory_.Sample(n_agent, rng_, &sample_);
+  weights_.assign(n_agent, 1.0);
+  if (n_agent > 0 && config_.prioritized) {
+    // Stratified proportional draws: one uniform point in each of n_agent equal slices.
+    const double total = priorities_.Total();
+    const double slice = total / n_agent;
+    const double beta = Beta();
+    const double n_mem = static_cast<double>(memory_.size());
+    sample_.resize(n_agent);
+    double w_max = 0.0;
+    for (int j = 0; j < n_agent; ++j) {
+      const int i = priorities_.Find((j + rng_.UniformReal()) * slice);
+      sample_[j] = i;
+      weights_[j] = std::pow(n_mem * priorities_.Get(i) / total, -beta);
+      w_max = std::max(w_max, weights_[j]);
+    }
+    for (double& w : weights_) w /= w_max;
+  } else if (n_agent > 0) {
+    memory_.Sample(n_agent, rng_, &sample_);
+  }
   if (n_demo > 0) demos_.Sample(n_demo, rng_, &demo_sample_);
   batch_.clear();
   for (int i : sample_) batch_.push_back(&memory_.at(i));
@@ -306,10 +352,18 @@ double Dqn::Update() {
         out_at(wt_online_, b_online, h, s, t.action) + q_skip * SkipInput(t.state, off, t.action);
     const double td = q - y;
     loss += td * td;
+    // Prioritised replay: the sample's importance-sampling weight scales its TD gradient, and
+    // its new priority is its TD error now.
+    const MlpScalar w = s < n_agent ? static_cast<MlpScalar>(weights_[s]) : MlpScalar(1);
+    if (config_.prioritized && s < n_agent) {
+      const double p = std::abs(td) + config_.priority_eps;
+      max_priority_ = std::max(max_priority_, p);
+      priorities_.Set(sample_[s], std::pow(p, config_.priority_alpha));
+    }
     d_out_.row[s] = t.action;
-    d_out_.value[s] = scale * static_cast<MlpScalar>(td);
+    d_out_.value[s] = scale * w * static_cast<MlpScalar>(td);
     if (n_demo == 0) continue;
-    d_full_(t.action, s) += scale * static_cast<MlpScalar>(td);
+    d_full_(t.action, s) += scale * w * static_cast<MlpScalar>(td);
     if (s < n_agent) continue;
     // Large margin on the acting score S(τ, a) = MLP(τ)_a + skip·τ[offset + a].
     const auto score = [&](int a) {
@@ -346,14 +400,17 @@ double Dqn::Update() {
 
 namespace {
 constexpr uint32_t kStateMagic = 0x54535153;  // "SQST"
-// Version 2 adds the demonstration memory after the replay memory; version 1 is still read.
+// Version 2 adds the demonstration memory after the replay memory; version 3 (written only with
+// prioritised replay) adds the largest priority and each memory slot's priority after it.
+// Versions 1 and 2 are still read.
 constexpr uint32_t kStateVersion = 2;
+constexpr uint32_t kPrioritizedStateVersion = 3;
 }  // namespace
 
 std::string Dqn::SerializeState() const {
   ByteWriter w;
   w.Put(kStateMagic);
-  w.Put(kStateVersion);
+  w.Put(config_.prioritized ? kPrioritizedStateVersion : kStateVersion);
   PutNet(net_, &w);
   PutNet(target_, &w);
   adam_.Save(&w);
@@ -362,6 +419,13 @@ std::string Dqn::SerializeState() const {
   w.Put(rng_);
   w.PutBytes(memory_.Serialize());
   w.PutBytes(demos_.Serialize());
+  if (config_.prioritized) {
+    w.Put<double>(max_priority_);
+    std::vector<double> p(memory_.size());
+    for (int i = 0; i < memory_.size(); ++i) p[i] = priorities_.Get(i);
+    w.Put<uint32_t>(p.size());
+    w.PutArray(p.data(), p.size());
+  }
   return w.str();
 }
 
@@ -369,7 +433,12 @@ void Dqn::RestoreState(const std::string& bytes) {
   ByteReader r(bytes, "DQN state");
   if (r.Get<uint32_t>() != kStateMagic) r.Fail("bad magic");
   const uint32_t version = r.Get<uint32_t>();
-  if (version != 1 && version != kStateVersion) r.Fail("unsupported version");
+  if (version < 1 || version > kPrioritizedStateVersion) r.Fail("unsupported version");
+  if ((version == kPrioritizedStateVersion) != config_.prioritized) {
+    r.Fail(config_.prioritized
+               ? "state has no replay priorities (written without prioritised replay)"
+               : "state has replay priorities (written with prioritised replay)");
+  }
   Mlp net = GetNet(&r);
   Mlp target = GetNet(&r);
   if (net.sizes() != net_.sizes() || target.sizes() != net_.sizes()) {
@@ -383,6 +452,23 @@ void Dqn::RestoreState(const std::string& bytes) {
   ReplayMemory memory = ReplayMemory::Deserialize(r.GetBytes(), config_.replay_capacity);
   ReplayMemory demos(config_.demo_capacity);
   if (version >= 2) demos = ReplayMemory::Deserialize(r.GetBytes(), config_.demo_capacity);
+  double max_priority = 1.0;
+  std::vector<double> priorities;
+  if (version == kPrioritizedStateVersion) {
+    max_priority = r.Get<double>();
+    const uint32_t n = r.Get<uint32_t>();
+    if (n != static_cast<uint32_t>(memory.size())) {
+      r.Fail("priority count " + std::to_string(n) + " differs from the memory's " +
+             std::to_string(memory.size()) + " transitions");
+    }
+    r.NeedCount(n, sizeof(double), "priorities");
+    priorities.resize(n);
+    r.GetArray(priorities.data(), n);
+    for (double p : priorities) {
+      if (!(p >= 0) || !std::isfinite(p)) r.Fail("bad replay priority " + std::to_string(p));
+    }
+    if (!(max_priority > 0) || !std::isfinite(max_priority)) r.Fail("bad largest priority");
+  }
   if (!r.AtEnd()) r.Fail("trailing bytes");
   // Every index must fit this network before a kernel reads through it.
   const auto inputs_fit = [&](const SparseVector& v) {
@@ -406,6 +492,12 @@ void Dqn::RestoreState(const std::string& bytes) {
   }
   memory_ = std::move(memory);
   demos_ = std::move(demos);
+  if (config_.prioritized) {
+    priorities_.Clear();
+    for (size_t i = 0; i < priorities.size(); ++i)
+      priorities_.Set(static_cast<int>(i), priorities[i]);
+    max_priority_ = max_priority;
+  }
   grads_ = net_.MakeGradients();
 }
 

@@ -11,6 +11,7 @@
 #include "common/learn/adam.h"
 #include "common/learn/mlp.h"
 #include "common/learn/replay_memory.h"
+#include "common/learn/sum_tree.h"
 
 namespace skylane {
 
@@ -58,6 +59,18 @@ struct DqnConfig {
   double demo_fraction = 0.25;
   double demo_weight = 1.0;
   double margin = 0.8;
+
+  // Prioritised replay (Schaul et al. 2016, proportional): the learner's own transitions are drawn
+  // with probability p_i^alpha / sum_k p_k^alpha, p_i = |TD error| + priority_eps from the last
+  // time i was replayed (new transitions: the largest p so far), one draw per equal slice of the
+  // total (stratified); the squared TD loss of sample i is weighted by (N P(i))^-beta divided by
+  // the batch's largest such weight, beta rising linearly from priority_beta to 1 over
+  // priority_beta_updates updates. Demonstrations stay uniform. false = uniform replay.
+  bool prioritized = false;
+  double priority_alpha = 0.6;
+  double priority_beta = 0.4;
+  int64_t priority_beta_updates = 50000;
+  double priority_eps = 0.01;
 
   // The paper's variant (§4.3, Eq. 3): y = r + γ max_a' Q(τ', a'; θ) with the same θ, no
   // target network, no double DQN, no masking (every node is an action; a non-neighbour waits).
@@ -109,7 +122,9 @@ class Dqn {
   // empty or masking is off), else Greedy. Uses and advances `rng`.
   int Act(const SparseVector& state, std::span<const int> valid, double epsilon, Rng& rng) const;
 
-  void Remember(const Transition& t) { memory_.Push(t); }
+  void Remember(const Transition& t);
+  // Empties the replay memory (and its priorities); the demonstrations stay.
+  void ClearMemory();
   // A teacher's transition (t.valid: the actions allowed in t.state, t.action among them).
   void RememberDemo(const Transition& t);
   const ReplayMemory& demos() const { return demos_; }
@@ -122,8 +137,14 @@ class Dqn {
   int64_t updates() const { return updates_; }
   void SyncTarget() { target_ = net_; }
 
-  ReplayMemory& memory() { return memory_; }
   const ReplayMemory& memory() const { return memory_; }
+  // Prioritised replay: the priority (p^alpha) of memory slot i, and the importance-sampling
+  // weights of the last Update's agent samples (1 without prioritised replay).
+  double priority(int i) const { return priorities_.Get(i); }
+  const std::vector<double>& last_weights() const { return weights_; }
+  // The memory slots the last Update drew (its agent samples, in batch order).
+  const std::vector<int>& last_samples() const { return sample_; }
+  double Beta() const;
   Rng& rng() { return rng_; }
 
   // Full learner state (weights, target, Adam, memory, counters, rng) for checkpoints.
@@ -137,6 +158,9 @@ class Dqn {
   Adam adam_;
   ReplayMemory memory_;
   ReplayMemory demos_;
+  SumTree priorities_;           // p^alpha per memory slot (prioritised replay only)
+  double max_priority_ = 1.0;    // the largest p (before alpha) so far: new transitions get it
+  std::vector<double> weights_;  // importance-sampling weights of the last batch's agent samples
   Rng rng_;
   int64_t updates_ = 0;
   double last_margin_loss_ = 0.0;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -10,11 +11,12 @@
 namespace skylane {
 
 std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset,
-                               bool shield) {
+                               bool shield, int shield_lookahead) {
   nlohmann::json j = nlohmann::json::parse(encoder.MetadataJson());
   j["input_skip"] = input_skip;
   j["skip_offset"] = skip_offset;
   if (shield) j["shield"] = true;
+  if (shield_lookahead > 0) j["shield_lookahead"] = shield_lookahead;
   return j.dump();
 }
 
@@ -113,6 +115,7 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
   input_skip_ = m.Number("input_skip", 0.0);
   skip_offset_ = m.Integer("skip_offset", 0, 0, kMaxNodes * 4);
   shield_ = m.Bool("shield", false);
+  shield_lookahead_ = m.Integer("shield_lookahead", 0, 0, kMaxShieldLookahead);
   if (net_.input_size() != encoder_->size() || net_.output_size() != encoder_->num_nodes()) {
     throw std::runtime_error(what + ": network shape " + std::to_string(net_.input_size()) + "->" +
                              std::to_string(net_.output_size()) + " does not fit the encoder (" +
@@ -122,9 +125,10 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
 }
 
 DqnPolicy::DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip,
-                     int skip_offset, bool shield)
+                     int skip_offset, bool shield, int shield_lookahead)
     : net_(std::move(net)),
       shield_(shield),
+      shield_lookahead_(shield_lookahead),
       encoder_(std::move(encoder)),
       input_skip_(input_skip),
       skip_offset_(skip_offset) {}
@@ -144,23 +148,54 @@ NodeId DqnPolicy::Act(const Observation& obs) {
   if (!me.Active()) return me.pos.node;
   if (me.pos.OnEdge()) return me.pos.next;
   const NodeId greedy = Greedy(obs);
-  return shield_ ? Shielded(obs, greedy) : greedy;
+  if (!shield_ && shield_lookahead_ <= 0) return greedy;
+  return Shielded(obs, greedy);
+}
+
+bool DqnPolicy::LookaheadSafe(const Observation& obs, NodeId action) {
+  const SearchPolicy& search = encoder_->search();
+  if (!lookahead_world_) {
+    WorldConfig wc;
+    wc.vanish_at_goal = search.config().vanish_at_goal;
+    wc.max_steps = std::numeric_limits<int>::max();
+    lookahead_world_ = std::make_unique<World>(search.paths().graph_ptr(), wc);
+    lookahead_search_ = std::make_unique<SearchPolicy>(search);
+  }
+  World& w = *lookahead_world_;
+  w.Restore(std::vector<DroneState>(obs.drones.begin(), obs.drones.end()), obs.step);
+  std::vector<NodeId> joint(obs.drones.size());
+  for (int t = 0; t < shield_lookahead_ && !w.done(); ++t) {
+    for (int i = 0; i < w.NumDrones(); ++i) joint[i] = lookahead_search_->Act(Observe(w, i));
+    if (t == 0) joint[obs.self] = action;
+    if (w.Step(joint).collisions > 0) return false;
+  }
+  return true;
 }
 
 NodeId DqnPolicy::Shielded(const Observation& obs, NodeId greedy) {
   const std::vector<NodeId> search = encoder_->search().JointActions(obs);
   const NodeId hint = search[obs.self];
   if (greedy == hint || hint == kNoNode) return greedy;
+  ++deviations_;
+  if (shield_lookahead_ > 0) {
+    if (LookaheadSafe(obs, greedy)) return greedy;
+    ++vetoed_;
+    return hint;
+  }
   const NodeId v = greedy;  // the node the deviation leads to (here = wait)
   for (DroneId j = 0; j < static_cast<DroneId>(obs.drones.size()); ++j) {
     if (j == obs.self) continue;
     const DroneState& d = obs.drones[j];
     if (!d.Active()) continue;
-    if (d.pos.node == v || (d.pos.OnEdge() && d.pos.next == v)) return hint;
-    if (d.pos.OnEdge()) continue;  // it flies on; its edge does not touch v
-    if (search[j] == v) return hint;
-    // Where the same network sends it (every drone of the team flies this network).
-    if (Greedy(Observation{j, obs.step, obs.drones}) == v) return hint;
+    const bool blocked =
+        d.pos.node == v || (d.pos.OnEdge() && d.pos.next == v) ||
+        (!d.pos.OnEdge() && (search[j] == v ||
+                             // Where the same network sends it (every drone of the team flies it).
+                             Greedy(Observation{j, obs.step, obs.drones}) == v));
+    if (blocked) {
+      ++vetoed_;
+      return hint;
+    }
   }
   return greedy;
 }

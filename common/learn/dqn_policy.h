@@ -5,14 +5,19 @@
 #include <memory>
 #include <string>
 
+#include "common/core/world.h"
 #include "common/learn/dqn.h"
 #include "common/learn/encoder.h"
 #include "common/learn/mlp.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/policy_registry.h"
+#include "common/policy/search_policy.h"
 
 namespace skylane {
+
+// The longest lookahead a weights file may ask its shield for (steps).
+constexpr int kMaxShieldLookahead = 1000;
 
 class DqnPolicy : public Policy {
  public:
@@ -22,7 +27,7 @@ class DqnPolicy : public Policy {
             const std::string& what = "weights");
   // From a network already in memory (the learner's own copy).
   DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip, int skip_offset,
-            bool shield = false);
+            bool shield = false, int shield_lookahead = 0);
 
   NodeId Act(const Observation& obs) override;
   std::string name() const override { return "dqn"; }
@@ -30,6 +35,11 @@ class DqnPolicy : public Policy {
   const Mlp& net() const { return net_; }
   const Encoder& encoder() const { return *encoder_; }
   bool shield() const { return shield_; }
+  int shield_lookahead() const { return shield_lookahead_; }
+  // Decisions where the network left the search module's choice, and of those the ones a
+  // shield turned back to it.
+  int64_t deviations() const { return deviations_; }
+  int64_t vetoed() const { return vetoed_; }
 
  private:
   NodeId Greedy(const Observation& obs);  // argmax of Q + skip over the valid actions
@@ -37,9 +47,19 @@ class DqnPolicy : public Policy {
   // drone is at, flying to or from, or predicted to enter (by the search module or by this same
   // network) the node it leads to; otherwise the drone takes the search module's choice.
   NodeId Shielded(const Observation& obs, NodeId greedy);
+  // With the lookahead shield (shield_lookahead H > 0): a deviation is taken only when the world,
+  // stepped from this observation with the deviation and the other drones' search-module choices
+  // and then with every drone (this one too) on the search module, has no collision within H
+  // steps, so the search module's choice stays a safe fallback. Exact among search-module drones;
+  // a model of other drones that fly something else.
+  bool LookaheadSafe(const Observation& obs, NodeId action);
 
   Mlp net_;
   bool shield_ = false;
+  int shield_lookahead_ = 0;
+  int64_t deviations_ = 0, vetoed_ = 0;
+  std::unique_ptr<World> lookahead_world_;
+  std::unique_ptr<SearchPolicy> lookahead_search_;
   std::shared_ptr<const Encoder> encoder_;
   double input_skip_ = 0.0;
   int skip_offset_ = 0;
@@ -57,7 +77,7 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes);
 // The encoder described by a weights file's metadata JSON, on the given map.
 // Metadata JSON of a trained network: the encoder's plus the DQN's Q-head settings.
 std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset,
-                               bool shield = false);
+                               bool shield = false, int shield_lookahead = 0);
 std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_json,
                                                    std::shared_ptr<const ShortestPaths> paths,
                                                    const std::string& what);

@@ -20,7 +20,8 @@ ReplayMemory::ReplayMemory(int capacity) {
   capacity_ = static_cast<size_t>(capacity);
 }
 
-void ReplayMemory::Push(const Transition& t) {
+int ReplayMemory::Push(const Transition& t) {
+  const int slot_index = static_cast<int>(next_);
   if (next_ == slots_.size()) slots_.emplace_back();  // still filling: next_ == size_
   Transition& slot = slots_[next_];
   // Assigning element-wise keeps the slot's vector capacity: no allocation once warmed up.
@@ -35,6 +36,7 @@ void ReplayMemory::Push(const Transition& t) {
   slot.valid.assign(t.valid.begin(), t.valid.end());
   next_ = (next_ + 1) % capacity_;
   if (size_ < capacity_) ++size_;
+  return slot_index;
 }
 
 void ReplayMemory::Sample(int batch, Rng& rng, std::vector<int>* out) const {

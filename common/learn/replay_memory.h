@@ -48,7 +48,8 @@ class ReplayMemory {
  public:
   explicit ReplayMemory(int capacity = 50000);
 
-  void Push(const Transition& t);  // overwrites the oldest once full
+  // Stores t, overwriting the oldest once full; returns the slot it went to (at(slot)).
+  int Push(const Transition& t);
   int size() const { return static_cast<int>(size_); }
   int capacity() const { return static_cast<int>(capacity_); }
   const Transition& at(int i) const { return slots_[i]; }

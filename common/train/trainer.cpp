@@ -101,9 +101,10 @@ double Trainer::Epsilon() const {
 }
 
 std::string Trainer::WeightBytes(int i) const {
-  return SerializeNetwork(dqns_[i]->net(),
-                          PolicyMetadataJson(*encoder_, config_.dqn.input_skip,
-                                             config_.dqn.skip_offset, config_.shield));
+  return SerializeNetwork(
+      dqns_[i]->net(),
+      PolicyMetadataJson(*encoder_, config_.dqn.input_skip, config_.dqn.skip_offset, config_.shield,
+                         config_.shield_lookahead));
 }
 
 void Trainer::BeginRound(int round) {
@@ -117,7 +118,7 @@ void Trainer::BeginRound(int round) {
     others_bytes_ = WeightBytes(0);
     others_version_ = round - 1;
     if (config_.clear_memory_each_round) {
-      dqns_[0]->memory().Clear();
+      dqns_[0]->ClearMemory();
       // The demonstrations were against search drones: not this round's environment.
       dqns_[0]->ClearDemos();
     }
@@ -168,6 +169,34 @@ std::vector<NodeId> Trainer::TeacherActions(const Task& task) {
   return r.actions;
 }
 
+std::vector<double> Trainer::CounterfactualRewards(const Task& task) {
+  if (!cf_world_) {
+    cf_world_ = std::make_unique<World>(paths_->graph_ptr(), config_.world);
+    cf_search_ = std::make_unique<SearchPolicy>(paths_, config_.search);
+  }
+  if (cf_others_version_ != others_version_) {
+    cf_others_.reset();
+    if (!others_bytes_.empty()) {
+      cf_others_ = std::make_unique<DqnPolicy>(others_bytes_, paths_, "frozen copy");
+    }
+    cf_others_version_ = others_version_;
+  }
+  World& w = *cf_world_;
+  w.Reset(task);
+  Policy* others = cf_others_ ? cf_others_.get() : static_cast<Policy*>(cf_search_.get());
+  std::vector<NodeId> joint(task.NumDrones(), kNoNode);
+  std::vector<double> rewards;
+  while (!w.done()) {
+    for (int i = 0; i < w.NumDrones(); ++i) {
+      joint[i] = (i == 0 ? static_cast<Policy*>(cf_search_.get()) : others)->Act(Observe(w, i));
+    }
+    const StepResult r = w.Step(joint);
+    rewards.push_back(config_.reward_scale *
+                      (r.team_reward - config_.collision_penalty * r.collisions));
+  }
+  return rewards;
+}
+
 void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode) {
   const int n = paths_->graph().NumNodes();
   const int nd = config_.drones;
@@ -183,6 +212,10 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   env_->Reset(task, controlled);
   const double eps = Epsilon();
   const double gamma = config_.dqn.gamma;
+  // Difference rewards: the learning reward of each step of the counterfactual episode.
+  const bool difference = config_.difference_reward && config_.method == TrainMethod::kMarlSa;
+  const std::vector<double> counterfactual =
+      difference ? CounterfactualRewards(task) : std::vector<double>();
 
   struct Pending {
     bool open = false;
@@ -298,13 +331,24 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
       p.discount = 1.0;
       actions[i] = a;
     }
+    const size_t step_index = static_cast<size_t>(env_->step());
     last = env_->Step(actions);
     collisions += last.collisions;
-    const double r =
+    double r =
         config_.reward_scale * (last.team_reward - config_.collision_penalty * last.collisions);
+    if (difference && step_index < counterfactual.size()) r -= counterfactual[step_index];
     for (auto& p : pend) {
       if (!p.open) continue;
       p.reward += config_.discount_per_step ? p.discount * r : r;
+      p.discount *= gamma;
+    }
+  }
+  // Difference rewards: the counterfactual's steps after this episode ended (it flew longer) are
+  // credited to the transitions still open, as if their rewards had continued.
+  for (size_t k = static_cast<size_t>(env_->step()); difference && k < counterfactual.size(); ++k) {
+    for (auto& p : pend) {
+      if (!p.open) continue;
+      p.reward -= config_.discount_per_step ? p.discount * counterfactual[k] : counterfactual[k];
       p.discount *= gamma;
     }
   }
@@ -349,7 +393,8 @@ std::vector<std::unique_ptr<Policy>> Trainer::EvaluationPolicies(int drones) con
     } else {
       const Dqn& d = *dqns_[i % dqns_.size()];
       out.push_back(std::make_unique<DqnPolicy>(d.net(), encoder_, config_.dqn.input_skip,
-                                                config_.dqn.skip_offset, config_.shield));
+                                                config_.dqn.skip_offset, config_.shield,
+                                                config_.shield_lookahead));
     }
   }
   return out;
@@ -365,6 +410,12 @@ std::string Trainer::ConfigFingerprint() const {
     << " train_every=" << config_.train_every << "/" << config_.baseline_train_every << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
   if (config_.n_step > 1) s << " n_step=" << config_.n_step;
+  if (config_.difference_reward) s << " difference_reward";
+  if (config_.shield_lookahead > 0) s << " shield_lookahead=" << config_.shield_lookahead;
+  if (config_.dqn.prioritized) {
+    s << " prioritized=" << config_.dqn.priority_alpha << "/" << config_.dqn.priority_beta << "/"
+      << config_.dqn.priority_beta_updates << "/" << config_.dqn.priority_eps;
+  }
   if (config_.teacher_episodes > 0) {
     s << " teacher=" << config_.teacher_episodes << "/" << config_.teacher_states
       << " margin=" << config_.dqn.margin << "/" << config_.dqn.demo_weight << "/"

@@ -95,5 +95,12 @@ class Trainer {
   TeacherStats teacher_stats_;
   // The teacher's action sequence for this episode, or empty when the learner flies.
   std::vector<NodeId> TeacherActions(const Task& task);
+  // Difference rewards: the learning reward of each step of `task` flown with drone 0 on the
+  // search module and the others on their round's policy.
+  std::vector<double> CounterfactualRewards(const Task& task);
+  std::unique_ptr<World> cf_world_;
+  std::unique_ptr<SearchPolicy> cf_search_;
+  std::unique_ptr<Policy> cf_others_;  // the frozen copy (rounds 2..), null = search
+  int cf_others_version_ = -1;
 };
 }  // namespace skylane

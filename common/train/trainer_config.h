@@ -21,6 +21,10 @@ struct TrainerConfig {
   ActionMask mask = ActionMask::kUnblocked;
   bool search_hint = true;  // τ carries the search module's decision; the skip reads it
   bool shield = false;      // frozen copies deviate from the search module only where it is safe
+  // The lookahead shield (DqnPolicy): frozen copies and the evaluation deviate only where the
+  // world stepped H steps ahead (the others and then every drone on the search module) has no
+  // collision. 0 = off.
+  int shield_lookahead = 0;
   // Learning reward = scale * (team reward - collision_penalty * collisions). 0 = automatic:
   // 10 / (drones * mean shortest-path steps between two nodes), so a typical episode's team cost
   // is ~10 units on every map (and input_skip means the same on every map).
@@ -50,6 +54,14 @@ struct TrainerConfig {
   // the discounted value n decisions later (1 = one-step TD).
   int n_step = 1;
   int64_t teacher_states = 20000;
+  // Difference rewards (MARL-SA's learner only): each step's learning reward minus the same
+  // step's learning reward in the counterfactual episode where the learner flies the search
+  // module's actions (the other drones fly their own policy); the counterfactual's steps after
+  // the learner's episode ended are credited to its last transition. The sum over an episode is
+  // the team's gain over the search module on that task: the other drones' costs that the
+  // learner did not change cancel. The counterfactual runs in process (also when the episodes
+  // run on a server: the other drones' policy is known to the trainer).
+  bool difference_reward = false;
   WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)
   SearchConfig search;
 };

@@ -27,6 +27,8 @@ void ApplyPaperPreset(TrainerConfig* config) {
   tc.dqn.gamma = 0.9;
   tc.eps_start_first = 1.0;
   tc.eps_start_later = 0.2;
+  tc.dqn.prioritized = false;  // uniform replay, plain team reward
+  tc.difference_reward = false;
 }
 
 }  // namespace skylane

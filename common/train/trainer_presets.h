@@ -11,7 +11,8 @@ TrainerConfig LearnerDefaults();
 
 // The paper's DQN variant (skylane-learner --paper), applied over whatever flags set: γ = 0.9
 // per decision, no target network, no double DQN, no action mask, no search hint or skip, plain
-// team reward without a collision penalty, ε from 1.0 (round 1) and 0.2 (later rounds).
+// team reward without a collision penalty (and no difference reward), uniform replay, ε from 1.0
+// (round 1) and 0.2 (later rounds).
 void ApplyPaperPreset(TrainerConfig* config);
 
 }  // namespace skylane

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/learn/dqn_policy.h"
 #include "common/train/train_method.h"
 #include "common/train/trainer_presets.h"
 
@@ -87,6 +88,11 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_flag("--shield", tc.shield,
                "Frozen DQN copies (and the evaluation) leave the search module's choice only "
                "where no other drone is at, flying to, or predicted to enter that node");
+  app.add_option("--shield-lookahead", tc.shield_lookahead,
+                 "Lookahead shield: frozen copies and the evaluation leave the search module's "
+                 "choice only where the world stepped H steps ahead (others, then every drone, on "
+                 "the search module) has no collision (0 = off)")
+      ->check(CLI::Range(0, kMaxShieldLookahead));
   std::string teacher = "none";
   int teacher_episodes = -1;
   app.add_option("--teacher", teacher,
@@ -107,6 +113,24 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_option("--n-step", tc.n_step,
                  "n-step returns: targets sum the rewards of the next K decisions (1 = one-step)")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--prioritized", tc.dqn.prioritized,
+               "Prioritised replay (proportional, stratified, importance-sampling weights) of the "
+               "learner's own transitions; demonstrations stay uniform");
+  app.add_option("--priority-alpha", tc.dqn.priority_alpha,
+                 "Prioritised replay: P(i) ~ (|TD error| + eps)^alpha")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--priority-beta", tc.dqn.priority_beta,
+                 "Prioritised replay: initial importance-sampling exponent (rises to 1)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--priority-beta-updates", tc.dqn.priority_beta_updates,
+                 "Prioritised replay: updates over which beta rises to 1")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--priority-eps", tc.dqn.priority_eps,
+                 "Prioritised replay: added to |TD error| so no transition has priority 0")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--difference-reward", tc.difference_reward,
+               "MARL-SA: the learner's reward is the team's reward minus the team's reward of the "
+               "counterfactual episode in which it flies the search module (its gain over it)");
   app.add_option("--train-every", tc.train_every,
                  "Run the updates after every K-th transition of a network (DQN's update "
                  "frequency; 1 = every transition)")

@@ -195,6 +195,9 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     // bound, skylane-eval --policy best-response, is the best of).
     std::vector<std::unique_ptr<Policy>> mixed;
     mixed.push_back(std::move(owned[0]));
+    const auto* learner_policy = dynamic_cast<const DqnPolicy*>(mixed[0].get());
+    const int64_t deviations_before = learner_policy ? learner_policy->deviations() : 0;
+    const int64_t vetoed_before = learner_policy ? learner_policy->vetoed() : 0;
     for (int i = 1; i < cfg.drones; ++i) {
       mixed.push_back(std::make_unique<SearchPolicy>(run.paths, cfg.search));
     }
@@ -216,6 +219,37 @@ json RunMethod(const RunContext& run, const std::string& mname) {
                              {"cost_ratio", mr ? json(*mr) : json(nullptr)}};
     spdlog::info("{}: drone 0 among search drones: goal {:.4f} ratio {}", mname, mm.goal_rate,
                  mr ? std::to_string(*mr) : "n/a");
+    if (cfg.shield || cfg.shield_lookahead > 0) {
+      // The same network without its shield, for what the shield changed (round 1 trains the
+      // same with or without one).
+      if (learner_policy) {
+        // Drone 0's decisions that left the search module's choice, and those its shield vetoed.
+        entry["among_search"]["deviations"] = learner_policy->deviations() - deviations_before;
+        entry["among_search"]["vetoed"] = learner_policy->vetoed() - vetoed_before;
+      }
+      mixed[0] = std::make_unique<DqnPolicy>(
+          SerializeNetwork(trainer.learner(0).net(),
+                           PolicyMetadataJson(trainer.encoder(), trainer.config().dqn.input_skip,
+                                              trainer.config().dqn.skip_offset)),
+          run.paths, "unshielded copy");
+      mp[0] = mixed[0].get();
+      MetricsAccumulator uacc;
+      OptimumComparison ucomp;
+      for (size_t k = 0; k < run.eval_tasks.size(); ++k) {
+        const EpisodeStats st = RunEpisode(world, run.eval_tasks[k], mp);
+        uacc.Add(st);
+        if (!run.optimal.cost.empty()) ucomp.Add(st, run.optimal.cost[k]);
+      }
+      const EvalMetrics um = uacc.Summary();
+      const std::optional<double> ur = ucomp.CostRatio();
+      entry["among_search_unshielded"] = {{"goal_rate", um.goal_rate},
+                                          {"mean_team_cost", um.mean_team_cost},
+                                          {"collision_rate", um.collision_rate},
+                                          {"deadlock_rate", um.deadlock_rate},
+                                          {"cost_ratio", ur ? json(*ur) : json(nullptr)}};
+      spdlog::info("{}: the same without its shield: goal {:.4f} ratio {}", mname, um.goal_rate,
+                   ur ? std::to_string(*ur) : "n/a");
+    }
     // Each round's learner in that round's configuration: drone 0 flies the round's network, the
     // others the search module (round 1) or the previous round's frozen copy (rounds 2..).
     // Complete only for a run that was not resumed (the rounds before a resume are not kept).
