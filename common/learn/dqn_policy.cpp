@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -152,16 +151,23 @@ NodeId DqnPolicy::Act(const Observation& obs) {
   return Shielded(obs, greedy);
 }
 
+namespace {
+// The lookahead world's step limit: the largest a World takes (its episodes never end by it; an
+// observation past it is not looked ahead from).
+constexpr int kMaxLookaheadWorldSteps = 10000000;
+}  // namespace
+
 bool DqnPolicy::LookaheadSafe(const Observation& obs, NodeId action) {
   const SearchPolicy& search = encoder_->search();
   if (!lookahead_world_) {
     WorldConfig wc;
     wc.vanish_at_goal = search.config().vanish_at_goal;
-    wc.max_steps = std::numeric_limits<int>::max();
+    wc.max_steps = kMaxLookaheadWorldSteps;
     lookahead_world_ = std::make_unique<World>(search.paths().graph_ptr(), wc);
     lookahead_search_ = std::make_unique<SearchPolicy>(search);
   }
   World& w = *lookahead_world_;
+  if (obs.step >= kMaxLookaheadWorldSteps - shield_lookahead_) return false;
   w.Restore(std::vector<DroneState>(obs.drones.begin(), obs.drones.end()), obs.step);
   std::vector<NodeId> joint(obs.drones.size());
   for (int t = 0; t < shield_lookahead_ && !w.done(); ++t) {
