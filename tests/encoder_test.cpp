@@ -250,14 +250,17 @@ TEST(DqnPolicyShield, LookaheadKeepsDeviationsThatStaySafeAmongSearchDrones) {
   wc.max_steps = DefaultMaxSteps(*paths);
   World w(map.graph, wc);
   SearchPolicy s1(paths), s2(paths);
-  // mode 0: no shield, 1: the nearby shield, 2: lookahead 8 steps, 3: drone 0 on search too.
+  // mode 0: no shield, 1: the nearby shield, 2: lookahead 8 steps, 3: drone 0 on search too,
+  // 4: every drone flies the lookahead copy, 5: every drone flies the unshielded network.
   auto run = [&](int mode, int* collisions, int* deviations) {
+    const bool lookahead = mode == 2 || mode == 4;
     const std::string bytes = SerializeNetwork(
-        dqn.net(), PolicyMetadataJson(*enc, skip, offset, mode == 1, mode == 2 ? 8 : 0));
-    DqnPolicy learner(bytes, paths);
-    EXPECT_EQ(learner.shield_lookahead(), mode == 2 ? 8 : 0);
+        dqn.net(), PolicyMetadataJson(*enc, skip, offset, mode == 1, lookahead ? 8 : 0));
+    DqnPolicy learner(bytes, paths), copy1(bytes, paths), copy2(bytes, paths);
+    EXPECT_EQ(learner.shield_lookahead(), lookahead ? 8 : 0);
     SearchPolicy s0(paths);
     std::vector<Policy*> policies = {mode == 3 ? static_cast<Policy*>(&s0) : &learner, &s1, &s2};
+    if (mode >= 4) policies = {&learner, &copy1, &copy2};
     *collisions = 0;
     *deviations = 0;
     std::vector<NodeId> actions(3);
@@ -277,11 +280,18 @@ TEST(DqnPolicyShield, LookaheadKeepsDeviationsThatStaySafeAmongSearchDrones) {
       }
     }
   };
-  int col[4], dev[4];
-  for (int mode = 0; mode < 4; ++mode) run(mode, &col[mode], &dev[mode]);
-  std::cout << "collisions / deviations: plain " << col[0] << " / " << dev[0] << ", nearby "
-            << col[1] << " / " << dev[1] << ", lookahead " << col[2] << " / " << dev[2]
-            << ", search " << col[3] << " / " << dev[3] << "\n";
+  int col[6], dev[6];
+  for (int mode = 0; mode < 6; ++mode) run(mode, &col[mode], &dev[mode]);
+  std::cout << "collisions / deviations of drone 0: plain " << col[0] << " / " << dev[0]
+            << ", nearby " << col[1] << " / " << dev[1] << ", lookahead " << col[2] << " / "
+            << dev[2] << ", search " << col[3] << " / " << dev[3] << "; team of lookahead copies "
+            << col[4] << " / " << dev[4] << ", unshielded team " << col[5] << " / " << dev[5]
+            << "\n";
+  // A team of lookahead copies: each checks its deviation against the choices of the drones
+  // before it, so together they stay as safe as the search module.
+  EXPECT_GT(col[5], 10);
+  EXPECT_LE(col[4], col[3] + 1);
+  EXPECT_GT(dev[4], 300);
   EXPECT_GT(col[0], 10);  // the untrained deviations do collide
   EXPECT_LE(col[2], col[3] + 1);
   EXPECT_GT(dev[2], 300);

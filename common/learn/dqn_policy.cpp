@@ -157,7 +157,7 @@ namespace {
 constexpr int kMaxLookaheadWorldSteps = 10000000;
 }  // namespace
 
-bool DqnPolicy::LookaheadSafe(const Observation& obs, NodeId action) {
+bool DqnPolicy::LookaheadSafe(const Observation& obs, const std::vector<NodeId>& first) {
   const SearchPolicy& search = encoder_->search();
   if (!lookahead_world_) {
     WorldConfig wc;
@@ -171,8 +171,9 @@ bool DqnPolicy::LookaheadSafe(const Observation& obs, NodeId action) {
   w.Restore(std::vector<DroneState>(obs.drones.begin(), obs.drones.end()), obs.step);
   std::vector<NodeId> joint(obs.drones.size());
   for (int t = 0; t < shield_lookahead_ && !w.done(); ++t) {
-    for (int i = 0; i < w.NumDrones(); ++i) joint[i] = lookahead_search_->Act(Observe(w, i));
-    if (t == 0) joint[obs.self] = action;
+    for (int i = 0; i < w.NumDrones(); ++i) {
+      joint[i] = t == 0 && first[i] != kNoNode ? first[i] : lookahead_search_->Act(Observe(w, i));
+    }
     if (w.Step(joint).collisions > 0) return false;
   }
   return true;
@@ -184,7 +185,21 @@ NodeId DqnPolicy::Shielded(const Observation& obs, NodeId greedy) {
   if (greedy == hint || hint == kNoNode) return greedy;
   ++deviations_;
   if (shield_lookahead_ > 0) {
-    if (LookaheadSafe(obs, greedy)) return greedy;
+    // The drones before this one (lower ids) decide first by this same rule: were they copies of
+    // this network, this is their decision (every copy computes it the same way); the later
+    // ones are taken to fly the search module. So each deviation is checked against the final
+    // choices of the drones before it, and the last deviating drone checks the exact joint step.
+    std::vector<NodeId> first(obs.drones.size(), kNoNode);
+    for (DroneId j = 0; j < obs.self; ++j) {
+      const DroneState& d = obs.drones[j];
+      if (!d.Active() || d.pos.OnEdge() || search[j] == kNoNode) continue;
+      const NodeId g = Greedy(Observation{j, obs.step, obs.drones});
+      if (g == search[j]) continue;
+      first[j] = g;
+      if (!LookaheadSafe(obs, first)) first[j] = search[j];
+    }
+    first[obs.self] = greedy;
+    if (LookaheadSafe(obs, first)) return greedy;
     ++vetoed_;
     return hint;
   }

@@ -48,11 +48,12 @@ class DqnPolicy : public Policy {
   // network) the node it leads to; otherwise the drone takes the search module's choice.
   NodeId Shielded(const Observation& obs, NodeId greedy);
   // With the lookahead shield (shield_lookahead H > 0): a deviation is taken only when the world,
-  // stepped from this observation with the deviation and the other drones' search-module choices
-  // and then with every drone (this one too) on the search module, has no collision within H
-  // steps, so the search module's choice stays a safe fallback. Exact among search-module drones;
-  // a model of other drones that fly something else.
-  bool LookaheadSafe(const Observation& obs, NodeId action);
+  // stepped from this observation with the joint action `first` (kNoNode: that drone's search
+  // module choice) and then with every drone on the search module, has no collision within H
+  // steps, so the search module's choice stays a safe fallback. The drones before this one are
+  // taken to fly this network (with this shield), the ones after it the search module: exact
+  // for drone 0 among search drones, and for a team of copies.
+  bool LookaheadSafe(const Observation& obs, const std::vector<NodeId>& first);
 
   Mlp net_;
   bool shield_ = false;
