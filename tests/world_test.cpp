@@ -327,3 +327,46 @@ TEST(Task, GeneratedTasksAreValid) {
 
 }  // namespace
 }  // namespace skylane
+
+namespace skylane {
+namespace {
+
+// Restore puts a second world in the first one's mid-episode state (a drone halfway along a
+// 4-step edge, another waiting): from there both step alike, collision included.
+TEST(World, RestoreContinuesLikeTheWorldItCopies) {
+  auto g = std::make_shared<Graph>(1.0);
+  for (int i = 0; i < 3; ++i) g->AddNode({});
+  g->AddEdge(0, 1, 4.0);  // 4 steps
+  g->AddEdge(1, 2, 1.0);
+  WorldConfig wc;
+  wc.max_steps = 50;
+  World a(g, wc);
+  a.Reset(Task{{0, 2}, {2, 0}});
+  a.Step({1, 2});
+  a.Step({1, 2});
+  ASSERT_TRUE(a.drones()[0].pos.OnEdge());
+  World b(g, wc);
+  b.Restore(a.drones(), a.step());
+  EXPECT_EQ(b.step(), a.step());
+  EXPECT_FALSE(b.done());
+  EXPECT_EQ(b.task(), (Task{{0, 2}, {2, 0}}));
+  for (int t = 0; t < 3 && !a.done(); ++t) {
+    const std::vector<NodeId> actions = {1, t < 1 ? 2 : 1};  // drone 1 then flies into node 1
+    const StepResult ra = a.Step(actions);
+    const StepResult rb = b.Step(actions);
+    EXPECT_EQ(ra.collisions, rb.collisions) << t;
+    EXPECT_EQ(ra.team_reward, rb.team_reward) << t;
+    EXPECT_EQ(a.drones().size(), b.drones().size());
+    for (size_t i = 0; i < a.drones().size(); ++i) {
+      EXPECT_EQ(a.drones()[i].pos, b.drones()[i].pos) << t;
+      EXPECT_EQ(a.drones()[i].status, b.drones()[i].status) << t;
+    }
+    EXPECT_EQ(a.done(), b.done()) << t;
+  }
+  std::vector<DroneState> off = a.drones();
+  off[0].pos.node = 7;
+  EXPECT_THROW(b.Restore(off, 0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace skylane
