@@ -90,8 +90,9 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                "where no other drone is at, flying to, or predicted to enter that node");
   app.add_option("--shield-lookahead", tc.shield_lookahead,
                  "Lookahead shield: frozen copies and the evaluation leave the search module's "
-                 "choice only where the world stepped H steps ahead (others, then every drone, on "
-                 "the search module) has no collision (0 = off)")
+                 "choice only where the world stepped H steps ahead has no collision (the drones "
+                 "before it decide first by the same rule, the later ones and then every drone "
+                 "fly the search module; 0 = off)")
       ->check(CLI::Range(0, kMaxShieldLookahead));
   std::string teacher = "none";
   int teacher_episodes = -1;
