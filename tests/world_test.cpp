@@ -335,9 +335,9 @@ TEST(Task, GeneratedTasksAreValid) {
 namespace skylane {
 namespace {
 
-// Restore puts a second world in the first one's mid-episode state (a drone halfway along a
-// 4-step edge, another waiting): from there both step alike, collision included.
-TEST(World, RestoreContinuesLikeTheWorldItCopies) {
+// Reset(drones, step) puts a second world in the first one's mid-episode state (a drone halfway
+// along a 4-step edge, another waiting): from there both step alike, collision included.
+TEST(World, ResetFromAStateContinuesLikeTheWorldItCopies) {
   auto g = std::make_shared<Graph>(1.0);
   for (int i = 0; i < 3; ++i) g->AddNode({});
   g->AddEdge(0, 1, 4.0);  // 4 steps
@@ -350,7 +350,7 @@ TEST(World, RestoreContinuesLikeTheWorldItCopies) {
   a.Step({1, 2});
   ASSERT_TRUE(a.drones()[0].pos.OnEdge());
   World b(g, wc);
-  b.Restore(a.drones(), a.step());
+  b.Reset(a.drones(), a.step());
   EXPECT_EQ(b.step(), a.step());
   EXPECT_FALSE(b.done());
   EXPECT_EQ(b.task(), (Task{{0, 2}, {2, 0}}));
@@ -369,7 +369,7 @@ TEST(World, RestoreContinuesLikeTheWorldItCopies) {
   }
   std::vector<DroneState> off = a.drones();
   off[0].pos.node = 7;
-  EXPECT_THROW(b.Restore(off, 0), std::invalid_argument);
+  EXPECT_THROW(b.Reset(off, 0), std::invalid_argument);
 }
 
 }  // namespace

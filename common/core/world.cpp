@@ -67,13 +67,13 @@ World::World(std::shared_ptr<const Graph> graph, WorldConfig config)
   }
 }
 
-void World::Restore(const std::vector<DroneState>& drones, int step) {
-  if (drp_) throw std::logic_error("World::Restore: not under DRP rules");
+void World::Reset(const std::vector<DroneState>& drones, int step) {
+  if (drp_) throw std::logic_error("World::Reset(drones, step): not under DRP rules");
   const int n = graph_->NumNodes();
   for (const DroneState& d : drones) {
     if (d.pos.node < 0 || d.pos.node >= n || d.pos.next >= n || d.start < 0 || d.start >= n ||
         d.goal < 0 || d.goal >= n) {
-      throw std::invalid_argument("World::Restore: a drone outside the map");
+      throw std::invalid_argument("World::Reset(drones, step): a drone outside the map");
     }
   }
   task_.starts.clear();

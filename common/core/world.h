@@ -90,15 +90,15 @@ class World {
   // Starts an episode; throws std::invalid_argument when the task is invalid for this map.
   // The number of drones may differ from the previous episode.
   void Reset(const Task& task);
+  // Starts from a mid-episode state instead: these drones (their starts and goals make the task)
+  // at step `step`, not done, no collision counted (a lookahead from an observation). Skylane
+  // rules only: throws std::logic_error under DRP rules, std::invalid_argument on a drone
+  // outside the map.
+  void Reset(const std::vector<DroneState>& drones, int step);
   // One simultaneous move of every drone. actions[i] is the target node of drone i; ignored for
   // drones on edges or not active. Throws std::logic_error after the episode is done and
   // std::invalid_argument when actions.size() != NumDrones().
   StepResult Step(const std::vector<NodeId>& actions);
-  // Puts the world in a mid-episode state: these drones (their starts and goals make the task)
-  // at step `step`, not done, no collision counted (a lookahead from an observation). Skylane
-  // rules only: throws std::logic_error under DRP rules, std::invalid_argument on a drone
-  // outside the map.
-  void Restore(const std::vector<DroneState>& drones, int step);
 
   const Graph& graph() const { return *graph_; }
   const std::shared_ptr<const Graph>& graph_ptr() const { return graph_; }

@@ -168,7 +168,7 @@ bool DqnPolicy::LookaheadSafe(const Observation& obs, const std::vector<NodeId>&
   }
   World& w = *lookahead_world_;
   if (obs.step >= kMaxLookaheadWorldSteps - shield_lookahead_) return false;
-  w.Restore(std::vector<DroneState>(obs.drones.begin(), obs.drones.end()), obs.step);
+  w.Reset(std::vector<DroneState>(obs.drones.begin(), obs.drones.end()), obs.step);
   std::vector<NodeId> joint(obs.drones.size());
   for (int t = 0; t < shield_lookahead_ && !w.done(); ++t) {
     for (int i = 0; i < w.NumDrones(); ++i) {
