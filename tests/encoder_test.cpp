@@ -174,45 +174,70 @@ TEST(EncoderTest, UntrustedMetadataFieldsAreTypeAndRangeChecked) {
 namespace skylane {
 namespace {
 
-// Every drone flies the same untrained network with a weak pull toward the search module, so it
-// deviates often. The shield must remove (nearly) all the collisions those deviations cause,
-// still deviate where it is safe, and round-trip through the bytes.
-TEST(DqnPolicyShield, DeviationsOnlyWhereNoOtherDroneCanBe) {
-  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
-  auto paths = std::make_shared<const ShortestPaths>(map.graph);
-  auto search = std::make_shared<SearchPolicy>(paths);
-  auto enc = std::make_shared<Encoder>(search, ActionMask::kUnblocked, true);
-  DqnConfig c = DqnConfig::Default(map.graph->NumNodes());
-  c.seed = 5;
-  Dqn dqn(enc->size(), map.graph->NumNodes(), c);
-  const double skip = 0.05;
-  const int offset = enc->layout().hint();
-  WorldConfig wc;
-  wc.max_steps = DefaultMaxSteps(*paths);
-  World w(map.graph, wc);
-  auto run = [&](bool shield, int* collisions, int* deviations) {
-    const std::string bytes =
-        SerializeNetwork(dqn.net(), PolicyMetadataJson(*enc, skip, offset, shield));
-    std::vector<std::unique_ptr<DqnPolicy>> drones;
-    for (int i = 0; i < 3; ++i) drones.push_back(std::make_unique<DqnPolicy>(bytes, paths));
-    EXPECT_EQ(drones[0]->shield(), shield);
+// An untrained network (seed 5) on near-grid9 with a weak pull toward the search module (skip
+// 0.05), so it deviates often, and a way to fly it: Fly() runs 150 seeded 3-drone tasks with the
+// given policies and counts the collisions and the deviations from the search module (of every
+// drone, or of drone 0 only).
+struct UntrainedNetwork {
+  explicit UntrainedNetwork(ActionMask mask)
+      : map(LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json")),
+        paths(std::make_shared<const ShortestPaths>(map.graph)),
+        search(std::make_shared<SearchPolicy>(paths)),
+        enc(std::make_shared<Encoder>(search, mask, true)),
+        dqn(enc->size(), map.graph->NumNodes(), Config(map)),
+        offset(enc->layout().hint()),
+        world(map.graph, WorldConfig{.max_steps = DefaultMaxSteps(*paths)}) {}
+  static DqnConfig Config(const Map& m) {
+    DqnConfig c = DqnConfig::Default(m.graph->NumNodes());
+    c.seed = 5;
+    return c;
+  }
+  std::string Bytes(bool shield, int lookahead = 0) const {
+    return SerializeNetwork(dqn.net(), PolicyMetadataJson(*enc, skip, offset, shield, lookahead));
+  }
+  void Fly(const std::vector<Policy*>& policies, bool every_drone, int* collisions,
+           int* deviations) {
     *collisions = 0;
     *deviations = 0;
     std::vector<NodeId> actions(3);
     for (uint64_t k = 0; k < 150; ++k) {
-      w.Reset(GenerateTask(map.graph->NumNodes(), 3, 2, k));
-      while (!w.done()) {
+      world.Reset(GenerateTask(map.graph->NumNodes(), 3, 2, k));
+      while (!world.done()) {
         for (int i = 0; i < 3; ++i) {
-          const Observation obs = Observe(w, i);
-          actions[i] = drones[i]->Act(obs);
-          const DroneState& d = w.drones()[i];
-          if (d.Active() && !d.pos.OnEdge() && actions[i] != search->JointActions(obs)[i]) {
+          const Observation obs = Observe(world, i);
+          actions[i] = policies[i]->Act(obs);
+          const DroneState& d = world.drones()[i];
+          if ((every_drone || i == 0) && d.Active() && !d.pos.OnEdge() &&
+              actions[i] != search->JointActions(obs)[i]) {
             ++*deviations;
           }
         }
-        *collisions += w.Step(actions).collisions;
+        *collisions += world.Step(actions).collisions;
       }
     }
+  }
+
+  Map map;
+  std::shared_ptr<const ShortestPaths> paths;
+  std::shared_ptr<SearchPolicy> search;
+  std::shared_ptr<Encoder> enc;
+  Dqn dqn;
+  double skip = 0.05;
+  int offset;
+  World world;
+};
+
+// Every drone flies the same untrained network. The shield must remove (nearly) all the
+// collisions its deviations cause, still deviate where it is safe, and round-trip through the
+// bytes.
+TEST(DqnPolicyShield, DeviationsOnlyWhereNoOtherDroneCanBe) {
+  UntrainedNetwork u(ActionMask::kUnblocked);
+  auto run = [&](bool shield, int* collisions, int* deviations) {
+    const std::string bytes = u.Bytes(shield);
+    std::vector<std::unique_ptr<DqnPolicy>> drones;
+    for (int i = 0; i < 3; ++i) drones.push_back(std::make_unique<DqnPolicy>(bytes, u.paths));
+    EXPECT_EQ(drones[0]->shield(), shield);
+    u.Fly({drones[0].get(), drones[1].get(), drones[2].get()}, true, collisions, deviations);
   };
   int plain_collisions = 0, plain_dev = 0, shield_collisions = 0, shield_dev = 0;
   run(false, &plain_collisions, &plain_dev);
@@ -231,54 +256,25 @@ TEST(DqnPolicyShield, DeviationsOnlyWhereNoOtherDroneCanBe) {
 namespace skylane {
 namespace {
 
-// Drone 0 flies an untrained network with a weak pull toward the search module among two search
-// drones (MARL-SA's round 1), so it deviates often. The lookahead shield steps the world ahead
-// from each observation; among search drones that model is exact, so it removes the deviations'
-// collisions (at most the search module's own remain), keeps more deviations than the nearby
-// shield does, and its horizon round-trips through the weights' metadata.
+// Drone 0 flies the untrained network among two search drones (MARL-SA's round 1). The
+// lookahead shield steps the world ahead from each observation; among search drones that model is
+// exact, so it removes the deviations' collisions (at most the search module's own remain), keeps
+// more deviations than the nearby shield does, and its horizon round-trips through the weights'
+// metadata.
 TEST(DqnPolicyShield, LookaheadKeepsDeviationsThatStaySafeAmongSearchDrones) {
-  const Map map = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
-  auto paths = std::make_shared<const ShortestPaths>(map.graph);
-  auto search = std::make_shared<SearchPolicy>(paths);
-  auto enc = std::make_shared<Encoder>(search, ActionMask::kNeighbors, true);
-  DqnConfig c = DqnConfig::Default(map.graph->NumNodes());
-  c.seed = 5;
-  Dqn dqn(enc->size(), map.graph->NumNodes(), c);
-  const double skip = 0.05;
-  const int offset = enc->layout().hint();
-  WorldConfig wc;
-  wc.max_steps = DefaultMaxSteps(*paths);
-  World w(map.graph, wc);
-  SearchPolicy s1(paths), s2(paths);
+  UntrainedNetwork u(ActionMask::kNeighbors);
+  SearchPolicy s1(u.paths), s2(u.paths);
   // mode 0: no shield, 1: the nearby shield, 2: lookahead 8 steps, 3: drone 0 on search too,
   // 4: every drone flies the lookahead copy, 5: every drone flies the unshielded network.
   auto run = [&](int mode, int* collisions, int* deviations) {
     const bool lookahead = mode == 2 || mode == 4;
-    const std::string bytes = SerializeNetwork(
-        dqn.net(), PolicyMetadataJson(*enc, skip, offset, mode == 1, lookahead ? 8 : 0));
-    DqnPolicy learner(bytes, paths), copy1(bytes, paths), copy2(bytes, paths);
+    const std::string bytes = u.Bytes(mode == 1, lookahead ? 8 : 0);
+    DqnPolicy learner(bytes, u.paths), copy1(bytes, u.paths), copy2(bytes, u.paths);
     EXPECT_EQ(learner.shield_lookahead(), lookahead ? 8 : 0);
-    SearchPolicy s0(paths);
+    SearchPolicy s0(u.paths);
     std::vector<Policy*> policies = {mode == 3 ? static_cast<Policy*>(&s0) : &learner, &s1, &s2};
     if (mode >= 4) policies = {&learner, &copy1, &copy2};
-    *collisions = 0;
-    *deviations = 0;
-    std::vector<NodeId> actions(3);
-    for (uint64_t k = 0; k < 150; ++k) {
-      w.Reset(GenerateTask(map.graph->NumNodes(), 3, 2, k));
-      while (!w.done()) {
-        for (int i = 0; i < 3; ++i) {
-          const Observation obs = Observe(w, i);
-          actions[i] = policies[i]->Act(obs);
-          const DroneState& d = w.drones()[i];
-          if (i == 0 && d.Active() && !d.pos.OnEdge() &&
-              actions[i] != search->JointActions(obs)[i]) {
-            ++*deviations;
-          }
-        }
-        *collisions += w.Step(actions).collisions;
-      }
-    }
+    u.Fly(policies, false, collisions, deviations);
   };
   int col[6], dev[6];
   for (int mode = 0; mode < 6; ++mode) run(mode, &col[mode], &dev[mode]);
