@@ -134,12 +134,17 @@ TEST(SippPlanner, ValidAndNearOptimalOnTinyInstances) {
   EXPECT_GE(optimal * 10, planned * 9);
 }
 
-TEST(SippPlanner, RoadMapFleetIsCollisionFree) {
+// The generated 300-node road map (seed 3) the fleet tests fly on.
+Map RoadMap300() {
   GenerateOptions go;
   go.kind = MapKind::kRoad;
   go.nodes = 300;
   go.seed = 3;
-  const Map map = GenerateMap(go);
+  return GenerateMap(go);
+}
+
+TEST(SippPlanner, RoadMapFleetIsCollisionFree) {
+  const Map map = RoadMap300();
   auto sp = std::make_shared<const ShortestPaths>(map.graph);
   for (bool vanish : {true, false}) {
     const Task task = GenerateTask(map.graph->NumNodes(), 40, 7, vanish ? 0 : 1);
@@ -250,11 +255,7 @@ TEST(NeighbourhoodSelector, AdaptiveWeightsFollowTheGains) {
 // Every neighbourhood kind alone, and all three adaptively: the repaired plan is valid, replays,
 // is never worse than the first, and the gains of the kinds add up to the improvement.
 TEST(SippPlanner, EveryRepairKindKeepsThePlanValidAndNeverWorse) {
-  GenerateOptions go;
-  go.kind = MapKind::kRoad;
-  go.nodes = 300;
-  go.seed = 3;
-  const Map map = GenerateMap(go);
+  const Map map = RoadMap300();
   auto sp = std::make_shared<const ShortestPaths>(map.graph);
   const Task task = GenerateTask(map.graph->NumNodes(), 40, 7, 2);
   for (uint32_t kinds : {1u, 2u, 4u, 0u}) {
