@@ -2,9 +2,9 @@
 // reader refuses malformed and out-of-range input naming the line and field.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "common/core/task.h"
@@ -99,12 +99,18 @@ TEST(Replay, SvgGivesEveryDroneBeyondThePaletteAWholeColour) {
     w.Close();
   }
   const std::string svg = RenderEpisodeSvg(ReadReplay(path), 0, {});
-  const std::regex colour(R"(hsl\([0-9]{1,3},70%,45%\))");
+  auto whole_colour = [](const std::string& c) {  // hsl(H,70%,45%) with H of 1 to 3 digits
+    const std::string tail = ",70%,45%)";
+    if (c.size() < 4 + 1 + tail.size() || c.size() > 4 + 3 + tail.size()) return false;
+    if (c.compare(0, 4, "hsl(") != 0 || !c.ends_with(tail)) return false;
+    const std::string hue = c.substr(4, c.size() - 4 - tail.size());
+    return std::all_of(hue.begin(), hue.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+  };
   int opened = 0, whole = 0;
   for (size_t at = svg.find("hsl("); at != std::string::npos; at = svg.find("hsl(", at + 1)) {
     ++opened;
     const size_t quote = svg.find('"', at);  // a colour is an attribute value
-    if (std::regex_match(svg.substr(at, quote - at), colour)) ++whole;
+    if (whole_colour(svg.substr(at, quote - at))) ++whole;
   }
   EXPECT_GT(opened, 0) << "no drone past the palette was drawn";
   EXPECT_EQ(whole, opened);
