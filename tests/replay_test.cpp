@@ -28,6 +28,22 @@ std::shared_ptr<const Graph> Square() {  // 0-1-2-3-0, edges of 1 and 2 steps
   return g;
 }
 
+// Flies one episode of the task with these joint actions (until the world is done) and records
+// it as episode `episode`, then closes the file.
+void FlyAndRecord(ReplayWriter* w, const ReplayHeader& h, int episode, const Task& task,
+                  const std::vector<std::vector<NodeId>>& plan) {
+  World world(h.graph, h.world);
+  w->BeginEpisode(episode, task);
+  world.Reset(task);
+  for (const auto& a : plan) {
+    if (world.done()) break;
+    const StepResult r = world.Step(a);
+    w->Step(world, a, r);
+  }
+  w->EndEpisode(world);
+  w->Close();
+}
+
 std::string Record(const std::string& path) {
   ReplayHeader h;
   h.map = "square";
@@ -37,18 +53,7 @@ std::string Record(const std::string& path) {
   h.world.max_steps = 20;
   h.world.vanish_at_goal = false;
   ReplayWriter w(path, h);
-  World world(h.graph, h.world);
-  const Task task{{0, 3}, {3, 0}};
-  w.BeginEpisode(7, task);
-  world.Reset(task);
-  const std::vector<std::vector<NodeId>> plan = {{1, 2}, {3, 0}, {3, 0}, {3, 0}};
-  for (const auto& a : plan) {
-    if (world.done()) break;
-    const StepResult r = world.Step(a);
-    w.Step(world, a, r);
-  }
-  w.EndEpisode(world);
-  w.Close();
+  FlyAndRecord(&w, h, 7, Task{{0, 3}, {3, 0}}, {{1, 2}, {3, 0}, {3, 0}, {3, 0}});
   std::ifstream in(path);
   std::stringstream s;
   s << in.rdbuf();
@@ -178,18 +183,8 @@ TEST(Replay, DrpEpisodeRoundTripsAndChecks) {
   const Task task{{0, 3}, {3, 0}};
   {
     ReplayWriter w(path, h);
-    World world(h.graph, h.world);
-    w.BeginEpisode(0, task);
-    world.Reset(task);
     // Drone 0 flies 0->1->3, drone 1 flies 3->2->0; each edge takes two steps.
-    const std::vector<std::vector<NodeId>> plan = {{1, 2}, {1, 2}, {3, 0}, {3, 0}, {3, 0}};
-    for (const auto& a : plan) {
-      if (world.done()) break;
-      const StepResult r = world.Step(a);
-      w.Step(world, a, r);
-    }
-    w.EndEpisode(world);
-    w.Close();
+    FlyAndRecord(&w, h, 0, task, {{1, 2}, {1, 2}, {3, 0}, {3, 0}, {3, 0}});
   }
   const Replay r = ReadReplay(path);
   EXPECT_EQ(r.header.rules, "drp");

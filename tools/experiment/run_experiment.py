@@ -178,13 +178,13 @@ def run_bounds(args, learner, results):
     """Every MARL-SA run's bounds: all round-1 bounds first, the cheap maps first (the round-1
     bound is what the targets need), then the later rounds."""
     runs = [key for key in results if "marl-sa" in results[key].get("methods", {})]
-    todo = [(key, k) for k in range(1, min(args.rounds, args.bound_rounds) + 1) for key in runs
-            if len(results[key]["methods"]["marl-sa"].get("rounds", [])) >= k]
+    pending = [(key, k) for k in range(1, min(args.rounds, args.bound_rounds) + 1) for key in runs
+               if len(results[key]["methods"]["marl-sa"].get("rounds", [])) >= k]
     order = {"near-grid9": 0, "near-grid20": 1, "aoba18": 2, "aoba43": 3}  # cheapest first
-    todo.sort(key=lambda t: (t[1], t[0][1], order.get(t[0][0], len(order)), t[0][2]))
+    pending.sort(key=lambda t: (t[1], t[0][1], order.get(t[0][0], len(order)), t[0][2]))
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = {t: pool.submit(run_bound, args, learner, *t[0], results[t[0]], t[1])
-                   for t in todo}
+                   for t in pending}
         for (key, k), fut in futures.items():
             bound = fut.result()
             if bound is not None:
