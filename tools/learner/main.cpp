@@ -161,14 +161,27 @@ json RunMethod(const RunContext& run, const std::string& mname) {
   std::vector<Policy*> policies;
   for (auto& p : owned) policies.push_back(p.get());
   World world(run.map.graph, run.eval_world);
-  MetricsAccumulator acc;
-  OptimumComparison comparison;
-  for (size_t k = 0; k < run.eval_tasks.size(); ++k) {
-    const EpisodeStats st = RunEpisode(world, run.eval_tasks[k], policies);
-    acc.Add(st);
-    if (!run.optimal.cost.empty()) comparison.Add(st, run.optimal.cost[k]);
-  }
-  const EvalMetrics m = acc.Summary();
+  // Flies every held-back task with these policies: the metrics, and the costs against the
+  // optimum where it is known.
+  auto fly = [&](const std::vector<Policy*>& ps) {
+    MetricsAccumulator acc;
+    OptimumComparison comparison;
+    for (size_t k = 0; k < run.eval_tasks.size(); ++k) {
+      const EpisodeStats st = RunEpisode(world, run.eval_tasks[k], ps);
+      acc.Add(st);
+      if (!run.optimal.cost.empty()) comparison.Add(st, run.optimal.cost[k]);
+    }
+    return std::make_pair(acc.Summary(), comparison);
+  };
+  // The short form of a flight's result kept for each configuration.
+  auto brief = [](const EvalMetrics& em, const std::optional<double>& r) {
+    return json{{"goal_rate", em.goal_rate},
+                {"mean_team_cost", em.mean_team_cost},
+                {"collision_rate", em.collision_rate},
+                {"deadlock_rate", em.deadlock_rate},
+                {"cost_ratio", r ? json(*r) : json(nullptr)}};
+  };
+  const auto [m, comparison] = fly(policies);
   json entry{{"goal_rate", m.goal_rate},
              {"mean_team_cost", m.mean_team_cost},
              {"collision_rate", m.collision_rate},
@@ -203,20 +216,9 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     }
     std::vector<Policy*> mp;
     for (auto& p : mixed) mp.push_back(p.get());
-    MetricsAccumulator macc;
-    OptimumComparison mcomp;
-    for (size_t k = 0; k < run.eval_tasks.size(); ++k) {
-      const EpisodeStats st = RunEpisode(world, run.eval_tasks[k], mp);
-      macc.Add(st);
-      if (!run.optimal.cost.empty()) mcomp.Add(st, run.optimal.cost[k]);
-    }
-    const EvalMetrics mm = macc.Summary();
+    const auto [mm, mcomp] = fly(mp);
     const std::optional<double> mr = mcomp.CostRatio();
-    entry["among_search"] = {{"goal_rate", mm.goal_rate},
-                             {"mean_team_cost", mm.mean_team_cost},
-                             {"collision_rate", mm.collision_rate},
-                             {"deadlock_rate", mm.deadlock_rate},
-                             {"cost_ratio", mr ? json(*mr) : json(nullptr)}};
+    entry["among_search"] = brief(mm, mr);
     spdlog::info("{}: drone 0 among search drones: goal {:.4f} ratio {}", mname, mm.goal_rate,
                  mr ? std::to_string(*mr) : "n/a");
     if (cfg.shield || cfg.shield_lookahead > 0) {
@@ -233,20 +235,9 @@ json RunMethod(const RunContext& run, const std::string& mname) {
                                               trainer.config().dqn.skip_offset)),
           run.paths, "unshielded copy");
       mp[0] = mixed[0].get();
-      MetricsAccumulator uacc;
-      OptimumComparison ucomp;
-      for (size_t k = 0; k < run.eval_tasks.size(); ++k) {
-        const EpisodeStats st = RunEpisode(world, run.eval_tasks[k], mp);
-        uacc.Add(st);
-        if (!run.optimal.cost.empty()) ucomp.Add(st, run.optimal.cost[k]);
-      }
-      const EvalMetrics um = uacc.Summary();
+      const auto [um, ucomp] = fly(mp);
       const std::optional<double> ur = ucomp.CostRatio();
-      entry["among_search_unshielded"] = {{"goal_rate", um.goal_rate},
-                                          {"mean_team_cost", um.mean_team_cost},
-                                          {"collision_rate", um.collision_rate},
-                                          {"deadlock_rate", um.deadlock_rate},
-                                          {"cost_ratio", ur ? json(*ur) : json(nullptr)}};
+      entry["among_search_unshielded"] = brief(um, ur);
       spdlog::info("{}: the same without its shield: goal {:.4f} ratio {}", mname, um.goal_rate,
                    ur ? std::to_string(*ur) : "n/a");
     }
@@ -266,22 +257,11 @@ json RunMethod(const RunContext& run, const std::string& mname) {
       }
       std::vector<Policy*> rptr;
       for (auto& p : rp) rptr.push_back(p.get());
-      MetricsAccumulator racc;
-      OptimumComparison rcomp;
-      for (size_t t = 0; t < run.eval_tasks.size(); ++t) {
-        const EpisodeStats st = RunEpisode(world, run.eval_tasks[t], rptr);
-        racc.Add(st);
-        if (!run.optimal.cost.empty()) rcomp.Add(st, run.optimal.cost[t]);
-      }
-      const EvalMetrics rm = racc.Summary();
-      const std::optional<double> rr = rcomp.CostRatio();
-      rounds.push_back({{"round", static_cast<int>(k) + 1},
-                        {"others", k == 0 ? "search" : "round " + std::to_string(k)},
-                        {"goal_rate", rm.goal_rate},
-                        {"mean_team_cost", rm.mean_team_cost},
-                        {"collision_rate", rm.collision_rate},
-                        {"deadlock_rate", rm.deadlock_rate},
-                        {"cost_ratio", rr ? json(*rr) : json(nullptr)}});
+      const auto [rm, rcomp] = fly(rptr);
+      json round = brief(rm, rcomp.CostRatio());
+      round["round"] = static_cast<int>(k) + 1;
+      round["others"] = k == 0 ? "search" : "round " + std::to_string(k);
+      rounds.push_back(round);
     }
     entry["rounds"] = rounds;
     if (cfg.teacher_episodes > 0) {
