@@ -205,6 +205,69 @@ TEST(BestResponse, AloneItIsTheShortestPath) {
   }
 }
 
+// A* (the shortest-path bound) against uniform-cost search: the same least team cost on every
+// task, a replayable answer, and fewer states in all. `others` = search module or a frozen net.
+void ExpectAStarMatchesUniformCost(const ShippedSetup& f, Policy* others, uint64_t seed, int tasks,
+                                   double max_state_ratio) {
+  World w = f.NewWorld(), replay = f.NewWorld();
+  int64_t uniform_states = 0, astar_states = 0;
+  int solved = 0;
+  for (uint64_t k = 0; k < static_cast<uint64_t>(tasks); ++k) {
+    const Task task = GenerateTask(f.map.graph->NumNodes(), 3, seed, k);
+    w.Reset(task);
+    std::vector<Policy*> policies = {nullptr, others, others};
+    const BestResponseResult u = SolveBestResponse(w, 0, policies, 2000000);
+    const BestResponseResult a = SolveBestResponse(w, 0, policies, 2000000, f.paths.get());
+    ASSERT_FALSE(u.limit_hit || a.limit_hit) << "task " << k;
+    ASSERT_EQ(a.solved, u.solved) << "task " << k;
+    uniform_states += u.expanded;
+    astar_states += a.expanded;
+    if (!u.solved) continue;
+    ++solved;
+    EXPECT_EQ(a.team_cost, u.team_cost) << "task " << k;
+    ActionSequencePolicy learner(a.actions);
+    std::vector<Policy*> mixed = {&learner, others, others};
+    const EpisodeStats again = RunEpisode(replay, task, mixed);
+    EXPECT_TRUE(again.AllArrived() && !again.collision) << "task " << k;
+    EXPECT_EQ(again.team_cost, a.team_cost) << "task " << k;
+  }
+  EXPECT_GT(solved, tasks / 2);
+  EXPECT_LT(static_cast<double>(astar_states), max_state_ratio * uniform_states)
+      << "A* " << astar_states << " states, uniform cost " << uniform_states;
+}
+
+TEST(BestResponse, AStarFindsTheSameCostInFewerStates) {
+  for (const char* name : {"near-grid9", "aoba18"}) {
+    SCOPED_TRACE(name);
+    ShippedSetup f(name);
+    // Measured: 14x (near-grid9) and 64x (aoba18) fewer states; 1/4 leaves a wide margin.
+    ExpectAStarMatchesUniformCost(f, &f.search, 3, 30, 0.25);
+  }
+}
+
+TEST(BestResponse, AStarAgainstAFrozenNetworkFindsTheSameCost) {
+  ShippedSetup f("near-grid9");
+  const auto frozen = FrozenNetwork(f.paths, 5);
+  ExpectAStarMatchesUniformCost(f, frozen.get(), 4, 30, 1.0);
+}
+
+TEST(BestResponse, RemainingCostBoundIsEveryDronesShortestRest) {
+  // 0 -(3)- 1 -(1)- 2: a drone one step into the 3-step edge toward 1, goal 2, has 2 + 1 left.
+  auto g = MakeGraph(3, {{0, 1, 3}, {1, 2, 1}});
+  auto paths = std::make_shared<const ShortestPaths>(g);
+  WorldConfig wc;
+  wc.max_steps = 30;
+  World w(g, wc);
+  Task task;
+  task.starts = {0, 2};
+  task.goals = {2, 0};
+  w.Reset(task);
+  EXPECT_EQ(RemainingCostBound(w, paths.get()), 4 + 4);
+  EXPECT_EQ(RemainingCostBound(w, nullptr), 0);
+  w.Step({1, 2});  // drone 0 starts along 0 -> 1; drone 1 waits
+  EXPECT_EQ(RemainingCostBound(w, paths.get()), 3 + 4);
+}
+
 TEST(BestResponse, ReportsTheLimitAndRejectsBadArguments) {
   ShippedSetup f("aoba18");
   const Map& map = f.map;

@@ -259,6 +259,62 @@ TEST(DqnTest, StateWithDemonstrationsRoundTripsIdentically) {
   EXPECT_TRUE(a.net() == b.net());
 }
 
+// A DAgger label: the drone took action 0 (paying -1, terminal) while the teacher says 2. TD fits
+// Q(s, 0) = -1 on the action taken; the large-margin loss ranks the teacher's action 2 first.
+// The label survives a state round trip (replay memory version 3), and an older memory without
+// labels still serialises as version 2.
+TEST(DqnTest, ADaggerLabelTrainsTdOnTheActionAndTheMarginOnTheTeachers) {
+  DqnConfig c = DqnConfig::Default(8);
+  c.learn_starts = 1;
+  c.batch_size = 16;
+  c.adam.learning_rate = 5e-3;
+  c.output_init_scale = 0.1;
+  c.demo_weight = 1.0;
+  c.margin = 0.5;
+  c.seed = 7;
+  Dqn dqn(4, 3, c);
+  Transition t;
+  t.state = OneHot(1);
+  t.action = 0;
+  t.expert = 2;
+  t.reward = -1.0f;
+  t.discount = 0.0f;
+  t.valid = {0, 1, 2};
+  dqn.RememberDemo(t);
+  EXPECT_EQ(dqn.demos().at(0).margin_action(), 2);
+  Dqn copy(4, 3, c);
+  copy.RestoreState(dqn.SerializeState());
+  EXPECT_EQ(copy.demos().at(0).expert, 2);
+  for (int i = 0; i < 400; ++i) ASSERT_GE(dqn.Update(), 0.0);
+  std::vector<MlpScalar> q;
+  dqn.QValues(t.state, &q);
+  EXPECT_NEAR(q[0], -1.0, 0.1) << "TD fits the return of the action taken";
+  EXPECT_EQ(dqn.Greedy(t.state, t.valid), 2) << q[0] << " " << q[1] << " " << q[2];
+  EXPECT_GE(q[2] - std::max(q[0], q[1]), 0.45) << q[0] << " " << q[1] << " " << q[2];
+  // The teacher's label must be allowed; the action taken need not be among `valid`'s first.
+  Transition bad = t;
+  bad.expert = 3;
+  EXPECT_THROW(dqn.RememberDemo(bad), std::invalid_argument);
+  // Version bytes: 3 with a label, 2 without one (older checkpoints re-serialise unchanged).
+  ReplayMemory labelled(4), plain(4);
+  labelled.Push(t);
+  Transition unlabelled = t;
+  unlabelled.expert = -1;
+  plain.Push(unlabelled);
+  const auto version = [](const std::string& bytes) {
+    uint32_t v = 0;
+    std::memcpy(&v, bytes.data() + sizeof(uint32_t), sizeof v);
+    return v;
+  };
+  EXPECT_EQ(version(labelled.Serialize()), 3u);
+  EXPECT_EQ(version(plain.Serialize()), 2u);
+  EXPECT_EQ(ReplayMemory::Deserialize(labelled.Serialize()).at(0), t);
+  std::string corrupt = labelled.Serialize();
+  const int32_t minus_two = -2;
+  std::memcpy(corrupt.data() + corrupt.size() - sizeof(int32_t), &minus_two, sizeof minus_two);
+  EXPECT_THROW(ReplayMemory::Deserialize(corrupt), std::runtime_error);
+}
+
 TEST(DqnTest, EpsilonScheduleIsLinearThenConstant) {
   EpsilonSchedule e{.start = 1.0, .end = 0.1, .decay_steps = 10};
   EXPECT_DOUBLE_EQ(e.At(0), 1.0);

@@ -159,6 +159,26 @@ TEST_F(EvalTest, OptimalPolicyReplaysAtCostRatioOne) {
   EXPECT_TRUE(j.contains("solver_median_ms"));
 }
 
+// --policy best-response: A* (the default) and uniform-cost search reach the same team cost on
+// the same tasks, A* expanding fewer states.
+TEST_F(EvalTest, BestResponseAStarAndUniformCostAgree) {
+  nlohmann::json j[2];
+  for (const int astar : {0, 1}) {
+    const EvalRun r = Eval(
+        "--map aoba18 --policy best-response --drones 3 --episodes 20 --seed 4 --json "
+        "--best-response-search " +
+        std::string(astar ? "astar" : "uniform"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    j[astar] = r.LastJson();
+    EXPECT_EQ(j[astar]["best_response_search"], astar ? "astar" : "uniform");
+  }
+  EXPECT_DOUBLE_EQ(j[0]["mean_team_cost"].get<double>(), j[1]["mean_team_cost"].get<double>());
+  EXPECT_DOUBLE_EQ(j[0]["goal_rate"].get<double>(), j[1]["goal_rate"].get<double>());
+  EXPECT_LT(j[1]["best_response_median_states"].get<double>(),
+            j[0]["best_response_median_states"].get<double>());
+  EXPECT_NE(Eval("--map aoba18 --policy best-response --best-response-search dfs").exit_code, 0);
+}
+
 std::vector<nlohmann::json> ReadLines(const std::string& file) {
   std::vector<nlohmann::json> lines;
   std::ifstream f(file);

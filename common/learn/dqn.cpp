@@ -218,9 +218,10 @@ double Dqn::Beta() const {
 }
 
 void Dqn::RememberDemo(const Transition& t) {
-  if (std::find(t.valid.begin(), t.valid.end(), t.action) == t.valid.end()) {
-    throw std::invalid_argument("Dqn::RememberDemo: the teacher's action " +
-                                std::to_string(t.action) + " is not among the allowed actions");
+  const int a_e = t.margin_action();
+  if (std::find(t.valid.begin(), t.valid.end(), a_e) == t.valid.end()) {
+    throw std::invalid_argument("Dqn::RememberDemo: the teacher's action " + std::to_string(a_e) +
+                                " is not among the allowed actions");
   }
   demos_.Push(t);
 }
@@ -369,18 +370,19 @@ double Dqn::Update() {
     const auto score = [&](int a) {
       return out_at(wt_online_, b_online, h, s, a) + skip * SkipInput(t.state, off, a);
     };
-    const MlpScalar expert = score(t.action);
-    int a_max = t.action;
+    const int a_e = t.margin_action();  // the teacher's action (a DAgger label or the one taken)
+    const MlpScalar expert = score(a_e);
+    int a_max = a_e;
     MlpScalar best = expert;
     for (int a : t.valid) {
-      if (a == t.action) continue;
+      if (a == a_e) continue;
       const MlpScalar v = score(a) + static_cast<MlpScalar>(config_.margin);
       if (v > best) a_max = a, best = v;
     }
-    if (a_max != t.action) {
+    if (a_max != a_e) {
       margin_loss += best - expert;
       d_full_(a_max, s) += margin_scale;
-      d_full_(t.action, s) -= margin_scale;
+      d_full_(a_e, s) -= margin_scale;
     }
   }
   grads_.Zero();

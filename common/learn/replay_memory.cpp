@@ -1,5 +1,6 @@
 #include "common/learn/replay_memory.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "common/learn/byte_io.h"
@@ -34,6 +35,7 @@ int ReplayMemory::Push(const Transition& t) {
   slot.next.value.assign(t.next.value.begin(), t.next.value.end());
   slot.next_valid.assign(t.next_valid.begin(), t.next_valid.end());
   slot.valid.assign(t.valid.begin(), t.valid.end());
+  slot.expert = t.expert;
   next_ = (next_ + 1) % capacity_;
   if (size_ < capacity_) ++size_;
   return slot_index;
@@ -53,8 +55,9 @@ void ReplayMemory::Clear() {
 namespace {
 
 constexpr uint32_t kReplayMagic = 0x50455253;  // "SREP"
-// Version 2 adds each transition's own valid actions (demonstrations); version 1 is still read.
-constexpr uint32_t kReplayVersion = 2;
+// Version 2 adds each transition's own valid actions (demonstrations), version 3 each one's
+// expert label (DAgger); versions 1 and 2 are still read.
+constexpr uint32_t kReplayVersion = 3;
 
 void PutSparse(const SparseVector& v, ByteWriter* w) {
   w->Put<uint32_t>(v.index.size());
@@ -79,8 +82,9 @@ void GetSparse(ByteReader* r, SparseVector* v) {
 
 std::string ReplayMemory::Serialize() const {
   uint32_t version = version_;
-  for (size_t i = 0; i < size_ && version < 2; ++i) {
-    if (!slots_[i].valid.empty()) version = 2;
+  for (size_t i = 0; i < size_ && version < 3; ++i) {
+    if (!slots_[i].valid.empty()) version = std::max<uint32_t>(version, 2);
+    if (slots_[i].expert >= 0) version = 3;
   }
   ByteWriter w;
   w.Put(kReplayMagic);
@@ -100,6 +104,7 @@ std::string ReplayMemory::Serialize() const {
     if (version < 2) continue;
     w.Put<uint32_t>(t.valid.size());
     for (int a : t.valid) w.Put<int32_t>(a);
+    if (version >= 3) w.Put<int32_t>(t.expert);
   }
   return w.str();
 }
@@ -108,7 +113,7 @@ ReplayMemory ReplayMemory::Deserialize(const std::string& bytes, int expected_ca
   ByteReader r(bytes, "replay memory");
   if (r.Get<uint32_t>() != kReplayMagic) r.Fail("bad magic");
   const uint32_t version = r.Get<uint32_t>();
-  if (version != 1 && version != kReplayVersion)
+  if (version < 1 || version > kReplayVersion)
     r.Fail("unsupported version " + std::to_string(version));
   const uint64_t capacity = r.Get<uint64_t>();
   const uint64_t size = r.Get<uint64_t>();
@@ -143,6 +148,10 @@ ReplayMemory ReplayMemory::Deserialize(const std::string& bytes, int expected_ca
       r.NeedCount(ns, sizeof(int32_t), "valid actions");
       t.valid.resize(ns);
       for (auto& a : t.valid) a = r.Get<int32_t>();
+    }
+    if (version >= 3) {
+      t.expert = r.Get<int32_t>();
+      if (t.expert < -1) r.Fail("bad expert action " + std::to_string(t.expert));
     }
   }
   m.size_ = size;

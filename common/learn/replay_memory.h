@@ -41,6 +41,10 @@ struct Transition {
   // Actions allowed in τ itself: kept for demonstrations only (the large-margin loss compares
   // the teacher's action with every other allowed one); empty for the learner's own transitions.
   std::vector<int> valid;
+  // Demonstrations only: the teacher's action for τ when the drone took another one (a DAgger
+  // label: the TD loss is on `action`, the large-margin loss toward `expert`); -1 = `action`.
+  int expert = -1;
+  int margin_action() const { return expert >= 0 ? expert : action; }
   bool operator==(const Transition&) const = default;
 };
 
@@ -68,8 +72,9 @@ class ReplayMemory {
   std::vector<Transition> slots_;  // grows to capacity_ while the memory fills
   size_t size_ = 0;
   size_t next_ = 0;
-  // The byte form's version: 1 unless the memory was read from version 2 or holds a transition
-  // with its own valid actions (then 2), so a version-1 buffer re-serialises to the same bytes.
+  // The byte form's version: 1 unless the memory was read from a later version or holds a
+  // transition with its own valid actions (then 2) or an expert label (then 3), so an older
+  // buffer re-serialises to the same bytes.
   uint32_t version_ = 1;
 };
 

@@ -5,6 +5,7 @@
 #include <queue>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <utility>
 
@@ -33,8 +34,23 @@ struct SearchNode {
 
 }  // namespace
 
+int RemainingCostBound(const World& world, const ShortestPaths* paths) {
+  if (paths == nullptr) return 0;
+  int sum = 0;
+  for (const DroneState& d : world.drones()) {
+    if (!d.Active()) continue;
+    const int rest = d.pos.OnEdge() ? d.pos.edge_steps - d.pos.progress : 0;
+    const NodeId from = d.pos.OnEdge() ? d.pos.next : d.pos.node;
+    const int dist = paths->Distance(from, d.goal);
+    if (dist >= kUnreachable) return kUnreachable;  // this drone can never arrive
+    sum += rest + dist;
+  }
+  return sum;
+}
+
 BestResponseResult SolveBestResponse(const World& world, DroneId free,
-                                     std::span<Policy* const> policies, int64_t max_expanded) {
+                                     std::span<Policy* const> policies, int64_t max_expanded,
+                                     const ShortestPaths* paths) {
   const int n = world.NumDrones();
   if (free < 0 || free >= n) throw std::invalid_argument("SolveBestResponse: bad free drone");
   if (static_cast<int>(policies.size()) != n) {
@@ -48,19 +64,27 @@ BestResponseResult SolveBestResponse(const World& world, DroneId free,
   }
   BestResponseResult out;
   std::vector<SearchNode> nodes;
+  if (paths != nullptr && paths->graph().NumNodes() != world.graph().NumNodes()) {
+    throw std::invalid_argument("SolveBestResponse: shortest paths of another map");
+  }
   std::unordered_map<std::string, int64_t> best;  // key -> team cost at which it was queued
-  using Entry = std::pair<int, int64_t>;          // (team cost, node index): FIFO among ties
+  // (team cost + bound, bound, node index): among equal totals the state nearer its end first
+  // (without paths the bound is 0: uniform-cost search, FIFO among ties).
+  using Entry = std::tuple<int, int, int64_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   nodes.push_back(SearchNode{world, -1, kNoNode});
   best.emplace(StateKey(world), world.team_cost());
-  open.emplace(world.team_cost(), 0);
+  const int h0 = RemainingCostBound(world, paths);
+  if (h0 >= kUnreachable) return out;
+  open.emplace(world.team_cost() + h0, h0, 0);
   const Graph& g = world.graph();
   std::vector<NodeId> actions(n, kNoNode);
   std::vector<NodeId> choices;
   while (!open.empty()) {
-    const auto [cost, index] = open.top();
+    const auto [total, bound, index] = open.top();
     open.pop();
-    if (cost > best[StateKey(nodes[index].world)]) continue;  // a cheaper copy was expanded
+    if (total - bound > best[StateKey(nodes[index].world)])
+      continue;  // a cheaper copy was expanded
     if (out.expanded >= max_expanded) {
       out.limit_hit = true;
       return out;
@@ -104,12 +128,15 @@ BestResponseResult SolveBestResponse(const World& world, DroneId free,
       const int c = next.team_cost();
       auto it = best.find(key);
       if (it != best.end() && it->second <= c) continue;
+      const int h = RemainingCostBound(next, paths);
+      if (h >= kUnreachable) continue;
       best[std::move(key)] = c;
       nodes.push_back(SearchNode{std::move(next), index, a});
-      open.emplace(c, static_cast<int64_t>(nodes.size()) - 1);
+      open.emplace(c + h, h, static_cast<int64_t>(nodes.size()) - 1);
     }
-    // Costs only grow: once the frontier is not cheaper than the best finish, it is optimal.
-    if (out.solved && (open.empty() || open.top().first >= out.team_cost)) return out;
+    // Totals only grow (the bound is consistent): once the frontier's least total is not below
+    // the best finish, no cheaper finish remains.
+    if (out.solved && (open.empty() || std::get<0>(open.top()) >= out.team_cost)) return out;
   }
   return out;
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/core/world.h"
+#include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 
 namespace skylane {
@@ -26,8 +27,16 @@ struct BestResponseResult {
 // limit end a branch. Dijkstra on the team cost (each step costs the number of active drones),
 // with states deduplicated on every drone's position and status, so the result is exact within
 // `max_expanded` states.
+// With `paths` (the world's map), the search is A*: every active drone still needs at least the
+// steps of its shortest path from where it is (the rest of its edge, then d(next, goal)), and each
+// step lowers that by at most one while it costs one per active drone, so the bound is consistent
+// and the answer's cost is the same as without it, found in fewer states (docs/LEARNING.md).
 BestResponseResult SolveBestResponse(const World& world, DroneId free,
-                                     std::span<Policy* const> policies, int64_t max_expanded);
+                                     std::span<Policy* const> policies, int64_t max_expanded,
+                                     const ShortestPaths* paths = nullptr);
+
+// The A* bound above: the sum over active drones of their least remaining steps (0 without paths).
+int RemainingCostBound(const World& world, const ShortestPaths* paths);
 
 // Replays a fixed action sequence: actions[obs.step] (waits once it runs out).
 class ActionSequencePolicy : public Policy {

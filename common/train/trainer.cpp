@@ -150,23 +150,39 @@ bool Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
 
 std::vector<NodeId> Trainer::TeacherActions(const Task& task) {
   if (config_.method != TrainMethod::kMarlSa || config_.teacher_episodes <= 0) return {};
-  if (RoundOf(episode_) != 1 || episode_ >= config_.teacher_episodes) return {};
+  const int round = RoundOf(episode_);
+  if (round != 1 && !config_.teacher_every_round) return {};
+  if (episode_ % config_.episodes_per_round >= config_.teacher_episodes) return {};
   if (!teacher_world_) {
     teacher_world_ = std::make_unique<World>(paths_->graph_ptr(), config_.world);
     teacher_search_ = std::make_unique<SearchPolicy>(paths_, config_.search);
   }
   teacher_world_->Reset(task);
-  std::vector<Policy*> others(task.NumDrones(), teacher_search_.get());
-  others[0] = nullptr;
-  const BestResponseResult r =
-      SolveBestResponse(*teacher_world_, 0, others, config_.teacher_states);
-  teacher_stats_.states_expanded += r.expanded;
+  const BestResponseResult r = SolveTeacher();
   if (!r.solved) {
     ++teacher_stats_.unsolved;
     return {};
   }
   ++teacher_stats_.episodes;
   return r.actions;
+}
+
+BestResponseResult Trainer::SolveTeacher() {
+  if (teacher_others_version_ != others_version_) {
+    // The same bytes the environment's other drones fly, so the teacher's run is theirs.
+    teacher_others_.reset();
+    if (!others_bytes_.empty()) {
+      teacher_others_ = std::make_unique<DqnPolicy>(others_bytes_, paths_, "frozen copy");
+    }
+    teacher_others_version_ = others_version_;
+  }
+  Policy* fly = teacher_others_ ? teacher_others_.get() : teacher_search_.get();
+  std::vector<Policy*> others(teacher_world_->NumDrones(), fly);
+  others[0] = nullptr;
+  BestResponseResult r =
+      SolveBestResponse(*teacher_world_, 0, others, config_.teacher_states, paths_.get());
+  teacher_stats_.states_expanded += r.expanded;
+  return r;
 }
 
 std::vector<double> Trainer::CounterfactualRewards(const Task& task) {
@@ -202,8 +218,21 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   const int nd = config_.drones;
   const Task task = GenerateTask(n, nd, config_.seed, static_cast<uint64_t>(episode_));
   // Drone 0 flies the teacher's actions (demonstrations) in the teacher's episodes.
-  const std::vector<NodeId> teacher = TeacherActions(task);
-  const bool demo = !teacher.empty();
+  std::vector<NodeId> teacher = TeacherActions(task);
+  bool demo = !teacher.empty();
+  // DAgger: the learner flies some of the teacher's episodes, the teacher labels its decisions.
+  bool dagger = false;
+  if (demo && config_.dagger) {
+    Rng coin(MixSeed(config_.seed, 0x646167676572ULL + static_cast<uint64_t>(episode_)));
+    dagger = !coin.Bernoulli(config_.dagger_beta);
+    if (dagger) {
+      demo = false;
+      --teacher_stats_.episodes;
+      ++teacher_stats_.dagger_episodes;
+    }
+  }
+  int plan_start = 0;     // the step teacher[0] is for (the plan is solved again mid-episode)
+  bool plan_ok = dagger;  // the learner has followed the teacher's plan so far
   const bool baseline =
       config_.method == TrainMethod::kIndependent || config_.method == TrainMethod::kShared;
   std::vector<bool> controlled(nd, false);
@@ -235,7 +264,7 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   // Hands a finished transition to drone i's network and runs the updates that are due.
   auto emit = [&](int i, const Transition& t) {
     Dqn& dqn = dqn_of(i);
-    if (demo && i == 0) {
+    if (i == 0 && (demo || dagger) && !t.valid.empty()) {  // a demonstration or a DAgger label
       dqn.RememberDemo(t);
       ++teacher_stats_.demonstrations;
     } else {
@@ -308,8 +337,42 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
       encoder_->Encode(obs, &tau, &valid);
       if (pend[i].open) close(i, &tau, &valid, false);
       Pending& p = pend[i];
+      p.t.expert = -1;
       int a;
-      if (demo && i == 0) {
+      if (dagger && i == 0) {
+        if (!plan_ok) {
+          // The learner left the plan (or the last solve failed): the teacher solves again
+          // from where the learner is.
+          teacher_world_->Reset(std::vector<DroneState>(drones.begin(), drones.end()),
+                                env_->step());
+          const BestResponseResult r = SolveTeacher();
+          ++teacher_stats_.resolves;
+          plan_ok = r.solved;
+          if (r.solved) {
+            teacher = r.actions;
+            plan_start = env_->step();
+          } else {
+            ++teacher_stats_.resolves_unsolved;
+          }
+        }
+        a = dqn_of(i).Act(tau, valid, eps, act_rng_);
+        p.t.valid.clear();
+        if (plan_ok) {
+          const size_t t = static_cast<size_t>(env_->step() - plan_start);
+          const NodeId expert = t < teacher.size() ? teacher[t] : d.pos.node;
+          p.t.valid = valid;
+          if (std::find(valid.begin(), valid.end(), expert) == valid.end()) {
+            p.t.valid.push_back(expert);
+            ++teacher_stats_.outside_mask;
+          }
+          ++teacher_stats_.labels;
+          if (expert != a) {
+            p.t.expert = expert;
+            ++teacher_stats_.disagreements;
+            plan_ok = false;
+          }
+        }
+      } else if (demo && i == 0) {
         const size_t t = static_cast<size_t>(env_->step());
         a = t < teacher.size() ? teacher[t] : d.pos.node;
         p.t.valid = valid;
@@ -418,6 +481,8 @@ std::string Trainer::ConfigFingerprint() const {
   }
   if (config_.teacher_episodes > 0) {
     s << " teacher=" << config_.teacher_episodes << "/" << config_.teacher_states
+      << (config_.teacher_every_round ? "/every-round" : "")
+      << (config_.dagger ? "/dagger=" + std::to_string(config_.dagger_beta) : "")
       << " margin=" << config_.dqn.margin << "/" << config_.dqn.demo_weight << "/"
       << config_.dqn.demo_fraction;
   }

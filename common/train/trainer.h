@@ -14,6 +14,7 @@
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
+#include "common/solver/best_response.h"
 #include "common/train/episode_record.h"
 #include "common/train/trainer_config.h"
 #include "common/train/training_environment.h"
@@ -28,6 +29,14 @@ struct TeacherStats {
   int64_t deviations = 0;       // of those, where the teacher left the search module's choice
   int64_t outside_mask = 0;     // of those, where its action was outside the action mask
   int64_t states_expanded = 0;  // world states the teacher expanded in total
+  // DAgger (TrainerConfig::dagger): episodes the learner flew under the teacher's labels, the
+  // decisions labelled, those where the learner's action was not the teacher's, and the times the
+  // teacher solved again from a mid-episode state (and failed to).
+  int64_t dagger_episodes = 0;
+  int64_t labels = 0;
+  int64_t disagreements = 0;
+  int64_t resolves = 0;
+  int64_t resolves_unsolved = 0;
 };
 
 struct TrainerProgress {
@@ -92,9 +101,13 @@ class Trainer {
   // The teacher's own world and search drones (only with teacher_episodes > 0).
   std::unique_ptr<World> teacher_world_;
   std::unique_ptr<SearchPolicy> teacher_search_;
+  std::unique_ptr<Policy> teacher_others_;  // the frozen copy the teacher answers (rounds 2..)
+  int teacher_others_version_ = -1;
   TeacherStats teacher_stats_;
   // The teacher's action sequence for this episode, or empty when the learner flies.
   std::vector<NodeId> TeacherActions(const Task& task);
+  // The best response of drone 0 from teacher_world_'s current state against this round's others.
+  BestResponseResult SolveTeacher();
   // Difference rewards: the learning reward of each step of `task` flown with drone 0 on the
   // search module and the others on their round's policy.
   std::vector<double> CounterfactualRewards(const Task& task);

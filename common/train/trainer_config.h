@@ -50,6 +50,19 @@ struct TrainerConfig {
   // `teacher_states` world states per task; a task it does not solve is flown by the learner as
   // usual) and stored as demonstrations (DqnConfig's demo_* and margin). 0 = no teacher.
   int teacher_episodes = 0;
+  // The teacher in every round, not only the first: the first `teacher_episodes` episodes of
+  // round k are flown by the best response of drone 0 against round k's other drones (round
+  // k - 1's frozen copy, flown as the environment flies it), so each round learns from its own
+  // bound. The demonstrations of one round are dropped at the next (another environment).
+  bool teacher_every_round = false;
+  // DAgger (Ross et al. 2011) in the teacher's episodes: with probability `dagger_beta` the
+  // teacher flies the episode as above; otherwise the learner flies it (ε-greedy) and the teacher
+  // labels every decision from the state the learner reached: its plan while the learner follows
+  // it, solved again from the world's state (World::Reset(drones, step)) once the learner leaves
+  // it. A labelled transition is kept with the demonstrations: TD on the learner's action, the
+  // large-margin loss toward the teacher's (Transition::expert).
+  bool dagger = false;
+  double dagger_beta = 0.5;
   // n-step returns: a transition's target is the discounted reward of the next n decisions plus
   // the discounted value n decisions later (1 = one-step TD).
   int n_step = 1;

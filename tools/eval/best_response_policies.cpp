@@ -18,6 +18,7 @@ namespace {
 
 int64_t g_best_response_states = 300000;
 std::string g_others = "search";
+std::string g_best_response_search = "astar";
 
 void AddBestResponseOptions(CLI::App& app) {
   app.add_option("--best-response-states", g_best_response_states,
@@ -26,6 +27,10 @@ void AddBestResponseOptions(CLI::App& app) {
   app.add_option("--others", g_others,
                  "best-response: what drones 1.. fly: search (round 1's bound) or dqn (the frozen "
                  "network of --weights FILE: the bound of the round that flies it)");
+  app.add_option("--best-response-search", g_best_response_search,
+                 "best-response: astar (guided by every drone's shortest path; the default) or "
+                 "uniform (uniform-cost search): the same costs, astar in fewer states")
+      ->check(CLI::IsMember({"astar", "uniform"}));
 }
 
 // Drone 0 replays the cheapest joint run it can force while drones 1.. follow a deterministic
@@ -35,7 +40,9 @@ void AddBestResponseOptions(CLI::App& app) {
 class BestResponsePolicies : public EpisodePolicies {
  public:
   BestResponsePolicies(const PolicyContext& ctx)
-      : world_(ctx.paths->graph_ptr(), ctx.world), search_([&] {
+      : world_(ctx.paths->graph_ptr(), ctx.world),
+        paths_(g_best_response_search == "astar" ? ctx.paths : nullptr),
+        search_([&] {
           SearchConfig c;
           c.vanish_at_goal = ctx.world.vanish_at_goal;
           return SearchPolicy(ctx.paths, c);
@@ -56,7 +63,8 @@ class BestResponsePolicies : public EpisodePolicies {
     world_.Reset(task);
     std::vector<Policy*> policies(task.NumDrones(), others_);
     policies[0] = nullptr;
-    const BestResponseResult r = SolveBestResponse(world_, 0, policies, g_best_response_states);
+    const BestResponseResult r =
+        SolveBestResponse(world_, 0, policies, g_best_response_states, paths_.get());
     expanded_.push_back(static_cast<double>(r.expanded));
     if (!r.solved) {
       ++(r.limit_hit ? limit_hit_ : unsolved_);
@@ -72,6 +80,7 @@ class BestResponsePolicies : public EpisodePolicies {
     std::vector<double> v = expanded_;
     std::sort(v.begin(), v.end());
     out["best_response_others"] = g_others;
+    out["best_response_search"] = g_best_response_search;
     out["best_response_unsolvable"] = unsolved_;
     out["best_response_limit_hit"] = limit_hit_;
     out["best_response_median_states"] = v.empty() ? 0.0 : v[v.size() / 2];
@@ -80,6 +89,7 @@ class BestResponsePolicies : public EpisodePolicies {
 
  private:
   World world_;
+  std::shared_ptr<const ShortestPaths> paths_;  // A*'s bound; null for uniform-cost search
   SearchPolicy search_;
   std::unique_ptr<DqnPolicy> dqn_;
   Policy* others_ = nullptr;  // what drones 1.. fly: search_ or *dqn_

@@ -102,6 +102,19 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                  "as demonstrations (DQfD: their own memory, TD + large-margin loss)");
   app.add_option("--teacher-episodes", teacher_episodes,
                  "Round-1 episodes the teacher flies (default with --teacher: a third of round 1)");
+  app.add_flag(
+      "--teacher-every-round", tc.teacher_every_round,
+      "The teacher in every MARL-SA round: round k's first --teacher-episodes episodes are "
+      "flown by the best response against round k - 1's frozen copy");
+  app.add_flag("--dagger", tc.dagger,
+               "DAgger in the teacher's episodes: the learner flies a share 1 - --dagger-beta of "
+               "them and the teacher labels each of its decisions from the state it reached");
+  app.add_option("--dagger-beta", tc.dagger_beta,
+                 "DAgger: the share of the teacher's episodes the teacher itself flies")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--demo-capacity", tc.dqn.demo_capacity,
+                 "Demonstrations kept (the oldest are overwritten past it)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--teacher-states", tc.teacher_states,
                  "World states the teacher may expand per task (unsolved: the learner flies)")
       ->check(CLI::PositiveNumber);
@@ -166,8 +179,11 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
     tc.teacher_episodes = teacher_episodes >= 0 ? teacher_episodes : tc.episodes_per_round / 3;
   } else if (teacher != "none") {
     throw std::invalid_argument("--teacher: expected none or best-response, got '" + teacher + "'");
-  } else if (teacher_episodes > 0) {
-    throw std::invalid_argument("--teacher-episodes needs --teacher best-response");
+  } else if (teacher_episodes > 0 || tc.teacher_every_round || tc.dagger) {
+    throw std::invalid_argument(std::string(teacher_episodes > 0 ? "--teacher-episodes"
+                                            : tc.dagger          ? "--dagger"
+                                                                 : "--teacher-every-round") +
+                                " needs --teacher best-response");
   }
 
   if (methods_arg == "all") {

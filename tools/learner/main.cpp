@@ -271,7 +271,14 @@ json RunMethod(const RunContext& run, const std::string& mname) {
                           {"demonstrations", ts.demonstrations},
                           {"deviations", ts.deviations},
                           {"outside_mask", ts.outside_mask},
-                          {"states_expanded", ts.states_expanded}};
+                          {"states_expanded", ts.states_expanded},
+                          {"every_round", cfg.teacher_every_round}};
+      if (cfg.dagger) {
+        entry["teacher"]["dagger"] = {
+            {"beta", cfg.dagger_beta}, {"episodes", ts.dagger_episodes},
+            {"labels", ts.labels},     {"disagreements", ts.disagreements},
+            {"resolves", ts.resolves}, {"resolves_unsolved", ts.resolves_unsolved}};
+      }
     }
   }
   spdlog::info(
