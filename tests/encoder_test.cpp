@@ -119,6 +119,65 @@ TEST(EncoderTest, DroneOnEdgeAndMasks) {
   EXPECT_THROW(ParseActionMask("all"), std::invalid_argument);
 }
 
+// Drone blocks: each other drone's position and goal in a block of its own, in id order after the
+// observing drone (wrapping around), appended after every other block; zero once it is inactive;
+// kept in the weights' metadata so a frozen policy rebuilds the same τ.
+TEST(EncoderTest, DroneBlocksKeepWhichDroneIsWhere) {
+  const std::shared_ptr<const Graph> graph = SmallGraph();
+  auto paths = std::make_shared<const ShortestPaths>(graph);
+  auto search = std::make_shared<const SearchPolicy>(paths);
+  World world(graph, {});
+  // Drone 0: 0 -> 3, drone 1: 2 -> 0 (then on 2->1, 1 of 3 steps), drone 2: 3 -> 1 (waits).
+  world.Reset(Task{{0, 2, 3}, {3, 0, 1}});
+  world.Step({0, 1, 3});
+  const int n = 4;
+  Encoder plain(search, ActionMask::kNeighbors, true);
+  Encoder enc(search, ActionMask::kNeighbors, true, 2);
+  const EncoderLayout& L = enc.layout();
+  EXPECT_EQ(L.drones(), plain.size());
+  EXPECT_EQ(enc.size(), plain.size() + 2 * 2 * n);
+  EXPECT_EQ(L.drone_goal(0), L.drone_position(0) + n);
+  EXPECT_EQ(L.drone_position(1), L.drone_position(0) + 2 * n);
+  SparseVector a, b;
+  std::vector<int> va, vb;
+  // Seen from drone 2: block 0 is drone 0 (AT 0, goal 3), block 1 is drone 1 (ON 2->1, goal 0).
+  plain.Encode(Observe(world, 2), &a, &va);
+  enc.Encode(Observe(world, 2), &b, &vb);
+  EXPECT_EQ(va, vb);
+  const auto e = Entries(b);
+  for (const auto& [i, x] : Entries(a)) EXPECT_FLOAT_EQ(e.at(i), x) << "entry " << i;
+  std::map<int, float> extra;
+  for (const auto& [i, x] : e) {
+    if (i >= L.drones()) extra[i] = x;
+  }
+  const std::map<int, float> want = {{L.drone_position(0) + 0, 1.0f},
+                                     {L.drone_goal(0) + 3, 1.0f},
+                                     {L.drone_position(1) + 2, 2.0f / 3.0f},
+                                     {L.drone_position(1) + 1, 1.0f / 3.0f},
+                                     {L.drone_goal(1) + 0, 1.0f}};
+  ASSERT_EQ(extra.size(), want.size());
+  for (const auto& [i, x] : want) EXPECT_NEAR(extra.at(i), x, 1e-6) << "entry " << i;
+  // Seen from drone 0, block 0 is drone 1 and block 1 is drone 2 (AT 3, goal 1).
+  enc.Encode(Observe(world, 0), &b, &vb);
+  const auto e0 = Entries(b);
+  EXPECT_NEAR(e0.at(L.drone_goal(0) + 0), 1.0f, 1e-6);
+  EXPECT_NEAR(e0.at(L.drone_position(1) + 3), 1.0f, 1e-6);
+  EXPECT_NEAR(e0.at(L.drone_goal(1) + 1), 1.0f, 1e-6);
+  // With one drone fewer than blocks, the missing drone's block stays empty.
+  World two(graph, {});
+  two.Reset(Task{{0, 2}, {3, 0}});
+  enc.Encode(Observe(two, 0), &b, &vb);
+  for (const auto& [i, x] : Entries(b)) EXPECT_LT(i, L.drone_position(1)) << "entry " << i;
+  // The metadata carries the blocks; a frozen policy rebuilds the same input size.
+  auto shared = std::make_shared<Encoder>(search, ActionMask::kNeighbors, true, 2);
+  Dqn dqn(shared->size(), n, DqnConfig::Default(4));
+  const std::string bytes = SerializeNetwork(dqn.net(), PolicyMetadataJson(*shared, 0.0, 0));
+  DqnPolicy frozen(bytes, paths);
+  EXPECT_EQ(frozen.encoder().size(), enc.size());
+  EXPECT_THROW(Encoder(search, ActionMask::kNeighbors, true, kMaxDroneBlocks + 1),
+               std::invalid_argument);
+}
+
 TEST(EncoderTest, FrozenPolicyFromBytesActsLikeTheNetwork) {
   Fixture f;
   auto enc = std::make_shared<Encoder>(f.search, ActionMask::kNeighbors, true);

@@ -102,7 +102,8 @@ std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_j
   sc.beta = meta.Number("beta", 0.0);
   auto search = std::make_shared<SearchPolicy>(paths, sc);
   return std::make_shared<Encoder>(search, ParseActionMask(meta.String("mask", "neighbors")),
-                                   meta.Bool("search_hint", false));
+                                   meta.Bool("search_hint", false),
+                                   meta.Integer("drone_blocks", 0, 0, kMaxDroneBlocks));
 }
 
 DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const ShortestPaths> paths,

@@ -29,11 +29,17 @@ const char* ToString(ActionMask m) {
   return "?";
 }
 
-Encoder::Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint)
+Encoder::Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint,
+                 int drone_blocks)
     : search_(std::move(search)), mask_(mask) {
   if (!search_) throw std::invalid_argument("Encoder: null search policy");
+  if (drone_blocks < 0 || drone_blocks > kMaxDroneBlocks) {
+    throw std::invalid_argument("Encoder: drone blocks " + std::to_string(drone_blocks) +
+                                " outside 0.." + std::to_string(kMaxDroneBlocks));
+  }
   layout_.num_nodes = search_->paths().graph().NumNodes();
   layout_.search_hint = search_hint;
+  layout_.drone_blocks = drone_blocks;
 }
 
 namespace {
@@ -87,6 +93,17 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
     hint = me.pos.OnEdge() ? me.pos.next : search_->JointActions(obs)[obs.self];
     if (hint >= 0 && hint < n) tau->Add(layout_.hint() + hint, 1.0f);
   }
+  const int nd = static_cast<int>(obs.drones.size());
+  for (int k = 0; k < layout_.drone_blocks && k + 1 < nd; ++k) {
+    const DroneState& d = obs.drones[(obs.self + 1 + k) % nd];
+    if (!d.Active()) continue;
+    std::map<int, double> at;  // ascending indices: position block, then goal block
+    AddPosition(d, layout_.drone_position(k), &at);
+    at[layout_.drone_goal(k) + d.goal] += 1.0;
+    for (const auto& [i, x] : at) {
+      if (x != 0.0) tau->Add(i, static_cast<MlpScalar>(x));
+    }
+  }
 
   if (valid) {
     valid->clear();
@@ -109,6 +126,7 @@ std::string Encoder::MetadataJson() const {
   j["input_size"] = layout_.size();
   j["mask"] = ToString(mask_);
   j["search_hint"] = layout_.search_hint;
+  if (layout_.drone_blocks > 0) j["drone_blocks"] = layout_.drone_blocks;
   j["search_rule"] = ToString(search_->config().rule);
   j["vanish_at_goal"] = search_->config().vanish_at_goal;
   j["beta"] = search_->config().beta;

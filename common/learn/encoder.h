@@ -1,5 +1,5 @@
-// The learning drone's input τ (docs/LEARNING.md, paper §4.2): coll(V), one-hot own start and goal, the
-// |V|x|V| starts/goals matrix and the observation block, as a sparse vector (docs/LEARNING.md).
+// The learning drone's input τ (docs/LEARNING.md, paper §4.2): coll(V), one-hot own start and goal,
+// the |V|x|V| starts/goals matrix and the observation block, as a sparse vector (docs/LEARNING.md).
 #pragma once
 
 #include <memory>
@@ -30,9 +30,15 @@ const char* ToString(ActionMask m);
 //                            1 - p/k at u and p/k at v
 //   others [4n+n^2, 5n+n^2)  the same for every other active drone, summed
 //   hint   [5n+n^2, 6n+n^2)  optional (search_hint): one-hot of the search module's own decision
+//   drones [base, base + 2n·k)  optional (drone_blocks = k): for the k other drones after self in
+//                            id order (self+1, self+2, ... modulo the drone count), each one's
+//                            position (as in self) and one-hot goal, zero once it is not active;
+//                            base = the size without them. The others block sums positions and
+//                            loses which drone is where; these keep it.
 struct EncoderLayout {
   int num_nodes = 0;
   bool search_hint = false;
+  int drone_blocks = 0;
   int coll() const { return 0; }
   int start() const { return num_nodes; }
   int goal() const { return 2 * num_nodes; }
@@ -40,13 +46,21 @@ struct EncoderLayout {
   int self() const { return 3 * num_nodes + num_nodes * num_nodes; }
   int others() const { return 4 * num_nodes + num_nodes * num_nodes; }
   int hint() const { return 5 * num_nodes + num_nodes * num_nodes; }
-  int size() const { return (search_hint ? 6 : 5) * num_nodes + num_nodes * num_nodes; }
+  int drones() const { return (search_hint ? 6 : 5) * num_nodes + num_nodes * num_nodes; }
+  int drone_position(int k) const { return drones() + 2 * num_nodes * k; }
+  int drone_goal(int k) const { return drone_position(k) + num_nodes; }
+  int size() const { return drones() + 2 * num_nodes * drone_blocks; }
 };
+
+// The most other drones an encoder gives blocks of their own.
+constexpr int kMaxDroneBlocks = 64;
 
 class Encoder {
  public:
   // `search` computes coll(V); it must be built on the same map.
-  Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint = false);
+  // Throws std::invalid_argument unless 0 <= drone_blocks <= kMaxDroneBlocks.
+  Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint = false,
+          int drone_blocks = 0);
 
   const EncoderLayout& layout() const { return layout_; }
   int size() const { return layout_.size(); }

@@ -33,7 +33,8 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
   }
   if (config_.world.max_steps <= 0) config_.world.max_steps = DefaultMaxSteps(*paths_);
   search_ = std::make_shared<SearchPolicy>(paths_, config_.search);
-  encoder_ = std::make_shared<Encoder>(search_, config_.mask, config_.search_hint);
+  encoder_ = std::make_shared<Encoder>(search_, config_.mask, config_.search_hint,
+                                       config_.drone_blocks ? config_.drones - 1 : 0);
   const int n = paths_->graph().NumNodes();
   config_.dqn.action_mask = config_.mask != ActionMask::kNone;
   if (config_.dqn.hidden.empty()) config_.dqn.hidden = {n};
@@ -473,6 +474,7 @@ std::string Trainer::ConfigFingerprint() const {
     << " train_every=" << config_.train_every << "/" << config_.baseline_train_every << " hidden=";
   for (int h : config_.dqn.hidden) s << h << ';';
   if (config_.n_step > 1) s << " n_step=" << config_.n_step;
+  if (config_.drone_blocks) s << " drone_blocks";
   if (config_.difference_reward) s << " difference_reward";
   if (config_.shield_lookahead > 0) s << " shield_lookahead=" << config_.shield_lookahead;
   if (config_.dqn.prioritized) {

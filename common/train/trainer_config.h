@@ -20,7 +20,10 @@ struct TrainerConfig {
   DqnConfig dqn;  // hidden sizes, γ, Adam, replay, target net, double DQN
   ActionMask mask = ActionMask::kUnblocked;
   bool search_hint = true;  // τ carries the search module's decision; the skip reads it
-  bool shield = false;      // frozen copies deviate from the search module only where it is safe
+  // τ gives each other drone a position and goal block of its own (EncoderLayout::drone_blocks =
+  // drones - 1), so the learner knows which drone is where and heading where.
+  bool drone_blocks = false;
+  bool shield = false;  // frozen copies deviate from the search module only where it is safe
   // The lookahead shield (DqnPolicy): frozen copies and the evaluation deviate only where the
   // world stepped H steps ahead (the others and then every drone on the search module) has no
   // collision. 0 = off.

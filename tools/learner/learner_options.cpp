@@ -102,6 +102,9 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                  "as demonstrations (DQfD: their own memory, TD + large-margin loss)");
   app.add_option("--teacher-episodes", teacher_episodes,
                  "Round-1 episodes the teacher flies (default with --teacher: a third of round 1)");
+  app.add_flag("--drone-blocks", tc.drone_blocks,
+               "τ gets a position and a goal block for each other drone (in id order after the "
+               "learner's own), so it knows which drone is where and heading where");
   app.add_flag(
       "--teacher-every-round", tc.teacher_every_round,
       "The teacher in every MARL-SA round: round k's first --teacher-episodes episodes are "
