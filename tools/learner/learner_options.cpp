@@ -94,6 +94,10 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                  "before it decide first by the same rule, the later ones and then every drone "
                  "fly the search module; 0 = off)")
       ->check(CLI::Range(0, kMaxShieldLookahead));
+  app.add_flag("--shield-lookahead-auto", o.shield_lookahead_auto,
+               "The lookahead shield with H = the map's longest edge in steps + 2 (a drone that "
+               "starts along any edge is seen to its end and one step on)")
+      ->excludes("--shield-lookahead");
   std::string teacher = "none";
   int teacher_episodes = -1;
   app.add_option("--teacher", teacher,

@@ -28,6 +28,7 @@ struct LearnerOptions {
   double solver_ms = 5000;
   double train_steps_scale = 1.0;
   int64_t record_every = 0;  // every N-th training episode into OUT/METHOD.replay.jsonl (0 = off)
+  bool shield_lookahead_auto = false;  // H = the map's longest edge in steps + 2
 };
 
 // Parses argv. Returns nothing when the program should exit (--help, or a bad flag: CLI11 has

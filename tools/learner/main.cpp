@@ -342,6 +342,15 @@ int Main(int argc, char** argv) {
   }
   run.paths = std::make_shared<const ShortestPaths>(run.map.graph);
   tc.world.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*run.paths);
+  if (o.shield_lookahead_auto) {
+    int longest = 0;
+    for (NodeId u = 0; u < run.map.graph->NumNodes(); ++u) {
+      for (const auto& nb : run.map.graph->Neighbors(u)) longest = std::max(longest, nb.steps);
+    }
+    tc.shield_lookahead = std::min(longest + 2, kMaxShieldLookahead);
+    spdlog::info("lookahead shield: H = {} (longest edge {} steps + 2)", tc.shield_lookahead,
+                 longest);
+  }
   tc.search.vanish_at_goal = tc.world.vanish_at_goal;
   run.eval_world = tc.world;
   if (o.local && o.train_steps_scale > 0 && o.train_steps_scale < 1) {

@@ -1,0 +1,75 @@
+#!/usr/bin/python3
+"""skylane-learner taught by the best response in every round (--teacher-every-round), with
+DAgger and --shield-lookahead-auto, on near-grid9: the teacher's counts in summary.json add up,
+the shield's H is the map's longest edge + 2, two runs with the same seed write the same weights,
+and the teacher's flags are refused without --teacher. Standard library only."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+LEARNER, WORK = sys.argv[1], sys.argv[2]
+ARGS = ["--local", "--map", "near-grid9", "--drones", "3", "--rounds", "2",
+        "--episodes-per-round", "200", "--seed", "4", "--checkpoint-every", "0",
+        "--eval-episodes", "50", "--no-optimal", "--hidden", "32", "--mask", "neighbors",
+        "--teacher", "best-response", "--teacher-episodes", "120", "--teacher-every-round",
+        "--dagger", "--dagger-beta", "0.5", "--shield-lookahead-auto"]
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def run(out, args=ARGS):
+    return subprocess.run([LEARNER, *args, "--out", out], capture_output=True, text=True,
+                          timeout=300)
+
+
+shutil.rmtree(WORK, ignore_errors=True)
+os.makedirs(WORK)
+a, b = os.path.join(WORK, "a"), os.path.join(WORK, "b")
+ra = run(a)
+check(ra.returncode == 0,
+      "the taught run exits 0" + ("" if ra.returncode == 0 else " (%d: %s)" % (
+          ra.returncode, ra.stderr[-500:])))
+if ra.returncode == 0:
+    # near-grid9's longest edge is 6 steps.
+    check("lookahead shield: H = 8 (longest edge 6 steps + 2)" in ra.stderr,
+          "the automatic shield is H = longest edge + 2")
+    with open(os.path.join(a, "summary.json")) as f:
+        m = json.load(f)["methods"]["marl-sa"]
+    t = m["teacher"]
+    d = t["dagger"]
+    check(t["every_round"] is True, "summary says the teacher taught every round")
+    # 120 teacher episodes in each of the 2 rounds: flown by the teacher, by the learner under
+    # its labels (DAgger), or unsolved (the learner flew them untaught).
+    check(t["episodes"] + d["episodes"] + t["unsolved"] == 240,
+          "teacher + DAgger + unsolved episodes = 2 x 120 (%d + %d + %d)"
+          % (t["episodes"], d["episodes"], t["unsolved"]))
+    check(t["episodes"] > 60 and d["episodes"] > 60,
+          "beta 0.5 splits the episodes between teacher and learner (%d / %d)"
+          % (t["episodes"], d["episodes"]))
+    check(0 < d["disagreements"] <= d["labels"] <= t["demonstrations"],
+          "0 < disagreements <= labels <= demonstrations (%d, %d, %d)"
+          % (d["disagreements"], d["labels"], t["demonstrations"]))
+    check(d["resolves"] - d["resolves_unsolved"] <= d["disagreements"],
+          "each successful re-solve follows a disagreement")
+    check(len(m["rounds"]) == 2, "both rounds evaluated")
+    rb = run(b)
+    same = rb.returncode == 0 and all(
+        open(os.path.join(a, n), "rb").read() == open(os.path.join(b, n), "rb").read()
+        for n in ("marl-sa.weights", "marl-sa.csv"))
+    check(same, "the same seed gives the same weights and CSV")
+for flag in ("--dagger", "--teacher-every-round"):
+    r = subprocess.run([LEARNER, "--local", flag, "--out", os.path.join(WORK, "bad")],
+                       capture_output=True, text=True, timeout=60)
+    check(r.returncode != 0 and flag + " needs --teacher best-response" in r.stderr + r.stdout,
+          flag + " without --teacher is refused with a message")
+if failures:
+    print("%d check(s) failed" % len(failures))
+    sys.exit(1)
+print("all taught-learner checks passed")
