@@ -2,7 +2,8 @@
 """skylane-learner taught by the best response in every round (--teacher-every-round), with
 DAgger and --shield-lookahead-auto, on near-grid9: the teacher's counts in summary.json add up,
 the shield's H is the map's longest edge + 2, two runs with the same seed write the same weights,
-and the teacher's flags are refused without --teacher. Standard library only."""
+--taught equals its flags spelled out, and the teacher's flags are refused without --teacher.
+Standard library only."""
 import json
 import os
 import shutil
@@ -13,6 +14,7 @@ LEARNER, WORK = sys.argv[1], sys.argv[2]
 ARGS = ["--local", "--map", "near-grid9", "--drones", "3", "--rounds", "2",
         "--episodes-per-round", "200", "--seed", "4", "--checkpoint-every", "0",
         "--eval-episodes", "50", "--no-optimal", "--hidden", "32", "--mask", "neighbors",
+        "--learn-starts", "50",
         "--teacher", "best-response", "--teacher-episodes", "120", "--teacher-every-round",
         "--dagger", "--dagger-beta", "0.5", "--shield-lookahead-auto"]
 failures = []
@@ -64,6 +66,21 @@ if ra.returncode == 0:
         open(os.path.join(a, n), "rb").read() == open(os.path.join(b, n), "rb").read()
         for n in ("marl-sa.weights", "marl-sa.csv"))
     check(same, "the same seed gives the same weights and CSV")
+    # --taught is the taught learner's flags in one: the same weights as spelling them out.
+    common = ["--local", "--map", "near-grid9", "--rounds", "2", "--episodes-per-round", "150",
+              "--seed", "2", "--eval-episodes", "20", "--no-optimal", "--checkpoint-every", "0",
+              "--learn-starts", "50"]
+    spelled = ["--teacher", "best-response", "--teacher-episodes", "150",
+               "--teacher-every-round", "--demo-capacity", "200000", "--demo-weight", "10",
+               "--mask", "neighbors", "--hidden", "128", "128", "--shield-lookahead-auto"]
+    c, e = os.path.join(WORK, "preset"), os.path.join(WORK, "spelled")
+    rc, re_ = run(c, common + ["--taught"]), run(e, common + spelled)
+    check(rc.returncode == 0 and re_.returncode == 0 and
+          open(os.path.join(c, "marl-sa.weights"), "rb").read() ==
+          open(os.path.join(e, "marl-sa.weights"), "rb").read(),
+          "--taught trains the same network as its flags spelled out")
+    check(subprocess.run([LEARNER, "--local", "--taught", "--paper"], capture_output=True,
+                         timeout=60).returncode != 0, "--taught with --paper is refused")
 for flag in ("--dagger", "--teacher-every-round"):
     r = subprocess.run([LEARNER, "--local", flag, "--out", os.path.join(WORK, "bad")],
                        capture_output=True, text=True, timeout=60)

@@ -52,6 +52,14 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
       "--paper", o.paper,
       "The paper's DQN variant: γ=0.9 per transition, no target network, no masking, no hint or "
       "skip, plain team reward");
+  bool taught = false;
+  app.add_flag("--taught", taught,
+               "The taught learner (docs/LEARNING.md): the best response teaches every episode "
+               "of every round, demonstrations kept, and the shield it needs; the same as "
+               "--teacher best-response --teacher-episodes E --teacher-every-round "
+               "--demo-capacity 200000 --demo-weight 10 --mask neighbors --hidden 128 128 "
+               "--shield-lookahead-auto (each of them given explicitly wins)")
+      ->excludes("--paper");
   app.add_option("--hidden", hidden, "Hidden layer sizes (default: one layer of |V|)");
   app.add_option("--lr", lr, "Adam learning rate");
   app.add_option("--gamma", tc.dqn.gamma, "Discount per step (paper: 0.9 per transition)");
@@ -173,6 +181,17 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
     return std::nullopt;
   }
 
+  if (taught) {
+    const auto unset = [&](const char* flag) { return app.count(flag) == 0; };
+    if (unset("--teacher")) teacher = "best-response";
+    if (unset("--teacher-episodes")) teacher_episodes = tc.episodes_per_round;
+    tc.teacher_every_round = true;
+    if (unset("--demo-capacity")) tc.dqn.demo_capacity = 200000;
+    if (unset("--demo-weight")) tc.dqn.demo_weight = 10.0;
+    if (unset("--mask")) mask = "neighbors";
+    if (unset("--hidden")) hidden = {128, 128};
+    if (unset("--shield-lookahead")) o.shield_lookahead_auto = true;
+  }
   tc.mask = ParseActionMask(mask);
   if (per_decision) tc.discount_per_step = false;
   if (no_hint) tc.search_hint = false;
