@@ -195,17 +195,23 @@ TEST(DqnTest, StateRoundTripContinuesIdentically) {
 // One state, three actions; the teacher takes action 2 and pays -1 (terminal). TD alone learns
 // Q(s, 2) = -1 and leaves the untried actions near their initial ~0, so the greedy action is not
 // the teacher's; with the large-margin loss action 2 scores at least the margin above the others.
+// The one-state, three-action learner of the margin tests: margin 0.5, large-margin weight
+// `weight`.
+DqnConfig MarginConfig(double weight) {
+  DqnConfig c = DqnConfig::Default(8);
+  c.learn_starts = 1;
+  c.batch_size = 16;
+  c.adam.learning_rate = 5e-3;
+  c.output_init_scale = 0.1;
+  c.demo_weight = weight;
+  c.margin = 0.5;
+  c.seed = 7;
+  return c;
+}
+
 TEST(DqnTest, LargeMarginLossMovesTheGreedyActionToTheTeachers) {
   for (const double weight : {0.0, 1.0}) {
-    DqnConfig c = DqnConfig::Default(8);
-    c.learn_starts = 1;
-    c.batch_size = 16;
-    c.adam.learning_rate = 5e-3;
-    c.output_init_scale = 0.1;
-    c.demo_weight = weight;
-    c.margin = 0.5;
-    c.seed = 7;
-    Dqn dqn(4, 3, c);
+    Dqn dqn(4, 3, MarginConfig(weight));
     Transition t;
     t.state = OneHot(1);
     t.action = 2;
@@ -264,14 +270,7 @@ TEST(DqnTest, StateWithDemonstrationsRoundTripsIdentically) {
 // The label survives a state round trip (replay memory version 3), and an older memory without
 // labels still serialises as version 2.
 TEST(DqnTest, ADaggerLabelTrainsTdOnTheActionAndTheMarginOnTheTeachers) {
-  DqnConfig c = DqnConfig::Default(8);
-  c.learn_starts = 1;
-  c.batch_size = 16;
-  c.adam.learning_rate = 5e-3;
-  c.output_init_scale = 0.1;
-  c.demo_weight = 1.0;
-  c.margin = 0.5;
-  c.seed = 7;
+  const DqnConfig c = MarginConfig(1.0);
   Dqn dqn(4, 3, c);
   Transition t;
   t.state = OneHot(1);

@@ -20,12 +20,16 @@ std::shared_ptr<const ShortestPaths> NearGrid9() {
   return std::make_shared<ShortestPaths>(map.graph);
 }
 
-// MARL-SA on near-grid9 with the teacher flying every episode of each round it teaches.
-TrainerConfig TeacherConfig() {
+// MARL-SA on near-grid9, `rounds` x `episodes`, with the teacher flying every episode of each
+// round it teaches.
+TrainerConfig TeacherConfig(int rounds, int episodes) {
   TrainerConfig c;
   c.method = TrainMethod::kMarlSa;
   c.drones = 3;
   c.seed = 3;
+  c.rounds = rounds;
+  c.episodes_per_round = episodes;
+  c.teacher_episodes = episodes;
   c.dqn = DqnConfig::Default(9);
   c.dqn.hidden = {64};
   c.dqn.input_skip = 1.0;
@@ -40,10 +44,7 @@ TrainerConfig TeacherConfig() {
 // --teacher-every-round the same episodes cost what the learner flies.
 TEST(TeacherTest, EveryRoundTheTeacherIsTheBestResponseToThatRoundsOthers) {
   auto paths = NearGrid9();
-  TrainerConfig cfg = TeacherConfig();
-  cfg.rounds = 2;
-  cfg.episodes_per_round = 30;
-  cfg.teacher_episodes = 30;
+  TrainerConfig cfg = TeacherConfig(2, 30);
   cfg.dqn.learn_starts = 1000000;  // no update: the frozen copy is the initial network
   int differs = 0;
   for (const bool every : {true, false}) {
@@ -84,10 +85,7 @@ TEST(TeacherTest, EveryRoundTheTeacherIsTheBestResponseToThatRoundsOthers) {
 // new solve, and a label is always an action the teacher's own run could take.
 TEST(TeacherTest, DaggerLabelsTheLearnersDecisions) {
   auto paths = NearGrid9();
-  TrainerConfig cfg = TeacherConfig();
-  cfg.rounds = 1;
-  cfg.episodes_per_round = 60;
-  cfg.teacher_episodes = 60;
+  TrainerConfig cfg = TeacherConfig(1, 60);
   cfg.dagger = true;
   cfg.dagger_beta = 0.0;
   cfg.eps_start_first = 0.5;  // the learner strays from the plan often
@@ -132,10 +130,8 @@ TEST(TeacherTest, DaggerMakesTheLearnerCheaperAmongSearchDrones) {
   for (int k = 0; k < 300; ++k) tasks.push_back(GenerateTask(9, 3, 777, k));
   double cost[2] = {0, 0};
   for (const int taught : {0, 1}) {
-    TrainerConfig c = TeacherConfig();
-    c.rounds = 1;
-    c.episodes_per_round = 1500;
-    c.teacher_episodes = taught ? 1500 : 0;
+    TrainerConfig c = TeacherConfig(1, 1500);
+    if (!taught) c.teacher_episodes = 0;
     c.dagger = taught;
     LocalEnvironment env(paths, c.world, c.search);
     Trainer t(paths, c, &env);
