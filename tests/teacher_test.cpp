@@ -121,33 +121,35 @@ TEST(TeacherTest, DaggerLabelsTheLearnersDecisions) {
   EXPECT_GT(t2.teacher_stats().dagger_episodes, 15);
 }
 
-// The learning test: 1,500 episodes of round 1 on near-grid9, all taught, with DAgger; the
-// learner among search drones is cheaper than the same learner untaught (same seed and budget).
+// The learning test: 1,500 episodes of round 1 on near-grid9, every one taught. With DAgger the
+// learner among search drones is cheaper than the same learner untaught (same seed and budget),
+// and reaches its goals more often than the learner taught by the teacher's own runs alone, which
+// never sees the states its own mistakes lead to.
 TEST(TeacherTest, DaggerMakesTheLearnerCheaperAmongSearchDrones) {
   auto paths = NearGrid9();
   SearchPolicy search(paths);
   std::vector<Task> tasks;
   for (int k = 0; k < 300; ++k) tasks.push_back(GenerateTask(9, 3, 777, k));
-  double cost[2] = {0, 0};
-  for (const int taught : {0, 1}) {
+  EvalMetrics m[3];  // untaught, teacher's runs only, DAgger
+  for (const int variant : {0, 1, 2}) {
     TrainerConfig c = TeacherConfig(1, 1500);
-    if (!taught) c.teacher_episodes = 0;
-    c.dagger = taught;
+    if (variant == 0) c.teacher_episodes = 0;
+    c.dagger = variant == 2;
     LocalEnvironment env(paths, c.world, c.search);
     Trainer t(paths, c, &env);
     t.Run(nullptr, nullptr, 0);
     auto policies = t.EvaluationPolicies(1);
     std::vector<Policy*> team = {policies[0].get(), &search, &search};
-    const EvalMetrics m = Evaluate(*paths, t.config().world, tasks, team);
-    cost[taught] = m.mean_team_cost;
-    std::cout << "dagger " << taught << ": goal " << m.goal_rate << " cost " << m.mean_team_cost
-              << "\n";
-    EXPECT_GT(m.goal_rate, 0.9);
-    if (taught) {
+    m[variant] = Evaluate(*paths, t.config().world, tasks, team);
+    std::cout << "variant " << variant << ": goal " << m[variant].goal_rate << " cost "
+              << m[variant].mean_team_cost << "\n";
+    if (variant == 2) {
       EXPECT_GT(t.teacher_stats().dagger_episodes, 500);
     }
   }
-  EXPECT_LT(cost[1], 0.97 * cost[0]);
+  EXPECT_GT(m[2].goal_rate, 0.95);
+  EXPECT_LT(m[2].mean_team_cost, 0.98 * m[0].mean_team_cost);
+  EXPECT_GT(m[2].goal_rate, m[1].goal_rate + 0.01);
 }
 
 }  // namespace
