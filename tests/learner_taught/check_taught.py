@@ -81,6 +81,13 @@ if ra.returncode == 0:
           "--taught trains the same network as its flags spelled out")
     check(subprocess.run([LEARNER, "--local", "--taught", "--paper"], capture_output=True,
                          timeout=60).returncode != 0, "--taught with --paper is refused")
+# An evaluation seed equal to the training seed evaluates on training tasks: said, not silent.
+r = subprocess.run([LEARNER, "--local", "--rounds", "1", "--episodes-per-round", "10",
+                    "--eval-episodes", "5", "--seed", "3", "--eval-seed", "3", "--no-optimal",
+                    "--out", os.path.join(WORK, "same-seed")], capture_output=True, text=True,
+                   timeout=60)
+check(r.returncode == 0 and "the evaluation tasks are the first 5 training tasks" in r.stderr,
+      "--eval-seed equal to --seed is warned about")
 for flag in ("--dagger", "--teacher-every-round"):
     r = subprocess.run([LEARNER, "--local", flag, "--out", os.path.join(WORK, "bad")],
                        capture_output=True, text=True, timeout=60)

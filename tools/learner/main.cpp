@@ -362,6 +362,12 @@ int Main(int argc, char** argv) {
 
   // Held-back evaluation tasks (a different stream from the training tasks).
   const uint64_t eval_seed = o.eval_seed != 0 ? o.eval_seed : MixSeed(tc.seed, 0x6576616c);
+  if (eval_seed == tc.seed) {
+    spdlog::warn(
+        "--eval-seed {} equals --seed: the evaluation tasks are the first {} training tasks, not "
+        "held back (leave --eval-seed out for a held-back stream)",
+        eval_seed, o.eval_episodes);
+  }
   for (int k = 0; k < o.eval_episodes; ++k) {
     run.eval_tasks.push_back(GenerateTask(run.map.graph->NumNodes(), tc.drones, eval_seed, k));
   }
