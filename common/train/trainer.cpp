@@ -168,16 +168,20 @@ std::vector<NodeId> Trainer::TeacherActions(const Task& task) {
   return r.actions;
 }
 
-BestResponseResult Trainer::SolveTeacher() {
-  if (teacher_others_version_ != others_version_) {
-    // The same bytes the environment's other drones fly, so the teacher's run is theirs.
-    teacher_others_.reset();
+Policy* Trainer::OthersPolicy(FrozenCopy* copy, Policy* search) {
+  if (copy->version != others_version_) {
+    copy->policy.reset();
     if (!others_bytes_.empty()) {
-      teacher_others_ = std::make_unique<DqnPolicy>(others_bytes_, paths_, "frozen copy");
+      copy->policy = std::make_unique<DqnPolicy>(others_bytes_, paths_, "frozen copy");
     }
-    teacher_others_version_ = others_version_;
+    copy->version = others_version_;
   }
-  Policy* fly = teacher_others_ ? teacher_others_.get() : teacher_search_.get();
+  return copy->policy ? copy->policy.get() : search;
+}
+
+BestResponseResult Trainer::SolveTeacher() {
+  // The same bytes the environment's other drones fly, so the teacher's run is theirs.
+  Policy* fly = OthersPolicy(&teacher_others_, teacher_search_.get());
   std::vector<Policy*> others(teacher_world_->NumDrones(), fly);
   others[0] = nullptr;
   BestResponseResult r =
@@ -191,16 +195,10 @@ std::vector<double> Trainer::CounterfactualRewards(const Task& task) {
     cf_world_ = std::make_unique<World>(paths_->graph_ptr(), config_.world);
     cf_search_ = std::make_unique<SearchPolicy>(paths_, config_.search);
   }
-  if (cf_others_version_ != others_version_) {
-    cf_others_.reset();
-    if (!others_bytes_.empty()) {
-      cf_others_ = std::make_unique<DqnPolicy>(others_bytes_, paths_, "frozen copy");
-    }
-    cf_others_version_ = others_version_;
-  }
+
   World& w = *cf_world_;
   w.Reset(task);
-  Policy* others = cf_others_ ? cf_others_.get() : static_cast<Policy*>(cf_search_.get());
+  Policy* others = OthersPolicy(&cf_others_, cf_search_.get());
   std::vector<NodeId> joint(task.NumDrones(), kNoNode);
   std::vector<double> rewards;
   while (!w.done()) {

@@ -101,8 +101,15 @@ class Trainer {
   // The teacher's own world and search drones (only with teacher_episodes > 0).
   std::unique_ptr<World> teacher_world_;
   std::unique_ptr<SearchPolicy> teacher_search_;
-  std::unique_ptr<Policy> teacher_others_;  // the frozen copy the teacher answers (rounds 2..)
-  int teacher_others_version_ = -1;
+  // What the other drones fly this round as seen in process: round k - 1's frozen copy, built
+  // from others_bytes_ when the round changes (null in round 1: the search module).
+  struct FrozenCopy {
+    std::unique_ptr<Policy> policy;
+    int version = -1;
+  };
+  // `copy`'s policy, rebuilt if the round changed, or `search` in round 1.
+  Policy* OthersPolicy(FrozenCopy* copy, Policy* search);
+  FrozenCopy teacher_others_;  // the copy the teacher answers
   TeacherStats teacher_stats_;
   // The teacher's action sequence for this episode, or empty when the learner flies.
   std::vector<NodeId> TeacherActions(const Task& task);
@@ -113,7 +120,6 @@ class Trainer {
   std::vector<double> CounterfactualRewards(const Task& task);
   std::unique_ptr<World> cf_world_;
   std::unique_ptr<SearchPolicy> cf_search_;
-  std::unique_ptr<Policy> cf_others_;  // the frozen copy (rounds 2..), null = search
-  int cf_others_version_ = -1;
+  FrozenCopy cf_others_;  // the copy the counterfactual episodes fly
 };
 }  // namespace skylane

@@ -344,9 +344,7 @@ int Main(int argc, char** argv) {
   tc.world.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*run.paths);
   if (o.shield_lookahead_auto) {
     int longest = 0;
-    for (NodeId u = 0; u < run.map.graph->NumNodes(); ++u) {
-      for (const auto& nb : run.map.graph->Neighbors(u)) longest = std::max(longest, nb.steps);
-    }
+    for (const Edge& e : run.map.graph->edges()) longest = std::max(longest, e.steps);
     tc.shield_lookahead = std::min(longest + 2, kMaxShieldLookahead);
     spdlog::info("lookahead shield: H = {} (longest edge {} steps + 2)", tc.shield_lookahead,
                  longest);
