@@ -1,5 +1,6 @@
 #include "common/learn/dqn_policy.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,12 +11,18 @@
 namespace skylane {
 
 std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset,
-                               bool shield, int shield_lookahead) {
+                               bool shield, int shield_lookahead, const PlanConfig& plan) {
   nlohmann::json j = nlohmann::json::parse(encoder.MetadataJson());
   j["input_skip"] = input_skip;
   j["skip_offset"] = skip_offset;
   if (shield) j["shield"] = true;
   if (shield_lookahead > 0) j["shield_lookahead"] = shield_lookahead;
+  if (plan.depth > 0) {
+    j["plan_depth"] = plan.depth;
+    j["plan_others"] = ToString(plan.others);
+    j["plan_collision_penalty"] = plan.collision_penalty;
+    if (plan.search_base) j["plan_search_base"] = true;
+  }
   return j.dump();
 }
 
@@ -116,30 +123,73 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
   skip_offset_ = m.Integer("skip_offset", 0, 0, kMaxNodes * 4);
   shield_ = m.Bool("shield", false);
   shield_lookahead_ = m.Integer("shield_lookahead", 0, 0, kMaxShieldLookahead);
+  PlanConfig plan;
+  plan.depth = m.Integer("plan_depth", 0, 0, kMaxPlanDepth);
+  plan.collision_penalty = m.Number("plan_collision_penalty", plan.collision_penalty);
+  plan.search_base = m.Bool("plan_search_base", false);
+  const std::string others = m.String("plan_others", "search");
+  if (others != "search" && others != "network") {
+    throw std::runtime_error(what + ": metadata \"plan_others\" must be search or network");
+  }
+  plan.others = ParsePlanOthers(others);
+  if (plan.collision_penalty < 0.0) {
+    throw std::runtime_error(what + ": metadata \"plan_collision_penalty\" must be >= 0");
+  }
   if (net_.input_size() != encoder_->size() || net_.output_size() != encoder_->num_nodes()) {
     throw std::runtime_error(what + ": network shape " + std::to_string(net_.input_size()) + "->" +
                              std::to_string(net_.output_size()) + " does not fit the encoder (" +
                              std::to_string(encoder_->size()) + "->" +
                              std::to_string(encoder_->num_nodes()) + ")");
   }
+  set_plan(plan);
 }
 
 DqnPolicy::DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip,
-                     int skip_offset, bool shield, int shield_lookahead)
+                     int skip_offset, bool shield, int shield_lookahead, PlanConfig plan)
     : net_(std::move(net)),
       shield_(shield),
       shield_lookahead_(shield_lookahead),
       encoder_(std::move(encoder)),
       input_skip_(input_skip),
-      skip_offset_(skip_offset) {}
+      skip_offset_(skip_offset) {
+  set_plan(plan);
+}
 
-NodeId DqnPolicy::Greedy(const Observation& obs) {
-  encoder_->Encode(obs, &tau_, &valid_);
+void DqnPolicy::set_plan_others_model(Policy* model) {
+  plan_others_model_ = model;
+  if (lookahead_) lookahead_->set_others_model(model);
+}
+
+void DqnPolicy::set_plan(const PlanConfig& plan) {
+  plan_ = plan;
+  lookahead_.reset();
+  if (plan_.depth <= 0) return;
+  lookahead_ = std::make_unique<DecisionLookahead>(
+      encoder_->search(), plan_, [this](const Observation& obs) { return BaseAction(obs); },
+      [this](const Observation& obs, std::vector<NodeId>* out) {
+        out->clear();
+        QValues(obs, &q_, &valid_);
+        const std::vector<int> valid = valid_;  // the shield below overwrites valid_
+        for (int a : valid) {
+          const NodeId c = Guarded(obs, a);
+          if (std::find(out->begin(), out->end(), c) == out->end()) out->push_back(c);
+        }
+      });
+  lookahead_->set_others_model(plan_others_model_);
+}
+
+void DqnPolicy::QValues(const Observation& obs, std::vector<MlpScalar>* q,
+                        std::vector<int>* valid) {
+  encoder_->Encode(obs, &tau_, valid);
   batch_.Clear(net_.input_size());
   AppendRow(tau_, &batch_);
-  const MlpMatrix q = net_.Forward(batch_);
-  q_.assign(q.data(), q.data() + q.size());
-  AddSkip(tau_, input_skip_, skip_offset_, &q_);
+  const MlpMatrix out = net_.Forward(batch_);
+  q->assign(out.data(), out.data() + out.size());
+  AddSkip(tau_, input_skip_, skip_offset_, q);
+}
+
+NodeId DqnPolicy::Greedy(const Observation& obs) {
+  QValues(obs, &q_, &valid_);
   return ArgmaxQ(q_, valid_);
 }
 
@@ -147,9 +197,29 @@ NodeId DqnPolicy::Act(const Observation& obs) {
   const DroneState& me = obs.me();
   if (!me.Active()) return me.pos.node;
   if (me.pos.OnEdge()) return me.pos.next;
-  const NodeId greedy = Greedy(obs);
-  if (!shield_ && shield_lookahead_ <= 0) return greedy;
-  return Shielded(obs, greedy);
+  // The planner chooses among actions its shield already let through (DecisionLookahead's
+  // candidates), so what it simulated is what the drone does.
+  if (lookahead_) {
+    // The shield's counters count real decisions only, not the simulated ones.
+    const int64_t deviations = deviations_, vetoed = vetoed_;
+    const NodeId a = lookahead_->Plan(obs);
+    deviations_ = deviations, vetoed_ = vetoed;
+    if (a != encoder_->search().JointActions(obs)[obs.self]) ++deviations_;
+    return a;
+  }
+  return BaseAction(obs);
+}
+
+NodeId DqnPolicy::BaseAction(const Observation& obs) {
+  const DroneState& me = obs.me();
+  if (!me.Active()) return me.pos.node;
+  if (me.pos.OnEdge()) return me.pos.next;
+  return Guarded(obs, Greedy(obs));
+}
+
+NodeId DqnPolicy::Guarded(const Observation& obs, NodeId proposal) {
+  if (!shield_ && shield_lookahead_ <= 0) return proposal;
+  return Shielded(obs, proposal);
 }
 
 namespace {

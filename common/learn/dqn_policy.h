@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/core/world.h"
+#include "common/learn/decision_lookahead.h"
 #include "common/learn/dqn.h"
 #include "common/learn/encoder.h"
 #include "common/learn/mlp.h"
@@ -27,7 +28,9 @@ class DqnPolicy : public Policy {
             const std::string& what = "weights");
   // From a network already in memory (the learner's own copy).
   DqnPolicy(Mlp net, std::shared_ptr<const Encoder> encoder, double input_skip, int skip_offset,
-            bool shield = false, int shield_lookahead = 0);
+            bool shield = false, int shield_lookahead = 0, PlanConfig plan = {});
+  DqnPolicy(const DqnPolicy&) = delete;  // the lookahead calls back into this object
+  DqnPolicy& operator=(const DqnPolicy&) = delete;
 
   NodeId Act(const Observation& obs) override;
   std::string name() const override { return "dqn"; }
@@ -36,6 +39,15 @@ class DqnPolicy : public Policy {
   const Encoder& encoder() const { return *encoder_; }
   bool shield() const { return shield_; }
   int shield_lookahead() const { return shield_lookahead_; }
+  // The decision-time lookahead (depth 0 = off): the action is the one DecisionLookahead finds
+  // best instead of the greedy one, then the shield (if any) judges it as it judges the greedy
+  // one. Set from the weights' metadata; skylane-eval --plan-depth overrides it.
+  const PlanConfig& plan() const { return plan_; }
+  void set_plan(const PlanConfig& plan);
+  // The other drones in the rollout's simulation fly `model` (not owned; null = plan().others).
+  void set_plan_others_model(Policy* model);
+  // The network's Q-values (with the skip) at an observation, and the valid actions there.
+  void QValues(const Observation& obs, std::vector<MlpScalar>* q, std::vector<int>* valid);
   // Decisions where the network left the search module's choice, and of those the ones a
   // shield turned back to it.
   int64_t deviations() const { return deviations_; }
@@ -43,6 +55,10 @@ class DqnPolicy : public Policy {
 
  private:
   NodeId Greedy(const Observation& obs);  // argmax of Q + skip over the valid actions
+  // What the drone does when its network proposes `proposal` (through the shield, if any), and
+  // its action without the decision-time rollout (the greedy proposal).
+  NodeId Guarded(const Observation& obs, NodeId proposal);
+  NodeId BaseAction(const Observation& obs);
   // With the shield: a deviation from the search module's choice is taken only when no other
   // drone is at, flying to or from, or predicted to enter (by the search module or by this same
   // network) the node it leads to; otherwise the drone takes the search module's choice.
@@ -56,6 +72,9 @@ class DqnPolicy : public Policy {
   bool LookaheadSafe(const Observation& obs, const std::vector<NodeId>& first);
 
   Mlp net_;
+  PlanConfig plan_;
+  std::unique_ptr<DecisionLookahead> lookahead_;  // engaged when plan_.depth > 0
+  Policy* plan_others_model_ = nullptr;
   bool shield_ = false;
   int shield_lookahead_ = 0;
   int64_t deviations_ = 0, vetoed_ = 0;
@@ -78,7 +97,8 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes);
 // The encoder described by a weights file's metadata JSON, on the given map.
 // Metadata JSON of a trained network: the encoder's plus the DQN's Q-head settings.
 std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset,
-                               bool shield = false, int shield_lookahead = 0);
+                               bool shield = false, int shield_lookahead = 0,
+                               const PlanConfig& plan = {});
 std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_json,
                                                    std::shared_ptr<const ShortestPaths> paths,
                                                    const std::string& what);

@@ -105,7 +105,15 @@ std::string Trainer::WeightBytes(int i) const {
   return SerializeNetwork(
       dqns_[i]->net(),
       PolicyMetadataJson(*encoder_, config_.dqn.input_skip, config_.dqn.skip_offset, config_.shield,
-                         config_.shield_lookahead));
+                         config_.shield_lookahead, Plan()));
+}
+
+PlanConfig Trainer::Plan() const {
+  PlanConfig p;
+  p.depth = config_.plan_depth;
+  p.others = config_.plan_others;
+  p.collision_penalty = config_.collision_penalty;
+  return p;
 }
 
 void Trainer::BeginRound(int round) {
@@ -456,7 +464,7 @@ std::vector<std::unique_ptr<Policy>> Trainer::EvaluationPolicies(int drones) con
       const Dqn& d = *dqns_[i % dqns_.size()];
       out.push_back(std::make_unique<DqnPolicy>(d.net(), encoder_, config_.dqn.input_skip,
                                                 config_.dqn.skip_offset, config_.shield,
-                                                config_.shield_lookahead));
+                                                config_.shield_lookahead, Plan()));
     }
   }
   return out;
@@ -475,6 +483,7 @@ std::string Trainer::ConfigFingerprint() const {
   if (config_.drone_blocks) s << " drone_blocks";
   if (config_.difference_reward) s << " difference_reward";
   if (config_.shield_lookahead > 0) s << " shield_lookahead=" << config_.shield_lookahead;
+  if (config_.plan_depth > 0) s << " plan_depth=" << config_.plan_depth;
   if (config_.dqn.prioritized) {
     s << " prioritized=" << config_.dqn.priority_alpha << "/" << config_.dqn.priority_beta << "/"
       << config_.dqn.priority_beta_updates << "/" << config_.dqn.priority_eps;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/core/rng.h"
+#include "common/learn/decision_lookahead.h"
 #include "common/learn/dqn.h"
 #include "common/learn/encoder.h"
 #include "common/paths/shortest_paths.h"
@@ -80,6 +81,9 @@ class Trainer {
   void RestoreState(const std::string& bytes, const std::string& what = "checkpoint");
 
  private:
+  // The decision-time lookahead the frozen copies and the evaluation fly with (config's
+  // plan_depth, in this trainer's learning reward).
+  PlanConfig Plan() const;
   void TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode);
   void BeginRound(int round);
   double Epsilon() const;

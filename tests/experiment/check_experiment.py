@@ -1,10 +1,13 @@
 #!/usr/bin/python3
 """Runs tools/experiment/run_experiment.py on near-grid9 with a tiny budget (search + MARL-SA,
-2 rounds x 40 episodes, 1 repeat, 3 and 4 drones, 30 evaluation tasks, --bounds --references) and
-checks what it reports against what the tools say:
+2 rounds x 40 episodes, 1 repeat, 3 and 4 drones, 30 evaluation tasks, --bounds --references
+--rollout-depth 1) and checks what it reports against what the tools say:
 
 * every round has its bound, and round 1's bound (the best response among search drones) is
   never worse than the search module on the same tasks;
+* round 1 with the decision-time rollout (drone 0 among search drones, simulated exactly) is
+  never worse than the greedy round-1 network and never better than round 1's bound; every round
+  and the deployed team have a rollout figure;
 * with 3 and 4 drones on near-grid9 the optimal solver proves every task, so the references'
   search cost over the reference equals the learner's search cost ratio (two tools, one figure);
 * the tables (round table, targets, references) are in RESULTS.md and --plot-only rebuilds them
@@ -33,6 +36,7 @@ def main():
            "--methods", "search", "marl-sa", "--drones", "3", "4", "--repeats", "1",
            "--rounds", "2", "--episodes-per-round", "40", "--eval-episodes", "30",
            "--eval-episodes-for", "near-grid9:4=20", "--bounds", "--references",
+           "--rollout-depth", "1",
            "--out", work, "--jobs", "2"]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
     if r.returncode != 0:
@@ -53,6 +57,18 @@ def main():
                 fail("%s round %d: no bound on %d tasks: %s" % (key, k, tasks, rd))
             if not 1.0 <= rd["bound"] < 2.0:
                 fail("%s round %d: bound %s is not a cost ratio" % (key, k, rd["bound"]))
+            if rd.get("rollout", {}).get("cost_ratio") is None:
+                fail("%s round %d: no rollout figure: %s" % (key, k, rd))
+        if m.get("rollout", {}).get("goal_rate") is None:
+            fail("%s: no deployed rollout figure" % key)
+        r1 = m["rounds"][0]
+        if r1["goal_rate"] == 1.0 and r1["rollout"]["goal_rate"] == 1.0:
+            if r1["rollout"]["cost_ratio"] > r1["cost_ratio"] + 1e-9:
+                fail("%s: round 1 with the rollout %.4f worse than greedy %.4f" % (
+                    key, r1["rollout"]["cost_ratio"], r1["cost_ratio"]))
+        if r1["rollout"]["cost_ratio"] < r1["bound"] - 1e-9:
+            fail("%s: round 1 with the rollout %.4f below its bound %.4f" % (
+                key, r1["rollout"]["cost_ratio"], r1["bound"]))
         search = e["methods"]["search"]
         if m["rounds"][0]["bound"] > search["cost_ratio"] + 1e-9:
             fail("%s: round-1 bound %.4f above the search module's %.4f" % (
@@ -73,16 +89,18 @@ def main():
     with open(os.path.join(work, "RESULTS.md")) as f:
         text = f.read()
     for needle in ("| near-grid9 | 3 | 1 | search |", "| near-grid9 | 4 | 2 | round 1 copy |",
-                   "Targets (3 drones)", "References per map and drone count",
+                   "Targets (3 drones, greedy networks)", "With the decision-time rollout",
+                   "Targets (3 drones, with the rollout of depth 1)",
+                   "References per map and drone count",
                    "| near-grid9 | 4 | 20 (20) |"):
         if needle not in text:
             fail("RESULTS.md lacks '%s':\n%s" % (needle, text))
-    if "Targets (4 drones)" in text:
+    if "Targets (4 drones" in text:
         fail("RESULTS.md has a targets table for 4 drones (the targets are for 3)")
     for png in ("fig5_goal_rate.png", "fig6_team_cost_4d.png", "curves_near-grid9_4d.png"):
         if not os.path.exists(os.path.join(work, png)):
             fail("no " + png)
-    # --plot-only re-reads the runs, the bounds and the references: same tables, no new runs
+    # --plot-only re-reads the runs, the bounds, the rollouts and the references: same tables, no new runs
     # (the learner is given from a folder without skylane-eval, so any bound or reference run
     # would fail).
     os.rename(os.path.join(work, "RESULTS.md"), os.path.join(work, "RESULTS.first.md"))
@@ -99,7 +117,7 @@ def main():
                        if "drones, 2 rounds" not in l and "Command:" not in l]
     if strip(again) != strip(text):
         fail("--plot-only tables differ from the first run's")
-    print("ok: bounds, references and tables for 3 and 4 drones")
+    print("ok: bounds, rollouts, references and tables for 3 and 4 drones")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,21 @@
-// Registers --policy dqn --weights FILE: a frozen greedy DQN (skylane-learner's saved weights).
+// Registers --policy dqn --weights FILE: a frozen greedy DQN (skylane-learner's saved weights),
+// flown by every drone or (--dqn-among-search) by drone 0 among search-module drones.
+#include <memory>
+#include <stdexcept>
+
 #include "common/learn/dqn_policy.h"
+#include "common/policy/search_policy.h"
 #include "policy_registry.h"
 
 namespace skylane::eval {
 
 namespace {
 std::string g_weights;
+int g_plan_depth = -1;
+std::string g_plan_others;
+bool g_plan_search_base = false;
+bool g_among_search = false;
+std::string g_others_weights;
 }  // namespace
 
 // The value of --weights, for other policies that fly a frozen DQN (best-response --others dqn).
@@ -15,12 +25,74 @@ namespace {
 
 void AddDqnOptions(CLI::App& app) {
   app.add_option("--weights", g_weights, "dqn: weights file written by skylane-learner");
+  app.add_option("--plan-depth", g_plan_depth,
+                 "dqn: decision-time rollout depth (the drone's own decisions tried in a "
+                 "copy of the world and flown on greedy, the cheapest taken; 0 = greedy; default: "
+                 "as the weights file says)")
+      ->check(CLI::Range(0, kMaxPlanDepth));
+  app.add_option("--plan-others", g_plan_others,
+                 "dqn: what the other drones fly in that simulation: search or network (default: "
+                 "as the weights file says)")
+      ->check(CLI::IsMember({"search", "network"}));
+  app.add_flag("--plan-search-base", g_plan_search_base,
+               "dqn: each tried action is also rolled out with the drone on the search module; the "
+               "cheaper rollout counts");
+  app.add_flag("--dqn-among-search", g_among_search,
+               "dqn: only drone 0 flies the network, the others the search module of the weights "
+               "(MARL-SA round 1's configuration; default: every drone flies it)");
+  app.add_option("--others-weights", g_others_weights,
+                 "dqn: drones 1.. fly this frozen network instead (a later MARL-SA round's "
+                 "configuration: round k - 1's copy), and the rollout simulates them with it")
+      ->excludes("--dqn-among-search");
 }
+
+// Drone 0 flies the network, the others its search module.
+class DqnAmongSearch : public EpisodePolicies {
+ public:
+  explicit DqnAmongSearch(std::unique_ptr<DqnPolicy> dqn)
+      : dqn_(std::move(dqn)), search_(dqn_->encoder().search()) {}
+  Policy* ForDrone(DroneId d) override {
+    return d == 0 ? static_cast<Policy*>(dqn_.get()) : &search_;
+  }
+
+ private:
+  std::unique_ptr<DqnPolicy> dqn_;
+  SearchPolicy search_;
+};
+
+// Drone 0 flies the network, the others a second frozen network (one shared instance); the
+// rollout of drone 0 simulates them with another instance of it.
+class DqnAmongOthers : public EpisodePolicies {
+ public:
+  DqnAmongOthers(std::unique_ptr<DqnPolicy> dqn, std::unique_ptr<DqnPolicy> others,
+                 std::unique_ptr<DqnPolicy> model)
+      : dqn_(std::move(dqn)), others_(std::move(others)), model_(std::move(model)) {
+    dqn_->set_plan_others_model(model_.get());
+  }
+  Policy* ForDrone(DroneId d) override { return d == 0 ? dqn_.get() : others_.get(); }
+
+ private:
+  std::unique_ptr<DqnPolicy> dqn_, others_, model_;
+};
 
 std::unique_ptr<EpisodePolicies> MakeDqn(const PolicyContext& ctx) {
   if (g_weights.empty()) throw std::runtime_error("--policy dqn needs --weights FILE");
-  return std::make_unique<SharedPolicy>(
-      std::make_unique<DqnPolicy>(ReadWeightsFile(g_weights), ctx.paths, g_weights));
+  auto dqn = std::make_unique<DqnPolicy>(ReadWeightsFile(g_weights), ctx.paths, g_weights);
+  if (g_plan_depth >= 0 || !g_plan_others.empty() || g_plan_search_base) {
+    PlanConfig plan = dqn->plan();
+    if (g_plan_depth >= 0) plan.depth = g_plan_depth;
+    if (!g_plan_others.empty()) plan.others = ParsePlanOthers(g_plan_others);
+    if (g_plan_search_base) plan.search_base = true;
+    dqn->set_plan(plan);
+  }
+  if (g_among_search) return std::make_unique<DqnAmongSearch>(std::move(dqn));
+  if (!g_others_weights.empty()) {
+    const std::string bytes = ReadWeightsFile(g_others_weights);
+    return std::make_unique<DqnAmongOthers>(
+        std::move(dqn), std::make_unique<DqnPolicy>(bytes, ctx.paths, g_others_weights),
+        std::make_unique<DqnPolicy>(bytes, ctx.paths, g_others_weights));
+  }
+  return std::make_unique<SharedPolicy>(std::move(dqn));
 }
 
 const bool kRegistered = RegisterPolicy(

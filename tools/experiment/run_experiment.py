@@ -20,6 +20,15 @@ task of the run (fewer with --bound-episodes; --eval-episodes-for MAP=N gives a 
 which keeps the learner and its bound on the same tasks where the bound is slow), kept in the
 run's folder as it finishes; all round-1 bounds run first, the cheap maps first.
 
+`--rollout-depth D` adds, per MARL-SA run, each round's network and the deployed team flown with
+the decision-time rollout (`skylane-eval --policy dqn --plan-depth D`): drone 0 tries each valid
+action in a copy of the world, the network greedy after it, and flies the cheapest for the team.
+Round 1 flies among search drones (`--dqn-among-search`, simulated exactly), round k among round
+k - 1's frozen copy (`--others-weights`, simulated with a second instance of it), the deployed team
+with every drone rolling out (the others simulated as the network without rollout). Each is kept in
+the run's folder (rollout_roundK_dD.json, rollout_deployed_dD.json); the tables show them next to
+the greedy figures and the targets are judged for both.
+
 `--drones 5 10 15` runs every size; `--references` adds, per task of each size, the reference
 cost (the CBS optimum where it proves it within --solver-time-ms, else the best proven lower
 bound), the search module with the fleet rule and MARL-SA's deployed network, each as its cost
@@ -189,6 +198,68 @@ def run_bounds(args, learner, results):
             bound = fut.result()
             if bound is not None:
                 results[key]["methods"]["marl-sa"]["rounds"][k - 1]["bound"] = bound
+    return results
+
+
+def run_rollout(args, learner, map_name, drones, seed, summary, k):
+    """One MARL-SA run's round-k network (k = 0: the deployed team) flown with the decision-time
+    rollout of depth --rollout-depth on the run's evaluation tasks. Kept in the run's folder
+    (re-used by --resume and --plot-only; --plot-only never computes one)."""
+    out = run_dir(args, map_name, drones, seed, "marl-sa")
+    d = args.rollout_depth
+    params = {"map": map_name, "drones": drones, "eval_seed": summary["eval_seed"],
+              "episodes": eval_episodes(args, map_name, drones), "depth": d}
+    name = "rollout_deployed_d%d.json" % d if k == 0 else "rollout_round%d_d%d.json" % (k, d)
+    path = os.path.join(out, name)
+    if os.path.exists(path):
+        with open(path) as f:
+            data = json.load(f)
+        if data.get("params") == params:
+            return data["rollout"]
+    if args.plot_only:
+        return None
+    weights = os.path.join(out, "marl-sa.weights" if k == 0 else "marl-sa.round%d.weights" % k)
+    cmd = [find_eval(learner), "--map", map_name, "--policy", "dqn", "--weights", weights,
+           "--plan-depth", str(d), "--drones", str(drones), "--episodes",
+           str(params["episodes"]), "--seed", str(summary["eval_seed"]), "--compare-optimal",
+           "--json", "--quiet", "--solver-time-ms", str(args.solver_time_ms)]
+    if k == 0:
+        cmd += ["--plan-others", "network"]
+    elif k == 1:
+        cmd += ["--dqn-among-search"]
+    else:
+        cmd += ["--others-weights", os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
+    t0 = time.time()
+    r = run_eval(cmd, None)
+    rollout = {key: r.get(key) for key in ["goal_rate", "cost_ratio", "collision_rate",
+                                           "deadlock_rate", "mean_team_cost"]}
+    rollout["seconds"] = time.time() - t0
+    with open(path + ".tmp", "w") as f:
+        json.dump({"params": params, "rollout": rollout}, f, indent=1)
+    os.replace(path + ".tmp", path)
+    print("  %-12s %2d drones seed %d %s rollout d%d: goal %.4f ratio %s (%.0fs)" % (
+        map_name, drones, seed, "deployed" if k == 0 else "round %d" % k, d,
+        rollout["goal_rate"], rollout["cost_ratio"], time.time() - t0), flush=True)
+    return rollout
+
+
+def run_rollouts(args, learner, results):
+    """Every MARL-SA run's rounds and deployed team with the rollout (--rollout-depth)."""
+    runs = [key for key in results if "marl-sa" in results[key].get("methods", {})]
+    pending = [(key, k) for key in runs for k in
+               range(0, len(results[key]["methods"]["marl-sa"].get("rounds", [])) + 1)]
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {t: pool.submit(run_rollout, args, learner, *t[0], results[t[0]], t[1])
+                   for t in pending}
+        for (key, k), fut in futures.items():
+            r = fut.result()
+            if r is None:
+                continue
+            m = results[key]["methods"]["marl-sa"]
+            if k == 0:
+                m["rollout"] = r
+            else:
+                m["rounds"][k - 1]["rollout"] = r
     return results
 
 
@@ -414,7 +485,19 @@ def aggregate(args, results):
                         ra["bound_timeouts"] = sum(1 for b in bs if "timeout" in b)
                         ra["bound_episodes"] = bs[0]["episodes"] if bs else None
                         ra["bound_seconds"] = [b.get("seconds") for b in bs]
+                        ro = [x["rollout"] for x in rr if "rollout" in x]
+                        if ro:
+                            ra["rollout"] = {key: mean([x.get(key) for x in ro]) for key in
+                                             ["goal_rate", "cost_ratio", "collision_rate",
+                                              "deadlock_rate"]}
+                            ra["rollout"]["cost_ratio_per_repeat"] = [x.get("cost_ratio")
+                                                                      for x in ro]
                         agg["rounds"].append(ra)
+                    ro = [v["rollout"] for v in vals if "rollout" in v]
+                    if ro:
+                        agg["rollout"] = {key: mean([x.get(key) for x in ro]) for key in
+                                          ["goal_rate", "cost_ratio", "collision_rate",
+                                           "deadlock_rate"]}
                     teach = [v["teacher"] for v in vals if "teacher" in v]
                     if teach:
                         agg["teacher"] = teach
@@ -437,24 +520,46 @@ def aggregate(args, results):
     return summaries
 
 
-def targets(args, summaries, drones):
+def targets(args, summaries, drones, rollout=False):
     """The issue's 3-drone targets, met or missed: round 1 within 0.01 of its bound at a goal
     rate >= 0.999 with no more collisions than search (per map); the final round below the
-    round-1 bound on at least two maps."""
+    round-1 bound on at least two maps. With rollout=True, judged on the rounds' figures with the
+    decision-time rollout (maps without them are left out)."""
     rows, below = [], 0
     for map_name in args.maps:
         m = summaries[(map_name, drones)]["methods"].get("marl-sa")
         s = summaries[(map_name, drones)]["methods"].get("search")
         if not m or not m["rounds"] or m["rounds"][0]["bound"] is None:
             continue
-        r1, last = m["rounds"][0], m["rounds"][-1]
-        ok = (r1["cost_ratio"] is not None and r1["cost_ratio"] <= r1["bound"] + 0.01
+        if rollout and not all("rollout" in r for r in m["rounds"]):
+            continue
+        pick = (lambda r: r["rollout"]) if rollout else (lambda r: r)
+        bound1 = m["rounds"][0]["bound"]
+        r1, last = pick(m["rounds"][0]), pick(m["rounds"][-1])
+        ok = (r1["cost_ratio"] is not None and r1["cost_ratio"] <= bound1 + 0.01
               and r1["goal_rate"] >= 0.999
               and (s is None or r1["collision_rate"] <= s["collision_rate"]))
-        fin = last["cost_ratio"] is not None and last["cost_ratio"] < r1["bound"]
+        fin = last["cost_ratio"] is not None and last["cost_ratio"] < bound1
         below += fin
-        rows.append((map_name, r1, last, ok, fin, len(m["rounds"])))
+        rows.append((map_name, dict(r1, bound=bound1), last, ok, fin, len(m["rounds"])))
     return rows, below
+
+
+def target_lines(args, rows, below, drones, what):
+    f = lambda x, d=3: "n/a" if x is None else ("%.*f" % (d, x))
+    lines = ["", "Targets (%d drones, %s): round 1 within 0.01 of its bound at a goal rate "
+             ">= 0.999 and no more collisions than search; round %d (the final round, "
+             "its learner among round %d's copies) below the round-1 bound on at least "
+             "two maps." % (drones, what, args.rounds, args.rounds - 1), "",
+             "| map | round 1 | bound 1 | round 1 goal rate | round 1 target | round %d |"
+             " below bound 1 |" % args.rounds, "|---|---|---|---|---|---|---|"]
+    for map_name, r1, last, ok, fin, _ in rows:
+        lines.append("| %s | %s | %s | %s | %s | %s | %s |" % (
+            map_name, f(r1["cost_ratio"]), f(r1["bound"]), f(r1["goal_rate"], 4),
+            "met" if ok else "missed", f(last["cost_ratio"]), "yes" if fin else "no"))
+    lines += ["", "Final round below the round-1 bound on %d of %d maps: %s." % (
+        below, len(rows), "met" if below >= 2 else "missed")]
+    return lines
 
 
 def table(args, summaries, seconds, command):
@@ -475,6 +580,8 @@ def table(args, summaries, seconds, command):
                       "%s %d drones %d" % (m, d, summaries[(m, d)]["eval_episodes"])
                       for m in args.maps for d in args.drones),
                   "Re-made from the saved runs (--plot-only)." if seconds is None else
+                  ("Resumed (--resume): this pass took %.0f s; the finished runs were kept "
+                   "(their training seconds are in the table)." % seconds) if args.resume else
                   "Wall time %.0f s." % seconds), ""]
     lines += ["| map | drones | method | goal rate | mean team cost | cost ratio | collision rate |"
               " deadlock rate | train s |", "|---|---|---|---|---|---|---|---|---|"]
@@ -534,20 +641,38 @@ def table(args, summaries, seconds, command):
                         f(r["collision_rate"], 4), f(r["deadlock_rate"], 4)))
         for drones in [d for d in args.drones if d == 3]:  # the targets are for 3 drones
             rows, below = targets(args, summaries, drones)
-            if not rows:
-                continue
-            lines += ["", "Targets (%d drones): round 1 within 0.01 of its bound at a goal rate "
-                      ">= 0.999 and no more collisions than search; round %d (the final round, "
-                      "its learner among round %d's copies) below the round-1 bound on at least "
-                      "two maps." % (drones, args.rounds, args.rounds - 1), "",
-                      "| map | round 1 | bound 1 | round 1 goal rate | round 1 target | round %d |"
-                      " below bound 1 |" % args.rounds, "|---|---|---|---|---|---|---|"]
-            for map_name, r1, last, ok, fin, _ in rows:
-                lines.append("| %s | %s | %s | %s | %s | %s | %s |" % (
-                    map_name, f(r1["cost_ratio"]), f(r1["bound"]), f(r1["goal_rate"], 4),
-                    "met" if ok else "missed", f(last["cost_ratio"]), "yes" if fin else "no"))
-            lines += ["", "Final round below the round-1 bound on %d of %d maps: %s." % (
-                below, len(rows), "met" if below >= 2 else "missed")]
+            if rows:
+                lines += target_lines(args, rows, below, drones, "greedy networks")
+        if args.rollout_depth:
+            lines += ["", "With the decision-time rollout (`--rollout-depth %d`: skylane-eval "
+                      "--policy dqn --plan-depth %d): each round's network in its round's "
+                      "configuration (round 1 among search drones, round k among round k - 1's "
+                      "copy, both simulated exactly) and the deployed team (every drone rolling "
+                      "out, the others simulated as the network without rollout), on the same "
+                      "tasks. Cells: cost ratio (goal rate, collision rate)." % (
+                          args.rollout_depth, args.rollout_depth), "",
+                      "| map | drones | " + " | ".join(
+                          "round %d greedy | round %d rollout | bound %d" % (k, k, k)
+                          for k in range(1, args.rounds + 1)) +
+                      " | deployed greedy | deployed rollout |",
+                      "|---|---|" + "---|---|---|" * args.rounds + "---|---|"]
+            cellr = lambda r: "n/a" if r is None else "%s (%s, %s)" % (
+                f(r["cost_ratio"]), f(r["goal_rate"], 4), f(r["collision_rate"], 4))
+            for drones in args.drones:
+                for map_name in args.maps:
+                    m = summaries[(map_name, drones)]["methods"].get("marl-sa")
+                    if not m:
+                        continue
+                    cells = []
+                    for r in m["rounds"]:
+                        cells += [cellr(r), cellr(r.get("rollout")), f(r["bound"])]
+                    lines.append("| %s | %d | %s | %s | %s |" % (
+                        map_name, drones, " | ".join(cells), cellr(m), cellr(m.get("rollout"))))
+            for drones in [d for d in args.drones if d == 3]:
+                rows, below = targets(args, summaries, drones, rollout=True)
+                if rows:
+                    lines += target_lines(args, rows, below, drones,
+                                          "with the rollout of depth %d" % args.rollout_depth)
     if any("references" in summaries[k] for k in summaries):
         lines += ["", "References per map and drone count (`--references`), per task from "
                   "`skylane-eval --per-episode` on the same evaluation tasks: reference = the CBS "
@@ -616,6 +741,9 @@ def main():
     ap.add_argument("--plot-only", action="store_true", help="re-plot existing runs")
     ap.add_argument("--bounds", action="store_true",
                     help="each MARL-SA round's exact bound (skylane-eval best-response)")
+    ap.add_argument("--rollout-depth", type=int, default=0,
+                    help="also fly each MARL-SA round's network and the deployed team with the "
+                    "decision-time rollout of this depth (skylane-eval --plan-depth; 0 = not)")
     ap.add_argument("--bound-episodes", type=int, default=1000,
                     help="evaluation tasks the bounds are computed on (the first N)")
     ap.add_argument("--bound-states", type=int, default=300000,
@@ -677,6 +805,8 @@ def main():
     results = {k: merge(v) for k, v in per_run.items()}
     if args.bounds and "marl-sa" in args.methods:
         results = run_bounds(args, learner, results)
+    if args.rollout_depth and "marl-sa" in args.methods:
+        results = run_rollouts(args, learner, results)
     if args.references:
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
             futures = {k: pool.submit(run_references, args, learner, *k, r)

@@ -106,6 +106,15 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                "The lookahead shield with H = the map's longest edge in steps + 2 (a drone that "
                "starts along any edge is seen to its end and one step on)")
       ->excludes("--shield-lookahead");
+  app.add_option("--plan-depth", tc.plan_depth,
+                 "Decision-time rollout of the frozen copies and the evaluation: each valid action "
+                 "(and the next D - 1 decisions) tried in a copy of the world, the network greedy "
+                 "after it, the cheapest for the team taken (0 = off)")
+      ->check(CLI::Range(0, kMaxPlanDepth));
+  app.add_option_function<std::string>(
+         "--plan-others", [&tc](const std::string& s) { tc.plan_others = ParsePlanOthers(s); },
+         "What the other drones fly in that simulation: search (the default) or network")
+      ->check(CLI::IsMember({"search", "network"}));
   std::string teacher = "none";
   int teacher_episodes = -1;
   app.add_option("--teacher", teacher,

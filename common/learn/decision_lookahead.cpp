@@ -1,0 +1,119 @@
+#include "common/learn/decision_lookahead.h"
+
+#include <algorithm>
+#include <cassert>
+#include <stdexcept>
+#include <utility>
+
+#include "common/core/rules.h"
+
+namespace skylane {
+
+namespace {
+// The simulated world's step limit: larger than any episode (it never ends a branch by itself).
+constexpr int kMaxPlanWorldSteps = 10000000;
+}  // namespace
+
+const char* ToString(PlanOthers o) { return o == PlanOthers::kSearch ? "search" : "network"; }
+
+PlanOthers ParsePlanOthers(const std::string& s) {
+  if (s == "search") return PlanOthers::kSearch;
+  if (s == "network") return PlanOthers::kNetwork;
+  throw std::invalid_argument("plan others: expected search or network, got '" + s.substr(0, 40) +
+                              "'");
+}
+
+DecisionLookahead::DecisionLookahead(const SearchPolicy& search, PlanConfig config,
+                                     BaseFunction base, CandidatesFunction candidates)
+    : config_(config),
+      base_(std::move(base)),
+      candidates_(std::move(candidates)),
+      world_(search.paths().graph_ptr(),
+             [&] {
+               WorldConfig wc;
+               wc.vanish_at_goal = search.config().vanish_at_goal;
+               wc.max_steps = kMaxPlanWorldSteps;
+               return wc;
+             }()),
+      search_(search),
+      max_steps_(DefaultMaxSteps(search.paths())) {}
+
+NodeId DecisionLookahead::Plan(const Observation& obs) {
+  assert(obs.me().Active() && !obs.me().pos.OnEdge());
+  if (config_.depth <= 0 || obs.step >= kMaxPlanWorldSteps - max_steps_ * (config_.depth + 1)) {
+    return base_(obs);
+  }
+  NodeId best = kNoNode;
+  BestCost(std::vector<DroneState>(obs.drones.begin(), obs.drones.end()), obs.step, obs.self,
+           config_.depth, &best);
+  return best;
+}
+
+double DecisionLookahead::BestCost(const std::vector<DroneState>& drones, int step, DroneId self,
+                                   int depth, NodeId* best) {
+  const Observation obs{self, step, std::span<const DroneState>(drones)};
+  const NodeId base = base_(obs);
+  std::vector<NodeId> candidates;
+  candidates_(obs, &candidates);
+  double best_cost = BranchCost(drones, step, self, base, depth);
+  if (best) *best = base;
+  for (NodeId a : candidates) {
+    if (a == base) continue;
+    const double c = BranchCost(drones, step, self, a, depth);
+    if (c < best_cost) {
+      best_cost = c;
+      if (best) *best = a;
+    }
+  }
+  return best_cost;
+}
+
+double DecisionLookahead::BranchCost(const std::vector<DroneState>& drones, int step, DroneId self,
+                                     NodeId first, int depth) {
+  const double net = Rollout(drones, step, self, first, depth, false);
+  if (!config_.search_base) return net;
+  return std::min(net, Rollout(drones, step, self, first, depth, true));
+}
+
+double DecisionLookahead::Rollout(const std::vector<DroneState>& drones, int step, DroneId self,
+                                  NodeId first, int depth, bool self_search) {
+  world_.Reset(drones, step);
+  const int cost0 = world_.team_cost();
+  std::vector<NodeId> joint(drones.size());
+  bool decides = false;  // the branch reached this drone's next decision with depth left
+  for (int t = 0; t < max_steps_ && !world_.done(); ++t) {
+    const std::vector<DroneState>& now = world_.drones();
+    for (DroneId i = 0; i < static_cast<DroneId>(now.size()); ++i) {
+      const DroneState& d = now[i];
+      if (!d.Active() || d.pos.OnEdge()) {
+        joint[i] = IdleAction(d);
+      } else if (i == self) {
+        joint[i] = t == 0        ? first
+                   : self_search ? search_.Act(Observe(world_, i))
+                                 : base_(Observe(world_, i));
+      } else if (others_model_) {
+        joint[i] = others_model_->Act(Observe(world_, i));
+      } else if (config_.others == PlanOthers::kSearch) {
+        joint[i] = search_.Act(Observe(world_, i));
+      } else {
+        joint[i] = base_(Observe(world_, i));
+      }
+    }
+    world_.Step(joint);
+    ++simulated_steps_;
+    const DroneState& me = world_.drones()[self];
+    if (depth > 1 && !world_.done() && me.Active() && !me.pos.OnEdge()) {
+      decides = true;
+      break;
+    }
+  }
+  double cost = static_cast<double>(world_.team_cost() - cost0) +
+                config_.collision_penalty * world_.total_collisions();
+  if (decides) {
+    const std::vector<DroneState> next = world_.drones();
+    cost += BestCost(next, world_.step(), self, depth - 1, nullptr);
+  }
+  return cost;
+}
+
+}  // namespace skylane
