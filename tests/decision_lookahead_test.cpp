@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,8 +46,10 @@ struct NearGrid9 {
   }
 };
 
-// Team cost with the collision penalty the rollout uses (the comparison's unit).
-double Cost(const EpisodeStats& s) { return s.team_cost + 100.0 * s.collisions; }
+// Team cost with the collision penalty the rollout uses by default (the comparison's unit).
+double Cost(const EpisodeStats& s) {
+  return s.team_cost + PlanConfig{}.collision_penalty * s.collisions;
+}
 
 void ExpectImprovesOnGreedy(int shield_lookahead, int depth) {
   NearGrid9 f;
@@ -90,6 +93,34 @@ TEST(DecisionLookahead, WithALookaheadShieldTheSimulationStaysExact) {
   // The candidates are the actions after the shield and the base action is the shielded greedy
   // one, so the drone flies what was simulated: the improvement still holds task by task.
   ExpectImprovesOnGreedy(6, 1);
+}
+
+TEST(DecisionLookahead, ATeamOfCopiesPlansOneDroneAtATime) {
+  // Every drone flies the network and rolls out, the others simulated as the network: the drones
+  // before it are planned first (their first-step choices known), so the team's simultaneous
+  // deviations do not run into each other, and the team is cheaper than the greedy team.
+  NearGrid9 f;
+  const PlanConfig plan{.depth = 1, .others = PlanOthers::kNetwork};
+  DqnPolicy greedy(f.Bytes({}), f.paths);
+  DqnPolicy planned(f.Bytes(plan), f.paths);
+  World w(f.map.graph, f.wc);
+  int collisions_greedy = 0, collisions_planned = 0, arrived_greedy = 0, arrived_planned = 0;
+  double cost_greedy = 0, cost_planned = 0;
+  for (uint64_t k = 0; k < 30; ++k) {
+    const Task task = GenerateTask(f.map.graph->NumNodes(), 3, 8, k);
+    std::vector<Policy*> g(3, &greedy), p(3, &planned);
+    const EpisodeStats sg = RunEpisode(w, task, g), sp = RunEpisode(w, task, p);
+    collisions_greedy += sg.collisions, collisions_planned += sp.collisions;
+    arrived_greedy += sg.arrived, arrived_planned += sp.arrived;
+    cost_greedy += Cost(sg), cost_planned += Cost(sp);
+  }
+  // The untrained team collides often and leaves most drones short of their goal.
+  EXPECT_LE(collisions_planned * 3, collisions_greedy);
+  std::printf("greedy: %d collisions, %d arrived, cost %.0f; planned: %d, %d, %.0f\n",
+              collisions_greedy, arrived_greedy, cost_greedy, collisions_planned, arrived_planned,
+              cost_planned);
+  EXPECT_GT(arrived_planned, 2 * arrived_greedy);
+  EXPECT_LT(cost_planned, 0.5 * cost_greedy);
 }
 
 TEST(DecisionLookahead, DepthZeroIsTheGreedyNetwork) {

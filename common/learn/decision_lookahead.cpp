@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "common/core/rules.h"
+#include "common/paths/remaining_cost.h"
 
 namespace skylane {
 
@@ -43,23 +44,37 @@ NodeId DecisionLookahead::Plan(const Observation& obs) {
   if (config_.depth <= 0 || obs.step >= kMaxPlanWorldSteps - max_steps_ * (config_.depth + 1)) {
     return base_(obs);
   }
+  const std::vector<DroneState> drones(obs.drones.begin(), obs.drones.end());
+  // A team of copies (others simulated as this network, no model given): the drones before this
+  // one decide first by this same rule, each knowing the choices of those before it (multiagent
+  // rollout, one drone at a time); every copy computes the same choices from the same
+  // observation, so this drone's simulation starts from the step its predecessors really take.
+  std::vector<NodeId> fixed(drones.size(), kNoNode);
+  if (config_.others == PlanOthers::kNetwork && !others_model_) {
+    for (DroneId j = 0; j < obs.self; ++j) {
+      const DroneState& d = drones[j];
+      if (!d.Active() || d.pos.OnEdge()) continue;
+      NodeId a = kNoNode;
+      BestCost(drones, obs.step, j, config_.depth, &a, fixed);
+      fixed[j] = a;
+    }
+  }
   NodeId best = kNoNode;
-  BestCost(std::vector<DroneState>(obs.drones.begin(), obs.drones.end()), obs.step, obs.self,
-           config_.depth, &best);
+  BestCost(drones, obs.step, obs.self, config_.depth, &best, fixed);
   return best;
 }
 
 double DecisionLookahead::BestCost(const std::vector<DroneState>& drones, int step, DroneId self,
-                                   int depth, NodeId* best) {
+                                   int depth, NodeId* best, const std::vector<NodeId>& fixed) {
   const Observation obs{self, step, std::span<const DroneState>(drones)};
   const NodeId base = base_(obs);
   std::vector<NodeId> candidates;
   candidates_(obs, &candidates);
-  double best_cost = BranchCost(drones, step, self, base, depth);
+  double best_cost = BranchCost(drones, step, self, base, depth, fixed);
   if (best) *best = base;
   for (NodeId a : candidates) {
     if (a == base) continue;
-    const double c = BranchCost(drones, step, self, a, depth);
+    const double c = BranchCost(drones, step, self, a, depth, fixed);
     if (c < best_cost) {
       best_cost = c;
       if (best) *best = a;
@@ -69,14 +84,15 @@ double DecisionLookahead::BestCost(const std::vector<DroneState>& drones, int st
 }
 
 double DecisionLookahead::BranchCost(const std::vector<DroneState>& drones, int step, DroneId self,
-                                     NodeId first, int depth) {
-  const double net = Rollout(drones, step, self, first, depth, false);
+                                     NodeId first, int depth, const std::vector<NodeId>& fixed) {
+  const double net = Rollout(drones, step, self, first, depth, false, fixed);
   if (!config_.search_base) return net;
-  return std::min(net, Rollout(drones, step, self, first, depth, true));
+  return std::min(net, Rollout(drones, step, self, first, depth, true, fixed));
 }
 
 double DecisionLookahead::Rollout(const std::vector<DroneState>& drones, int step, DroneId self,
-                                  NodeId first, int depth, bool self_search) {
+                                  NodeId first, int depth, bool self_search,
+                                  const std::vector<NodeId>& fixed) {
   world_.Reset(drones, step);
   const int cost0 = world_.team_cost();
   std::vector<NodeId> joint(drones.size());
@@ -87,6 +103,8 @@ double DecisionLookahead::Rollout(const std::vector<DroneState>& drones, int ste
       const DroneState& d = now[i];
       if (!d.Active() || d.pos.OnEdge()) {
         joint[i] = IdleAction(d);
+      } else if (t == 0 && i != self && fixed[i] != kNoNode) {
+        joint[i] = fixed[i];  // a predecessor's choice this step
       } else if (i == self) {
         joint[i] = t == 0        ? first
                    : self_search ? search_.Act(Observe(world_, i))
@@ -111,9 +129,12 @@ double DecisionLookahead::Rollout(const std::vector<DroneState>& drones, int ste
                 config_.collision_penalty * world_.total_collisions();
   if (decides) {
     const std::vector<DroneState> next = world_.drones();
-    cost += BestCost(next, world_.step(), self, depth - 1, nullptr);
+    return cost + BestCost(next, world_.step(), self, depth - 1, nullptr,
+                           std::vector<NodeId>(next.size(), kNoNode));
   }
-  return cost;
+  // The rollout stopped: what the drones still flying need at least.
+  const int rest = RemainingCostBound(world_, &search_.paths());
+  return cost + (rest >= kUnreachable ? config_.collision_penalty : rest);
 }
 
 }  // namespace skylane

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/core/world.h"
+#include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
 
@@ -18,7 +19,9 @@ namespace skylane {
 constexpr int kMaxPlanDepth = 4;
 
 // What the other drones fly in the simulation: the search module (exact for one drone among
-// search drones, MARL-SA's round 1) or this same network greedy (a team of copies).
+// search drones, MARL-SA's round 1) or this same network (a team of copies: the drones before
+// this one are planned first, one at a time, and fly their choices in the first simulated step;
+// after it, and for the drones after this one, the network without rollout).
 enum class PlanOthers { kSearch, kNetwork };
 const char* ToString(PlanOthers o);
 PlanOthers ParsePlanOthers(const std::string& s);  // "search" | "network"; throws otherwise
@@ -26,7 +29,7 @@ PlanOthers ParsePlanOthers(const std::string& s);  // "search" | "network"; thro
 struct PlanConfig {
   int depth = 0;  // the drone's own decisions tried before the rollout; 0 = off (greedy on Q)
   PlanOthers others = PlanOthers::kSearch;
-  double collision_penalty = 100.0;  // a collision's cost in steps, on top of the team cost
+  double collision_penalty = 1000.0;  // a collision's cost in steps, on top of the team cost
   // Each branch is also rolled out with the drone on the search module after its tried actions,
   // and the cheaper of the two rollouts counts (no worse than either base policy).
   bool search_base = false;
@@ -61,13 +64,14 @@ class DecisionLookahead {
  private:
   // The cost of the branch that starts with `first` for drone `self` in the state
   // (drones, step), `depth` decisions tried in all (1: only `first`, then the rollout).
+  // `fixed[i]` (kNoNode: none): drone i's action in the first step, chosen before this one's.
   double BranchCost(const std::vector<DroneState>& drones, int step, DroneId self, NodeId first,
-                    int depth);
+                    int depth, const std::vector<NodeId>& fixed);
   double Rollout(const std::vector<DroneState>& drones, int step, DroneId self, NodeId first,
-                 int depth, bool self_search);
+                 int depth, bool self_search, const std::vector<NodeId>& fixed);
   // The cheapest branch from this state, self deciding; *best gets its first action.
   double BestCost(const std::vector<DroneState>& drones, int step, DroneId self, int depth,
-                  NodeId* best);
+                  NodeId* best, const std::vector<NodeId>& fixed);
 
   PlanConfig config_;
   BaseFunction base_;

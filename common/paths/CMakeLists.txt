@@ -1,2 +1,3 @@
-# skylane_paths: all-pairs / per-goal shortest paths and the independent path checker.
-skylane_library(paths SOURCES path_checker.cpp shortest_paths.cpp DEPS skylane_core)
+# skylane_paths: all-pairs / per-goal shortest paths, the remaining-cost bound and the independent
+# path checker.
+skylane_library(paths SOURCES path_checker.cpp remaining_cost.cpp shortest_paths.cpp DEPS skylane_core)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/core/world.h"
+#include "common/paths/remaining_cost.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 
@@ -35,8 +36,7 @@ BestResponseResult SolveBestResponse(const World& world, DroneId free,
                                      std::span<Policy* const> policies, int64_t max_expanded,
                                      const ShortestPaths* paths = nullptr);
 
-// The A* bound above: the sum over active drones of their least remaining steps (0 without paths).
-int RemainingCostBound(const World& world, const ShortestPaths* paths);
+// The A* bound above is RemainingCostBound (common/paths/remaining_cost.h).
 
 // Replays a fixed action sequence: actions[obs.step] (waits once it runs out).
 class ActionSequencePolicy : public Policy {

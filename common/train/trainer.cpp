@@ -112,7 +112,6 @@ PlanConfig Trainer::Plan() const {
   PlanConfig p;
   p.depth = config_.plan_depth;
   p.others = config_.plan_others;
-  p.collision_penalty = config_.collision_penalty;
   return p;
 }
 
