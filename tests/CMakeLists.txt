@@ -6,6 +6,10 @@ include(GoogleTest)
 # leave the remaining members to their default member initializers, as those structs are meant to
 # be used; GCC 12's -Wextra still warns on that (GCC 13 stops for designated initializers).
 add_compile_options(-Wno-missing-field-initializers)
+# The test sources themselves at -O1 (the libraries they test keep the build type's flags): a
+# GoogleTest file spends its time in the code it links, and -O1 compiles it in about 60% of
+# -O3's time.
+add_compile_options(-O1)
 file(GLOB SKYLANE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 set(SKYLANE_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 foreach(src ${SKYLANE_TEST_SOURCES})
@@ -32,7 +36,15 @@ foreach(src ${SKYLANE_TEST_SOURCES})
     SKYLANE_TEST_DATA_DIR="${SKYLANE_TEST_DATA_DIR}"
     SKYLANE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     SKYLANE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # A test that runs a built tool (SKYLANE_BIN_DIR) is labelled tools, the others unit.
+  string(FIND "${test_text}" "SKYLANE_BIN_DIR" runs_tools)
+  if(runs_tools GREATER -1)
+    set(label tools)
+  else()
+    set(label unit)
+    add_dependencies(skylane_unit_tests ${name})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${label})
 endforeach()
 
 # Sub-suites with their own CMakeLists.txt (integration tests, Python client tests, ...).
