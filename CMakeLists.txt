@@ -69,9 +69,9 @@ add_subdirectory(tools)
 if(SKYLANE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  # The GoogleTest binaries that run no tool binary and the fuzz-corpus replays (ctest labels
-  # unit and fuzz): CI's sanitizer pass builds only these (.ci/run).
-  add_custom_target(skylane_unit_tests)
+  # The tests of what untrusted input and the network reach, and the fuzz-corpus replays (ctest
+  # labels sanitize and fuzz, tests/CMakeLists.txt): CI's sanitizer pass builds only these.
+  add_custom_target(skylane_sanitized_tests)
   add_subdirectory(tests)
 endif()
 if(SKYLANE_BUILD_TESTS OR SKYLANE_FUZZ)

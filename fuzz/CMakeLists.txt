@@ -25,6 +25,6 @@ foreach(pair ${SKYLANE_FUZZ_TARGETS})
     add_test(NAME fuzz_replay.${name}
              COMMAND fuzz_replay_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
     set_tests_properties(fuzz_replay.${name} PROPERTIES TIMEOUT 120 LABELS fuzz)
-    add_dependencies(skylane_unit_tests fuzz_replay_${name})
+    add_dependencies(skylane_sanitized_tests fuzz_replay_${name})
   endif()
 endforeach()

@@ -11,6 +11,17 @@ add_compile_options(-Wno-missing-field-initializers)
 # -O3's time.
 add_compile_options(-O1)
 file(GLOB SKYLANE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# CI's sanitizer pass (.ci/run, ASan + UBSan) builds and runs these (with the fuzz-corpus
+# replays): the world and its rules, the map, scenario, replay and weights readers, the codec,
+# the lockstep, the server and its HTTP/WebSocket viewer, the network tests. The solvers and the
+# learning tests, which read no untrusted input and take most of a sanitized run's time, run in
+# the Release pass only.
+set(SKYLANE_SANITIZED_TESTS
+    world_test rules_test drp_episode_test map_test drp_map_test scenario_test
+    shortest_paths_test path_checker_test replay_test encoder_test frame_codec_test lockstep_test
+    server_bad_input_test server_hostile_test server_config_test server_map_request_test
+    room_recorder_test net_transcript_test net_latency_test net_policy_guard_test
+    http_viewer_test)
 set(SKYLANE_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 foreach(src ${SKYLANE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -36,15 +47,19 @@ foreach(src ${SKYLANE_TEST_SOURCES})
     SKYLANE_TEST_DATA_DIR="${SKYLANE_TEST_DATA_DIR}"
     SKYLANE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     SKYLANE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  # A test that runs a built tool (SKYLANE_BIN_DIR) is labelled tools, the others unit.
+  # A test that runs a built tool (SKYLANE_BIN_DIR) is labelled tools, the others unit; the
+  # tests of what untrusted input and the network reach are also labelled sanitize.
   string(FIND "${test_text}" "SKYLANE_BIN_DIR" runs_tools)
   if(runs_tools GREATER -1)
     set(label tools)
   else()
     set(label unit)
-    add_dependencies(skylane_unit_tests ${name})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${label})
+  if(name IN_LIST SKYLANE_SANITIZED_TESTS)
+    list(APPEND label sanitize)
+    add_dependencies(skylane_sanitized_tests ${name})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${label}")
 endforeach()
 
 # Sub-suites with their own CMakeLists.txt (integration tests, Python client tests, ...).
