@@ -47,19 +47,18 @@ foreach(src ${SKYLANE_TEST_SOURCES})
     SKYLANE_TEST_DATA_DIR="${SKYLANE_TEST_DATA_DIR}"
     SKYLANE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     SKYLANE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  # A test that runs a built tool (SKYLANE_BIN_DIR) is labelled tools, the others unit; the
-  # tests of what untrusted input and the network reach are also labelled sanitize.
+  # One ctest label per test (gtest_discover_tests takes one value): sanitize for the tests of
+  # the list above, tools for a test that runs a built tool (SKYLANE_BIN_DIR), unit otherwise.
   string(FIND "${test_text}" "SKYLANE_BIN_DIR" runs_tools)
-  if(runs_tools GREATER -1)
+  if(name IN_LIST SKYLANE_SANITIZED_TESTS)
+    set(label sanitize)
+    add_dependencies(skylane_sanitized_tests ${name})
+  elseif(runs_tools GREATER -1)
     set(label tools)
   else()
     set(label unit)
   endif()
-  if(name IN_LIST SKYLANE_SANITIZED_TESTS)
-    list(APPEND label sanitize)
-    add_dependencies(skylane_sanitized_tests ${name})
-  endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${label}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${label})
 endforeach()
 
 # Sub-suites with their own CMakeLists.txt (integration tests, Python client tests, ...).
