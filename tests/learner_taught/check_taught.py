@@ -3,7 +3,9 @@
 DAgger and --shield-lookahead-auto, on near-grid9: the teacher's counts in summary.json add up,
 the shield's H is the map's longest edge + 2, two runs with the same seed write the same weights,
 --taught equals its flags spelled out, and the teacher's flags are refused without --teacher.
-Standard library only."""
+Also --plan-depth (the decision-time rollout of the frozen copies and the evaluation): it is
+written into the weights, and round 1 (trained the same way, drone 0 among search drones, an
+exact simulation) flies no costlier with it than without. Standard library only."""
 import json
 import os
 import shutil
@@ -81,6 +83,26 @@ if ra.returncode == 0:
           "--taught trains the same network as its flags spelled out")
     check(subprocess.run([LEARNER, "--local", "--taught", "--paper"], capture_output=True,
                          timeout=60).returncode != 0, "--taught with --paper is refused")
+# --plan-depth: round 1 trains without planning (its other drones are the search module), so
+# both runs have the same round-1 network; flown with the rollout it costs no more.
+plan_args = ["--local", "--map", "near-grid9", "--drones", "3", "--rounds", "2",
+             "--episodes-per-round", "150", "--seed", "5", "--checkpoint-every", "0",
+             "--eval-episodes", "60", "--no-optimal", "--hidden", "32", "--mask", "neighbors",
+             "--learn-starts", "50"]
+g, p = os.path.join(WORK, "greedy"), os.path.join(WORK, "plan")
+rg, rp = run(g, plan_args), run(p, plan_args + ["--plan-depth", "1"])
+check(rg.returncode == 0 and rp.returncode == 0, "runs with and without --plan-depth exit 0")
+if rg.returncode == 0 and rp.returncode == 0:
+    check(b'"plan_depth":1' in open(os.path.join(p, "marl-sa.weights"), "rb").read(),
+          "--plan-depth 1 is written into the weights' metadata")
+    with open(os.path.join(g, "summary.json")) as f:
+        r1g = json.load(f)["methods"]["marl-sa"]["rounds"][0]
+    with open(os.path.join(p, "summary.json")) as f:
+        r1p = json.load(f)["methods"]["marl-sa"]["rounds"][0]
+    check(r1p["goal_rate"] >= r1g["goal_rate"] and
+          r1p["mean_team_cost"] <= r1g["mean_team_cost"] + 1e-9,
+          "round 1 with the rollout: goal %.4f >= %.4f, cost %.3f <= %.3f" % (
+              r1p["goal_rate"], r1g["goal_rate"], r1p["mean_team_cost"], r1g["mean_team_cost"]))
 # An evaluation seed equal to the training seed evaluates on training tasks: said, not silent.
 r = subprocess.run([LEARNER, "--local", "--rounds", "1", "--episodes-per-round", "10",
                     "--eval-episodes", "5", "--seed", "3", "--eval-seed", "3", "--no-optimal",
