@@ -135,6 +135,25 @@ def bound_params(args, map_name, drones, summary):
             "states": args.bound_states}
 
 
+def load_cached(paths, params, key):
+    """data[key] of the first of these JSON files whose "params" equal `params`, else None."""
+    for p in paths:
+        if os.path.exists(p):
+            with open(p) as f:
+                data = json.load(f)
+            if data.get("params") == params:
+                return data[key]
+    return None
+
+
+def save_cached(path, params, key, value):
+    """Writes {"params": params, key: value} to path atomically."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path + ".tmp", "w") as f:
+        json.dump({"params": params, key: value}, f, indent=1)
+    os.replace(path + ".tmp", path)
+
+
 def run_bound(args, learner, map_name, drones, seed, summary, k):
     """Round k's bound of one MARL-SA run: the best response of drone 0 on the run's evaluation
     tasks (skylane-eval best-response) against round k's other drones (round 1: the search module;
@@ -147,14 +166,10 @@ def run_bound(args, learner, map_name, drones, seed, summary, k):
     path = os.path.join(out, "bound_round%d.json" % k)
     cache = os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d.json" % (
         map_name, drones, summary["eval_seed"], params["episodes"], params["states"]))
-    for p in ([path] if args.plot_only or args.resume else []) + ([cache] if k == 1 else []):
-        if os.path.exists(p):
-            with open(p) as f:
-                data = json.load(f)
-            if data.get("params") == params:
-                return data["bound"]
-    if args.plot_only:
-        return None
+    cached = load_cached(([path] if args.plot_only or args.resume else []) +
+                         ([cache] if k == 1 else []), params, "bound")
+    if cached is not None or args.plot_only:
+        return cached
     cmd = [find_eval(learner), "--map", map_name, "--policy", "best-response",
            "--drones", str(drones), "--episodes", str(params["episodes"]),
            "--seed", str(summary["eval_seed"]), "--compare-optimal", "--json", "--quiet",
@@ -174,10 +189,7 @@ def run_bound(args, learner, map_name, drones, seed, summary, k):
                  "episodes": params["episodes"], "limit_hit": b.get("best_response_limit_hit"),
                  "unsolvable": b.get("best_response_unsolvable"), "seconds": time.time() - t0}
     for p in [path] + ([cache] if k == 1 and b is not None else []):
-        os.makedirs(os.path.dirname(p), exist_ok=True)
-        with open(p + ".tmp", "w") as f:
-            json.dump({"params": params, "bound": bound}, f, indent=1)
-        os.replace(p + ".tmp", p)
+        save_cached(p, params, "bound", bound)
     print("  %-12s %2d drones seed %d round %d bound %s (%.0fs)" % (
         map_name, drones, seed, k, bound["cost_ratio"], time.time() - t0), flush=True)
     return bound
@@ -211,13 +223,9 @@ def run_rollout(args, learner, map_name, drones, seed, summary, k):
               "episodes": eval_episodes(args, map_name, drones), "depth": d}
     name = "rollout_deployed_d%d.json" % d if k == 0 else "rollout_round%d_d%d.json" % (k, d)
     path = os.path.join(out, name)
-    if os.path.exists(path):
-        with open(path) as f:
-            data = json.load(f)
-        if data.get("params") == params:
-            return data["rollout"]
-    if args.plot_only:
-        return None
+    cached = load_cached([path], params, "rollout")
+    if cached is not None or args.plot_only:
+        return cached
     weights = os.path.join(out, "marl-sa.weights" if k == 0 else "marl-sa.round%d.weights" % k)
     cmd = [find_eval(learner), "--map", map_name, "--policy", "dqn", "--weights", weights,
            "--plan-depth", str(d), "--drones", str(drones), "--episodes",
@@ -234,9 +242,7 @@ def run_rollout(args, learner, map_name, drones, seed, summary, k):
     rollout = {key: r.get(key) for key in ["goal_rate", "cost_ratio", "collision_rate",
                                            "deadlock_rate", "mean_team_cost"]}
     rollout["seconds"] = time.time() - t0
-    with open(path + ".tmp", "w") as f:
-        json.dump({"params": params, "rollout": rollout}, f, indent=1)
-    os.replace(path + ".tmp", path)
+    save_cached(path, params, "rollout", rollout)
     print("  %-12s %2d drones seed %d %s rollout d%d: goal %.4f ratio %s (%.0fs)" % (
         map_name, drones, seed, "deployed" if k == 0 else "round %d" % k, d,
         rollout["goal_rate"], rollout["cost_ratio"], time.time() - t0), flush=True)
