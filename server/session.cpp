@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <string>
+#include <string_view>
+
 #include "server/dispatcher.h"
 
 namespace skylane::server {
@@ -54,7 +57,15 @@ bool Session::CheckFrameDeadline(Clock::time_point now) {
 }
 
 std::string Session::label() const {
-  return "#" + std::to_string(id_) + " " + (name_.empty() ? "?" : name_) + "@" + peer_;
+  // Appended piece by piece: GCC 12's -Wrestrict misfires on the "#" + ... chain once the
+  // unity build inlines it.
+  std::string s = "#";
+  s += std::to_string(id_);
+  s += ' ';
+  s += name_.empty() ? std::string_view("?") : std::string_view(name_);
+  s += '@';
+  s += peer_;
+  return s;
 }
 
 void Session::SetHandshake(std::string name, wire::Role role) {
