@@ -127,11 +127,11 @@ DqnPolicy::DqnPolicy(const std::string& weight_bytes, std::shared_ptr<const Shor
   plan.depth = m.Integer("plan_depth", 0, 0, kMaxPlanDepth);
   plan.collision_penalty = m.Number("plan_collision_penalty", plan.collision_penalty);
   plan.search_base = m.Bool("plan_search_base", false);
-  const std::string others = m.String("plan_others", "search");
-  if (others != "search" && others != "network") {
+  try {
+    plan.others = ParsePlanOthers(m.String("plan_others", "search"));
+  } catch (const std::invalid_argument&) {
     throw std::runtime_error(what + ": metadata \"plan_others\" must be search or network");
   }
-  plan.others = ParsePlanOthers(others);
   if (plan.collision_penalty < 0.0) {
     throw std::runtime_error(what + ": metadata \"plan_collision_penalty\" must be >= 0");
   }

@@ -39,21 +39,21 @@ class DqnPolicy : public Policy {
   const Encoder& encoder() const { return *encoder_; }
   bool shield() const { return shield_; }
   int shield_lookahead() const { return shield_lookahead_; }
-  // The decision-time lookahead (depth 0 = off): the action is the one DecisionLookahead finds
-  // best instead of the greedy one, then the shield (if any) judges it as it judges the greedy
+  // The decision-time rollout (depth 0 = off): the action is the one DecisionLookahead finds
+  // best among the valid actions as the shield (if any) lets them through, instead of the greedy
   // one. Set from the weights' metadata; skylane-eval --plan-depth overrides it.
   const PlanConfig& plan() const { return plan_; }
   void set_plan(const PlanConfig& plan);
   // The other drones in the rollout's simulation fly `model` (not owned; null = plan().others).
   void set_plan_others_model(Policy* model);
-  // The network's Q-values (with the skip) at an observation, and the valid actions there.
-  void QValues(const Observation& obs, std::vector<MlpScalar>* q, std::vector<int>* valid);
   // Decisions where the network left the search module's choice, and of those the ones a
   // shield turned back to it.
   int64_t deviations() const { return deviations_; }
   int64_t vetoed() const { return vetoed_; }
 
  private:
+  // The network's Q-values (with the skip) at an observation, and the valid actions there.
+  void QValues(const Observation& obs, std::vector<MlpScalar>* q, std::vector<int>* valid);
   NodeId Greedy(const Observation& obs);  // argmax of Q + skip over the valid actions
   // What the drone does when its network proposes `proposal` (through the shield, if any), and
   // its action without the decision-time rollout (the greedy proposal).

@@ -482,7 +482,9 @@ std::string Trainer::ConfigFingerprint() const {
   if (config_.drone_blocks) s << " drone_blocks";
   if (config_.difference_reward) s << " difference_reward";
   if (config_.shield_lookahead > 0) s << " shield_lookahead=" << config_.shield_lookahead;
-  if (config_.plan_depth > 0) s << " plan_depth=" << config_.plan_depth;
+  if (config_.plan_depth > 0) {
+    s << " plan_depth=" << config_.plan_depth << "/" << ToString(config_.plan_others);
+  }
   if (config_.dqn.prioritized) {
     s << " prioritized=" << config_.dqn.priority_alpha << "/" << config_.dqn.priority_beta << "/"
       << config_.dqn.priority_beta_updates << "/" << config_.dqn.priority_eps;
