@@ -1,14 +1,12 @@
 #include "server/map_catalog.h"
 
-#include <fcntl.h>
 #include <spdlog/spdlog.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
 
+#include "common/core/file_read.h"
 #include "common/maps/map_file.h"
 
 namespace skylane::server {
@@ -56,33 +54,28 @@ Map MapCatalog::LoadForClient(const std::string& name) const {
     spdlog::warn("map '{}' resolves outside the maps folder; refused", name);
     throw MapRequestError(unknown);
   }
-  // O_NONBLOCK: opening a FIFO must not wait for a writer; O_NOFOLLOW: the resolved path has no
-  // symlink left, so one appearing now is refused.
-  const int fd = ::open(r.c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
-  if (fd < 0) throw MapRequestError(unknown);
-  struct FdCloser {
-    int fd;
-    ~FdCloser() { ::close(fd); }
-  } closer{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    spdlog::warn("map '{}' is not a regular file; refused", name);
+  // The one safe read (common/core/file_read.h): non-blocking open, a regular file only, the size
+  // checked first. FollowLinks::kNo: the resolved path has no symlink left, so one appearing now
+  // is refused. The client is told why in words that name no server path.
+  std::string text;
+  try {
+    text = ReadRegularFile(r, max_file_bytes_, "map file", FollowLinks::kNo);
+  } catch (const FileReadError& e) {
+    switch (e.problem()) {
+      case FileReadProblem::kNotRegular:
+        spdlog::warn("map '{}' is not a regular file; refused", name);
+        break;
+      case FileReadProblem::kTooLarge:
+        throw MapRequestError("map '" + name + "' is larger than the server's limit of " +
+                              std::to_string(max_file_bytes_) + " bytes");
+      case FileReadProblem::kCannotOpen:
+        break;
+      case FileReadProblem::kReadFailed:
+        spdlog::warn("map '{}' cannot be read: {}", name, e.what());
+        break;
+    }
     throw MapRequestError(unknown);
   }
-  if (static_cast<uint64_t>(st.st_size) > max_file_bytes_) {
-    throw MapRequestError("map '" + name + "' is larger than the server's limit of " +
-                          std::to_string(max_file_bytes_) + " bytes");
-  }
-  std::string text;
-  text.resize(static_cast<std::size_t>(st.st_size));
-  std::size_t got = 0;
-  while (got < text.size()) {
-    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    got += static_cast<std::size_t>(n);
-  }
-  text.resize(got);  // a file that shrank while read is parsed as it is (and likely refused)
   try {
     return ParseMap(text, name);
   } catch (const std::exception& e) {

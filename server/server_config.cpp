@@ -1,15 +1,18 @@
 #include "server/server_config.h"
 
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 #include <stdexcept>
+
+#include "common/core/file_read.h"
+#include "common/core/graph.h"
 
 namespace skylane::server {
 namespace {
 
 using nlohmann::json;
+
+constexpr uint64_t kMaxConfigFileBytes = uint64_t{16} << 20;  // refused before it is read
 
 [[noreturn]] void Fail(const std::string& source, const std::string& entry,
                        const std::string& what) {
@@ -32,6 +35,33 @@ void Read(const json& obj, const char* key, T& out, const std::string& source,
     out = obj.at(key).get<T>();
   } catch (const json::exception& e) {
     Fail(source, entry + "." + key, "bad value " + obj.at(key).dump() + " (" + e.what() + ")");
+  }
+}
+
+// A room's fixed task ("starts"/"goals"): an array of integer node ids in [0, kMaxNodes). 0.5 is
+// refused, not truncated; 1e300 or -1 is refused before any cast.
+void ReadNodeIds(const json& obj, const char* key, std::vector<NodeId>& out,
+                 const std::string& source, const std::string& entry) {
+  if (!obj.contains(key)) return;
+  const json& a = obj.at(key);
+  const std::string where = entry + "." + key;
+  if (!a.is_array())
+    Fail(source, where, "expected an array of node ids, got " + a.dump().substr(0, 80));
+  out.clear();
+  for (size_t i = 0; i < a.size(); ++i) {
+    const json& v = a[i];
+    const std::string at = where + "[" + std::to_string(i) + "]";
+    if (!v.is_number_integer()) {
+      Fail(source, at, "expected an integer node id, got " + v.dump());
+    }
+    constexpr auto kLimit = static_cast<int64_t>(kMaxNodes);
+    const bool in_range = v.is_number_unsigned()
+                              ? v.get<uint64_t>() < static_cast<uint64_t>(kLimit)
+                              : v.get<int64_t>() >= 0 && v.get<int64_t>() < kLimit;
+    if (!in_range) {
+      Fail(source, at, "node id " + v.dump() + " outside 0.." + std::to_string(kMaxNodes - 1));
+    }
+    out.push_back(static_cast<NodeId>(v.get<int64_t>()));
   }
 }
 
@@ -148,8 +178,10 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
       } catch (const std::exception& e) {
         Fail(source, entry + ".drp_collision", e.what());
       }
-      Read(r, "starts", spec.starts, source, entry);
-      Read(r, "goals", spec.goals, source, entry);
+      // Named by the room once its name is known: "rooms[0] (a).starts[1]".
+      const std::string room = spec.name.empty() ? entry : entry + " (" + spec.name + ")";
+      ReadNodeIds(r, "starts", spec.starts, source, room);
+      ReadNodeIds(r, "goals", spec.goals, source, room);
       if (spec.name.empty()) Fail(source, entry + ".name", "must not be empty");
       if (spec.num_drones < 1) {
         Fail(source, entry + ".num_drones", "must be >= 1, got " + std::to_string(spec.num_drones));
@@ -170,11 +202,8 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
 }
 
 ServerConfig LoadServerConfig(const std::string& path, ServerConfig base) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open config file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseServerConfig(ss.str(), path, std::move(base));
+  return ParseServerConfig(ReadRegularFile(path, kMaxConfigFileBytes, "config file"), path,
+                           std::move(base));
 }
 
 }  // namespace skylane::server

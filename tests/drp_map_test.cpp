@@ -2,7 +2,10 @@
 #include "common/maps/drp_map.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "common/maps/map_file.h"
@@ -48,6 +51,26 @@ TEST(DrpMap, BadFilesNameTheFileLineAndValue) {
     EXPECT_NE(what.find("'abc'"), std::string::npos) << what;
   }
   EXPECT_THROW(LoadDrpMap(kData + "/no_such_map"), MapError);
+}
+
+TEST(DrpMap, AFifoOrDeviceIsRefusedWithoutReading) {
+  const std::string dir = ::testing::TempDir() + "/drp_map_fifo";
+  std::filesystem::create_directories(dir);
+  std::filesystem::remove(dir + "/node.csv");
+  ASSERT_EQ(::mkfifo((dir + "/node.csv").c_str(), 0600), 0);
+  std::ofstream(dir + "/edge.csv") << "from,to\n0,1\n";
+  try {
+    LoadDrpMap(dir);
+    FAIL() << "expected a MapError";
+  } catch (const MapError& e) {
+    EXPECT_NE(std::string(e.what()).find("node.csv: DRP map file is not a regular file"),
+              std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove(dir + "/node.csv");
+  std::filesystem::create_symlink("/dev/zero", dir + "/node.csv");
+  EXPECT_THROW(LoadDrpMap(dir), MapError);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

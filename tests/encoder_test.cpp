@@ -3,6 +3,8 @@
 #include "common/learn/encoder.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <iostream>
 #include <map>
@@ -351,6 +353,24 @@ TEST(DqnPolicyShield, LookaheadKeepsDeviationsThatStaySafeAmongSearchDrones) {
   EXPECT_LE(col[2], col[3] + 1);
   EXPECT_GT(dev[2], 300);
   EXPECT_GT(dev[2], dev[1]);
+}
+
+// --weights /dev/zero read for 8 s; a FIFO hung. Both are refused at once, naming the file.
+TEST(WeightsFile, AFifoOrDeviceIsRefusedWithoutReading) {
+  const std::string fifo = ::testing::TempDir() + "/weights-fifo";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
+    try {
+      ReadWeightsFile(path);
+      ADD_FAILURE() << path;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": weights file is not a regular file"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  ::unlink(fifo.c_str());
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // Tests of map files: the four shipped maps, the DRP importer, the generator, and every bad-file
 // case.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -229,6 +230,41 @@ TEST(MapGenerator, SeededConnectedAndSized) {
   bad = {};
   bad.nodes = 2'000'000;
   EXPECT_THROW(GenerateMap(bad), std::invalid_argument);
+}
+
+// A FIFO with no writer: a blocking open of it waits for ever (ctest's timeout ends the test).
+std::string MakeFifo(const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  ::unlink(path.c_str());
+  EXPECT_EQ(::mkfifo(path.c_str(), 0600), 0) << path;
+  return path;
+}
+
+// /dev/zero streamed into memory until an address-space cap ended it; a FIFO blocked for ever.
+TEST(MapErrors, DevicesAndFifosAreRefusedWithoutReading) {
+  const std::string fifo = MakeFifo("map-fifo.json");
+  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
+    try {
+      LoadMap(path);
+      ADD_FAILURE() << path;
+    } catch (const MapError& e) {
+      EXPECT_TRUE(Contains(e.what(), path + ": map file is not a regular file")) << e.what();
+    }
+  }
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("skylane-drp-fifo-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::filesystem::remove(dir / "node.csv");
+  ASSERT_EQ(::mkfifo((dir / "node.csv").c_str(), 0600), 0);
+  std::ofstream(dir / "edge.csv") << "from,to\n0,1\n";
+  try {
+    ImportDrpMap(dir.string(), {5.0, "x"});
+    ADD_FAILURE();
+  } catch (const MapError& e) {
+    EXPECT_TRUE(Contains(e.what(), "node.csv: DRP map file is not a regular file")) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+  ::unlink(fifo.c_str());
 }
 
 }  // namespace

@@ -1,10 +1,13 @@
 // Replay files: a recorded episode reads back and replays identically through the World; the
 // reader refuses malformed and out-of-range input naming the line and field.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "common/core/task.h"
@@ -247,6 +250,78 @@ TEST(Replay, ReaderRefusesBadInput) {
   const auto pos = tampered.find("\"map_hash\":\"") + 12;
   tampered[pos] = tampered[pos] == '0' ? '1' : '0';
   refused(tampered, "map_hash does not match");
+}
+
+// The first step line of `text` with its events replaced by `events` (a JSON array).
+std::string WithEvents(const std::string& text, const std::string& events) {
+  const size_t line = text.rfind('\n', text.find("\"t\":1,"));
+  const size_t open = text.find("\"events\":[", line) + 9;
+  int depth = 0;
+  size_t close = open;
+  for (; close < text.size(); ++close) {
+    if (text[close] == '[') ++depth;
+    if (text[close] == ']' && --depth == 0) break;
+  }
+  return text.substr(0, open) + events + text.substr(close + 1);
+}
+
+// skylane-render indexed the graph with an event's node: 2147483647 or -2^31 crashed it.
+TEST(Replay, ReaderRefusesEventNodesOutsideTheGraph) {
+  const std::string good = Record(::testing::TempDir() + "/square4.jsonl");
+  ASSERT_NE(good.find("\"t\":1,"), std::string::npos) << good;
+  ParseReplay(WithEvents(good, "[]"), "ok.jsonl");
+  for (const std::string event :
+       {R"(["vertex_collision",0,1,2147483647,-1])", R"(["vertex_collision",0,1,-2147483648,-1])",
+        R"(["vertex_collision",0,1,4,-1])", R"(["vertex_collision",0,1,-1,-1])",
+        R"(["arrived",0,-1,2147483647,-1])", R"(["edge_collision",0,1,-2147483648,1])",
+        R"(["edge_collision",0,1,0,2147483647])", R"(["edge_collision",0,1,0,-1])"}) {
+    try {
+      ParseReplay(WithEvents(good, "[" + event + "]"), "bad.jsonl");
+      ADD_FAILURE() << "accepted " << event;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.jsonl:3: 'node"), std::string::npos)
+          << event << ": " << e.what();
+    }
+  }
+  // An invalid action's node is the raw action the drone sent: any int32 (it waited).
+  const Replay r = ParseReplay(
+      WithEvents(
+          good,
+          R"([["invalid_action",0,-1,2147483647,-1],["invalid_action",1,-1,-2147483648,-1]])"),
+      "raw.jsonl");
+  ASSERT_EQ(r.episodes[0].steps[0].events.size(), 2u);
+  EXPECT_EQ(r.episodes[0].steps[0].events[1].node, std::numeric_limits<int32_t>::min());
+  EXPECT_FALSE(RenderEpisodeSvg(r, 0).empty());
+}
+
+TEST(Replay, AFifoOrDeviceIsRefusedWithoutReading) {
+  const std::string fifo = ::testing::TempDir() + "/replay-fifo.jsonl";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
+    try {
+      ReadReplay(path);
+      ADD_FAILURE() << path;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": replay file is not a regular file"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  ::unlink(fifo.c_str());
+  const std::string path = ::testing::TempDir() + "/square5.jsonl";
+  const std::string text = Record(path);
+  ReplayLimits small;
+  small.max_bytes = static_cast<int64_t>(text.size()) - 1;
+  try {
+    ReadReplay(path, small);
+    ADD_FAILURE();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("is larger than " + std::to_string(text.size() - 1)),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(ReadReplay(path).episodes.size(), 1u);
 }
 
 }  // namespace

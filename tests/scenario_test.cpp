@@ -2,6 +2,8 @@
 #include "common/maps/scenario.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <string>
 
@@ -53,6 +55,21 @@ TEST(Scenario, TheMapIsAStringAndNestingIsBounded) {
   const std::string deep = R"({"episodes":[],"x":)" + std::string(100000, '[');
   EXPECT_TRUE(Contains(ErrorOf(deep), "sc.json: nesting 100001 levels deep"));
   EXPECT_TRUE(Contains(ErrorOf("{\"episodes\": ["), "sc.json: invalid JSON"));
+}
+
+TEST(Scenario, AFifoOrDeviceIsRefusedWithoutReading) {
+  const std::string fifo = ::testing::TempDir() + "/scenario-fifo.json";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
+    try {
+      LoadScenario(path);
+      ADD_FAILURE() << path;
+    } catch (const std::runtime_error& e) {
+      EXPECT_TRUE(Contains(e.what(), path + ": scenario file is not a regular file")) << e.what();
+    }
+  }
+  ::unlink(fifo.c_str());
 }
 
 }  // namespace

@@ -2,8 +2,12 @@
 #include "server/server_config.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace skylane::server {
 namespace {
@@ -147,6 +151,48 @@ TEST(ServerConfig, ReadsDrpRooms) {
       EXPECT_NE(std::string(e.what()).find("bad.json: " + entry), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(ServerConfig, AFifoOrDeviceIsRefusedWithoutReading) {
+  const std::string fifo = ::testing::TempDir() + "/config-fifo.json";
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
+    try {
+      LoadServerConfig(path);
+      ADD_FAILURE() << path;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": config file is not a regular file"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  ::unlink(fifo.c_str());
+}
+
+// "starts": [0.5, 1] was truncated to node 0; 1e300 was an unchecked double -> int cast.
+TEST(ServerConfig, FixedTasksAreIntegerNodeIdsInRange) {
+  auto room = [](const std::string& starts, const std::string& goals) {
+    return R"({"rooms": [{"name": "a", "rules": "drp", "map": "map_3x3", "num_drones": 2,
+               "starts": )" +
+           starts + R"(, "goals": )" + goals + "}]}";
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {room("[0.5, 1]", "[2, 3]"), "rooms[0] (a).starts[0]: expected an integer node id, got 0.5"},
+      {room("[0, 1e300]", "[2, 3]"),
+       "rooms[0] (a).starts[1]: expected an integer node id, got 1e+300"},
+      {room("[0, 1]", "[2, -1]"), "rooms[0] (a).goals[1]: node id -1 outside 0..999999"},
+      {room("[0, 1]", "[2, 4294967298]"), "rooms[0] (a).goals[1]: node id 4294967298 outside"},
+      {room("[0, 1]", "[2, 18446744073709551615]"), "rooms[0] (a).goals[1]: node id"},
+      {room("[0, \"1\"]", "[2, 3]"), "rooms[0] (a).starts[1]: expected an integer node id"},
+      {room("7", "[2, 3]"), "rooms[0] (a).starts: expected an array of node ids, got 7"},
+  };
+  for (const auto& [text, expect] : cases) {
+    const std::string error = ErrorOf(text);
+    EXPECT_NE(error.find("rooms.json: " + expect), std::string::npos) << text << "\n" << error;
+  }
+  const auto ok = ParseServerConfig(room("[0, 1]", "[999999, 3]"), "ok.json");
+  EXPECT_EQ(ok.rooms[0].goals, (std::vector<NodeId>{999999, 3}));
 }
 
 }  // namespace

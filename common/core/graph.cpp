@@ -48,6 +48,10 @@ NodeId Graph::AddNode(Node node) {
   if (NumNodes() >= kMaxNodes) {
     throw std::invalid_argument("too many nodes: the limit is " + std::to_string(kMaxNodes));
   }
+  if (!std::isfinite(node.x) || !std::isfinite(node.y)) {
+    throw std::invalid_argument("node coordinates must be finite, got (" + Number(node.x) + ", " +
+                                Number(node.y) + ")");
+  }
   nodes_.push_back(std::move(node));
   adjacency_.emplace_back();
   return NumNodes() - 1;

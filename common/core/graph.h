@@ -48,7 +48,7 @@ class Graph {
  public:
   explicit Graph(double step_length = kDefaultStepLength);
 
-  // Throws std::invalid_argument beyond kMaxNodes nodes.
+  // Throws std::invalid_argument beyond kMaxNodes nodes or on a non-finite coordinate.
   NodeId AddNode(Node node);
   // Throws std::invalid_argument on unknown ids, self loops, duplicates, non-finite or <= 0 cost,
   // more than kMaxEdgeSteps steps, or a total beyond kMaxGraphSteps.

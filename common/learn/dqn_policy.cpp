@@ -5,8 +5,9 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
+
+#include "common/core/file_read.h"
 
 namespace skylane {
 
@@ -292,12 +293,8 @@ NodeId DqnPolicy::Shielded(const Observation& obs, NodeId greedy) {
   return greedy;
 }
 
-std::string ReadWeightsFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open weights file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+std::string ReadWeightsFile(const std::string& path, uint64_t max_bytes) {
+  return ReadRegularFile(path, max_bytes, "weights file");
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& bytes) {

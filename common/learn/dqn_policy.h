@@ -2,6 +2,7 @@
 // the learner writes to disk and sends in a policy-update message).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -89,8 +90,15 @@ class DqnPolicy : public Policy {
   SparseBatch batch_;
 };
 
-// Reads a weights file (throws naming the file when it is missing or bad).
-std::string ReadWeightsFile(const std::string& path);
+// A weights file larger than this is refused before it is read; a training checkpoint (weights,
+// optimiser state and replay memory) larger than kMaxCheckpointFileBytes.
+constexpr uint64_t kMaxWeightsFileBytes = uint64_t{256} << 20;
+constexpr uint64_t kMaxCheckpointFileBytes = uint64_t{4} << 30;
+
+// Reads a weights (or checkpoint) file through ReadRegularFile: a regular file of at most
+// max_bytes; throws std::runtime_error naming the file when it is missing, not a regular file or
+// too large.
+std::string ReadWeightsFile(const std::string& path, uint64_t max_bytes = kMaxWeightsFileBytes);
 // Writes bytes to `path` atomically (temporary file in the same folder, then rename).
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
 

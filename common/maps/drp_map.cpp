@@ -3,12 +3,12 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
+#include "common/core/file_read.h"
 #include "common/core/python_round.h"
 #include "common/maps/map_file.h"
 
@@ -29,8 +29,12 @@ std::string Trim(const std::string& s) {
 
 // Rows after the header; blank lines are skipped. Each row is (line number, cells).
 std::vector<std::pair<int, std::vector<std::string>>> ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw MapError(path + ": cannot open");
+  std::istringstream in;
+  try {
+    in.str(ReadRegularFile(path, kMaxMapFileBytes, "DRP map file"));
+  } catch (const FileReadError& e) {
+    throw MapError(e.what());
+  }
   std::vector<std::pair<int, std::vector<std::string>>> rows;
   std::string line;
   int number = 0;

@@ -6,9 +6,9 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <unordered_map>
 
+#include "common/core/file_read.h"
 #include "common/maps/json_input.h"
 
 namespace skylane {
@@ -138,11 +138,13 @@ Map ParseMap(const std::string& text, const std::string& source, const MapLoadOp
 }
 
 Map LoadMap(const std::string& path, const MapLoadOptions& options) {
-  std::ifstream in(path);
-  if (!in) throw MapError(path + ": cannot open map file");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return ParseMap(buf.str(), path, options);
+  std::string text;
+  try {
+    text = ReadRegularFile(path, kMaxMapFileBytes, "map file");
+  } catch (const FileReadError& e) {
+    throw MapError(e.what());
+  }
+  return ParseMap(text, path, options);
 }
 
 std::string SerializeMap(const Map& map) {

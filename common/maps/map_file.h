@@ -1,6 +1,7 @@
 // Reading and writing map files (JSON, see docs/MAP_FORMAT.md); errors name the file and entry.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -12,6 +13,9 @@ class MapError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// A map file (or a DRP importer's CSV) larger than this is refused before it is read.
+constexpr uint64_t kMaxMapFileBytes = uint64_t{64} << 20;
 
 struct MapLoadOptions {
   bool allow_disconnected = false;

@@ -2,10 +2,10 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/core/file_read.h"
 #include "common/maps/map_file.h"
 
 namespace skylane {
@@ -35,11 +35,11 @@ double ParseNumber(const std::string& text, const std::string& where) {
 }
 
 std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw MapError(path + ": cannot open");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
+  try {
+    return ReadRegularFile(path, kMaxMapFileBytes, "DRP map file");
+  } catch (const FileReadError& e) {
+    throw MapError(e.what());
+  }
 }
 
 std::vector<std::vector<std::string>> ReadRows(const std::string& text) {

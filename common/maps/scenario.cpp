@@ -1,10 +1,9 @@
 #include "common/maps/scenario.h"
 
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
+#include "common/core/file_read.h"
 #include "common/core/graph.h"
 #include "common/maps/json_input.h"
 
@@ -69,11 +68,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source, int n
 }
 
 Scenario LoadScenario(const std::string& path, int num_nodes) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open scenario file");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  return ParseScenario(buf.str(), path, num_nodes);
+  return ParseScenario(ReadRegularFile(path, kMaxScenarioFileBytes, "scenario file"), path,
+                       num_nodes);
 }
 
 std::string SerializeScenario(const Scenario& scenario) {

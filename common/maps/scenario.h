@@ -1,12 +1,16 @@
 // Scenario files: fixed task lists for evaluation ({"map": ..., "episodes": [{starts, goals}]}).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "common/core/task.h"
 
 namespace skylane {
+
+// A scenario file larger than this is refused before it is read.
+constexpr uint64_t kMaxScenarioFileBytes = uint64_t{64} << 20;
 
 struct Scenario {
   std::string map;  // name of the map the tasks were written for ("" = any map)

@@ -1,11 +1,12 @@
 #include "common/replay/replay_reader.h"
 
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
+
+#include "common/core/file_read.h"
 
 namespace skylane {
 
@@ -239,9 +240,16 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
         ev.type = ParseEventType(r.Str(e[0], "type"), r);
         ev.drone = static_cast<DroneId>(r.Int(e[1], "drone", -1, drones - 1));
         ev.other = static_cast<DroneId>(r.Int(e[2], "other", -1, drones - 1));
-        ev.node =
-            static_cast<NodeId>(r.Int(e[3], "node", std::numeric_limits<int32_t>::min(), kIntMax));
-        ev.node2 = static_cast<NodeId>(r.Int(e[4], "node2", -1, nn - 1));
+        // An invalid action's node is the raw action the drone sent (any int32: it waited);
+        // every other event names nodes of the graph, which the renderer and the check index.
+        if (ev.type == EventType::kInvalidAction) {
+          ev.node = static_cast<NodeId>(
+              r.Int(e[3], "node", std::numeric_limits<int32_t>::min(), kIntMax));
+        } else {
+          ev.node = static_cast<NodeId>(r.Int(e[3], "node", 0, nn - 1));
+        }
+        ev.node2 = static_cast<NodeId>(
+            r.Int(e[4], "node2", ev.type == EventType::kEdgeCollision ? 0 : -1, nn - 1));
         s.events.push_back(ev);
       }
       s.team_reward = r.Real(r.Field(j, "team_reward"), "team_reward");
@@ -280,17 +288,8 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
 }
 
 Replay ReadReplay(const std::string& path, const ReplayLimits& limits) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open the replay file");
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0 || size > limits.max_bytes) {
-    throw std::runtime_error(path + ": larger than " + std::to_string(limits.max_bytes) + " bytes");
-  }
-  in.seekg(0);
-  std::string text(static_cast<size_t>(size), '\0');
-  in.read(text.data(), size);
-  return ParseReplay(text, path, limits);
+  const uint64_t max_bytes = limits.max_bytes < 0 ? 0 : static_cast<uint64_t>(limits.max_bytes);
+  return ParseReplay(ReadRegularFile(path, max_bytes, "replay file"), path, limits);
 }
 
 }  // namespace skylane

@@ -133,6 +133,7 @@ std::string RenderEpisodeSvg(const Replay& replay, int episode, const SvgOptions
   for (int t = 0; t < steps; ++t) {
     for (const Event& e : ep.steps[t].events) {
       if (e.type != EventType::kVertexCollision && e.type != EventType::kEdgeCollision) continue;
+      if (!g.ValidNode(e.node)) continue;  // ReadReplay refuses these; a replay built in memory
       const Node& a = g.node(e.node);
       double x = f.X(a.x), y = f.Y(a.y);
       if (e.type == EventType::kEdgeCollision && g.ValidNode(e.node2)) {

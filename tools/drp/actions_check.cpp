@@ -1,12 +1,12 @@
 #include "actions_check.h"
 
-#include <fstream>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "common/core/drp_episode.h"
+#include "common/core/file_read.h"
 #include "common/maps/drp_map.h"
 #include "recording.h"
 
@@ -14,11 +14,10 @@ namespace skylane::drp {
 
 ActionsCheck CheckActions(const std::string& actions_path, const std::vector<Problem>& problems,
                           const std::string& maps_dir) {
-  std::ifstream in(actions_path);
-  if (!in) throw std::runtime_error(actions_path + ": cannot open");
+  const std::string text = ReadRegularFile(actions_path, kMaxDrpFileBytes, "actions file");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(actions_path + ": not JSON: " + e.what());
   }

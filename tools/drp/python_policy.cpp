@@ -4,14 +4,15 @@
 #include <unistd.h>
 
 #include <cstdlib>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "common/core/file_read.h"
 #include "common/maps/drp_map.h"
 #include "common/solver/drp_planner.h"
+#include "recording.h"
 
 namespace skylane::drp {
 namespace {
@@ -77,10 +78,10 @@ Score RunPythonScore(const std::vector<Problem>& problems, const std::string& pr
                              " -m skylane.drp.score exited with status " + std::to_string(status) +
                              " (PYTHONPATH " + python_dir + ")");
   }
-  std::ifstream in(out_path);
+  const std::string text = ReadRegularFile(out_path, kMaxDrpFileBytes, "Python score");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error("policy " + options.policy +
                              ": the Python score is not JSON: " + e.what());

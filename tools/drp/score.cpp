@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "common/core/drp_episode.h"
+#include "common/core/file_read.h"
 #include "common/core/rng.h"
 #include "common/core/rules.h"
 #include "common/core/world.h"
@@ -157,11 +157,10 @@ class RandomJoint : public JointPolicy {
 }  // namespace
 
 std::vector<Problem> ReadProblems(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
+  const std::string text = ReadRegularFile(path, kMaxDrpFileBytes, "problems file");
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(text);
   } catch (const json::exception& e) {
     throw std::runtime_error(path + ": not JSON: " + e.what());
   }

@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "common/core/file_read.h"
 #include "common/learn/dqn_policy.h"
 #include "common/solver/optimal_solver.h"
 #include "common/solver/optimum_comparison.h"
@@ -16,6 +16,8 @@ namespace skylane::learner {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+constexpr uint64_t kMaxOptimalCacheBytes = uint64_t{64} << 20;  // refused (and re-solved) above
+
 // Optimal team costs of the evaluation tasks, cached in DIR/optimal_<key>.json.
 OptimalEval SolveOptimal(const std::shared_ptr<const ShortestPaths>& paths,
                          const std::vector<Task>& tasks, const WorldConfig& world,
@@ -23,8 +25,8 @@ OptimalEval SolveOptimal(const std::shared_ptr<const ShortestPaths>& paths,
   OptimalEval out;
   if (fs::exists(cache_file)) {
     try {
-      std::ifstream in(cache_file);
-      const json j = json::parse(in);
+      const json j = json::parse(
+          ReadRegularFile(cache_file.string(), kMaxOptimalCacheBytes, "optimal-cost cache"));
       if (j.at("episodes").get<size_t>() == tasks.size()) {
         out.cost = j.at("cost").get<std::vector<int>>();
         out.median_ms = j.at("median_ms");

@@ -18,6 +18,7 @@ import argparse
 import importlib.util
 import json
 import os
+import stat
 import sys
 import time
 
@@ -42,11 +43,42 @@ def load_policy(path):
     return module
 
 
+MAX_PROBLEMS_BYTES = 64 << 20  # a problems file larger than this is refused before it is read
+
+
+def read_regular_file(path, max_bytes, what):
+    """The text of a regular file of at most max_bytes, opened as the C++ loaders open theirs
+    (common/core/file_read.h): without blocking on a FIFO, refusing anything that is not a
+    regular file (/dev/zero, a FIFO, a directory) before reading. Raises ValueError naming it."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot open {what} ({e.strerror})") from e
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"{path}: {what} is not a regular file")
+        if st.st_size > max_bytes:
+            raise ValueError(f"{path}: {what} is larger than {max_bytes} bytes ({st.st_size})")
+        chunks, left = [], st.st_size
+        while left > 0:
+            chunk = os.read(fd, left)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+    finally:
+        os.close(fd)
+    try:
+        return b"".join(chunks).decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: {what} is not UTF-8 ({e})") from e
+
+
 def read_problems(path):
     """The problems ({"instances": [{"id", "map", "drones" (or "drone_num"/"agent_num"),
     "start", "goal"}]})."""
-    with open(path, encoding="utf-8") as f:
-        data = json.load(f)
+    data = json.loads(read_regular_file(path, MAX_PROBLEMS_BYTES, "problems file"))
     if not isinstance(data, dict) or not isinstance(data.get("instances"), list):
         raise ValueError(f"{path}: expected an \"instances\" array")
     problems = []
