@@ -5,8 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <functional>
+#include <memory>
 #include <set>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 #include "common/core/rng.h"
 #include "common/core/rules.h"
@@ -298,6 +302,52 @@ TEST(ThreadPool, ParallelForRunsEveryIndexOnceAndRethrows) {
   int ran = 0;
   none.Submit([&] { ++ran; });
   EXPECT_EQ(ran, 1);
+}
+
+// A starter that fails at the `fail_at`-th thread, as std::thread does when the address space or
+// the process limit runs out; it counts the workers that ran to their end.
+struct FailingStarter {
+  int fail_at;
+  std::shared_ptr<std::atomic<int>> calls = std::make_shared<std::atomic<int>>(0);
+  std::shared_ptr<std::atomic<int>> finished = std::make_shared<std::atomic<int>>(0);
+  std::thread operator()(std::function<void()> body) const {
+    if (++*calls == fail_at) {
+      throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again),
+                              "injected");
+    }
+    return std::thread([body = std::move(body), finished = finished] {
+      body();
+      ++*finished;
+    });
+  }
+};
+
+// VectorEnv(2, num_threads=1000) under an address-space cap hung in ThreadPool's cleanup
+// (a condition variable destroyed under its waiting workers).
+TEST(ThreadPool, AThreadThatCannotStartThrowsAndTheStartedOnesAreJoined) {
+  const FailingStarter start{3};
+  try {
+    ThreadPool pool(8, 0, start);
+    FAIL() << "expected std::system_error";
+  } catch (const std::system_error& e) {
+    EXPECT_EQ(e.code(), std::errc::resource_unavailable_try_again);
+    EXPECT_NE(std::string(e.what()).find("cannot start worker thread 3 of 8"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(start.calls->load(), 3);
+  EXPECT_EQ(start.finished->load(), 2);  // both started workers returned before the throw ended
+}
+
+TEST(VectorEnv, ConstructionFailsCleanlyWhenAThreadCannotStart) {
+  VectorEnvConfig config;
+  config.num_threads = 4;
+  const FailingStarter start{2};
+  config.start_thread = start;
+  EXPECT_THROW(VectorEnv({Spec(Grid(), 2, 1), Spec(Grid(), 2, 2)}, config), std::system_error);
+  EXPECT_EQ(start.finished->load(), 1);
+  config.start_thread = {};
+  VectorEnv env({Spec(Grid(), 2, 1), Spec(Grid(), 2, 2)}, config);
+  EXPECT_EQ(env.num_threads(), 4);
 }
 
 }  // namespace

@@ -1,22 +1,46 @@
 #include "common/env/thread_pool.h"
 
+#include <algorithm>
 #include <chrono>
 #include <exception>
 #include <memory>
+#include <string>
+#include <system_error>
 
 namespace skylane {
 
-ThreadPool::ThreadPool(int threads, int spin_us) : spin_us_(spin_us) {
-  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+ThreadPool::ThreadPool(int threads, int spin_us, const ThreadStarter& start) : spin_us_(spin_us) {
+  workers_.reserve(static_cast<size_t>(std::max(0, threads)));
+  for (int i = 0; i < threads; ++i) {
+    try {
+      std::function<void()> body = [this] { WorkerLoop(); };
+      workers_.push_back(start ? start(std::move(body)) : std::thread(std::move(body)));
+    } catch (const std::system_error& e) {
+      // The members are destroyed after this throw: the workers must be gone by then (a
+      // condition variable destroyed under a waiting thread hangs, a joinable std::thread
+      // terminates the process).
+      StopAndJoin();
+      throw std::system_error(e.code(), "ThreadPool: cannot start worker thread " +
+                                            std::to_string(i + 1) + " of " +
+                                            std::to_string(threads));
+    } catch (...) {
+      StopAndJoin();
+      throw;
+    }
+  }
 }
 
-ThreadPool::~ThreadPool() {
+ThreadPool::~ThreadPool() { StopAndJoin(); }
+
+void ThreadPool::StopAndJoin() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
   }
   wake_.notify_all();
-  for (std::thread& t : workers_) t.join();
+  for (std::thread& t : workers_) {
+    if (t.joinable()) t.join();
+  }
 }
 
 bool ThreadPool::TakeJob(std::function<void()>* job) {

@@ -14,9 +14,15 @@ namespace skylane {
 
 class ThreadPool {
  public:
+  // Starts one worker thread running `body` (std::thread by default; a test passes one that
+  // fails, as thread creation does when the address space or the process limit runs out).
+  using ThreadStarter = std::function<std::thread(std::function<void()> body)>;
+
   // `threads` workers (0 = none: everything runs on the caller). An idle worker spins for
-  // `spin_us` microseconds before it sleeps, so back-to-back calls do not pay a wake-up.
-  explicit ThreadPool(int threads, int spin_us = 200);
+  // `spin_us` microseconds before it sleeps, so back-to-back calls do not pay a wake-up. When a
+  // worker cannot be started, the ones already running are stopped and joined, and the
+  // constructor throws std::system_error saying how many started.
+  explicit ThreadPool(int threads, int spin_us = 200, const ThreadStarter& start = {});
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
@@ -35,6 +41,7 @@ class ThreadPool {
 
  private:
   void WorkerLoop();
+  void StopAndJoin();
   bool TakeJob(std::function<void()>* job);
 
   std::vector<std::thread> workers_;

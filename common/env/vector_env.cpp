@@ -12,7 +12,8 @@
 namespace skylane {
 
 VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
-    : spin_us_(config.spin_us), pool_(std::max(1, config.num_threads), config.spin_us) {
+    : spin_us_(config.spin_us),
+      pool_(std::max(1, config.num_threads), config.spin_us, config.start_thread) {
   if (worlds.empty()) throw std::invalid_argument("VectorEnv: no worlds");
   for (size_t i = 0; i < worlds.size(); ++i) {
     const WorldSpec& w = worlds[i];

@@ -34,6 +34,7 @@ struct VectorEnvConfig {
   int num_threads = 1;
   int batch_size = 0;  // worlds Recv returns; 0 = every world
   int spin_us = 200;   // how long an idle worker (and Recv) spins before it sleeps
+  ThreadPool::ThreadStarter start_thread;  // empty = std::thread (tests inject a failing one)
 };
 
 // The rows of every world, each array world-major: world i's entries start at i * (row width).
