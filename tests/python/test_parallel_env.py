@@ -3,7 +3,9 @@
 spaces, render and bad input. Run with /usr/bin/python3; $SKYLANE_PYTHON_DIR is build/python."""
 
 import os
+import subprocess
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -127,6 +129,82 @@ class ParallelEnvTest(unittest.TestCase):
             skylane.ParallelEnv(map="near-grid9", on_collision="bounce")
         with self.assertRaises(KeyError):
             skylane.ParallelEnv(map="near-grid9").action_space("drone_7")
+        # max_steps 0 is the map's default; a negative one was silently 100.
+        for bad in (-5, -1, 10 ** 7 + 1):
+            with self.assertRaises(ValueError):
+                skylane.ParallelEnv(map="near-grid9", max_steps=bad)
+        self.assertEqual(skylane.ParallelEnv(map="near-grid9", max_steps=0).world.max_steps,
+                         skylane.load_map("near-grid9").default_max_steps)
+
+    def test_map_from_parts_refuses_non_finite_coordinates(self):
+        edges = [(0, 1, 1.0)]
+        for x in (float("nan"), float("inf"), -float("inf")):
+            with self.assertRaises(ValueError) as e:
+                skylane._core.Map.from_parts("x", 1.0, [(0.0, 0.0), (x, 1.0)], edges)
+            self.assertIn("nodes[1]", str(e.exception))
+            with self.assertRaises(ValueError):
+                skylane._core.Map.from_parts("x", 1.0, [(0.0, x), (1.0, 1.0)], edges)
+        self.assertEqual(skylane._core.Map.from_parts("x", 1.0, [(0, 0), (1, 0)], edges).num_nodes,
+                         2)
+
+    def test_step_refuses_what_is_not_a_dict(self):
+        env = skylane.ParallelEnv(map="near-grid9", drones=3)
+        env.reset(seed=1)
+        for bad in ([1, 2, 3], None, 4, "drone_0", (1, 2, 3)):
+            with self.assertRaises(TypeError, msg=repr(bad)):
+                env.step(bad)
+        with self.assertRaises(TypeError):
+            env.step({"drone_0": 1.0})
+        with self.assertRaises(TypeError):
+            env.step({"drone_0": None})
+
+    def test_out_of_range_actions_wait_and_are_never_truncated(self):
+        env = skylane.ParallelEnv(map="near-grid9", drones=1, max_steps=50)
+        obs, infos = env.reset(seed=1)
+        for big in (2 ** 32, -(2 ** 32), 2 ** 63, 2 ** 70, -(2 ** 70)):
+            at = int(env.state()[0, 0])
+            neighbour = next(int(v) for v in np.flatnonzero(infos["drone_0"]["action_mask"])
+                             if v != at)
+            # 2**32 + n was flown as node n (its low 32 bits).
+            for action in (big + neighbour, np.int64(big + neighbour) if abs(big) < 2 ** 62 else
+                           big + neighbour):
+                obs, rewards, terms, truncs, infos = env.step({"drone_0": action})
+                self.assertEqual(env.state()[0, 0], at, (big, action))
+                self.assertEqual(env.state()[0, 1], -1, (big, action))  # waited: not on an edge
+        obs, _, _, _, infos = env.step({"drone_0": np.int64(neighbour)})
+        self.assertTrue(env.state()[0, 0] == neighbour or env.state()[0, 1] == neighbour)
+
+    def test_devices_and_fifos_are_refused_at_once(self):
+        # /dev/zero grew memory about 150 MB/s; a FIFO blocked for ever. In a child process with
+        # an address-space cap and a timeout, so a regression fails instead of taking the machine.
+        folder = tempfile.mkdtemp()
+        fifo = os.path.join(folder, "map.json")
+        os.mkfifo(fifo)
+        try:
+            for path in ("/dev/zero", fifo):
+                out = _run_capped("import skylane\n"
+                                  "try:\n"
+                                  "    skylane.ParallelEnv(map=%r)\n"
+                                  "except ValueError as e:\n"
+                                  "    print('ValueError', e)\n" % path)
+                self.assertIn("ValueError %s: map file is not a regular file" % path, out)
+        finally:
+            os.unlink(fifo)
+            os.rmdir(folder)
+
+
+def _run_capped(code, extra_bytes=1 << 30, timeout=60):
+    """Runs code in a child /usr/bin/python3 whose address space is capped at what importing
+    skylane takes plus extra_bytes; returns its stdout (a timeout fails the test)."""
+    prelude = ("import resource, sys\n"
+               "sys.path.insert(0, %r)\n"
+               "import skylane\n"
+               "size = int(open('/proc/self/status').read().split('VmSize:')[1].split()[0]) * 1024\n"
+               "resource.setrlimit(resource.RLIMIT_AS, (size + %d, size + %d))\n"
+               % (os.environ.get("SKYLANE_PYTHON_DIR", "build/python"), extra_bytes, extra_bytes))
+    done = subprocess.run(["/usr/bin/python3", "-c", prelude + code], capture_output=True,
+                          text=True, timeout=timeout)
+    return done.stdout + done.stderr
 
 
 if __name__ == "__main__":

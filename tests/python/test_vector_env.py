@@ -3,6 +3,7 @@
 Gymnasium's next-step autoreset, send/recv batches, mixed maps. Run with /usr/bin/python3."""
 
 import os
+import subprocess
 import sys
 import threading
 import unittest
@@ -167,6 +168,65 @@ class VectorEnvTest(unittest.TestCase):
             self.assertEqual(rewards[0, 1:].tolist(), [0.0, 0.0])
         with self.assertRaises(ValueError):
             skylane.VectorEnv(maps=["near-grid9"], drones=[1, 2])
+
+
+    def test_wide_integer_actions_wait_and_are_never_truncated(self):
+        v = skylane.VectorEnv(2, map="near-grid9", drones=2)
+        obs, infos = v.reset(seed=1)
+        states = np.stack([v.world(i).states() for i in range(2)])
+        # A neighbour per slot (or the node itself when it has none): what 2**32 + n became.
+        mask = infos["action_mask"]
+        target = np.array([[next((n for n in np.flatnonzero(mask[e, d]) if n != states[e, d, 0]),
+                                 states[e, d, 0]) for d in range(2)] for e in range(2)])
+        self.assertTrue((target != states[:, :, 0]).any())
+        for wide in (target.astype(np.int64) + 2 ** 32, target.astype(np.int64) - 2 ** 32,
+                     target.astype(np.uint64) + np.uint64(2 ** 32), (target + 2 ** 32).tolist()):
+            v.step(wide)
+            now = np.stack([v.world(i).states() for i in range(2)])
+            self.assertTrue(np.array_equal(now[:, :, :2], states[:, :, :2]), wide)
+        obs, rewards, terms, truncs, infos = v.step(target.astype(np.int64))
+        now = np.stack([v.world(i).states() for i in range(2)])
+        self.assertFalse(np.array_equal(now[:, :, :2], states[:, :, :2]))
+        v.send(target.astype(np.int8))
+        self.assertEqual(sorted(v.recv()[4]["env_id"].tolist()), [0, 1])
+        with self.assertRaises(ValueError):  # env id 2**32 is not world 0
+            v.send(target[:1], np.array([2 ** 32], dtype=np.int64))
+
+    def test_actions_of_the_wrong_type_raise_type_error(self):
+        v = skylane.VectorEnv(2, map="near-grid9", drones=2)
+        v.reset(seed=1)
+        for bad in (np.zeros((2, 2), dtype=np.float64), np.zeros((2, 2), dtype=bool), None,
+                    "north", [[1, 2], [3]]):
+            with self.assertRaises(TypeError, msg=repr(bad)):
+                v.step(bad)
+        with self.assertRaises(ValueError):
+            v.step(np.zeros((3, 2), dtype=np.int32))
+        with self.assertRaises(ValueError):
+            skylane.VectorEnv(2, map="near-grid9", max_steps=-5)
+
+    def test_a_thread_that_cannot_start_raises_without_hanging(self):
+        # Under an address-space cap, thread creation fails part-way; the interpreter hung in
+        # ThreadPool's cleanup. In a child process (a hang fails by the timeout).
+        code = ("import resource, sys\n"
+                "sys.path.insert(0, %r)\n"
+                "import skylane\n"
+                "size = int(open('/proc/self/status').read().split('VmSize:')[1].split()[0])\n"
+                "cap = size * 1024 + (1 << 30)\n"
+                "resource.setrlimit(resource.RLIMIT_AS, (cap, cap))\n"
+                "try:\n"
+                "    skylane.VectorEnv(2, map='near-grid9', num_threads=1000)\n"
+                "    print('constructed')\n"
+                "except RuntimeError as e:\n"
+                "    print('RuntimeError', e)\n"
+                "v = skylane.VectorEnv(2, map='near-grid9', num_threads=2)\n"
+                "v.reset(seed=1)\n"
+                "print('still works')\n" % os.environ.get("SKYLANE_PYTHON_DIR", "build/python"))
+        done = subprocess.run(["/usr/bin/python3", "-c", code], capture_output=True, text=True,
+                              timeout=120)
+        self.assertIn("RuntimeError ThreadPool: cannot start worker thread", done.stdout,
+                      done.stdout + done.stderr)
+        self.assertIn("still works", done.stdout)
+        self.assertEqual(done.returncode, 0, done.stderr)
 
 
 if __name__ == "__main__":

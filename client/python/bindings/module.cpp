@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -50,22 +51,112 @@ std::shared_ptr<PyMap> LoadPyMap(const std::string& name_or_path) {
 }
 
 // A map rebuilt from what a server sends (RoomJoined.map): node coordinates and edge costs.
+// Every error names the entry: ValueError "Map.from_parts: nodes[3]: coordinates must be finite".
 std::shared_ptr<PyMap> MapFromParts(const std::string& name, double step_length,
                                     const std::vector<std::pair<double, double>>& nodes,
                                     const std::vector<std::tuple<int, int, double>>& edges) {
-  auto graph = std::make_shared<Graph>(step_length);
-  for (const auto& [x, y] : nodes) graph->AddNode(Node{"", x, y});
-  for (const auto& [u, v, cost] : edges) graph->AddEdge(u, v, cost);
+  const std::string what = "Map.from_parts: ";
+  std::shared_ptr<Graph> graph;
+  try {
+    graph = std::make_shared<Graph>(step_length);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(what + e.what());
+  }
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    try {
+      graph->AddNode(Node{"", nodes[i].first, nodes[i].second});
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(what + "nodes[" + std::to_string(i) + "]: " + e.what());
+    }
+  }
+  for (size_t i = 0; i < edges.size(); ++i) {
+    const auto& [u, v, cost] = edges[i];
+    try {
+      graph->AddEdge(u, v, cost);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(what + "edges[" + std::to_string(i) + "]: " + e.what());
+    }
+  }
   return MakeMap(name, graph);
 }
 
-WorldConfig MakeConfig(const PyMap& map, int max_steps, bool vanish_at_goal,
+// max_steps 0 is the map's default; a negative one is refused (ValueError), as is one beyond
+// kMaxEpisodeSteps (by the World).
+WorldConfig MakeConfig(const PyMap& map, int64_t max_steps, bool vanish_at_goal,
                        const std::string& on_collision) {
+  if (max_steps < 0 || max_steps > kMaxEpisodeSteps) {
+    throw std::invalid_argument("max_steps must be 0 (the map's default) or 1.." +
+                                std::to_string(kMaxEpisodeSteps) + ", got " +
+                                std::to_string(max_steps));
+  }
   WorldConfig c;
   c.vanish_at_goal = vanish_at_goal;
   c.on_collision = ParseCollisionMode(on_collision);
-  c.max_steps = max_steps > 0 ? max_steps : map.default_max_steps;
+  c.max_steps = max_steps > 0 ? static_cast<int>(max_steps) : map.default_max_steps;
   return c;
+}
+
+// A node id from an integer of any width, never truncated: one outside int32 becomes the nearest
+// int32 (INT32_MAX or INT32_MIN), which no graph has as a node, so the World treats it as the
+// invalid action it is (the drone waits; an invalid_action event) instead of flying to
+// `value mod 2^32`.
+constexpr NodeId SaturatedNodeId(long long v) {
+  if (v > std::numeric_limits<NodeId>::max()) return std::numeric_limits<NodeId>::max();
+  if (v < std::numeric_limits<NodeId>::min()) return std::numeric_limits<NodeId>::min();
+  return static_cast<NodeId>(v);
+}
+static_assert(SaturatedNodeId((1LL << 32) + 1) == std::numeric_limits<NodeId>::max());
+static_assert(SaturatedNodeId(-(1LL << 40)) == std::numeric_limits<NodeId>::min());
+
+// An action a Python object gives: an int (or anything with __index__: numpy integers); a float,
+// None or a string raises TypeError naming the agent.
+NodeId ActionFromPython(PyObject* a, const py::str& agent) {
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(a, &overflow);
+  if (v == -1 && PyErr_Occurred()) {
+    if (!PyErr_ExceptionMatches(PyExc_TypeError)) throw py::error_already_set();
+    PyErr_Clear();
+    throw py::type_error("ParallelEnv.step: the action of " + agent.cast<std::string>() +
+                         " must be an integer node id, got " + std::string(Py_TYPE(a)->tp_name));
+  }
+  if (overflow > 0) return std::numeric_limits<NodeId>::max();
+  if (overflow < 0) return std::numeric_limits<NodeId>::min();
+  return SaturatedNodeId(v);
+}
+
+using IdArray = py::array_t<int32_t, py::array::c_style | py::array::forcecast>;
+
+// An integer array of any width as int32 node ids (or env ids), values outside int32 saturated
+// as SaturatedNodeId does (so they stay out of range and are refused or treated as invalid,
+// never wrapped). Floats, bools, objects (None, ragged lists) raise TypeError.
+IdArray IdsFromPython(const py::handle& obj, const std::string& what) {
+  py::array a = py::array::ensure(obj);
+  if (!a)
+    throw py::type_error(what + " must be an integer array, got " +
+                         std::string(Py_TYPE(obj.ptr())->tp_name));
+  const char kind = a.dtype().kind();
+  const auto width = a.dtype().itemsize();
+  if (kind != 'i' && kind != 'u') {
+    throw py::type_error(what + " must be integers (node ids), got an array of " +
+                         py::str(a.dtype()).cast<std::string>());
+  }
+  if ((kind == 'i' && width <= 4) || (kind == 'u' && width <= 2)) return IdArray::ensure(a);
+  IdArray out(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()));
+  int32_t* dst = out.mutable_data();
+  if (kind == 'i') {
+    const auto wide = py::array_t<int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
+    const int64_t* src = wide.data();
+    for (py::ssize_t i = 0; i < wide.size(); ++i) dst[i] = SaturatedNodeId(src[i]);
+  } else {
+    const auto wide = py::array_t<uint64_t, py::array::c_style | py::array::forcecast>::ensure(a);
+    const uint64_t* src = wide.data();
+    for (py::ssize_t i = 0; i < wide.size(); ++i) {
+      dst[i] = src[i] > static_cast<uint64_t>(std::numeric_limits<NodeId>::max())
+                   ? std::numeric_limits<NodeId>::max()
+                   : static_cast<NodeId>(src[i]);
+    }
+  }
+  return out;
 }
 
 // Drone states from an int array [drones][7]: node, next (-1 = AT node), progress, edge_steps,
@@ -118,7 +209,7 @@ py::array_t<int32_t> StatesToArray(const std::vector<DroneState>& drones) {
 // costs a few microseconds: dicts keyed by the agent names, a fresh array per observation.
 class ParallelCore {
  public:
-  ParallelCore(std::shared_ptr<PyMap> map, int num_drones, int max_steps, bool vanish_at_goal,
+  ParallelCore(std::shared_ptr<PyMap> map, int num_drones, int64_t max_steps, bool vanish_at_goal,
                const std::string& on_collision, const std::string& observation, uint64_t seed)
       : map_(std::move(map)),
         world_(map_->graph, MakeConfig(*map_, max_steps, vanish_at_goal, on_collision)),
@@ -133,6 +224,7 @@ class ParallelCore {
       names_.push_back(py::str("drone_" + std::to_string(d)));
     }
     key_mask_ = py::str("action_mask");
+    mapping_ = py::module_::import("collections.abc").attr("Mapping");
     actions_.resize(num_drones);
   }
 
@@ -160,6 +252,17 @@ class ParallelCore {
     if (world_.done()) throw std::logic_error("ParallelEnv.step: the episode is over; reset()");
     const auto& drones = world_.drones();
     const bool is_dict = PyDict_Check(actions.ptr());
+    if (!is_dict) {
+      // A list, None or a number is no mapping of agents to actions: refused, not read as "every
+      // drone waits".
+      const int is_mapping = PyObject_IsInstance(actions.ptr(), mapping_.ptr());
+      if (is_mapping < 0) throw py::error_already_set();
+      if (is_mapping == 0) {
+        throw py::type_error(
+            "ParallelEnv.step: actions must be a dict {agent name: node id}, got " +
+            std::string(Py_TYPE(actions.ptr())->tp_name));
+      }
+    }
     for (int d = 0; d < num_drones_; ++d) {
       actions_[d] = IdleAction(drones[d]);
       if (!live_[d]) continue;
@@ -171,9 +274,7 @@ class ParallelCore {
         Py_XDECREF(a);  // the mapping keeps it alive for this call
       }
       if (a == nullptr) continue;  // a live agent without an action waits
-      const long v = PyLong_AsLong(a);
-      if (v == -1 && PyErr_Occurred()) throw py::error_already_set();
-      actions_[d] = static_cast<NodeId>(v);
+      actions_[d] = ActionFromPython(a, names_[d]);
     }
     const StepResult r = world_.Step(actions_);
     py::dict obs, rewards, terms, truncs, infos;
@@ -241,6 +342,7 @@ class ParallelCore {
   bool started_ = false;  // reset() without a seed starts episode 0 the first time
   std::vector<py::str> names_;
   py::str key_mask_;
+  py::object mapping_;  // collections.abc.Mapping
   std::vector<bool> live_;
   std::vector<NodeId> actions_;
   StepResult last_;
@@ -274,7 +376,7 @@ auto Gather(const std::vector<T>& src, const std::vector<int32_t>& ids, int n_en
 class PyVectorEnv {
  public:
   PyVectorEnv(const std::vector<std::shared_ptr<PyMap>>& maps, const std::vector<int>& drones,
-              int max_steps, bool vanish_at_goal, const std::string& on_collision,
+              int64_t max_steps, bool vanish_at_goal, const std::string& on_collision,
               const std::string& observation, uint64_t seed, int num_threads, int batch_size,
               int spin_us) {
     if (maps.size() != drones.size()) {
@@ -308,7 +410,8 @@ class PyVectorEnv {
     return py::make_tuple(t[0], t[4]);
   }
 
-  py::tuple Step(const py::array_t<int32_t, py::array::c_style | py::array::forcecast>& actions) {
+  py::tuple Step(const py::object& action_obj) {
+    const IdArray actions = IdsFromPython(action_obj, "VectorEnv.step: actions");
     CheckActions(actions, env_->num_envs());
     const int32_t* a = actions.data();
     {
@@ -318,12 +421,11 @@ class PyVectorEnv {
     return Output({});
   }
 
-  void Send(const py::array_t<int32_t, py::array::c_style | py::array::forcecast>& actions,
-            const std::optional<py::array_t<int32_t, py::array::c_style | py::array::forcecast>>&
-                env_ids) {
+  void Send(const py::object& action_obj, const py::object& env_ids) {
+    const IdArray actions = IdsFromPython(action_obj, "VectorEnv.send: actions");
     std::vector<int32_t> ids;
-    if (env_ids) {
-      const auto& e = *env_ids;
+    if (!env_ids.is_none()) {
+      const IdArray e = IdsFromPython(env_ids, "VectorEnv.send: env_ids");
       if (e.ndim() != 1) throw std::invalid_argument("VectorEnv.send: env_ids must be 1-D");
       ids.assign(e.data(), e.data() + e.shape(0));
     } else {
@@ -358,8 +460,7 @@ class PyVectorEnv {
   std::shared_ptr<PyMap> map(int i) const { return maps_.at(i); }
 
  private:
-  void CheckActions(const py::array_t<int32_t, py::array::c_style | py::array::forcecast>& a,
-                    int rows) const {
+  void CheckActions(const IdArray& a, int rows) const {
     if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != env_->max_drones()) {
       throw std::invalid_argument("VectorEnv: actions must have shape (" + std::to_string(rows) +
                                   ", " + std::to_string(env_->max_drones()) + ")");
@@ -489,8 +590,8 @@ PYBIND11_MODULE(_core, m) {
           "drone states [drones, 7]: node, next, progress, edge_steps, goal, status, start");
 
   py::class_<ParallelCore>(m, "ParallelCore")
-      .def(py::init<std::shared_ptr<PyMap>, int, int, bool, const std::string&, const std::string&,
-                    uint64_t>(),
+      .def(py::init<std::shared_ptr<PyMap>, int, int64_t, bool, const std::string&,
+                    const std::string&, uint64_t>(),
            py::arg("map"), py::arg("num_drones"), py::arg("max_steps") = 0,
            py::arg("vanish_at_goal") = true, py::arg("on_collision") = "end_episode",
            py::arg("observation") = "features", py::arg("seed") = 1)
@@ -508,8 +609,8 @@ PYBIND11_MODULE(_core, m) {
                              py::return_value_policy::reference_internal);
 
   py::class_<PyVectorEnv>(m, "VectorCore")
-      .def(py::init<const std::vector<std::shared_ptr<PyMap>>&, const std::vector<int>&, int, bool,
-                    const std::string&, const std::string&, uint64_t, int, int, int>(),
+      .def(py::init<const std::vector<std::shared_ptr<PyMap>>&, const std::vector<int>&, int64_t,
+                    bool, const std::string&, const std::string&, uint64_t, int, int, int>(),
            py::arg("maps"), py::arg("drones"), py::arg("max_steps") = 0,
            py::arg("vanish_at_goal") = true, py::arg("on_collision") = "end_episode",
            py::arg("observation") = "features", py::arg("seed") = 1, py::arg("num_threads") = 1,

@@ -13,8 +13,10 @@ created at the first reset, seeded by that reset's seed (else the constructor's)
 ignored, as a shared room cannot be reseeded by one client.
 """
 
+import operator
 import os
 import sys
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -233,8 +235,11 @@ class _NetworkBackend:
         return out, infos
 
     def step(self, actions):
+        if not isinstance(actions, Mapping):
+            raise TypeError("ParallelEnv.step: actions must be a dict {agent name: node id}, got "
+                            + type(actions).__name__)
         observations, rewards, terms, truncs, infos = self.client.step(
-            {a: int(v) for a, v in actions.items()})
+            {a: _node_id(a, v) for a, v in actions.items()})
         out, extra = self._convert(observations, True)
         for agent in infos:
             infos[agent].update(extra[agent])
@@ -243,6 +248,21 @@ class _NetworkBackend:
 
     def close(self):
         self.client.close()
+
+
+_INT32_MIN, _INT32_MAX = -2 ** 31, 2 ** 31 - 1
+
+
+def _node_id(agent, value):
+    """An action as the wire's int32, as the in-process step reads it: an integer of any size (a
+    float raises TypeError), one outside int32 saturated to an id no map has, so the server
+    treats it as the invalid action it is (the drone waits) instead of flying to value mod 2**32."""
+    try:
+        v = operator.index(value)
+    except TypeError:
+        raise TypeError("ParallelEnv.step: the action of %s must be an integer node id, got %s"
+                        % (agent, type(value).__name__)) from None
+    return min(max(v, _INT32_MIN), _INT32_MAX)
 
 
 def _import_client():
