@@ -5,6 +5,7 @@
 
 #include <iostream>
 
+#include "common/learn/byte_io.h"
 #include "common/learn/dqn_policy.h"
 #include "common/maps/map_file.h"
 #include "common/solver/best_response.h"
@@ -131,6 +132,62 @@ TEST(MarlSaTest, CheckpointRestoresTheExactState) {
   other.seed = 99;
   Trainer c(paths, other, &env);
   EXPECT_THROW(c.RestoreState(saved), std::runtime_error);
+}
+
+// A checkpoint taken in round 2 carries what the run did before it: after the restore the
+// trainer reports round 1's weights and the teacher's counts of round 1, and ends with the same
+// round weights and counts as the uninterrupted run.
+TEST(MarlSaTest, ACheckpointKeepsTheFinishedRoundsAndTheTeacherCounts) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = SmallConfig();
+  cfg.rounds = 3;
+  cfg.episodes_per_round = 30;
+  cfg.dqn.learn_starts = 20;
+  cfg.teacher_episodes = 10;
+  std::string saved;
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer a(paths, cfg, &env);
+  a.Run(
+      nullptr,
+      [&](const std::string& bytes) {
+        if (saved.empty() && a.episode() == 45) saved = bytes;
+      },
+      15);
+  ASSERT_FALSE(saved.empty());
+  ASSERT_EQ(a.round_weights().size(), 3u);
+  ASSERT_EQ(a.teacher_stats().episodes + a.teacher_stats().unsolved, 10);
+  Trainer b(paths, cfg, &env);
+  b.RestoreState(saved);
+  EXPECT_EQ(b.episode(), 45);
+  EXPECT_FALSE(b.restored_without_history());
+  ASSERT_EQ(b.round_weights().size(), 1u);
+  EXPECT_EQ(b.round_weights()[0], a.round_weights()[0]);
+  EXPECT_EQ(b.teacher_stats().episodes, a.teacher_stats().episodes);
+  EXPECT_EQ(b.teacher_stats().demonstrations, a.teacher_stats().demonstrations);
+  EXPECT_EQ(b.teacher_stats().states_expanded, a.teacher_stats().states_expanded);
+  ASSERT_TRUE(b.Run(nullptr, nullptr, 0));
+  EXPECT_EQ(b.round_weights(), a.round_weights());
+  EXPECT_EQ(b.teacher_stats().deviations, a.teacher_stats().deviations);
+  EXPECT_EQ(b.teacher_stats().unsolved, a.teacher_stats().unsolved);
+
+  // The same checkpoint in version 3 (without the history: the round count, round 1's weights and
+  // 11 teacher counts cut, a checksum of its own) is still read; round 1's weights are unknown.
+  const size_t history =
+      sizeof(uint32_t) + sizeof(uint64_t) + a.round_weights()[0].size() + 11 * sizeof(int64_t);
+  ByteWriter v3;
+  v3.str() = saved.substr(0, saved.size() - sizeof(uint64_t) - history);
+  v3.str()[4] = 3;
+  v3.Put<uint64_t>(Fnv1a(v3.str().data(), v3.str().size()));
+  Trainer old(paths, cfg, &env);
+  old.RestoreState(v3.str(), "v3.ckpt");
+  EXPECT_TRUE(old.restored_without_history());
+  EXPECT_EQ(old.episode(), 45);
+  EXPECT_EQ(old.round_weights(), std::vector<std::string>{""});
+  EXPECT_EQ(old.teacher_stats().episodes, 0);
+  ASSERT_TRUE(old.Run(nullptr, nullptr, 0));
+  ASSERT_EQ(old.round_weights().size(), 3u);
+  EXPECT_TRUE(old.round_weights()[0].empty());
+  EXPECT_EQ(old.round_weights()[2], a.round_weights()[2]);
 }
 
 TEST(MarlSaTest, ACheckpointWithOneFlippedBitIsRefusedBeforeUse) {

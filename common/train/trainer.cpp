@@ -149,6 +149,9 @@ bool Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
     if (round != round_started_) BeginRound(round);
     TrainEpisode(on_episode);
     const bool round_end = episode_ % config_.episodes_per_round == 0;
+    if (round_end && config_.method == TrainMethod::kMarlSa) {
+      round_weights_.push_back(WeightBytes(0));
+    }
     if (checkpoint && ((checkpoint_every > 0 && episode_ % checkpoint_every == 0) || round_end)) {
       checkpoint(SerializeState());
     }
@@ -501,9 +504,22 @@ std::string Trainer::ConfigFingerprint() const {
 
 namespace {
 constexpr uint32_t kTrainerMagic = 0x4c4b5953;  // "SYKL"
-// Version 3 ends with an FNV-1a 64 checksum of every byte before it (version 2 had none).
-constexpr uint32_t kTrainerVersion = 3;
+// Version 3 ends with an FNV-1a 64 checksum of every byte before it (version 2 had none); version
+// 4 adds the finished rounds' weights and the teacher's counts (so that a resumed run reports
+// the whole run). Version 3 is still read.
+constexpr uint32_t kTrainerVersion = 4;
+constexpr uint32_t kTrainerVersionWithoutHistory = 3;
 constexpr size_t kChecksumBytes = sizeof(uint64_t);
+
+// The teacher's counts in checkpoint order.
+template <typename F>
+void ForEachTeacherCount(TeacherStats& s, F&& f) {
+  for (int64_t* v : {&s.episodes, &s.unsolved, &s.demonstrations, &s.deviations, &s.outside_mask,
+                     &s.states_expanded, &s.dagger_episodes, &s.labels, &s.disagreements,
+                     &s.resolves, &s.resolves_unsolved}) {
+    f(*v);
+  }
+}
 }  // namespace
 
 std::string Trainer::SerializeState() const {
@@ -519,22 +535,28 @@ std::string Trainer::SerializeState() const {
   w.Put<uint32_t>(dqns_.size());
   for (const auto& d : dqns_) w.PutBytes(d->SerializeState());
   for (int64_t n : remembered_) w.Put<int64_t>(n);
+  w.Put<uint32_t>(round_weights_.size());
+  for (const std::string& b : round_weights_) w.PutBytes(b);
+  TeacherStats stats = teacher_stats_;
+  ForEachTeacherCount(stats, [&](int64_t& v) { w.Put<int64_t>(v); });
   const uint64_t sum = Fnv1a(w.str().data(), w.str().size());
   w.Put<uint64_t>(sum);
   return w.str();
 }
 
 void Trainer::RestoreState(const std::string& bytes, const std::string& what) {
+  uint32_t version = 0;
   {
     // Magic, version and checksum are checked before any field is used: one flipped bit is
     // refused here instead of reaching the networks.
     ByteReader head(bytes, what);
     if (head.Get<uint32_t>() != kTrainerMagic) head.Fail("not a skylane-learner checkpoint");
-    const uint32_t version = head.Get<uint32_t>();
-    if (version != kTrainerVersion) {
+    version = head.Get<uint32_t>();
+    if (version != kTrainerVersion && version != kTrainerVersionWithoutHistory) {
       head.Fail(
           "unsupported checkpoint version " + std::to_string(version) +
-          " (this build reads version " + std::to_string(kTrainerVersion) +
+          " (this build reads versions " + std::to_string(kTrainerVersionWithoutHistory) + " and " +
+          std::to_string(kTrainerVersion) +
           (version == 2 ? "; version 2 has no checksum: train again without --resume)" : ")"));
     }
     if (bytes.size() < 2 * sizeof(uint32_t) + kChecksumBytes) head.Fail("truncated checkpoint");
@@ -572,6 +594,25 @@ void Trainer::RestoreState(const std::string& bytes, const std::string& what) {
   if (r.Get<uint32_t>() != dqns_.size()) r.Fail("network count mismatch");
   for (auto& d : dqns_) d->RestoreState(r.GetBytes());
   for (int64_t& n : remembered_) n = r.Get<int64_t>();
+  round_weights_.clear();
+  teacher_stats_ = TeacherStats{};
+  restored_without_history_ = version == kTrainerVersionWithoutHistory;
+  const int64_t finished_rounds = episode_ / config_.episodes_per_round;
+  const int64_t expected = config_.method == TrainMethod::kMarlSa ? finished_rounds : 0;
+  if (restored_without_history_) {
+    round_weights_.assign(expected, std::string());  // unknown: kept in place for the numbering
+  } else {
+    const uint32_t n = r.Get<uint32_t>();
+    if (n != expected) {
+      r.Fail(std::to_string(n) + " round weights for " + std::to_string(expected) +
+             " finished round(s)");
+    }
+    for (uint32_t k = 0; k < n; ++k) round_weights_.push_back(r.GetBytes());
+    ForEachTeacherCount(teacher_stats_, [&](int64_t& v) {
+      v = r.Get<int64_t>();
+      if (v < 0) r.Fail("negative teacher count " + std::to_string(v));
+    });
+  }
   if (!r.AtEnd()) r.Fail("trailing bytes");
 }
 

@@ -61,7 +61,12 @@ class Trainer {
            const std::function<bool()>& should_stop = {});
 
   int64_t episode() const { return episode_; }
+  // Over the whole run, the episodes before a restored checkpoint included.
   const TeacherStats& teacher_stats() const { return teacher_stats_; }
+  // MARL-SA: the learner's weight bytes (WeightBytes(0)) at the end of each finished round, in
+  // order (round k at index k - 1), those finished before a restored checkpoint included (empty
+  // strings for those before a version-3 checkpoint).
+  const std::vector<std::string>& round_weights() const { return round_weights_; }
   int64_t total_episodes() const;
   const TrainerConfig& config() const { return config_; }
   const Encoder& encoder() const { return *encoder_; }
@@ -74,11 +79,15 @@ class Trainer {
   // network i mod the number of networks; search: the search module).
   std::vector<std::unique_ptr<Policy>> EvaluationPolicies(int drones) const;
 
-  // The checkpoint bytes: magic, version, the state, an FNV-1a 64 checksum of all before it.
+  // The checkpoint bytes: magic, version, the state (with round_weights() and teacher_stats()),
+  // an FNV-1a 64 checksum of all before it.
   std::string SerializeState() const;
   // Throws std::runtime_error naming `what` (e.g. the file) on a bad magic, version or checksum
   // (all checked before any field is used), a field out of range, or a mismatching configuration.
+  // A version-3 checkpoint (no round weights, no teacher counts) is read with the finished
+  // rounds' weights unknown (empty) and the teacher counts at 0: restored_without_history().
   void RestoreState(const std::string& bytes, const std::string& what = "checkpoint");
+  bool restored_without_history() const { return restored_without_history_; }
 
  private:
   // The decision-time lookahead the frozen copies and the evaluation fly with (config's
@@ -102,6 +111,7 @@ class Trainer {
   int round_started_ = 0;  // last round whose BeginRound ran
   int others_version_ = 0;
   std::string others_bytes_;  // the frozen copy the non-learning drones fly (MARL-SA rounds 2..)
+  std::vector<std::string> round_weights_;  // see round_weights()
   // The teacher's own world and search drones (only with teacher_episodes > 0).
   std::unique_ptr<World> teacher_world_;
   std::unique_ptr<SearchPolicy> teacher_search_;
@@ -115,6 +125,7 @@ class Trainer {
   Policy* OthersPolicy(FrozenCopy* copy, Policy* search);
   FrozenCopy teacher_others_;  // the copy the teacher answers
   TeacherStats teacher_stats_;
+  bool restored_without_history_ = false;
   // The teacher's action sequence for this episode, or empty when the learner flies.
   std::vector<NodeId> TeacherActions(const Task& task);
   // The best response of drone 0 from teacher_world_'s current state against this round's others.

@@ -4,3 +4,11 @@ add_test(NAME learner_stops_on_signal
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_signal.py
                  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/skylane-learner ${CMAKE_CURRENT_BINARY_DIR}/work)
 set_tests_properties(learner_stops_on_signal PROPERTIES TIMEOUT 600)
+
+# SIGKILL in round 2, then --resume: summary.json (rounds[] included) equals an uninterrupted
+# run's, but for train_seconds. Runs the real binary; a few seconds.
+add_test(NAME learner_resume_summary
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_resume_summary.py
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/skylane-learner
+                 ${CMAKE_CURRENT_BINARY_DIR}/work-summary)
+set_tests_properties(learner_resume_summary PROPERTIES TIMEOUT 600)

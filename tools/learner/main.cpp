@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/core/file_read.h"
 #include "common/core/task.h"
 #include "common/learn/dqn_policy.h"
 #include "common/maps/map_file.h"
@@ -46,11 +47,12 @@ struct Interrupted {
   int signo;
 };
 
+// The run's own files read back on --resume, through the one safe reader (a FIFO or device in
+// the output folder is refused, not waited on or streamed).
+constexpr uint64_t kMaxRunTextBytes = uint64_t{1} << 30;  // summary.json, METHOD.csv
+
 std::string ReadText(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return ReadRegularFile(p.string(), kMaxRunTextBytes, "run file");
 }
 
 // What every method of one run shares: the map, the evaluation tasks and their optimum.
@@ -100,14 +102,21 @@ json RunMethod(const RunContext& run, const std::string& mname) {
   const fs::path ckpt_path = run.out / (mname + ".ckpt");
   std::vector<std::string> kept_rows;
   if (o.resume && fs::exists(ckpt_path)) {
-    trainer.RestoreState(ReadWeightsFile(ckpt_path.string()), ckpt_path.string());
-    std::ifstream in(csv_path);
+    trainer.RestoreState(ReadWeightsFile(ckpt_path.string(), kMaxCheckpointFileBytes),
+                         ckpt_path.string());
+    std::istringstream in(fs::exists(csv_path) ? ReadText(csv_path) : std::string());
     std::string line;
     std::getline(in, line);  // header
     while (static_cast<int64_t>(kept_rows.size()) < trainer.episode() && std::getline(in, line)) {
       kept_rows.push_back(line);
     }
     spdlog::info("{}: resumed at episode {}", mname, trainer.episode());
+    if (trainer.restored_without_history()) {
+      spdlog::warn(
+          "{}: {} is a version-3 checkpoint: summary.json's rounds[] and teacher counts will "
+          "cover only the episodes after this resume",
+          mname, ckpt_path.string());
+    }
     if (recorder) recorder->set_next_episode(trainer.episode());
   }
   std::ofstream csv(csv_path, std::ios::trunc);
@@ -116,16 +125,15 @@ json RunMethod(const RunContext& run, const std::string& mname) {
 
   ProgressLog progress(mname, cfg.rounds, trainer.episode(), trainer.total_episodes());
   // MARL-SA: the learner's network at the end of each round (METHOD.roundK.weights), for the
-  // per-round evaluation below and the per-round bounds (skylane-eval --others dqn).
-  std::vector<std::string> round_bytes;
+  // per-round bounds (skylane-eval --others dqn); the per-round evaluation below takes the same
+  // bytes from the trainer (trainer.round_weights(), kept in the checkpoint across a resume).
   auto on_episode = [&](const EpisodeRecord& r) {
     csv << EpisodeCsvRow(r) << '\n';
     progress.Add(r);
     if (cfg.method == TrainMethod::kMarlSa && (r.episode + 1) % cfg.episodes_per_round == 0) {
-      round_bytes.push_back(trainer.WeightBytes(0));
       WriteFileAtomically(
           (run.out / (mname + ".round" + std::to_string(r.round) + ".weights")).string(),
-          round_bytes.back());
+          trainer.WeightBytes(0));
     }
   };
   auto checkpoint = [&](const std::string& bytes) {
@@ -242,10 +250,13 @@ json RunMethod(const RunContext& run, const std::string& mname) {
                    ur ? std::to_string(*ur) : "n/a");
     }
     // Each round's learner in that round's configuration: drone 0 flies the round's network, the
-    // others the search module (round 1) or the previous round's frozen copy (rounds 2..).
-    // Complete only for a run that was not resumed (the rounds before a resume are not kept).
+    // others the search module (round 1) or the previous round's frozen copy (rounds 2..). The
+    // rounds finished before a resume come from the checkpoint (all but those of a version-3
+    // checkpoint, which has none: warned at the resume).
+    const std::vector<std::string>& round_bytes = trainer.round_weights();
     json rounds = json::array();
     for (size_t k = 0; k < round_bytes.size(); ++k) {
+      if (round_bytes[k].empty() || (k > 0 && round_bytes[k - 1].empty())) continue;
       std::vector<std::unique_ptr<Policy>> rp;
       rp.push_back(std::make_unique<DqnPolicy>(round_bytes[k], run.paths, "round weights"));
       for (int i = 1; i < cfg.drones; ++i) {
