@@ -2,11 +2,13 @@
 
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/uio.h>
 
 #include <algorithm>
 #include <array>
 #include <boost/asio.hpp>
 #include <cerrno>
+#include <cstring>
 
 #include "client/policy_guard.h"
 #include "proto/wire.h"
@@ -77,6 +79,7 @@ void Client::ShutdownSend() {
 
 void Client::ConnectRaw(const std::string& host, uint16_t port) {
   socket_ = std::make_unique<Socket>();
+  peer_ = host + ":" + std::to_string(port);
   decoder_ = FrameDecoder(options_.max_frame_size);
   backlog_.clear();
   outbox_.clear();
@@ -94,11 +97,54 @@ void Client::ConnectRaw(const std::string& host, uint16_t port) {
 
 void Client::WriteAll(std::string_view first, std::string_view second) {
   if (!connected()) throw ClientError(ErrorKind::kClosed, "not connected");
-  boost::system::error_code ec;
-  const std::array<asio::const_buffer, 2> buffers{asio::buffer(first.data(), first.size()),
-                                                  asio::buffer(second.data(), second.size())};
-  asio::write(socket_->socket, buffers, ec);  // one gathered write
-  if (ec) throw ClientError(ErrorKind::kConnection, "send failed: " + ec.message());
+  if (options_.stall_timeout.count() <= 0) {
+    boost::system::error_code ec;
+    const std::array<asio::const_buffer, 2> buffers{asio::buffer(first.data(), first.size()),
+                                                    asio::buffer(second.data(), second.size())};
+    asio::write(socket_->socket, buffers, ec);  // one gathered write
+    if (ec) throw ClientError(ErrorKind::kConnection, "send failed: " + ec.message());
+    return;
+  }
+  // The same gathered write without blocking, waiting at most stall_timeout for each progress.
+  const int fd = socket_->socket.native_handle();
+  std::array<iovec, 2> iov{iovec{const_cast<char*>(first.data()), first.size()},
+                           iovec{const_cast<char*>(second.data()), second.size()}};
+  size_t at = 0;  // the first buffer with bytes left
+  while (true) {
+    while (at < iov.size() && iov[at].iov_len == 0) ++at;
+    if (at == iov.size()) return;
+    msghdr msg{};
+    msg.msg_iov = &iov[at];
+    msg.msg_iovlen = iov.size() - at;
+    const ssize_t sent = ::sendmsg(fd, &msg, MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (sent >= 0) {
+      for (size_t left = static_cast<size_t>(sent); left > 0;) {
+        const size_t take = std::min(left, iov[at].iov_len);
+        iov[at].iov_base = static_cast<char*>(iov[at].iov_base) + take;
+        iov[at].iov_len -= take;
+        left -= take;
+        if (iov[at].iov_len == 0) ++at;
+      }
+      continue;
+    }
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) {
+      throw ClientError(ErrorKind::kConnection,
+                        "send to " + peer_ + " failed: " + std::strerror(errno));
+    }
+    pollfd pfd{fd, POLLOUT, 0};
+    const int ready = ::poll(
+        &pfd, 1, static_cast<int>(std::min<int64_t>(options_.stall_timeout.count(), 1 << 30)));
+    if (ready == 0) {
+      throw ClientError(ErrorKind::kTimeout,
+                        "the server " + peer_ + " took no byte of a message within " +
+                            std::to_string(options_.stall_timeout.count()) + " ms");
+    }
+    if (ready < 0 && errno != EINTR) {
+      throw ClientError(ErrorKind::kConnection,
+                        "poll on " + peer_ + " failed: " + std::strerror(errno));
+    }
+  }
 }
 
 void Client::SendRaw(std::string_view bytes) {
@@ -194,7 +240,8 @@ wire::Envelope Client::AwaitReply(wire::Envelope::BodyCase expected) {
       throw ClientError(
           ErrorKind::kTimeout,
           "no " + std::string(wire::Envelope::descriptor()->FindFieldByNumber(expected)->name()) +
-              " from the server within " + std::to_string(options_.reply_timeout.count()) + " ms");
+              " from the server " + peer_ + " within " +
+              std::to_string(options_.reply_timeout.count()) + " ms");
     }
     if (env->body_case() == expected) return *env;
     if (env->has_error() && (env->error().fatal() || !IsAsyncError(env->error().code()))) {
@@ -307,6 +354,9 @@ bool Client::Dispatch(const wire::Envelope& m) {
 }
 
 std::optional<DroneObservation> Client::NextObservation() {
+  // With a stall timeout: the time by which the next message must have arrived.
+  const auto stall = options_.stall_timeout;
+  auto deadline = std::chrono::steady_clock::now() + stall;
   while (!ended_) {
     wire::Envelope env;
     if (!backlog_.empty()) {
@@ -318,8 +368,20 @@ std::optional<DroneObservation> Client::NextObservation() {
         ended_ = true;
         break;
       }
-      auto got = Receive(std::chrono::milliseconds(options_.should_stop ? 100 : 3600000));
+      std::chrono::milliseconds wait(options_.should_stop ? 100 : 3600000);
+      if (stall.count() > 0) {
+        const auto left = std::chrono::ceil<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now());
+        if (left.count() <= 0) {
+          throw ClientError(ErrorKind::kTimeout, "no message from the server " + peer_ +
+                                                     " within " + std::to_string(stall.count()) +
+                                                     " ms");
+        }
+        wait = std::min(wait, left);
+      }
+      auto got = Receive(wait);
       if (!got) continue;
+      deadline = std::chrono::steady_clock::now() + stall;
       env = std::move(*got);
     }
     if (env.has_observation()) {

@@ -45,6 +45,11 @@ struct ClientOptions {
   wire::Role role = wire::ROLE_DRONE;
   uint32_t max_frame_size = 64u << 20;  // what this client accepts from the server
   std::chrono::milliseconds reply_timeout{10000};
+  // The longest this client waits on a silent server (0 = for ever): NextObservation throws
+  // ClientError(kTimeout) naming the server when no complete message arrives for this long, and
+  // a send the server takes no byte of for this long throws the same (a stopped server's full
+  // socket buffer). A learner's or drone's step deadline.
+  std::chrono::milliseconds stall_timeout{0};
   // Polled (every 100 ms) while NextObservation waits; true ends the loop ("stopped").
   std::function<bool()> should_stop;
   // Before sleeping on the socket, keep trying to read for this long (busy polling): the answer
@@ -97,7 +102,8 @@ class Client {
 
   // The agent loop: the next observation of one of this client's drones. Other messages go to
   // the handlers below. nullopt when the room closed or the server said goodbye. A fatal server
-  // error throws ClientError(kServer).
+  // error throws ClientError(kServer); a server silent for options' stall_timeout (if set),
+  // ClientError(kTimeout).
   std::optional<DroneObservation> NextObservation();
   // Sends the drone's action. When more observations of this client's drones are already
   // received (one client flying several drones), the action is held and leaves together with
@@ -127,7 +133,9 @@ class Client {
   const wire::Welcome& welcome() const { return welcome_; }
   const std::vector<DroneId>& drones() const { return drones_; }
   bool connected() const;
-  const std::string& end_reason() const { return end_reason_; }       // why the loop ended
+  const std::string& end_reason() const { return end_reason_; }  // why the loop ended
+  const std::string& peer() const { return peer_; }              // "HOST:PORT" of the last connect
+  void set_stall_timeout(std::chrono::milliseconds timeout) { options_.stall_timeout = timeout; }
   const std::vector<wire::Error>& errors() const { return errors_; }  // non-fatal, in order
 
  private:
@@ -150,6 +158,7 @@ class Client {
   std::string outbox_;                  // framed actions held by Act
   std::vector<wire::Error> errors_;
   std::string end_reason_;
+  std::string peer_;
   bool ended_ = false;
 };
 

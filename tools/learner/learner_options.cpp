@@ -36,6 +36,13 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                "Run the world in process (otherwise connect to skylane-server)");
   app.add_option("--server", o.server, "skylane-server address HOST:PORT (networked mode)");
   app.add_option("--room", o.room, "Room on the server (networked mode)");
+  app.add_option(
+         "--step-timeout-ms", o.step_timeout_ms,
+         "Networked mode: once the room has started, when the server sends nothing for this "
+         "long while the learner waits for a step (or takes none of what it sends), log it and "
+         "exit 1 (0 = wait for ever)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--out", o.out_dir, "Output folder: METHOD.csv, METHOD.weights, summary.json");
   app.add_option("--eval-episodes", o.eval_episodes, "Greedy evaluation episodes (held back)")
       ->check(CLI::NonNegativeNumber);

@@ -25,6 +25,7 @@ struct LearnerOptions {
   bool no_optimal = false;
   std::string server = "127.0.0.1:7415";
   std::string room = "default";
+  int64_t step_timeout_ms = 30000;  // networked: longest silence of the server (0 = for ever)
   double solver_ms = 5000;
   double train_steps_scale = 1.0;
   int64_t record_every = 0;  // every N-th training episode into OUT/METHOD.replay.jsonl (0 = off)

@@ -344,7 +344,8 @@ int Main(int argc, char** argv) {
     if (rc.max_steps() > 0) max_steps = rc.max_steps();
     spdlog::info("networked: room {} on {} ({} drones), flying drone 0 from {}", o.room,
                  run.map.name, tc.drones, o.server);
-    net_env = std::make_unique<NetworkEnvironment>(net_client.get(), 0);
+    net_env = std::make_unique<NetworkEnvironment>(net_client.get(), 0,
+                                                   std::chrono::milliseconds(o.step_timeout_ms));
     run.network = net_env.get();
 #else
     spdlog::error("this skylane-learner was built without the client library: use --local");
@@ -420,6 +421,16 @@ int Main(int argc, char** argv) {
 #endif
       return 128 + stop.signo;  // the shell's convention for "ended by this signal"
     }
+#ifdef SKYLANE_HAVE_CLIENT
+    catch (const client::ClientError& e) {
+      if (e.kind() != client::ErrorKind::kTimeout) throw;
+      spdlog::error(
+          "{}: {} (--step-timeout-ms {}): the server is stopped, overloaded or unreachable, or "
+          "its room waits for a drone; giving up",
+          mname, e.what(), o.step_timeout_ms);
+      return 1;
+    }
+#endif
     WriteFileAtomically(summary_path.string(), summary.dump(2) + "\n");
   }
   std::cout << summary.dump() << std::endl;

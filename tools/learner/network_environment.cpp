@@ -9,8 +9,10 @@
 
 namespace skylane {
 
-NetworkEnvironment::NetworkEnvironment(client::Client* client, DroneId mine)
-    : client_(client), mine_(mine) {
+NetworkEnvironment::NetworkEnvironment(client::Client* client, DroneId mine,
+                                       std::chrono::milliseconds step_timeout)
+    : client_(client), mine_(mine), step_timeout_(step_timeout) {
+  client_->set_stall_timeout(std::chrono::milliseconds(0));  // until the room has started
   client_->on_episode_start = [this](const wire::EpisodeStart& s) {
     Task t;
     t.starts.assign(s.starts().begin(), s.starts().end());
@@ -29,8 +31,18 @@ NetworkEnvironment::NetworkEnvironment(client::Client* client, DroneId mine)
 }
 
 bool NetworkEnvironment::Pump() {
+  if (!heard_) {
+    spdlog::info(
+        "waiting for the room's first episode (it starts once every drone is claimed); then "
+        "the server may be silent for at most {} ms",
+        step_timeout_.count());
+  }
   std::optional<client::DroneObservation> o = client_->NextObservation();
   if (!o) return false;
+  if (!heard_) {
+    heard_ = true;
+    client_->set_stall_timeout(step_timeout_);
+  }
   if (o->drone != mine_) return true;
   if (started_ && o->episode == episode_) {
     obs_ = std::move(o);

@@ -2,6 +2,7 @@
 // other drones are skylane-drone processes, and round switches go out as policy updates.
 #pragma once
 
+#include <chrono>
 #include <deque>
 #include <map>
 #include <optional>
@@ -14,8 +15,12 @@ namespace skylane {
 
 class NetworkEnvironment : public TrainingEnvironment {
  public:
-  // `client` has joined the room and claimed drone `mine` (the learner's drone).
-  NetworkEnvironment(client::Client* client, DroneId mine);
+  // `client` has joined the room and claimed drone `mine` (the learner's drone). Once the room's
+  // first observation has come (the room starts when every drone is claimed, which may take any
+  // time), a server silent for `step_timeout` while the learner waits (0 = for ever) makes Reset
+  // and Step throw client::ClientError(kTimeout) naming the server and the deadline.
+  NetworkEnvironment(client::Client* client, DroneId mine,
+                     std::chrono::milliseconds step_timeout = std::chrono::milliseconds(0));
 
   // Waits for the room's next episode. Throws std::runtime_error when the room's task differs
   // from `task` (the room must be seeded like the learner, see docs/LEARNING.md) or when the
@@ -36,6 +41,8 @@ class NetworkEnvironment : public TrainingEnvironment {
 
   client::Client* client_;
   DroneId mine_;
+  std::chrono::milliseconds step_timeout_;
+  bool heard_ = false;  // the room's first observation has come (the deadline applies)
   std::optional<client::DroneObservation> obs_;       // my drone, current episode
   std::optional<client::DroneObservation> next_obs_;  // my drone, next episode
   std::deque<wire::StepResult> results_;
