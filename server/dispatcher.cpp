@@ -143,20 +143,26 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
       if (m.body_case() == E::kCreateRoom) {
         session.SetCreatingRoom(true);
         std::weak_ptr<Session> weak = shared;
-        server_.RequestRoom(
-            wire::FromWire(m.create_room().config()), weak,
-            [this, weak](Room* target, wire::ErrorCode code, const std::string& error) {
-              const auto s = weak.lock();
-              if (!s) return;
-              s->SetCreatingRoom(false);
-              if (target == nullptr) {
-                Reject(*s, code, "cannot create room: " + error, false);
-                return;
-              }
-              target->Join(s);
-              s->SetRoom(target);
-              SendJoined(*s, *target);
-            });
+        try {
+          server_.RequestRoom(
+              wire::FromWire(m.create_room().config()), weak,
+              [this, weak](Room* target, wire::ErrorCode code, const std::string& error) {
+                const auto s = weak.lock();
+                if (!s) return;
+                s->SetCreatingRoom(false);
+                s->Touch();  // the answer starts a new idle period
+                if (target == nullptr) {
+                  Reject(*s, code, "cannot create room: " + error, false);
+                  return;
+                }
+                target->Join(s);
+                s->SetRoom(target);
+                SendJoined(*s, *target);
+              });
+        } catch (...) {
+          session.SetCreatingRoom(false);  // a failure never leaves the request pending
+          throw;
+        }
         return;
       }
       Room* target = server_.FindRoom(m.join_room().room());

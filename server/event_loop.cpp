@@ -1,8 +1,17 @@
 #include "server/event_loop.h"
 
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <exception>
+#include <string>
+
 namespace skylane::server {
 
-void RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll) {
+namespace {
+
+// The loop proper; a handler's exception leaves it (and is caught by RunEventLoop).
+void RunUntilStopped(boost::asio::io_context& io, std::chrono::microseconds busy_poll) {
   if (busy_poll.count() <= 0) {
     io.run();
     return;
@@ -17,6 +26,32 @@ void RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_po
       } else if (Clock::now() - last >= busy_poll) {
         break;
       }
+    }
+  }
+}
+
+}  // namespace
+
+void LogHandlerFailure(const std::string& where, const std::string& what) {
+  static std::atomic<uint64_t> count{0};
+  const uint64_t n = ++count;
+  if (n > 10 && n % 1000 != 0) return;
+  spdlog::error("{}: a handler failed: {}{}", where, what,
+                n > 10 ? " (" + std::to_string(n) + " failures so far)" : "");
+}
+
+uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll) {
+  uint64_t escaped = 0;
+  for (;;) {
+    try {
+      RunUntilStopped(io, busy_poll);
+      return escaped;
+    } catch (const std::exception& e) {
+      ++escaped;
+      LogHandlerFailure("event loop", e.what());
+    } catch (...) {
+      ++escaped;
+      LogHandlerFailure("event loop", "unknown exception");
     }
   }
 }

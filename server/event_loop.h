@@ -3,6 +3,8 @@
 
 #include <boost/asio.hpp>
 #include <chrono>
+#include <cstdint>
+#include <string>
 
 namespace skylane::server {
 
@@ -10,6 +12,12 @@ namespace skylane::server {
 // (without sleeping) for that long after the last handler ran before it blocks again: a lockstep
 // step then finds the server awake, which saves the wake-up of an idle CPU (several µs on a VM)
 // at the price of a busy core while a room steps. An idle server still sleeps.
-void RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll);
+// Last resort: an exception that escapes a handler is logged (rate-limited) and the loop goes
+// on, so one bad request never stops the server (handlers catch their own failures first and
+// close just their connection). Returns how many exceptions escaped.
+uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll);
+
+// Logs a handler's failure: the first 10, then every 1000th (a hostile client could fill the log).
+void LogHandlerFailure(const std::string& where, const std::string& what);
 
 }  // namespace skylane::server

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "common/replay/replay_lines.h"
+#include "server/client_text.h"
 #include "server/http_session.h"
 #include "server/room.h"
 #include "server/room_recorder.h"
@@ -24,12 +25,17 @@ using nlohmann::json;
 namespace {
 
 constexpr std::size_t kMaxListedReplays = 1000;
+constexpr int kMaxNameSearch = 10000;  // taken names tried before a recording is refused
 
 HttpReply Text(int status, const std::string& body) {
   return {status, "text/plain; charset=utf-8", body + "\n"};
 }
 
-HttpReply Json(const json& j) { return {200, "application/json", j.dump() + "\n"}; }
+// Client bytes (room and replay names, viewer messages) reach these documents: invalid UTF-8 is
+// replaced by U+FFFD instead of throwing.
+std::string Dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+HttpReply Json(const json& j) { return {200, "application/json", Dump(j) + "\n"}; }
 
 // A file name that cannot leave its folder: letters, digits, '.', '-', '_', not starting with '.'.
 bool IsPlainFileName(const std::string& name) {
@@ -37,6 +43,95 @@ bool IsPlainFileName(const std::string& name) {
   return std::all_of(name.begin(), name.end(), [](unsigned char c) {
     return std::isalnum(c) || c == '.' || c == '-' || c == '_';
   });
+}
+
+// Whether `in` starts with a replay header: a JSON object whose "format" is kReplayFormat. A SAX
+// pass that gives up past kMaxHeaderDepth levels of nesting or kMaxHeaderBytes, so a hostile
+// first line (megabytes of '[') costs microseconds, not a second of the event loop.
+constexpr int kMaxHeaderDepth = 4;  // {"nodes":[[x,y],...]} is 3 deep
+constexpr std::size_t kMaxHeaderBytes = 4u << 20;
+
+class ReplayHeaderProbe : public nlohmann::json_sax<json> {
+ public:
+  bool found() const { return found_; }
+  bool null() override { return Value(); }
+  bool boolean(bool) override { return Value(); }
+  bool number_integer(number_integer_t) override { return Value(); }
+  bool number_unsigned(number_unsigned_t) override { return Value(); }
+  bool number_float(number_float_t, const string_t&) override { return Value(); }
+  bool string(string_t& s) override {
+    if (depth_ == 1 && key_ == "format") {
+      found_ = s == kReplayFormat;
+      return false;  // the answer is known: stop reading
+    }
+    return Value();
+  }
+  bool binary(binary_t&) override { return Value(); }
+  bool start_object(std::size_t) override { return Open(); }
+  bool end_object() override { return Close(); }
+  bool start_array(std::size_t) override { return Open(); }
+  bool end_array() override { return Close(); }
+  bool key(string_t& k) override {
+    if (depth_ == 1) key_ = k;
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;
+  }
+
+ private:
+  bool Value() {
+    if (depth_ == 1) key_.clear();
+    return depth_ > 0;  // the header is an object: a bare value at the top is not one
+  }
+  bool Open() {
+    if (depth_ == 0 && started_) return false;
+    started_ = true;
+    return ++depth_ <= kMaxHeaderDepth;
+  }
+  bool Close() {
+    --depth_;
+    if (depth_ == 1) key_.clear();
+    return depth_ > 0 && !found_;  // the top object closed, or the answer is known: stop
+  }
+  int depth_ = 0;
+  bool started_ = false;
+  bool found_ = false;
+  std::string key_;
+};
+
+// A stream buffer that ends after `limit` bytes of another one.
+class LimitedBuffer : public std::streambuf {
+ public:
+  LimitedBuffer(std::streambuf* source, std::size_t limit) : source_(source), left_(limit) {}
+
+ protected:
+  int_type underflow() override {
+    if (left_ == 0) return traits_type::eof();
+    const std::streamsize n =
+        source_->sgetn(buffer_, static_cast<std::streamsize>(std::min(left_, sizeof buffer_)));
+    if (n <= 0) return traits_type::eof();
+    left_ -= static_cast<std::size_t>(n);
+    setg(buffer_, buffer_, buffer_ + n);
+    return traits_type::to_int_type(buffer_[0]);
+  }
+
+ private:
+  std::streambuf* source_;
+  std::size_t left_;
+  char buffer_[8192];
+};
+
+bool StartsWithReplayHeader(std::istream& in) {
+  LimitedBuffer limited(in.rdbuf(), kMaxHeaderBytes);
+  std::istream bounded(&limited);
+  ReplayHeaderProbe probe;
+  try {
+    json::sax_parse(bounded, &probe, json::input_format_t::json, /*strict=*/false);
+  } catch (const std::exception&) {
+    return false;
+  }
+  return probe.found();
 }
 
 }  // namespace
@@ -62,13 +157,17 @@ std::string HttpQueryParam(const std::string& target, const std::string& key) {
         out.push_back(v[i] == '+' ? ' ' : v[i]);
       }
     }
-    return out;
+    return ValidUtf8(out);
   }
   return "";
 }
 
 HttpServer::HttpServer(asio::io_context& io, Server& server, HttpConfig config)
-    : io_(io), server_(server), config_(std::move(config)), acceptor_(io) {}
+    : io_(io),
+      server_(server),
+      config_(std::move(config)),
+      acceptor_(io),
+      recording_bytes_left_(std::make_shared<uint64_t>(config_.max_viewer_recording_bytes)) {}
 
 HttpServer::~HttpServer() {
   *alive_ = false;
@@ -215,16 +314,23 @@ HttpReply HttpServer::ReplayFile(const std::string& name) const {
                          std::to_string(config_.max_replay_bytes) + " bytes");
   }
   std::ifstream in(path, std::ios::binary);
-  std::string first;
-  if (!in || !std::getline(in, first)) return Text(404, "no replay named '" + name + "'");
-  const json header = json::parse(first, nullptr, /*allow_exceptions=*/false);
-  if (!header.is_object() || header.value("format", "") != std::string(kReplayFormat)) {
+  if (!in) return Text(404, "no replay named '" + name + "'");
+  if (!StartsWithReplayHeader(in)) {
     return Text(415, "'" + name + "' is not a " + std::string(kReplayFormat) + " file");
   }
-  in.seekg(0);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return {200, "application/x-ndjson", ss.str()};
+  // Streamed by the session in chunks, never read whole here (a 60 MiB file must not stall the
+  // rooms' steps, nor be copied once per fetcher).
+  HttpReply reply{200, "application/x-ndjson", ""};
+  reply.file = path.string();
+  return reply;
+}
+
+std::shared_ptr<void> HttpServer::AcquireReplayStream() {
+  if (*replay_streams_ >= config_.max_replay_streams) return nullptr;
+  ++*replay_streams_;
+  // Not null (a null shared_ptr would read as "no slot"), and it frees the slot when dropped.
+  return std::shared_ptr<void>(replay_streams_.get(),
+                               [count = replay_streams_](void*) { --*count; });
 }
 
 std::optional<std::string> HttpServer::OnViewerMessage(const std::string& room_name,
@@ -232,7 +338,7 @@ std::optional<std::string> HttpServer::OnViewerMessage(const std::string& room_n
   const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (!j.is_object() || !j.contains("record")) return std::nullopt;  // anything else is ignored
   const auto answer = [](const std::string& key, const std::string& value) {
-    return json{{key, value}}.dump();
+    return Dump(json{{key, value}});
   };
   const json& n = j["record"];
   if (!n.is_number_integer() || n.get<int64_t>() < 1 || n.get<int64_t>() > kMaxRequestedEpisodes) {
@@ -252,26 +358,46 @@ std::optional<std::string> HttpServer::OnViewerMessage(const std::string& room_n
     room->RemoveObserver(it->second.get());
     recordings_.erase(it);
   }
-  // A file name of plain characters only, new: room-NAME-N.jsonl.
+  if (viewer_recordings_ >= config_.max_viewer_recordings) {
+    return answer("record_error", "this server takes at most " +
+                                      std::to_string(config_.max_viewer_recordings) +
+                                      " recordings from viewers per run; the limit is reached");
+  }
+  if (*recording_bytes_left_ == 0) {
+    return answer("record_error", "the byte budget for viewers' recordings (" +
+                                      std::to_string(config_.max_viewer_recording_bytes) +
+                                      " bytes per run) is spent");
+  }
+  // A file name of plain characters only, new: room-NAME-N.jsonl. The search resumes where the
+  // last one for this room stopped, and gives up after a bounded number of taken names.
   std::string safe;
   for (unsigned char c : room_name) safe.push_back(std::isalnum(c) || c == '-' ? c : '_');
+  int& next = next_recording_index_[room_name];
+  next = std::max(next, 1);
   std::string name;
-  for (int k = 1; k < 1000000; ++k) {
-    name = "room-" + safe.substr(0, 64) + "-" + std::to_string(k) + ".jsonl";
+  for (int tries = 0;; ++tries, ++next) {
+    if (tries == kMaxNameSearch) {
+      return answer("record_error", "no free replay file name for this room");
+    }
+    name = "room-" + safe.substr(0, 64) + "-" + std::to_string(next) + ".jsonl";
     std::error_code ec;
-    if (!fs::exists(fs::path(config_.replay_dir) / name, ec)) break;
+    if (!fs::exists(fs::path(config_.replay_dir) / name, ec) && !ec) break;
   }
+  ++next;
   try {
-    auto recorder = std::make_unique<RoomRecorder>(
-        *room, (fs::path(config_.replay_dir) / name).string(), static_cast<int>(n.get<int64_t>()));
+    auto recorder =
+        std::make_unique<RoomRecorder>(*room, (fs::path(config_.replay_dir) / name).string(),
+                                       static_cast<int>(n.get<int64_t>()), recording_bytes_left_);
+    ++viewer_recordings_;
     room->AddObserver(recorder.get());
     recordings_[room_name] = std::move(recorder);
   } catch (const std::exception& e) {
     spdlog::error("http: cannot record room {}: {}", room_name, e.what());
     return answer("record_error", "the server could not open a replay file");
   }
-  spdlog::info("http: a viewer asked to record {} episode(s) of room {} into {}", n.get<int64_t>(),
-               room_name, name);
+  spdlog::info("http: a viewer asked to record {} episode(s) of room {} into {} ({} of {})",
+               n.get<int64_t>(), room_name, name, viewer_recordings_,
+               config_.max_viewer_recordings);
   return answer("recording", name);
 }
 
@@ -285,7 +411,7 @@ HttpServer::Feed& HttpServer::FeedOf(const Room& room) {
     h.policy = "live";
     h.version = SKYLANE_VERSION;
     h.graph = room.map().graph;
-    const std::string extra = "\"room\":" + json(room.name()).dump() + ",\"live\":true";
+    const std::string extra = "\"room\":" + Dump(json(room.name())) + ",\"live\":true";
     feed.header = std::make_shared<const std::string>(ReplayHeaderLine(h, extra));
   }
   return feed;
@@ -295,7 +421,7 @@ std::optional<std::string> HttpServer::Subscribe(const std::string& room_name,
                                                  const std::shared_ptr<HttpViewer>& viewer) {
   Room* room = shutting_down_ ? nullptr : server_.FindRoom(room_name);
   if (room == nullptr || room->closed()) {
-    return json{{"error", "no open room named '" + room_name + "': see /rooms"}}.dump();
+    return Dump(json{{"error", "no open room named '" + Printable(room_name) + "': see /rooms"}});
   }
   Feed& feed = FeedOf(*room);
   if (!viewer->Push(feed.header)) return std::nullopt;
@@ -364,7 +490,7 @@ void HttpServer::OnRoomEpisodeEnd(const Room& room, uint64_t /*episode*/, bool a
 void HttpServer::OnRoomClosed(const Room& room, const std::string& reason) {
   const auto it = feeds_.find(room.name());
   if (it == feeds_.end()) return;
-  Publish(it->second, json{{"closed", true}, {"reason", reason}}.dump(), false);
+  Publish(it->second, Dump(json{{"closed", true}, {"reason", reason}}), false);
   for (auto& v : it->second.viewers) {
     if (auto p = v.viewer.lock()) p->Finish();
   }

@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "server/room_observer.h"
@@ -38,13 +39,17 @@ class HttpViewer : public HttpConnection {
 
 // A served response: status, content type and body.
 struct HttpReply {
+  HttpReply() = default;
+  HttpReply(int status_code, std::string type, std::string text)
+      : status(status_code), content_type(std::move(type)), body(std::move(text)) {}
   int status = 200;
   std::string content_type = "text/plain; charset=utf-8";
   std::string body;
+  std::string file;  // when set, the body is this file, streamed in chunks (`body` is empty)
 };
 
 // The path of a request target ("/ws?room=a" -> "/ws") and one query parameter's value,
-// percent-decoded ("" when absent).
+// percent-decoded ("" when absent) and made valid UTF-8 (bad bytes become U+FFFD).
 std::string HttpPath(const std::string& target);
 std::string HttpQueryParam(const std::string& target, const std::string& key);
 
@@ -66,6 +71,10 @@ class HttpServer : public RoomObserver {
   // far, then every step. Returns an error message when there is no such room.
   std::optional<std::string> Subscribe(const std::string& room,
                                        const std::shared_ptr<HttpViewer>& viewer);
+  // A slot for streaming a replay file (one of max_replay_streams, all connections together),
+  // held until the response is sent; nullptr when every slot is taken.
+  std::shared_ptr<void> AcquireReplayStream();
+  uint32_t replay_streams() const { return *replay_streams_; }
   // A viewer's message: {"record": N} records the room's next N episodes (at most
   // kMaxRequestedEpisodes) into a new file of replay_dir; returns the answer to send, if any.
   std::optional<std::string> OnViewerMessage(const std::string& room, const std::string& text);
@@ -119,6 +128,11 @@ class HttpServer : public RoomObserver {
   std::map<std::string, Feed> feeds_;         // by room name
   // Recordings viewers asked for, by room name (one at a time per room).
   std::map<std::string, std::unique_ptr<RoomObserver>> recordings_;
+  uint32_t viewer_recordings_ = 0;  // files viewers started, against max_viewer_recordings
+  std::shared_ptr<uint64_t> recording_bytes_left_;  // of max_viewer_recording_bytes
+  std::map<std::string, int> next_recording_index_;
+  std::shared_ptr<uint32_t> replay_streams_ =
+      std::make_shared<uint32_t>(0);  // slots taken  // by room: where the free-name search resumes
   std::vector<std::weak_ptr<HttpConnection>> connections_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
 };

@@ -4,6 +4,7 @@
 
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/http/file_body.hpp>
 #include <boost/beast/websocket.hpp>
 #include <cctype>
 #include <chrono>
@@ -11,6 +12,9 @@
 #include <optional>
 #include <string>
 #include <utility>
+
+#include "server/client_text.h"
+#include "server/event_loop.h"
 
 namespace skylane::server {
 namespace {
@@ -20,6 +24,18 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
+
+// Runs one handler of `connection`: a failure (e.g. a client's bytes that a JSON or text step
+// cannot take) closes that one connection, logged rate-limited, and never reaches the event loop.
+template <class Body>
+void Guarded(HttpConnection& connection, const char* where, Body&& body) {
+  try {
+    body();
+  } catch (const std::exception& e) {
+    LogHandlerFailure(std::string("http ") + where, e.what());
+    connection.Stop();
+  }
+}
 
 // A WebSocket viewer: one write at a time from a queue of shared messages; reads only to answer
 // pings and notice the close (its messages are ignored, bounded by read_message_max).
@@ -42,21 +58,23 @@ class ViewerSession : public HttpViewer, public std::enable_shared_from_this<Vie
     room_ = HttpQueryParam(std::string(request.target()), "room");
     ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
       if (ec || self->alive_.expired()) return self->Stop();
-      self->accepted_ = true;
-      if (auto error = self->http_.Subscribe(self->room_, self)) {
-        self->Push(std::make_shared<const std::string>(*error));
-        self->Finish();
-        return;
-      }
-      spdlog::info("http: viewer of room {} connected", self->room_);
-      self->Read();
+      Guarded(*self, "viewer subscribe", [&] {
+        self->accepted_ = true;
+        if (auto error = self->http_.Subscribe(self->room_, self)) {
+          self->Push(std::make_shared<const std::string>(*error));
+          self->Finish();
+          return;
+        }
+        spdlog::info("http: viewer of room {} connected", Printable(self->room_));
+        self->Read();
+      });
     });
   }
 
   bool Push(std::shared_ptr<const std::string> message) override {
     if (closed_ || finishing_) return !closed_;
     if (queued_bytes_ + message->size() > http_.config().viewer_max_queued_bytes) {
-      spdlog::warn("http: viewer of room {} dropped: {} bytes unsent (limit {})", room_,
+      spdlog::warn("http: viewer of room {} dropped: {} bytes unsent (limit {})", Printable(room_),
                    queued_bytes_ + message->size(), http_.config().viewer_max_queued_bytes);
       http_.CountDropped();
       Stop();
@@ -93,10 +111,12 @@ class ViewerSession : public HttpViewer, public std::enable_shared_from_this<Vie
       const std::string text = beast::buffers_to_string(self->in_.data());
       self->in_.consume(self->in_.size());
       if (self->alive_.expired()) return self->Stop();
-      if (auto answer = self->http_.OnViewerMessage(self->room_, text)) {
-        self->Push(std::make_shared<const std::string>(*answer));
-      }
-      self->Read();
+      Guarded(*self, "viewer message", [&] {
+        if (auto answer = self->http_.OnViewerMessage(self->room_, text)) {
+          self->Push(std::make_shared<const std::string>(*answer));
+        }
+        self->Read();
+      });
     });
   }
 
@@ -113,9 +133,11 @@ class ViewerSession : public HttpViewer, public std::enable_shared_from_this<Vie
                     [self = shared_from_this(), message](beast::error_code ec, std::size_t) {
                       self->writing_ = false;
                       if (ec || self->closed_) return self->Stop();
-                      self->queued_bytes_ -= self->queue_.front()->size();
-                      self->queue_.pop_front();
-                      self->Write();
+                      Guarded(*self, "viewer write", [&] {
+                        self->queued_bytes_ -= self->queue_.front()->size();
+                        self->queue_.pop_front();
+                        self->Write();
+                      });
                     });
   }
 
@@ -162,7 +184,7 @@ class HttpSession : public HttpConnection, public std::enable_shared_from_this<H
                          return self->Reply(r, false);
                        }
                        if (ec) return self->Stop();
-                       self->Handle();
+                       Guarded(*self, "request", [&] { self->Handle(); });
                      });
   }
 
@@ -196,29 +218,68 @@ class HttpSession : public HttpConnection, public std::enable_shared_from_this<H
     Reply(http_.Get(target), request.keep_alive(), request.method() == http::verb::head);
   }
 
+  template <class Body>
+  static void SetHeaders(http::response<Body>& response, const HttpReply& reply, bool keep_alive) {
+    response.set(http::field::server, "skylane-server");
+    response.set(http::field::content_type, reply.content_type);
+    response.set(http::field::cache_control, "no-store");
+    response.set("X-Content-Type-Options", "nosniff");
+    response.keep_alive(keep_alive);
+  }
+
   void Reply(const HttpReply& reply, bool keep_alive, bool head_only = false) {
+    if (!reply.file.empty()) return ReplyFile(reply, keep_alive, head_only);
     auto response = std::make_shared<http::response<http::string_body>>(
         static_cast<http::status>(reply.status), 11);
-    response->set(http::field::server, "skylane-server");
-    response->set(http::field::content_type, reply.content_type);
-    response->set(http::field::cache_control, "no-store");
-    response->set("X-Content-Type-Options", "nosniff");
-    response->keep_alive(keep_alive);
+    SetHeaders(*response, reply, keep_alive);
     if (head_only) {
       response->content_length(reply.body.size());
     } else {
       response->body() = reply.body;
       response->prepare_payload();
     }
+    Send(std::move(response), keep_alive, nullptr);
+  }
+
+  // A file, read and sent a chunk at a time (Beast's file body: a few KiB in memory, whatever
+  // the file's size), while one of the server's replay-stream slots is held.
+  void ReplyFile(const HttpReply& reply, bool keep_alive, bool head_only) {
+    auto slot = http_.AcquireReplayStream();
+    if (!slot) {
+      return Reply({503, "text/plain; charset=utf-8",
+                    "too many replay downloads at once; try again shortly\n"},
+                   keep_alive, head_only);
+    }
+    auto response = std::make_shared<http::response<http::file_body>>(
+        static_cast<http::status>(reply.status), 11);
+    beast::error_code ec;
+    response->body().open(reply.file.c_str(), beast::file_mode::scan, ec);
+    if (ec) {
+      return Reply({404, "text/plain; charset=utf-8", "the replay cannot be read\n"}, keep_alive,
+                   head_only);
+    }
+    SetHeaders(*response, reply, keep_alive);
+    if (head_only) {
+      response->content_length(response->body().size());
+      response->body().close();
+    } else {
+      response->prepare_payload();
+    }
+    Send(std::move(response), keep_alive, std::move(slot));
+  }
+
+  template <class Response>
+  void Send(std::shared_ptr<Response> response, bool keep_alive, std::shared_ptr<void> slot) {
     if (http_.config().idle_timeout_ms > 0) {
       stream_.expires_after(std::chrono::milliseconds(http_.config().idle_timeout_ms));
     }
-    http::async_write(
-        stream_, *response,
-        [self = shared_from_this(), response, keep_alive](beast::error_code ec, std::size_t) {
-          if (ec || !keep_alive || self->alive_.expired()) return self->Stop();
-          self->Read();
-        });
+    http::async_write(stream_, *response,
+                      [self = shared_from_this(), response, keep_alive, slot = std::move(slot)](
+                          beast::error_code ec, std::size_t) mutable {
+                        slot.reset();  // the slot is free once the response is out
+                        if (ec || !keep_alive || self->alive_.expired()) return self->Stop();
+                        Guarded(*self, "request", [&] { self->Read(); });
+                      });
   }
 
   beast::tcp_stream stream_;

@@ -110,6 +110,7 @@ void Room::OnAction(Participant& member, const wire::Action& a) {
 }
 
 void Room::OnEpisodeStart(uint64_t episode, const Task& task) {
+  last_activity_ = std::chrono::steady_clock::now();
   Broadcast(wire::EpisodeStartMessage(spec(), episode, task));
   for (RoomObserver* o : observers_) o->OnRoomEpisodeStart(*this, episode, task);
 }
@@ -139,12 +140,14 @@ void Room::OnEvicted(ParticipantId owner, const std::vector<DroneId>& /*drones*/
 
 void Room::OnStepResult(const StepResult& result, const std::vector<wire::Event>& server_events,
                         const std::vector<NodeId>& applied) {
+  last_activity_ = std::chrono::steady_clock::now();
   Broadcast(wire::StepResultMessage(name(), lockstep_.episode(), result, server_events, applied,
                                     lockstep_.world()));
   for (RoomObserver* o : observers_) o->OnRoomStep(*this, applied, result);
 }
 
 void Room::OnEpisodeEnd(uint64_t episode, bool aborted, uint64_t transcript_hash) {
+  last_activity_ = std::chrono::steady_clock::now();
   Broadcast(wire::EpisodeEndMessage(name(), episode, lockstep_.world(), aborted, transcript_hash));
   for (RoomObserver* o : observers_) o->OnRoomEpisodeEnd(*this, episode, aborted);
 }

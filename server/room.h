@@ -2,6 +2,7 @@
 #pragma once
 
 #include <boost/asio.hpp>
+#include <chrono>
 #include <memory>
 #include <string>
 #include <utility>
@@ -51,6 +52,9 @@ class Room : public LockstepListener {
   void Close(const std::string& reason);
 
   uint64_t episodes_finished() const { return lockstep_.episodes_finished(); }
+  // When an episode last started, stepped or ended (or the room was made): members that only
+  // listen are not idle while it moves.
+  std::chrono::steady_clock::time_point last_activity() const { return last_activity_; }
 
   // Observer hook (the HTTP viewer stream, the recorder): called after each episode start, step,
   // episode end and on closing. The observer must outlive the room or be removed first.
@@ -92,6 +96,7 @@ class Room : public LockstepListener {
   std::shared_ptr<bool> alive_;
   std::vector<std::shared_ptr<Participant>> members_;
   std::vector<RoomObserver*> observers_;
+  std::chrono::steady_clock::time_point last_activity_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace skylane::server

@@ -1,5 +1,9 @@
 #include "server/room_recorder.h"
 
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
 #include "server/room.h"
 
 namespace skylane::server {
@@ -18,18 +22,45 @@ ReplayHeader HeaderOf(const Room& room) {
 
 }  // namespace
 
-RoomRecorder::RoomRecorder(const Room& room, const std::string& path, int max_episodes)
-    : writer_(path, HeaderOf(room)), max_episodes_(max_episodes) {}
+RoomRecorder::RoomRecorder(const Room& room, const std::string& path, int max_episodes,
+                           std::shared_ptr<uint64_t> bytes_left)
+    : writer_(path, HeaderOf(room)),
+      max_episodes_(max_episodes),
+      bytes_left_(std::move(bytes_left)) {
+  Charge();
+}
 
-void RoomRecorder::OnRoomEpisodeStart(const Room&, uint64_t episode, const Task& task) {
+bool RoomRecorder::Charge() {
+  if (!bytes_left_) return true;
+  const uint64_t added = writer_.bytes() - charged_;
+  charged_ = writer_.bytes();
+  const bool within = added <= *bytes_left_;
+  *bytes_left_ -= std::min(added, *bytes_left_);
+  return within && *bytes_left_ > 0;
+}
+
+void RoomRecorder::Finish(const Room& room) {
+  out_of_budget_ = true;
+  if (open_) writer_.EndEpisode(room.world(), /*aborted=*/true);
+  open_ = false;
+  closed_ = true;
+  writer_.Close();
+  Charge();
+  spdlog::warn("room {}: recording stopped: the byte budget for recordings is spent", room.name());
+}
+
+void RoomRecorder::OnRoomEpisodeStart(const Room& room, uint64_t episode, const Task& task) {
   if (closed_) return;
   writer_.BeginEpisode(static_cast<int64_t>(episode), task);
   open_ = true;
+  if (!Charge()) Finish(room);
 }
 
 void RoomRecorder::OnRoomStep(const Room& room, const std::vector<NodeId>& applied,
                               const StepResult& result) {
-  if (open_) writer_.Step(room.world(), applied, result);
+  if (!open_) return;
+  writer_.Step(room.world(), applied, result);
+  if (!Charge()) Finish(room);
 }
 
 void RoomRecorder::OnRoomEpisodeEnd(const Room& room, uint64_t, bool aborted) {
@@ -40,6 +71,7 @@ void RoomRecorder::OnRoomEpisodeEnd(const Room& room, uint64_t, bool aborted) {
     closed_ = true;
     writer_.Close();
   }
+  if (!Charge() && !closed_) Finish(room);
 }
 
 void RoomRecorder::OnRoomClosed(const Room&, const std::string&) {

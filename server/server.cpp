@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "common/core/graph.h"
 #include "common/maps/drp_map.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
@@ -117,10 +118,14 @@ void Server::Sweep() {
     if (s->CheckFrameDeadline(now)) continue;
     // Idle: nothing received for the idle timeout, in no room or in a room with no episode
     // running (a running room's silent drones are handled by the step timeout and eviction;
-    // its observers receive every step).
-    if (config_.idle_timeout_ms > 0 && s->handshaken() && !s->creating_room() &&
-        (s->room() == nullptr || !s->room()->running()) &&
-        now - s->last_input() > std::chrono::milliseconds(config_.idle_timeout_ms)) {
+    // its observers receive every step). A member's clock also restarts with its room's
+    // activity, so the moment between two episodes never makes a listener idle. No session is
+    // exempt: one waiting for a CreateRoom answer is idle once the wait passes the timeout.
+    const Room* room = s->room();
+    const auto last =
+        room == nullptr ? s->last_input() : std::max(s->last_input(), room->last_activity());
+    if (config_.idle_timeout_ms > 0 && s->handshaken() && (room == nullptr || !room->running()) &&
+        now - last > std::chrono::milliseconds(config_.idle_timeout_ms)) {
       s->SendError(wire::IDLE_TIMEOUT,
                    "nothing received for " + std::to_string(config_.idle_timeout_ms) +
                        " ms outside a running room",
@@ -356,9 +361,17 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
       }
       wire::ErrorCode code = wire::ERROR_NONE;
       std::string error;
-      Room* room = CheckNewRoom(spec, owner, code, error)
-                       ? CreateRoomOnMap(std::move(spec), it->second, owner, code, error)
-                       : nullptr;
+      Room* room = nullptr;
+      try {
+        room = CheckNewRoom(spec, owner, code, error)
+                   ? CreateRoomOnMap(std::move(spec), it->second, owner, code, error)
+                   : nullptr;
+      } catch (const std::exception& e) {  // the creator always gets an answer
+        spdlog::error("{}: creating a room failed: {}", s->label(), e.what());
+        room = nullptr;
+        code = wire::INTERNAL;
+        error = "internal server error while creating the room";
+      }
       done(room, code, error);
     });
   });
@@ -376,9 +389,10 @@ Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId c
             spec.map + "'";
     return nullptr;
   }
-  if (spec.max_steps < 0) {
+  if (spec.max_steps < 0 || spec.max_steps > kMaxEpisodeSteps) {
     code = wire::BAD_ROOM_CONFIG;
-    error = "max_steps must be >= 0, got " + std::to_string(spec.max_steps);
+    error = "max_steps must be in 0.." + std::to_string(kMaxEpisodeSteps) +
+            " (0 = the map's default), got " + std::to_string(spec.max_steps);
     return nullptr;
   }
   if (!spec.starts.empty() || !spec.goals.empty()) {
@@ -411,7 +425,17 @@ Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId c
   options.evict_after_timeouts = config_.evict_after_timeouts;
   options.max_policy_bytes = config_.max_policy_bytes;
   options.creator = creator;
-  rooms_.push_back(std::make_unique<Room>(io_, spec, *map, options));
+  // The world checks the rest of the configuration (DRP settings and the like); a refusal there
+  // is the client's bad config, never an internal error, and leaves no room behind.
+  std::unique_ptr<Room> room;
+  try {
+    room = std::make_unique<Room>(io_, spec, *map, options);
+  } catch (const std::invalid_argument& e) {
+    code = wire::BAD_ROOM_CONFIG;
+    error = std::string("room config refused: ") + e.what();
+    return nullptr;
+  }
+  rooms_.push_back(std::move(room));
   for (RoomObserver* o : room_observers_) rooms_.back()->AddObserver(o);
   spdlog::info(
       "room {} created: rules {}, map {}, {} drones, seed {}, vanish_at_goal {}, on_collision {}, "

@@ -27,6 +27,9 @@ struct HttpConfig {
   uint64_t viewer_max_queued_bytes = 8u << 20;  // unsent bytes of a viewer; above it: dropped
   uint64_t max_replay_bytes = 64u << 20;        // a larger replay file is refused
   uint64_t max_history_bytes = 4u << 20;  // per room: the running episode kept for late viewers
+  uint32_t max_viewer_recordings = 100;   // files viewers may start ({"record":N}) per server run
+  uint64_t max_viewer_recording_bytes = 256u << 20;  // all those files together
+  uint32_t max_replay_streams = 8;        // GET /replay responses streaming at once (all clients)
 };
 
 struct ServerConfig {

@@ -55,8 +55,9 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   void Abort(const std::string& reason);
   ~Session() override;
 
-  // When input last arrived (or the session started).
+  // When input last arrived (or the session started, or a request of its was answered late).
   Clock::time_point last_input() const { return last_input_; }
+  void Touch() { last_input_ = Clock::now(); }
   // Closes with FRAME_TIMEOUT when a partial frame is overdue; returns true then.
   bool CheckFrameDeadline(Clock::time_point now);
 

@@ -35,7 +35,8 @@ std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extr
                         {"wait", d.rewards.wait},
                         {"move", d.rewards.move}};
   }
-  std::string line = h.dump();
+  // Names may come from a client (a room's map): invalid UTF-8 becomes U+FFFD, never a throw.
+  std::string line = h.dump(-1, ' ', false, json::error_handler_t::replace);
   if (!extra_json_fields.empty()) line.insert(line.size() - 1, "," + extra_json_fields);
   return line;
 }

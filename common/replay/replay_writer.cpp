@@ -22,23 +22,28 @@ ReplayWriter::ReplayWriter(const std::string& path, const ReplayHeader& header)
     : path_(Writable(path, header)), out_(path, std::ios::trunc) {
   if (!out_) throw std::runtime_error(path + ": cannot write the replay file");
   if (!header.graph) throw std::invalid_argument("ReplayWriter: header without a graph");
-  out_ << ReplayHeaderLine(header) << '\n';
+  Write(ReplayHeaderLine(header));
   Check();
 }
 
 void ReplayWriter::BeginEpisode(int64_t episode, const Task& task) {
-  out_ << ReplayEpisodeLine(episode, task) << '\n';
+  Write(ReplayEpisodeLine(episode, task));
 }
 
 void ReplayWriter::Step(const World& world, const std::vector<NodeId>& actions,
                         const StepResult& result) {
-  out_ << ReplayStepLine(world, actions, result) << '\n';
+  Write(ReplayStepLine(world, actions, result));
 }
 
 void ReplayWriter::EndEpisode(const World& world, bool aborted) {
-  out_ << ReplayEndLine(world, aborted) << '\n';
+  Write(ReplayEndLine(world, aborted));
   ++episodes_;
   Check();
+}
+
+void ReplayWriter::Write(const std::string& line) {
+  out_ << line << '\n';
+  bytes_ += line.size() + 1;
 }
 
 void ReplayWriter::Close() {

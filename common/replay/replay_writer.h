@@ -2,6 +2,7 @@
 // start line, one line per step and an end line.
 #pragma once
 
+#include <cstdint>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -25,12 +26,15 @@ class ReplayWriter {
   void EndEpisode(const World& world, bool aborted = false);
   void Close();
   int episodes() const { return episodes_; }
+  uint64_t bytes() const { return bytes_; }  // written so far, header included
 
  private:
+  void Write(const std::string& line);
   void Check();
   std::string path_;
   std::ofstream out_;
   int episodes_ = 0;
+  uint64_t bytes_ = 0;
 };
 
 }  // namespace skylane
