@@ -119,7 +119,8 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
     CheckKeys(
         h,
         {"port", "host", "viewer_dir", "replay_dir", "max_connections", "max_request_bytes",
-         "idle_timeout_ms", "viewer_max_queued_bytes", "max_replay_bytes", "max_history_bytes"},
+         "idle_timeout_ms", "viewer_max_queued_bytes", "max_replay_bytes", "max_history_bytes",
+         "max_viewer_recordings", "max_viewer_recording_bytes", "max_replay_streams"},
         source, "http");
     Read(h, "port", cfg.http.port, source, "http");
     Read(h, "host", cfg.http.host, source, "http");
@@ -130,6 +131,9 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
     Read(h, "idle_timeout_ms", cfg.http.idle_timeout_ms, source, "http");
     Read(h, "viewer_max_queued_bytes", cfg.http.viewer_max_queued_bytes, source, "http");
     Read(h, "max_replay_bytes", cfg.http.max_replay_bytes, source, "http");
+    Read(h, "max_viewer_recordings", cfg.http.max_viewer_recordings, source, "http");
+    Read(h, "max_viewer_recording_bytes", cfg.http.max_viewer_recording_bytes, source, "http");
+    Read(h, "max_replay_streams", cfg.http.max_replay_streams, source, "http");
     Read(h, "max_history_bytes", cfg.http.max_history_bytes, source, "http");
     if (cfg.http.port < -1 || cfg.http.port > 65535) {
       Fail(source, "http.port",
