@@ -21,7 +21,7 @@ set(SKYLANE_SANITIZED_TESTS
     shortest_paths_test path_checker_test replay_test encoder_test frame_codec_test lockstep_test
     server_bad_input_test server_hostile_test server_config_test server_map_request_test
     room_recorder_test net_transcript_test net_latency_test net_policy_guard_test
-    http_viewer_test file_read_test)
+    http_viewer_test file_read_test server_hardening_test client_stall_test)
 set(SKYLANE_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 foreach(src ${SKYLANE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)

@@ -320,5 +320,140 @@ TEST(HttpViewer, DrpRoomIsStreamedAndRecorded) {
   std::filesystem::remove_all(dir);
 }
 
+// The resident memory of this process (kB), from /proc/self/status.
+long ResidentKb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return -1;
+}
+
+// Replay downloads are streamed from the file a chunk at a time, not copied whole per fetcher on
+// the event loop: fetchers that do not read hold no copy of the file, at most max_replay_streams
+// of them stream at once (then 503), the rooms keep stepping, and a hostile first line is
+// refused without being parsed whole.
+TEST(HttpViewer, ReplayDownloadsAreStreamedUnderAGlobalBudget) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("skylane-http-big-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const Map map = LoadMap(ResolveMapPath("near-grid9"));
+  ReplayHeader header;
+  header.map = "near-grid9";
+  header.graph = map.graph;
+  std::string content = ReplayHeaderLine(header) + "\n";
+  while (content.size() < (6u << 20)) content += std::string(1023, 'x') + "\n";
+  std::ofstream(dir / "big.jsonl", std::ios::binary) << content;
+  std::ofstream(dir / "deep.jsonl", std::ios::binary) << std::string(8u << 20, '[') << "\n";
+  auto config = nettest::Config({Spec("r", "near-grid9", 2)});
+  config.http.replay_dir = dir.string();
+  config.http.max_replay_streams = 3;
+  HttpTestServer server(config);
+  EXPECT_EQ(Get(server.http_port(), "/replay?path=deep.jsonl").first, 415);
+  const long before = ResidentKb();
+  std::vector<std::unique_ptr<tcp::socket>> stalled;
+  asio::io_context io;
+  for (int i = 0; i < 3; ++i) {  // each asks for the file and never reads
+    auto s = std::make_unique<tcp::socket>(io);
+    s->open(tcp::v4());
+    s->set_option(asio::socket_base::receive_buffer_size(4096));
+    s->connect({asio::ip::make_address("127.0.0.1"), server.http_port()});
+    const std::string get = "GET /replay?path=big.jsonl HTTP/1.1\r\nHost: x\r\n\r\n";
+    asio::write(*s, asio::buffer(get));
+    stalled.push_back(std::move(s));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // A fourth waits for a slot; the rooms step on meanwhile.
+  EXPECT_EQ(Get(server.http_port(), "/replay?path=big.jsonl").first, 503);
+  EXPECT_EQ(nettest::GoodClientFlies(server.port(), "r", 2, 2), 2);
+  const long held = ResidentKb() - before;
+  // Three whole copies would be 18 MiB or more (the old code held two per fetcher).
+  EXPECT_LT(held, 8 * 1024) << "kB held by three stalled downloads of a 6 MiB replay";
+  stalled.clear();  // the slots free up once the server sees them gone
+  std::pair<int, std::string> got{0, ""};
+  for (int i = 0; i < 100 && got.first != 200; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    asio::io_context one;
+    tcp::socket s(one);
+    s.connect({asio::ip::make_address("127.0.0.1"), server.http_port()});
+    ReceiveTimeout(s, 10);
+    http::request<http::empty_body> req{http::verb::get, "/replay?path=big.jsonl", 11};
+    req.set(http::field::host, "127.0.0.1");
+    http::write(s, req);
+    beast::flat_buffer buf;
+    http::response_parser<http::string_body> res;
+    res.body_limit(64u << 20);
+    http::read(s, buf, res);
+    got = {static_cast<int>(res.get().result_int()), res.get().body()};
+  }
+  EXPECT_EQ(got.first, 200);
+  EXPECT_TRUE(got.second == content) << got.second.size() << " bytes of " << content.size();
+  std::filesystem::remove_all(dir);
+}
+
+// The next answer to a viewer's message ({"recording": ...} or {"record_error": ...}), skipping
+// the room's stream; null when the stream ends.
+json NextAnswer(WsViewer& viewer) {
+  for (;;) {
+    json m = viewer.Next();
+    if (m.is_null() || m.contains("recording") || m.contains("record_error")) return m;
+  }
+}
+
+// Recordings viewers start are counted and share a byte budget: past either, a request is
+// refused, and a recording that runs out of bytes ends its episode (aborted) and closes, so its
+// file stays a valid replay.
+TEST(HttpViewer, ViewerRecordingsHaveACountAndAByteBudget) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("skylane-http-budget-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto config = nettest::Config({Spec("r", "near-grid9", 2)});
+  config.http.replay_dir = dir.string();
+  config.http.max_viewer_recordings = 2;
+  config.http.max_viewer_recording_bytes = 6000;  // the header and a few dozen steps
+  auto server = std::make_unique<HttpTestServer>(config);
+  WsViewer viewer(server->http_port(), "r");
+  ASSERT_EQ(viewer.Next()["format"], "skylane.replay.v1");
+  viewer.Send(R"({"record": 50})");
+  const json first = NextAnswer(viewer);
+  ASSERT_TRUE(first.contains("recording")) << first.dump();
+  EXPECT_EQ(nettest::GoodClientFlies(server->port(), "r", 2, 12), 12);
+  // The budget ran out before 50 episodes: the next request is refused for it.
+  viewer.Send(R"({"record": 1})");
+  const json second = NextAnswer(viewer);
+  ASSERT_TRUE(second.contains("record_error")) << second.dump();
+  EXPECT_NE(second["record_error"].get<std::string>().find("budget"), std::string::npos);
+  server.reset();
+  const auto path = dir / first["recording"].get<std::string>();
+  EXPECT_LE(std::filesystem::file_size(path), 6000u + 1024u);  // at most one line past it
+  const Replay replay = ReadReplay(path.string());
+  ASSERT_GE(replay.episodes.size(), 1u);
+  EXPECT_LT(replay.episodes.size(), 50u);
+  std::filesystem::remove_all(dir);
+
+  // The count: two recordings per run here, the third is refused.
+  std::filesystem::create_directories(dir);
+  config.http.max_viewer_recording_bytes = 64u << 20;
+  server = std::make_unique<HttpTestServer>(config);
+  WsViewer counted(server->http_port(), "r");
+  ASSERT_EQ(counted.Next()["format"], "skylane.replay.v1");
+  for (int k = 0; k < 2; ++k) {
+    counted.Send(R"({"record": 1})");
+    const json ok = NextAnswer(counted);
+    ASSERT_TRUE(ok.contains("recording")) << ok.dump();
+    EXPECT_EQ(nettest::GoodClientFlies(server->port(), "r", 2, 2), 2);
+  }
+  counted.Send(R"({"record": 1})");
+  const json refused = NextAnswer(counted);
+  ASSERT_TRUE(refused.contains("record_error")) << refused.dump();
+  EXPECT_NE(refused["record_error"].get<std::string>().find("at most 2"), std::string::npos);
+  server.reset();
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 2u);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace skylane
