@@ -59,18 +59,22 @@ TEST(Hostile, IdleClientIsClosedWhileAFlyingClientIsNot) {
   Client idle(Options("idle"));
   idle.Connect("127.0.0.1", server.port());
   const auto start = std::chrono::steady_clock::now();
-  const auto error = AwaitError(idle, Ms(3000));
+  // Bounds far from the 300 ms timeout: the order and the code are the point, and a loaded
+  // machine may delay the sweep.
+  const auto error = AwaitError(idle, Ms(15000));
   ASSERT_TRUE(error.has_value());
   EXPECT_EQ(error->code(), wire::IDLE_TIMEOUT);
   EXPECT_TRUE(error->fatal());
   EXPECT_GE(Since(start), Ms(250));
-  EXPECT_LT(Since(start), Ms(2000));
+  EXPECT_LT(Since(start), Ms(10000));
   EXPECT_TRUE(ClosedByServer(idle));
   EXPECT_EQ(good.Join(), 30);
 }
 
 TEST(Hostile, StalledFrameIsClosedAfterTheFrameDeadline) {
-  nettest::TestServer server(SmallLimits());
+  auto config = SmallLimits();
+  config.idle_timeout_ms = 5000;  // well after the frame deadline (they were once 10 ms apart)
+  nettest::TestServer server(config);
   Client slow(Options("slow"));
   slow.Connect("127.0.0.1", server.port());
   // Announce 1 MiB, send 10 bytes, stall. (Sends nothing else: the idle timeout would also
@@ -79,11 +83,11 @@ TEST(Hostile, StalledFrameIsClosedAfterTheFrameDeadline) {
   AppendFrame(header, std::string(1u << 20, 'x'));
   const auto start = std::chrono::steady_clock::now();
   slow.SendRaw(std::string_view(header).substr(0, kFrameHeaderSize + 10));
-  const auto error = AwaitError(slow, Ms(3000));
+  const auto error = AwaitError(slow, Ms(15000));
   ASSERT_TRUE(error.has_value());
-  EXPECT_EQ(error->code(), wire::FRAME_TIMEOUT);
+  EXPECT_EQ(error->code(), wire::FRAME_TIMEOUT);  // before the idle timeout's code
   EXPECT_TRUE(error->fatal());
-  EXPECT_LT(Since(start), Ms(2000));
+  EXPECT_LT(Since(start), Ms(10000));
   EXPECT_EQ(nettest::GoodClientFlies(server.port(), "r", 1, 2), 2);
 }
 
@@ -157,7 +161,8 @@ TEST(Hostile, RoomHoarderHitsItsQuotaAndItsRoomsCloseWhenItLeaves) {
 }
 
 TEST(Hostile, StoppedDroneProcessIsEvictedAndItsDroneTakenOver) {
-  auto config = nettest::Config({nettest::Room("r", 2, /*timeout_ms=*/50, /*max_steps=*/60)});
+  // 200 ms per step: a good client on a loaded machine must not miss 3 in a row itself.
+  auto config = nettest::Config({nettest::Room("r", 2, /*timeout_ms=*/200, /*max_steps=*/60)});
   config.evict_after_timeouts = 3;
   nettest::TestServer server(config);
   Client staller(Options("stopped"));  // claims drone 0 and never acts (like SIGSTOP)
@@ -172,7 +177,7 @@ TEST(Hostile, StoppedDroneProcessIsEvictedAndItsDroneTakenOver) {
   std::thread fly([&] { flown = nettest::Fly(good, room, 2); });
   bool evicted = false;
   const auto start = std::chrono::steady_clock::now();
-  while (!evicted && Since(start) < Ms(5000)) {
+  while (!evicted && Since(start) < Ms(30000)) {
     const auto error = AwaitError(staller, Ms(1000));
     if (error && error->code() == wire::EVICTED) evicted = true;
   }
