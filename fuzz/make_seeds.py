@@ -141,13 +141,45 @@ def server_configs():
     put("server_config", "nested.json", '{"rooms":' + "[" * 100000)
 
 
+def http_requests():
+    """Requests to the viewer endpoint (fuzz/targets/http_request.cpp serves room "a" and one
+    replay, small.jsonl); after a WebSocket upgrade, the rest are viewer messages split at NUL."""
+    def get(target, extra=""):
+        return "GET " + target + " HTTP/1.1\r\nHost: x\r\n" + extra + "\r\n"
+
+    def ws(room, messages=()):
+        upgrade = ("Upgrade: websocket\r\nConnection: Upgrade\r\n"
+                   "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n")
+        return get("/ws?room=" + room, upgrade) + "\0".join(messages)
+
+    put("http_request", "index", get("/"))
+    put("http_request", "viewer-js", get("/viewer.js"))
+    put("http_request", "rooms", get("/rooms"))
+    put("http_request", "replays", get("/replays"))
+    put("http_request", "replay", get("/replay?path=small.jsonl"))
+    put("http_request", "replay-traversal", get("/replay?path=..%2F..%2Fetc%2Fpasswd"))
+    put("http_request", "replay-ff", get("/replay?path=%ff"))
+    put("http_request", "head-rooms", "HEAD /rooms HTTP/1.1\r\nHost: x\r\n\r\n")
+    put("http_request", "post-body",
+        "POST /rooms HTTP/1.1\r\nHost: x\r\nContent-Length: 4\r\n\r\nabcd")
+    put("http_request", "ws-a", ws("a", ['{"hello":1}']))
+    put("http_request", "ws-record", ws("a", ['{"record":1}', '{"record":1}', '{"record":0}',
+                                              '{"record":101}', '{"record":"x"}']))
+    put("http_request", "ws-ff", ws("%ff"))
+    put("http_request", "ws-c328", ws("%c3%28"))
+    put("http_request", "ws-eda080", ws("%ed%a0%80"))
+    put("http_request", "ws-missing", ws("nope", ['{"record":1}']))
+    put("http_request", "ws-bad-utf8-message", ws("a").encode() + b'{"record":"\xff"}\0\xff')
+
+
 if __name__ == "__main__":
     for t in ["map_json", "map_drp", "scenario", "weights", "replay", "wire_messages",
-              "server_config"]:
+              "server_config", "http_request"]:
         os.makedirs(os.path.join(CORPUS, t), exist_ok=True)
     maps()
     scenarios()
     weights()
     replay()
     server_configs()
+    http_requests()
     wire()
