@@ -21,6 +21,7 @@
 #include "common/replay/replay_check.h"
 #include "common/replay/replay_lines.h"
 #include "common/replay/replay_reader.h"
+#include "http_test_support.h"
 #include "net_test_support.h"
 #include "server/http_server.h"
 #include "server/server.h"
@@ -33,6 +34,8 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
+using httptest::Get;
+using httptest::ReceiveTimeout;
 using nlohmann::json;
 
 // A server with its HTTP endpoint, its io_context on a background thread.
@@ -61,26 +64,6 @@ class HttpTestServer {
   uint16_t port_ = 0, http_port_ = 0;
   std::thread thread_;
 };
-
-void ReceiveTimeout(tcp::socket& s, int seconds) {
-  timeval tv{seconds, 0};
-  ::setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-}
-
-// One GET over a fresh connection: status and body.
-std::pair<int, std::string> Get(uint16_t port, const std::string& target) {
-  asio::io_context io;
-  tcp::socket s(io);
-  s.connect({asio::ip::make_address("127.0.0.1"), port});
-  ReceiveTimeout(s, 10);
-  http::request<http::empty_body> req{http::verb::get, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  http::write(s, req);
-  beast::flat_buffer buf;
-  http::response<http::string_body> res;
-  http::read(s, buf, res);
-  return {static_cast<int>(res.result_int()), res.body()};
-}
 
 // A WebSocket viewer of `room`; `receive_buffer` > 0 shrinks its socket's receive buffer.
 struct WsViewer {
@@ -374,18 +357,7 @@ TEST(HttpViewer, ReplayDownloadsAreStreamedUnderAGlobalBudget) {
   std::pair<int, std::string> got{0, ""};
   for (int i = 0; i < 100 && got.first != 200; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    asio::io_context one;
-    tcp::socket s(one);
-    s.connect({asio::ip::make_address("127.0.0.1"), server.http_port()});
-    ReceiveTimeout(s, 10);
-    http::request<http::empty_body> req{http::verb::get, "/replay?path=big.jsonl", 11};
-    req.set(http::field::host, "127.0.0.1");
-    http::write(s, req);
-    beast::flat_buffer buf;
-    http::response_parser<http::string_body> res;
-    res.body_limit(64u << 20);
-    http::read(s, buf, res);
-    got = {static_cast<int>(res.get().result_int()), res.get().body()};
+    got = Get(server.http_port(), "/replay?path=big.jsonl");
   }
   EXPECT_EQ(got.first, 200);
   EXPECT_TRUE(got.second == content) << got.second.size() << " bytes of " << content.size();

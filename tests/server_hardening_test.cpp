@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "client/client.h"
+#include "http_test_support.h"
 #include "net_test_support.h"
 #include "server/client_text.h"
 #include "server/event_loop.h"
@@ -39,6 +40,8 @@ namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
 using client::Client;
 using client::ClientError;
+using httptest::Get;
+using httptest::ReceiveTimeout;
 using nettest::Options;
 using nlohmann::json;
 using Ms = std::chrono::milliseconds;
@@ -76,11 +79,6 @@ class HardenedServer {
   std::thread thread_;
 };
 
-void ReceiveTimeout(tcp::socket& s, int seconds) {
-  timeval tv{seconds, 0};
-  ::setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-}
-
 // Sends raw bytes on a fresh connection and returns what comes back until `until` arrives, the
 // server closes, or 5 s pass.
 std::string RawExchange(uint16_t port, const std::string& bytes, const std::string& until) {
@@ -99,21 +97,6 @@ std::string RawExchange(uint16_t port, const std::string& bytes, const std::stri
     if (got.find(until) != std::string::npos) break;
   }
   return got;
-}
-
-std::pair<int, std::string> Get(uint16_t port, const std::string& target) {
-  asio::io_context io;
-  tcp::socket s(io);
-  s.connect({asio::ip::make_address("127.0.0.1"), port});
-  ReceiveTimeout(s, 10);
-  http::request<http::empty_body> req{http::verb::get, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  http::write(s, req);
-  beast::flat_buffer buf;
-  http::response_parser<http::string_body> res;
-  res.body_limit(1u << 30);
-  http::read(s, buf, res);
-  return {static_cast<int>(res.get().result_int()), res.get().body()};
 }
 
 // A good client flying room "r" on a thread until told to stop; counts finished episodes. With
