@@ -3,7 +3,7 @@
 # include root, see skylane_include_root in the top-level CMakeLists.txt), so an include of a
 # library it does not link is a "file not found" build error.
 #
-#   core    types, graph, task, world, rules, rng             (standard library only)
+#   core    types, graph, task, world, rules, rng, file_read  (standard library, POSIX)
 #   maps    map files, DRP import, generator, scenarios       core, nlohmann_json
 #   paths   shortest paths, path checker                      core
 #   policy  policy interface, search module, plan replay,     core, paths
