@@ -139,6 +139,8 @@ def server_configs():
                 os.path.join(CORPUS, "server_config", "demo-rooms.json"))
     put("server_config", "limits.json", '{"port":0,"limits":{"max_rooms":2}}')
     put("server_config", "nested.json", '{"rooms":' + "[" * 100000)
+    # Closed: once parsed whole, then dumped recursively into the error text (stack overflow).
+    put("server_config", "nested-closed.json", '{"name":' + "[" * 100000 + "]" * 100000 + "}")
 
 
 def http_requests():

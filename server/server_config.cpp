@@ -6,6 +6,7 @@
 
 #include "common/core/file_read.h"
 #include "common/core/graph.h"
+#include "common/maps/json_input.h"
 
 namespace skylane::server {
 namespace {
@@ -71,6 +72,14 @@ RoomSpec DefaultRoom() { return RoomSpec{}; }
 
 ServerConfig ParseServerConfig(const std::string& text, const std::string& source,
                                ServerConfig cfg) {
+  // Deeper documents are refused by a linear scan before parsing, as map and scenario files are:
+  // a 100,000-level config once cost a full parse into a DOM as deep (and the error texts below
+  // dump values recursively).
+  if (const int depth = JsonDepth(text); depth > kMaxJsonDepth) {
+    Fail(source, "<root>",
+         "nesting " + std::to_string(depth) + " levels deep, more than the limit of " +
+             std::to_string(kMaxJsonDepth));
+  }
   json root;
   try {
     root = json::parse(text);
