@@ -140,6 +140,9 @@ def server_configs():
     put("server_config", "limits.json", '{"port":0,"limits":{"max_rooms":2}}')
     put("server_config", "nested.json", '{"rooms":' + "[" * 100000)
     # Closed: once parsed whole, then dumped recursively into the error text (stack overflow).
+    put("server_config", "port-70000.json", '{"port":70000}')
+    put("server_config", "num-drones-0.5.json", '{"rooms":[{"name":"a","num_drones":0.5}]}')
+    put("server_config", "max-connections-1.json", '{"limits":{"max_connections":-1}}')
     put("server_config", "nested-closed.json", '{"name":' + "[" * 100000 + "]" * 100000 + "}")
 
 

@@ -1,8 +1,10 @@
 #include "server/server_config.h"
 
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
+#include <type_traits>
 
 #include "common/core/file_read.h"
 #include "common/core/graph.h"
@@ -28,14 +30,41 @@ void CheckKeys(const json& obj, const std::set<std::string>& allowed, const std:
   }
 }
 
+// An integer field takes a JSON integer within T's range only: nlohmann's get<int>() would cast
+// 2.4e105 (undefined behaviour), truncate 0.5 and wrap -1 or 70000 without a word.
+template <typename T>
+bool FitsInteger(const json& v) {
+  using Limits = std::numeric_limits<T>;
+  if (v.is_number_unsigned()) return v.get<uint64_t>() <= static_cast<uint64_t>(Limits::max());
+  if (!v.is_number_integer()) return false;
+  const int64_t x = v.get<int64_t>();
+  if constexpr (Limits::is_signed) {
+    return x >= static_cast<int64_t>(Limits::min()) && x <= static_cast<int64_t>(Limits::max());
+  } else {
+    return x >= 0 && static_cast<uint64_t>(x) <= static_cast<uint64_t>(Limits::max());
+  }
+}
+
 template <typename T>
 void Read(const json& obj, const char* key, T& out, const std::string& source,
           const std::string& entry) {
   if (!obj.contains(key)) return;
-  try {
-    out = obj.at(key).get<T>();
-  } catch (const json::exception& e) {
-    Fail(source, entry + "." + key, "bad value " + obj.at(key).dump() + " (" + e.what() + ")");
+  const json& v = obj.at(key);
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (!FitsInteger<T>(v)) {
+      Fail(source, entry + "." + key,
+           "bad value " + Excerpt(v) + " (expected an integer in " +
+               std::to_string(std::numeric_limits<T>::min()) + ".." +
+               std::to_string(std::numeric_limits<T>::max()) + ")");
+    }
+    out = v.is_number_unsigned() ? static_cast<T>(v.get<uint64_t>())
+                                 : static_cast<T>(v.get<int64_t>());
+  } else {
+    try {
+      out = v.get<T>();
+    } catch (const json::exception& e) {
+      Fail(source, entry + "." + key, "bad value " + v.dump() + " (" + e.what() + ")");
+    }
   }
 }
 
