@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/maps/json_input.h"
 #include "common/replay/replay_lines.h"
 #include "server/client_text.h"
 #include "server/http_session.h"
@@ -45,93 +46,18 @@ bool IsPlainFileName(const std::string& name) {
   });
 }
 
-// Whether `in` starts with a replay header: a JSON object whose "format" is kReplayFormat. A SAX
-// pass that gives up past kMaxHeaderDepth levels of nesting or kMaxHeaderBytes, so a hostile
-// first line (megabytes of '[') costs microseconds, not a second of the event loop.
-constexpr int kMaxHeaderDepth = 4;  // {"nodes":[[x,y],...]} is 3 deep
+// Whether `in` starts with a replay header line: at most kMaxHeaderBytes, nested no deeper than
+// kMaxJsonDepth (the linear scan map files get), a JSON object whose "format" is kReplayFormat.
+// A hostile first line (megabytes of '[') is refused without being parsed.
 constexpr std::size_t kMaxHeaderBytes = 4u << 20;
 
-class ReplayHeaderProbe : public nlohmann::json_sax<json> {
- public:
-  bool found() const { return found_; }
-  bool null() override { return Value(); }
-  bool boolean(bool) override { return Value(); }
-  bool number_integer(number_integer_t) override { return Value(); }
-  bool number_unsigned(number_unsigned_t) override { return Value(); }
-  bool number_float(number_float_t, const string_t&) override { return Value(); }
-  bool string(string_t& s) override {
-    if (depth_ == 1 && key_ == "format") {
-      found_ = s == kReplayFormat;
-      return false;  // the answer is known: stop reading
-    }
-    return Value();
-  }
-  bool binary(binary_t&) override { return Value(); }
-  bool start_object(std::size_t) override { return Open(); }
-  bool end_object() override { return Close(); }
-  bool start_array(std::size_t) override { return Open(); }
-  bool end_array() override { return Close(); }
-  bool key(string_t& k) override {
-    if (depth_ == 1) key_ = k;
-    return true;
-  }
-  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
-    return false;
-  }
-
- private:
-  bool Value() {
-    if (depth_ == 1) key_.clear();
-    return depth_ > 0;  // the header is an object: a bare value at the top is not one
-  }
-  bool Open() {
-    if (depth_ == 0 && started_) return false;
-    started_ = true;
-    return ++depth_ <= kMaxHeaderDepth;
-  }
-  bool Close() {
-    --depth_;
-    if (depth_ == 1) key_.clear();
-    return depth_ > 0 && !found_;  // the top object closed, or the answer is known: stop
-  }
-  int depth_ = 0;
-  bool started_ = false;
-  bool found_ = false;
-  std::string key_;
-};
-
-// A stream buffer that ends after `limit` bytes of another one.
-class LimitedBuffer : public std::streambuf {
- public:
-  LimitedBuffer(std::streambuf* source, std::size_t limit) : source_(source), left_(limit) {}
-
- protected:
-  int_type underflow() override {
-    if (left_ == 0) return traits_type::eof();
-    const std::streamsize n =
-        source_->sgetn(buffer_, static_cast<std::streamsize>(std::min(left_, sizeof buffer_)));
-    if (n <= 0) return traits_type::eof();
-    left_ -= static_cast<std::size_t>(n);
-    setg(buffer_, buffer_, buffer_ + n);
-    return traits_type::to_int_type(buffer_[0]);
-  }
-
- private:
-  std::streambuf* source_;
-  std::size_t left_;
-  char buffer_[8192];
-};
-
 bool StartsWithReplayHeader(std::istream& in) {
-  LimitedBuffer limited(in.rdbuf(), kMaxHeaderBytes);
-  std::istream bounded(&limited);
-  ReplayHeaderProbe probe;
-  try {
-    json::sax_parse(bounded, &probe, json::input_format_t::json, /*strict=*/false);
-  } catch (const std::exception&) {
-    return false;
-  }
-  return probe.found();
+  std::string first;
+  for (char c; first.size() <= kMaxHeaderBytes && in.get(c) && c != '\n';) first.push_back(c);
+  if (first.size() > kMaxHeaderBytes || JsonDepth(first) > kMaxJsonDepth) return false;
+  const json header = json::parse(first, nullptr, /*allow_exceptions=*/false);
+  return header.is_object() && header.contains("format") && header["format"].is_string() &&
+         header["format"].get<std::string>() == kReplayFormat;
 }
 
 }  // namespace

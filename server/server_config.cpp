@@ -84,14 +84,10 @@ void ReadNodeIds(const json& obj, const char* key, std::vector<NodeId>& out,
     if (!v.is_number_integer()) {
       Fail(source, at, "expected an integer node id, got " + v.dump());
     }
-    constexpr auto kLimit = static_cast<int64_t>(kMaxNodes);
-    const bool in_range = v.is_number_unsigned()
-                              ? v.get<uint64_t>() < static_cast<uint64_t>(kLimit)
-                              : v.get<int64_t>() >= 0 && v.get<int64_t>() < kLimit;
-    if (!in_range) {
+    if (!FitsInteger<NodeId>(v) || v.get<int64_t>() < 0 || v.get<int64_t>() >= kMaxNodes) {
       Fail(source, at, "node id " + v.dump() + " outside 0.." + std::to_string(kMaxNodes - 1));
     }
-    out.push_back(static_cast<NodeId>(v.get<int64_t>()));
+    out.push_back(v.get<NodeId>());
   }
 }
 

@@ -15,6 +15,7 @@
 #include "common/learn/dqn_policy.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
+#include "device_inputs.h"
 
 namespace skylane {
 namespace {
@@ -357,20 +358,8 @@ TEST(DqnPolicyShield, LookaheadKeepsDeviationsThatStaySafeAmongSearchDrones) {
 
 // --weights /dev/zero read for 8 s; a FIFO hung. Both are refused at once, naming the file.
 TEST(WeightsFile, AFifoOrDeviceIsRefusedWithoutReading) {
-  const std::string fifo = ::testing::TempDir() + "/weights-fifo";
-  ::unlink(fifo.c_str());
-  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
-    try {
-      ReadWeightsFile(path);
-      ADD_FAILURE() << path;
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path + ": weights file is not a regular file"),
-                std::string::npos)
-          << e.what();
-    }
-  }
-  ::unlink(fifo.c_str());
+  testing_support::ExpectDevicesAndFifosRefused(
+      "weights-fifo", "weights file", [](const std::string& path) { ReadWeightsFile(path); });
 }
 
 }  // namespace

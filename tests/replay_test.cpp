@@ -17,6 +17,7 @@
 #include "common/replay/replay_reader.h"
 #include "common/replay/replay_svg.h"
 #include "common/replay/replay_writer.h"
+#include "device_inputs.h"
 
 namespace skylane {
 namespace {
@@ -295,20 +296,8 @@ TEST(Replay, ReaderRefusesEventNodesOutsideTheGraph) {
 }
 
 TEST(Replay, AFifoOrDeviceIsRefusedWithoutReading) {
-  const std::string fifo = ::testing::TempDir() + "/replay-fifo.jsonl";
-  ::unlink(fifo.c_str());
-  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
-    try {
-      ReadReplay(path);
-      ADD_FAILURE() << path;
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path + ": replay file is not a regular file"),
-                std::string::npos)
-          << e.what();
-    }
-  }
-  ::unlink(fifo.c_str());
+  testing_support::ExpectDevicesAndFifosRefused("replay-fifo.jsonl", "replay file",
+                                                [](const std::string& path) { ReadReplay(path); });
   const std::string path = ::testing::TempDir() + "/square5.jsonl";
   const std::string text = Record(path);
   ReplayLimits small;

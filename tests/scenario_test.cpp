@@ -7,6 +7,8 @@
 
 #include <string>
 
+#include "device_inputs.h"
+
 namespace skylane {
 namespace {
 
@@ -58,18 +60,8 @@ TEST(Scenario, TheMapIsAStringAndNestingIsBounded) {
 }
 
 TEST(Scenario, AFifoOrDeviceIsRefusedWithoutReading) {
-  const std::string fifo = ::testing::TempDir() + "/scenario-fifo.json";
-  ::unlink(fifo.c_str());
-  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
-    try {
-      LoadScenario(path);
-      ADD_FAILURE() << path;
-    } catch (const std::runtime_error& e) {
-      EXPECT_TRUE(Contains(e.what(), path + ": scenario file is not a regular file")) << e.what();
-    }
-  }
-  ::unlink(fifo.c_str());
+  testing_support::ExpectDevicesAndFifosRefused(
+      "scenario-fifo.json", "scenario file", [](const std::string& path) { LoadScenario(path); });
 }
 
 }  // namespace

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "device_inputs.h"
+
 namespace skylane::server {
 namespace {
 
@@ -154,20 +156,8 @@ TEST(ServerConfig, ReadsDrpRooms) {
 }
 
 TEST(ServerConfig, AFifoOrDeviceIsRefusedWithoutReading) {
-  const std::string fifo = ::testing::TempDir() + "/config-fifo.json";
-  ::unlink(fifo.c_str());
-  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  for (const std::string& path : {std::string("/dev/zero"), fifo}) {
-    try {
-      LoadServerConfig(path);
-      ADD_FAILURE() << path;
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path + ": config file is not a regular file"),
-                std::string::npos)
-          << e.what();
-    }
-  }
-  ::unlink(fifo.c_str());
+  testing_support::ExpectDevicesAndFifosRefused(
+      "config-fifo.json", "config file", [](const std::string& path) { LoadServerConfig(path); });
 }
 
 // "starts": [0.5, 1] was truncated to node 0; 1e300 was an unchecked double -> int cast.
