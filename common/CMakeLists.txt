@@ -1,23 +1,31 @@
 # The pure core: one static library per concept, no sockets, nothing from proto/, server/ or
 # client/. Every library sees only its own headers and those of the libraries it links (its
 # include root, see skylane_include_root in the top-level CMakeLists.txt), so an include of a
-# library it does not link is a "file not found" build error.
+# library it does not link is a "file not found" build error. The last column is what each
+# links, as its skylane_library(...) call in common/NAME/CMakeLists.txt says (private in
+# brackets):
 #
-#   core    types, graph, task, world, rules, rng, file_read  (standard library, POSIX)
-#   maps    map files, DRP import, generator, scenarios       core, nlohmann_json
-#   paths   shortest paths, path checker                      core
-#   policy  policy interface, search module, plan replay,     core, paths
-#           episode runner, policy-format registry
-#   solver  CBS (constraints, conflicts, space-time A*),      core, paths, policy
-#           joint A*, brute force, best response
-#   learn   MLP and kernels, Adam, replay memory, DQN,        core, paths, policy, Eigen
-#           encoder, frozen DQN policy, weights I/O
-#   train   training environments, MARL-SA trainer,           core, paths, policy, learn
-#           presets, episode CSV, greedy evaluation
-#   replay  replay files: writer, bounded reader, check,      core, nlohmann_json
+#   core    types, graph, task, world (a facade over a rule    standard library, POSIX
+#           set), skylane rules, rng, file_read
+#   maps    map files, CSV map import, generator, scenarios    core (nlohmann_json)
+#   paths   shortest paths, remaining cost, path checker       core
+#   drp     DRP episode and rule set, Python rounding, DRP     core, maps
+#           map, DRP planner, space-time search, optimal
+#           solver
+#   policy  policy interface, search module (both rules),      core, paths
+#           plan replay, decision-time rollout, episode
+#           runner, policy-format registry
+#   solver  CBS (constraints, conflicts, space-time A*),       core, paths, policy
+#           joint A*, brute force, best response, fleet
+#           planner (SIPP, LNS), focal CBS, optimum comparison
+#   learn   MLP and kernels, Adam, replay memory, sum tree,    core, paths, policy, Eigen
+#           DQN, encoder, frozen DQN policy, weights I/O       (nlohmann_json)
+#   train   training environments, MARL-SA trainer, methods,   core, paths, policy, learn,
+#           presets, episode CSV, greedy evaluation            solver, Threads
+#   replay  replay files: writer, bounded reader, check,       core, drp (nlohmann_json)
 #           SVG renderer
-#   env     N worlds on a thread pool (VectorEnv), the        core, paths, policy, learn
-#           observation arrays a Python learner reads
+#   env     N worlds on a thread pool (VectorEnv), the         core, paths, policy, learn,
+#           observation arrays a Python learner reads          Threads
 function(skylane_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   set(lib skylane_${name})
