@@ -14,7 +14,8 @@
 #include "client/client.h"
 #include "client/policy_guard.h"
 #include "common/learn/dqn.h"
-#include "common/learn/dqn_policy.h"
+#include "common/learn/dqn_format.h"
+#include "common/learn/dqn_weights.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy_registry.h"
 

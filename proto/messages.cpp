@@ -2,8 +2,9 @@
 
 #include <stdexcept>
 
-#include "common/core/drp_episode.h"
 #include "common/core/rules.h"
+#include "common/drp/drp_episode.h"
+#include "common/drp/drp_rules.h"
 #include "proto/frame_codec.h"
 #include "proto/wire.h"
 
@@ -22,7 +23,7 @@ RoomConfig ToWire(const RoomSpec& spec) {
   c.set_max_steps(spec.max_steps);
   c.set_step_timeout_ms(spec.step_timeout_ms);
   c.set_max_episodes(spec.max_episodes);
-  if (spec.rules == skylane::RuleSet::kDrp) {
+  if (spec.rules == skylane::RuleSetKind::kDrp) {
     c.set_rules(RULES_DRP);
     c.set_drp_collision(spec.drp_collision == skylane::DrpCollision::kBounceback ? DRP_BOUNCEBACK
                                                                                  : DRP_TERMINATED);
@@ -45,7 +46,7 @@ RoomSpec FromWire(const RoomConfig& c) {
   spec.max_steps = c.max_steps();
   spec.step_timeout_ms = c.step_timeout_ms();
   spec.max_episodes = c.max_episodes();
-  spec.rules = c.rules() == RULES_DRP ? skylane::RuleSet::kDrp : skylane::RuleSet::kSkylane;
+  spec.rules = c.rules() == RULES_DRP ? skylane::RuleSetKind::kDrp : skylane::RuleSetKind::kSkylane;
   spec.drp_collision = c.drp_collision() == DRP_BOUNCEBACK ? skylane::DrpCollision::kBounceback
                                                            : skylane::DrpCollision::kTerminated;
   spec.starts.assign(c.starts().begin(), c.starts().end());
@@ -58,7 +59,7 @@ namespace {
 // DRP rooms: each drone's point and DRP state on its view, every drone's onehot_fov observation.
 template <typename Message>
 void AddDrp(const World& world, Message* m) {
-  const DrpEpisode* drp = world.drp();
+  const DrpEpisode* drp = DrpEpisodeOf(world);
   if (drp == nullptr) return;
   std::vector<double> obs;
   for (DroneId i = 0; i < drp->NumDrones(); ++i) {
@@ -115,7 +116,7 @@ Envelope ObservationMessage(const std::string& room, uint64_t episode, const Wor
     *v = ToWire(drones[i], i);
     if (i < static_cast<DroneId>(controlled.size()) && !controlled[i]) v->set_uncontrolled(true);
   }
-  if (world.drp() != nullptr) {
+  if (DrpEpisodeOf(world) != nullptr) {
     std::vector<NodeId> legal;
     LegalActions(world, drone, &legal);
     std::vector<bool> mask(world.graph().NumNodes(), false);
@@ -156,7 +157,7 @@ Envelope StepResultMessage(const std::string& room, uint64_t episode, const skyl
   for (NodeId a : applied) m->add_actions(a);
   const auto& after = world.drones();
   for (DroneId i = 0; i < world.NumDrones(); ++i) *m->add_drones() = ToWire(after[i], i);
-  if (const DrpEpisode* drp = world.drp()) {
+  if (const DrpEpisode* drp = DrpEpisodeOf(world)) {
     AddDrp(world, m);
     m->set_drp_collision(drp->collided());
     m->set_drp_timeup(drp->timeup());

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/core/world.h"
+#include "common/drp/drp_episode.h"
 
 namespace skylane {
 
@@ -20,8 +21,8 @@ struct RoomSpec {
   int max_steps = 0;             // 0 = DefaultMaxSteps of the map
   uint32_t step_timeout_ms = 0;  // 0 = the server's step_timeout_ms
   uint64_t max_episodes = 0;     // 0 = unlimited
-  // DRP rooms: the map is a DRP map folder's name, max_steps the time limit (0 = 100).
-  RuleSet rules = RuleSet::kSkylane;
+  // DRP rooms: the map is a DRP map folder's name, max_steps the time limit (0 = DrpConfig's).
+  RuleSetKind rules = RuleSetKind::kSkylane;
   DrpCollision drp_collision = DrpCollision::kTerminated;
   std::vector<NodeId> starts, goals;  // a fixed task for every episode (DRP rooms; empty = drawn)
 };
@@ -33,10 +34,13 @@ inline WorldConfig RoomWorldConfig(const RoomSpec& spec) {
   c.on_collision = spec.on_collision;
   c.max_steps = spec.max_steps;
   c.rules = spec.rules;
-  if (spec.rules == RuleSet::kDrp) {
-    c.drp.collision = spec.drp_collision;
-    c.drp.time_limit = spec.max_steps;
-  }
+  return c;
+}
+
+// The DRP options of a room (DRP rooms only; the time limit is the world's max_steps).
+inline DrpConfig RoomDrpConfig(const RoomSpec& spec) {
+  DrpConfig c;
+  c.collision = spec.drp_collision;
   return c;
 }
 

@@ -1,11 +1,11 @@
 # skylane_server_lib (sessions, dispatcher, rooms, server, the HTTP viewer endpoint) and the
 # skylane-server daemon.
-add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp lockstep.cpp room.cpp server.cpp
+add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp lockstep.cpp room.cpp room_factory.cpp server.cpp
                                       server_config.cpp event_loop.cpp map_catalog.cpp
                                       http_server.cpp http_session.cpp room_recorder.cpp
-                                      client_text.cpp)
+                                      client_text.cpp listen.cpp)
 skylane_include_root(skylane_server_lib PUBLIC server)
-target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_core skylane_maps skylane_paths Boost::headers
+target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_core skylane_drp skylane_maps skylane_paths Boost::headers
                                                 spdlog::spdlog Threads::Threads
                                          PRIVATE skylane_replay nlohmann_json::nlohmann_json)
 # The viewer page the HTTP endpoint serves (tools/viewer; --viewer-dir overrides it).

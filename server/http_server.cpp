@@ -13,6 +13,7 @@
 #include "common/replay/replay_lines.h"
 #include "server/client_text.h"
 #include "server/http_session.h"
+#include "server/listen.h"
 #include "server/room.h"
 #include "server/room_recorder.h"
 #include "server/server.h"
@@ -102,17 +103,8 @@ HttpServer::~HttpServer() {
 }
 
 uint16_t HttpServer::Listen() {
-  const auto address = asio::ip::make_address(config_.host);
-  const asio::ip::tcp::endpoint endpoint(address, static_cast<uint16_t>(config_.port));
-  acceptor_.open(endpoint.protocol());
-  acceptor_.set_option(asio::ip::tcp::acceptor::reuse_address(true));
-  acceptor_.bind(endpoint);
-  acceptor_.listen();
-  port_ = acceptor_.local_endpoint().port();
-  if (!address.is_loopback()) {
-    spdlog::warn("http: bound to {}, which is not a loopback address: other machines can watch",
-                 config_.host);
-  }
+  port_ = ListenOn(acceptor_, config_.host, static_cast<uint16_t>(config_.port), "http: ",
+                   "other machines can watch");
   server_.AddRoomObserver(this);
   spdlog::info("http: viewer at http://{}:{}/ (max {} connections, viewer queue {} bytes)",
                config_.host, port_, config_.max_connections, config_.viewer_max_queued_bytes);
@@ -332,7 +324,7 @@ HttpServer::Feed& HttpServer::FeedOf(const Room& room) {
   if (!feed.header) {
     ReplayHeader h;
     h.map = room.spec().map;
-    h.world = room.world().config();
+    SetHeaderWorld(room.world(), &h);
     h.seed = room.spec().seed;
     h.policy = "live";
     h.version = SKYLANE_VERSION;

@@ -5,13 +5,14 @@
 #include <algorithm>
 
 #include "common/core/rules.h"
+#include "common/drp/world_factory.h"
 
 namespace skylane::server {
 
 Lockstep::Lockstep(RoomSpec spec, std::shared_ptr<const Graph> graph, LockstepListener& listener,
                    uint32_t evict_after, std::function<Clock::time_point()> clock)
     : spec_(std::move(spec)),
-      world_(std::move(graph), RoomWorldConfig(spec_)),
+      world_(MakeWorld(std::move(graph), RoomWorldConfig(spec_), RoomDrpConfig(spec_))),
       listener_(listener),
       evict_after_(evict_after),
       clock_(std::move(clock)),

@@ -12,7 +12,7 @@ namespace {
 ReplayHeader HeaderOf(const Room& room) {
   ReplayHeader h;
   h.map = room.spec().map;
-  h.world = room.world().config();
+  SetHeaderWorld(room.world(), &h);
   h.seed = room.spec().seed;
   h.policy = "room " + room.name();
   h.version = SKYLANE_VERSION;

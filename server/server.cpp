@@ -7,10 +7,9 @@
 #include <optional>
 
 #include "common/core/graph.h"
-#include "common/maps/drp_map.h"
 #include "common/maps/map_file.h"
-#include "common/paths/shortest_paths.h"
 #include "server/http_server.h"
+#include "server/listen.h"
 #include "server/room_recorder.h"
 
 namespace skylane::server {
@@ -24,7 +23,7 @@ Server::Server(asio::io_context& io, ServerConfig config)
       acceptor_(io),
       accept_backoff_(io),
       sweep_timer_(io),
-      catalog_(config_.maps_dir, config_.max_map_file_bytes) {
+      rooms_factory_(config_) {
   if (config_.rooms.empty()) config_.rooms.push_back(DefaultRoom());
   for (const auto& spec : config_.rooms) {
     wire::ErrorCode code;
@@ -51,17 +50,7 @@ Server::~Server() {
 }
 
 uint16_t Server::Listen() {
-  const auto address = asio::ip::make_address(config_.host);
-  const asio::ip::tcp::endpoint endpoint(address, config_.port);
-  acceptor_.open(endpoint.protocol());
-  acceptor_.set_option(asio::ip::tcp::acceptor::reuse_address(true));
-  acceptor_.bind(endpoint);
-  acceptor_.listen();
-  port_ = acceptor_.local_endpoint().port();
-  if (!address.is_loopback()) {
-    spdlog::warn("bound to {}, which is not a loopback address: other machines can connect",
-                 config_.host);
-  }
+  port_ = ListenOn(acceptor_, config_.host, config_.port, "", "other machines can connect");
   spdlog::info("listening on {}:{} ({} room(s), max {} connections, frame limit {} bytes)",
                config_.host, port_, rooms_.size(), config_.max_connections, config_.max_frame_size);
   Accept();
@@ -203,48 +192,6 @@ std::shared_ptr<Session> Server::FindSession(const Session& session) const {
   return it == sessions_.end() ? nullptr : it->second;
 }
 
-namespace {
-
-constexpr char kDrpKey[] = "drp/";  // maps_ key prefix of DRP map folders (never a plain name)
-constexpr int kDrpTimeLimit = 100;
-
-// The maps_ key of a room's map: DRP rooms name a folder of maps_dir/drp.
-std::string MapKey(const RoomSpec& spec) {
-  return spec.rules == RuleSet::kDrp ? kDrpKey + spec.map : spec.map;
-}
-
-// A DRP map folder maps_dir/drp/NAME (NAME is a plain name); the error names no path.
-Map LoadDrpRoomMap(const std::string& maps_dir, const std::string& name) {
-  try {
-    return LoadDrpMapNamed(maps_dir + "/drp", name);
-  } catch (const std::exception& e) {
-    spdlog::warn("DRP map '{}' cannot be loaded: {}", name, e.what());
-    throw MapRequestError("unknown or unreadable DRP map '" + name +
-                          "' (DRP rooms name a map_NAME folder of the server's maps/drp)");
-  }
-}
-
-}  // namespace
-
-const Map& Server::GetMap(const std::string& name) {
-  const auto it = maps_.find(name);
-  if (it != maps_.end()) return it->second;
-  if (name.rfind(kDrpKey, 0) == 0) {
-    Map map = LoadDrpRoomMap(config_.maps_dir, name.substr(sizeof(kDrpKey) - 1));
-    default_max_steps_[name] = kDrpTimeLimit;
-    spdlog::info("loaded DRP map {} ({} nodes, {} edges)", name, map.graph->NumNodes(),
-                 map.graph->NumEdges());
-    return maps_.emplace(name, std::move(map)).first->second;
-  }
-  std::string path = config_.maps_dir + "/" + name + ".json";
-  if (!std::filesystem::exists(path)) path = ResolveMapPath(name);
-  Map map = LoadMap(path);
-  default_max_steps_[name] = DefaultMaxSteps(ShortestPaths(map.graph));
-  spdlog::info("loaded map {} from {} ({} nodes, {} edges)", name, path, map.graph->NumNodes(),
-               map.graph->NumEdges());
-  return maps_.emplace(name, std::move(map)).first->second;
-}
-
 Room* Server::FindRoom(const std::string& name) {
   for (auto& r : rooms_) {
     if (r->name() == name) return r.get();
@@ -289,15 +236,17 @@ bool Server::CheckNewRoom(const RoomSpec& spec, ParticipantId creator, wire::Err
 
 Room* Server::CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& error) {
   if (!CheckNewRoom(spec, kNobody, code, error)) return nullptr;
-  const Map* map = nullptr;
-  try {
-    map = &GetMap(MapKey(spec));
-  } catch (const std::exception& e) {
-    code = wire::BAD_ROOM_CONFIG;
-    error = "unknown or unreadable map '" + spec.map + "': " + e.what();
-    return nullptr;
+  const RoomFactory::LoadedMap* map = rooms_factory_.Cached(spec);
+  if (map == nullptr) {
+    try {
+      map = &rooms_factory_.Insert(spec, rooms_factory_.Load(spec, /*from_client=*/false));
+    } catch (const std::exception& e) {
+      code = wire::BAD_ROOM_CONFIG;
+      error = "unknown or unreadable map '" + spec.map + "': " + e.what();
+      return nullptr;
+    }
   }
-  return CreateRoomOnMap(std::move(spec), *map, kNobody, code, error);
+  return AddRoom(std::move(spec), *map, kNobody, code, error);
 }
 
 void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone done) {
@@ -316,9 +265,8 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
          "Welcome.maps for the names");
     return;
   }
-  const auto cached = maps_.find(MapKey(spec));
-  if (cached != maps_.end()) {
-    Room* room = CreateRoomOnMap(std::move(spec), cached->second, owner, code, error);
+  if (const RoomFactory::LoadedMap* cached = rooms_factory_.Cached(spec)) {
+    Room* room = AddRoom(std::move(spec), *cached, owner, code, error);
     done(room, code, error);
     return;
   }
@@ -326,23 +274,16 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
   std::weak_ptr<bool> alive = alive_;
   asio::post(loader_, [this, alive, owner, spec = std::move(spec), creator = std::move(creator),
                        done = std::move(done)]() mutable {
-    std::optional<Map> map;
-    int max_steps = 0;
+    std::optional<RoomFactory::LoadedMap> map;
     std::string load_error;
     try {
-      if (spec.rules == RuleSet::kDrp) {
-        map = LoadDrpRoomMap(config_.maps_dir, spec.map);
-        max_steps = kDrpTimeLimit;
-      } else {
-        map = catalog_.LoadForClient(spec.map);
-        max_steps = DefaultMaxSteps(ShortestPaths(map->graph));  // CPU-heavy on big maps
-      }
+      map = rooms_factory_.Load(spec, /*from_client=*/true);
     } catch (const std::exception& e) {
       map.reset();
       load_error = e.what();
     }
     asio::post(io_, [this, alive, owner, spec = std::move(spec), creator = std::move(creator),
-                     done = std::move(done), map = std::move(map), max_steps,
+                     done = std::move(done), map = std::move(map),
                      load_error = std::move(load_error)]() mutable {
       if (alive.expired() || shutting_down_) return;
       const auto s = creator.lock();
@@ -351,20 +292,13 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
         done(nullptr, wire::BAD_ROOM_CONFIG, load_error);
         return;
       }
-      const std::string key = MapKey(spec);
-      auto it = maps_.find(key);
-      if (it == maps_.end()) {
-        spdlog::info("loaded map {} for {} ({} nodes, {} edges)", key, s->label(),
-                     map->graph->NumNodes(), map->graph->NumEdges());
-        it = maps_.emplace(key, std::move(*map)).first;
-        default_max_steps_[key] = max_steps;
-      }
+      const RoomFactory::LoadedMap& loaded = rooms_factory_.Insert(spec, std::move(*map));
       wire::ErrorCode code = wire::ERROR_NONE;
       std::string error;
       Room* room = nullptr;
       try {
         room = CheckNewRoom(spec, owner, code, error)
-                   ? CreateRoomOnMap(std::move(spec), it->second, owner, code, error)
+                   ? AddRoom(std::move(spec), loaded, owner, code, error)
                    : nullptr;
       } catch (const std::exception& e) {  // the creator always gets an answer
         spdlog::error("{}: creating a room failed: {}", s->label(), e.what());
@@ -377,72 +311,12 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
   });
 }
 
-Room* Server::CreateRoomOnMap(RoomSpec spec, const Map& map_ref, ParticipantId creator,
-                              wire::ErrorCode& code, std::string& error) {
-  const Map* map = &map_ref;
-  const int nodes = map->graph->NumNodes();
-  if (spec.num_drones < 1 || spec.num_drones > nodes ||
-      spec.num_drones > static_cast<int>(config_.max_drones_per_room)) {
-    code = wire::BAD_ROOM_CONFIG;
-    error = "num_drones " + std::to_string(spec.num_drones) + " must be in 1.." +
-            std::to_string(std::min<int>(nodes, config_.max_drones_per_room)) + " for map '" +
-            spec.map + "'";
-    return nullptr;
-  }
-  if (spec.max_steps < 0 || spec.max_steps > kMaxEpisodeSteps) {
-    code = wire::BAD_ROOM_CONFIG;
-    error = "max_steps must be in 0.." + std::to_string(kMaxEpisodeSteps) +
-            " (0 = the map's default), got " + std::to_string(spec.max_steps);
-    return nullptr;
-  }
-  if (!spec.starts.empty() || !spec.goals.empty()) {
-    std::string bad;
-    if (spec.rules != RuleSet::kDrp) {
-      bad = "starts/goals (a fixed task) are for DRP rooms only";
-    } else if (spec.starts.size() != static_cast<size_t>(spec.num_drones) ||
-               spec.goals.size() != static_cast<size_t>(spec.num_drones)) {
-      bad = std::to_string(spec.starts.size()) + " starts and " +
-            std::to_string(spec.goals.size()) + " goals for " + std::to_string(spec.num_drones) +
-            " drones";
-    }
-    for (const auto* list : {&spec.starts, &spec.goals}) {
-      for (NodeId v : *list) {
-        if (bad.empty() && (v < 0 || v >= nodes)) {
-          bad = "node " + std::to_string(v) + " of starts/goals is out of range 0.." +
-                std::to_string(nodes - 1);
-        }
-      }
-    }
-    if (!bad.empty()) {
-      code = wire::BAD_ROOM_CONFIG;
-      error = bad;
-      return nullptr;
-    }
-  }
-  if (spec.max_steps == 0) spec.max_steps = default_max_steps_.at(MapKey(spec));
-  if (spec.step_timeout_ms == 0) spec.step_timeout_ms = config_.step_timeout_ms;
-  Room::Options options;
-  options.evict_after_timeouts = config_.evict_after_timeouts;
-  options.max_policy_bytes = config_.max_policy_bytes;
-  options.creator = creator;
-  // The world checks the rest of the configuration (DRP settings and the like); a refusal there
-  // is the client's bad config, never an internal error, and leaves no room behind.
-  std::unique_ptr<Room> room;
-  try {
-    room = std::make_unique<Room>(io_, spec, *map, options);
-  } catch (const std::invalid_argument& e) {
-    code = wire::BAD_ROOM_CONFIG;
-    error = std::string("room config refused: ") + e.what();
-    return nullptr;
-  }
+Room* Server::AddRoom(RoomSpec spec, const RoomFactory::LoadedMap& map, ParticipantId creator,
+                      wire::ErrorCode& code, std::string& error) {
+  std::unique_ptr<Room> room = rooms_factory_.Make(io_, std::move(spec), map, creator, code, error);
+  if (!room) return nullptr;
   rooms_.push_back(std::move(room));
   for (RoomObserver* o : room_observers_) rooms_.back()->AddObserver(o);
-  spdlog::info(
-      "room {} created: rules {}, map {}, {} drones, seed {}, vanish_at_goal {}, on_collision {}, "
-      "max_steps {}, step timeout {} ms, max episodes {}",
-      spec.name, ToString(spec.rules), spec.map, spec.num_drones, spec.seed, spec.vanish_at_goal,
-      ToString(spec.on_collision), spec.max_steps, spec.step_timeout_ms,
-      spec.max_episodes == 0 ? std::string("unlimited") : std::to_string(spec.max_episodes));
   return rooms_.back().get();
 }
 
@@ -452,17 +326,7 @@ std::vector<wire::RoomInfo> Server::RoomInfos() const {
   return out;
 }
 
-std::vector<std::string> Server::MapNames() const {
-  std::vector<std::string> names = catalog_.names();
-  for (const auto& [name, map] : maps_) {
-    if (IsPlainMapName(name) &&
-        !std::binary_search(catalog_.names().begin(), catalog_.names().end(), name)) {
-      names.push_back(name);
-    }
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> Server::MapNames() const { return rooms_factory_.MapNames(); }
 
 wire::Limits Server::LimitsMessage() const {
   wire::Limits l;

@@ -1,4 +1,5 @@
-// The skylane daemon: accepts connections, owns the sessions, the maps and the rooms.
+// The skylane daemon: accepts connections, owns the sessions and the rooms (made by its room
+// factory, which keeps the maps).
 #pragma once
 
 #include <boost/asio.hpp>
@@ -14,6 +15,7 @@
 #include "server/dispatcher.h"
 #include "server/map_catalog.h"
 #include "server/room.h"
+#include "server/room_factory.h"
 #include "server/room_observer.h"
 #include "server/server_config.h"
 #include "server/session.h"
@@ -67,12 +69,12 @@ class Server {
 
  private:
   void Accept();
-  const Map& GetMap(const std::string& name);  // start-up rooms: loads once; throws MapError
   // Name, uniqueness, room-count and per-client quota checks that need no map.
   bool CheckNewRoom(const RoomSpec& spec, ParticipantId creator, wire::ErrorCode& code,
                     std::string& error) const;
-  Room* CreateRoomOnMap(RoomSpec spec, const Map& map, ParticipantId creator, wire::ErrorCode& code,
-                        std::string& error);
+  // Builds the room through the factory and keeps it (observers attached).
+  Room* AddRoom(RoomSpec spec, const RoomFactory::LoadedMap& map, ParticipantId creator,
+                wire::ErrorCode& code, std::string& error);
   // Periodic checks: idle clients, overdue frames, clients' rooms left empty.
   void StartSweep();
   void Sweep();
@@ -89,9 +91,7 @@ class Server {
   uint64_t next_session_id_ = 1;
   bool shutting_down_ = false;
   std::map<uint64_t, std::shared_ptr<Session>> sessions_;
-  std::map<std::string, Map> maps_;               // by the name (or config path) rooms give
-  std::map<std::string, int> default_max_steps_;  // per maps_ key
-  MapCatalog catalog_;
+  RoomFactory rooms_factory_;  // the maps rooms name, and how a room is made
   std::vector<std::unique_ptr<Room>> rooms_;
   std::map<const Room*, std::chrono::steady_clock::time_point> empty_since_;  // clients' rooms
   std::vector<RoomObserver*> room_observers_;

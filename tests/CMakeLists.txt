@@ -17,11 +17,11 @@ file(GLOB SKYLANE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_t
 # learning tests, which read no untrusted input and take most of a sanitized run's time, run in
 # the Release pass only.
 set(SKYLANE_SANITIZED_TESTS
-    world_test rules_test drp_episode_test map_test drp_map_test scenario_test
+    world_test rules_test rule_set_test drp_episode_test map_test drp_map_test scenario_test
     shortest_paths_test path_checker_test replay_test encoder_test frame_codec_test lockstep_test
     server_bad_input_test server_hostile_test server_config_test server_map_request_test
     room_recorder_test net_transcript_test net_latency_test net_policy_guard_test
-    http_viewer_test file_read_test server_hardening_test client_stall_test)
+    http_viewer_test file_read_test server_hardening_test client_stall_test listen_test)
 set(SKYLANE_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 foreach(src ${SKYLANE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -29,7 +29,8 @@ foreach(src ${SKYLANE_TEST_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   file(READ ${src} test_text)
-  foreach(pair "common/core/|skylane_core" "common/maps/|skylane_maps" "common/paths/|skylane_paths"
+  foreach(pair "common/core/|skylane_core" "common/maps/|skylane_maps" "common/drp/|skylane_drp"
+               "common/paths/|skylane_paths"
                "common/policy/|skylane_policy" "common/solver/|skylane_solver"
                "common/learn/|skylane_learn" "common/train/|skylane_train"
                "common/replay/|skylane_replay" "common/env/|skylane_env" "proto/|skylane_proto"

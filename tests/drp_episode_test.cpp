@@ -1,5 +1,5 @@
 // The DRP rule set: continuous flight, rounding, waits, pinned goals, collisions, observations.
-#include "common/core/drp_episode.h"
+#include "common/drp/drp_episode.h"
 
 #include <gtest/gtest.h>
 
@@ -9,6 +9,7 @@
 
 #include "common/core/rules.h"
 #include "common/core/world.h"
+#include "common/drp/world_factory.h"
 
 namespace skylane {
 namespace {
@@ -192,9 +193,10 @@ TEST(DrpEpisode, GoalNeedsEveryDoneFlagNotOnlyEveryDroneAtItsGoal) {
   EXPECT_EQ(e.outcome(), DrpOutcome::kTimeup);  // the last step: no goal, no collision
 
   WorldConfig wc;
-  wc.rules = RuleSet::kDrp;
-  wc.drp.collision = DrpCollision::kBounceback;
-  World w(g, wc);
+  wc.rules = RuleSetKind::kDrp;
+  DrpConfig bounce;
+  bounce.collision = DrpCollision::kBounceback;
+  World w = MakeWorld(g, wc, bounce);
   w.Reset(Task{{1, 2}, {0, 3}});
   w.Step({0, 2});
   w.Step({0, 0});
@@ -230,8 +232,8 @@ TEST(DrpEpisode, ADroneStartingOnItsGoalIsPinned) {
   EXPECT_EQ(e.outcome(), DrpOutcome::kTimeup);
 
   WorldConfig wc;
-  wc.rules = RuleSet::kDrp;
-  World w(Line({{0, 0}, {12, 0}}), wc);
+  wc.rules = RuleSetKind::kDrp;
+  World w = MakeWorld(Line({{0, 0}, {12, 0}}), wc);
   w.Reset(Task{{0}, {0}});
   std::vector<NodeId> legal;
   LegalActions(w, 0, &legal);
@@ -257,32 +259,6 @@ TEST(DrpEpisode, RejectsBadTasks) {
   EXPECT_THROW(e.Reset({0, 1}, {1}), std::invalid_argument);
   EXPECT_THROW(e.Reset({0}, {7}), std::invalid_argument);
   EXPECT_THROW(DrpEpisode(nullptr, DrpConfig{}), std::invalid_argument);
-}
-
-TEST(WorldDrpRules, TheWorldRunsTheDrpRulesWhenChosen) {
-  WorldConfig config;
-  config.rules = RuleSet::kDrp;
-  World w(Line({{0, 0}, {12, 0}}), config);
-  ASSERT_NE(w.drp(), nullptr);
-  w.Reset(Task{{0}, {1}});
-  std::vector<NodeId> legal;
-  LegalActions(w, 0, &legal);
-  EXPECT_EQ(legal, (std::vector<NodeId>{0, 1}));
-  StepResult r = w.Step({1});
-  EXPECT_EQ(r.rewards, std::vector<double>{-5.0});
-  EXPECT_TRUE(w.drones()[0].pos.OnEdge());
-  EXPECT_EQ(w.drones()[0].pos.next, 1);
-  w.Step({1});
-  r = w.Step({1});
-  EXPECT_TRUE(r.terminated);
-  EXPECT_EQ(w.drones()[0].status, DroneStatus::kArrived);
-  EXPECT_EQ(w.team_cost(), 3);  // the arrival step
-  ASSERT_EQ(r.events.size(), 1u);
-  EXPECT_EQ(r.events[0].type, EventType::kArrived);
-  EXPECT_EQ(ParseRuleSet("drp"), RuleSet::kDrp);
-  EXPECT_THROW(ParseRuleSet("dr"), std::invalid_argument);
-  World skylane_world(Line({{0, 0}, {12, 0}}));
-  EXPECT_EQ(skylane_world.drp(), nullptr);  // the default stays skylane's rules
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // Maps in the DRP layout: the reference's coordinate rule, edges, errors.
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_map.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>

@@ -1,5 +1,5 @@
 // The optimal solver under DRP rules against an exhaustive search through the rules themselves.
-#include "common/solver/drp_optimal.h"
+#include "common/drp/drp_optimal.h"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,10 @@
 #include <string>
 #include <utility>
 
-#include "common/core/drp_episode.h"
-#include "common/maps/drp_map.h"
-#include "common/solver/drp_planner.h"
-#include "common/solver/drp_space_time.h"
+#include "common/drp/drp_episode.h"
+#include "common/drp/drp_map.h"
+#include "common/drp/drp_planner.h"
+#include "common/drp/drp_space_time.h"
 
 namespace skylane {
 namespace {

@@ -1,5 +1,5 @@
 // The planner under DRP rules: exact flights, the challenge's lower bound, collision-free plans.
-#include "common/solver/drp_planner.h"
+#include "common/drp/drp_planner.h"
 
 #include <gtest/gtest.h>
 
@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "common/core/drp_episode.h"
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_episode.h"
+#include "common/drp/drp_map.h"
 
 namespace skylane {
 namespace {

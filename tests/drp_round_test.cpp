@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <random>
 
-#include "common/core/python_round.h"
+#include "common/drp/python_round.h"
 
 namespace skylane {
 namespace {

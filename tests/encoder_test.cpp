@@ -13,6 +13,8 @@
 #include "common/core/world.h"
 #include "common/learn/dqn.h"
 #include "common/learn/dqn_policy.h"
+#include "common/learn/dqn_metadata.h"
+#include "common/learn/dqn_weights.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "device_inputs.h"

@@ -278,7 +278,7 @@ TEST(HttpViewer, DrpRoomIsStreamedAndRecorded) {
       std::filesystem::temp_directory_path() / ("skylane-http-drp-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   server::RoomSpec drp = Spec("d", "map_3x3", 2);
-  drp.rules = RuleSet::kDrp;
+  drp.rules = RuleSetKind::kDrp;
   drp.drp_collision = DrpCollision::kBounceback;
   auto config = nettest::Config({drp});
   config.http.replay_dir = dir.string();
@@ -298,8 +298,8 @@ TEST(HttpViewer, DrpRoomIsStreamedAndRecorded) {
   EXPECT_EQ(json::parse(body)["rooms"][0]["rules"], "drp");
   server.reset();
   const Replay replay = ReadReplay((dir / answer["recording"].get<std::string>()).string());
-  EXPECT_EQ(replay.header.world.rules, RuleSet::kDrp);
-  EXPECT_EQ(replay.header.world.drp.collision, DrpCollision::kBounceback);
+  EXPECT_EQ(replay.header.world.rules, RuleSetKind::kDrp);
+  EXPECT_EQ(replay.header.drp.collision, DrpCollision::kBounceback);
   std::filesystem::remove_all(dir);
 }
 

@@ -12,6 +12,7 @@
 
 #include "common/core/task.h"
 #include "common/core/world.h"
+#include "common/drp/world_factory.h"
 #include "common/replay/replay_check.h"
 #include "common/replay/replay_lines.h"
 #include "common/replay/replay_reader.h"
@@ -36,7 +37,7 @@ std::shared_ptr<const Graph> Square() {  // 0-1-2-3-0, edges of 1 and 2 steps
 // it as episode `episode`, then closes the file.
 void FlyAndRecord(ReplayWriter* w, const ReplayHeader& h, int episode, const Task& task,
                   const std::vector<std::vector<NodeId>>& plan) {
-  World world(h.graph, h.world);
+  World world = MakeWorld(h.graph, h.world, h.drp);
   w->BeginEpisode(episode, task);
   world.Reset(task);
   for (const auto& a : plan) {
@@ -99,7 +100,7 @@ TEST(Replay, SvgGivesEveryDroneBeyondThePaletteAWholeColour) {
   }
   {
     ReplayWriter w(path, h);
-    World world(h.graph, h.world);
+    World world = MakeWorld(h.graph, h.world, h.drp);
     world.Reset(task);
     w.BeginEpisode(0, task);
     const StepResult r = world.Step(task.goals);
@@ -133,7 +134,7 @@ TEST(Replay, AnAbortedEpisodeChecksOnlyWhenMarkedSo) {
   h.world.max_steps = 20;
   {
     ReplayWriter w(path, h);
-    World world(h.graph, h.world);
+    World world = MakeWorld(h.graph, h.world, h.drp);
     const Task task{{0, 3}, {3, 0}};
     world.Reset(task);
     w.BeginEpisode(0, task);
@@ -180,10 +181,10 @@ TEST(Replay, DrpEpisodeRoundTripsAndChecks) {
   h.policy = "fixed";
   h.version = "test";
   h.graph = DrpSquare();
-  h.world.rules = RuleSet::kDrp;
+  h.world.rules = RuleSetKind::kDrp;
   h.world.vanish_at_goal = false;
   h.world.max_steps = 20;
-  h.world.drp.collision = DrpCollision::kBounceback;
+  h.drp.collision = DrpCollision::kBounceback;
   const Task task{{0, 3}, {3, 0}};
   {
     ReplayWriter w(path, h);
@@ -192,9 +193,9 @@ TEST(Replay, DrpEpisodeRoundTripsAndChecks) {
   }
   const Replay r = ReadReplay(path);
   EXPECT_EQ(r.header.rules, "drp");
-  EXPECT_EQ(r.header.world.rules, RuleSet::kDrp);
-  EXPECT_EQ(r.header.world.drp.collision, DrpCollision::kBounceback);
-  EXPECT_EQ(r.header.world.drp.speed, h.world.drp.speed);
+  EXPECT_EQ(r.header.world.rules, RuleSetKind::kDrp);
+  EXPECT_EQ(r.header.drp.collision, DrpCollision::kBounceback);
+  EXPECT_EQ(r.header.drp.speed, h.drp.speed);
   ASSERT_EQ(r.episodes.size(), 1u);
   ASSERT_GE(r.episodes[0].steps.size(), 2u);
   const ReplayDrpDrone& mid = r.episodes[0].steps[0].drp[0];  // halfway along 0->1
@@ -223,7 +224,7 @@ TEST(Replay, DrpEpisodeRoundTripsAndChecks) {
   // A header claiming other rules than its world's is refused before a file is written.
   const std::string other = ::testing::TempDir() + "/claims-drp.jsonl";
   std::filesystem::remove(other);
-  h.world.rules = RuleSet::kSkylane;
+  h.world.rules = RuleSetKind::kSkylane;
   h.rules = "drp";
   EXPECT_THROW(ReplayWriter(other, h), std::invalid_argument);
   EXPECT_FALSE(std::filesystem::exists(other));

@@ -131,16 +131,16 @@ TEST(ServerConfig, ReadsDrpRooms) {
       "drp.json");
   ASSERT_EQ(cfg.rooms.size(), 1u);
   const RoomSpec& r = cfg.rooms[0];
-  EXPECT_EQ(r.rules, RuleSet::kDrp);
+  EXPECT_EQ(r.rules, RuleSetKind::kDrp);
   EXPECT_EQ(r.drp_collision, DrpCollision::kBounceback);
   EXPECT_EQ(r.starts, (std::vector<NodeId>{0, 2, 6}));
   EXPECT_EQ(r.goals, (std::vector<NodeId>{8, 6, 0}));
   const WorldConfig w = RoomWorldConfig(r);
-  EXPECT_EQ(w.rules, RuleSet::kDrp);
-  EXPECT_EQ(w.drp.collision, DrpCollision::kBounceback);
+  EXPECT_EQ(w.rules, RuleSetKind::kDrp);
+  EXPECT_EQ(RoomDrpConfig(r).collision, DrpCollision::kBounceback);
   EXPECT_EQ(
       ParseServerConfig(R"({"rooms": [{"name": "s", "num_drones": 2}]})", "s.json").rooms[0].rules,
-      RuleSet::kSkylane);
+      RuleSetKind::kSkylane);
   for (const auto& [text, entry] :
        {std::pair<std::string, std::string>{
             R"({"rooms": [{"name": "d", "num_drones": 2, "rules": "chess"}]})", "rooms[0].rules"},

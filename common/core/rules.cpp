@@ -28,11 +28,7 @@ std::vector<NodeId> LegalActions(const Graph& graph, const DroneState& drone) {
 }
 
 void LegalActions(const World& world, DroneId i, std::vector<NodeId>* out) {
-  if (const DrpEpisode* drp = world.drp()) {
-    drp->AvailActions(i, out);
-    return;
-  }
-  LegalActions(world.graph(), world.drones()[i], out);
+  world.LegalActions(i, out);
 }
 
 std::vector<bool> LegalActionMask(const Graph& graph, const DroneState& drone) {

@@ -1,5 +1,5 @@
 # skylane_maps: the map and scenario files, the DRP importer and layout, the map generator.
-skylane_library(maps SOURCES drp_map.cpp json_input.cpp map_file.cpp map_generator.cpp
+skylane_library(maps SOURCES json_input.cpp map_file.cpp map_generator.cpp
                              map_import.cpp scenario.cpp
                 DEPS skylane_core PRIVATE_DEPS nlohmann_json::nlohmann_json)
 # Where the shipped maps live (tools and tests find them through this, never through the cwd).

@@ -44,7 +44,7 @@ std::unique_ptr<Policy> MakeSearchPolicy(const PolicyContext& context,
                                          const std::string& rule = "improved");
 
 // Registers kSearchPolicyFormat (bytes: the rule name). The learned formats register themselves
-// from the learn library (RegisterBuiltinPolicies in common/learn/dqn_policy.h).
+// from the learn library (RegisterBuiltinPolicies in common/learn/dqn_format.h).
 void RegisterSearchPolicies(PolicyRegistry& registry);
 
 }  // namespace skylane

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "common/core/rules.h"
+
 namespace skylane {
 
 SearchRule ParseSearchRule(const std::string& text) {
@@ -86,17 +88,6 @@ SearchPriority SearchPolicy::Priority(const Observation& obs, DroneId drone) con
   return SearchPriority{paths_->Distance(d.pos.node, d.goal), drone};
 }
 
-namespace {
-
-// True when drone d physically holds its node (an active drone AT a node, or a parked one).
-bool Holds(const DroneState& d, bool vanish_at_goal) {
-  if (d.pos.OnEdge()) return false;
-  if (d.Active()) return true;
-  return d.status == DroneStatus::kArrived && !vanish_at_goal;
-}
-
-}  // namespace
-
 int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
                              std::vector<int>* escape) const {
   // escape[x] = steps from x to the nearest node off every shortest path of j, never passing
@@ -128,7 +119,8 @@ int SearchPolicy::EscapeCost(const Observation& obs, DroneId i, DroneId j,
   std::vector<char> closed(num_nodes, 0);
   closed[pj] = 1;
   for (DroneId k = 0; k < static_cast<DroneId>(obs.drones.size()); ++k) {
-    if (k != i && k != j && Holds(obs.drones[k], config_.vanish_at_goal)) {
+    if (k != i && k != j &&
+        OccupiesNode(obs.drones[k], obs.drones[k].pos.node, config_.vanish_at_goal)) {
       closed[obs.drones[k].pos.node] = 1;
     }
   }
@@ -174,7 +166,7 @@ void SearchPolicy::Simulate(const Observation& obs, DroneId want, Plan* plan) co
   std::vector<DroneId> occupant(num_nodes, kNoDrone);
   for (DroneId j = 0; j < n; ++j) {
     const DroneState& d = obs.drones[j];
-    if (Holds(d, config_.vanish_at_goal) && occupant[d.pos.node] == kNoDrone) {
+    if (OccupiesNode(d, d.pos.node, config_.vanish_at_goal) && occupant[d.pos.node] == kNoDrone) {
       occupant[d.pos.node] = j;
     }
     if (!d.Active()) {

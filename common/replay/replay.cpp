@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include "common/drp/drp_rules.h"
+
 namespace skylane {
 
 namespace {
@@ -18,6 +20,11 @@ void MixValue(uint64_t* h, T v) {
   Mix(h, &v, sizeof v);
 }
 }  // namespace
+
+void SetHeaderWorld(const World& world, ReplayHeader* header) {
+  header->world = world.config();
+  if (const DrpEpisode* drp = DrpEpisodeOf(world)) header->drp = drp->config();
+}
 
 ReplayDrpDrone ToReplay(const DrpDrone& d) {
   return {d.x, d.y, d.at, d.start, d.target, d.reached, d.done};

@@ -10,6 +10,7 @@
 #include "common/core/graph.h"
 #include "common/core/task.h"
 #include "common/core/world.h"
+#include "common/drp/drp_episode.h"
 
 namespace skylane {
 
@@ -20,6 +21,7 @@ struct ReplayHeader {
   std::string map_hash;           // MapHash of the graph below
   std::string rules = "skylane";  // as read; a writer writes ToString(world.rules)
   WorldConfig world;
+  DrpConfig drp;  // DRP worlds only: speed, collision mode, reward table (time limit = max_steps)
   uint64_t seed = 0;
   std::string policy;
   std::string version;  // skylane's version that wrote the file
@@ -63,6 +65,9 @@ struct Replay {
   ReplayHeader header;
   std::vector<ReplayEpisode> episodes;
 };
+
+// Sets the header's rules from a world: its configuration and, in a DRP world, its DRP options.
+void SetHeaderWorld(const World& world, ReplayHeader* header);
 
 // A DRP drone's recorded state.
 ReplayDrpDrone ToReplay(const DrpDrone& d);

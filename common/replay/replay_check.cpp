@@ -2,6 +2,9 @@
 
 #include <sstream>
 
+#include "common/drp/drp_rules.h"
+#include "common/drp/world_factory.h"
+
 namespace skylane {
 
 namespace {
@@ -22,7 +25,7 @@ std::string Describe(const ReplayDrpDrone& d) {
 
 ReplayCheck CheckReplay(const Replay& replay) {
   ReplayCheck out;
-  World world(replay.header.graph, replay.header.world);
+  World world = MakeWorld(replay.header.graph, replay.header.world, replay.header.drp);
   for (const ReplayEpisode& ep : replay.episodes) {
     ++out.episodes;
     auto diff = [&](int t, const std::string& what) {
@@ -55,7 +58,7 @@ ReplayCheck CheckReplay(const Replay& replay) {
           same = false;
         }
       }
-      if (const DrpEpisode* drp = world.drp(); drp != nullptr && same) {
+      if (const DrpEpisode* drp = DrpEpisodeOf(world); drp != nullptr && same) {
         if (s.drp.size() != drp->drones().size()) {
           diff(s.t, "no DRP state recorded for a DRP world");
           same = false;

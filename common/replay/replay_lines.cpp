@@ -3,6 +3,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "common/drp/drp_rules.h"
+
 namespace skylane {
 
 using nlohmann::json;
@@ -26,8 +28,8 @@ std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extr
          {"step_length", g.step_length()},
          {"nodes", nodes},
          {"edges", edges}};
-  if (header.world.rules == RuleSet::kDrp) {  // keys sort: a skylane header is unchanged
-    const DrpConfig& d = header.world.drp;
+  if (header.world.rules == RuleSetKind::kDrp) {  // keys sort: a skylane header is unchanged
+    const DrpConfig& d = header.drp;
     h["drp_collision"] = ToString(d.collision);
     h["drp_speed"] = d.speed;
     h["drp_rewards"] = {{"goal", d.rewards.goal},
@@ -60,7 +62,7 @@ std::string ReplayStepLine(const World& world, const std::vector<NodeId>& action
             {"drones", drones},
             {"events", events},
             {"team_reward", result.team_reward}};
-  if (const DrpEpisode* drp = world.drp()) {
+  if (const DrpEpisode* drp = DrpEpisodeOf(world)) {
     json points = json::array();
     for (const DrpDrone& d : drp->drones()) {
       points.push_back({d.x, d.y, d.at, d.start, d.target, d.reached, d.done});

@@ -133,8 +133,8 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
       } catch (const std::exception& e) {
         r.Fail("unsupported rules '" + h.rules + "'");
       }
-      if (h.world.rules == RuleSet::kDrp) {
-        DrpConfig& d = h.world.drp;
+      if (h.world.rules == RuleSetKind::kDrp) {
+        DrpConfig& d = h.drp;
         try {
           d.collision = ParseDrpCollision(r.Str(r.Field(j, "drp_collision"), "drp_collision"));
         } catch (const std::exception& e) {
@@ -253,7 +253,7 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
         s.events.push_back(ev);
       }
       s.team_reward = r.Real(r.Field(j, "team_reward"), "team_reward");
-      if (replay.header.world.rules == RuleSet::kDrp) {
+      if (replay.header.world.rules == RuleSetKind::kDrp) {
         const json& ps = r.Array(r.Field(j, "drp"), "drp", drones);
         if (static_cast<int>(ps.size()) != drones) r.Fail("one DRP state per drone expected");
         for (const json& p : ps) {

@@ -37,6 +37,7 @@ struct SearchNode {
 BestResponseResult SolveBestResponse(const World& world, DroneId free,
                                      std::span<Policy* const> policies, int64_t max_expanded,
                                      const ShortestPaths* paths) {
+  RequireSkylaneRules(world.rule_set().kind(), "SolveBestResponse (the exact best response)");
   const int n = world.NumDrones();
   if (free < 0 || free >= n) throw std::invalid_argument("SolveBestResponse: bad free drone");
   if (static_cast<int>(policies.size()) != n) {

@@ -7,7 +7,7 @@
 #include "common/solver/cbs_constraint.h"
 #include "common/solver/cbs_plan.h"
 #include "common/solver/conflict_table.h"
-#include "common/solver/space_time_astar.h"
+#include "common/solver/space_time_search.h"
 
 namespace skylane::cbs {
 

@@ -10,6 +10,7 @@
 #include "common/core/task.h"
 #include "common/learn/byte_io.h"
 #include "common/learn/dqn_policy.h"
+#include "common/learn/dqn_metadata.h"
 #include "common/solver/best_response.h"
 
 namespace skylane {

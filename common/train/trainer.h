@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "common/core/rng.h"
-#include "common/learn/decision_lookahead.h"
+#include "common/policy/rollout_policy.h"
 #include "common/learn/dqn.h"
 #include "common/learn/encoder.h"
 #include "common/paths/shortest_paths.h"

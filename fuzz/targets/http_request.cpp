@@ -103,7 +103,7 @@ struct Fixture {
     Check(r != nullptr, "the fuzz room exists");
     skylane::ReplayHeader h;
     h.map = r->spec().map;
-    h.world = r->world().config();
+    SetHeaderWorld(r->world(), &h);
     h.seed = r->spec().seed;
     h.policy = "fuzz";
     h.version = "fuzz";

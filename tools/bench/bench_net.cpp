@@ -31,6 +31,8 @@
 #include <vector>
 
 #include "client/client.h"
+#include "common/core/cpu_clock.h"
+#include "common/core/stats.h"
 #include "common/core/task.h"
 #include "common/core/world.h"
 #include "common/maps/map_file.h"
@@ -59,11 +61,9 @@ Percentiles Summarise(std::vector<double> v) {
   Percentiles p;
   p.n = v.size();
   if (v.empty()) return p;
-  std::sort(v.begin(), v.end());
-  auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))]; };
-  p.median = at(0.5);
-  p.p90 = at(0.9);
-  p.p99 = at(0.99);
+  p.median = Median(v);
+  p.p90 = Percentile(v, 0.9);
+  p.p99 = Percentile(v, 0.99);
   double s = 0;
   for (double x : v) s += x;
   p.mean = s / v.size();
@@ -189,13 +189,6 @@ void RunDroneClient(uint16_t port, const std::string& room_name, int count, bool
   } catch (const std::exception& e) {
     stats->error = e.what();
   }
-}
-
-// CPU seconds (user + system) of this whole process.
-double SelfCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
 // Reads exactly n bytes; `spin`: non-blocking reads in a loop instead of sleeping in recv.
@@ -395,7 +388,7 @@ int main(int argc, char** argv) {
         std::atomic<bool> stop{false};
         std::vector<DroneClientStats> st(clients);
         const double cpu0 = srv.CpuSeconds();
-        const double ccpu0 = SelfCpuSeconds();
+        const double ccpu0 = ProcessCpuSeconds();
         const auto t0 = Clock::now();
         {
           std::vector<std::thread> th;
@@ -414,7 +407,7 @@ int main(int argc, char** argv) {
         }
         const double net_s = Seconds(t0, Clock::now());
         const double net_cpu = srv.CpuSeconds() - cpu0;
-        const double client_cpu = SelfCpuSeconds() - ccpu0;
+        const double client_cpu = ProcessCpuSeconds() - ccpu0;
         for (auto& s : st) {
           if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
         }
@@ -446,7 +439,7 @@ int main(int argc, char** argv) {
       std::vector<DroneClientStats> bs(big_clients);
       std::atomic<bool> stop_big{false};
       const double bcpu0 = server.CpuSeconds();
-      const double ccpu0 = SelfCpuSeconds();
+      const double ccpu0 = ProcessCpuSeconds();
       const auto b0 = Clock::now();
       {
         std::vector<std::thread> th;
@@ -460,7 +453,7 @@ int main(int argc, char** argv) {
       }
       const double big_s = Seconds(b0, Clock::now());
       const double big_cpu = server.CpuSeconds() - bcpu0;
-      const double client_cpu = SelfCpuSeconds() - ccpu0;
+      const double client_cpu = ProcessCpuSeconds() - ccpu0;
       int64_t actions = 0;
       for (auto& s : bs) {
         actions += s.actions;

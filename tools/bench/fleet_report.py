@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 # Turns the result folder of tools/bench/fleet_bench.sh into the fleet section of
-# docs/BENCHMARKS.md (between its fleet markers) and prints the same table for the README.
+# docs/BENCHMARKS.md (between its fleet markers) and prints the same table for docs/results/fleets.md.
 # Standard library only.
 import json
 import os

@@ -5,9 +5,9 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "common/core/drp_episode.h"
+#include "common/drp/drp_episode.h"
 #include "common/core/file_read.h"
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_map.h"
 #include "recording.h"
 
 namespace skylane::drp {

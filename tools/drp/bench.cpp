@@ -5,11 +5,13 @@
 #include <stdexcept>
 #include <vector>
 
-#include "common/core/drp_episode.h"
 #include "common/core/rng.h"
 #include "common/core/task.h"
 #include "common/core/world.h"
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_episode.h"
+#include "common/drp/drp_map.h"
+#include "common/drp/drp_rules.h"
+#include "common/drp/world_factory.h"
 
 namespace skylane::drp {
 namespace {
@@ -41,9 +43,11 @@ BenchResult RunBench(const BenchOptions& options) {
     throw std::invalid_argument("--drones must be 1.." + std::to_string(nv) + " on " + options.map);
   }
   WorldConfig config;
-  config.rules = RuleSet::kDrp;
-  World world(map.graph, config);
-  DrpEpisode episode(map.graph, config.drp);
+  config.rules = RuleSetKind::kDrp;
+  const DrpConfig drp;
+  config.max_steps = drp.time_limit;
+  World world = MakeWorld(map.graph, config, drp);
+  DrpEpisode episode(map.graph, drp);
   Rng rng(options.seed);
   std::vector<NodeId> actions(options.drones);
   BenchResult r;
@@ -56,7 +60,7 @@ BenchResult RunBench(const BenchOptions& options) {
         world.Reset(GenerateTask(nv, options.drones, options.seed, task++));
         ++r.episodes;
       }
-      RandomActions(*world.drp(), rng, actions.data());
+      RandomActions(*DrpEpisodeOf(world), rng, actions.data());
       world.Step(actions);
     }
   } else {

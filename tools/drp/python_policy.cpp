@@ -10,8 +10,8 @@
 #include <stdexcept>
 
 #include "common/core/file_read.h"
-#include "common/maps/drp_map.h"
-#include "common/solver/drp_planner.h"
+#include "common/drp/drp_map.h"
+#include "common/drp/drp_planner.h"
 #include "recording.h"
 
 namespace skylane::drp {

@@ -7,18 +7,20 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "common/core/drp_episode.h"
 #include "common/core/file_read.h"
 #include "common/core/rng.h"
 #include "common/core/rules.h"
 #include "common/core/world.h"
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_episode.h"
+#include "common/drp/drp_map.h"
+#include "common/drp/drp_optimal.h"
+#include "common/drp/drp_planner.h"
+#include "common/drp/drp_rules.h"
+#include "common/drp/drp_space_time.h"
+#include "common/drp/world_factory.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
-#include "common/solver/drp_optimal.h"
-#include "common/solver/drp_planner.h"
-#include "common/solver/drp_space_time.h"
 #include "recording.h"
 
 namespace skylane::drp {
@@ -237,10 +239,9 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
                                "' (expected planner, optimal, search or random)");
     }
     WorldConfig config;
-    config.rules = RuleSet::kDrp;
-    config.drp = drp;
+    config.rules = RuleSetKind::kDrp;
     config.max_steps = drp.time_limit;
-    World world(m.map.graph, config);
+    World world = MakeWorld(m.map.graph, config, drp);
     ProblemScore ps;
     ps.problem = p;
     ps.lower_bound = DrpLowerBound(*m.flights, p.starts, p.goals);
@@ -258,7 +259,7 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
       }
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const DrpEpisode& drp_episode = *world.drp();
+      const DrpEpisode& drp_episode = *DrpEpisodeOf(world);
       int cost = 0, on_goal = 0;
       double distance = 0;
       for (const DrpDrone& d : drp_episode.drones()) {

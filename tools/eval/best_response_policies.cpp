@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/learn/dqn_policy.h"
+#include "common/learn/dqn_weights.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/best_response.h"
 #include "policy_registry.h"
@@ -100,6 +101,7 @@ class BestResponsePolicies : public EpisodePolicies {
 };
 
 std::unique_ptr<EpisodePolicies> MakeBestResponse(const PolicyContext& ctx) {
+  RequireSkylaneRules(ctx.world.rules, "--policy best-response");
   return std::make_unique<BestResponsePolicies>(ctx);
 }
 

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "common/learn/dqn_policy.h"
+#include "common/learn/dqn_weights.h"
 #include "common/policy/search_policy.h"
 #include "policy_registry.h"
 

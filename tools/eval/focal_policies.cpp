@@ -73,6 +73,7 @@ class FocalPolicies : public PlanReplayPolicies {
 };
 
 std::unique_ptr<EpisodePolicies> MakeFocal(const PolicyContext& ctx) {
+  RequireSkylaneRules(ctx.world.rules, "--policy focal");
   FocalOptions o = g_focal;
   o.pairwise_heuristic = o.pair_max_nodes > 0;
   o.vanish_at_goal = ctx.world.vanish_at_goal;

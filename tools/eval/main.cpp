@@ -13,7 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_map.h"
+#include "common/drp/world_factory.h"
 #include "common/maps/map_file.h"
 #include "common/maps/scenario.h"
 #include "common/paths/shortest_paths.h"
@@ -100,20 +101,21 @@ int main(int argc, char** argv) {
 
   try {
     const auto wall0 = std::chrono::steady_clock::now();
-    const bool drp = ParseRuleSet(rules) == RuleSet::kDrp;
+    const bool drp = ParseRuleSet(rules) == RuleSetKind::kDrp;
     const Map map = drp && std::filesystem::is_directory(map_arg)
                         ? LoadDrpMap(map_arg)
                         : LoadMap(ResolveMapPath(map_arg));
     auto paths = std::make_shared<const ShortestPaths>(map.graph);
     WorldConfig wc;
+    DrpConfig drp_config;
     wc.vanish_at_goal = !stay_at_goal;
     wc.on_collision = ParseCollisionMode(on_collision);
     wc.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*paths);
     if (drp) {
-      wc.rules = RuleSet::kDrp;
+      wc.rules = RuleSetKind::kDrp;
       wc.vanish_at_goal = false;  // DRP drones stay pinned at their goal
-      wc.drp.collision = ParseDrpCollision(drp_collision);
-      wc.max_steps = max_steps > 0 ? max_steps : wc.drp.time_limit;
+      drp_config.collision = ParseDrpCollision(drp_collision);
+      wc.max_steps = max_steps > 0 ? max_steps : drp_config.time_limit;
     }
 
     std::vector<Task> tasks;
@@ -141,14 +143,18 @@ int main(int argc, char** argv) {
     eval::PolicyContext ctx{&map, paths, wc};
     std::unique_ptr<eval::EpisodePolicies> policies = entry->make(ctx);
     std::optional<OptimalSolver> solver;
-    if (compare) solver.emplace(paths, eval::SolverOptionsFromFlags(wc));
+    if (compare) {
+      RequireSkylaneRules(wc.rules, "--compare-optimal (the exact CBS)");
+      solver.emplace(paths, eval::SolverOptionsFromFlags(wc));
+    }
 
-    World world(map.graph, wc);
+    World world = MakeWorld(map.graph, wc, drp_config);
     std::optional<ReplayWriter> recorder;
     if (!record_path.empty()) {
       ReplayHeader header;
       header.map = map.name;
       header.world = wc;
+      header.drp = drp_config;
       header.seed = seed;
       header.policy = policy_name;
       header.version = SKYLANE_VERSION;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Measures the search module and the optimal solver on the four paper maps with skylane-eval and
-# prints a markdown table (docs/SEARCH.md and the README hold its output).
+# prints a markdown table (docs/SEARCH.md and docs/results/search-module.md hold its output).
 #   usage: tools/eval/paper_maps_table.sh [BIN_DIR] [EPISODES] [SEED] [DRONES]
 #   e.g.   tools/eval/paper_maps_table.sh build/bin 1000 1 3
 # Uses /usr/bin/python3 (the Debian one) only to read the JSON lines.

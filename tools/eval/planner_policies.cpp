@@ -85,6 +85,7 @@ class PlannerPolicies : public PlanReplayPolicies {
 };
 
 std::unique_ptr<EpisodePolicies> MakePlanner(const PolicyContext& ctx) {
+  RequireSkylaneRules(ctx.world.rules, "--policy planner (prioritised SIPP)");
   PlannerOptions o = g_planner;
   o.vanish_at_goal = ctx.world.vanish_at_goal;
   o.horizon = ctx.world.max_steps;

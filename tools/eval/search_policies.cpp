@@ -101,6 +101,7 @@ void AddSolverOptions(CLI::App& app) {
 }
 
 std::unique_ptr<EpisodePolicies> MakeOptimal(const PolicyContext& ctx) {
+  RequireSkylaneRules(ctx.world.rules, "--policy optimal (the exact CBS)");
   return std::make_unique<OptimalPolicies>(ctx.paths, SolverOptionsFromFlags(ctx.world));
 }
 

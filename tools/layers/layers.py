@@ -16,15 +16,16 @@ import sys
 from pathlib import Path
 
 FOLDERS = {  # library -> source folder
-    "core": "common/core", "maps": "common/maps", "paths": "common/paths",
+    "core": "common/core", "maps": "common/maps", "drp": "common/drp", "paths": "common/paths",
     "policy": "common/policy", "solver": "common/solver", "learn": "common/learn",
     "train": "common/train", "replay": "common/replay", "env": "common/env", "proto": "proto", "server": "server", "client": "client",
 }
 TARGET = {"skylane_" + k: k for k in FOLDERS}
 TARGET["skylane_server_lib"] = "server"
 WHAT = {
-    "core": "types, graph, task, World (Reset/Step), rules, rng",
+    "core": "types, graph, task, World facade, RuleSet, skylane rules",
     "maps": "map files, DRP import, generator, scenarios",
+    "drp": "DRP episode and rules, DRP maps and solvers, MakeWorld",
     "paths": "shortest paths, path checker",
     "policy": "Policy, search module, episode runner, registry",
     "solver": "CBS parts, joint A*, best response, cost ratio",

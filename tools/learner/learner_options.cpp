@@ -4,7 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/learn/dqn_policy.h"
+#include "common/learn/shield_simulation.h"
+#include "common/policy/rollout_policy.h"
 #include "common/train/train_method.h"
 #include "common/train/trainer_presets.h"
 

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/core/file_read.h"
-#include "common/learn/dqn_policy.h"
+#include "common/learn/dqn_weights.h"
 #include "common/solver/optimal_solver.h"
 #include "common/solver/optimum_comparison.h"
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <iostream>
 
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_map.h"
 #include "common/maps/map_file.h"
 #include "common/maps/map_generator.h"
 #include "common/maps/map_import.h"

@@ -1,4 +1,4 @@
-// skylane._core.DrpCore: the C++ DRP episode (common/core/drp_episode.h) with the reference
+// skylane._core.DrpCore: the C++ DRP episode (common/drp/drp_episode.h) with the reference
 // drp_env's step() results built directly as Python objects. The rules are all in the core; this
 // file only converts: actions in, (obs, rewards, dones, info) out, the episode log, get_pos_list.
 #include "drp_env.h"
@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "common/core/drp_episode.h"
-#include "common/core/python_round.h"
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_episode.h"
+#include "common/drp/python_round.h"
+#include "common/drp/drp_map.h"
 
 namespace py = pybind11;
 

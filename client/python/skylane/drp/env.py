@@ -2,7 +2,7 @@
 
 Same constructor keywords, reset() returning the observations, step() returning the 4-tuple
 (obs, rewards, dones, info), get_avail_agent_actions, get_pos_list, get_log, get_obs, and the
-attributes a submission reads. The rules live in C++ (common/core/drp_episode.h); this class only
+attributes a submission reads. The rules live in C++ (common/drp/drp_episode.h); this class only
 holds the set-up and the views a submission looks at. See docs/DRP.md ("The Python drop-in").
 """
 

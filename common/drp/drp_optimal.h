@@ -5,13 +5,13 @@
 #include <vector>
 
 #include "common/core/types.h"
-#include "common/solver/drp_planner.h"
-#include "common/solver/drp_space_time.h"
+#include "common/drp/drp_planner.h"
+#include "common/drp/drp_space_time.h"
 
 namespace skylane {
 
 struct DrpOptimalOptions {
-  int time_limit = 100;
+  int time_limit = DrpConfig{}.time_limit;  // the episode's step limit
   double time_budget_seconds = 10;  // > 0: give up (with a proven lower bound) after this long
   int64_t max_nodes = 2'000'000;    // and after this many constraint-tree nodes
   // A known collision-free cost (e.g. the planner's): the search stops as soon as its lower bound

@@ -1,11 +1,11 @@
-#include "common/solver/drp_space_time.h"
+#include "common/drp/drp_space_time.h"
 
 #include <algorithm>
 #include <limits>
 #include <queue>
 #include <tuple>
 
-#include "common/core/drp_episode.h"
+#include "common/drp/drp_episode.h"
 
 namespace skylane {
 

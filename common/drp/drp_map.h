@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "common/drp/drp_episode.h"
 #include "common/maps/map.h"
 
 namespace skylane {
@@ -17,10 +18,11 @@ bool DrpMapIsPlanar(const std::string& map_name);
 // DrpMapIsPlanar(name)) and rounded to 2 decimals like Python's round, edge cost is the
 // Euclidean length between the rounded points, steps are ceil(cost / step_length). The name
 // defaults to the folder's. Throws MapError naming the file, the line and the value.
-Map LoadDrpMap(const std::string& dir, const std::string& name = "", double step_length = 5.0);
+Map LoadDrpMap(const std::string& dir, const std::string& name = "",
+               double step_length = DrpConfig{}.speed);
 
 // LoadDrpMap(maps_dir + "/" + map_name, map_name): the layout of `drp-maps/`-style folders.
 Map LoadDrpMapNamed(const std::string& maps_dir, const std::string& map_name,
-                    double step_length = 5.0);
+                    double step_length = DrpConfig{}.speed);
 
 }  // namespace skylane

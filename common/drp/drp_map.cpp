@@ -1,4 +1,4 @@
-#include "common/maps/drp_map.h"
+#include "common/drp/drp_map.h"
 
 #include <array>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "common/core/file_read.h"
-#include "common/core/python_round.h"
+#include "common/drp/python_round.h"
 #include "common/maps/map_file.h"
 
 namespace skylane {

@@ -1,4 +1,4 @@
-#include "common/core/drp_episode.h"
+#include "common/drp/drp_episode.h"
 
 #include <algorithm>
 #include <bit>
@@ -6,7 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "common/core/python_round.h"
+#include "common/drp/python_round.h"
 
 namespace skylane {
 namespace {

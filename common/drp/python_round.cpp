@@ -1,4 +1,4 @@
-#include "common/core/python_round.h"
+#include "common/drp/python_round.h"
 
 #include <cmath>
 

@@ -25,6 +25,8 @@ struct DrpRewards {
   double move = -1.0;
 };
 
+// The one source of the DRP defaults (the challenge's settings): every tool, the server's DRP
+// rooms and the DRP solvers take theirs from here.
 struct DrpConfig {
   double speed = 5.0;  // distance flown per step; also the collision distance
   DrpCollision collision = DrpCollision::kTerminated;
@@ -82,7 +84,7 @@ inline double DrpDistance(double ax, double ay, double bx, double by) {
 // round(v, 2). Returns true on an arrival.
 bool DrpMove(double x, double y, double tx, double ty, double speed, double* nx, double* ny);
 
-// A DRP episode on a graph whose nodes carry the DRP coordinates (see common/maps/drp_map.h).
+// A DRP episode on a graph whose nodes carry the DRP coordinates (see common/drp/drp_map.h).
 // Step() does not allocate; observations and places are computed on demand.
 class DrpEpisode {
  public:

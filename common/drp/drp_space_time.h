@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "common/core/types.h"
-#include "common/solver/drp_planner.h"
+#include "common/drp/drp_planner.h"
 
 namespace skylane {
 

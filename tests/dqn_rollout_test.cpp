@@ -1,8 +1,7 @@
-// The decision-time rollout of a frozen DQN: among search drones (an exact simulation) it never
-// costs more than the same network without it and never less than the best response; it keeps
-// its shield's promises; its settings travel in the weights' metadata and bad ones are refused.
-#include "common/learn/decision_lookahead.h"
-
+// The decision-time rollout (RolloutPolicy) of a frozen DQN: among search drones (an exact
+// simulation) it never costs more than the same network without it and never less than the best
+// response; it keeps its shield's promises; its settings travel in the weights' metadata and bad
+// ones are refused.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -11,11 +10,14 @@
 #include <vector>
 
 #include "common/core/task.h"
+#include "common/learn/dqn.h"
+#include "common/learn/dqn_metadata.h"
 #include "common/learn/dqn_policy.h"
 #include "common/learn/encoder.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"
+#include "common/policy/rollout_policy.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/best_response.h"
 
@@ -83,24 +85,24 @@ void ExpectImprovesOnGreedy(int shield_lookahead, int depth) {
   EXPECT_GE(arrived_planned, arrived_greedy);
 }
 
-TEST(DecisionLookahead, RolloutNeverCostsMoreThanGreedyNorLessThanTheBestResponse) {
+TEST(DqnRollout, RolloutNeverCostsMoreThanGreedyNorLessThanTheBestResponse) {
   ExpectImprovesOnGreedy(0, 1);
 }
 
-TEST(DecisionLookahead, TwoDecisionsDeepToo) { ExpectImprovesOnGreedy(0, 2); }
+TEST(DqnRollout, TwoDecisionsDeepToo) { ExpectImprovesOnGreedy(0, 2); }
 
-TEST(DecisionLookahead, WithALookaheadShieldTheSimulationStaysExact) {
+TEST(DqnRollout, WithALookaheadShieldTheSimulationStaysExact) {
   // The candidates are the actions after the shield and the base action is the shielded greedy
   // one, so the drone flies what was simulated: the improvement still holds task by task.
   ExpectImprovesOnGreedy(6, 1);
 }
 
-TEST(DecisionLookahead, ATeamOfCopiesPlansOneDroneAtATime) {
+TEST(DqnRollout, ATeamOfCopiesPlansOneDroneAtATime) {
   // Every drone flies the network and rolls out, the others simulated as the network: the drones
   // before it are planned first (their first-step choices known), so the team's simultaneous
   // deviations do not run into each other, and the team is cheaper than the greedy team.
   NearGrid9 f;
-  const PlanConfig plan{.depth = 1, .others = PlanOthers::kNetwork};
+  const PlanConfig plan{.depth = 1, .others = PlanOthers::kCopies};
   DqnPolicy greedy(f.Bytes({}), f.paths);
   DqnPolicy planned(f.Bytes(plan), f.paths);
   World w(f.map.graph, f.wc);
@@ -123,7 +125,7 @@ TEST(DecisionLookahead, ATeamOfCopiesPlansOneDroneAtATime) {
   EXPECT_LT(cost_planned, 0.5 * cost_greedy);
 }
 
-TEST(DecisionLookahead, DepthZeroIsTheGreedyNetwork) {
+TEST(DqnRollout, DepthZeroIsTheGreedyNetwork) {
   NearGrid9 f;
   DqnPolicy greedy(f.Bytes({}), f.paths);
   DqnPolicy off(f.Bytes({.depth = 2}), f.paths);
@@ -134,13 +136,13 @@ TEST(DecisionLookahead, DepthZeroIsTheGreedyNetwork) {
   }
 }
 
-TEST(DecisionLookahead, SettingsTravelInTheMetadata) {
+TEST(DqnRollout, SettingsTravelInTheMetadata) {
   NearGrid9 f;
   const PlanConfig plan{
-      .depth = 3, .others = PlanOthers::kNetwork, .collision_penalty = 40.0, .search_base = true};
+      .depth = 3, .others = PlanOthers::kCopies, .collision_penalty = 40.0, .search_base = true};
   const DqnPolicy p(f.Bytes(plan), f.paths);
   EXPECT_EQ(p.plan().depth, 3);
-  EXPECT_EQ(p.plan().others, PlanOthers::kNetwork);
+  EXPECT_EQ(p.plan().others, PlanOthers::kCopies);
   EXPECT_EQ(p.plan().collision_penalty, 40.0);
   EXPECT_TRUE(p.plan().search_base);
   const DqnPolicy none(f.Bytes({}), f.paths);
@@ -149,7 +151,7 @@ TEST(DecisionLookahead, SettingsTravelInTheMetadata) {
   EXPECT_THROW(ParsePlanOthers("everyone"), std::invalid_argument);
 }
 
-TEST(DecisionLookahead, BadMetadataIsRefusedNamingTheField) {
+TEST(DqnRollout, BadMetadataIsRefusedNamingTheField) {
   NearGrid9 f;
   const Mlp net(std::vector<int>{f.encoder->size(), 16, f.map.graph->NumNodes()}, 3);
   const auto with = [&](const std::string& key, const std::string& value) {

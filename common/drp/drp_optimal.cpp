@@ -1,4 +1,4 @@
-#include "common/solver/drp_optimal.h"
+#include "common/drp/drp_optimal.h"
 
 #include <algorithm>
 #include <array>

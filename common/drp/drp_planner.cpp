@@ -1,4 +1,4 @@
-#include "common/solver/drp_planner.h"
+#include "common/drp/drp_planner.h"
 
 #include <algorithm>
 #include <chrono>
@@ -11,9 +11,9 @@
 #include <string>
 #include <tuple>
 
-#include "common/core/drp_episode.h"
 #include "common/core/rng.h"
-#include "common/solver/drp_space_time.h"
+#include "common/drp/drp_episode.h"
+#include "common/drp/drp_space_time.h"
 
 namespace skylane {
 namespace {

@@ -1,7 +1,6 @@
-#include "common/learn/decision_lookahead.h"
+#include "common/policy/rollout_policy.h"
 
 #include <algorithm>
-#include <cassert>
 #include <stdexcept>
 #include <utility>
 
@@ -19,15 +18,15 @@ const char* ToString(PlanOthers o) { return o == PlanOthers::kSearch ? "search" 
 
 PlanOthers ParsePlanOthers(const std::string& s) {
   if (s == "search") return PlanOthers::kSearch;
-  if (s == "network") return PlanOthers::kNetwork;
+  if (s == "network") return PlanOthers::kCopies;
   throw std::invalid_argument("plan others: expected search or network, got '" + s.substr(0, 40) +
                               "'");
 }
 
-DecisionLookahead::DecisionLookahead(const SearchPolicy& search, PlanConfig config,
-                                     BaseFunction base, CandidatesFunction candidates)
-    : config_(config),
-      base_(std::move(base)),
+RolloutPolicy::RolloutPolicy(Policy& base, const SearchPolicy& search, PlanConfig config,
+                             CandidatesFunction candidates)
+    : base_(base),
+      config_(config),
       candidates_(std::move(candidates)),
       world_(search.paths().graph_ptr(),
              [&] {
@@ -39,18 +38,19 @@ DecisionLookahead::DecisionLookahead(const SearchPolicy& search, PlanConfig conf
       search_(search),
       max_steps_(DefaultMaxSteps(search.paths())) {}
 
-NodeId DecisionLookahead::Plan(const Observation& obs) {
-  assert(obs.me().Active() && !obs.me().pos.OnEdge());
-  if (config_.depth <= 0 || obs.step >= kMaxPlanWorldSteps - max_steps_ * (config_.depth + 1)) {
-    return base_(obs);
+NodeId RolloutPolicy::Act(const Observation& obs) {
+  const DroneState& me = obs.me();
+  if (!me.Active() || me.pos.OnEdge() || config_.depth <= 0 ||
+      obs.step >= kMaxPlanWorldSteps - max_steps_ * (config_.depth + 1)) {
+    return base_.Act(obs);
   }
   const std::vector<DroneState> drones(obs.drones.begin(), obs.drones.end());
-  // A team of copies (others simulated as this network, no model given): the drones before this
-  // one decide first by this same rule, each knowing the choices of those before it (multiagent
+  // A team of copies (others simulated as the base, no model given): the drones before this one
+  // decide first by this same rule, each knowing the choices of those before it (multiagent
   // rollout, one drone at a time); every copy computes the same choices from the same
   // observation, so this drone's simulation starts from the step its predecessors really take.
   std::vector<NodeId> fixed(drones.size(), kNoNode);
-  if (config_.others == PlanOthers::kNetwork && !others_model_) {
+  if (config_.others == PlanOthers::kCopies && !others_model_) {
     for (DroneId j = 0; j < obs.self; ++j) {
       const DroneState& d = drones[j];
       if (!d.Active() || d.pos.OnEdge()) continue;
@@ -64,12 +64,20 @@ NodeId DecisionLookahead::Plan(const Observation& obs) {
   return best;
 }
 
-double DecisionLookahead::BestCost(const std::vector<DroneState>& drones, int step, DroneId self,
-                                   int depth, NodeId* best, const std::vector<NodeId>& fixed) {
+void RolloutPolicy::Candidates(const Observation& obs, std::vector<NodeId>* out) {
+  if (candidates_) {
+    candidates_(obs, out);
+  } else {
+    LegalActions(search_.paths().graph(), obs.me(), out);
+  }
+}
+
+double RolloutPolicy::BestCost(const std::vector<DroneState>& drones, int step, DroneId self,
+                               int depth, NodeId* best, const std::vector<NodeId>& fixed) {
   const Observation obs{self, step, std::span<const DroneState>(drones)};
-  const NodeId base = base_(obs);
+  const NodeId base = base_.Act(obs);
   std::vector<NodeId> candidates;
-  candidates_(obs, &candidates);
+  Candidates(obs, &candidates);
   double best_cost = BranchCost(drones, step, self, base, depth, fixed);
   if (best) *best = base;
   for (NodeId a : candidates) {
@@ -83,16 +91,16 @@ double DecisionLookahead::BestCost(const std::vector<DroneState>& drones, int st
   return best_cost;
 }
 
-double DecisionLookahead::BranchCost(const std::vector<DroneState>& drones, int step, DroneId self,
-                                     NodeId first, int depth, const std::vector<NodeId>& fixed) {
-  const double net = Rollout(drones, step, self, first, depth, false, fixed);
-  if (!config_.search_base) return net;
-  return std::min(net, Rollout(drones, step, self, first, depth, true, fixed));
+double RolloutPolicy::BranchCost(const std::vector<DroneState>& drones, int step, DroneId self,
+                                 NodeId first, int depth, const std::vector<NodeId>& fixed) {
+  const double own = Rollout(drones, step, self, first, depth, false, fixed);
+  if (!config_.search_base) return own;
+  return std::min(own, Rollout(drones, step, self, first, depth, true, fixed));
 }
 
-double DecisionLookahead::Rollout(const std::vector<DroneState>& drones, int step, DroneId self,
-                                  NodeId first, int depth, bool self_search,
-                                  const std::vector<NodeId>& fixed) {
+double RolloutPolicy::Rollout(const std::vector<DroneState>& drones, int step, DroneId self,
+                              NodeId first, int depth, bool self_search,
+                              const std::vector<NodeId>& fixed) {
   world_.Reset(drones, step);
   const int cost0 = world_.team_cost();
   std::vector<NodeId> joint(drones.size());
@@ -108,13 +116,13 @@ double DecisionLookahead::Rollout(const std::vector<DroneState>& drones, int ste
       } else if (i == self) {
         joint[i] = t == 0        ? first
                    : self_search ? search_.Act(Observe(world_, i))
-                                 : base_(Observe(world_, i));
+                                 : base_.Act(Observe(world_, i));
       } else if (others_model_) {
         joint[i] = others_model_->Act(Observe(world_, i));
       } else if (config_.others == PlanOthers::kSearch) {
         joint[i] = search_.Act(Observe(world_, i));
       } else {
-        joint[i] = base_(Observe(world_, i));
+        joint[i] = base_.Act(Observe(world_, i));
       }
     }
     world_.Step(joint);

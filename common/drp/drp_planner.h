@@ -5,9 +5,9 @@
 #include <memory>
 #include <vector>
 
-#include "common/core/drp_episode.h"
 #include "common/core/graph.h"
 #include "common/core/types.h"
+#include "common/drp/drp_episode.h"
 
 namespace skylane {
 
@@ -54,7 +54,7 @@ struct DrpPlan {
 };
 
 struct DrpPlannerOptions {
-  int time_limit = 100;
+  int time_limit = DrpConfig{}.time_limit;  // the episode's step limit
   int max_orders = 400;       // priority orders to try (the first: longest flight first)
   int lns_iterations = 3000;  // then: rounds of freeing and replanning a few drones of the best
   int lns_max_group = 8;      // at most this many drones freed per round (at least 2)
@@ -77,7 +77,7 @@ struct DrpPlannerOptions {
 // lower bound. Exact under the DRP rules because the flights are the rules' own points.
 DrpPlan PlanPrioritized(const DrpFlights& flights, const std::vector<NodeId>& starts,
                         const std::vector<NodeId>& goals, const DrpPlannerOptions& options = {});
-class DrpPlaces;  // common/solver/drp_space_time.h
+class DrpPlaces;  // common/drp/drp_space_time.h
 // The same on places already built from the flights (they are reused across problems).
 DrpPlan PlanPrioritized(const DrpPlaces& places, const std::vector<NodeId>& starts,
                         const std::vector<NodeId>& goals, const DrpPlannerOptions& options = {});

@@ -1,0 +1,32 @@
+// Skylane's rule set (docs/WORLD.md): discrete edge steps, vertex and head-on edge collisions.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "common/core/graph.h"
+#include "common/core/rule_set.h"
+#include "common/core/world_config.h"
+
+namespace skylane {
+
+class SkylaneRules final : public RuleSet {
+ public:
+  // config.rules must be kSkylane; vanish_at_goal and on_collision are read, max_steps too.
+  SkylaneRules(std::shared_ptr<const Graph> graph, const WorldConfig& config);
+
+  std::unique_ptr<RuleSet> Clone() const override;
+  RuleSetKind kind() const override { return RuleSetKind::kSkylane; }
+  void Reset(const Task& task, EpisodeState* state) override;
+  // Throws std::invalid_argument on a drone outside the map.
+  void ResetFrom(const std::vector<DroneState>& drones, int step, EpisodeState* state) override;
+  StepResult Step(const std::vector<NodeId>& actions, EpisodeState* state) override;
+  void LegalActions(const EpisodeState& state, DroneId i, std::vector<NodeId>* out) const override;
+  bool Occupies(const DroneState& d, NodeId n) const override;
+
+ private:
+  std::shared_ptr<const Graph> graph_;
+  WorldConfig config_;
+};
+
+}  // namespace skylane
