@@ -265,6 +265,25 @@ TEST_F(EvalTest, BadInputFailsWithAMessage) {
   EXPECT_NE(too_many.err.find("--drones"), std::string::npos) << too_many.err;
 }
 
+// The exact CBS, the best response and the skylane planners handle skylane's rules only: under
+// --rules drp they are refused up front, naming themselves, before any episode runs; the search
+// module runs there as before.
+TEST_F(EvalTest, SkylaneOnlyMethodsRefuseTheDrpRules) {
+  for (const std::string& args :
+       {std::string("--policy search --compare-optimal"), std::string("--policy optimal"),
+        std::string("--policy best-response"), std::string("--policy planner"),
+        std::string("--policy bounded-cbs")}) {
+    const EvalRun r = Eval("--map aoba43 --rules drp --drones 3 --episodes 2 " + args);
+    EXPECT_NE(r.exit_code, 0) << args;
+    EXPECT_NE(r.err.find("handles skylane rules only, not drp rules"), std::string::npos)
+        << args << ": " << r.err;
+    EXPECT_EQ(r.out.find("episodes"), std::string::npos) << args << ": " << r.out;
+  }
+  const EvalRun search = Eval("--map aoba43 --rules drp --drones 3 --episodes 2 --json");
+  EXPECT_EQ(search.exit_code, 0) << search.err;
+  EXPECT_EQ(search.LastJson()["rules"], "drp");
+}
+
 TEST_F(EvalTest, AScenarioRunsOnlyOnTheMapItNames) {
   Scenario sc;
   sc.map = "near-grid9";
