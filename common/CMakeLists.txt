@@ -13,13 +13,16 @@
 #           map, DRP planner, space-time search, optimal
 #           solver
 #   policy  policy interface, search module (both rules),      core, paths
-#           plan replay, decision-time rollout, episode
-#           runner, policy-format registry
+#           plan replay, decision-time rollout around any
+#           policy (RolloutPolicy), episode runner, policy-
+#           format registry
 #   solver  CBS (constraints, conflicts, space-time A*),       core, paths, policy
 #           joint A*, brute force, best response, fleet
 #           planner (SIPP, LNS), focal CBS, optimum comparison
 #   learn   MLP and kernels, Adam, replay memory, sum tree,    core, paths, policy, Eigen
-#           DQN, encoder, frozen DQN policy, weights I/O       (nlohmann_json)
+#           DQN, encoder, frozen DQN policy and its shield's   (nlohmann_json)
+#           simulation, weights metadata and files, policy
+#           formats
 #   train   training environments, MARL-SA trainer, methods,   core, paths, policy, learn,
 #           presets, episode CSV, greedy evaluation            solver, Threads
 #   replay  replay files: writer, bounded reader, check,       core, drp (nlohmann_json)

@@ -9,8 +9,8 @@
 #include "common/core/rules.h"
 #include "common/core/task.h"
 #include "common/learn/byte_io.h"
-#include "common/learn/dqn_policy.h"
 #include "common/learn/dqn_metadata.h"
+#include "common/learn/dqn_policy.h"
 #include "common/solver/best_response.h"
 
 namespace skylane {

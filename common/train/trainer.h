@@ -9,11 +9,11 @@
 #include <vector>
 
 #include "common/core/rng.h"
-#include "common/policy/rollout_policy.h"
 #include "common/learn/dqn.h"
 #include "common/learn/encoder.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
+#include "common/policy/rollout_policy.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/best_response.h"
 #include "common/train/episode_record.h"

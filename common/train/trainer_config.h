@@ -4,9 +4,9 @@
 #include <cstdint>
 
 #include "common/core/world.h"
-#include "common/policy/rollout_policy.h"
 #include "common/learn/dqn.h"
 #include "common/learn/encoder.h"
+#include "common/policy/rollout_policy.h"
 #include "common/policy/search_policy.h"
 #include "common/train/train_method.h"
 
@@ -29,10 +29,10 @@ struct TrainerConfig {
   // world stepped H steps ahead (the others and then every drone on the search module) has no
   // collision. 0 = off.
   int shield_lookahead = 0;
-  // Decision-time rollout (RolloutPolicy around the network) of the frozen copies and the evaluation: each
-  // decision tries every valid action (and the next plan_depth - 1 decisions after it) in a
-  // simulated world and flies the one whose rollout, the network greedy from then on, costs the
-  // team least. 0 = off. Training itself (the learner's ε-greedy actions) does not plan.
+  // Decision-time rollout (RolloutPolicy around the network) of the frozen copies and the
+  // evaluation: each decision tries every valid action (and the next plan_depth - 1 decisions after
+  // it) in a simulated world and flies the one whose rollout, the network greedy from then on,
+  // costs the team least. 0 = off. Training itself (the learner's ε-greedy actions) does not plan.
   int plan_depth = 0;
   PlanOthers plan_others = PlanOthers::kSearch;  // what the other drones fly in the simulation
   // Learning reward = scale * (team reward - collision_penalty * collisions). 0 = automatic:

@@ -14,8 +14,8 @@
 
 #include "common/core/file_read.h"
 #include "common/core/task.h"
-#include "common/learn/dqn_policy.h"
 #include "common/learn/dqn_metadata.h"
+#include "common/learn/dqn_policy.h"
 #include "common/learn/dqn_weights.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
