@@ -19,16 +19,18 @@
 #   solver  CBS (constraints, conflicts, space-time A*),       core, paths, policy
 #           joint A*, brute force, best response, fleet
 #           planner (SIPP, LNS), focal CBS, optimum comparison
-#   learn   MLP and kernels, Adam, replay memory, sum tree,    core, paths, policy, Eigen
-#           DQN, encoder, frozen DQN policy and its shield's   (nlohmann_json)
-#           simulation, weights metadata and files, policy
+#   features the encoder τ as a sparse vector (what a          core, paths, policy
+#           learning drone observes, without the network)
+#   learn   MLP and kernels, Adam, replay memory, sum tree,    core, paths, policy,
+#           DQN, frozen DQN policy and its shield's            features, Eigen
+#           simulation, weights metadata and files, policy     (nlohmann_json)
 #           formats
 #   train   training environments, MARL-SA trainer, methods,   core, paths, policy, learn,
 #           presets, episode CSV, greedy evaluation            solver, Threads
 #   replay  replay files: writer, bounded reader, check,       core, drp (nlohmann_json)
 #           SVG renderer
-#   env     N worlds on a thread pool (VectorEnv), the         core, paths, policy, learn,
-#           observation arrays a Python learner reads          Threads
+#   env     N worlds on a thread pool (VectorEnv), the         core, paths, policy,
+#           observation arrays a Python learner reads          features, Threads
 function(skylane_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   set(lib skylane_${name})
@@ -51,7 +53,9 @@ add_subdirectory(core)
 add_subdirectory(maps)
 add_subdirectory(paths)
 add_subdirectory(drp)
+add_subdirectory(lifelong)
 add_subdirectory(policy)
+add_subdirectory(features)
 add_subdirectory(solver)
 add_subdirectory(learn)
 add_subdirectory(train)

@@ -30,8 +30,10 @@ foreach(src ${SKYLANE_TEST_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   file(READ ${src} test_text)
   foreach(pair "common/core/|skylane_core" "common/maps/|skylane_maps" "common/drp/|skylane_drp"
+               "common/lifelong/|skylane_lifelong"
                "common/paths/|skylane_paths"
-               "common/policy/|skylane_policy" "common/solver/|skylane_solver"
+               "common/policy/|skylane_policy" "common/features/|skylane_features"
+               "common/solver/|skylane_solver"
                "common/learn/|skylane_learn" "common/train/|skylane_train"
                "common/replay/|skylane_replay" "common/env/|skylane_env" "proto/|skylane_proto"
                "skylane.pb.h|skylane_proto" "server/|skylane_server_lib"

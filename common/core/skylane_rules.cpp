@@ -25,8 +25,9 @@ struct Flight {
 
 }  // namespace
 
-SkylaneRules::SkylaneRules(std::shared_ptr<const Graph> graph, const WorldConfig& config)
-    : graph_(std::move(graph)), config_(config) {
+SkylaneRules::SkylaneRules(std::shared_ptr<const Graph> graph, const WorldConfig& config,
+                           SkylaneRuleOptions options)
+    : graph_(std::move(graph)), config_(config), options_(options) {
   if (!graph_) throw std::invalid_argument("SkylaneRules needs a graph");
   if (config_.rules != RuleSetKind::kSkylane) {
     throw std::invalid_argument(std::string("SkylaneRules built with rules = ") +
@@ -131,7 +132,6 @@ StepResult SkylaneRules::Step(const std::vector<NodeId>& actions, EpisodeState* 
   }
 
   // 2. Collisions. Head-on: two flights on one edge from opposite ends.
-  std::vector<std::pair<DroneId, DroneId>> crashed_pairs;
   std::vector<Event> collisions;
   std::sort(flights.begin(), flights.end(), [](const Flight& a, const Flight& b) {
     return std::tie(a.edge, a.drone) < std::tie(b.edge, b.drone);
@@ -171,6 +171,7 @@ StepResult SkylaneRules::Step(const std::vector<NodeId>& actions, EpisodeState* 
     }
     s = e;
   }
+  if (!options_.collisions) collisions.clear();  // a free-flow ceiling: drones pass through
   for (const Event& c : collisions) {
     for (DroneId who : {c.drone, c.other}) {
       result.rewards[who] -= 1.0;
@@ -199,7 +200,7 @@ StepResult SkylaneRules::Step(const std::vector<NodeId>& actions, EpisodeState* 
 
   const bool collision_ends =
       result.collisions > 0 && config_.on_collision == CollisionMode::kEndEpisode;
-  if (collision_ends || NumActive(st.drones) == 0) {
+  if (collision_ends || (options_.end_when_none_active && NumActive(st.drones) == 0)) {
     st.terminated = true;
   } else if (st.step >= config_.max_steps) {
     st.truncated = true;

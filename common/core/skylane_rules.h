@@ -10,10 +10,21 @@
 
 namespace skylane {
 
+// What a mode built on skylane's rules changes (the defaults are the one-shot episode).
+struct SkylaneRuleOptions {
+  // The episode terminates once no drone is active (one-shot). Off for modes where drones wait
+  // for more work (lifelong delivery): only a collision (end_episode) or max_steps ends it.
+  bool end_when_none_active = true;
+  // Vertex and edge collisions are detected. Off only for a free-flow ceiling, where drones pass
+  // through each other (no collision events, nobody crashes).
+  bool collisions = true;
+};
+
 class SkylaneRules final : public RuleSet {
  public:
   // config.rules must be kSkylane; vanish_at_goal and on_collision are read, max_steps too.
-  SkylaneRules(std::shared_ptr<const Graph> graph, const WorldConfig& config);
+  SkylaneRules(std::shared_ptr<const Graph> graph, const WorldConfig& config,
+               SkylaneRuleOptions options = {});
 
   std::unique_ptr<RuleSet> Clone() const override;
   RuleSetKind kind() const override { return RuleSetKind::kSkylane; }
@@ -27,6 +38,7 @@ class SkylaneRules final : public RuleSet {
  private:
   std::shared_ptr<const Graph> graph_;
   WorldConfig config_;
+  SkylaneRuleOptions options_;
 };
 
 }  // namespace skylane
