@@ -1,6 +1,14 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages skylane needs (idempotent). Run as root (or with sudo).
+#   bash scripts/setup.sh            everything: build, tests, benchmarks, fuzzing, the Python package
+#   bash scripts/setup.sh --minimal  only what a test-free build needs (-DSKYLANE_BUILD_TESTS=OFF
+#                                    -DSKYLANE_BUILD_BENCHMARKS=OFF, the Python package included):
+#                                    the container image's build stage (docker/Dockerfile)
 set -euo pipefail
+MINIMAL_PKGS=(build-essential cmake ninja-build pkg-config
+      libboost-dev libprotobuf-dev protobuf-compiler nlohmann-json3-dev libeigen3-dev
+      libcli11-dev libspdlog-dev zlib1g-dev python3-protobuf
+      python3-dev pybind11-dev python3-pybind11 python3-numpy)
 PKGS=(build-essential cmake ninja-build pkg-config
       libboost-dev libprotobuf-dev protobuf-compiler nlohmann-json3-dev libeigen3-dev
       libgtest-dev libgmock-dev libcli11-dev libspdlog-dev libbenchmark-dev
@@ -8,9 +16,18 @@ PKGS=(build-essential cmake ninja-build pkg-config
       chromium
       python3-dev pybind11-dev python3-pybind11 python3-numpy python3-torch libopenblas0-pthread
       python3-networkx
-      clang-14 libclang-rt-14-dev)  # the last two: fuzz/run.sh (libFuzzer) only
+      clang-14 libclang-rt-14-dev  # these two: fuzz/run.sh (libFuzzer) only
+      kubernetes-client python3-kubernetes)  # these two: tests/k8s (kubectl kustomize, the models)
+case "${1:-}" in
+  "") ;;
+  --minimal) PKGS=("${MINIMAL_PKGS[@]}") ;;
+  *) echo "setup: unknown option '$1' (usage: setup.sh [--minimal])" >&2; exit 2 ;;
+esac
 missing=()
 for p in "${PKGS[@]}"; do
+  # A kubectl from another package (e.g. the Google Cloud SDK's) owns /usr/bin/kubectl, and
+  # kubernetes-client would fail on that file: the kubectl present is used instead.
+  if [ "$p" = kubernetes-client ] && command -v kubectl >/dev/null; then continue; fi
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
