@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/core/task.h"
+#include "common/lifelong/lifelong_rules.h"
 #include "common/maps/map_file.h"
 #include "common/maps/scenario.h"
 #include "common/policy/episode_runner.h"
@@ -282,6 +284,61 @@ TEST_F(EvalTest, SkylaneOnlyMethodsRefuseTheDrpRules) {
   const EvalRun search = Eval("--map aoba43 --rules drp --drones 3 --episodes 2 --json");
   EXPECT_EQ(search.exit_code, 0) << search.err;
   EXPECT_EQ(search.LastJson()["rules"], "drp");
+}
+
+// --mode lifelong with an orders file: the summary matches the same orders flown by hand in
+// process (the search module's default rule, drones placed at task (seed, 0)'s starts), the
+// free-flow ceiling delivers at least as much, and bad rows are refused naming line and field.
+TEST_F(EvalTest, LifelongWithAnOrdersFileMatchesTheEpisodeFlownByHand) {
+  const std::string orders = (dir_ / "orders.csv").string();
+  {
+    std::ofstream f(orders);
+    f << "step,pickup,dropoff,deadline\n0,0,8,\n0,2,6,40\n5,4,1,\n12,7,3,\n30,8,0,60\n";
+  }
+  const EvalRun r = Eval(
+      "--map near-grid9 --mode lifelong --drones 3 --episodes 1 --horizon 120 "
+      "--orders " +
+      orders + " --ceiling --seed 4 --json -q");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  auto map = std::make_shared<Map>(LoadMap(MapPath("near-grid9")));
+  auto paths = std::make_shared<const ShortestPaths>(map->graph);
+  LifelongConfig lc;
+  lc.orders = ReadOrders(orders, map->graph->NumNodes());
+  WorldConfig wc;
+  wc.max_steps = 120;
+  World w = MakeLifelongWorld(paths, wc, lc);
+  w.Reset(GenerateTask(map->graph->NumNodes(), 3, 4, 0));
+  SearchConfig sc;
+  sc.vanish_at_goal = false;
+  SearchPolicy search(paths, sc);
+  std::vector<NodeId> a(3);
+  while (!w.done()) {
+    for (DroneId i = 0; i < 3; ++i) a[i] = search.Act(Observe(w, i));
+    w.Step(a);
+  }
+  const LifelongStats& s = LifelongOf(w)->stats();
+  EXPECT_EQ(j["mode"], "lifelong");
+  EXPECT_EQ(j["orders_released"], 5);
+  EXPECT_EQ(j["deliveries"], s.delivered);
+  EXPECT_EQ(j["collisions"], s.collisions);
+  EXPECT_EQ(j["steps"], 120);
+  double service = 0;
+  for (int x : s.service_steps) service += x;
+  EXPECT_DOUBLE_EQ(j["mean_service_steps"].get<double>(),
+                   s.service_steps.empty() ? 0.0 : service / s.service_steps.size());
+  EXPECT_GE(j["ceiling"]["deliveries"].get<int>(), j["deliveries"].get<int>());
+  EXPECT_FALSE(j.contains("seed"));  // the orders come from the file, not a seeded stream
+  {
+    std::ofstream f(orders);
+    f << "step,pickup,dropoff\n0,0,99\n";
+  }
+  const EvalRun bad = Eval("--map near-grid9 --mode lifelong --orders " + orders);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find(":2: dropoff: 99 is not a node"), std::string::npos) << bad.err;
+  const EvalRun planner = Eval("--map near-grid9 --mode lifelong --policy planner");
+  EXPECT_NE(planner.exit_code, 0);
+  EXPECT_NE(planner.err.find("plans one-shot tasks"), std::string::npos) << planner.err;
 }
 
 TEST_F(EvalTest, AScenarioRunsOnlyOnTheMapItNames) {

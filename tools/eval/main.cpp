@@ -22,6 +22,7 @@
 #include "common/replay/replay_writer.h"
 #include "common/solver/optimal_solver.h"
 #include "common/solver/optimum_comparison.h"
+#include "lifelong_eval.h"
 #include "policy_registry.h"
 #include "solver_flags.h"
 
@@ -94,6 +95,8 @@ int main(int argc, char** argv) {
   app.add_option("--per-episode", per_episode_path,
                  "Write one JSON line per episode to FILE (task, cost, arrivals, collisions, "
                  "deadlock, solver status, lower bound)");
+  eval::LifelongFlags lifelong;
+  eval::AddLifelongOptions(app, &lifelong);
   for (const auto& e : eval::RegisteredPolicies()) {
     if (e.add_options) e.add_options(app);
   }
@@ -116,6 +119,26 @@ int main(int argc, char** argv) {
       wc.vanish_at_goal = false;  // DRP drones stay pinned at their goal
       drp_config.collision = ParseDrpCollision(drp_collision);
       wc.max_steps = max_steps > 0 ? max_steps : drp_config.time_limit;
+    }
+
+    if (lifelong.Lifelong()) {
+      if (!scenario_path.empty() || compare || !record_path.empty()) {
+        throw std::invalid_argument(
+            "--mode lifelong takes no --scenario, --compare-optimal or --record (yet)");
+      }
+      eval::LifelongRun run{&map, paths, wc, policy_name, episodes, drones, seed, per_episode_path,
+                            quiet};
+      const json out = eval::RunLifelong(run, lifelong);
+      if (as_json) {
+        std::cout << out.dump() << "\n";
+      } else {
+        std::cout << "lifelong " << policy_name << " on " << map.name << ": " << drones
+                  << " drones, " << out["deliveries"] << " deliveries in " << out["steps"]
+                  << " steps (" << out["deliveries_per_1000_steps"] << " per 1,000), mean service "
+                  << out["mean_service_steps"] << " steps, " << out["collisions"]
+                  << " collisions\n";
+      }
+      return 0;
     }
 
     std::vector<Task> tasks;

@@ -1,0 +1,247 @@
+#include "lifelong_eval.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+#include "common/core/cpu_clock.h"
+#include "common/core/rng.h"
+#include "common/core/stats.h"
+#include "common/core/task.h"
+#include "common/lifelong/lifelong_rules.h"
+#include "common/policy/policy.h"
+
+namespace skylane::eval {
+
+namespace {
+
+using nlohmann::json;
+
+// The ceiling's driver: every drone flies a shortest path to its goal, blind to the others.
+class ShortestPathDriver final : public Policy {
+ public:
+  explicit ShortestPathDriver(std::shared_ptr<const ShortestPaths> paths)
+      : paths_(std::move(paths)) {}
+  NodeId Act(const Observation& obs) override {
+    const DroneState& d = obs.me();
+    if (d.pos.OnEdge()) return d.pos.next;
+    if (!d.Active() || d.pos.node == d.goal) return d.pos.node;
+    const NodeId next = paths_->NextHop(d.pos.node, d.goal);
+    return next == kNoNode ? d.pos.node : next;
+  }
+  std::string name() const override { return "shortest-path"; }
+
+ private:
+  std::shared_ptr<const ShortestPaths> paths_;
+};
+
+struct EpisodeFigures {
+  LifelongStats stats;
+  int64_t deadline_misses = 0;
+  int64_t open_at_end = 0;
+  int steps = 0;
+  bool ended_by_collision = false;
+  std::vector<double> plan_cpu_ms;  // per step: the CPU time of every drone's Act
+};
+
+EpisodeFigures Fly(const LifelongRun& run, const LifelongFlags& flags, const LifelongConfig& lc,
+                   const Task& task, std::vector<Policy*> policies) {
+  WorldConfig wc = run.world;
+  wc.max_steps = flags.horizon;
+  World world = MakeLifelongWorld(run.paths, wc, lc);
+  world.Reset(task);
+  const LifelongRules& rules = *LifelongOf(world);
+  EpisodeFigures f;
+  std::vector<NodeId> actions(task.NumDrones());
+  f.plan_cpu_ms.reserve(flags.horizon);
+  while (!world.done()) {
+    const double cpu0 = ThreadCpuMs();
+    for (DroneId i = 0; i < task.NumDrones(); ++i) {
+      actions[i] = policies[i]->Act(Observe(world, i));
+    }
+    f.plan_cpu_ms.push_back(ThreadCpuMs() - cpu0);
+    world.Step(actions);
+  }
+  f.stats = rules.stats();
+  f.steps = world.step();
+  f.deadline_misses = rules.DeadlineMisses(world.step());
+  f.open_at_end = f.stats.released - f.stats.delivered - f.stats.dropped;
+  f.ended_by_collision = world.terminated();
+  return f;
+}
+
+double Mean(const std::vector<int>& v) {
+  if (v.empty()) return 0.0;
+  double s = 0;
+  for (int x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+std::vector<double> AsDoubles(const std::vector<int>& v) { return {v.begin(), v.end()}; }
+
+json Summary(const std::vector<EpisodeFigures>& runs) {
+  LifelongStats all;
+  std::vector<double> cpu;
+  int64_t steps = 0, misses = 0, open = 0;
+  int collided = 0;
+  for (const EpisodeFigures& f : runs) {
+    const LifelongStats& s = f.stats;
+    all.released += s.released;
+    all.assigned += s.assigned;
+    all.picked_up += s.picked_up;
+    all.delivered += s.delivered;
+    all.dropped += s.dropped;
+    all.service_steps.insert(all.service_steps.end(), s.service_steps.begin(),
+                             s.service_steps.end());
+    all.wait_steps.insert(all.wait_steps.end(), s.wait_steps.begin(), s.wait_steps.end());
+    all.drone_steps += s.drone_steps;
+    all.idle_drone_steps += s.idle_drone_steps;
+    all.longest_stuck = std::max(all.longest_stuck, s.longest_stuck);
+    all.collisions += s.collisions;
+    cpu.insert(cpu.end(), f.plan_cpu_ms.begin(), f.plan_cpu_ms.end());
+    steps += f.steps;
+    misses += f.deadline_misses;
+    open += f.open_at_end;
+    collided += f.ended_by_collision ? 1 : 0;
+  }
+  json out;
+  out["steps"] = steps;
+  out["orders_released"] = all.released;
+  out["deliveries"] = all.delivered;
+  out["deliveries_per_1000_steps"] = steps > 0 ? 1000.0 * all.delivered / steps : 0.0;
+  out["mean_service_steps"] = Mean(all.service_steps);
+  out["p95_service_steps"] = Percentile(AsDoubles(all.service_steps), 0.95);
+  out["mean_wait_steps"] = Mean(all.wait_steps);
+  out["deadline_misses"] = misses;
+  out["orders_open_at_end"] = open;
+  out["orders_dropped"] = all.dropped;
+  out["collisions"] = all.collisions;
+  out["episodes_ended_by_collision"] = collided;
+  out["idle_fraction"] =
+      all.drone_steps > 0 ? static_cast<double>(all.idle_drone_steps) / all.drone_steps : 0.0;
+  out["longest_stuck_steps"] = all.longest_stuck;
+  double mean_cpu = 0;
+  for (double c : cpu) mean_cpu += c;
+  out["plan_cpu_ms_mean"] = cpu.empty() ? 0.0 : mean_cpu / cpu.size();
+  out["plan_cpu_ms_p99"] = Percentile(cpu, 0.99);
+  out["plan_cpu_ms_max"] = cpu.empty() ? 0.0 : *std::max_element(cpu.begin(), cpu.end());
+  return out;
+}
+
+json EpisodeLine(int k, const EpisodeFigures& f) {
+  json line = Summary({f});
+  line["episode"] = k;
+  return line;
+}
+
+}  // namespace
+
+void AddLifelongOptions(CLI::App& app, LifelongFlags* f) {
+  app.add_option("--mode", f->mode,
+                 "one-shot (each drone flies one task) or lifelong (orders keep arriving; "
+                 "docs/LIFELONG.md)")
+      ->check(CLI::IsMember({"one-shot", "lifelong"}));
+  app.add_option("--horizon", f->horizon, "lifelong: steps per episode")
+      ->check(CLI::Range(1, 10'000'000));
+  app.add_option("--order-rate", f->order_rate,
+                 "lifelong: mean order arrivals per 1,000 steps (a seeded Poisson stream)")
+      ->check(CLI::Range(1e-6, 1e6));
+  app.add_option("--orders", f->orders_file,
+                 "lifelong: orders from a file instead (CSV step,pickup,dropoff[,deadline] or "
+                 "JSON lines)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--depots", f->depots,
+                 "lifelong: pick-up nodes of the stream (default: any node)");
+  app.add_option("--deadline", f->deadline_steps,
+                 "lifelong: each streamed order's deadline, in steps after its arrival (0: none)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--assigner", f->assigner, "lifelong: the assignment rule (nearest)")
+      ->check(CLI::IsMember({"nearest"}));
+  app.add_flag("--ceiling", f->ceiling,
+               "lifelong: also fly the same orders and assignment with collisions off and every "
+               "drone on its shortest path, and report the ratio to that ceiling");
+}
+
+json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
+  if (run.world.rules != RuleSetKind::kSkylane) {
+    throw std::invalid_argument("--mode lifelong runs under skylane rules only (not --rules drp)");
+  }
+  if (run.policy_name != "search" && run.policy_name != "dqn") {
+    throw std::invalid_argument("--mode lifelong flies decentralised policies (search, dqn), not " +
+                                run.policy_name + ", which plans one-shot tasks");
+  }
+  const int nodes = run.map->graph->NumNodes();
+  if (run.drones > nodes) {
+    throw std::invalid_argument("--drones " + std::to_string(run.drones) + " exceeds the " +
+                                std::to_string(nodes) + " nodes of " + run.map->source);
+  }
+  std::vector<Order> file_orders;
+  if (!flags.orders_file.empty()) file_orders = ReadOrders(flags.orders_file, nodes);
+  PolicyContext ctx{run.map, run.paths, run.world};
+  ctx.world.vanish_at_goal = false;  // lifelong drones stay in the world
+  ctx.world.max_steps = flags.horizon;
+  std::unique_ptr<EpisodePolicies> policies = FindPolicy(run.policy_name)->make(ctx);
+  ShortestPathDriver driver(run.paths);
+  std::ofstream per_episode;
+  if (!run.per_episode_path.empty()) {
+    per_episode.open(run.per_episode_path);
+    if (!per_episode) {
+      throw std::runtime_error("--per-episode: cannot write " + run.per_episode_path);
+    }
+  }
+  std::vector<EpisodeFigures> flown, ceiling;
+  for (int k = 0; k < run.episodes; ++k) {
+    Task task = GenerateTask(nodes, run.drones, run.seed, k);  // its starts place the drones
+    LifelongConfig lc;
+    lc.assigner = flags.assigner;
+    lc.orders = file_orders;
+    lc.stream.rate_per_1000_steps = flags.order_rate;
+    lc.stream.depots.assign(flags.depots.begin(), flags.depots.end());
+    lc.stream.deadline_steps = flags.deadline_steps;
+    lc.stream.seed = MixSeed(run.seed, static_cast<uint64_t>(k));
+    if (!policies->Begin(task)) throw std::runtime_error("the policy refused the episode");
+    std::vector<Policy*> ps(task.NumDrones());
+    for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
+    flown.push_back(Fly(run, flags, lc, task, ps));
+    json line = EpisodeLine(k, flown.back());
+    if (flags.ceiling) {
+      LifelongConfig free = lc;
+      free.collisions = false;
+      ceiling.push_back(
+          Fly(run, flags, free, task, std::vector<Policy*>(task.NumDrones(), &driver)));
+      line["ceiling_deliveries"] = ceiling.back().stats.delivered;
+    }
+    if (per_episode.is_open()) per_episode << line.dump() << '\n';
+    if (!run.quiet) {
+      std::fprintf(stderr,
+                   "[skylane-eval] lifelong episode %d/%d: %lld deliveries, %lld collisions\n",
+                   k + 1, run.episodes, static_cast<long long>(flown.back().stats.delivered),
+                   static_cast<long long>(flown.back().stats.collisions));
+    }
+  }
+  json out = Summary(flown);
+  out["mode"] = "lifelong";
+  out["policy"] = run.policy_name;
+  out["map"] = run.map->name;
+  out["episodes"] = run.episodes;
+  out["drones"] = run.drones;
+  out["horizon"] = flags.horizon;
+  out["assigner"] = flags.assigner;
+  if (flags.orders_file.empty()) {
+    out["order_rate_per_1000_steps"] = flags.order_rate;
+    out["seed"] = run.seed;
+  } else {
+    out["orders"] = flags.orders_file;
+  }
+  if (flags.ceiling) {
+    const json c = Summary(ceiling);
+    out["ceiling"] = c;
+    const double cd = c["deliveries"].get<double>();
+    out["deliveries_over_ceiling"] = cd > 0 ? out["deliveries"].get<double>() / cd : 0.0;
+  }
+  policies->AddStats(out);
+  return out;
+}
+
+}  // namespace skylane::eval
