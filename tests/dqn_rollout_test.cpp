@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "common/core/task.h"
+#include "common/features/encoder.h"
 #include "common/learn/dqn.h"
 #include "common/learn/dqn_metadata.h"
 #include "common/learn/dqn_policy.h"
-#include "common/learn/encoder.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/episode_runner.h"

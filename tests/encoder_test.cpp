@@ -1,6 +1,6 @@
 // Tests of the learner's input τ: every block's layout on a hand-made situation, the masks, and a
 // frozen DqnPolicy rebuilt from weight bytes acting like the network it came from.
-#include "common/learn/encoder.h"
+#include "common/features/encoder.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>

@@ -6,10 +6,10 @@
 
 #include "client/client.h"
 #include "common/core/task.h"
+#include "common/features/encoder.h"
 #include "common/learn/dqn.h"
 #include "common/learn/dqn_format.h"
 #include "common/learn/dqn_metadata.h"
-#include "common/learn/encoder.h"
 #include "common/maps/map_file.h"
 #include "common/policy/policy_registry.h"
 #include "net_test_support.h"

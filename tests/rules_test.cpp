@@ -14,7 +14,7 @@
 #include "common/core/rng.h"
 #include "common/core/task.h"
 #include "common/core/world.h"
-#include "common/learn/encoder.h"
+#include "common/features/encoder.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"

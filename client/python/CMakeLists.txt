@@ -28,8 +28,8 @@ if(NOT Python3_FOUND OR NOT pybind11_FOUND)
 endif()
 
 # Static libraries linked into a shared module must be position independent.
-set_property(TARGET skylane_core skylane_maps skylane_drp skylane_paths skylane_policy skylane_learn
-                    skylane_env PROPERTY POSITION_INDEPENDENT_CODE ON)
+set_property(TARGET skylane_core skylane_maps skylane_drp skylane_paths skylane_policy
+                    skylane_features skylane_env PROPERTY POSITION_INDEPENDENT_CODE ON)
 
 set(SKYLANE_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/skylane)
 # NO_EXTRAS: no link-time optimisation (slow to link on a small machine, nothing to gain here).

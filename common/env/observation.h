@@ -8,7 +8,7 @@
 
 #include "common/core/graph.h"
 #include "common/core/world.h"
-#include "common/learn/encoder.h"
+#include "common/features/encoder.h"
 #include "common/paths/shortest_paths.h"
 
 namespace skylane {
@@ -17,7 +17,7 @@ enum class ObservationMode : uint8_t {
   // kFeaturesPerDrone floats per drone slot, the observing drone's slot first, then the other
   // drones in id order, padded with zero slots up to the widest world (see FeatureSlot).
   kFeatures,
-  // The paper's τ (common/learn/encoder.h), dense, for one map size: 5|V| + |V|^2 floats.
+  // The paper's τ (common/features/encoder.h), dense, for one map size: 5|V| + |V|^2 floats.
   kTau,
 };
 ObservationMode ParseObservationMode(const std::string& text);  // "features" | "tau"

@@ -1,8 +1,9 @@
-# skylane_learn: MLP and its kernels, Adam, replay memory, DQN, the encoder, the frozen DQN policy
-# (its shield's simulation; its decision-time rollout is common/policy's RolloutPolicy), the
-# weights' metadata, weights files and the policy formats a drone understands.
+# skylane_learn: MLP and its kernels, Adam, replay memory, DQN, the frozen DQN policy (its shield's
+# simulation; its decision-time rollout is common/policy's RolloutPolicy, its input τ
+# common/features' encoder), the weights' metadata, weights files and the policy formats a drone
+# understands.
 skylane_library(learn SOURCES adam.cpp dqn.cpp dqn_format.cpp dqn_metadata.cpp dqn_policy.cpp
-                              dqn_weights.cpp encoder.cpp mlp.cpp mlp_kernels.cpp
-                              replay_memory.cpp shield_simulation.cpp sum_tree.cpp
-                DEPS skylane_core skylane_paths skylane_policy Eigen3::Eigen
+                              dqn_weights.cpp mlp.cpp mlp_kernels.cpp replay_memory.cpp
+                              shield_simulation.cpp sum_tree.cpp
+                DEPS skylane_core skylane_paths skylane_policy skylane_features Eigen3::Eigen
                 PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -11,9 +11,31 @@
 
 namespace skylane {
 
+namespace {
+
+// What rebuilds the same τ: the encoder's settings and its search module's (EncoderFromMetadata
+// reads them back).
+nlohmann::json EncoderMetadata(const Encoder& encoder) {
+  const EncoderLayout& layout = encoder.layout();
+  const SearchConfig& search = encoder.search().config();
+  nlohmann::json j;
+  j["encoder"] = "tau-v1";
+  j["num_nodes"] = layout.num_nodes;
+  j["input_size"] = layout.size();
+  j["mask"] = ToString(encoder.mask());
+  j["search_hint"] = layout.search_hint;
+  if (layout.drone_blocks > 0) j["drone_blocks"] = layout.drone_blocks;
+  j["search_rule"] = ToString(search.rule);
+  j["vanish_at_goal"] = search.vanish_at_goal;
+  j["beta"] = search.beta;
+  return j;
+}
+
+}  // namespace
+
 std::string PolicyMetadataJson(const Encoder& encoder, double input_skip, int skip_offset,
                                bool shield, int shield_lookahead, const PlanConfig& plan) {
-  nlohmann::json j = nlohmann::json::parse(encoder.MetadataJson());
+  nlohmann::json j = EncoderMetadata(encoder);
   j["input_skip"] = input_skip;
   j["skip_offset"] = skip_offset;
   if (shield) j["shield"] = true;

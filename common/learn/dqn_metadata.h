@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "common/learn/encoder.h"
+#include "common/features/encoder.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/rollout_policy.h"
 

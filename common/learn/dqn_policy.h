@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "common/core/world.h"
-#include "common/learn/encoder.h"
+#include "common/features/encoder.h"
 #include "common/learn/mlp.h"
 #include "common/learn/replay_memory.h"
 #include "common/learn/shield_simulation.h"

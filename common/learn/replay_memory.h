@@ -3,28 +3,17 @@
 
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common/core/rng.h"
+#include "common/features/sparse_vector.h"
 #include "common/learn/mlp.h"
 
 namespace skylane {
 
-// A sparse vector: only its non-zero entries (τ is almost all zeros: ~20 of ~2,000 at aoba43).
-struct SparseVector {
-  std::vector<uint32_t> index;
-  std::vector<MlpScalar> value;
-  void Clear() {
-    index.clear();
-    value.clear();
-  }
-  void Add(uint32_t i, MlpScalar v) {
-    index.push_back(i);
-    value.push_back(v);
-  }
-  int nnz() const { return static_cast<int>(index.size()); }
-  bool operator==(const SparseVector&) const = default;
-};
+static_assert(std::is_same_v<SparseScalar, MlpScalar>,
+              "a sparse feature vector is a row of the network's input as it is");
 
 // Appends v as one more row of `batch`.
 void AppendRow(const SparseVector& v, SparseBatch* batch);

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "common/core/rng.h"
+#include "common/features/encoder.h"
 #include "common/learn/dqn.h"
-#include "common/learn/encoder.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/rollout_policy.h"

@@ -4,8 +4,8 @@
 #include <cstdint>
 
 #include "common/core/world.h"
+#include "common/features/encoder.h"
 #include "common/learn/dqn.h"
-#include "common/learn/encoder.h"
 #include "common/policy/rollout_policy.h"
 #include "common/policy/search_policy.h"
 #include "common/train/train_method.h"

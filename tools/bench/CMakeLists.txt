@@ -21,8 +21,8 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/common/policy/search_policy.h)
   skylane_bench(skylane-bench-search bench_search.cpp)
 endif()
 
-# The DQN benchmark needs the learning core (common/learn/dqn.h, common/learn/encoder.h).
-if(EXISTS ${CMAKE_SOURCE_DIR}/common/learn/dqn.h AND EXISTS ${CMAKE_SOURCE_DIR}/common/learn/encoder.h)
+# The DQN benchmark needs the learning core (common/learn/dqn.h, common/features/encoder.h).
+if(EXISTS ${CMAKE_SOURCE_DIR}/common/learn/dqn.h AND EXISTS ${CMAKE_SOURCE_DIR}/common/features/encoder.h)
   skylane_bench(skylane-bench-dqn bench_dqn.cpp skylane_learn)
 endif()
 

@@ -1,4 +1,5 @@
-// Realistic DQN inputs for the benchmarks: τ from common/learn/encoder.h while search drones fly.
+// Realistic DQN inputs for the benchmarks: τ from common/features/encoder.h while search drones
+// fly.
 #pragma once
 
 #include <memory>
@@ -7,7 +8,7 @@
 
 #include "common/core/task.h"
 #include "common/core/world.h"
-#include "common/learn/encoder.h"
+#include "common/features/encoder.h"
 #include "common/learn/replay_memory.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"

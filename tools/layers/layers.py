@@ -17,7 +17,8 @@ from pathlib import Path
 
 FOLDERS = {  # library -> source folder
     "core": "common/core", "maps": "common/maps", "drp": "common/drp", "paths": "common/paths",
-    "policy": "common/policy", "solver": "common/solver", "learn": "common/learn",
+    "policy": "common/policy", "features": "common/features", "solver": "common/solver",
+    "learn": "common/learn",
     "train": "common/train", "replay": "common/replay", "env": "common/env", "proto": "proto", "server": "server", "client": "client",
 }
 TARGET = {"skylane_" + k: k for k in FOLDERS}
@@ -27,9 +28,10 @@ WHAT = {
     "maps": "map files, DRP import, generator, scenarios",
     "drp": "DRP episode and rules, DRP maps and solvers, MakeWorld",
     "paths": "shortest paths, path checker",
-    "policy": "Policy, search module, episode runner, registry",
+    "policy": "Policy, search module, rollout, episode runner, registry",
+    "features": "the encoder tau as a sparse vector (no network)",
     "solver": "CBS parts, joint A*, best response, cost ratio",
-    "learn": "MLP, kernels, Adam, replay, DQN, encoder, frozen policy",
+    "learn": "MLP, kernels, Adam, replay, DQN, frozen policy, weights",
     "train": "environments, MARL-SA trainer, presets, curves",
     "replay": "replay files: writer, bounded reader, check, SVG",
     "env": "N worlds on a thread pool for Python's VectorEnv",

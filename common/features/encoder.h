@@ -2,11 +2,12 @@
 // the |V|x|V| starts/goals matrix and the observation block, as a sparse vector (docs/LEARNING.md).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "common/learn/replay_memory.h"
+#include "common/features/sparse_vector.h"
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
 
@@ -72,9 +73,6 @@ class Encoder {
   // under the mask (empty for kNone). `coll_out`, if given, receives coll(V).
   void Encode(const Observation& obs, SparseVector* tau, std::vector<int>* valid,
               std::vector<double>* coll_out = nullptr) const;
-
-  // JSON stored with the weights so a frozen policy rebuilds the same τ.
-  std::string MetadataJson() const;
 
  private:
   std::shared_ptr<const SearchPolicy> search_;

@@ -1,8 +1,7 @@
-#include "common/learn/encoder.h"
+#include "common/features/encoder.h"
 
 #include <algorithm>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "common/core/rules.h"
@@ -65,7 +64,7 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
   tau->Clear();
   for (int v = 0; v < n; ++v) {
     const double x = coll[v] + 1.0;
-    if (x != 0.0) tau->Add(layout_.coll() + v, static_cast<MlpScalar>(x));
+    if (x != 0.0) tau->Add(layout_.coll() + v, static_cast<SparseScalar>(x));
   }
   tau->Add(layout_.start() + me.start, 1.0f);
   tau->Add(layout_.goal() + me.goal, 1.0f);
@@ -77,7 +76,7 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
   for (size_t i = 0; i < task_cells.size();) {
     size_t j = i;
     while (j < task_cells.size() && task_cells[j] == task_cells[i]) ++j;
-    tau->Add(task_cells[i], static_cast<MlpScalar>(j - i));
+    tau->Add(task_cells[i], static_cast<SparseScalar>(j - i));
     i = j;
   }
   std::map<int, double> pos;
@@ -86,7 +85,7 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
     if (j != obs.self && obs.drones[j].Active()) AddPosition(obs.drones[j], layout_.others(), &pos);
   }
   for (const auto& [i, x] : pos) {
-    if (x != 0.0) tau->Add(i, static_cast<MlpScalar>(x));
+    if (x != 0.0) tau->Add(i, static_cast<SparseScalar>(x));
   }
   NodeId hint = kNoNode;
   if (layout_.search_hint && me.Active()) {
@@ -101,7 +100,7 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
     AddPosition(d, layout_.drone_position(k), &at);
     at[layout_.drone_goal(k) + d.goal] += 1.0;
     for (const auto& [i, x] : at) {
-      if (x != 0.0) tau->Add(i, static_cast<MlpScalar>(x));
+      if (x != 0.0) tau->Add(i, static_cast<SparseScalar>(x));
     }
   }
 
@@ -117,20 +116,6 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
     }
   }
   if (coll_out) *coll_out = std::move(coll);
-}
-
-std::string Encoder::MetadataJson() const {
-  nlohmann::json j;
-  j["encoder"] = "tau-v1";
-  j["num_nodes"] = layout_.num_nodes;
-  j["input_size"] = layout_.size();
-  j["mask"] = ToString(mask_);
-  j["search_hint"] = layout_.search_hint;
-  if (layout_.drone_blocks > 0) j["drone_blocks"] = layout_.drone_blocks;
-  j["search_rule"] = ToString(search_->config().rule);
-  j["vanish_at_goal"] = search_->config().vanish_at_goal;
-  j["beta"] = search_->config().beta;
-  return j.dump();
 }
 
 }  // namespace skylane
