@@ -18,7 +18,8 @@ file(GLOB SKYLANE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_t
 # the Release pass only.
 set(SKYLANE_SANITIZED_TESTS
     world_test rules_test rule_set_test drp_episode_test map_test drp_map_test scenario_test
-    shortest_paths_test path_checker_test replay_test encoder_test frame_codec_test lockstep_test
+    shortest_paths_test path_checker_test replay_test encoder_test dqn_policy_test
+    frame_codec_test lockstep_test
     server_bad_input_test server_hostile_test server_config_test server_map_request_test
     room_recorder_test net_transcript_test net_latency_test net_policy_guard_test
     http_viewer_test file_read_test server_hardening_test client_stall_test listen_test)
