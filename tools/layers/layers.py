@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 FOLDERS = {  # library -> source folder
-    "core": "common/core", "maps": "common/maps", "drp": "common/drp", "paths": "common/paths",
+    "core": "common/core", "maps": "common/maps", "drp": "common/drp", "lifelong": "common/lifelong", "paths": "common/paths",
     "policy": "common/policy", "features": "common/features", "solver": "common/solver",
     "learn": "common/learn",
     "train": "common/train", "replay": "common/replay", "env": "common/env", "proto": "proto", "server": "server", "client": "client",
@@ -27,6 +27,7 @@ WHAT = {
     "core": "types, graph, task, World facade, RuleSet, skylane rules",
     "maps": "map files, DRP import, generator, scenarios",
     "drp": "DRP episode and rules, DRP maps and solvers, MakeWorld",
+    "lifelong": "orders, assignment, the lifelong mode of skylane's rules",
     "paths": "shortest paths, path checker",
     "policy": "Policy, search module, rollout, episode runner, registry",
     "features": "the encoder tau as a sparse vector (no network)",
