@@ -17,6 +17,7 @@ PKGS=(build-essential cmake ninja-build pkg-config
       python3-dev pybind11-dev python3-pybind11 python3-numpy python3-torch libopenblas0-pthread
       python3-networkx
       clang-14 libclang-rt-14-dev  # these two: fuzz/run.sh (libFuzzer) only
+      prometheus  # tests/service: a real Prometheus scrapes the server, promtool lints /metrics
       kubernetes-client python3-kubernetes)  # these two: tests/k8s (kubectl kustomize, the models)
 case "${1:-}" in
   "") ;;

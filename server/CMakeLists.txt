@@ -3,7 +3,8 @@
 add_library(skylane_server_lib STATIC session.cpp dispatcher.cpp lockstep.cpp room.cpp room_factory.cpp server.cpp
                                       server_config.cpp event_loop.cpp map_catalog.cpp
                                       http_server.cpp http_session.cpp room_recorder.cpp
-                                      client_text.cpp listen.cpp)
+                                      client_text.cpp listen.cpp server_metrics.cpp drain.cpp
+                                      episode_log.cpp)
 skylane_include_root(skylane_server_lib PUBLIC server)
 target_link_libraries(skylane_server_lib PUBLIC skylane_proto skylane_core skylane_drp skylane_maps skylane_paths Boost::headers
                                                 spdlog::spdlog Threads::Threads

@@ -165,6 +165,13 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
         }
         return;
       }
+      if (server_.draining()) {
+        Reject(session, wire::NOT_ALLOWED,
+               "the server is draining (shutting down): it takes no new joins; use another "
+               "server",
+               false);
+        return;
+      }
       Room* target = server_.FindRoom(m.join_room().room());
       if (target == nullptr || target->closed()) {
         std::string names;

@@ -103,8 +103,15 @@ HttpServer::~HttpServer() {
 }
 
 uint16_t HttpServer::Listen() {
-  port_ = ListenOn(acceptor_, config_.host, static_cast<uint16_t>(config_.port), "http: ",
-                   "other machines can watch");
+  if (config_.probes_only) {
+    port_ = ListenOn(acceptor_, config_.host, static_cast<uint16_t>(config_.port),
+                     "metrics: ", "other machines can scrape");
+    spdlog::info("metrics: /healthz, /readyz and /metrics at http://{}:{}/", config_.host, port_);
+    Accept();
+    return port_;
+  }
+  port_ = ListenOn(acceptor_, config_.host, static_cast<uint16_t>(config_.port),
+                   "http: ", "other machines can watch");
   server_.AddRoomObserver(this);
   spdlog::info("http: viewer at http://{}:{}/ (max {} connections, viewer queue {} bytes)",
                config_.host, port_, config_.max_connections, config_.viewer_max_queued_bytes);
@@ -159,6 +166,16 @@ std::size_t HttpServer::num_viewers(const std::string& room) const {
 
 HttpReply HttpServer::Get(const std::string& target) const {
   const std::string path = HttpPath(target);
+  // The probes and the metrics: answered on the event loop (so /healthz proves it turns), from
+  // counters, in a body bounded by the number of rooms.
+  if (path == "/healthz") return Text(200, "ok");
+  if (path == "/readyz")
+    return {server_.ready() ? 200 : 503, "text/plain; charset=utf-8", server_.ReadinessText()};
+  if (path == "/metrics") {
+    return {200, "text/plain; version=0.0.4; charset=utf-8", server_.MetricsText()};
+  }
+  if (config_.probes_only)
+    return Text(404, "not found (this port serves /healthz, /readyz, /metrics)");
   if (path == "/" || path == "/index.html")
     return StaticFile("index.html", "text/html; charset=utf-8");
   if (path == "/viewer.js") return StaticFile("viewer.js", "text/javascript; charset=utf-8");
@@ -337,7 +354,7 @@ HttpServer::Feed& HttpServer::FeedOf(const Room& room) {
 
 std::optional<std::string> HttpServer::Subscribe(const std::string& room_name,
                                                  const std::shared_ptr<HttpViewer>& viewer) {
-  Room* room = shutting_down_ ? nullptr : server_.FindRoom(room_name);
+  Room* room = shutting_down_ || config_.probes_only ? nullptr : server_.FindRoom(room_name);
   if (room == nullptr || room->closed()) {
     return Dump(json{{"error", "no open room named '" + Printable(room_name) + "': see /rooms"}});
   }

@@ -1,5 +1,6 @@
 // The browser viewer's endpoint: serves the viewer page, GET /rooms, replay files from one
-// folder, and a WebSocket observer stream of any room's steps (replay-format JSON lines).
+// folder, a WebSocket observer stream of any room's steps (replay-format JSON lines), and the
+// probes and metrics (/healthz, /readyz, /metrics; alone on the metrics port: probes_only).
 #pragma once
 
 #include <atomic>

@@ -16,6 +16,7 @@ Lockstep::Lockstep(RoomSpec spec, std::shared_ptr<const Graph> graph, LockstepLi
       listener_(listener),
       evict_after_(evict_after),
       clock_(std::move(clock)),
+      log_(spec_.name, clock_),
       owner_(spec_.num_drones, kNobody),
       missed_(spec_.num_drones, 0) {}
 
@@ -334,11 +335,15 @@ void Lockstep::EndEpisode(bool aborted) {
   running_ = false;
   deadline_ = Clock::time_point::max();
   listener_.OnEpisodeEnd(episode_, aborted, transcript_.value());
-  spdlog::info("room {}: episode {} {}: {} steps, {}/{} arrived, team cost {}, {} collision(s){}",
-               spec_.name, episode_,
-               aborted ? "aborted" : (world_.terminated() ? "terminated" : "truncated"),
-               world_.step(), world_.arrived(), world_.NumDrones(), world_.team_cost(),
-               world_.total_collisions(), world_.truncated() ? " (max steps)" : "");
+  log_.Add({.index = episode_,
+            .aborted = aborted,
+            .terminated = world_.terminated(),
+            .truncated = world_.truncated(),
+            .steps = world_.step(),
+            .arrived = world_.arrived(),
+            .drones = world_.NumDrones(),
+            .team_cost = world_.team_cost(),
+            .collisions = world_.total_collisions()});
   ++episode_;
   ++episodes_finished_;
   if (aborted) started_once_ = false;  // wait for a full room again
@@ -354,6 +359,7 @@ void Lockstep::Close() {
   if (closed_) return;
   closed_ = true;
   if (running_) EndEpisode(true);
+  log_.Flush();
   for (DroneId d = 0; d < spec_.num_drones; ++d) ReleaseDrone(d);
   deadline_ = Clock::time_point::max();
 }

@@ -13,6 +13,7 @@
 #include "proto/messages.h"
 #include "proto/room_spec.h"
 #include "proto/wire.h"
+#include "server/episode_log.h"
 
 namespace skylane::server {
 
@@ -115,6 +116,7 @@ class Lockstep {
   LockstepListener& listener_;
   uint32_t evict_after_;
   std::function<Clock::time_point()> clock_;
+  EpisodeLog log_;  // one line per few seconds, not per episode
   Clock::time_point deadline_ = Clock::time_point::max();
 
   std::vector<ParticipantId> owner_;  // per drone slot

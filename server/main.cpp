@@ -7,6 +7,7 @@
 #include <atomic>
 #include <boost/asio.hpp>
 #include <cstdint>
+#include <functional>
 #include <iostream>
 #include <optional>
 #include <utility>
@@ -131,6 +132,21 @@ int main(int argc, char** argv) {
                  "not answer (default 30000; 0 = never)");
   app.add_option("--max-replay-bytes", max_replay_bytes,
                  "a larger replay file is not served (default 67108864)");
+  int metrics_port = -2;
+  std::string metrics_host;
+  int64_t drain_seconds = -1;
+  app.add_option("--metrics-port", metrics_port,
+                 "serve only /healthz, /readyz and /metrics (Prometheus text format) on this port "
+                 "(0 = pick a free one and print it; default: none; the --http-port serves them "
+                 "too)")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--metrics-host", metrics_host,
+                 "address of the metrics endpoint (default 127.0.0.1)");
+  app.add_option("--drain-seconds", drain_seconds,
+                 "on SIGTERM: stop taking rooms and joins, let running episodes finish for up to "
+                 "this long, say goodbye, exit 0; a second SIGTERM exits at once (default " +
+                     std::to_string(defaults.drain_seconds) + "; 0 = no drain)")
+      ->check(CLI::Range(0, 86400));
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error (default info)");
   CLI11_PARSE(app, argc, argv);
 
@@ -199,6 +215,9 @@ int main(int argc, char** argv) {
     if (http_idle_timeout_ms >= 0)
       config.http.idle_timeout_ms = static_cast<uint32_t>(http_idle_timeout_ms);
     if (max_replay_bytes) config.http.max_replay_bytes = max_replay_bytes;
+    if (metrics_port >= 0) config.metrics.port = metrics_port;
+    if (!metrics_host.empty()) config.metrics.host = metrics_host;
+    if (drain_seconds >= 0) config.drain_seconds = static_cast<uint32_t>(drain_seconds);
     if (config.min_frame_bytes_per_s == 0) {
       throw std::runtime_error("--min-frame-bytes-per-s: must be > 0");
     }
@@ -211,16 +230,42 @@ int main(int argc, char** argv) {
       std::cout << "skylane-server viewer at http://" << config.http.host << ":"
                 << server.http_port() << "/" << std::endl;
     }
+    if (server.metrics_port() != 0) {
+      std::cout << "skylane-server metrics at http://" << config.metrics.host << ":"
+                << server.metrics_port() << "/metrics" << std::endl;
+    }
+    // SIGTERM drains (docs/OPERATIONS.md); SIGINT says goodbye at once. A second signal while
+    // draining exits at once (status 1), cutting the episodes still running.
     boost::asio::signal_set signals(io, SIGINT, SIGTERM);
-    signals.async_wait([&](const boost::system::error_code& ec, int sig) {
-      if (ec) return;
-      server.Shutdown(sig == SIGINT ? "SIGINT" : "SIGTERM");
+    bool forced = false;
+    std::function<void(const boost::system::error_code&, int)> on_signal =
+        [&](const boost::system::error_code& ec, int sig) {
+          if (ec) return;
+          const char* name = sig == SIGINT ? "SIGINT" : "SIGTERM";
+          if (server.draining() || server.shutting_down()) {
+            spdlog::warn("second signal ({}): exiting at once", name);
+            forced = true;
+            server.Shutdown(std::string(name) + " (second signal)");
+            io.stop();
+            return;
+          }
+          if (sig == SIGTERM) {
+            server.Drain(name, std::chrono::seconds(config.drain_seconds));
+          } else {
+            server.Shutdown(name);
+          }
+          if (!server.shutting_down()) signals.async_wait(on_signal);
+        };
+    signals.async_wait(on_signal);
+    server.OnShutdown([&] {
+      boost::system::error_code ignored;
+      if (!forced) signals.cancel(ignored);
     });
     if (config.busy_poll_us > 0)
       spdlog::info("busy polling {} us after each event", config.busy_poll_us);
     skylane::server::RunEventLoop(io, std::chrono::microseconds(config.busy_poll_us));
     spdlog::info("stopped");
-    return 0;
+    return forced ? 1 : 0;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     std::cerr << "skylane-server: " << e.what() << "\n";

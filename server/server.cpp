@@ -23,7 +23,10 @@ Server::Server(asio::io_context& io, ServerConfig config)
       acceptor_(io),
       accept_backoff_(io),
       sweep_timer_(io),
+      drain_(io, *this),
       rooms_factory_(config_) {
+  AddRoomObserver(&metrics_);
+  AddRoomObserver(&drain_);
   if (config_.rooms.empty()) config_.rooms.push_back(DefaultRoom());
   for (const auto& spec : config_.rooms) {
     wire::ErrorCode code;
@@ -45,6 +48,7 @@ Server::Server(asio::io_context& io, ServerConfig config)
 
 Server::~Server() {
   http_.reset();  // it watches the rooms
+  metrics_http_.reset();
   *alive_ = false;
   loader_.join();
 }
@@ -59,10 +63,30 @@ uint16_t Server::Listen() {
     http_ = std::make_unique<HttpServer>(io_, *this, config_.http);
     http_->Listen();
   }
+  if (config_.metrics.port >= 0) {
+    HttpConfig probes = config_.http;
+    probes.port = config_.metrics.port;
+    probes.host = config_.metrics.host;
+    probes.replay_dir.clear();
+    probes.probes_only = true;
+    metrics_http_ = std::make_unique<HttpServer>(io_, *this, probes);
+    metrics_http_->Listen();
+  }
+  listening_ = true;
   return port_;
 }
 
 uint16_t Server::http_port() const { return http_ ? http_->port() : 0; }
+
+uint16_t Server::metrics_port() const { return metrics_http_ ? metrics_http_->port() : 0; }
+
+std::string Server::ReadinessText() const {
+  std::string text = ready() ? "ready\n" : "not ready\n";
+  text += "maps: loaded (" + std::to_string(rooms_.size()) + " room(s))\n";
+  text += std::string("accepting: ") + (listening_ && !shutting_down_ ? "yes" : "no") + "\n";
+  text += std::string("draining: ") + (draining() ? "yes" : "no") + "\n";
+  return text;
+}
 
 void Server::AddRoomObserver(RoomObserver* observer) {
   room_observers_.push_back(observer);
@@ -138,6 +162,7 @@ void Server::Sweep() {
       room.Close(creator_gone ? "its creator left" : "empty for too long");
       spdlog::info("room {} removed", room.name());
       empty_since_.erase(&room);
+      metrics_.Forget(room);
       it = rooms_.erase(it);
     } else {
       ++it;
@@ -159,6 +184,7 @@ void Server::Accept() {
     }
     if (shutting_down_) return;
     const uint64_t id = next_session_id_++;
+    ++metrics_.wire().connections_accepted;
     Session::Limits limits;
     limits.max_frame_size = config_.max_frame_size;
     limits.handshake_timeout_ms = config_.handshake_timeout_ms;
@@ -168,6 +194,7 @@ void Server::Accept() {
     limits.min_frame_bytes_per_s = config_.min_frame_bytes_per_s;
     limits.buffered_total = &buffered_total_;
     limits.max_buffered_bytes = config_.max_buffered_bytes;
+    limits.counters = &metrics_.wire();
     auto session = std::make_shared<Session>(std::move(socket), dispatcher_, id, limits);
     sessions_[id] = session;
     if (sessions_.size() > config_.max_connections) {
@@ -207,6 +234,11 @@ int Server::RoomsOwnedBy(ParticipantId client) const {
 
 bool Server::CheckNewRoom(const RoomSpec& spec, ParticipantId creator, wire::ErrorCode& code,
                           std::string& error) const {
+  if (draining() || shutting_down_) {
+    code = wire::NOT_ALLOWED;
+    error = "the server is draining (shutting down): it takes no new rooms; use another server";
+    return false;
+  }
   if (spec.name.empty()) {
     code = wire::BAD_ROOM_CONFIG;
     error = "a room needs a name";
@@ -241,6 +273,7 @@ Room* Server::CreateRoom(RoomSpec spec, wire::ErrorCode& code, std::string& erro
     try {
       map = &rooms_factory_.Insert(spec, rooms_factory_.Load(spec, /*from_client=*/false));
     } catch (const std::exception& e) {
+      metrics_.CountMapLoadFailure();
       code = wire::BAD_ROOM_CONFIG;
       error = "unknown or unreadable map '" + spec.map + "': " + e.what();
       return nullptr;
@@ -289,6 +322,7 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
       const auto s = creator.lock();
       if (!s || s->closing()) return;
       if (!map) {
+        metrics_.CountMapLoadFailure();
         done(nullptr, wire::BAD_ROOM_CONFIG, load_error);
         return;
       }
@@ -338,9 +372,28 @@ wire::Limits Server::LimitsMessage() const {
   return l;
 }
 
+void Server::Drain(const std::string& reason, std::chrono::milliseconds limit) {
+  if (shutting_down_) return;
+  drain_.Start(reason, limit);
+}
+
+void Server::CloseRoomForDrain(Room& room, const std::string& reason) {
+  const std::string why = "server shutting down: " + reason;
+  room.Close(why);
+  wire::Envelope bye;
+  bye.mutable_goodbye()->set_reason(why);
+  const auto sessions = sessions_;
+  for (auto& [id, s] : sessions) {
+    if (s->room() != &room || s->closing()) continue;
+    s->Send(bye);
+    s->Close("server draining");
+  }
+}
+
 void Server::Shutdown(const std::string& reason) {
   if (shutting_down_) return;
   shutting_down_ = true;
+  drain_.Cancel();
   spdlog::info("shutting down ({}): saying goodbye to {} client(s)", reason, sessions_.size());
   boost::system::error_code ignored;
   acceptor_.close(ignored);
@@ -348,6 +401,7 @@ void Server::Shutdown(const std::string& reason) {
   sweep_timer_.cancel();
   for (auto& r : rooms_) r->Close("server shutting down: " + reason);
   if (http_) http_->Shutdown();
+  if (metrics_http_) metrics_http_->Shutdown();
   wire::Envelope bye;
   bye.mutable_goodbye()->set_reason("server shutting down: " + reason);
   const auto sessions = sessions_;
@@ -355,6 +409,7 @@ void Server::Shutdown(const std::string& reason) {
     s->Send(bye);
     s->Close("server shutdown");
   }
+  if (on_shutdown_) on_shutdown_();
 }
 
 }  // namespace skylane::server

@@ -13,11 +13,13 @@
 
 #include "common/maps/map.h"
 #include "server/dispatcher.h"
+#include "server/drain.h"
 #include "server/map_catalog.h"
 #include "server/room.h"
 #include "server/room_factory.h"
 #include "server/room_observer.h"
 #include "server/server_config.h"
+#include "server/server_metrics.h"
 #include "server/session.h"
 
 namespace skylane::server {
@@ -31,12 +33,15 @@ class Server {
   ~Server();  // waits for a map load in progress (bounded by the file size cap)
 
   // Binds and listens; returns the bound port (the chosen one when config.port == 0). Also
-  // starts the viewer's HTTP endpoint when config.http.port >= 0.
+  // starts the viewer's HTTP endpoint when config.http.port >= 0, and the probes-and-metrics
+  // endpoint when config.metrics.port >= 0.
   uint16_t Listen();
   uint16_t port() const { return port_; }
   // The HTTP endpoint's bound port (0 when there is none) and the endpoint itself.
   uint16_t http_port() const;
   HttpServer* http() const { return http_.get(); }
+  // The metrics endpoint's bound port (0 when there is none).
+  uint16_t metrics_port() const;
   // Every room, present and future, calls `observer` (which must be removed before it dies).
   void AddRoomObserver(RoomObserver* observer);
   void RemoveRoomObserver(RoomObserver* observer);
@@ -45,6 +50,22 @@ class Server {
   // out of work (sockets are force-closed after 2 s at the latest).
   void Shutdown(const std::string& reason);
   bool shutting_down() const { return shutting_down_; }
+  // The graceful drain (SIGTERM): not ready from now on, new rooms and joins refused
+  // (NOT_ALLOWED), no new episode; each room closes once its running episode ends and its members
+  // get a Goodbye; Shutdown(reason) once no room is open, or after `limit` (0: at once).
+  void Drain(const std::string& reason, std::chrono::milliseconds limit);
+  bool draining() const { return drain_.active(); }
+  const class Drain& drain() const { return drain_; }
+  // Closes a room while draining and tells its members goodbye.
+  void CloseRoomForDrain(Room& room, const std::string& reason);
+  // Runs once Shutdown has begun (e.g. to stop waiting for signals).
+  void OnShutdown(std::function<void()> hook) { on_shutdown_ = std::move(hook); }
+  // Ready: the configured rooms' maps are loaded (the constructor did), listening, not draining.
+  bool ready() const { return listening_ && !draining() && !shutting_down_; }
+  // The bodies of /readyz and /metrics.
+  std::string ReadinessText() const;
+  std::string MetricsText() const { return metrics_.Text(*this); }
+  const ServerMetrics& metrics() const { return metrics_; }
 
   const ServerConfig& config() const { return config_; }
   Room* FindRoom(const std::string& name);
@@ -90,12 +111,18 @@ class Server {
   uint16_t port_ = 0;
   uint64_t next_session_id_ = 1;
   bool shutting_down_ = false;
+  bool listening_ = false;
+  std::function<void()> on_shutdown_;
+  // Before the rooms: they call these observers, and are destroyed first.
+  ServerMetrics metrics_;
+  class Drain drain_;
   std::map<uint64_t, std::shared_ptr<Session>> sessions_;
   RoomFactory rooms_factory_;  // the maps rooms name, and how a room is made
   std::vector<std::unique_ptr<Room>> rooms_;
   std::map<const Room*, std::chrono::steady_clock::time_point> empty_since_;  // clients' rooms
   std::vector<RoomObserver*> room_observers_;
   std::unique_ptr<HttpServer> http_;
+  std::unique_ptr<HttpServer> metrics_http_;  // --metrics-port: probes and /metrics only
   std::vector<std::unique_ptr<RoomObserver>> recorders_;  // rooms with "record" in the config
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
   boost::asio::thread_pool loader_{1};  // loads maps clients name; last member: joined first

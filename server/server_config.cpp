@@ -111,8 +111,11 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
   } catch (const json::exception& e) {
     Fail(source, "<root>", std::string("invalid JSON: ") + e.what());
   }
-  CheckKeys(root, {"name", "host", "port", "maps_dir", "busy_poll_us", "limits", "rooms", "http"},
+  CheckKeys(root,
+            {"name", "host", "port", "maps_dir", "busy_poll_us", "drain_seconds", "limits", "rooms",
+             "http", "metrics"},
             source, "<root>");
+  Read(root, "drain_seconds", cfg.drain_seconds, source, "<root>");
   Read(root, "name", cfg.name, source, "<root>");
   Read(root, "host", cfg.host, source, "<root>");
   Read(root, "port", cfg.port, source, "<root>");
@@ -172,6 +175,16 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
     if (cfg.http.port < -1 || cfg.http.port > 65535) {
       Fail(source, "http.port",
            "must be -1 (off) or 0..65535, got " + std::to_string(cfg.http.port));
+    }
+  }
+  if (root.contains("metrics")) {
+    const json& m = root["metrics"];
+    CheckKeys(m, {"port", "host"}, source, "metrics");
+    Read(m, "port", cfg.metrics.port, source, "metrics");
+    Read(m, "host", cfg.metrics.host, source, "metrics");
+    if (cfg.metrics.port < -1 || cfg.metrics.port > 65535) {
+      Fail(source, "metrics.port",
+           "must be -1 (off) or 0..65535, got " + std::to_string(cfg.metrics.port));
     }
   }
   if (root.contains("rooms")) {

@@ -29,7 +29,15 @@ struct HttpConfig {
   uint64_t max_history_bytes = 4u << 20;  // per room: the running episode kept for late viewers
   uint32_t max_viewer_recordings = 100;   // files viewers may start ({"record":N}) per server run
   uint64_t max_viewer_recording_bytes = 256u << 20;  // all those files together
-  uint32_t max_replay_streams = 8;        // GET /replay responses streaming at once (all clients)
+  uint32_t max_replay_streams = 8;  // GET /replay responses streaming at once (all clients)
+  bool probes_only = false;         // serve only /healthz, /readyz and /metrics (the metrics port)
+};
+
+// The probes-and-metrics endpoint (/healthz, /readyz, /metrics) on a port of its own; the
+// viewer's port serves the same three paths too.
+struct MetricsConfig {
+  int port = -1;  // -1 = none; 0 = pick a free port
+  std::string host = "127.0.0.1";
 };
 
 struct ServerConfig {
@@ -61,14 +69,16 @@ struct ServerConfig {
   uint32_t busy_poll_us = 0;    // poll without sleeping this long after each event (0 = never)
   std::vector<RoomSpec> rooms;  // created at start; empty = one default room
   HttpConfig http;
+  MetricsConfig metrics;
+  uint32_t drain_seconds = 30;  // SIGTERM: how long running episodes may take to finish
   std::map<std::string, std::string> record;  // room name -> replay file ("record" of a room)
 };
 
 // The embedded default room: "default" on near-grid9, 3 drones, seed 1.
 RoomSpec DefaultRoom();
 
-// Reads a JSON config: {"host":..,"port":..,"limits":{...},"rooms":[{"name":..,"map":..}],
-// "http":{...}}.
+// Reads a JSON config: {"host":..,"port":..,"drain_seconds":..,"limits":{...},
+// "rooms":[{"name":..,"map":..}],"http":{...},"metrics":{"port":..,"host":..}}.
 // Unknown keys are errors. Throws std::runtime_error naming the file, the entry and the value.
 ServerConfig LoadServerConfig(const std::string& path, ServerConfig base = {});
 ServerConfig ParseServerConfig(const std::string& text, const std::string& source,

@@ -123,6 +123,7 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
   }
   const auto now = Clock::now();
   last_input_ = now;
+  if (limits_.counters != nullptr) limits_.counters->bytes_received += n;
   decoder_.Feed(read_buffer_.data(), n);
   if (limits_.buffered_total != nullptr && limits_.max_buffered_bytes > 0 &&
       decoder_.buffered() > accounted_buffered_ &&
@@ -147,6 +148,7 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
       return;
     }
     popped = true;
+    if (limits_.counters != nullptr) ++limits_.counters->frames_received;
     dispatcher_.OnFrame(*this, payload);
   }
   if (decoder_.buffered() == 0) {
@@ -194,6 +196,10 @@ void Session::SendFrame(const wire::Frame& frame) {
 // at once (one non-blocking write), then the connection closes.
 void Session::DropSlowConsumer() {
   if (closed_) return;
+  if (limits_.counters != nullptr) {
+    ++limits_.counters->slow_consumer_drops;
+    limits_.counters->CountError(wire::SLOW_CONSUMER);
+  }
   write_queue_.clear();
   queued_bytes_ = 0;
   if (!writing_) {
@@ -215,6 +221,7 @@ void Session::SendError(wire::ErrorCode code, const std::string& message, bool f
   // Every error sent on the wire is also a log line; a client repeating the same error is logged
   // for the first 3 times, then every 1000th time.
   const uint64_t count = ++error_counts_[code];
+  if (limits_.counters != nullptr && !closing()) limits_.counters->CountError(code);
   if (fatal || count <= 3 || count % 1000 == 0) {
     spdlog::warn("{}: {} {}{}{}", label(), wire::ErrorCode_Name(code), message,
                  fatal ? " (closing)" : "",
@@ -257,6 +264,10 @@ void Session::OnWrite(const boost::system::error_code& ec, std::size_t n) {
     return;
   }
   for (const auto& f : in_flight_) queued_bytes_ -= f->size();
+  if (limits_.counters != nullptr) {
+    limits_.counters->frames_sent += in_flight_.size();
+    limits_.counters->bytes_sent += n;
+  }
   in_flight_.clear();
   DoWrite();
 }

@@ -15,6 +15,7 @@
 #include "proto/frame_codec.h"
 #include "proto/messages.h"
 #include "server/participant.h"
+#include "server/wire_counters.h"
 #include "skylane.pb.h"
 
 namespace skylane::server {
@@ -34,6 +35,8 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
     // Partial input frames of all sessions together (shared counter; nullptr = no budget).
     uint64_t* buffered_total = nullptr;
     uint64_t max_buffered_bytes = 0;
+    // Frames, bytes and errors of every session together, for /metrics (nullptr = not counted).
+    WireCounters* counters = nullptr;
   };
   using Clock = std::chrono::steady_clock;
 

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <thread>
 
@@ -256,7 +257,9 @@ TEST_F(Integration, TwoDroneProcessesAndAPythonClientFlyOneRoomWhileASecondRoomR
   EXPECT_EQ(*rc, 0);
   const std::string log = server->err();
   EXPECT_NE(log.find("shutting down (SIGTERM)"), std::string::npos);
-  EXPECT_NE(log.find("room b: episode 19"), std::string::npos);
+  // Room b's first 10 episodes are logged one by one, the others in summary lines.
+  EXPECT_NE(log.find("room b: episode 9 "), std::string::npos);
+  EXPECT_TRUE(std::regex_search(log, std::regex(R"(room b: episodes? (\d+-)?19[: ])"))) << log;
   EXPECT_EQ(log.find(" error "), std::string::npos) << log;
 }
 
