@@ -187,3 +187,25 @@ TEST(ServerConfig, FixedTasksAreIntegerNodeIdsInRange) {
 
 }  // namespace
 }  // namespace skylane::server
+
+namespace skylane::server {
+namespace {
+
+TEST(ServerConfig, ReadsTheDrainAndTheMetricsEndpoint) {
+  const ServerConfig defaults;
+  EXPECT_EQ(defaults.drain_seconds, 30u);
+  EXPECT_EQ(defaults.metrics.port, -1);
+  const auto cfg = ParseServerConfig(
+      R"({"drain_seconds": 5, "metrics": {"port": 9464, "host": "0.0.0.0"}})", "rooms.json");
+  EXPECT_EQ(cfg.drain_seconds, 5u);
+  EXPECT_EQ(cfg.metrics.port, 9464);
+  EXPECT_EQ(cfg.metrics.host, "0.0.0.0");
+  EXPECT_NE(ErrorOf(R"({"metrics": {"port": 70000}})").find("rooms.json: metrics.port"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"metrics": {"path": "/m"}})").find("metrics.path: unknown key"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"drain_seconds": -1})").find("<root>.drain_seconds"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace skylane::server

@@ -435,9 +435,9 @@ TEST_F(Integration, BareServerRunsTheDefaultRoomAndSaysGoodbyeOnSigint) {
 TEST_F(Integration, HelpDocumentsEveryFlag) {
   Process help({std::string(SKYLANE_BIN_DIR) + "/skylane-server", "--help"}, Path("help.out"));
   ASSERT_EQ(help.Wait(10s), std::optional<int>(0));
-  for (const char* flag :
-       {"--host", "--port", "--config", "--maps-dir", "--max-frame-size", "--max-connections",
-        "--max-rooms", "--step-timeout-ms", "--log-level"}) {
+  for (const char* flag : {"--host", "--port", "--config", "--maps-dir", "--max-frame-size",
+                           "--max-connections", "--max-rooms", "--step-timeout-ms", "--log-level",
+                           "--metrics-port", "--metrics-host", "--drain-seconds"}) {
     EXPECT_NE(help.out().find(flag), std::string::npos) << flag;
   }
   Process drone({std::string(SKYLANE_BIN_DIR) + "/skylane-drone", "--list-formats"},
