@@ -2,11 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 
 #include "common/core/file_read.h"
+#include "common/core/stats.h"
 #include "common/learn/dqn_weights.h"
 #include "common/solver/optimal_solver.h"
 #include "common/solver/optimum_comparison.h"
@@ -52,8 +52,7 @@ OptimalEval SolveOptimal(const std::shared_ptr<const ShortestPaths>& paths,
     if (k % 200 == 199)
       spdlog::info("optimal solver: {}/{} tasks, {:.1f}s", k + 1, tasks.size(), el);
   }
-  std::sort(ms.begin(), ms.end());
-  out.median_ms = ms.empty() ? 0.0 : ms[ms.size() / 2];
+  out.median_ms = Median(ms);
   json j{{"episodes", tasks.size()}, {"cost", out.cost}, {"median_ms", out.median_ms}};
   WriteFileAtomically(cache_file.string(), j.dump());
   return out;
