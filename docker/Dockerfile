@@ -10,11 +10,14 @@ COPY . .
 RUN rm -rf build && BUILD_DIR=build bash scripts/build.sh -DSKYLANE_BUILD_TESTS=OFF -DSKYLANE_BUILD_BENCHMARKS=OFF
 
 FROM debian:bookworm-slim AS runtime
-# python3-matplotlib: docker/learn.sh draws curves.png from the learner's CSV (tools/plot/plot_run.py)
+# python3-matplotlib: docker/learn.sh draws curves.png from the learner's CSV
+# (tools/plot/plot_run.py). python3-munkres satisfies python3-fonttools' "python3-scipy |
+# python3-munkres", which apt otherwise meets with SciPy, which brings Pythran, g++ and Boost
+# (this layer measured at 1.31 GB with SciPy, 0.56 GB with munkres).
 RUN apt-get update -q \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       libprotobuf32 libspdlog1.10 libfmt9 libstdc++6 python3 python3-protobuf python3-numpy \
-      python3-matplotlib \
+      python3-matplotlib python3-munkres \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --create-home --uid 10001 skylane \
  && mkdir -p /results && chown skylane:skylane /results
