@@ -32,9 +32,10 @@ void Drain::Start(const std::string& reason, std::chrono::milliseconds limit) {
   std::weak_ptr<bool> alive = alive_;
   deadline_.async_wait([this, alive, limit](const boost::system::error_code& ec) {
     if (ec || alive.expired() || cancelled_) return;
-    for (const Room* r : server_.Rooms()) cut_ += r->running();
+    int running = 0;
+    for (const Room* r : server_.Rooms()) running += r->running();
     spdlog::warn("drain: {} ms passed; cutting the {} episode(s) still running", limit.count(),
-                 cut_);
+                 running);
     server_.Shutdown(reason_);
   });
   CloseIdleRooms();
@@ -45,6 +46,8 @@ void Drain::Cancel() {
   cancelled_ = true;
   deadline_.cancel();
   if (active_) {
+    // The shutdown that follows aborts what still runs (the deadline, a second signal, no limit).
+    for (const Room* r : server_.Rooms()) cut_ += r->running();
     spdlog::info("drain ({}): {} episode(s) finished, {} cut, in {} ms", reason_, finished_, cut_,
                  std::chrono::duration_cast<std::chrono::milliseconds>(
                      std::chrono::steady_clock::now() - started_)

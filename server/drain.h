@@ -27,7 +27,8 @@ class Drain : public RoomObserver {
   bool active() const { return active_; }
   // The server shuts down: no more drain work (the timer stops).
   void Cancel();
-  // Episodes that ended by themselves while draining, and episodes cut at the deadline.
+  // Episodes that ended by themselves while draining, and episodes cut by the shutdown that
+  // ended the drain (at the deadline, on a second signal, or at once with no limit).
   uint64_t episodes_finished() const { return finished_; }
   uint64_t episodes_cut() const { return cut_; }
 

@@ -294,7 +294,7 @@ TEST(ServerDrain, DeadlineCutsTheEpisodesStillRunningAndStillSaysGoodbye) {
   EXPECT_EQ(s.server().drain().episodes_cut(), 1u);
 }
 
-TEST(ServerDrain, NoLimitMeansGoodbyeAtOnce) {
+TEST(ServerDrain, NoLimitMeansGoodbyeAtOnceCuttingTheEpisode) {
   DrainServer s(TwoRooms());
   Flier flier(s.port());
   flier.FlyUntil(0, 2);
@@ -302,7 +302,7 @@ TEST(ServerDrain, NoLimitMeansGoodbyeAtOnce) {
   ASSERT_TRUE(s.StoppedWithin(30s));
   flier.FlyToEnd(/*answer_held=*/false);  // (writing to the closed socket would reset it)
   EXPECT_TRUE(flier.transcript().Has(E::kGoodbye));
-  EXPECT_EQ(s.server().drain().episodes_cut(), 0u);  // not a drain: the old immediate shutdown
+  EXPECT_EQ(s.server().drain().episodes_cut(), 1u);  // no drain: the old immediate shutdown
 }
 
 }  // namespace
