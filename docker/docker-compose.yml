@@ -27,7 +27,8 @@ x-skylane: &skylane
 services:
   server:
     <<: *skylane
-    # --log-level warn: at info the server logs one line per finished episode (hundreds a second)
+    # --log-level warn: the demo's output is the learner's (at info the server logs joins, claims,
+    # policy relays and a summary of its rooms' episodes every 5 s)
     command: ["sh", "/opt/skylane/docker/serve.sh",
               "skylane-server", "--host", "0.0.0.0", "--port", "7415",
               "--config", "/opt/skylane/docker/demo-rooms.json",

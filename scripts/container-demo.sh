@@ -75,7 +75,9 @@ fi
 "${PODMAN[@]}" images --format '   {{.Repository}}:{{.Tag}} {{.Size}}' | grep -E 'skylane|debian|<none>' || true
 
 # 5. the topology: up returns when the learner exits, with its status
-COMPOSE=($SUDO env CONTAINERS_CONF="$CONTAINERS_CONF" podman-compose -f docker/docker-compose.yml)
+COMPOSE=($SUDO env CONTAINERS_CONF="$CONTAINERS_CONF"
+         SKYLANE_DRONE_REPLICAS="${SKYLANE_DRONE_REPLICAS:-2}"  # sudo would drop it
+         podman-compose -f docker/docker-compose.yml)
 "${COMPOSE[@]}" down -v >/dev/null 2>&1 || true  # a previous run's containers and results
 t=$(date +%s)
 say "podman-compose -f docker/docker-compose.yml up --exit-code-from learner"

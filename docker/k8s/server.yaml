@@ -51,7 +51,7 @@ spec:
                     "--config", "/etc/skylane/rooms.json", "--maps-dir", "/opt/skylane/maps",
                     "--http-host", "0.0.0.0", "--http-port", "7416",
                     "--metrics-host", "0.0.0.0", "--metrics-port", "9464",
-                    "--drain-seconds", "30", "--log-level", "warn"]
+                    "--drain-seconds", "30"]
           ports:
             - name: skylane
               containerPort: 7415
