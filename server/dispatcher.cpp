@@ -231,6 +231,13 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
         Reject(session, wire::UNEXPECTED_MESSAGE, "observers cannot claim drones", false);
         return;
       }
+      if (server_.draining() && !room->running()) {  // a claim would start a new episode
+        Reject(session, wire::NOT_ALLOWED,
+               "the server is draining (shutting down): it starts no new episode; use another "
+               "server",
+               false);
+        return;
+      }
       room->Claim(session, m.claim_drones());
       return;
     case E::kReleaseDrones:
