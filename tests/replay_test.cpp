@@ -10,9 +10,12 @@
 #include <limits>
 #include <sstream>
 
+#include "common/core/rules.h"
 #include "common/core/task.h"
 #include "common/core/world.h"
 #include "common/drp/world_factory.h"
+#include "common/lifelong/lifelong_rules.h"
+#include "common/paths/shortest_paths.h"
 #include "common/replay/replay_check.h"
 #include "common/replay/replay_lines.h"
 #include "common/replay/replay_reader.h"
@@ -312,6 +315,69 @@ TEST(Replay, AFifoOrDeviceIsRefusedWithoutReading) {
         << e.what();
   }
   EXPECT_EQ(ReadReplay(path).episodes.size(), 1u);
+}
+
+// A lifelong episode (orders in the episode line, order events in every step) replays
+// bit-identically, and a tampered order event or order is caught and named.
+TEST(Replay, LifelongEpisodeRoundTripsAndChecks) {
+  const std::string path = ::testing::TempDir() + "/lifelong-square.jsonl";
+  auto paths = std::make_shared<const ShortestPaths>(Square());
+  LifelongConfig lc;
+  lc.orders = {Order{0, 0, 3, 0, -1}, Order{1, 2, 1, 2, 9}, Order{2, 4, 3, 0, -1}};
+  lc.collisions = false;  // blind drivers: the free-flow ceiling's rules, recorded as such
+  WorldConfig wc;
+  wc.max_steps = 24;
+  World world = MakeLifelongWorld(paths, wc, lc);
+  world.Reset(Task{{0, 2}, {}});
+  ReplayHeader h;
+  h.map = "square";
+  h.policy = "toward-goal";
+  h.version = "test";
+  h.graph = paths->graph_ptr();
+  SetHeaderWorld(world, &h);
+  EXPECT_TRUE(h.lifelong);
+  {
+    ReplayWriter w(path, h);
+    w.BeginEpisode(0, world);
+    while (!world.done()) {
+      std::vector<NodeId> a;
+      for (const DroneState& d : world.drones()) {
+        a.push_back(!d.Active() || d.pos.OnEdge() || d.pos.node == d.goal
+                        ? IdleAction(d)
+                        : paths->NextHop(d.pos.node, d.goal));
+      }
+      const StepResult r = world.Step(a);
+      w.Step(world, a, r);
+    }
+    w.EndEpisode(world);
+    w.Close();
+  }
+  EXPECT_GT(LifelongOf(world)->stats().delivered, 0);
+  const Replay r = ReadReplay(path);
+  EXPECT_TRUE(r.header.lifelong);
+  EXPECT_EQ(r.header.assigner, "nearest");
+  EXPECT_FALSE(r.header.collisions);
+  ASSERT_EQ(r.episodes.size(), 1u);
+  EXPECT_EQ(r.episodes[0].orders, lc.orders);
+  int order_events = 0;
+  for (const ReplayStep& s : r.episodes[0].steps) order_events += s.orders.size();
+  EXPECT_GT(order_events, 3);
+  const ReplayCheck ok = CheckReplay(r);
+  EXPECT_TRUE(ok.ok()) << ok.first_diff;
+  EXPECT_EQ(ok.identical, 1);
+  Replay bad = r;
+  for (ReplayStep& s : bad.episodes[0].steps) {
+    if (!s.orders.empty()) {
+      s.orders[0].drone = 1 - s.orders[0].drone;
+      break;
+    }
+  }
+  const ReplayCheck c = CheckReplay(bad);
+  EXPECT_FALSE(c.ok());
+  EXPECT_NE(c.first_diff.find("order events"), std::string::npos) << c.first_diff;
+  Replay moved = r;
+  moved.episodes[0].orders[1].dropoff = 3;  // another order book: another episode
+  EXPECT_FALSE(CheckReplay(moved).ok());
 }
 
 }  // namespace

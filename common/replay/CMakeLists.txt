@@ -2,4 +2,4 @@
 # reader, the check that replays a recording through the World, and the SVG renderer.
 skylane_library(replay SOURCES replay.cpp replay_check.cpp replay_lines.cpp replay_reader.cpp
                                replay_svg.cpp replay_writer.cpp
-                DEPS skylane_core skylane_drp PRIVATE_DEPS nlohmann_json::nlohmann_json)
+                DEPS skylane_core skylane_drp skylane_lifelong skylane_paths PRIVATE_DEPS nlohmann_json::nlohmann_json)

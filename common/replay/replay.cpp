@@ -24,6 +24,11 @@ void MixValue(uint64_t* h, T v) {
 void SetHeaderWorld(const World& world, ReplayHeader* header) {
   header->world = world.config();
   if (const DrpEpisode* drp = DrpEpisodeOf(world)) header->drp = drp->config();
+  if (const LifelongRules* l = LifelongOf(world)) {
+    header->lifelong = true;
+    header->assigner = l->config().assigner;
+    header->collisions = l->config().collisions;
+  }
 }
 
 ReplayDrpDrone ToReplay(const DrpDrone& d) {

@@ -11,6 +11,8 @@
 #include "common/core/task.h"
 #include "common/core/world.h"
 #include "common/drp/drp_episode.h"
+#include "common/lifelong/lifelong_rules.h"
+#include "common/lifelong/order.h"
 
 namespace skylane {
 
@@ -22,6 +24,11 @@ struct ReplayHeader {
   std::string rules = "skylane";  // as read; a writer writes ToString(world.rules)
   WorldConfig world;
   DrpConfig drp;  // DRP worlds only: speed, collision mode, reward table (time limit = max_steps)
+  // Lifelong episodes (docs/LIFELONG.md): "mode": "lifelong" with the assignment rule and whether
+  // collisions were on; each episode line carries its orders.
+  bool lifelong = false;
+  std::string assigner = "nearest";
+  bool collisions = true;
   uint64_t seed = 0;
   std::string policy;
   std::string version;  // skylane's version that wrote the file
@@ -49,11 +56,14 @@ struct ReplayStep {
   std::vector<Event> events;
   double team_reward = 0.0;
   std::vector<ReplayDrpDrone> drp;  // DRP worlds only: every drone's DRP state, else empty
+  std::vector<OrderEvent> orders;   // lifelong episodes: what happened to orders in this step
 };
 
 struct ReplayEpisode {
   int64_t episode = 0;  // the episode's index in its run (task k of seed)
   Task task;
+  std::vector<Order> orders;             // lifelong episodes: every order of the episode
+  std::vector<OrderEvent> start_orders;  // lifelong: assigned at reset (orders of step 0)
   std::vector<ReplayStep> steps;
   bool terminated = false;
   bool truncated = false;
@@ -66,7 +76,8 @@ struct Replay {
   std::vector<ReplayEpisode> episodes;
 };
 
-// Sets the header's rules from a world: its configuration and, in a DRP world, its DRP options.
+// Sets the header's rules from a world: its configuration and, in a DRP world, its DRP options;
+// in lifelong mode, the mode, the assignment rule and the collision switch.
 void SetHeaderWorld(const World& world, ReplayHeader* header);
 
 // A DRP drone's recorded state.

@@ -4,6 +4,8 @@
 
 #include "common/drp/drp_rules.h"
 #include "common/drp/world_factory.h"
+#include "common/lifelong/lifelong_rules.h"
+#include "common/paths/shortest_paths.h"
 
 namespace skylane {
 
@@ -26,6 +28,8 @@ std::string Describe(const ReplayDrpDrone& d) {
 ReplayCheck CheckReplay(const Replay& replay) {
   ReplayCheck out;
   World world = MakeWorld(replay.header.graph, replay.header.world, replay.header.drp);
+  std::shared_ptr<const ShortestPaths> paths;
+  if (replay.header.lifelong) paths = std::make_shared<const ShortestPaths>(replay.header.graph);
   for (const ReplayEpisode& ep : replay.episodes) {
     ++out.episodes;
     auto diff = [&](int t, const std::string& what) {
@@ -36,10 +40,22 @@ ReplayCheck CheckReplay(const Replay& replay) {
     };
     bool same = true;
     try {
+      if (replay.header.lifelong) {  // each episode flies its own orders
+        LifelongConfig lc;
+        lc.orders = ep.orders;
+        lc.assigner = replay.header.assigner;
+        lc.collisions = replay.header.collisions;
+        world = MakeLifelongWorld(paths, replay.header.world, lc);
+      }
       world.Reset(ep.task);
     } catch (const std::exception& e) {
       diff(0, std::string("task refused: ") + e.what());
       continue;
+    }
+    const LifelongRules* lifelong = LifelongOf(world);
+    if (lifelong != nullptr && lifelong->events() != ep.start_orders) {
+      diff(0, "order events at reset differ");
+      same = false;
     }
     for (const ReplayStep& s : ep.steps) {
       if (world.done()) {
@@ -75,6 +91,11 @@ ReplayCheck CheckReplay(const Replay& replay) {
       if (same && r.events != s.events) {
         diff(s.t, "events: recorded " + std::to_string(s.events.size()) + ", world " +
                       std::to_string(r.events.size()) + " (or in another order)");
+        same = false;
+      }
+      if (same && lifelong != nullptr && lifelong->events() != s.orders) {
+        diff(s.t, "order events: recorded " + std::to_string(s.orders.size()) + ", world " +
+                      std::to_string(lifelong->events().size()) + " (or other ones)");
         same = false;
       }
       if (same && r.team_reward != s.team_reward) {

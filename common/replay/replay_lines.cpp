@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "common/drp/drp_rules.h"
+#include "common/lifelong/lifelong_rules.h"
 
 namespace skylane {
 
@@ -37,14 +38,42 @@ std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extr
                         {"wait", d.rewards.wait},
                         {"move", d.rewards.move}};
   }
+  if (header.lifelong) {  // keys sort: a one-shot header is unchanged
+    h["mode"] = "lifelong";
+    h["assigner"] = header.assigner;
+    h["collisions"] = header.collisions;
+  }
   // Names may come from a client (a room's map): invalid UTF-8 becomes U+FFFD, never a throw.
   std::string line = h.dump(-1, ' ', false, json::error_handler_t::replace);
   if (!extra_json_fields.empty()) line.insert(line.size() - 1, "," + extra_json_fields);
   return line;
 }
 
+namespace {
+
+json OrderEvents(const std::vector<OrderEvent>& events) {
+  json out = json::array();
+  for (const OrderEvent& e : events) out.push_back({ToString(e.kind), e.order, e.drone, e.node});
+  return out;
+}
+
+}  // namespace
+
 std::string ReplayEpisodeLine(int64_t episode, const Task& task) {
   return json{{"episode", episode}, {"starts", task.starts}, {"goals", task.goals}}.dump();
+}
+
+std::string ReplayEpisodeLine(int64_t episode, const World& world) {
+  const LifelongRules* l = LifelongOf(world);
+  if (l == nullptr) return ReplayEpisodeLine(episode, world.task());
+  json orders = json::array();
+  for (const Order& o : l->orders()) orders.push_back({o.arrival, o.pickup, o.dropoff, o.deadline});
+  return json{{"episode", episode},
+              {"starts", world.task().starts},
+              {"goals", world.task().goals},
+              {"orders", orders},
+              {"start_orders", OrderEvents(l->events())}}
+      .dump();
 }
 
 std::string ReplayStepLine(const World& world, const std::vector<NodeId>& actions,
@@ -69,6 +98,7 @@ std::string ReplayStepLine(const World& world, const std::vector<NodeId>& action
     }
     step["drp"] = points;
   }
+  if (const LifelongRules* l = LifelongOf(world)) step["orders"] = OrderEvents(l->events());
   return step.dump();
 }
 

@@ -18,6 +18,9 @@ namespace skylane {
 // (e.g. `"room":"a","live":true`, already valid JSON object members).
 std::string ReplayHeaderLine(const ReplayHeader& header, const std::string& extra_json_fields = "");
 std::string ReplayEpisodeLine(int64_t episode, const Task& task);
+// The episode line of a world just reset: in lifelong mode it also carries the episode's orders
+// and what happened to them at reset.
+std::string ReplayEpisodeLine(int64_t episode, const World& world);
 // After world.Step(actions) returned `result`.
 std::string ReplayStepLine(const World& world, const std::vector<NodeId>& actions,
                            const StepResult& result);

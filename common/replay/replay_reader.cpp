@@ -98,6 +98,31 @@ class LineReader {
   int line_ = 0;
 };
 
+OrderEvent::Kind ParseOrderKind(const std::string& s, const LineReader& r) {
+  for (OrderEvent::Kind k : {OrderEvent::Kind::kAssigned, OrderEvent::Kind::kPickedUp,
+                             OrderEvent::Kind::kDelivered, OrderEvent::Kind::kDropped}) {
+    if (s == ToString(k)) return k;
+  }
+  r.Fail("unknown order event '" + s + "'");
+}
+
+// [[kind, order, drone, node], ...] of a lifelong step (or of an episode's reset).
+std::vector<OrderEvent> ParseOrderEvents(const json& a, const LineReader& r, size_t max_orders,
+                                         int drones, int nn) {
+  std::vector<OrderEvent> out;
+  for (const json& e : r.Array(a, "orders", size_t{4} * drones + 16)) {
+    r.Array(e, "order event", 4);
+    if (e.size() != 4) r.Fail("an order event is [kind, order, drone, node]");
+    OrderEvent ev;
+    ev.kind = ParseOrderKind(r.Str(e[0], "kind"), r);
+    ev.order = static_cast<int>(r.Int(e[1], "order", 0, static_cast<int64_t>(max_orders) - 1));
+    ev.drone = static_cast<DroneId>(r.Int(e[2], "drone", 0, drones - 1));
+    ev.node = static_cast<NodeId>(r.Int(e[3], "node", 0, nn - 1));
+    out.push_back(ev);
+  }
+  return out;
+}
+
 EventType ParseEventType(const std::string& s, const LineReader& r) {
   for (EventType t : {EventType::kArrived, EventType::kVertexCollision, EventType::kEdgeCollision,
                       EventType::kInvalidAction}) {
@@ -147,6 +172,13 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
         d.rewards.collision = r.Real(r.Field(rw, "collision"), "drp_rewards.collision");
         d.rewards.wait = r.Real(r.Field(rw, "wait"), "drp_rewards.wait");
         d.rewards.move = r.Real(r.Field(rw, "move"), "drp_rewards.move");
+      }
+      if (j.contains("mode")) {
+        const std::string mode = r.Str(j["mode"], "mode");
+        if (mode != "lifelong") r.Fail("unsupported mode '" + mode + "' (expected lifelong)");
+        h.lifelong = true;
+        h.assigner = r.Str(r.Field(j, "assigner"), "assigner");
+        h.collisions = r.Bool(r.Field(j, "collisions"), "collisions");
       }
       h.world.vanish_at_goal = r.Bool(r.Field(j, "vanish_at_goal"), "vanish_at_goal");
       try {
@@ -207,8 +239,35 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
         std::vector<NodeId>& out = key[0] == 's' ? open->task.starts : open->task.goals;
         for (const json& x : a) out.push_back(static_cast<NodeId>(r.Int(x, key, 0, nn - 1)));
       }
-      const std::string bad = ValidateTask(open->task, nn);
-      if (!bad.empty()) r.Fail("invalid task: " + bad);
+      if (replay.header.lifelong) {  // drones start idle: the goals repeat the starts
+        std::vector<char> used(nn, 0);
+        for (NodeId v : open->task.starts) {
+          if (used[v]++) r.Fail("invalid task: start " + std::to_string(v) + " is shared");
+        }
+        if (open->task.goals.size() != open->task.starts.size()) {
+          r.Fail("invalid task: one goal per start expected");
+        }
+        constexpr size_t kMaxOrders = 10'000'000;
+        for (const json& o : r.Array(r.Field(j, "orders"), "orders", kMaxOrders)) {
+          r.Array(o, "order", 4);
+          if (o.size() != 4) r.Fail("an order is [step, pickup, dropoff, deadline]");
+          Order order;
+          order.id = static_cast<int>(open->orders.size());
+          order.arrival = static_cast<int>(r.Int(o[0], "step", 0, kIntMax));
+          order.pickup = static_cast<NodeId>(r.Int(o[1], "pickup", 0, nn - 1));
+          order.dropoff = static_cast<NodeId>(r.Int(o[2], "dropoff", 0, nn - 1));
+          order.deadline = static_cast<int>(r.Int(o[3], "deadline", -1, kIntMax));
+          if (!open->orders.empty() && order.arrival < open->orders.back().arrival) {
+            r.Fail("orders out of arrival order");
+          }
+          open->orders.push_back(order);
+        }
+        open->start_orders = ParseOrderEvents(r.Field(j, "start_orders"), r, open->orders.size(),
+                                              open->task.NumDrones(), nn);
+      } else {
+        const std::string bad = ValidateTask(open->task, nn);
+        if (!bad.empty()) r.Fail("invalid task: " + bad);
+      }
     } else if (j.contains("t")) {
       if (!open) r.Fail("step outside an episode");
       const int drones = open->task.NumDrones();
@@ -269,6 +328,9 @@ Replay ParseReplay(const std::string& text, const std::string& what, const Repla
           d.done = r.Bool(p[6], "done");
           s.drp.push_back(d);
         }
+      }
+      if (replay.header.lifelong) {
+        s.orders = ParseOrderEvents(r.Field(j, "orders"), r, open->orders.size(), drones, nn);
       }
       open->steps.push_back(std::move(s));
     } else if (j.contains("end")) {

@@ -30,6 +30,10 @@ void ReplayWriter::BeginEpisode(int64_t episode, const Task& task) {
   Write(ReplayEpisodeLine(episode, task));
 }
 
+void ReplayWriter::BeginEpisode(int64_t episode, const World& world) {
+  Write(ReplayEpisodeLine(episode, world));
+}
+
 void ReplayWriter::Step(const World& world, const std::vector<NodeId>& actions,
                         const StepResult& result) {
   Write(ReplayStepLine(world, actions, result));

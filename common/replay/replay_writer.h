@@ -20,6 +20,8 @@ class ReplayWriter {
   // opening it) when header.rules contradicts header.world.rules. Skylane and DRP worlds both.
   ReplayWriter(const std::string& path, const ReplayHeader& header);
   void BeginEpisode(int64_t episode, const Task& task);
+  // The same from a world just reset (lifelong worlds record their orders).
+  void BeginEpisode(int64_t episode, const World& world);
   // After world.Step(actions) returned `result`.
   void Step(const World& world, const std::vector<NodeId>& actions, const StepResult& result);
   // `aborted`: cut before the world was done.

@@ -11,6 +11,7 @@
 #include "common/core/task.h"
 #include "common/lifelong/lifelong_rules.h"
 #include "common/policy/policy.h"
+#include "common/replay/replay_writer.h"
 
 namespace skylane::eval {
 
@@ -45,12 +46,36 @@ struct EpisodeFigures {
   std::vector<double> plan_cpu_ms;  // per step: the CPU time of every drone's Act
 };
 
+// Records one episode into `recorder` (created with the first world's header) when asked.
+struct Recording {
+  const LifelongRun* run = nullptr;
+  std::unique_ptr<ReplayWriter> writer;
+  bool Wanted(int k) const {
+    return !run->record_path.empty() && (run->record_max == 0 || k < run->record_max);
+  }
+  void Begin(int k, const World& world) {
+    if (!writer) {
+      ReplayHeader h;
+      h.map = run->map->name;
+      SetHeaderWorld(world, &h);
+      h.seed = run->seed;
+      h.policy = run->policy_name;
+      h.version = run->version;
+      h.graph = run->map->graph;
+      writer = std::make_unique<ReplayWriter>(run->record_path, h);
+    }
+    writer->BeginEpisode(k, world);
+  }
+};
+
 EpisodeFigures Fly(const LifelongRun& run, const LifelongFlags& flags, const LifelongConfig& lc,
-                   const Task& task, std::vector<Policy*> policies) {
+                   const Task& task, std::vector<Policy*> policies, Recording* record = nullptr,
+                   int k = 0) {
   WorldConfig wc = run.world;
   wc.max_steps = flags.horizon;
   World world = MakeLifelongWorld(run.paths, wc, lc);
   world.Reset(task);
+  if (record) record->Begin(k, world);
   const LifelongRules& rules = *LifelongOf(world);
   EpisodeFigures f;
   std::vector<NodeId> actions(task.NumDrones());
@@ -61,8 +86,10 @@ EpisodeFigures Fly(const LifelongRun& run, const LifelongFlags& flags, const Lif
       actions[i] = policies[i]->Act(Observe(world, i));
     }
     f.plan_cpu_ms.push_back(ThreadCpuMs() - cpu0);
-    world.Step(actions);
+    const StepResult r = world.Step(actions);
+    if (record) record->writer->Step(world, actions, r);
   }
+  if (record) record->writer->EndEpisode(world);
   f.stats = rules.stats();
   f.steps = world.step();
   f.deadline_misses = rules.DeadlineMisses(world.step());
@@ -191,6 +218,8 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
     }
   }
   std::vector<EpisodeFigures> flown, ceiling;
+  Recording recording;
+  recording.run = &run;
   for (int k = 0; k < run.episodes; ++k) {
     Task task = GenerateTask(nodes, run.drones, run.seed, k);  // its starts place the drones
     LifelongConfig lc;
@@ -203,7 +232,7 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
     if (!policies->Begin(task)) throw std::runtime_error("the policy refused the episode");
     std::vector<Policy*> ps(task.NumDrones());
     for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
-    flown.push_back(Fly(run, flags, lc, task, ps));
+    flown.push_back(Fly(run, flags, lc, task, ps, recording.Wanted(k) ? &recording : nullptr, k));
     json line = EpisodeLine(k, flown.back());
     if (flags.ceiling) {
       LifelongConfig free = lc;
@@ -218,6 +247,13 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
                    "[skylane-eval] lifelong episode %d/%d: %lld deliveries, %lld collisions\n",
                    k + 1, run.episodes, static_cast<long long>(flown.back().stats.delivered),
                    static_cast<long long>(flown.back().stats.collisions));
+    }
+  }
+  if (recording.writer) {
+    recording.writer->Close();
+    if (!run.quiet) {
+      std::fprintf(stderr, "[skylane-eval] recorded %d episodes in %s\n",
+                   recording.writer->episodes(), run.record_path.c_str());
     }
   }
   json out = Summary(flown);

@@ -41,6 +41,9 @@ struct LifelongRun {
   uint64_t seed = 1;
   std::string per_episode_path;
   bool quiet = false;
+  std::string record_path;  // a replay file of the first record_max episodes (0: all)
+  int record_max = 100;
+  std::string version;  // skylane's, for the replay header
 };
 
 // Runs the episodes (episode k: drones placed as task (seed, k)'s starts, orders from the stream

@@ -122,12 +122,12 @@ int main(int argc, char** argv) {
     }
 
     if (lifelong.Lifelong()) {
-      if (!scenario_path.empty() || compare || !record_path.empty()) {
-        throw std::invalid_argument(
-            "--mode lifelong takes no --scenario, --compare-optimal or --record (yet)");
+      if (!scenario_path.empty() || compare) {
+        throw std::invalid_argument("--mode lifelong takes no --scenario or --compare-optimal");
       }
-      eval::LifelongRun run{&map, paths, wc, policy_name, episodes, drones, seed, per_episode_path,
-                            quiet};
+      eval::LifelongRun run{&map,     paths,       wc,         policy_name,
+                            episodes, drones,      seed,       per_episode_path,
+                            quiet,    record_path, record_max, SKYLANE_VERSION};
       const json out = eval::RunLifelong(run, lifelong);
       if (as_json) {
         std::cout << out.dump() << "\n";
