@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "common/core/cpu_clock.h"
 #include "common/core/rng.h"
 #include "common/core/task.h"
 #include "common/core/world.h"
@@ -53,7 +54,7 @@ BenchResult RunBench(const BenchOptions& options) {
   BenchResult r;
   uint64_t task = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const std::clock_t c0 = std::clock();
+  const double c0 = ProcessCpuSeconds();
   if (options.through_world) {
     for (int64_t s = 0; s < options.steps; ++s) {
       if (world.done()) {
@@ -74,7 +75,7 @@ BenchResult RunBench(const BenchOptions& options) {
       episode.Step(actions.data());
     }
   }
-  r.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  r.cpu_seconds = ProcessCpuSeconds() - c0;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.steps = options.steps;
   r.steps_per_second = r.cpu_seconds > 0 ? r.steps / r.cpu_seconds : 0;

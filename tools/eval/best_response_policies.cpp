@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "common/core/stats.h"
 #include "common/learn/dqn_policy.h"
 #include "common/learn/dqn_weights.h"
 #include "common/policy/search_policy.h"
@@ -84,7 +85,7 @@ class BestResponsePolicies : public EpisodePolicies {
     out["best_response_search"] = g_best_response_search;
     out["best_response_unsolvable"] = unsolved_;
     out["best_response_limit_hit"] = limit_hit_;
-    out["best_response_median_states"] = v.empty() ? 0.0 : v[v.size() / 2];
+    out["best_response_median_states"] = Median(v);
     out["best_response_max_states"] = v.empty() ? 0.0 : v.back();
   }
 

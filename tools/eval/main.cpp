@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "common/core/stats.h"
 #include "common/drp/drp_map.h"
 #include "common/drp/world_factory.h"
 #include "common/maps/map_file.h"
@@ -25,24 +26,6 @@
 #include "lifelong_eval.h"
 #include "policy_registry.h"
 #include "solver_flags.h"
-
-namespace {
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
-  return v[i];
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace skylane;

@@ -7,17 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "common/core/stats.h"
 #include "common/paths/path_checker.h"
 #include "common/policy/plan_policy.h"
 #include "policy_registry.h"
 
 namespace skylane::eval {
-
-inline double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 inline double Max(const std::vector<double>& v) {
   return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <numeric>
 
+#include "common/core/stats.h"
 #include "common/policy/plan_policy.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/optimal_solver.h"
@@ -58,15 +59,10 @@ class OptimalPolicies : public EpisodePolicies {
   }
   Policy* ForDrone(DroneId d) override { return &drones_.at(d); }
   void AddStats(nlohmann::json& out) const override {
-    auto median = [](std::vector<double> v) {
-      if (v.empty()) return 0.0;
-      std::sort(v.begin(), v.end());
-      return v[v.size() / 2];
-    };
     out["solver_unsolved"] = unsolved_;
-    out["solver_median_ms"] = median(ms_);
+    out["solver_median_ms"] = Median(ms_);
     out["solver_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
-    out["solver_median_high_nodes"] = median(nodes_);
+    out["solver_median_high_nodes"] = Median(nodes_);
   }
   void AddEpisodeInfo(nlohmann::json& line) const override {
     line["solver_status"] = ToString(last_status_);
