@@ -6,12 +6,15 @@
 # brackets):
 #
 #   core    types, graph, task, world (a facade over a rule    standard library, POSIX
-#           set), skylane rules, rng, file_read
+#           set), skylane rules, rng, file_read, CPU clock,
+#           median/percentile
 #   maps    map files, CSV map import, generator, scenarios    core (nlohmann_json)
 #   paths   shortest paths, remaining cost, path checker       core
 #   drp     DRP episode and rule set, Python rounding, DRP     core, maps
 #           map, DRP planner, space-time search, optimal
 #           solver
+#   lifelong orders (stream, file), assignment rules, the     core, paths (nlohmann_json)
+#           lifelong mode of skylane's rule set
 #   policy  policy interface, search module (both rules),      core, paths
 #           plan replay, decision-time rollout around any
 #           policy (RolloutPolicy), episode runner, policy-
@@ -27,8 +30,8 @@
 #           formats
 #   train   training environments, MARL-SA trainer, methods,   core, paths, policy, learn,
 #           presets, episode CSV, greedy evaluation            solver, Threads
-#   replay  replay files: writer, bounded reader, check,       core, drp (nlohmann_json)
-#           SVG renderer
+#   replay  replay files: writer, bounded reader, check,       core, drp, lifelong, paths
+#           SVG renderer (lifelong episodes too)              (nlohmann_json)
 #   env     N worlds on a thread pool (VectorEnv), the         core, paths, policy,
 #           observation arrays a Python learner reads          features, Threads
 function(skylane_library name)
