@@ -115,7 +115,12 @@ TEST_F(EvalTest, JsonSummaryMatchesTheScenarioRunByHand) {
   }
   const EvalMetrics e = acc.Summary();
   EXPECT_EQ(j["episodes"].get<int>(), 5);
-  EXPECT_EQ(j["drones"].get<int>(), 13);
+  // drones per episode is the largest fleet (3); the total over the 5 episodes is 13
+  EXPECT_EQ(j["drones"].get<int>(), 3);
+  EXPECT_EQ(j["drone_episodes"].get<int>(), 13);
+  EXPECT_DOUBLE_EQ(j["drones_per_episode_mean"].get<double>(), 13.0 / 5);
+  EXPECT_TRUE(j["seed"].is_null());  // a scenario has no seed
+  EXPECT_EQ(j["complete_episodes"].get<int>(), e.all_arrived_episodes);
   EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), e.goal_rate);
   EXPECT_DOUBLE_EQ(j["mean_team_cost"].get<double>(), e.mean_team_cost);
   EXPECT_DOUBLE_EQ(j["collision_rate"].get<double>(), e.collision_rate);
@@ -142,6 +147,9 @@ TEST_F(EvalTest, SeededEpisodesMatchGenerateTask) {
     acc.Add(RunEpisode(w, GenerateTask(m.graph->NumNodes(), 3, 4, k), ps));
   }
   EXPECT_EQ(j["episodes"].get<int>(), 40);
+  EXPECT_EQ(j["drones"].get<int>(), 3);  // per episode, as --drones
+  EXPECT_EQ(j["drone_episodes"].get<int>(), 120);
+  EXPECT_EQ(j["seed"].get<int>(), 4);
   EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), acc.Summary().goal_rate);
   EXPECT_DOUBLE_EQ(j["mean_team_cost"].get<double>(), acc.Summary().mean_team_cost);
   EXPECT_EQ(j["max_steps"].get<int>(), DefaultMaxSteps(*sp));
@@ -241,6 +249,56 @@ TEST_F(EvalTest, ASolverThatGivesUpIsUnsolvedNotADeadlock) {
     }
   }
   EXPECT_EQ(limits, unsolved);
+}
+
+// The summary's episode outcomes partition the episodes (they sum to 1, unsolved tasks have a
+// rate of their own), and the all-episode cost charges every drone that never arrived the step
+// limit, on a run where some tasks are unsolved.
+TEST_F(EvalTest, OutcomeRatesSumToOneAndUnsolvedTasksAreChargedTheStepLimit) {
+  const std::string file = (dir_ / "episodes.jsonl").string();
+  const EvalRun r = Eval(
+      "--map aoba43 --policy optimal --drones 10 --episodes 8 --seed 1 "
+      "--solver-nodes 1 --solver-joint-drones 0 --json -q --per-episode " +
+      file);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  const int episodes = j["episodes"].get<int>();
+  const int max_steps = j["max_steps"].get<int>();
+  EXPECT_EQ(j["drones"].get<int>(), 10);
+  EXPECT_EQ(j["drone_episodes"].get<int>(), 80);
+  const double unsolved_rate = j["unsolved_rate"].get<double>();
+  EXPECT_GT(unsolved_rate, 0.0);
+  EXPECT_LT(unsolved_rate, 1.0);  // some tasks have a conflict-free root: flown
+  EXPECT_DOUBLE_EQ(unsolved_rate, j["unplayable_episodes"].get<double>() / episodes);
+  EXPECT_NEAR(j["all_arrived_rate"].get<double>() + j["collision_rate"].get<double>() +
+                  j["deadlock_rate"].get<double>() + unsolved_rate,
+              1.0, 1e-12);
+  double charged = 0, bound = 0, arrived = 0, complete_cost = 0;
+  int complete = 0;
+  for (const auto& l : ReadLines(file)) {
+    const int drones = l["drones"].get<int>();
+    if (!l["planned"].get<bool>()) {
+      EXPECT_EQ(l["plan_method"], "none");
+      EXPECT_EQ(l["charged_cost"].get<int>(), drones * max_steps);
+    } else {
+      EXPECT_NE(l["plan_method"], "none");
+    }
+    if (l["arrived"] == drones) {
+      EXPECT_EQ(l["charged_cost"], l["team_cost"]);
+      complete_cost += l["team_cost"].get<int>();
+      ++complete;
+    }
+    charged += l["charged_cost"].get<int>();
+    bound += l["lower_bound"].get<int>();
+    arrived += l["arrived"].get<int>();
+  }
+  EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), arrived / 80);  // arrived / drone-episodes
+  EXPECT_EQ(j["complete_episodes"].get<int>(), complete);
+  EXPECT_DOUBLE_EQ(j["mean_team_cost"].get<double>(), complete_cost / complete);
+  EXPECT_DOUBLE_EQ(j["mean_team_cost_all_episodes"].get<double>(), charged / episodes);
+  EXPECT_DOUBLE_EQ(j["cost_over_lower_bound_all_episodes"].get<double>(), charged / bound);
+  // charging the step limit can only raise the mean: it is above the complete-episode mean
+  EXPECT_GT(j["mean_team_cost_all_episodes"].get<double>(), j["mean_team_cost"].get<double>());
 }
 
 TEST_F(EvalTest, ProgressGoesToStderrAndTheLastStdoutLineIsJson) {

@@ -1,5 +1,6 @@
 #include "common/policy/episode_runner.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -38,6 +39,9 @@ EpisodeStats RunEpisode(World& world, const Task& task, std::span<Policy* const>
   }
   stats.arrived = world.arrived();
   stats.team_cost = world.team_cost();
+  for (const DroneState& d : world.drones()) {
+    stats.charged_cost += d.status == DroneStatus::kArrived ? d.cost : world.config().max_steps;
+  }
   stats.collision = stats.collisions > 0;
   stats.truncated = world.truncated();
   stats.steps = world.step();
@@ -47,27 +51,42 @@ EpisodeStats RunEpisode(World& world, const Task& task, std::span<Policy* const>
 void MetricsAccumulator::Add(const EpisodeStats& s) {
   ++episodes_;
   drones_ += s.drones;
+  max_drones_ = std::max(max_drones_, s.drones);
   arrived_ += s.arrived;
+  charged_ += s.charged_cost;
   if (s.AllArrived()) {
     ++all_arrived_;
     cost_all_arrived_ += s.team_cost;
   }
-  if (s.collision) ++collisions_;
-  if (s.Deadlock()) ++deadlocks_;
+  // one outcome per episode, in the order of EvalMetrics' comment
+  if (s.unsolved) {
+    ++unsolved_;
+  } else if (s.collision) {
+    ++collisions_;
+  } else if (s.AllArrived()) {
+    ++clean_arrivals_;
+  } else {
+    ++deadlocks_;  // flown, no collision, a drone short: the step limit ran out (Deadlock())
+  }
   steps_ += s.steps;
 }
 
 EvalMetrics MetricsAccumulator::Summary() const {
   EvalMetrics m;
   m.episodes = episodes_;
-  m.drones = drones_;
+  m.drone_episodes = drones_;
+  m.max_drones = max_drones_;
   m.arrived = arrived_;
   m.all_arrived_episodes = all_arrived_;
   if (drones_ > 0) m.goal_rate = static_cast<double>(arrived_) / drones_;
   if (all_arrived_ > 0) m.mean_team_cost = static_cast<double>(cost_all_arrived_) / all_arrived_;
   if (episodes_ > 0) {
-    m.collision_rate = static_cast<double>(collisions_) / episodes_;
-    m.deadlock_rate = static_cast<double>(deadlocks_) / episodes_;
+    const double n = episodes_;
+    m.mean_charged_cost = static_cast<double>(charged_) / n;
+    m.collision_rate = collisions_ / n;
+    m.deadlock_rate = deadlocks_ / n;
+    m.all_arrived_rate = clean_arrivals_ / n;
+    m.unsolved_rate = unsolved_ / n;
     m.mean_steps = static_cast<double>(steps_) / episodes_;
   }
   return m;

@@ -170,6 +170,7 @@ FocalResult FocalCbs::Solve(const Task& task) const {
     result.message = std::move(cbs.message);
     result.cost = cbs.cost;
     result.paths = std::move(cbs.paths);
+    if (!result.solved()) result.method = "none";  // nothing to fly
   }
   result.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   result.cpu_ms = ThreadCpuMs() - cpu0;

@@ -39,11 +39,12 @@ struct FocalResult {
   int64_t high_expanded = 0;
   int64_t high_generated = 0;
   int64_t low_expansions = 0;
-  int incumbent_cost = 0;        // the planner's plan cost (0 when it found none), proven or not
-  std::string method = "focal";  // "focal" (the search's own plan) or "incumbent" (the planner's)
-  double ms = 0.0;               // wall clock
-  double cpu_ms = 0.0;           // CPU time of the solving thread
-  std::string message;           // why it stopped, when not solved
+  int incumbent_cost = 0;  // the planner's plan cost (0 when it found none), proven or not
+  // "focal" (the search's own plan), "incumbent" (the planner's) or "none" (no plan)
+  std::string method = "focal";
+  double ms = 0.0;      // wall clock
+  double cpu_ms = 0.0;  // CPU time of the solving thread
+  std::string message;  // why it stopped, when not solved
   bool solved() const { return status == SolveStatus::kSolved; }
 };
 

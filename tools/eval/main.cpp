@@ -201,7 +201,10 @@ int main(int argc, char** argv) {
       } else {
         ++unplayable;
         stats.drones = task.NumDrones();
-        // no plan: no drone arrives; an unsolved task, not a deadlock
+        // no plan: no drone arrives; an unsolved task, not a deadlock; each drone is charged the
+        // step limit
+        stats.unsolved = true;
+        stats.charged_cost = task.NumDrones() * wc.max_steps;
       }
       int bound = 0;  // the lower bound of the team cost: every drone flies a shortest path
       for (int i = 0; i < task.NumDrones(); ++i) {
@@ -218,6 +221,7 @@ int main(int argc, char** argv) {
                 {"starts", task.starts},
                 {"goals", task.goals},
                 {"team_cost", stats.team_cost},
+                {"charged_cost", stats.charged_cost},
                 {"arrived", stats.arrived},
                 {"drones", stats.drones},
                 {"collisions", stats.collisions},
@@ -260,17 +264,26 @@ int main(int argc, char** argv) {
     out["policy"] = policy_name;
     out["map"] = map.name;
     out["episodes"] = m.episodes;
-    out["drones"] = m.drones;
-    out["seed"] = seed;
+    // drones per episode (seeded: --drones; a scenario: its largest fleet), and the total
+    out["drones"] = m.max_drones;
+    out["drones_per_episode_mean"] = m.DronesPerEpisodeMean();
+    out["drone_episodes"] = m.drone_episodes;
+    out["seed"] = scenario_path.empty() ? json(seed) : json(nullptr);  // a scenario has no seed
     out["scenario"] = scenario_path;
     out["max_steps"] = wc.max_steps;
     out["vanish_at_goal"] = wc.vanish_at_goal;
     out["rules"] = ToString(wc.rules);
-    out["goal_rate"] = m.goal_rate;
-    out["mean_team_cost"] = m.mean_team_cost;
+    out["goal_rate"] = m.goal_rate;            // arrived drones / drone_episodes
+    out["mean_team_cost"] = m.mean_team_cost;  // over complete episodes (every drone arrived)
+    out["complete_episodes"] = m.all_arrived_episodes;
     out["all_arrived_episodes"] = m.all_arrived_episodes;
+    // over all episodes, a drone that never arrives charged the step limit (the DRP rule)
+    out["mean_team_cost_all_episodes"] = m.mean_charged_cost;
+    // the episode outcomes: they sum to 1
+    out["all_arrived_rate"] = m.all_arrived_rate;
     out["collision_rate"] = m.collision_rate;
     out["deadlock_rate"] = m.deadlock_rate;
+    out["unsolved_rate"] = m.unsolved_rate;
     out["mean_steps"] = m.mean_steps;
     out["unplayable_episodes"] = unplayable;  // the policy found no plan: unsolved, no deadlock
     // the sum of shortest-path steps: no plan can cost less
@@ -282,6 +295,8 @@ int main(int argc, char** argv) {
     out["cost_over_lower_bound"] =
         bound_all_arrived > 0 ? json(m.mean_team_cost * m.all_arrived_episodes / bound_all_arrived)
                               : json(nullptr);
+    out["cost_over_lower_bound_all_episodes"] =
+        bound_sum > 0 ? json(m.mean_charged_cost * m.episodes / bound_sum) : json(nullptr);
     out["median_episode_ms"] = Median(policy_ms);
     policies->AddStats(out);
     if (solver) {
@@ -305,12 +320,15 @@ int main(int argc, char** argv) {
     out["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
     std::cout << "policy " << policy_name << " on " << map.name << " (" << map.graph->NumNodes()
-              << " nodes), " << m.episodes << " episodes, " << m.drones << " drones\n"
+              << " nodes), " << m.episodes << " episodes, " << m.max_drones
+              << " drones per episode (" << m.drone_episodes << " drone-episodes)\n"
               << "  goal_rate      " << m.goal_rate << "\n"
               << "  mean_team_cost " << m.mean_team_cost << " (" << m.all_arrived_episodes
-              << " episodes where every drone arrived)\n"
+              << " episodes where every drone arrived); over all episodes " << m.mean_charged_cost
+              << " (a drone that never arrives costs the step limit)\n"
               << "  collision_rate " << m.collision_rate << "\n"
-              << "  deadlock_rate  " << m.deadlock_rate << "\n";
+              << "  deadlock_rate  " << m.deadlock_rate << "\n"
+              << "  unsolved_rate  " << m.unsolved_rate << "\n";
     if (solver) {
       std::cout << "  optimal: solved " << comparison.solved() << "/" << total << ", mean cost "
                 << out["mean_optimal_cost"].dump() << ", cost_ratio " << out["cost_ratio"].dump()

@@ -63,6 +63,7 @@ class PlannerPolicies : public PlanReplayPolicies {
     line["solver_status"] = ToString(last_.status);
     line["plan_ms"] = last_.ms;
     line["plan_cpu_ms"] = last_.cpu_ms;
+    line["plan_method"] = last_.solved() ? "planner" : "none";  // none: not flown
     if (last_.solved()) {
       line["plan_cost"] = last_.cost;
       line["plan_first_cost"] = last_.first_cost;

@@ -50,6 +50,7 @@ class OptimalPolicies : public EpisodePolicies {
     last_status_ = r.status;
     last_cost_ = r.cost;
     last_ms_ = r.ms;
+    last_method_ = r.solved() ? r.method : "none";
     if (!r.solved()) {
       ++unsolved_;
       return false;
@@ -67,6 +68,7 @@ class OptimalPolicies : public EpisodePolicies {
   void AddEpisodeInfo(nlohmann::json& line) const override {
     line["solver_status"] = ToString(last_status_);
     line["plan_ms"] = last_ms_;
+    line["plan_method"] = last_method_;  // cbs, joint-astar or none (not flown)
     if (last_status_ == SolveStatus::kSolved) line["optimum"] = last_cost_;  // a proven bound
   }
 
@@ -78,6 +80,7 @@ class OptimalPolicies : public EpisodePolicies {
   SolveStatus last_status_ = SolveStatus::kLimit;
   int last_cost_ = 0;
   double last_ms_ = 0.0;
+  std::string last_method_ = "none";
 };
 
 void AddSolverOptions(CLI::App& app) {
