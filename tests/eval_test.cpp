@@ -251,6 +251,44 @@ TEST_F(EvalTest, ASolverThatGivesUpIsUnsolvedNotADeadlock) {
   EXPECT_EQ(limits, unsolved);
 }
 
+// Bounded CBS that hits its node limit before proving the weight flies the incumbent it holds:
+// every task is flown, every drone arrives without a collision, each line reports the proven
+// suboptimality (plan cost / proven bound) and the summary counts the unproven ones.
+TEST_F(EvalTest, BoundedCbsFliesItsIncumbentWhenTheBoundIsNotProven) {
+  const std::string file = (dir_ / "episodes.jsonl").string();
+  const EvalRun r = Eval(
+      "--map aoba43 --policy bounded-cbs --drones 10 --episodes 8 --seed 1 --focal-nodes 1 "
+      "--focal-weight 1.0 --json -q --per-episode " +
+      file);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = r.LastJson();
+  EXPECT_EQ(j["solver_unsolved"].get<int>(), 0);
+  EXPECT_EQ(j["focal_flown"].get<int>(), 8);
+  EXPECT_DOUBLE_EQ(j["goal_rate"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["collision_rate"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j["unsolved_rate"].get<double>(), 0.0);
+  const int unproven = j["focal_unproven"].get<int>();
+  EXPECT_GT(unproven, 0);
+  EXPECT_EQ(j["focal_within_weight"].get<int>() + unproven, 8);
+  int limits = 0;
+  double worst = 0;
+  for (const auto& l : ReadLines(file)) {
+    EXPECT_TRUE(l["planned"].get<bool>());
+    EXPECT_EQ(l["arrived"], 10);
+    EXPECT_EQ(l["team_cost"], l["plan_cost"]);  // the world replays the plan at its cost
+    const double proven = l["proven_suboptimality"].get<double>();
+    EXPECT_DOUBLE_EQ(proven, l["plan_cost"].get<double>() / l["proven_bound"].get<int>());
+    worst = std::max(worst, proven);
+    if (l["solver_status"] == "limit") {
+      ++limits;
+      EXPECT_EQ(l["plan_method"], "incumbent");
+      EXPECT_GT(proven, 1.0);
+    }
+  }
+  EXPECT_EQ(limits, unproven);
+  EXPECT_DOUBLE_EQ(j["focal_max_cost_over_proven_bound"].get<double>(), worst);
+}
+
 // The summary's episode outcomes partition the episodes (they sum to 1, unsolved tasks have a
 // rate of their own), and the all-episode cost charges every drone that never arrived the step
 // limit, on a run where some tasks are unsolved.

@@ -70,5 +70,47 @@ TEST(FocalCbs, WithinTheWeightOfTheOptimumOnAobaTasks) {
   EXPECT_GE(compared, 80);  // most of the 3 x 30 tasks are solved by both
 }
 
+// A task whose bound is not proven within the limit is still flown when a collision-free plan
+// exists: the incumbent (from the start, or planned with the fallback budget), with its proven
+// suboptimality cost / bound. Without incumbent and fallback nothing is flown (method none).
+TEST(FocalCbs, FliesTheIncumbentWhenTheLimitIsHitBeforeTheBoundIsProven) {
+  const Map m = LoadMap(ResolveMapPath("aoba43"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  const int max_steps = DefaultMaxSteps(*sp);
+  for (const bool from_start : {true, false}) {
+    FocalOptions o;
+    o.weight = 1.0;        // only the optimum is proven: a costlier incumbent never is
+    o.max_high_nodes = 1;  // and the search ends at the root
+    o.horizon = max_steps;
+    o.incumbent_ms = from_start ? 20.0 : 0.0;  // else the fallback plans it at the limit
+    FocalOptions none = o;
+    none.incumbent_ms = 0.0;
+    none.fallback_ms = 0.0;
+    int flown_unproven = 0;
+    for (uint64_t ep = 0; ep < 10; ++ep) {
+      const Task task = GenerateTask(m.graph->NumNodes(), 10, 1, ep);
+      const FocalResult r = FocalCbs(sp, o).Solve(task);
+      if (r.solved()) continue;
+      EXPECT_EQ(r.status, SolveStatus::kLimit) << "episode " << ep;
+      ASSERT_TRUE(r.has_plan()) << "episode " << ep << ": " << r.message;
+      ++flown_unproven;
+      EXPECT_EQ(r.method, "incumbent");
+      EXPECT_EQ(r.cost, r.incumbent_cost);
+      EXPECT_GT(r.lower_bound, 0);
+      EXPECT_GE(r.cost, r.lower_bound);
+      EXPECT_DOUBLE_EQ(r.ProvenSuboptimality(), static_cast<double>(r.cost) / r.lower_bound);
+      EXPECT_GT(r.ProvenSuboptimality(), o.weight);  // not proven within the weight
+      const CheckResult c = CheckPaths(*m.graph, task, r.paths);
+      EXPECT_TRUE(c.ok) << c.Summary();
+      ExpectReplays(m.graph, task, r.paths, true, max_steps);  // every drone arrives
+      const FocalResult bare = FocalCbs(sp, none).Solve(task);
+      EXPECT_FALSE(bare.has_plan());
+      EXPECT_EQ(bare.method, "none");
+      EXPECT_EQ(bare.ProvenSuboptimality(), 0.0);
+    }
+    EXPECT_GE(flown_unproven, 3) << "from_start " << from_start;
+  }
+}
+
 }  // namespace
 }  // namespace skylane

@@ -165,12 +165,35 @@ FocalResult FocalCbs::Solve(const Task& task) const {
     result.cost = incumbent.cost;
     result.paths = incumbent.paths;
     result.method = "incumbent";
-  } else {
+  } else if (cbs.status == SolveStatus::kSolved) {
     result.status = cbs.status;
-    result.message = std::move(cbs.message);
     result.cost = cbs.cost;
     result.paths = std::move(cbs.paths);
-    if (!result.solved()) result.method = "none";  // nothing to fly
+  } else {
+    // Not proven within the limits: fly the best collision-free plan there is, the incumbent
+    // (planned now with the fallback budget if there was none), its bound unproven.
+    result.status = cbs.status;
+    result.message = std::move(cbs.message);
+    if (!incumbent.solved() && cbs.status == SolveStatus::kLimit && options_.fallback_ms > 0.0) {
+      PlannerOptions po;
+      po.vanish_at_goal = vanish;
+      po.horizon = options_.horizon;
+      po.time_budget_ms = options_.fallback_ms;
+      incumbent = SippPlanner(paths_, po).Plan(task);
+      if (incumbent.solved()) result.incumbent_cost = incumbent.cost;
+    }
+    if (incumbent.solved()) {
+      result.cost = incumbent.cost;
+      result.paths = incumbent.paths;
+      result.method = "incumbent";
+      // A fallback plan may turn out within the weight of the bound reached: then it is proven.
+      if (static_cast<double>(incumbent.cost) <= options_.weight * result.lower_bound + 1e-9) {
+        result.status = SolveStatus::kSolved;
+        result.message.clear();
+      }
+    } else {
+      result.method = "none";  // nothing to fly
+    }
   }
   result.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   result.cpu_ms = ThreadCpuMs() - cpu0;
