@@ -29,14 +29,16 @@ endif()
 
 # Static libraries linked into a shared module must be position independent.
 set_property(TARGET skylane_core skylane_maps skylane_drp skylane_paths skylane_policy
-                    skylane_features skylane_env PROPERTY POSITION_INDEPENDENT_CODE ON)
+                    skylane_features skylane_lifelong skylane_env
+             PROPERTY POSITION_INDEPENDENT_CODE ON)
 
 set(SKYLANE_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/skylane)
 # NO_EXTRAS: no link-time optimisation (slow to link on a small machine, nothing to gain here).
 pybind11_add_module(skylane_python MODULE NO_EXTRAS bindings/module.cpp bindings/drp_env.cpp)
 set_target_properties(skylane_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${SKYLANE_PYTHON_PACKAGE_DIR})
-target_link_libraries(skylane_python PRIVATE skylane_env skylane_maps skylane_drp skylane_paths skylane_core)
+target_link_libraries(skylane_python PRIVATE skylane_env skylane_lifelong skylane_maps skylane_drp
+                                            skylane_paths skylane_core)
 
 # The pure-Python sources (skylane/ and its subpackages such as skylane/drp/), copied into the
 # build tree's package (re-copied when they change).

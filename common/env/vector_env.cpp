@@ -6,10 +6,26 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/core/rng.h"
 #include "common/core/rules.h"
 #include "common/paths/shortest_paths.h"
 
 namespace skylane {
+
+namespace {
+
+// World `spec` for episode `episode` (lifelong: the stream seeded MixSeed(seed, episode)).
+World MakeWorld(const WorldSpec& spec, const ObservationEncoder& encoder, int episode) {
+  if (!spec.lifelong) return World(spec.graph, spec.config);
+  LifelongConfig lc = *spec.lifelong;
+  lc.stream.seed = MixSeed(spec.seed, static_cast<uint64_t>(std::max(episode, 0)));
+  return MakeLifelongWorld(encoder.paths(), spec.config, std::move(lc));
+}
+
+}  // namespace
+
+VectorEnv::Slot::Slot(const WorldSpec& s, const ObservationEncoder* e)
+    : world(MakeWorld(s, *e, 0)), encoder(e), spec(s) {}
 
 VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
     : spin_us_(config.spin_us),
@@ -31,6 +47,7 @@ VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
   std::vector<std::pair<const Graph*, bool>> keys;
   worlds_.reserve(worlds.size());
   for (WorldSpec& w : worlds) {
+    if (w.lifelong) w.config.vanish_at_goal = false;  // lifelong drones stay in the world
     const std::pair<const Graph*, bool> key{w.graph.get(), w.config.vanish_at_goal};
     auto it = std::find(keys.begin(), keys.end(), key);
     if (it == keys.end()) {
@@ -41,8 +58,7 @@ VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
     }
     const ObservationEncoder* encoder = encoders_[it - keys.begin()].get();
     if (w.config.max_steps <= 0) w.config.max_steps = DefaultMaxSteps(*encoder->paths());
-    worlds_.emplace_back(w);
-    worlds_.back().encoder = encoder;
+    worlds_.emplace_back(w, encoder);
     obs_size_ = std::max(obs_size_, encoder->size());
   }
   const int n = num_envs();
@@ -65,6 +81,7 @@ VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
   rows_.arrived.assign(n, 0);
   rows_.collisions.assign(n, 0);
   rows_.num_drones.assign(n, 0);
+  rows_.deliveries.assign(n, 0);
   for (int i = 0; i < n; ++i) {
     worlds_[i].episode = -1;  // the first Reset starts episode 0
     worlds_[i].needs_reset = true;
@@ -89,9 +106,13 @@ void VectorEnv::WaitIdle() {
 void VectorEnv::ResetWorld(int env) {
   Slot& s = worlds_[env];
   ++s.episode;
+  if (s.spec.lifelong && s.spec.lifelong->orders.empty()) {
+    s.world = MakeWorld(s.spec, *s.encoder, s.episode);  // the episode's own order stream
+  }
   s.world.Reset(GenerateTask(s.spec.graph->NumNodes(), s.spec.num_drones, s.spec.seed,
                              static_cast<uint64_t>(s.episode)));
   s.needs_reset = false;
+  if (const LifelongRules* rules = LifelongOf(s.world)) s.events = rules->events();
   WriteRow(env, nullptr);
 }
 
@@ -103,6 +124,7 @@ void VectorEnv::StepWorld(int env) {
   }
   const StepResult result = s.world.Step(s.actions);
   s.needs_reset = s.world.done();
+  if (const LifelongRules* rules = LifelongOf(s.world)) s.events = rules->events();
   WriteRow(env, &result);
 }
 
@@ -142,7 +164,9 @@ void VectorEnv::WriteRow(int env, const StepResult* result) {
       rows_.num_legal[slot] = static_cast<int32_t>(legal.size());
     }
     rows_.reward[slot] = result ? static_cast<float>(result->rewards[d]) : 0.0f;
-    const bool terminated = w.terminated() || !ds.Active();
+    // A lifelong drone without an order is idle, not done: it waits for the next one.
+    const bool gone = s.spec.lifelong ? ds.status == DroneStatus::kCrashed : !ds.Active();
+    const bool terminated = w.terminated() || gone;
     rows_.terminated[slot] = terminated ? 1 : 0;
     rows_.truncated[slot] = (!terminated && w.truncated()) ? 1 : 0;
     rows_.active[slot] = active ? 1 : 0;
@@ -156,6 +180,8 @@ void VectorEnv::WriteRow(int env, const StepResult* result) {
   rows_.arrived[env] = w.arrived();
   rows_.collisions[env] = w.total_collisions();
   rows_.num_drones[env] = nd;
+  const LifelongRules* rules = s.spec.lifelong ? LifelongOf(w) : nullptr;
+  rows_.deliveries[env] = rules ? static_cast<int32_t>(rules->stats().delivered) : 0;
 }
 
 void VectorEnv::LoadActions(int env, const int32_t* row) {

@@ -15,16 +15,21 @@
 #include "common/core/world.h"
 #include "common/env/observation.h"
 #include "common/env/thread_pool.h"
+#include "common/lifelong/lifelong_rules.h"
 
 namespace skylane {
 
 // One world of a VectorEnv. Episode k of world i has the task GenerateTask(|V|, num_drones,
 // seed, k), the same as a server room with that seed and a single in-process world.
+// With `lifelong` the world is in lifelong mode (MakeLifelongWorld; docs/LIFELONG.md): the task's
+// starts place the drones, config.max_steps is the horizon, and, when no orders are given,
+// episode k's order stream is seeded MixSeed(seed, k), as skylane-eval --mode lifelong does.
 struct WorldSpec {
   std::shared_ptr<const Graph> graph;
   int num_drones = 3;
   WorldConfig config;  // max_steps <= 0: DefaultMaxSteps of the map
   uint64_t seed = 1;
+  std::optional<LifelongConfig> lifelong;  // empty: one-shot episodes
 };
 
 struct VectorEnvConfig {
@@ -59,6 +64,7 @@ struct VectorRows {
   std::vector<int32_t> arrived;     // [env] drones at their goal so far
   std::vector<int32_t> collisions;  // [env] collision pairs so far
   std::vector<int32_t> num_drones;  // [env]
+  std::vector<int32_t> deliveries;  // [env] lifelong: orders delivered so far (0 one-shot)
 };
 
 class VectorEnv {
@@ -76,6 +82,11 @@ class VectorEnv {
   int batch_size() const { return batch_size_; }
   int num_threads() const { return pool_.size(); }
   const World& world(int env) const { return worlds_[env].world; }
+  // World env's lifelong rules (nullptr for a one-shot world) and the order events of its last
+  // reset or step. Read them only while the world is not in flight (busy).
+  const LifelongRules* lifelong(int env) const { return LifelongOf(worlds_[env].world); }
+  const std::vector<OrderEvent>& order_events(int env) const { return worlds_[env].events; }
+  bool busy(int env) const { return worlds_[env].busy; }
   const VectorRows& rows() const { return rows_; }
 
   // Starts an episode in every world: with a seed, world i restarts from episode 0 with seed
@@ -102,7 +113,8 @@ class VectorEnv {
     bool needs_reset = false;
     bool busy = false;
     std::vector<NodeId> actions;
-    Slot(const WorldSpec& s) : world(s.graph, s.config), spec(s) {}
+    std::vector<OrderEvent> events;  // lifelong: of the last reset or step
+    Slot(const WorldSpec& s, const ObservationEncoder* e);
   };
 
   void ResetWorld(int env);  // next episode of world env, and write its row

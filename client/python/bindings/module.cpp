@@ -19,6 +19,8 @@
 #include "common/core/world.h"
 #include "common/env/observation.h"
 #include "common/env/vector_env.h"
+#include "common/lifelong/lifelong_rules.h"
+#include "common/lifelong/order.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "drp_env.h"
@@ -373,25 +375,153 @@ auto Gather(const std::vector<T>& src, const std::vector<int32_t>& ids, int n_en
   return out;
 }
 
+// The lifelong arguments of a VectorEnv (docs/PYTHON.md#lifelong-delivery), as Python gives them.
+struct LifelongArgs {
+  std::string mode = "oneshot";  // "oneshot" | "lifelong"
+  int64_t horizon = 1000;
+  double order_rate = 50.0;                                            // per 1,000 steps
+  std::vector<std::tuple<int64_t, int64_t, int64_t, int64_t>> orders;  // step, pickup, dropoff,
+                                                                       // deadline (-1: none)
+  std::string orders_file;                                             // read per map when set
+  std::vector<int64_t> depots;
+  int64_t deadline_steps = 0;
+  std::string assigner = "nearest";
+};
+
+// The orders `args` give, checked against `map`. Errors name the entry and the value:
+// "VectorEnv: orders[2]: dropoff 99 is not a node of near-grid9 (0..8)".
+std::vector<Order> OrdersFor(const LifelongArgs& args, const PyMap& map) {
+  const int n = map.graph->NumNodes();
+  if (!args.orders_file.empty()) return ReadOrders(args.orders_file, n);
+  std::vector<Order> out;
+  for (size_t k = 0; k < args.orders.size(); ++k) {
+    const auto& [step, pickup, dropoff, deadline] = args.orders[k];
+    const std::string where = "VectorEnv: orders[" + std::to_string(k) + "]: ";
+    auto node = [&](const char* field, int64_t v) {
+      if (v < 0 || v >= n) {
+        throw std::invalid_argument(where + field + " " + std::to_string(v) + " is not a node of " +
+                                    map.name + " (0.." + std::to_string(n - 1) + ")");
+      }
+    };
+    if (step < 0 || step > kMaxEpisodeSteps) {
+      throw std::invalid_argument(where + "step " + std::to_string(step) + " outside 0.." +
+                                  std::to_string(kMaxEpisodeSteps));
+    }
+    node("pickup", pickup);
+    node("dropoff", dropoff);
+    if (pickup == dropoff) {
+      throw std::invalid_argument(where + "dropoff " + std::to_string(dropoff) +
+                                  " equals the pickup");
+    }
+    if (deadline != -1 && (deadline < step || deadline > kMaxEpisodeSteps)) {
+      throw std::invalid_argument(where + "deadline " + std::to_string(deadline) +
+                                  " must be -1 (none) or step.." +
+                                  std::to_string(kMaxEpisodeSteps));
+    }
+    if (!out.empty() && step < out.back().arrival) {
+      throw std::invalid_argument(where + "step " + std::to_string(step) +
+                                  " comes before the previous order's " +
+                                  std::to_string(out.back().arrival) + " (orders must be sorted)");
+    }
+    Order o;
+    o.id = static_cast<int>(k);
+    o.arrival = static_cast<int>(step);
+    o.pickup = static_cast<NodeId>(pickup);
+    o.dropoff = static_cast<NodeId>(dropoff);
+    o.deadline = static_cast<int>(deadline);
+    out.push_back(o);
+  }
+  return out;
+}
+
+// The lifelong config of a world on `map`, or nothing in one-shot mode.
+std::optional<LifelongConfig> LifelongFor(const LifelongArgs& args, const PyMap& map) {
+  if (args.mode == "oneshot") return std::nullopt;
+  if (args.mode != "lifelong") {
+    throw std::invalid_argument("VectorEnv: mode must be 'oneshot' or 'lifelong', got '" +
+                                args.mode + "'");
+  }
+  LifelongConfig lc;
+  lc.assigner = args.assigner;
+  lc.orders = OrdersFor(args, map);
+  lc.stream.rate_per_1000_steps = args.order_rate;
+  for (int64_t d : args.depots) {
+    if (d < 0 || d >= map.graph->NumNodes()) {
+      throw std::invalid_argument("VectorEnv: depots: " + std::to_string(d) + " is not a node of " +
+                                  map.name + " (0.." + std::to_string(map.graph->NumNodes() - 1) +
+                                  ")");
+    }
+    lc.stream.depots.push_back(static_cast<NodeId>(d));
+  }
+  if (args.deadline_steps < 0 || args.deadline_steps > kMaxEpisodeSteps) {
+    throw std::invalid_argument("VectorEnv: deadline_steps must be 0 (none) or 1.." +
+                                std::to_string(kMaxEpisodeSteps) + ", got " +
+                                std::to_string(args.deadline_steps));
+  }
+  lc.stream.deadline_steps = static_cast<int>(args.deadline_steps);
+  return lc;
+}
+
+py::dict StatsDict(const LifelongRules& rules, const World& world) {
+  const LifelongStats& s = rules.stats();
+  auto mean = [](const std::vector<int>& v) {
+    double sum = 0;
+    for (int x : v) sum += x;
+    return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
+  };
+  py::dict d;
+  d["steps"] = world.step();
+  d["deliveries"] = s.delivered;
+  d["deliveries_per_1000_steps"] =
+      world.step() > 0 ? 1000.0 * static_cast<double>(s.delivered) / world.step() : 0.0;
+  d["mean_service_steps"] = mean(s.service_steps);
+  d["mean_wait_steps"] = mean(s.wait_steps);
+  d["service_steps"] = s.service_steps;
+  d["wait_steps"] = s.wait_steps;
+  d["deadline_misses"] = rules.DeadlineMisses(world.step());
+  d["orders_released"] = s.released;
+  d["orders_assigned"] = s.assigned;
+  d["orders_picked_up"] = s.picked_up;
+  d["orders_open_at_end"] = s.released - s.delivered - s.dropped;
+  d["orders_dropped"] = s.dropped;
+  d["orders_waiting"] = static_cast<int64_t>(rules.waiting().size());
+  d["collisions"] = s.collisions;
+  d["ended_by_collision"] = world.terminated();
+  d["idle_fraction"] = s.drone_steps > 0 ? static_cast<double>(s.idle_drone_steps) /
+                                               static_cast<double>(s.drone_steps)
+                                         : 0.0;
+  d["longest_stuck_steps"] = s.longest_stuck;
+  return d;
+}
+
 class PyVectorEnv {
  public:
   PyVectorEnv(const std::vector<std::shared_ptr<PyMap>>& maps, const std::vector<int>& drones,
               int64_t max_steps, bool vanish_at_goal, const std::string& on_collision,
               const std::string& observation, uint64_t seed, int num_threads, int batch_size,
-              int spin_us) {
+              int spin_us, const LifelongArgs& lifelong) {
     if (maps.size() != drones.size()) {
       throw std::invalid_argument("VectorEnv: " + std::to_string(maps.size()) + " maps but " +
                                   std::to_string(drones.size()) + " drone counts");
+    }
+    if (lifelong.mode == "lifelong" &&
+        (lifelong.horizon < 1 || lifelong.horizon > kMaxEpisodeSteps)) {
+      throw std::invalid_argument("VectorEnv: horizon must be 1.." +
+                                  std::to_string(kMaxEpisodeSteps) + ", got " +
+                                  std::to_string(lifelong.horizon));
     }
     std::vector<WorldSpec> specs;
     for (size_t i = 0; i < maps.size(); ++i) {
       WorldSpec s;
       s.graph = maps[i]->graph;
       s.num_drones = drones[i];
-      s.config = MakeConfig(*maps[i], max_steps, vanish_at_goal, on_collision);
+      s.lifelong = LifelongFor(lifelong, *maps[i]);
+      s.config = MakeConfig(*maps[i], s.lifelong ? lifelong.horizon : max_steps,
+                            s.lifelong ? false : vanish_at_goal, on_collision);
       s.seed = seed + i;
       specs.push_back(s);
     }
+    lifelong_ = lifelong.mode == "lifelong";
     VectorEnvConfig config;
     config.observation = ParseObservationMode(observation);
     config.num_threads = num_threads;
@@ -458,8 +588,68 @@ class PyVectorEnv {
     return env_->world(i);
   }
   std::shared_ptr<PyMap> map(int i) const { return maps_.at(i); }
+  bool lifelong() const { return lifelong_; }
+
+  // Per world (or world `env`): the lifelong stats of its current episode (the one that just
+  // ended, right after a step with done, until the autoreset).
+  py::object LifelongStats(std::optional<int> env) const {
+    auto one = [this](int i) -> py::object {
+      const LifelongRules& rules = Rules(i, "lifelong_stats");
+      return StatsDict(rules, env_->world(i));
+    };
+    if (env) return one(*env);
+    py::list out;
+    for (int i = 0; i < env_->num_envs(); ++i) out.append(one(i));
+    return out;
+  }
+
+  // Per world (or world `env`): the order events of its last reset or step, as tuples
+  // (kind, order, drone, node) with kind "assigned" | "picked_up" | "delivered" | "dropped".
+  py::object OrderEvents(std::optional<int> env) const {
+    auto one = [this](int i) -> py::object {
+      Rules(i, "order_events");
+      py::list events;
+      for (const OrderEvent& e : env_->order_events(i)) {
+        events.append(py::make_tuple(ToString(e.kind), e.order, e.drone, e.node));
+      }
+      return events;
+    };
+    if (env) return one(*env);
+    py::list out;
+    for (int i = 0; i < env_->num_envs(); ++i) out.append(one(i));
+    return out;
+  }
+
+  // Per world (or world `env`): its current episode's orders, (step, pickup, dropoff, deadline).
+  py::object Orders(std::optional<int> env) const {
+    auto one = [this](int i) -> py::object {
+      py::list orders;
+      for (const Order& o : Rules(i, "orders").orders()) {
+        orders.append(py::make_tuple(o.arrival, o.pickup, o.dropoff, o.deadline));
+      }
+      return orders;
+    };
+    if (env) return one(*env);
+    py::list out;
+    for (int i = 0; i < env_->num_envs(); ++i) out.append(one(i));
+    return out;
+  }
 
  private:
+  const LifelongRules& Rules(int i, const char* what) const {
+    if (!lifelong_) {
+      throw std::logic_error(std::string("VectorEnv.") + what +
+                             ": the env is not in mode='lifelong'");
+    }
+    if (i < 0 || i >= env_->num_envs())
+      throw py::index_error("VectorEnv: no world " + std::to_string(i));
+    if (env_->busy(i)) {
+      throw std::logic_error(std::string("VectorEnv.") + what + ": world " + std::to_string(i) +
+                             " was sent and not received yet");
+    }
+    return *env_->lifelong(i);
+  }
+
   void CheckActions(const IdArray& a, int rows) const {
     if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != env_->max_drones()) {
       throw std::invalid_argument("VectorEnv: actions must have shape (" + std::to_string(rows) +
@@ -485,6 +675,7 @@ class PyVectorEnv {
     info["arrived"] = Gather(r.arrived, ids, n, {});
     info["collisions"] = Gather(r.collisions, ids, n, {});
     info["num_drones"] = Gather(r.num_drones, ids, n, {});
+    if (lifelong_) info["deliveries"] = Gather(r.deliveries, ids, n, {});
     py::array_t<int32_t> env_id(ids.empty() ? n : static_cast<py::ssize_t>(ids.size()));
     for (py::ssize_t i = 0; i < env_id.shape(0); ++i) {
       env_id.mutable_data()[i] = ids.empty() ? static_cast<int32_t>(i) : ids[i];
@@ -497,6 +688,7 @@ class PyVectorEnv {
 
   std::unique_ptr<VectorEnv> env_;
   std::vector<std::shared_ptr<PyMap>> maps_;
+  bool lifelong_ = false;
 };
 
 }  // namespace
@@ -609,12 +801,35 @@ PYBIND11_MODULE(_core, m) {
                              py::return_value_policy::reference_internal);
 
   py::class_<PyVectorEnv>(m, "VectorCore")
-      .def(py::init<const std::vector<std::shared_ptr<PyMap>>&, const std::vector<int>&, int64_t,
-                    bool, const std::string&, const std::string&, uint64_t, int, int, int>(),
+      .def(py::init([](const std::vector<std::shared_ptr<PyMap>>& maps,
+                       const std::vector<int>& drones, int64_t max_steps, bool vanish_at_goal,
+                       const std::string& on_collision, const std::string& observation,
+                       uint64_t seed, int num_threads, int batch_size, int spin_us,
+                       const std::string& mode, int64_t horizon, double order_rate,
+                       const std::vector<std::tuple<int64_t, int64_t, int64_t, int64_t>>& orders,
+                       const std::string& orders_file, const std::vector<int64_t>& depots,
+                       int64_t deadline_steps, const std::string& assigner) {
+             LifelongArgs a;
+             a.mode = mode;
+             a.horizon = horizon;
+             a.order_rate = order_rate;
+             a.orders = orders;
+             a.orders_file = orders_file;
+             a.depots = depots;
+             a.deadline_steps = deadline_steps;
+             a.assigner = assigner;
+             return std::make_unique<PyVectorEnv>(maps, drones, max_steps, vanish_at_goal,
+                                                  on_collision, observation, seed, num_threads,
+                                                  batch_size, spin_us, a);
+           }),
            py::arg("maps"), py::arg("drones"), py::arg("max_steps") = 0,
            py::arg("vanish_at_goal") = true, py::arg("on_collision") = "end_episode",
            py::arg("observation") = "features", py::arg("seed") = 1, py::arg("num_threads") = 1,
-           py::arg("batch_size") = 0, py::arg("spin_us") = 200)
+           py::arg("batch_size") = 0, py::arg("spin_us") = 200, py::arg("mode") = "oneshot",
+           py::arg("horizon") = 1000, py::arg("order_rate") = 50.0,
+           py::arg("orders") = std::vector<std::tuple<int64_t, int64_t, int64_t, int64_t>>{},
+           py::arg("orders_file") = "", py::arg("depots") = std::vector<int64_t>{},
+           py::arg("deadline_steps") = 0, py::arg("assigner") = "nearest")
       .def("reset", &PyVectorEnv::Reset, py::arg("seed") = py::none())
       .def("step", &PyVectorEnv::Step, py::arg("actions"))
       .def("send", &PyVectorEnv::Send, py::arg("actions"), py::arg("env_ids") = py::none())
@@ -627,7 +842,11 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("num_threads", &PyVectorEnv::num_threads)
       .def("world", &PyVectorEnv::world, py::arg("env"),
            py::return_value_policy::reference_internal)
-      .def("map", &PyVectorEnv::map, py::arg("env"));
+      .def("map", &PyVectorEnv::map, py::arg("env"))
+      .def_property_readonly("lifelong", &PyVectorEnv::lifelong)
+      .def("lifelong_stats", &PyVectorEnv::LifelongStats, py::arg("env") = py::none())
+      .def("order_events", &PyVectorEnv::OrderEvents, py::arg("env") = py::none())
+      .def("orders", &PyVectorEnv::Orders, py::arg("env") = py::none());
 
   BindDrp(m);
 }

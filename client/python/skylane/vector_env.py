@@ -16,7 +16,14 @@ first observation of the next episode (reward 0, flags false, infos["first"] tru
 
 World i is seeded `seed + i`: its episode k is GenerateTask(|V|, drones, seed + i, k), so world 0
 replays exactly what ParallelEnv(seed=seed) does.
+
+mode="lifelong" (docs/LIFELONG.md, docs/PYTHON.md#lifelong-delivery): orders keep arriving for
+`horizon` steps and each drone's goal is its order's pick-up, then its drop-off; an idle drone is
+inactive (its action is ignored) but not terminated. infos carry "deliveries" per world, and
+env.lifelong_stats(), env.order_events() and env.orders() read each world's order book.
 """
+
+import os
 
 import numpy as np
 
@@ -29,20 +36,56 @@ class VectorEnv:
     metadata = {"autoreset_mode": "next_step"}
 
     def __init__(self, num_envs=1, map="near-grid9", drones=3, maps=None, max_steps=0,
-                 vanish_at_goal=True, on_collision="end_episode", observation="features",
-                 seed=1, num_threads=1, batch_size=None, spin_us=200):
+                 vanish_at_goal=None, on_collision="end_episode", observation="features",
+                 seed=1, num_threads=1, batch_size=None, spin_us=200, mode="oneshot",
+                 horizon=None, order_rate=None, orders=None, depots=None, deadline_steps=None,
+                 assigner=None):
         """maps: one map (name, file or Map) per world (else num_envs copies of `map`); drones:
         an int or one count per world. num_threads: threads that step worlds (step() runs on the
         caller and num_threads - 1 workers; send() queues on num_threads workers). batch_size:
-        worlds recv() returns (default all)."""
+        worlds recv() returns (default all).
+
+        mode="lifelong": horizon (steps per episode, default 1000), order_rate (orders per 1,000
+        steps of world i's seeded stream, default 50; episode k of world i draws its stream from
+        seed MixSeed(seed + i, k)), or orders: a list of (step, pickup, dropoff[, deadline])
+        sorted by step, or the path of a CSV / JSON-lines orders file, flown by every world in
+        every episode; depots: pick-up nodes of the stream; deadline_steps (stream deadlines);
+        assigner ("nearest")."""
+        lifelong_args = {"horizon": horizon, "order_rate": order_rate, "orders": orders,
+                         "depots": depots, "deadline_steps": deadline_steps,
+                         "assigner": assigner}
+        if mode not in ("oneshot", "lifelong"):
+            raise ValueError("VectorEnv: mode must be 'oneshot' or 'lifelong', got %r" % (mode,))
+        lifelong = mode == "lifelong"
+        if not lifelong:
+            given = [k for k, v in lifelong_args.items() if v is not None]
+            if given:
+                raise ValueError("VectorEnv: %s only apply to mode='lifelong'" % ", ".join(given))
+        else:
+            if vanish_at_goal:
+                raise ValueError("VectorEnv: mode='lifelong' keeps drones in the world; "
+                                 "vanish_at_goal must be False or left out")
+            if max_steps:
+                raise ValueError("VectorEnv: mode='lifelong' takes horizon=, not max_steps=")
+            if orders is not None and order_rate is not None:
+                raise ValueError("VectorEnv: give orders or order_rate, not both")
+        orders_list, orders_file = _orders_argument(orders)
         if maps is None:
             maps = [map] * int(num_envs)
         loaded = [load_map(m) for m in maps]
         if isinstance(drones, (int, np.integer)):
             drones = [int(drones)] * len(loaded)
-        self._core = _core.VectorCore(loaded, [int(d) for d in drones], int(max_steps),
-                                      bool(vanish_at_goal), on_collision, observation, int(seed),
-                                      int(num_threads), int(batch_size or 0), int(spin_us))
+        self._core = _core.VectorCore(
+            loaded, [int(d) for d in drones], int(max_steps),
+            True if vanish_at_goal is None else bool(vanish_at_goal), on_collision, observation,
+            int(seed), int(num_threads), int(batch_size or 0), int(spin_us), mode=mode,
+            horizon=_int_arg("horizon", 1000 if horizon is None else horizon),
+            order_rate=_float_arg("order_rate", 50.0 if order_rate is None else order_rate),
+            orders=orders_list, orders_file=orders_file,
+            depots=[_int_arg("depots", d) for d in (depots or [])],
+            deadline_steps=_int_arg("deadline_steps", deadline_steps or 0),
+            assigner=assigner or "nearest")
+        self.mode = mode
         self.maps = loaded
         self.num_envs = self._core.num_envs
         self.max_drones = self._core.max_drones
@@ -83,8 +126,69 @@ class VectorEnv:
         """World env (step, team_cost, arrived, total_collisions, states(), ...)."""
         return self._core.world(env)
 
+    def lifelong_stats(self, env=None):
+        """mode="lifelong": per world (or world `env`) a dict of its current episode's figures:
+        steps, deliveries, deliveries_per_1000_steps, mean_service_steps, mean_wait_steps,
+        service_steps, wait_steps, deadline_misses, orders_released / _assigned / _picked_up /
+        _open_at_end / _dropped / _waiting, collisions, ended_by_collision, idle_fraction,
+        longest_stuck_steps (docs/LIFELONG.md#metrics). Right after a step with done these are the
+        ended episode's, until the world's autoreset."""
+        return self._core.lifelong_stats(env)
+
+    def order_events(self, env=None):
+        """mode="lifelong": per world (or world `env`) the order events of its last reset or
+        step: (kind, order, drone, node) with kind "assigned", "picked_up", "delivered" or
+        "dropped"; order is an index into orders(env)."""
+        return self._core.order_events(env)
+
+    def orders(self, env=None):
+        """mode="lifelong": per world (or world `env`) its current episode's orders as
+        (step, pickup, dropoff, deadline) tuples (deadline -1: none)."""
+        return self._core.orders(env)
+
     def close(self):
         pass
+
+
+def _int_arg(name, value):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError("VectorEnv: %s must be an integer, got %r" % (name, value))
+    return int(value)
+
+
+def _float_arg(name, value):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
+                                                                      np.floating)):
+        raise ValueError("VectorEnv: %s must be a number, got %r" % (name, value))
+    return float(value)
+
+
+def _orders_argument(orders):
+    """(list of 4-tuples, file path) from the orders argument: None, a path, or a list of
+    (step, pickup, dropoff[, deadline])."""
+    if orders is None:
+        return [], ""
+    if isinstance(orders, (str, os.PathLike)):
+        path = os.fspath(orders)
+        if not os.path.isfile(path):
+            raise ValueError("VectorEnv: orders: no such file %r" % (path,))
+        return [], path
+    out = []
+    for k, row in enumerate(orders):
+        try:
+            fields = tuple(row)
+        except TypeError:
+            raise ValueError("VectorEnv: orders[%d]: expected (step, pickup, dropoff[, deadline]), "
+                             "got %r" % (k, row)) from None
+        if len(fields) not in (3, 4):
+            raise ValueError("VectorEnv: orders[%d]: expected (step, pickup, dropoff[, deadline]), "
+                             "got %r" % (k, row))
+        if len(fields) == 3:
+            fields = fields + (-1,)
+        out.append(tuple(_int_arg("orders[%d]" % k, f) for f in fields))
+    if not out:
+        raise ValueError("VectorEnv: orders: the list is empty")
+    return out, ""
 
 
 def random_actions(infos, rng):
