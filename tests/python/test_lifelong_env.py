@@ -248,6 +248,14 @@ class LifelongEnvTest(unittest.TestCase):
             f.write("step,pickup,dropoff\n0,1,99\n")
             f.flush()
             bad(r"\.csv:2: dropoff: 99 is not a node", orders=f.name)
+        env = skylane.VectorEnv(2, map="near-grid9", drones=2, mode="lifelong", horizon=20)
+        _, infos = env.reset()
+        env.send(np.zeros((1, 2), dtype=np.int32), env_ids=[1])
+        with self.assertRaisesRegex(RuntimeError, "world 1 was sent and not received"):
+            env.lifelong_stats(1)
+        env.lifelong_stats(0)  # world 0 is not in flight
+        env.recv()
+        self.assertEqual(env.lifelong_stats(1)["steps"], 1)
         one_shot = skylane.VectorEnv(1, map="near-grid9", drones=2)
         _, infos = one_shot.reset()
         self.assertNotIn("deliveries", infos)
