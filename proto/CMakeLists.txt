@@ -6,7 +6,7 @@ add_library(skylane_proto STATIC ${SKYLANE_PROTO_SRCS} ${SKYLANE_PROTO_HDRS} wir
 # Generated headers are included as "skylane.pb.h"; helpers as "proto/wire.h".
 target_include_directories(skylane_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 skylane_include_root(skylane_proto PUBLIC proto)
-target_link_libraries(skylane_proto PUBLIC skylane_core skylane_drp protobuf::libprotobuf)
+target_link_libraries(skylane_proto PUBLIC skylane_core skylane_drp skylane_lifelong protobuf::libprotobuf)
 
 # Python bindings for client/python, generated at build time (nothing generated is checked in).
 set(SKYLANE_PYTHON_OUT ${CMAKE_BINARY_DIR}/python)

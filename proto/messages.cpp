@@ -5,6 +5,7 @@
 #include "common/core/rules.h"
 #include "common/drp/drp_episode.h"
 #include "common/drp/drp_rules.h"
+#include "common/lifelong/lifelong_rules.h"
 #include "proto/frame_codec.h"
 #include "proto/wire.h"
 
@@ -30,6 +31,12 @@ RoomConfig ToWire(const RoomSpec& spec) {
   }
   for (NodeId v : spec.starts) c.add_starts(v);
   for (NodeId v : spec.goals) c.add_goals(v);
+  if (spec.lifelong) {
+    c.set_mode(MODE_LIFELONG);
+    c.set_order_rate(spec.order_rate);
+    for (NodeId v : spec.depots) c.add_depots(v);
+    c.set_order_deadline(spec.order_deadline);
+  }
   return c;
 }
 
@@ -51,6 +58,12 @@ RoomSpec FromWire(const RoomConfig& c) {
                                                            : skylane::DrpCollision::kTerminated;
   spec.starts.assign(c.starts().begin(), c.starts().end());
   spec.goals.assign(c.goals().begin(), c.goals().end());
+  spec.lifelong = c.mode() == MODE_LIFELONG;
+  if (spec.lifelong) {
+    if (c.order_rate() != 0.0) spec.order_rate = c.order_rate();  // 0 = the default
+    spec.depots.assign(c.depots().begin(), c.depots().end());
+    spec.order_deadline = c.order_deadline();
+  }
   return spec;
 }
 
@@ -75,6 +88,29 @@ void AddDrp(const World& world, Message* m) {
     drp->Observation(i, &obs);
     for (double x : obs) m->add_drp_obs(x);
   }
+}
+
+// Lifelong rooms: each drone's current order on its view.
+template <typename Message>
+void AddOrders(const World& world, Message* m) {
+  const LifelongRules* l = LifelongOf(world);
+  if (l == nullptr) return;
+  for (DroneId i = 0; i < world.NumDrones(); ++i) m->mutable_drones(i)->set_order(l->order_of(i));
+}
+
+OrderEventKind ToWire(skylane::OrderEvent::Kind k) {
+  using Kind = skylane::OrderEvent::Kind;
+  switch (k) {
+    case Kind::kAssigned:
+      return ORDER_ASSIGNED;
+    case Kind::kPickedUp:
+      return ORDER_PICKED_UP;
+    case Kind::kDelivered:
+      return ORDER_DELIVERED;
+    case Kind::kDropped:
+      return ORDER_DROPPED;
+  }
+  return ORDER_ASSIGNED;
 }
 
 }  // namespace
@@ -126,6 +162,7 @@ Envelope ObservationMessage(const std::string& room, uint64_t episode, const Wor
   } else {
     for (bool b : LegalActionMask(world.graph(), drones[drone])) o->add_action_mask(b);
   }
+  AddOrders(world, o);
   return env;
 }
 
@@ -161,6 +198,21 @@ Envelope StepResultMessage(const std::string& room, uint64_t episode, const skyl
     AddDrp(world, m);
     m->set_drp_collision(drp->collided());
     m->set_drp_timeup(drp->timeup());
+  }
+  AddOrders(world, m);
+  if (const LifelongRules* l = LifelongOf(world)) {
+    for (const skylane::OrderEvent& e : l->events()) {
+      const Order& o = l->orders()[e.order];
+      wire::OrderEvent* w = m->add_order_events();
+      w->set_kind(ToWire(e.kind));
+      w->set_order(e.order);
+      w->set_drone(e.drone);
+      w->set_node(e.node);
+      w->set_arrival(o.arrival);
+      w->set_pickup(o.pickup);
+      w->set_dropoff(o.dropoff);
+      w->set_deadline(o.deadline);
+    }
   }
   return env;
 }

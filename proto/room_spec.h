@@ -6,8 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "common/core/rng.h"
 #include "common/core/world.h"
 #include "common/drp/drp_episode.h"
+#include "common/lifelong/lifelong_rules.h"
 
 namespace skylane {
 
@@ -25,12 +27,29 @@ struct RoomSpec {
   RuleSetKind rules = RuleSetKind::kSkylane;
   DrpCollision drp_collision = DrpCollision::kTerminated;
   std::vector<NodeId> starts, goals;  // a fixed task for every episode (DRP rooms; empty = drawn)
+  // Lifelong rooms (docs/LIFELONG.md): max_steps is the horizon (0 = kDefaultLifelongHorizon).
+  bool lifelong = false;
+  double order_rate = 50.0;  // per 1,000 steps
+  std::vector<NodeId> depots;
+  int order_deadline = 0;  // steps after arrival; 0 = none
 };
+
+constexpr int kDefaultLifelongHorizon = 10'000;
+
+// The lifelong configuration of episode `episode` of a lifelong room: its seeded order stream.
+inline LifelongConfig RoomLifelongConfig(const RoomSpec& spec, uint64_t episode) {
+  LifelongConfig c;
+  c.stream.rate_per_1000_steps = spec.order_rate;
+  c.stream.depots = spec.depots;
+  c.stream.deadline_steps = spec.order_deadline;
+  c.stream.seed = MixSeed(spec.seed, episode);
+  return c;
+}
 
 // The world configuration of a room.
 inline WorldConfig RoomWorldConfig(const RoomSpec& spec) {
   WorldConfig c;
-  c.vanish_at_goal = spec.vanish_at_goal;
+  c.vanish_at_goal = spec.vanish_at_goal && !spec.lifelong;  // lifelong drones stay
   c.on_collision = spec.on_collision;
   c.max_steps = spec.max_steps;
   c.rules = spec.rules;

@@ -12,7 +12,10 @@ namespace skylane::server {
 Lockstep::Lockstep(RoomSpec spec, std::shared_ptr<const Graph> graph, LockstepListener& listener,
                    uint32_t evict_after, std::function<Clock::time_point()> clock)
     : spec_(std::move(spec)),
-      world_(MakeWorld(std::move(graph), RoomWorldConfig(spec_), RoomDrpConfig(spec_))),
+      paths_(spec_.lifelong ? std::make_shared<const ShortestPaths>(graph) : nullptr),
+      world_(spec_.lifelong
+                 ? MakeLifelongWorld(paths_, RoomWorldConfig(spec_), RoomLifelongConfig(spec_, 0))
+                 : MakeWorld(std::move(graph), RoomWorldConfig(spec_), RoomDrpConfig(spec_))),
       listener_(listener),
       evict_after_(evict_after),
       clock_(std::move(clock)),
@@ -164,6 +167,9 @@ void Lockstep::StartEpisode() {
   const Task task = spec_.starts.empty() ? GenerateTask(world_.graph().NumNodes(), spec_.num_drones,
                                                         spec_.seed, episode_)
                                          : Task{spec_.starts, spec_.goals};
+  if (spec_.lifelong) {  // each episode its own seeded order stream
+    world_ = MakeLifelongWorld(paths_, world_.config(), RoomLifelongConfig(spec_, episode_));
+  }
   world_.Reset(task);
   running_ = true;
   started_once_ = true;

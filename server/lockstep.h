@@ -10,6 +10,7 @@
 
 #include "common/core/task.h"
 #include "common/core/world.h"
+#include "common/paths/shortest_paths.h"
 #include "proto/messages.h"
 #include "proto/room_spec.h"
 #include "proto/wire.h"
@@ -112,6 +113,7 @@ class Lockstep {
   void ReleaseDrone(DroneId d);
 
   RoomSpec spec_;
+  std::shared_ptr<const ShortestPaths> paths_;  // lifelong rooms: the assignment's distances
   World world_;
   LockstepListener& listener_;
   uint32_t evict_after_;

@@ -113,6 +113,27 @@ std::unique_ptr<Room> RoomFactory::Make(boost::asio::io_context& io, RoomSpec sp
       return nullptr;
     }
   }
+  if (spec.lifelong) {
+    std::string bad;
+    if (spec.rules != RuleSetKind::kSkylane) bad = "lifelong rooms run skylane rules only";
+    if (bad.empty() && !(spec.order_rate > 0 && spec.order_rate <= 1e6)) {
+      bad = "order_rate must be in (0, 1e6] orders per 1,000 steps, got " +
+            std::to_string(spec.order_rate);
+    }
+    if (bad.empty() && spec.order_deadline < 0) bad = "order_deadline must be >= 0";
+    for (NodeId v : spec.depots) {
+      if (bad.empty() && (v < 0 || v >= nodes)) {
+        bad = "depot " + std::to_string(v) + " is out of range 0.." + std::to_string(nodes - 1);
+      }
+    }
+    if (bad.empty() && spec.depots.size() > static_cast<size_t>(nodes)) bad = "too many depots";
+    if (!bad.empty()) {
+      code = wire::BAD_ROOM_CONFIG;
+      error = bad;
+      return nullptr;
+    }
+    if (spec.max_steps == 0) spec.max_steps = kDefaultLifelongHorizon;
+  }
   if (spec.max_steps == 0) spec.max_steps = loaded.default_max_steps;
   if (spec.step_timeout_ms == 0) spec.step_timeout_ms = config_.step_timeout_ms;
   Room::Options options;

@@ -197,7 +197,7 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
       CheckKeys(r,
                 {"name", "map", "num_drones", "seed", "vanish_at_goal", "on_collision", "max_steps",
                  "step_timeout_ms", "max_episodes", "rules", "drp_collision", "starts", "goals",
-                 "record"},
+                 "record", "mode", "order_rate", "depots", "order_deadline"},
                 source, entry);
       RoomSpec spec;
       Read(r, "name", spec.name, source, entry);
@@ -233,6 +233,29 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
       const std::string room = spec.name.empty() ? entry : entry + " (" + spec.name + ")";
       ReadNodeIds(r, "starts", spec.starts, source, room);
       ReadNodeIds(r, "goals", spec.goals, source, room);
+      std::string episode_mode = "one-shot";
+      Read(r, "mode", episode_mode, source, entry);
+      if (episode_mode != "one-shot" && episode_mode != "lifelong") {
+        Fail(source, entry + ".mode",
+             "unknown mode '" + episode_mode + "' (expected one-shot or lifelong)");
+      }
+      spec.lifelong = episode_mode == "lifelong";
+      for (const char* key : {"order_rate", "depots", "order_deadline"}) {
+        if (r.contains(key) && !spec.lifelong) {
+          Fail(source, entry + "." + key, "is for lifelong rooms (\"mode\": \"lifelong\")");
+        }
+      }
+      Read(r, "order_rate", spec.order_rate, source, entry);
+      if (!(spec.order_rate > 0 && spec.order_rate <= 1e6)) {
+        Fail(source, entry + ".order_rate",
+             "must be in (0, 1e6] orders per 1,000 steps, got " + std::to_string(spec.order_rate));
+      }
+      ReadNodeIds(r, "depots", spec.depots, source, room);
+      Read(r, "order_deadline", spec.order_deadline, source, entry);
+      if (spec.order_deadline < 0) {
+        Fail(source, entry + ".order_deadline",
+             "must be >= 0, got " + std::to_string(spec.order_deadline));
+      }
       if (spec.name.empty()) Fail(source, entry + ".name", "must not be empty");
       if (spec.num_drones < 1) {
         Fail(source, entry + ".num_drones", "must be >= 1, got " + std::to_string(spec.num_drones));

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/core/rules.h"
+#include "common/lifelong/lifelong_rules.h"
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
@@ -257,6 +258,82 @@ TEST_F(LockstepTest, SameTranscriptAsTheWorldAndFinishesAfterMaxEpisodes) {
       lockstep_->MaybeStartEpisode();
     }
   }
+  EXPECT_EQ(rec_.finished, 2u);
+}
+
+// A lifelong room: episode k flies the order stream seeded (seed, k), the same transcript and
+// the same order events as that world in process; idle drones need no action, and the step
+// result on the wire carries the order events and each drone's current order.
+TEST_F(LockstepTest, LifelongRoomFliesTheSeededOrdersOfEachEpisode) {
+  map_ = LoadMap(std::string(SKYLANE_MAPS_DIR) + "/near-grid9.json");
+  RoomSpec spec;
+  spec.name = "l";
+  spec.map = "near-grid9";
+  spec.num_drones = 3;
+  spec.seed = 5;
+  spec.max_steps = 60;
+  spec.step_timeout_ms = 100;
+  spec.max_episodes = 2;
+  spec.lifelong = true;
+  spec.order_rate = 150;
+  lockstep_ = std::make_unique<Lockstep>(spec, map_.graph, rec_, 0, [this] { return now_; });
+  ClaimAndFly(7, {0, 1, 2});
+  auto paths = std::make_shared<const ShortestPaths>(map_.graph);
+  SearchConfig sc;
+  sc.vanish_at_goal = false;
+  SearchPolicy policy(paths, sc);
+  int order_events = 0;
+  for (uint64_t k = 0; k < 2; ++k) {
+    ASSERT_TRUE(lockstep_->running());
+    World world = MakeLifelongWorld(paths, RoomWorldConfig(spec), RoomLifelongConfig(spec, k));
+    world.Reset(GenerateTask(map_.graph->NumNodes(), 3, 5, k));
+    EXPECT_EQ(LifelongOf(lockstep_->world())->orders(), LifelongOf(world)->orders());
+    wire::TranscriptHash local;
+    while (lockstep_->running() && lockstep_->episode() == k) {
+      std::vector<NodeId> joint(3);
+      for (DroneId d = 0; d < 3; ++d) joint[d] = policy.Act(Observe(lockstep_->world(), d));
+      const size_t before = rec_.steps.size();
+      for (DroneId d = 0; d < 3 && rec_.steps.size() == before; ++d) {  // this step only
+        if (lockstep_->Awaiting(d)) {
+          ASSERT_TRUE(Act(7, d, joint[d]).ok());
+        }
+      }
+      // Every drone idle: nobody to wait for (one step per iteration, as the world below).
+      if (rec_.steps.size() == before && lockstep_->running() && rec_.idle_step) {
+        rec_.idle_step = false;
+        lockstep_->StepIfNobodyWaits(rec_.idle_episode, rec_.idle_at);
+      }
+      ASSERT_EQ(rec_.steps.size(), before + 1);
+      local.Add(world.Step(joint));
+      if (lockstep_->episode() == k && lockstep_->running()) {
+        ASSERT_EQ(lockstep_->world().step(), world.step());
+        for (DroneId d = 0; d < 3; ++d) {
+          ASSERT_EQ(lockstep_->world().drones()[d].pos, world.drones()[d].pos)
+              << "step " << world.step() << " drone " << d;
+        }
+        EXPECT_EQ(LifelongOf(lockstep_->world())->events(), LifelongOf(world)->events())
+            << "step " << world.step();
+        const wire::Envelope m = wire::StepResultMessage(
+            "l", k, rec_.steps.back().result, {}, rec_.steps.back().applied, lockstep_->world());
+        order_events += m.step_result().order_events_size();
+        EXPECT_EQ(m.step_result().order_events_size(),
+                  static_cast<int>(LifelongOf(world)->events().size()));
+        for (DroneId d = 0; d < 3; ++d) {
+          EXPECT_EQ(m.step_result().drones(d).order(), LifelongOf(world)->order_of(d));
+        }
+      }
+    }
+    ASSERT_EQ(rec_.ends.size(), k + 1);
+    EXPECT_FALSE(rec_.ends[k].second);
+    EXPECT_EQ(rec_.hashes[k], local.value()) << "episode " << k;
+    EXPECT_TRUE(world.truncated());  // the horizon ended it, not idleness
+    EXPECT_GT(LifelongOf(world)->stats().delivered, 0) << "episode " << k;
+    if (k == 0) {
+      ASSERT_TRUE(rec_.next_episode);
+      lockstep_->MaybeStartEpisode();
+    }
+  }
+  EXPECT_GT(order_events, 4);
   EXPECT_EQ(rec_.finished, 2u);
 }
 

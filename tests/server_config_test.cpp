@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "device_inputs.h"
+#include "proto/messages.h"
 
 namespace skylane::server {
 namespace {
@@ -123,6 +124,47 @@ TEST(ServerConfig, ReadsTheViewerEndpointAndRecordings) {
 
 namespace skylane::server {
 namespace {
+
+TEST(ServerConfig, ReadsLifelongRooms) {
+  const auto cfg = ParseServerConfig(
+      R"({"rooms": [{"name": "l", "mode": "lifelong", "num_drones": 4, "max_steps": 5000,
+          "order_rate": 120.5, "depots": [0, 3], "order_deadline": 400}]})",
+      "lifelong.json");
+  ASSERT_EQ(cfg.rooms.size(), 1u);
+  const RoomSpec& r = cfg.rooms[0];
+  EXPECT_TRUE(r.lifelong);
+  EXPECT_DOUBLE_EQ(r.order_rate, 120.5);
+  EXPECT_EQ(r.depots, (std::vector<NodeId>{0, 3}));
+  EXPECT_EQ(r.order_deadline, 400);
+  EXPECT_FALSE(RoomWorldConfig(r).vanish_at_goal);  // lifelong drones stay in the world
+  const LifelongConfig lc = RoomLifelongConfig(r, 7);
+  EXPECT_EQ(lc.stream.depots, r.depots);
+  EXPECT_NE(lc.stream.seed, RoomLifelongConfig(r, 8).stream.seed);  // a stream per episode
+  // The wire carries it both ways.
+  const RoomSpec back = wire::FromWire(wire::ToWire(r));
+  EXPECT_TRUE(back.lifelong);
+  EXPECT_DOUBLE_EQ(back.order_rate, 120.5);
+  EXPECT_EQ(back.depots, r.depots);
+  EXPECT_EQ(back.order_deadline, 400);
+  EXPECT_FALSE(wire::FromWire(wire::ToWire(RoomSpec{})).lifelong);
+  for (const auto& [text, entry] :
+       {std::pair<std::string, std::string>{R"({"rooms": [{"name": "a", "mode": "forever"}]})",
+                                            "rooms[0].mode"},
+        {R"({"rooms": [{"name": "a", "order_rate": 5}]})", "rooms[0].order_rate"},
+        {R"({"rooms": [{"name": "a", "mode": "lifelong", "order_rate": 0}]})",
+         "rooms[0].order_rate"},
+        {R"({"rooms": [{"name": "a", "mode": "lifelong", "order_deadline": -2}]})",
+         "rooms[0].order_deadline"},
+        {R"({"rooms": [{"name": "a", "mode": "lifelong", "depots": [1.5]}]})",
+         "rooms[0] (a).depots[0]"}}) {
+    try {
+      ParseServerConfig(text, "c.json");
+      ADD_FAILURE() << text << " accepted";
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(entry), std::string::npos) << e.what();
+    }
+  }
+}
 
 TEST(ServerConfig, ReadsDrpRooms) {
   const auto cfg = ParseServerConfig(
