@@ -4,6 +4,11 @@
 #include "common/solver/optimal_solver.h"
 
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
+
+#include <atomic>
+#include <thread>
 
 #include "common/maps/map_file.h"
 #include "common/maps/map_generator.h"
@@ -261,6 +266,48 @@ TEST(OptimalSolver, PairwiseHeuristicKeepsTheOptimumOnAobaTasks) {
     EXPECT_EQ(a.cost, b.cost) << "episode " << ep;
   }
   EXPECT_GE(compared, 15);
+}
+
+// The time limit counts CPU time of the solving thread, not wall clock: with a busy thread
+// sharing its core (so it gets about half of the wall time), a solve given up at the limit has
+// spent at least the limit in CPU time (a wall-clock limit stops it after about half of that).
+// A limit that is not reached changes nothing: the same plan after the same expansions.
+TEST(OptimalSolver, TheTimeLimitIsCpuTimeOfTheSolvingThread) {
+  const Map m = LoadMap(ResolveMapPath("aoba43"));
+  auto sp = std::make_shared<const ShortestPaths>(m.graph);
+  const Task hard = GenerateTask(m.graph->NumNodes(), 10, 1, 0);  // > 100 ms of CPU
+  SolverOptions o;
+  o.time_limit_ms = 150.0;
+  cpu_set_t one, saved;
+  ASSERT_EQ(pthread_getaffinity_np(pthread_self(), sizeof saved, &saved), 0);
+  CPU_ZERO(&one);
+  CPU_SET(std::max(0, sched_getcpu()), &one);
+  ASSERT_EQ(pthread_setaffinity_np(pthread_self(), sizeof one, &one), 0);
+  std::atomic<bool> stop{false};
+  std::thread busy([&] {
+    pthread_setaffinity_np(pthread_self(), sizeof one, &one);
+    volatile uint64_t x = 0;
+    while (!stop.load(std::memory_order_relaxed)) x = x + 1;
+  });
+  const SolveResult r = OptimalSolver(sp, o).Solve(hard);
+  stop = true;
+  busy.join();
+  pthread_setaffinity_np(pthread_self(), sizeof saved, &saved);
+  ASSERT_EQ(r.status, SolveStatus::kLimit) << r.message;
+  EXPECT_GE(r.cpu_ms, o.time_limit_ms);
+  EXPECT_GE(r.ms, r.cpu_ms);  // wall clock includes the time the busy thread ran
+
+  const Task easy = GenerateTask(m.graph->NumNodes(), 10, 1, 1);  // well under 100 ms
+  SolverOptions unlimited;
+  SolverOptions generous;
+  generous.time_limit_ms = 1e9;
+  const SolveResult a = OptimalSolver(sp, unlimited).Solve(easy);
+  const SolveResult b = OptimalSolver(sp, generous).Solve(easy);
+  ASSERT_TRUE(a.solved());
+  ASSERT_TRUE(b.solved());
+  EXPECT_EQ(a.cost, b.cost);
+  EXPECT_EQ(a.high_expanded, b.high_expanded);
+  EXPECT_EQ(a.low_expansions, b.low_expansions);
 }
 
 }  // namespace

@@ -59,10 +59,12 @@ class CbsOrdering {
 
 struct CbsLimits {
   bool vanish_at_goal = true;
-  int64_t max_high_nodes = 0;        // nodes expanded before giving up
-  int64_t max_low_expansions = 0;    // low-level expansions over the whole search
-  double time_limit_ms = 0.0;        // 0 = none; measured by spent_ms
-  std::function<double()> spent_ms;  // the time limit's clock (needed when time_limit_ms > 0)
+  int64_t max_high_nodes = 0;      // nodes expanded before giving up
+  int64_t max_low_expansions = 0;  // low-level expansions over the whole search
+  double time_limit_ms = 0.0;      // 0 = none; measured by spent_ms
+  // The time limit's clock (needed when time_limit_ms > 0): both solvers pass the CPU time their
+  // thread has spent (ThreadCpuMs), never wall clock.
+  std::function<double()> spent_ms;
   // The pairwise dependency heuristic: evaluated on every node with a conflict (its value goes
   // to BoundRoot / BoundChild, an infeasible pair prunes the node) and used to pick the conflict
   // to split (the earliest of the most dependent pair).

@@ -102,12 +102,15 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
   auto elapsed_ms = [&] {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   };
+  // The time limit counts CPU time of the solving thread, so what is proven does not depend on
+  // the machine's load.
+  auto cpu_spent_ms = [cpu0] { return ThreadCpuMs() - cpu0; };
   cbs::CbsLimits limits;
   limits.vanish_at_goal = vanish;
   limits.max_high_nodes = options_.max_high_nodes;
   limits.max_low_expansions = options_.max_low_expansions;
   limits.time_limit_ms = options_.time_limit_ms;
-  limits.spent_ms = elapsed_ms;
+  limits.spent_ms = cpu_spent_ms;
   limits.pairwise_heuristic = options_.pairwise_heuristic;
   limits.pair_max_nodes = options_.pair_max_nodes;
   limits.heuristic_share = options_.heuristic_share;
@@ -131,14 +134,14 @@ SolveResult OptimalSolver::Solve(const Task& task) const {
     result.method = "joint-astar";
     const cbs::JointOutcome j = cbs::JointAStar(
         *paths_, task, vanish, options_.max_joint_states,
-        [&] { return options_.time_limit_ms > 0.0 && elapsed_ms() > options_.time_limit_ms; });
+        [&] { return options_.time_limit_ms > 0.0 && cpu_spent_ms() > options_.time_limit_ms; });
     result.joint_expanded = j.expanded;
     if (j.solved) {
       result.cost = j.cost;
       result.paths = j.paths;
       return finish(SolveStatus::kSolved, "");
     }
-    if (j.limit) return finish(SolveStatus::kLimit, "joint A* state or time limit reached");
+    if (j.limit) return finish(SolveStatus::kLimit, "joint A* state or CPU-time limit reached");
     return finish(SolveStatus::kInfeasible, "joint A* exhausted every joint state");
   }
   result.cost = cbs.cost;

@@ -18,7 +18,9 @@ struct SolverOptions {
   bool vanish_at_goal = true;             // as WorldConfig::vanish_at_goal
   int64_t max_high_nodes = 500000;        // CBS nodes expanded before giving up (~1 KB each)
   int64_t max_low_expansions = 50000000;  // space-time A* expansions over the whole solve
-  double time_limit_ms = 0.0;             // wall-clock limit; 0 = none
+  // CPU time of the solving thread (ThreadCpuMs), not wall clock, so results do not depend on
+  // the machine's load; 0 = none.
+  double time_limit_ms = 0.0;
   // With at most joint_max_drones drones, CBS hands over to an optimal joint-state A* after
   // cbs_nodes_before_joint expanded nodes (corridor and siding symmetries where CBS explodes).
   int joint_max_drones = 4;
@@ -33,7 +35,7 @@ struct SolverOptions {
 
 enum class SolveStatus : uint8_t {
   kSolved,      // paths are conflict-free and of minimum sum of costs
-  kLimit,       // no solution within the limit (nodes, expansions or time)
+  kLimit,       // no solution within the limit (nodes, expansions or CPU time)
   kInfeasible,  // proved impossible (a drone cannot reach its goal at all)
 };
 const char* ToString(SolveStatus s);

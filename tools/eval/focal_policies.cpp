@@ -59,7 +59,9 @@ class FocalPolicies : public PlanReplayPolicies {
     out["focal_within_weight"] = within_weight_;  // flown at cost <= weight x proven bound
     out["focal_by_incumbent"] = by_incumbent_;    // flown tasks whose plan is the planner's
     out["focal_weight"] = solver_.options().weight;
-    out["focal_time_limit_cpu_ms"] = solver_.options().time_limit_ms;
+    out["focal_time_limit_cpu_ms"] = solver_.options().time_limit_ms;  // 0 = none
+    out["focal_incumbent_cpu_ms"] = solver_.options().incumbent_ms;
+    out["focal_fallback_cpu_ms"] = solver_.options().fallback_ms;
     out["focal_median_high_nodes"] = Median(nodes_);
     // over flown tasks: plan cost against the proven lower bound (an upper bound of cost/optimum)
     if (bound_ > 0) out["focal_cost_over_proven_bound"] = static_cast<double>(cost_) / bound_;

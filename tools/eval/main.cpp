@@ -67,7 +67,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"terminated", "bounceback"}));
   app.add_flag("--json", as_json, "Print the summary as one JSON object on the last line");
   app.add_flag("--compare-optimal", compare,
-               "Also solve every task optimally; report mean_optimal_cost and cost_ratio");
+               "Also solve every task optimally (limits: --solver-*, CPU time); report "
+               "mean_optimal_cost and cost_ratio");
   app.add_flag("-q,--quiet", quiet, "No progress on stderr");
   std::string record_path;
   int record_max = 100;
@@ -313,6 +314,8 @@ int main(int argc, char** argv) {
       out["optimal_median_cpu_ms"] = Median(opt_cpu_ms);
       out["optimal_max_cpu_ms"] =
           opt_cpu_ms.empty() ? 0.0 : *std::max_element(opt_cpu_ms.begin(), opt_cpu_ms.end());
+      out["optimal_time_limit_cpu_ms"] = solver->options().time_limit_ms;  // 0 = none
+      out["optimal_node_limit"] = solver->options().max_high_nodes;
       out["optimal_median_high_nodes"] = Median(opt_nodes);
       out["optimal_max_high_nodes"] =
           opt_nodes.empty() ? 0.0 : *std::max_element(opt_nodes.begin(), opt_nodes.end());

@@ -50,6 +50,7 @@ class PlannerPolicies : public PlanReplayPolicies {
   }
   void AddStats(nlohmann::json& out) const override {
     AddPlanStats(out, "planner_");
+    out["planner_budget_cpu_ms"] = planner_.options().time_budget_ms;
     out["planner_median_first_ms"] = Median(first_ms_);
     out["planner_median_first_cpu_ms"] = Median(first_cpu_ms_);
     out["planner_max_first_cpu_ms"] = Max(first_cpu_ms_);

@@ -45,6 +45,7 @@ class OptimalPolicies : public EpisodePolicies {
   bool Begin(const Task& task) override {
     const SolveResult r = solver_.Solve(task);
     ms_.push_back(r.ms);
+    cpu_ms_.push_back(r.cpu_ms);
     nodes_.push_back(static_cast<double>(r.high_expanded));
     drones_.assign(task.NumDrones(), PlanPolicy{});
     last_status_ = r.status;
@@ -63,7 +64,12 @@ class OptimalPolicies : public EpisodePolicies {
     out["solver_unsolved"] = unsolved_;
     out["solver_median_ms"] = Median(ms_);
     out["solver_max_ms"] = ms_.empty() ? 0.0 : *std::max_element(ms_.begin(), ms_.end());
+    out["solver_median_cpu_ms"] = Median(cpu_ms_);
+    out["solver_max_cpu_ms"] =
+        cpu_ms_.empty() ? 0.0 : *std::max_element(cpu_ms_.begin(), cpu_ms_.end());
     out["solver_median_high_nodes"] = Median(nodes_);
+    out["solver_time_limit_cpu_ms"] = solver_.options().time_limit_ms;  // 0 = none
+    out["solver_node_limit"] = solver_.options().max_high_nodes;
   }
   void AddEpisodeInfo(nlohmann::json& line) const override {
     line["solver_status"] = ToString(last_status_);
@@ -75,7 +81,7 @@ class OptimalPolicies : public EpisodePolicies {
  private:
   OptimalSolver solver_;
   std::vector<PlanPolicy> drones_;
-  std::vector<double> ms_, nodes_;
+  std::vector<double> ms_, cpu_ms_, nodes_;
   int unsolved_ = 0;
   SolveStatus last_status_ = SolveStatus::kLimit;
   int last_cost_ = 0;
@@ -95,7 +101,8 @@ void AddSolverOptions(CLI::App& app) {
                  "sub-solves (0 = no heuristic)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--solver-time-ms", g_solver_ms,
-                 "optimal / --compare-optimal: time limit per task in ms (0 = none)")
+                 "optimal / --compare-optimal: limit per task in ms of CPU time of the solving "
+                 "thread, not wall clock (0 = none)")
       ->check(CLI::NonNegativeNumber);
 }
 
