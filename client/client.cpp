@@ -63,7 +63,7 @@ const wire::Welcome& Client::Connect(const std::string& host, uint16_t port) {
   wire::Envelope hello;
   auto* h = hello.mutable_hello();
   h->set_protocol_major(wire::kProtocolMajor);
-  h->set_protocol_minor(wire::kProtocolMinor);
+  h->set_protocol_minor(options_.protocol_minor);
   h->set_client_name(options_.name);
   h->set_role(options_.role);
   Send(hello);

@@ -16,6 +16,7 @@
 #include "common/core/world.h"
 #include "common/policy/policy.h"
 #include "proto/frame_codec.h"
+#include "proto/wire.h"
 #include "skylane.pb.h"
 
 namespace skylane::client {
@@ -55,6 +56,8 @@ struct ClientOptions {
   // Before sleeping on the socket, keep trying to read for this long (busy polling): the answer
   // of a lockstep step then finds this thread awake (lower latency, one busy core). 0 = never.
   std::chrono::microseconds busy_poll{0};
+  // The protocol minor announced in Hello (tests announce an older one: old clients are served).
+  uint32_t protocol_minor = wire::kProtocolMinor;
 };
 
 struct RoomHandle {

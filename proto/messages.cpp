@@ -17,7 +17,7 @@ RoomConfig ToWire(const RoomSpec& spec) {
   c.set_map(spec.map);
   c.set_num_drones(spec.num_drones);
   c.set_seed(spec.seed);
-  c.set_vanish_at_goal(spec.vanish_at_goal);
+  c.set_vanish_at_goal(spec.vanish_at_goal && !spec.lifelong);  // lifelong drones stay
   c.set_on_collision(spec.on_collision == skylane::CollisionMode::kEndEpisode
                          ? COLLISION_END_EPISODE
                          : COLLISION_REMOVE_DRONES);
