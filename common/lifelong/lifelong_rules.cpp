@@ -165,12 +165,7 @@ void LifelongRules::ReleaseAndAssign(EpisodeState* state) {
     events_.push_back(OrderEvent{OrderEvent::Kind::kAssigned, id, i, d.pos.node});
     d.status = DroneStatus::kActive;
     if (d.pos.node == o.pickup) {  // already there: picked up at once
-      picked_at_[id] = s.step;
-      ++stats_.picked_up;
-      stats_.wait_steps.push_back(s.step - o.arrival);
-      events_.push_back(OrderEvent{OrderEvent::Kind::kPickedUp, id, i, d.pos.node});
-      phase_[i] = OrderPhase::kToDropoff;
-      d.goal = o.dropoff;
+      PickUp(i, s.step, &d);
     } else {
       phase_[i] = OrderPhase::kToPickup;
       d.goal = o.pickup;
@@ -182,6 +177,18 @@ void LifelongRules::ReleaseAndAssign(EpisodeState* state) {
     if (!given[id]) left.push_back(id);
   }
   waiting_.swap(left);
+}
+
+void LifelongRules::PickUp(DroneId i, int step, DroneState* d) {
+  const int id = order_of_[i];
+  const Order& o = orders_[id];
+  picked_at_[id] = step;
+  ++stats_.picked_up;
+  stats_.wait_steps.push_back(step - o.arrival);
+  events_.push_back(OrderEvent{OrderEvent::Kind::kPickedUp, id, i, d->pos.node});
+  phase_[i] = OrderPhase::kToDropoff;
+  d->goal = o.dropoff;
+  d->status = DroneStatus::kActive;  // on to the drop-off
 }
 
 StepResult LifelongRules::Step(const std::vector<NodeId>& actions, EpisodeState* state) {
@@ -204,13 +211,7 @@ StepResult LifelongRules::Step(const std::vector<NodeId>& actions, EpisodeState*
     const Order& o = orders_[id];
     DroneState& d = s.drones[i];
     if (phase_[i] == OrderPhase::kToPickup) {
-      picked_at_[id] = s.step;
-      ++stats_.picked_up;
-      stats_.wait_steps.push_back(s.step - o.arrival);
-      events_.push_back(OrderEvent{OrderEvent::Kind::kPickedUp, id, i, d.pos.node});
-      phase_[i] = OrderPhase::kToDropoff;
-      d.goal = o.dropoff;
-      d.status = DroneStatus::kActive;  // on to the drop-off
+      PickUp(i, s.step, &d);
     } else if (phase_[i] == OrderPhase::kToDropoff) {
       delivered_[id] = 1;
       ++stats_.delivered;

@@ -99,6 +99,8 @@ class LifelongRules final : public RuleSet {
   LifelongStats stats_;
 
   void ReleaseAndAssign(EpisodeState* state);
+  // Drone i, AT its order's pick-up at `step`: picked up, on to the drop-off.
+  void PickUp(DroneId i, int step, DroneState* d);
 };
 
 // The lifelong state of a world in lifelong mode; nullptr otherwise.
