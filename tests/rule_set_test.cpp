@@ -12,19 +12,10 @@
 #include "common/core/world.h"
 #include "common/drp/drp_rules.h"
 #include "common/drp/world_factory.h"
+#include "drp_line.h"
 
 namespace skylane {
 namespace {
-
-std::shared_ptr<const Graph> Line(std::vector<std::pair<double, double>> points) {
-  auto g = std::make_shared<Graph>(5.0);
-  for (auto [x, y] : points) g->AddNode(Node{"", x, y});
-  for (int i = 0; i + 1 < g->NumNodes(); ++i) {
-    const Node &a = g->node(i), &b = g->node(i + 1);
-    g->AddEdge(i, i + 1, DrpDistance(a.x, a.y, b.x, b.y));
-  }
-  return g;
-}
 
 WorldConfig Drp() {
   WorldConfig c;
