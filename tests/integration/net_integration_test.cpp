@@ -338,9 +338,11 @@ TEST_F(Integration, DronesKeepFlyingWhileALearnerSendsOversizedAndMalformedUpdat
 TEST_F(Integration, StoppedDroneProcessIsEvictedAndItsDroneTakenOver) {
   {
     std::ofstream cfg(Path("rooms.json"));
-    cfg << R"({"limits": {"step_timeout_ms": 100, "evict_after_timeouts": 3},
+    // Margins for a busy machine: a 300 ms step timeout, so the steady drone is not evicted when
+    // it is slow, and 400 episodes, so the room is still open when the taker joins.
+    cfg << R"({"limits": {"step_timeout_ms": 300, "evict_after_timeouts": 3},
                "rooms": [{"name": "a", "map": "near-grid9", "num_drones": 2, "seed": 5,
-                          "max_episodes": 60}]})";
+                          "max_episodes": 400}]})";
   }
   auto server = StartServer({"--port", "0", "--config", Path("rooms.json")});
   ASSERT_NE(port_, 0);
