@@ -22,6 +22,7 @@
 #include "common/replay/replay_lines.h"
 #include "common/replay/replay_reader.h"
 #include "http_test_support.h"
+#include "loop_server.h"
 #include "net_test_support.h"
 #include "server/http_server.h"
 #include "server/server.h"
@@ -38,32 +39,7 @@ using httptest::Get;
 using httptest::ReceiveTimeout;
 using nlohmann::json;
 
-// A server with its HTTP endpoint, its io_context on a background thread.
-class HttpTestServer {
- public:
-  explicit HttpTestServer(server::ServerConfig config) {
-    config.host = "127.0.0.1";
-    config.port = 0;
-    config.http.port = 0;
-    server_ = std::make_unique<server::Server>(io_, config);
-    port_ = server_->Listen();
-    http_port_ = server_->http_port();
-    thread_ = std::thread([this] { io_.run(); });
-  }
-  ~HttpTestServer() {
-    asio::post(io_, [this] { server_->Shutdown("test over"); });
-    thread_.join();
-  }
-  uint16_t port() const { return port_; }
-  uint16_t http_port() const { return http_port_; }
-  uint64_t dropped() const { return server_->http()->viewers_dropped(); }
-
- private:
-  asio::io_context io_;
-  std::unique_ptr<server::Server> server_;
-  uint16_t port_ = 0, http_port_ = 0;
-  std::thread thread_;
-};
+using HttpTestServer = servertest::LoopServer;
 
 // A WebSocket viewer of `room`; `receive_buffer` > 0 shrinks its socket's receive buffer.
 struct WsViewer {
@@ -232,9 +208,9 @@ TEST(HttpViewer, ViewerThatNeverReadsIsDroppedWhileTheRoomKeepsStepping) {
   constexpr int kMaxEpisodes = 300;  // bounded: the drop comes long before
   while (flown < kMaxEpisodes && episodes_after_drop < 5) {
     flown += nettest::Fly(c, handle, 1);
-    if (server->dropped() > 0) ++episodes_after_drop;
+    if (server->http().viewers_dropped() > 0) ++episodes_after_drop;
   }
-  EXPECT_EQ(server->dropped(), 1u)
+  EXPECT_EQ(server->http().viewers_dropped(), 1u)
       << "the stalled viewer was not dropped in " << flown << " episodes";
   EXPECT_EQ(episodes_after_drop, 5);  // the room went on stepping after the drop
   std::cout << "stalled viewer dropped; " << flown << " episodes flown\n";

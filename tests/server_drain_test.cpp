@@ -15,6 +15,7 @@
 
 #include "client/client.h"
 #include "http_test_support.h"
+#include "loop_server.h"
 #include "net_test_support.h"
 #include "server/event_loop.h"
 #include "server/server.h"
@@ -26,59 +27,12 @@ namespace asio = boost::asio;
 using namespace std::chrono_literals;
 using E = wire::Envelope;
 
-// A server on ephemeral ports (protocol and HTTP) whose loop runs on a thread; `stopped` becomes
-// ready when the loop has run out of work (the server shut down).
-class DrainServer {
- public:
-  explicit DrainServer(server::ServerConfig config) {
-    config.host = "127.0.0.1";
-    config.port = 0;
-    config.http.port = 0;
-    server_ = std::make_unique<server::Server>(io_, config);
-    port_ = server_->Listen();
-    http_port_ = server_->http_port();
-    stopped_ = done_.get_future();
-    thread_ = std::thread([this] {
-      server::RunEventLoop(io_, std::chrono::microseconds(0));
-      done_.set_value();
-    });
-  }
-  ~DrainServer() {
-    if (stopped_.wait_for(0s) != std::future_status::ready) {
-      asio::post(io_, [this] { server_->Shutdown("test over"); });
-    }
-    thread_.join();
-  }
-  void Drain(std::chrono::milliseconds limit) {
-    std::promise<void> started;
-    asio::post(io_, [&] {
-      server_->Drain("test drain", limit);
-      started.set_value();
-    });
-    started.get_future().wait();
-  }
-  // Runs `f` on the event loop (the server is not thread-safe) and returns its value.
-  template <class F>
-  auto OnLoop(F f) {
-    std::promise<decltype(f())> result;
-    asio::post(io_, [&] { result.set_value(f()); });
-    return result.get_future().get();
-  }
-  bool StoppedWithin(std::chrono::seconds limit) {
-    return stopped_.wait_for(limit) == std::future_status::ready;
-  }
-  server::Server& server() { return *server_; }
-  uint16_t port() const { return port_; }
-  uint16_t http_port() const { return http_port_; }
+using DrainServer = servertest::LoopServer;
 
- private:
-  asio::io_context io_;
-  std::unique_ptr<server::Server> server_;
-  uint16_t port_ = 0, http_port_ = 0;
-  std::promise<void> done_;
-  std::future<void> stopped_;
-  std::thread thread_;
-};
+// Starts a drain of at most `limit` on the server's loop.
+void Drain(DrainServer& s, std::chrono::milliseconds limit) {
+  s.OnLoop([&] { s.server().Drain("test drain", limit); });
+}
 
 server::ServerConfig TwoRooms() {
   // Room a is flown by the test; room idle has nobody. Step timeouts far beyond the test's run:
@@ -206,7 +160,7 @@ TEST(ServerDrain, RunningEpisodeFinishesNoNewOneStartsAndEveryClientGetsAGoodbye
   flier.FlyUntil(1, 5);
   EXPECT_EQ(httptest::Get(s.http_port(), "/readyz").first, 200);
 
-  s.Drain(60s);
+  Drain(s, 60s);
   // Not ready, still alive; the metrics say so.
   const auto ready = httptest::Get(s.http_port(), "/readyz");
   EXPECT_EQ(ready.first, 503);
@@ -281,7 +235,7 @@ TEST(ServerDrain, DeadlineCutsTheEpisodesStillRunningAndStillSaysGoodbye) {
   DrainServer s(TwoRooms());
   Flier flier(s.port());
   flier.FlyUntil(0, 3);  // and never answers again: the step waits (60 s timeout)
-  s.Drain(300ms);
+  Drain(s, 300ms);
   ASSERT_TRUE(s.StoppedWithin(30s));
   flier.FlyToEnd(/*answer_held=*/false);  // reads the cut episode, the room's close, the goodbye
   bool aborted = false;
@@ -298,7 +252,7 @@ TEST(ServerDrain, NoLimitMeansGoodbyeAtOnceCuttingTheEpisode) {
   DrainServer s(TwoRooms());
   Flier flier(s.port());
   flier.FlyUntil(0, 2);
-  s.Drain(0ms);
+  Drain(s, 0ms);
   ASSERT_TRUE(s.StoppedWithin(30s));
   flier.FlyToEnd(/*answer_held=*/false);  // (writing to the closed socket would reset it)
   EXPECT_TRUE(flier.transcript().Has(E::kGoodbye));

@@ -24,6 +24,7 @@
 
 #include "client/client.h"
 #include "http_test_support.h"
+#include "loop_server.h"
 #include "net_test_support.h"
 #include "server/client_text.h"
 #include "server/event_loop.h"
@@ -46,38 +47,9 @@ using nettest::Options;
 using nlohmann::json;
 using Ms = std::chrono::milliseconds;
 
-// The server as skylane-server runs it (RunEventLoop, HTTP endpoint on), on a background thread.
-// escaped() counts exceptions that reached the event loop: every handler must catch its own.
-class HardenedServer {
- public:
-  explicit HardenedServer(server::ServerConfig config) {
-    config.host = "127.0.0.1";
-    config.port = 0;
-    config.http.port = 0;
-    server_ = std::make_unique<server::Server>(io_, config);
-    port_ = server_->Listen();
-    http_port_ = server_->http_port();
-    thread_ =
-        std::thread([this] { escaped_ = server::RunEventLoop(io_, std::chrono::microseconds(0)); });
-  }
-  ~HardenedServer() { Stop(); }
-  void Stop() {
-    if (!thread_.joinable()) return;
-    asio::post(io_, [this] { server_->Shutdown("test over"); });
-    thread_.join();
-  }
-  uint16_t port() const { return port_; }
-  uint16_t http_port() const { return http_port_; }
-  server::HttpServer& http() { return *server_->http(); }
-  uint64_t escaped() const { return escaped_; }
-
- private:
-  asio::io_context io_;
-  std::unique_ptr<server::Server> server_;
-  uint16_t port_ = 0, http_port_ = 0;
-  std::atomic<uint64_t> escaped_{0};
-  std::thread thread_;
-};
+// The server as skylane-server runs it (RunEventLoop, HTTP endpoint on); escaped() counts
+// exceptions that reached the event loop: every handler must catch its own.
+using HardenedServer = servertest::LoopServer;
 
 // Sends raw bytes on a fresh connection and returns what comes back until `until` arrives, the
 // server closes, or 5 s pass.

@@ -12,6 +12,7 @@
 
 #include "client/client.h"
 #include "http_test_support.h"
+#include "loop_server.h"
 #include "net_test_support.h"
 #include "server/server.h"
 
@@ -21,30 +22,17 @@ namespace {
 namespace asio = boost::asio;
 using httptest::Get;
 
-class MetricsServer {
+// A server with the metrics endpoint on its own port too.
+class MetricsServer : public servertest::LoopServer {
  public:
-  explicit MetricsServer(server::ServerConfig config) {
-    config.host = "127.0.0.1";
-    config.port = 0;
-    config.http.port = 0;
-    config.metrics.port = 0;
-    server_ = std::make_unique<server::Server>(io_, config);
-    port_ = server_->Listen();
-    thread_ = std::thread([this] { io_.run(); });
-  }
-  ~MetricsServer() {
-    asio::post(io_, [this] { server_->Shutdown("test over"); });
-    thread_.join();
-  }
-  uint16_t port() const { return port_; }
-  uint16_t http_port() const { return server_->http_port(); }
-  uint16_t metrics_port() const { return server_->metrics_port(); }
+  explicit MetricsServer(server::ServerConfig config) : LoopServer(WithMetricsPort(config)) {}
+  uint16_t metrics_port() { return server().metrics_port(); }
 
  private:
-  asio::io_context io_;
-  std::unique_ptr<server::Server> server_;
-  uint16_t port_ = 0;
-  std::thread thread_;
+  static server::ServerConfig WithMetricsPort(server::ServerConfig c) {
+    c.metrics.port = 0;
+    return c;
+  }
 };
 
 // Samples of an exposition by series ("name{labels}"), after checking its syntax: every sample's
