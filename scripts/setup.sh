@@ -18,7 +18,8 @@ PKGS=(build-essential cmake ninja-build pkg-config
       python3-networkx
       clang-14 libclang-rt-14-dev  # these two: fuzz/run.sh (libFuzzer) only
       prometheus  # tests/service: a real Prometheus scrapes the server, promtool lints /metrics
-      kubernetes-client python3-kubernetes)  # these two: tests/k8s (kubectl kustomize, the models)
+      kubernetes-client python3-kubernetes  # these two: tests/k8s (kubectl kustomize, the models)
+      python3-distributed)  # tests/dask: sweeps on a real local Dask scheduler and workers
 case "${1:-}" in
   "") ;;
   --minimal) PKGS=("${MINIMAL_PKGS[@]}") ;;
