@@ -25,6 +25,24 @@ case "${1:-}" in
   --minimal) PKGS=("${MINIMAL_PKGS[@]}") ;;
   *) echo "setup: unknown option '$1' (usage: setup.sh [--minimal])" >&2; exit 2 ;;
 esac
+# The Node.js client's dependencies (client/js: protobufjs, pinned in package-lock.json), for the
+# tests/js ctest: `npm ci` when npm is present and node_modules is missing or was installed from
+# another lock file (the stamp holds the lock file's sha256). Not in --minimal. As the invoking
+# user under sudo, so the checkout's node_modules is not root's.
+if [ "${1:-}" != --minimal ]; then
+  js_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/client/js"
+  js_stamp="$js_dir/node_modules/.skylane-lock.sha256"
+  js_lock="$(sha256sum "$js_dir/package-lock.json" | cut -d' ' -f1)"
+  if ! command -v npm >/dev/null; then
+    echo "setup: npm not found: tests/js (the Node.js client) needs Node.js >= 18 and npm" >&2
+  elif [ "$(cat "$js_stamp" 2>/dev/null)" = "$js_lock" ]; then
+    echo "setup: client/js/node_modules is current"
+  else
+    as_user=(); [ "$(id -u)" -eq 0 ] && [ -n "${SUDO_USER:-}" ] && as_user=(sudo -u "$SUDO_USER")
+    "${as_user[@]}" npm ci --prefix "$js_dir" --no-audit --no-fund
+    echo "$js_lock" | "${as_user[@]}" tee "$js_stamp" >/dev/null
+  fi
+fi
 missing=()
 for p in "${PKGS[@]}"; do
   # A kubectl from another package (e.g. the Google Cloud SDK's) owns /usr/bin/kubectl, and
