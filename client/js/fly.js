@@ -13,7 +13,8 @@ const hex = (b) => b.toString(16).padStart(16, '0');
 
 // options: host, port, name, room (joined, or created when `create` is a RoomConfig object),
 // drones (a count or a list of indices), episodes (leave after this many ended; 0 = until the
-// room closes), policy ('search' | 'shortest-path'), timeoutMs (longest silence of the server).
+// room closes), policy ('search' | 'shortest-path'), timeoutMs (longest silence of the server),
+// keepSteps (record every step's joint action, states and events; otherwise only the hashes).
 // Resolves with {welcome, room, claimed, episodes: [record], steps, seconds, warnings}.
 async function fly(options) {
   const client = new Client({ name: options.name || 'skylane-js' });
@@ -30,6 +31,7 @@ async function fly(options) {
     if (!current) return;
     ++steps;
     current.hash.add(r);
+    if (!options.keepSteps) return;
     current.steps.push({
       t: r.step, actions: r.actions.slice(),
       drones: r.drones.map((v) => (v.kind === 1 ? [v.node, v.next, v.progress, v.edge_steps, v.status]
@@ -127,7 +129,7 @@ function parseArgs(argv) {
 
 async function main() {
   const o = parseArgs(process.argv.slice(2));
-  const out = await fly(o);
+  const out = await fly({ ...o, keepSteps: !!o.transcript });
   if (o.transcript) {
     require('node:fs').writeFileSync(o.transcript,
       out.episodes.map((r) => JSON.stringify(r)).join('\n') + '\n');

@@ -41,7 +41,8 @@ const assert = require('node:assert/strict');
 const { Client, SkylaneError, Envelope } = require(path.join(CLIENT, 'skylane_client'));
 const { encodeFrame, FrameDecoder } = require(path.join(CLIENT, 'frame_codec'));
 const { TranscriptHash } = require(path.join(CLIENT, 'transcript_hash'));
-const { fly } = require(path.join(CLIENT, 'fly'));
+const flyModule = require(path.join(CLIENT, 'fly'));
+const fly = (options) => flyModule.fly({ keepSteps: true, ...options });
 
 // ------------------------------------------------------------------ the server
 let server = null;
@@ -260,6 +261,24 @@ test('two clients sharing a room fly the in-process transcript; the room closes 
   expectSameAsInProcess(rb.episodes, ref, 'shared room, client b');
 });
 
+test('the README\'s agent loop (example_agent.js) flies a room until it closes', { timeout: 60000 }, async () => {
+  const creator = new Client({ name: 'js-owner' });
+  await creator.connect('127.0.0.1', port);
+  const spec = roomSpec({ num_drones: 1, max_episodes: 3 });
+  await creator.createRoom(spec);
+  const agent = spawn(process.execPath, [path.join(CLIENT, 'example_agent.js'), String(port), spec.name],
+                      { stdio: ['ignore', 'pipe', 'inherit'] });
+  let out = '';
+  agent.stdout.on('data', (d) => { out += d; });
+  const kill = setTimeout(() => agent.kill('SIGKILL'), 30000);
+  const code = await new Promise((resolve) => agent.once('exit', resolve));
+  clearTimeout(kill);
+  await creator.goodbye();
+  assert.equal(code, 0, out);
+  // Alone on the map, the search drone always arrives.
+  assert.deepEqual(out.trim().split('\n'), [0, 1, 2].map((k) => `episode ${k}: 1/1 arrived`));
+});
+
 test('server errors surface as SkylaneError; non-fatal ones leave the connection usable',
      { timeout: 30000 }, async () => {
   const c = new Client({ name: 'js-errors' });
@@ -279,6 +298,20 @@ test('server errors surface as SkylaneError; non-fatal ones leave the connection
   await assert.rejects(old.connect('127.0.0.1', port),
     (e) => e.codeName === 'VERSION_MISMATCH' && e.fatal === true);
   old.close();
+
+  // A fatal error while flying: a length prefix above the server's max_frame_size.
+  const big = new Client({ name: 'js-oversized' });
+  await big.connect('127.0.0.1', port);
+  await big.createRoom(roomSpec({ num_drones: 1 }));
+  await big.claim(1);
+  const obs = await big.nextObservation(10000);
+  assert.equal(obs.step, 0);
+  const header = Buffer.alloc(4);
+  header.writeUInt32BE(big.welcome.limits.max_frame_size + 1);
+  big.socket.write(header);
+  await assert.rejects(async () => { while (await big.nextObservation(10000)); },
+    (e) => e.codeName === 'FRAME_TOO_LARGE' && e.fatal === true);
+  big.close();
 
   await assert.rejects(new Client().connect('127.0.0.1', 1),
     (e) => e instanceof SkylaneError && e.kind === 'connection');
