@@ -18,6 +18,7 @@
 #include "common/learn/dqn_weights.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy_registry.h"
+#include "common/policy/search_policy.h"
 
 namespace {
 
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   std::string name = "skylane-drone";
   int count = 1;
   std::vector<int> ids;
-  std::string rule = "improved";
+  std::string rule = skylane::kDefaultSearchRuleName;
   uint64_t max_episodes = 0;
   std::string log_level = "info";
   bool list_formats = false;
@@ -53,7 +54,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--drone-ids", ids, "claim exactly these drone indices (overrides --drones)");
   app.add_option("--name", name, "client name shown in the server log");
-  app.add_option("--search-rule", rule, "search module rule: improved (default) or paper");
+  app.add_option("--search-rule", rule,
+                 "search module rule: fleet (default), improved or paper (docs/SEARCH.md)")
+      ->check(CLI::IsMember({"fleet", "improved", "paper"}));
   app.add_option("--episodes", max_episodes,
                  "leave after this many finished episodes (default 0: until the room closes)");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error (default info)");

@@ -94,7 +94,7 @@ TEST_F(EvalTest, JsonSummaryMatchesTheScenarioRunByHand) {
   // The same episodes by hand.
   const Map m = LoadMap(MapPath("near-grid9"));
   auto sp = std::make_shared<const ShortestPaths>(m.graph);
-  SearchPolicy policy(sp, {});
+  SearchPolicy policy(sp, {.rule = kDefaultSearchRule});  // what --policy search flies
   const OptimalSolver solver(sp);
   World w(m.graph, WorldConfig{.vanish_at_goal = true,
                                .on_collision = CollisionMode::kEndEpisode,
@@ -137,7 +137,7 @@ TEST_F(EvalTest, SeededEpisodesMatchGenerateTask) {
   const nlohmann::json j = r.LastJson();
   const Map m = LoadMap(ResolveMapPath("aoba18"));
   auto sp = std::make_shared<const ShortestPaths>(m.graph);
-  SearchPolicy policy(sp, {});
+  SearchPolicy policy(sp, {.rule = kDefaultSearchRule});  // what --policy search flies
   World w(m.graph, WorldConfig{.vanish_at_goal = true,
                                .on_collision = CollisionMode::kEndEpisode,
                                .max_steps = DefaultMaxSteps(*sp)});

@@ -38,7 +38,7 @@ std::unique_ptr<Policy> MakeSearchPolicy(const PolicyContext& context, const std
 
 void RegisterSearchPolicies(PolicyRegistry& registry) {
   registry.Register(kSearchPolicyFormat, [](const std::string& bytes, const PolicyContext& ctx) {
-    return MakeSearchPolicy(ctx, bytes.empty() ? "improved" : bytes);
+    return MakeSearchPolicy(ctx, bytes.empty() ? kDefaultSearchRuleName : bytes);
   });
 }
 

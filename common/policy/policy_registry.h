@@ -24,7 +24,7 @@ struct PolicyContext {
 using PolicyFactory =
     std::function<std::unique_ptr<Policy>(const std::string& bytes, const PolicyContext& context)>;
 
-constexpr const char* kSearchPolicyFormat = "skylane.search.v1";  // bytes: "", "paper", "improved"
+constexpr const char* kSearchPolicyFormat = "skylane.search.v1";  // bytes: the rule; "" = fleet
 
 class PolicyRegistry {
  public:

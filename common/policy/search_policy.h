@@ -17,7 +17,7 @@ enum class SearchRule : uint8_t {
   // drone
   // whose shortest-path next hop is v; argmax; wait when everything is blocked. Deadlocks.
   kPaper,
-  // The default (docs/SEARCH.md): every drone simulates the same rule for all drones in priority
+  // docs/SEARCH.md: every drone simulates the same rule for all drones in priority
   // order (so it predicts the others' real decisions, not only their next hops), nodes that a
   // drone is flying toward are reserved, a drone may follow one that is leaving, and a drone
   // that stands in the way of a waiting higher-priority drone steps aside (yields).
@@ -29,6 +29,12 @@ enum class SearchRule : uint8_t {
 };
 
 SearchRule ParseSearchRule(const std::string& text);  // "paper" | "improved" | "fleet"
+// The rule a user gets when they ask for the search module and name none (skylane-eval,
+// skylane-drone, skylane-learner, a "search" policy with no rule): the fleet rule, the one that
+// does not deadlock (docs/SEARCH.md, "Which rule"). SearchConfig's own default stays the improved
+// rule, because weights and replays written before a rule was recorded mean that one.
+constexpr SearchRule kDefaultSearchRule = SearchRule::kFleet;
+constexpr const char* kDefaultSearchRuleName = "fleet";
 const char* ToString(SearchRule rule);
 
 struct SearchConfig {

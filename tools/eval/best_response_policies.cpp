@@ -11,6 +11,7 @@
 #include "common/policy/search_policy.h"
 #include "common/solver/best_response.h"
 #include "policy_registry.h"
+#include "solver_flags.h"
 
 namespace skylane::eval {
 
@@ -44,11 +45,7 @@ class BestResponsePolicies : public EpisodePolicies {
   BestResponsePolicies(const PolicyContext& ctx)
       : world_(ctx.paths->graph_ptr(), ctx.world),
         paths_(g_best_response_search == "astar" ? ctx.paths : nullptr),
-        search_([&] {
-          SearchConfig c;
-          c.vanish_at_goal = ctx.world.vanish_at_goal;
-          return SearchPolicy(ctx.paths, c);
-        }()) {
+        search_(ctx.paths, SearchConfigFromFlags(ctx.world)) {
     if (g_others == "dqn") {
       const std::string& file = DqnWeightsFlag();
       if (file.empty())

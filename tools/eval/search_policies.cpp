@@ -12,7 +12,7 @@
 namespace skylane::eval {
 namespace {
 
-std::string g_search_rule = "improved";
+std::string g_search_rule = kDefaultSearchRuleName;
 double g_search_beta = 0.0;
 int64_t g_solver_nodes = SolverOptions{}.max_high_nodes;
 double g_solver_ms = 0.0;
@@ -22,19 +22,29 @@ int64_t g_solver_pair_nodes = SolverOptions{}.pair_max_nodes;
 void AddSearchOptions(CLI::App& app) {
   app.add_option(
          "--search-rule", g_search_rule,
-         "search: 'improved' (default), 'paper' (the paper's rule read literally) or 'fleet' "
-         "(priority inheritance over reservations, for fleets)")
+         "search: 'fleet' (default: priority inheritance over reservations, does not "
+         "deadlock), 'improved' (the rule before the fleet rule) or 'paper' (the paper's rule "
+         "read literally)")
       ->check(CLI::IsMember({"improved", "paper", "fleet"}));
   app.add_option("--search-beta", g_search_beta, "search: detour scale beta (0 = automatic)")
       ->check(CLI::NonNegativeNumber);
 }
 
+// The search module shared by every drone; the summary names its rule ("search_rule").
+class SearchPolicies : public SharedPolicy {
+ public:
+  SearchPolicies(std::unique_ptr<Policy> policy, SearchRule rule)
+      : SharedPolicy(std::move(policy)), rule_(rule) {}
+  void AddStats(nlohmann::json& out) const override { out["search_rule"] = ToString(rule_); }
+
+ private:
+  SearchRule rule_;
+};
+
 std::unique_ptr<EpisodePolicies> MakeSearch(const PolicyContext& ctx) {
-  SearchConfig config;
-  config.beta = g_search_beta;
-  config.vanish_at_goal = ctx.world.vanish_at_goal;
-  config.rule = ParseSearchRule(g_search_rule);
-  return std::make_unique<SharedPolicy>(std::make_unique<SearchPolicy>(ctx.paths, config));
+  const SearchConfig config = SearchConfigFromFlags(ctx.world);
+  return std::make_unique<SearchPolicies>(std::make_unique<SearchPolicy>(ctx.paths, config),
+                                          config.rule);
 }
 
 // Plans each task with the optimal solver and replays the plan, one PlanPolicy per drone.
@@ -117,6 +127,14 @@ const bool kOptimalRegistered = RegisterPolicy(
     {"optimal", "optimal CBS plans replayed in the world", AddSolverOptions, MakeOptimal});
 
 }  // namespace
+
+SearchConfig SearchConfigFromFlags(const WorldConfig& world) {
+  SearchConfig config;
+  config.beta = g_search_beta;
+  config.vanish_at_goal = world.vanish_at_goal;
+  config.rule = ParseSearchRule(g_search_rule);
+  return config;
+}
 
 SolverOptions SolverOptionsFromFlags(const WorldConfig& world) {
   SolverOptions o;

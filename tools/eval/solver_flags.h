@@ -1,12 +1,15 @@
 // The optimal solver's settings from skylane-eval's --solver-* flags (shared by --policy optimal
-// and --compare-optimal).
+// and --compare-optimal), and the search module's from --search-rule/--search-beta (shared by
+// --policy search and the search drones of --policy best-response).
 #pragma once
 
 #include "common/core/world.h"
+#include "common/policy/search_policy.h"
 #include "common/solver/optimal_solver.h"
 
 namespace skylane::eval {
 
 SolverOptions SolverOptionsFromFlags(const WorldConfig& world);
+SearchConfig SearchConfigFromFlags(const WorldConfig& world);
 
 }  // namespace skylane::eval

@@ -6,6 +6,7 @@
 
 #include "common/learn/shield_simulation.h"
 #include "common/policy/rollout_policy.h"
+#include "common/policy/search_policy.h"
 #include "common/train/train_method.h"
 #include "common/train/trainer_presets.h"
 
@@ -19,7 +20,7 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   TrainerConfig& tc = o.trainer;
   std::string methods_arg = "marl-sa";
   bool no_target = false;
-  std::string mask = "unblocked", search_rule = "improved";
+  std::string mask = "unblocked", search_rule = kDefaultSearchRuleName;
   std::vector<int> hidden;
   double lr = 1e-3;
 
@@ -188,7 +189,10 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                  "Training episodes stop at this fraction of the step limit (evaluation: the full "
                  "limit); < 1 speeds up untrained baselines that fly until the limit");
   app.add_option("--max-steps", o.max_steps, "Episode step limit (0 = DefaultMaxSteps of the map)");
-  app.add_option("--search-rule", search_rule, "Search module rule: improved | paper | fleet");
+  app.add_option("--search-rule", search_rule,
+                 "Search module rule (the other drones and the input's hint): fleet (default), "
+                 "improved or paper")
+      ->check(CLI::IsMember({"fleet", "improved", "paper"}));
   app.add_flag("--no-optimal", o.no_optimal, "Skip the optimal solver (no cost_ratio)");
   app.add_option("--solver-time-ms", o.solver_ms, "Optimal solver time limit per task");
   try {
@@ -213,6 +217,8 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   if (per_decision) tc.discount_per_step = false;
   if (no_hint) tc.search_hint = false;
   tc.dqn.skip_in_q = skip_in_q;
+  // --paper keeps the rule its published runs used (the improved rule) unless one is named.
+  if (o.paper && app.count("--search-rule") == 0) search_rule = "improved";
   tc.search.rule = ParseSearchRule(search_rule);
   tc.dqn.adam.learning_rate = lr;
   if (!hidden.empty()) tc.dqn.hidden = hidden;

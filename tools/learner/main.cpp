@@ -347,7 +347,8 @@ int Main(int argc, char** argv) {
     spdlog::info("networked: room {} on {} ({} drones), flying drone 0 from {}", o.room,
                  run.map.name, tc.drones, o.server);
     net_env = std::make_unique<NetworkEnvironment>(net_client.get(), 0,
-                                                   std::chrono::milliseconds(o.step_timeout_ms));
+                                                   std::chrono::milliseconds(o.step_timeout_ms),
+                                                   ToString(tc.search.rule));
     run.network = net_env.get();
 #else
     spdlog::error("this skylane-learner was built without the client library: use --local");

@@ -10,8 +10,12 @@
 namespace skylane {
 
 NetworkEnvironment::NetworkEnvironment(client::Client* client, DroneId mine,
-                                       std::chrono::milliseconds step_timeout)
-    : client_(client), mine_(mine), step_timeout_(step_timeout) {
+                                       std::chrono::milliseconds step_timeout,
+                                       std::string search_rule)
+    : client_(client),
+      mine_(mine),
+      step_timeout_(step_timeout),
+      search_rule_(std::move(search_rule)) {
   client_->set_stall_timeout(std::chrono::milliseconds(0));  // until the room has started
   client_->on_episode_start = [this](const wire::EpisodeStart& s) {
     Task t;
@@ -104,7 +108,7 @@ StepResult NetworkEnvironment::Step(const std::vector<NodeId>& actions) {
 void NetworkEnvironment::SetOthersPolicy(const std::string& format, const std::string& bytes,
                                          int version) {
   if (bytes.empty()) {
-    client_->SendPolicyUpdate(kSearchPolicyFormat, static_cast<uint64_t>(version), "improved");
+    client_->SendPolicyUpdate(kSearchPolicyFormat, static_cast<uint64_t>(version), search_rule_);
   } else {
     client_->SendPolicyUpdate(format, static_cast<uint64_t>(version), bytes);
   }

@@ -6,9 +6,11 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "client/client.h"
+#include "common/policy/search_policy.h"
 #include "common/train/training_environment.h"
 
 namespace skylane {
@@ -19,8 +21,10 @@ class NetworkEnvironment : public TrainingEnvironment {
   // first observation has come (the room starts when every drone is claimed, which may take any
   // time), a server silent for `step_timeout` while the learner waits (0 = for ever) makes Reset
   // and Step throw client::ClientError(kTimeout) naming the server and the deadline.
+  // `search_rule` names the search module's rule sent with an empty policy update.
   NetworkEnvironment(client::Client* client, DroneId mine,
-                     std::chrono::milliseconds step_timeout = std::chrono::milliseconds(0));
+                     std::chrono::milliseconds step_timeout = std::chrono::milliseconds(0),
+                     std::string search_rule = kDefaultSearchRuleName);
 
   // Waits for the room's next episode. Throws std::runtime_error when the room's task differs
   // from `task` (the room must be seeded like the learner, see docs/LEARNING.md) or when the
@@ -42,6 +46,7 @@ class NetworkEnvironment : public TrainingEnvironment {
   client::Client* client_;
   DroneId mine_;
   std::chrono::milliseconds step_timeout_;
+  std::string search_rule_;
   bool heard_ = false;  // the room's first observation has come (the deadline applies)
   std::optional<client::DroneObservation> obs_;       // my drone, current episode
   std::optional<client::DroneObservation> next_obs_;  // my drone, next episode
