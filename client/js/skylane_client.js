@@ -85,7 +85,7 @@ class Client extends EventEmitter {
     this.replyTimeoutMs = options.replyTimeoutMs ?? 10000;
     this.decoder = new FrameDecoder(options.maxFrameSize || DEFAULT_MAX_FRAME_SIZE);
     this.queue = [];        // decoded envelopes not yet consumed
-    this.waiter = null;     // {resolve, reject, timer} of the one pending read
+    this.waiter = null;     // {resolve, reject, timer} of the one pending wait for more
     this.failure = null;    // the SkylaneError that ended the connection
     this.outbox = [];       // action frames held until this step's observations are answered
     this.socket = null;
@@ -166,7 +166,8 @@ class Client extends EventEmitter {
   // connection or no message within timeoutMs (default: wait for ever).
   async nextObservation(timeoutMs = 0) {
     while (!this.ended) {
-      const env = this.queue.length > 0 ? this.queue.shift() : await this._read(timeoutMs);
+      if (this.queue.length === 0) await this._more(timeoutMs);
+      const env = this.queue.shift();
       if (env.body === 'observation') return this._observation(env.observation);
       this._dispatch(env);
     }
@@ -273,42 +274,41 @@ class Client extends EventEmitter {
     }
   }
 
-  // Reads until a `kind` message; keeps the others for later; rejects on an Error that answers
-  // the request (any fatal one, or one that is not a lockstep warning).
+  // Waits for a `kind` message and takes it out of the queue, leaving the others in order;
+  // rejects on an Error that answers the request (any fatal one, or one that is not a lockstep
+  // warning) and on a Goodbye.
   async _reply(kind) {
     const deadline = Date.now() + this.replyTimeoutMs;
-    const kept = [];
-    try {
-      for (;;) {
+    const answers = (e) => e.body === kind || e.body === 'goodbye' ||
+      (e.body === 'error' && (e.error.fatal || !ASYNC_ERRORS.has(e.error.code)));
+    for (;;) {
+      const i = this.queue.findIndex(answers);
+      if (i < 0) {
         const left = deadline - Date.now();
         if (left <= 0) {
           throw new SkylaneError('timeout', `no ${kind} from ${this.peer} within ` +
                                  `${this.replyTimeoutMs} ms`);
         }
-        const i = this.queue.findIndex((e) => e.body === kind || e.body === 'error' ||
-                                                e.body === 'goodbye');
-        const env = i >= 0 ? this.queue.splice(i, 1)[0] : await this._read(left);
-        if (env.body === kind) return env;
-        if (env.body === 'error' && (env.error.fatal || !ASYNC_ERRORS.has(env.error.code))) {
-          throw new SkylaneError('server', `${ErrorCode.valuesById[env.error.code] ||
-            env.error.code}: ${env.error.message} (waiting for ${kind})`,
-          { code: env.error.code, fatal: env.error.fatal });
-        }
-        if (env.body === 'goodbye') {
-          this.ended = true;
-          throw new SkylaneError('closed', `the server said goodbye (${env.goodbye.reason}) ` +
-                                 `before ${kind}`);
-        }
-        kept.push(env);
+        await this._more(left);
+        continue;
       }
-    } finally {
-      this.queue.unshift(...kept);
+      const env = this.queue.splice(i, 1)[0];
+      if (env.body === kind) return env;
+      if (env.body === 'goodbye') {
+        this.ended = true;
+        this.closedReason = `goodbye: ${env.goodbye.reason}`;
+        throw new SkylaneError('closed', `the server said goodbye (${env.goodbye.reason}) ` +
+                               `before ${kind}`);
+      }
+      throw new SkylaneError('server', `${ErrorCode.valuesById[env.error.code] ||
+        env.error.code}: ${env.error.message} (waiting for ${kind})`,
+      { code: env.error.code, fatal: env.error.fatal });
     }
   }
 
-  // The next envelope from the socket (the queue is empty).
-  _read(timeoutMs) {
-    if (this.queue.length > 0) return Promise.resolve(this.queue.shift());
+  // Resolves when more envelopes are queued; rejects when the connection failed (after every
+  // envelope received before was consumed) or after timeoutMs (0 = never).
+  _more(timeoutMs) {
     if (this.failure) return Promise.reject(this.failure);
     return new Promise((resolve, reject) => {
       const timer = timeoutMs > 0 ? setTimeout(() => {
@@ -341,7 +341,7 @@ class Client extends EventEmitter {
       const { resolve, timer } = this.waiter;
       this.waiter = null;
       if (timer) clearTimeout(timer);
-      resolve(this.queue.shift());
+      resolve();
     }
   }
 

@@ -21,6 +21,11 @@ const CLIENT = path.join(SOURCE, 'client', 'js');
 // node_modules must be what package-lock.json pins (scripts/setup.sh runs npm ci): a clear
 // failure otherwise, before anything requires protobufjs.
 function checkInstalled() {
+  if (Number(process.versions.node.split('.')[0]) < 18) {
+    console.error(`transcript_test.js: Node.js ${process.versions.node} is too old (>= 18 needed: ` +
+                  'node:test); install a newer one, then run scripts/setup.sh');
+    process.exit(1);
+  }
   const lock = JSON.parse(fs.readFileSync(path.join(CLIENT, 'package-lock.json'), 'utf8'));
   for (const [where, entry] of Object.entries(lock.packages)) {
     if (where === '') continue;
@@ -80,6 +85,12 @@ function stopServer() {
   });
 }
 process.on('exit', () => { if (server && server.exitCode === null) server.kill('SIGKILL'); });
+for (const signal of ['SIGINT', 'SIGTERM']) {
+  process.on(signal, () => {
+    if (server && server.exitCode === null) server.kill('SIGKILL');
+    process.exit(1);
+  });
+}
 
 test.before(startServer);
 test.after(stopServer);
