@@ -62,11 +62,29 @@ function droneState(v) {
 }
 
 // RoomConfig from {name, map, num_drones, seed, vanish_at_goal, on_collision, max_steps, ...}
-// (wire field names; on_collision may be 'end_episode' / 'remove_drones').
+// (wire field names). An enum field takes its number, its name ('COLLISION_REMOVE_DRONES') or the
+// config file's word ('remove_drones', 'drp', 'lifelong', 'bounceback', ...).
+const CONFIG_WORDS = {
+  on_collision: { end_episode: 0, remove_drones: 1 },
+  rules: { skylane: 0, drp: 1 },
+  drp_collision: { terminated: 0, bounceback: 1 },
+  mode: { one_shot: 0, 'one-shot': 0, lifelong: 1 },
+};
+const RoomConfigType = root.lookupType('skylane.wire.RoomConfig');
 function roomConfig(c) {
   const out = { ...c };
-  if (out.on_collision === 'remove_drones') out.on_collision = 1;
-  if (out.on_collision === 'end_episode') out.on_collision = 0;
+  for (const [field, value] of Object.entries(out)) {
+    const f = RoomConfigType.fields[field];
+    if (!f) throw new RangeError(`skylane_client.js roomConfig: RoomConfig has no field '${field}'`);
+    if (typeof value !== 'string' || !f.resolve().resolvedType ||
+        !(f.resolvedType instanceof protobuf.Enum)) continue;
+    const number = f.resolvedType.values[value] ?? (CONFIG_WORDS[field] || {})[value];
+    if (number === undefined) {
+      throw new RangeError(`skylane_client.js roomConfig: ${field} '${value}' is not one of ` +
+        [...Object.keys(f.resolvedType.values), ...Object.keys(CONFIG_WORDS[field] || {})].join(', '));
+    }
+    out[field] = number;
+  }
   return out;
 }
 
@@ -357,4 +375,4 @@ class Client extends EventEmitter {
 }
 
 module.exports = { Client, SkylaneError, PROTOCOL_MAJOR, PROTOCOL_MINOR, Envelope, ErrorCode,
-                   root, toBigInt, toNumber, droneState };
+                   root, toBigInt, toNumber, droneState, roomConfig };

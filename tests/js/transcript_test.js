@@ -297,6 +297,11 @@ test('server errors surface as SkylaneError; non-fatal ones leave the connection
   await assert.rejects(c.createRoom({ name: 'bad', map: 'no-such-map', num_drones: 1 }),
     (e) => e instanceof SkylaneError && e.kind === 'server' && e.codeName === 'BAD_ROOM_CONFIG' &&
            !e.fatal && /no-such-map/.test(e.message));
+  // Refused before anything is sent: an unknown enum word, a field RoomConfig lacks, a wrong type.
+  await assert.rejects(c.createRoom({ name: 'w', on_collision: 'bounce' }), /on_collision 'bounce'/);
+  await assert.rejects(c.createRoom({ name: 'w', colour: 1 }), /no field 'colour'/);
+  await assert.rejects(c.createRoom({ name: 'w', num_drones: 'abc' }),
+    (e) => e.kind === 'protocol' && /num_drones: integer expected/.test(e.message));
   await assert.rejects(c.joinRoom('nowhere'),
     (e) => e.codeName === 'UNKNOWN_ROOM' && !e.fatal);
   await assert.rejects(c.claim(1), (e) => e.codeName === 'NOT_IN_ROOM');
