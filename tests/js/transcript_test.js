@@ -1,13 +1,14 @@
 'use strict';
 // The Node.js client (client/js) against a real skylane-server on loopback: it flies seeded rooms
 // with its port of the search module and must produce the very transcript of the in-process C++
-// World flown by the C++ SearchPolicy (skylane-eval --policy search --record): the same tasks,
-// joint actions, drone states, events and rewards step by step, and the same FNV-1a transcript
-// hash three ways (recomputed by the Node client from the StepResults, the server's EpisodeEnd,
-// and recomputed here from the in-process recording) -- the check tests/net_transcript_test.cpp
-// makes of the C++ client. Also: the framing bytes of docs/PROTOCOL.md, and server errors
-// surfacing as SkylaneError. Environment: SKYLANE_BIN_DIR (skylane-server, skylane-eval),
-// SKYLANE_SOURCE_DIR, SKYLANE_TEST_WORK_DIR (scratch files), all set by tests/js/CMakeLists.txt.
+// World flown by the C++ SearchPolicy (skylane-eval --policy search --search-rule improved
+// --record): the same tasks, joint actions, drone states, events and rewards step by step, and
+// the same FNV-1a transcript hash three ways (recomputed by the Node client from the StepResults,
+// the server's EpisodeEnd, and recomputed here from the in-process recording) -- the check
+// tests/net_transcript_test.cpp makes of the C++ client. Also: the framing bytes of
+// docs/PROTOCOL.md, collision hashes, the README's agent loop, and server errors surfacing as
+// SkylaneError. Environment: SKYLANE_BIN_DIR (skylane-server, skylane-eval), SKYLANE_SOURCE_DIR,
+// SKYLANE_TEST_WORK_DIR (scratch files), all set by tests/js/CMakeLists.txt.
 
 const fs = require('node:fs');
 const path = require('node:path');
