@@ -10,6 +10,13 @@ Uses /usr/bin/python3 (Debian's, which has python3-matplotlib), not the python3 
   /usr/bin/python3 tools/experiment/run_experiment.py --episodes-per-round 30000   # the paper's
 
 Everything else is passed to skylane-learner after `--`, e.g. `-- --input-skip 3`.
+`--setting tiny` is every stage on two maps in seconds (the tests); `--quick` is `--setting quick`.
+
+Every learner run, bound, rollout and reference is one task (one process of the built
+binaries, with its own seed): --jobs of them at a time on this machine, or with
+`--scheduler tcp://HOST:8786` each a task of that Dask cluster (retried when it fails or its
+worker is lost; the same seeds give the same results); tools/experiment/executor.py,
+docs/SCALE_OUT.md.
 
 `--bounds` adds, per MARL-SA run and round, the round's exact bound: the best response of drone 0
 against that round's other drones (round 1: the search module; round k: the frozen network of
@@ -39,14 +46,24 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
+
+from executor import PART, Executor, Task
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MAPS = ["near-grid9", "aoba18", "near-grid20", "aoba43"]
 METHODS = ["search", "marl-sa", "independent", "shared"]
+# The budgets of --setting (each flag given explicitly wins). tiny: two maps, 2 repeats, 2 rounds,
+# every method: every stage of the experiment in seconds, for the tests.
+SETTINGS = {
+    "paper": {"maps": MAPS, "repeats": 3, "rounds": 3, "episodes_per_round": 30000,
+              "eval_episodes": 1000},
+    "quick": {"maps": MAPS, "repeats": 3, "rounds": 3, "episodes_per_round": 300,
+              "eval_episodes": 200},
+    "tiny": {"maps": ["near-grid9", "aoba18"], "repeats": 2, "rounds": 2,
+             "episodes_per_round": 150, "eval_episodes": 50},
+}
 COLORS = {"search": "tab:gray", "marl-sa": "tab:red", "independent": "tab:blue",
           "shared": "tab:green"}
 
@@ -86,28 +103,29 @@ def parse_eval_for(items):
     return out
 
 
-def run_one(args, learner, map_name, drones, seed, method, extra):
-    """One learner process per (map, drones, repeat, method), so that 2 jobs keep 2 cores busy."""
+def learner_task(args, learner, map_name, drones, seed, method, extra):
+    """One learner process per (map, drones, repeat, method), so that 2 jobs keep 2 cores busy (or
+    a cluster's workers): its Task, or with --resume a finished run's summary, kept as it is."""
     out = run_dir(args, map_name, drones, seed, method)
-    os.makedirs(out, exist_ok=True)
+    summary = os.path.join(out, "summary.json")
+    if args.resume and os.path.exists(summary):
+        return read_json(summary)
     cmd = [learner, "--local", "--map", map_name, "--drones", str(drones),
            "--rounds", str(args.rounds), "--episodes-per-round", str(args.episodes_per_round),
-           "--seed", str(seed), "--method", method, "--out", out,
+           "--seed", str(seed), "--method", method, "--out", PART,
            "--eval-episodes", str(eval_episodes(args, map_name, drones)),
-           "--checkpoint-every", "0"] + extra
-    if args.resume:
-        if os.path.exists(os.path.join(out, "summary.json")):  # finished: kept as it is
-            with open(os.path.join(out, "summary.json")) as f:
-                return json.load(f)
-        cmd.append("--resume")
-    t0 = time.time()
-    with open(os.path.join(out, "learner.log"), "w") as log:
-        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=log)
-    if r.returncode != 0:
-        raise RuntimeError("%s failed (%d), see %s/learner.log" % (" ".join(cmd), r.returncode, out))
-    print("  %-12s %2d drones seed %d %-12s done in %.0fs" % (
-        map_name, drones, seed, method, time.time() - t0), flush=True)
-    with open(os.path.join(out, "summary.json")) as f:
+           "--checkpoint-every", "0"] + extra + (["--resume"] if args.resume else [])
+
+    def finish(res):
+        print("  %-12s %2d drones seed %d %-12s done in %.0fs" % (
+            map_name, drones, seed, method, res["seconds"]), flush=True)
+        return read_json(summary)
+    return Task("learner-%s-%dd-seed%d-%s" % (map_name, drones, seed, method), cmd, finish,
+                stage=out, resume=args.resume, log=os.path.join(PART, "learner.log"))
+
+
+def read_json(path):
+    with open(path) as f:
         return json.load(f)
 
 
@@ -118,15 +136,12 @@ def find_eval(learner):
     return p
 
 
-def run_eval(cmd, timeout):
-    """One skylane-eval run: its JSON summary line, or None when it ran out of --bound-timeout."""
-    try:
-        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout or None)
-    except subprocess.TimeoutExpired:
+def eval_json(res):
+    """The JSON summary line of one skylane-eval run's result (run_process), or None when it ran
+    out of its time (--bound-timeout)."""
+    if res["timed_out"]:
         return None
-    if res.returncode != 0:
-        raise RuntimeError("%s failed: %s" % (" ".join(cmd), res.stderr[-500:]))
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    return json.loads(res["stdout"].strip().splitlines()[-1])
 
 
 def bound_params(args, map_name, drones, summary):
@@ -154,13 +169,13 @@ def save_cached(path, params, key, value):
     os.replace(path + ".tmp", path)
 
 
-def run_bound(args, learner, map_name, drones, seed, summary, k):
+def bound_task(args, learner, map_name, drones, seed, summary, k):
     """Round k's bound of one MARL-SA run: the best response of drone 0 on the run's evaluation
     tasks (skylane-eval best-response) against round k's other drones (round 1: the search module;
     round k: round k - 1's frozen network). Kept in the run's bound_roundK.json (re-used by
     --resume and --plot-only; --plot-only never computes one); the round-1 bound depends on the
     tasks only, so it is also kept in --bound-cache, where another setting's run on the same tasks
-    finds it. Returns None when it is not there (--plot-only)."""
+    finds it. Its Task, or the kept bound (None when it is not there: --plot-only)."""
     out = run_dir(args, map_name, drones, seed, "marl-sa")
     params = bound_params(args, map_name, drones, summary)
     path = os.path.join(out, "bound_round%d.json" % k)
@@ -180,22 +195,26 @@ def run_bound(args, learner, map_name, drones, seed, summary, k):
     else:
         cmd += ["--others", "dqn", "--weights",
                 os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
-    t0 = time.time()
-    b = run_eval(cmd, args.bound_timeout)
-    if b is None:
-        bound = {"cost_ratio": None, "episodes": params["episodes"], "timeout": args.bound_timeout}
-    else:
-        bound = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
-                 "episodes": params["episodes"], "limit_hit": b.get("best_response_limit_hit"),
-                 "unsolvable": b.get("best_response_unsolvable"), "seconds": time.time() - t0}
-    for p in [path] + ([cache] if k == 1 and b is not None else []):
-        save_cached(p, params, "bound", bound)
-    print("  %-12s %2d drones seed %d round %d bound %s (%.0fs)" % (
-        map_name, drones, seed, k, bound["cost_ratio"], time.time() - t0), flush=True)
-    return bound
+
+    def finish(res):
+        b = eval_json(res)
+        if b is None:
+            bound = {"cost_ratio": None, "episodes": params["episodes"],
+                     "timeout": args.bound_timeout}
+        else:
+            bound = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
+                     "episodes": params["episodes"], "limit_hit": b.get("best_response_limit_hit"),
+                     "unsolvable": b.get("best_response_unsolvable"), "seconds": res["seconds"]}
+        for p in [path] + ([cache] if k == 1 and b is not None else []):
+            save_cached(p, params, "bound", bound)
+        print("  %-12s %2d drones seed %d round %d bound %s (%.0fs)" % (
+            map_name, drones, seed, k, bound["cost_ratio"], res["seconds"]), flush=True)
+        return bound
+    return Task("bound-%s-%dd-seed%d-round%d" % (map_name, drones, seed, k), cmd, finish,
+                timeout=args.bound_timeout)
 
 
-def run_bounds(args, learner, results):
+def run_bounds(args, ex, learner, results):
     """Every MARL-SA run's bounds: all round-1 bounds first, the cheap maps first (the round-1
     bound is what the targets need), then the later rounds."""
     runs = [key for key in results if "marl-sa" in results[key].get("methods", {})]
@@ -203,20 +222,18 @@ def run_bounds(args, learner, results):
                if len(results[key]["methods"]["marl-sa"].get("rounds", [])) >= k]
     order = {"near-grid9": 0, "near-grid20": 1, "aoba18": 2, "aoba43": 3}  # cheapest first
     pending.sort(key=lambda t: (t[1], t[0][1], order.get(t[0][0], len(order)), t[0][2]))
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {t: pool.submit(run_bound, args, learner, *t[0], results[t[0]], t[1])
-                   for t in pending}
-        for (key, k), fut in futures.items():
-            bound = fut.result()
-            if bound is not None:
-                results[key]["methods"]["marl-sa"]["rounds"][k - 1]["bound"] = bound
+    bounds = ex.run([bound_task(args, learner, *key, results[key], k) for key, k in pending])
+    for (key, k), bound in zip(pending, bounds):
+        if bound is not None:
+            results[key]["methods"]["marl-sa"]["rounds"][k - 1]["bound"] = bound
     return results
 
 
-def run_rollout(args, learner, map_name, drones, seed, summary, k):
+def rollout_task(args, learner, map_name, drones, seed, summary, k):
     """One MARL-SA run's round-k network (k = 0: the deployed team) flown with the decision-time
     rollout of depth --rollout-depth on the run's evaluation tasks. Kept in the run's folder
-    (re-used by --resume and --plot-only; --plot-only never computes one)."""
+    (re-used by --resume and --plot-only; --plot-only never computes one). Its Task, or the kept
+    figures (None when they are not there: --plot-only)."""
     out = run_dir(args, map_name, drones, seed, "marl-sa")
     d = args.rollout_depth
     params = {"map": map_name, "drones": drones, "eval_seed": summary["eval_seed"],
@@ -237,35 +254,35 @@ def run_rollout(args, learner, map_name, drones, seed, summary, k):
         cmd += ["--dqn-among-search"]
     else:
         cmd += ["--others-weights", os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
-    t0 = time.time()
-    r = run_eval(cmd, None)
-    rollout = {key: r.get(key) for key in ["goal_rate", "cost_ratio", "collision_rate",
-                                           "deadlock_rate", "mean_team_cost"]}
-    rollout["seconds"] = time.time() - t0
-    save_cached(path, params, "rollout", rollout)
-    print("  %-12s %2d drones seed %d %s rollout d%d: goal %.4f ratio %s (%.0fs)" % (
-        map_name, drones, seed, "deployed" if k == 0 else "round %d" % k, d,
-        rollout["goal_rate"], rollout["cost_ratio"], time.time() - t0), flush=True)
-    return rollout
+
+    def finish(res):
+        r = eval_json(res)
+        rollout = {key: r.get(key) for key in ["goal_rate", "cost_ratio", "collision_rate",
+                                               "deadlock_rate", "mean_team_cost"]}
+        rollout["seconds"] = res["seconds"]
+        save_cached(path, params, "rollout", rollout)
+        print("  %-12s %2d drones seed %d %s rollout d%d: goal %.4f ratio %s (%.0fs)" % (
+            map_name, drones, seed, "deployed" if k == 0 else "round %d" % k, d,
+            rollout["goal_rate"], rollout["cost_ratio"], res["seconds"]), flush=True)
+        return rollout
+    return Task("rollout-%s-%dd-seed%d-%s-d%d" % (
+        map_name, drones, seed, "deployed" if k == 0 else "round%d" % k, d), cmd, finish)
 
 
-def run_rollouts(args, learner, results):
+def run_rollouts(args, ex, learner, results):
     """Every MARL-SA run's rounds and deployed team with the rollout (--rollout-depth)."""
     runs = [key for key in results if "marl-sa" in results[key].get("methods", {})]
     pending = [(key, k) for key in runs for k in
                range(0, len(results[key]["methods"]["marl-sa"].get("rounds", [])) + 1)]
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {t: pool.submit(run_rollout, args, learner, *t[0], results[t[0]], t[1])
-                   for t in pending}
-        for (key, k), fut in futures.items():
-            r = fut.result()
-            if r is None:
-                continue
-            m = results[key]["methods"]["marl-sa"]
-            if k == 0:
-                m["rollout"] = r
-            else:
-                m["rounds"][k - 1]["rollout"] = r
+    rollouts = ex.run([rollout_task(args, learner, *key, results[key], k) for key, k in pending])
+    for (key, k), r in zip(pending, rollouts):
+        if r is None:
+            continue
+        m = results[key]["methods"]["marl-sa"]
+        if k == 0:
+            m["rollout"] = r
+        else:
+            m["rounds"][k - 1]["rollout"] = r
     return results
 
 
@@ -285,18 +302,11 @@ def read_lines(path):
         return [json.loads(line) for line in f if line.strip()]
 
 
-def run_references(args, learner, map_name, drones, seed, summary):
-    """The many-drone references of one (map, drones, repeat), on the run's evaluation tasks, per
-    task from `skylane-eval --per-episode`: the reference cost (the CBS optimum where it proves
-    it within --solver-time-ms, else the best proven lower bound: the lower bound of
-    --policy bounded-cbs or the sum of shortest paths, whichever is larger), the search module
-    with the default and the fleet rule, and MARL-SA's deployed network (every drone flies it).
-    Each policy's cost ratio is its total team cost over the reference's total, on the tasks it
-    finished with every drone arrived; where the reference is a lower bound the ratio is an upper
-    bound of the ratio to the optimum."""
+def reference_tasks(args, learner, map_name, drones, seed, summary):
+    """The reference runs of one (map, drones, repeat) (see run_references): per policy its
+    per-episode file and its Task, or None where the file is kept (--resume, --plot-only)."""
     out = os.path.join(run_dir(args, map_name, drones, seed, "marl-sa"
                                if "marl-sa" in args.methods else "search"), "references")
-    os.makedirs(out, exist_ok=True)
     episodes = eval_episodes(args, map_name, drones)
     base = ["--map", map_name, "--drones", str(drones), "--episodes",
             str(episodes), "--seed", str(summary["eval_seed"]), "--json", "--quiet"]
@@ -308,21 +318,44 @@ def run_references(args, learner, map_name, drones, seed, summary):
     weights = os.path.join(run_dir(args, map_name, drones, seed, "marl-sa"), "marl-sa.weights")
     if "marl-sa" in args.methods and os.path.exists(weights):
         policies["marl-sa deployed"] = ["--policy", "dqn", "--weights", weights]
-    lines = {}
+    rows = []
     for name, flags in policies.items():
         path = os.path.join(out, name.replace(" ", "_").replace("(", "").replace(")", "")
                             + ".jsonl")
         if args.plot_only and not os.path.exists(path):
             continue
-        if not ((args.plot_only or args.resume) and os.path.exists(path)):
-            t0 = time.time()
-            if run_eval([find_eval(learner)] + base + flags +
-                        ["--per-episode", path + ".tmp"], 0) is None:
-                continue
-            os.replace(path + ".tmp", path)
+        if (args.plot_only or args.resume) and os.path.exists(path):
+            rows.append((name, path, None))
+            continue
+
+        def finish(res, name=name):
             print("  %-12s %2d drones seed %d reference %-16s %.0fs" % (
-                map_name, drones, seed, name, time.time() - t0), flush=True)
-        lines[name] = read_lines(path)
+                map_name, drones, seed, name, res["seconds"]), flush=True)
+        rows.append((name, path, Task(
+            "reference-%s-%dd-seed%d-%s" % (map_name, drones, seed, os.path.basename(path)[:-6]),
+            [find_eval(learner)] + base + flags + ["--per-episode", PART], finish, stage=path)))
+    return rows
+
+
+def run_references(args, ex, learner, results):
+    """Every (map, drones, repeat)'s references (reference_tasks; every run at once), then each
+    one's summary (reference_summary)."""
+    rows = {key: reference_tasks(args, learner, *key, r) for key, r in results.items()}
+    ex.run([t for key in rows for _, _, t in rows[key] if t is not None])
+    return {key: reference_summary(r, {name: path for name, path, _ in rows[key]})
+            for key, r in results.items()}
+
+
+def reference_summary(summary, paths):
+    """The many-drone references of one (map, drones, repeat), on the run's evaluation tasks, per
+    task from `skylane-eval --per-episode` (paths: policy name -> its file): the reference cost
+    (the CBS optimum where it proves it within --solver-time-ms, else the best proven lower
+    bound: the lower bound of --policy bounded-cbs or the sum of shortest paths, whichever is
+    larger), the search module with the default and the fleet rule, and MARL-SA's deployed
+    network (every drone flies it). Each policy's cost ratio is its total team cost over the
+    reference's total, on the tasks it finished with every drone arrived; where the reference is
+    a lower bound the ratio is an upper bound of the ratio to the optimum."""
+    lines = {name: read_lines(path) for name, path in paths.items()}
     if "reference" not in lines:
         return summary
     ref = []
@@ -729,17 +762,28 @@ def main():
         i = argv.index("--")
         argv, extra = argv[:i], argv[i + 1:]
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="episodes per round 300, eval 200")
-    ap.add_argument("--episodes-per-round", type=int, default=30000)
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--setting", choices=sorted(SETTINGS), default="paper",
+                    help="the budget: " + "; ".join(
+                        "%s: %s" % (k, ", ".join("%s %s" % (f, v) for f, v in SETTINGS[k].items()))
+                        for k in sorted(SETTINGS)) + " (each flag given explicitly wins)")
+    ap.add_argument("--quick", action="store_true", help="the same as --setting quick")
+    ap.add_argument("--episodes-per-round", type=int, default=None)
+    ap.add_argument("--rounds", type=int, default=None)
     ap.add_argument("--drones", type=int, nargs="+", default=[3])
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--eval-episodes", type=int, default=1000)
+    ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--eval-episodes", type=int, default=None)
     ap.add_argument("--eval-episodes-for", nargs="+", default=[], metavar="MAP[:DRONES]=N",
                     help="fewer (or more) evaluation tasks for a map or a map and drone count")
-    ap.add_argument("--maps", nargs="+", default=MAPS)
+    ap.add_argument("--maps", nargs="+", default=None)
     ap.add_argument("--methods", nargs="+", default=METHODS)
-    ap.add_argument("--jobs", type=int, default=2, help="learner processes in parallel")
+    ap.add_argument("--jobs", type=int, default=2,
+                    help="processes in parallel on this machine (not with --scheduler)")
+    ap.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786",
+                    help="run every learner run, bound, rollout and reference as a task on this "
+                    "Dask cluster (its workers need the binaries, the maps and --out at the same "
+                    "paths: docs/SCALE_OUT.md)")
+    ap.add_argument("--retries", type=int, default=2,
+                    help="times a failed task (its process exited non-zero or was killed) is run again")
     ap.add_argument("--out", default=os.path.join(ROOT, "experiment-out"))
     ap.add_argument("--learner", default=None)
     ap.add_argument("--resume", action="store_true",
@@ -769,11 +813,11 @@ def main():
     args.eval_for = parse_eval_for(args.eval_episodes_for)
     if args.bound_cache is None:
         args.bound_cache = os.path.join(args.out, "bounds")
-    if args.quick:
-        if "--episodes-per-round" not in argv:
-            args.episodes_per_round = 300
-        if "--eval-episodes" not in argv:
-            args.eval_episodes = 200
+    for flag, value in SETTINGS["quick" if args.quick else args.setting].items():
+        if getattr(args, flag) is None:
+            setattr(args, flag, value)
+    args.out = os.path.abspath(args.out)
+    args.bound_cache = os.path.abspath(args.bound_cache)
     # Training episodes stop at 0.35 of the step limit (untrained baselines fly to the limit
     # otherwise). Above 1,000 episodes per round the baselines also update only after every 4th
     # transition (DQN's update frequency of Mnih et al. 2015); MARL-SA keeps one update per
@@ -787,7 +831,7 @@ def main():
     if not any(a.startswith("--solver-time-ms") for a in extra):
         extra = extra + ["--solver-time-ms", str(args.solver_time_ms)]
     args.learner_flags = extra
-    learner = find_learner(args.learner)
+    learner = os.path.abspath(find_learner(args.learner))
     os.makedirs(args.out, exist_ok=True)
     command = "/usr/bin/python3 tools/experiment/run_experiment.py " + " ".join(sys.argv[1:])
     t0 = time.time()
@@ -798,26 +842,24 @@ def main():
     jobs = [(m, d, s, meth) for d in sorted(args.drones, reverse=True) for m in order
             for meth in slow_first for s in range(1, args.repeats + 1)]
     per_run = {}
-    if args.plot_only:
-        for m, d, s, meth in jobs:
-            with open(os.path.join(run_dir(args, m, d, s, meth), "summary.json")) as f:
-                per_run.setdefault((m, d, s), []).append(json.load(f))
-    else:
-        print("running %d learner jobs (%d at a time) into %s" % (len(jobs), args.jobs, args.out))
-        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {j: pool.submit(run_one, args, learner, *j, extra) for j in jobs}
-            for j, fut in futures.items():
-                per_run.setdefault(j[:3], []).append(fut.result())
-    results = {k: merge(v) for k, v in per_run.items()}
-    if args.bounds and "marl-sa" in args.methods:
-        results = run_bounds(args, learner, results)
-    if args.rollout_depth and "marl-sa" in args.methods:
-        results = run_rollouts(args, learner, results)
-    if args.references:
-        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            futures = {k: pool.submit(run_references, args, learner, *k, r)
-                       for k, r in results.items()}
-            results = {k: fut.result() for k, fut in futures.items()}
+    # One path for every run: each learner run, bound, rollout and reference is a task of the
+    # executor (this machine's --jobs processes, or the Dask cluster of --scheduler); --plot-only
+    # makes none (only what is kept is read).
+    with Executor(None if args.plot_only else args.scheduler, args.jobs, args.retries) as ex:
+        if args.plot_only:
+            summaries = [read_json(os.path.join(run_dir(args, *j), "summary.json")) for j in jobs]
+        else:
+            print("running %d learner jobs (%s) into %s" % (len(jobs), ex.describe(), args.out))
+            summaries = ex.run([learner_task(args, learner, *j, extra) for j in jobs])
+        for j, summary in zip(jobs, summaries):
+            per_run.setdefault(j[:3], []).append(summary)
+        results = {k: merge(v) for k, v in per_run.items()}
+        if args.bounds and "marl-sa" in args.methods:
+            results = run_bounds(args, ex, learner, results)
+        if args.rollout_depth and "marl-sa" in args.methods:
+            results = run_rollouts(args, ex, learner, results)
+        if args.references:
+            results = run_references(args, ex, learner, results)
     seconds = None if args.plot_only else time.time() - t0
     summaries = aggregate(args, results)
     with open(os.path.join(args.out, "results.json"), "w") as f:
