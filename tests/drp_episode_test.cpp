@@ -69,7 +69,14 @@ TEST(DrpEpisode, RoundingCanLandOnANodeWithoutArriving) {
   EXPECT_EQ(d.at, 1);                 // its point alone says it is AT node 1
   EXPECT_EQ(d.start, 0);              // but the move was no arrival: start stays
   EXPECT_DOUBLE_EQ(d.distance, 5.0);  // a full 5-unit move, not 5.006
-  EXPECT_FALSE(e.Place(0).on_edge);
+  // ... and the reference's one-hot is the edge's (no arrival wrote it): get_pos_list says "e"
+  // with current_start 0 and current_goal 1, as the reference does.
+  const DrpPlace p = e.Place(0);
+  EXPECT_TRUE(p.on_edge);
+  EXPECT_EQ(p.edge_a, 0);
+  EXPECT_EQ(p.edge_b, 1);
+  EXPECT_EQ(p.current_start, 0);
+  EXPECT_EQ(p.current_goal, 1);
   std::vector<NodeId> avail;
   e.AvailActions(0, &avail);
   EXPECT_EQ(avail, (std::vector<NodeId>{1, 0, 2}));  // node 1 and its neighbours
@@ -198,7 +205,7 @@ TEST(DrpEpisode, GoalNeedsEveryDoneFlagNotOnlyEveryDroneAtItsGoal) {
 }
 
 // A drone placed on its goal at reset is pinned by its point (it has not arrived: no +100, no
-// done flag; it earns the wait reward).
+// done flag); the reference's reward() pays it 0 per step, as a parked drone.
 TEST(DrpEpisode, ADroneStartingOnItsGoalIsPinned) {
   DrpConfig config;
   config.time_limit = 3;
@@ -213,7 +220,7 @@ TEST(DrpEpisode, ADroneStartingOnItsGoalIsPinned) {
   e.Step(&leave);  // asks to leave: it stays
   EXPECT_EQ(e.drones()[0].at, 0);
   EXPECT_DOUBLE_EQ(e.drones()[0].x, 0.0);
-  EXPECT_EQ(e.rewards()[0], -50.0);
+  EXPECT_EQ(e.rewards()[0], 0.0);
   EXPECT_EQ(e.drones()[0].wait, 1.0);
   EXPECT_FALSE(e.drones()[0].reached);
   EXPECT_FALSE(e.drones()[0].done);

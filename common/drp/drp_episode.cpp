@@ -13,10 +13,14 @@ namespace {
 
 double Distance(double ax, double ay, double bx, double by) { return DrpDistance(ax, ay, bx, by); }
 
+// Coordinates are compared bit for bit (the reference compares str() of them: -0.0 != 0.0).
+bool SameBits(double a, double b) {
+  return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
+}
+
 uint64_t CoordinateHash(double x, double y) {
-  // +0.0 folds -0.0 into 0.0: equal coordinates must hash alike.
-  const uint64_t a = std::bit_cast<uint64_t>(x + 0.0);
-  const uint64_t b = std::bit_cast<uint64_t>(y + 0.0);
+  const uint64_t a = std::bit_cast<uint64_t>(x);
+  const uint64_t b = std::bit_cast<uint64_t>(y);
   uint64_t h = a * 0x9E3779B97F4A7C15ull ^ (b + 0x632BE59BD9B4E019ull) * 0xC2B2AE3D27D4EB4Full;
   return h ^ (h >> 29);
 }
@@ -30,8 +34,10 @@ bool DrpMove(double x, double y, double tx, double ty, double speed, double* nx,
     *ny = ty;
     return true;
   }
-  *nx = PythonRound2(x + speed * (tx - x) / dist);
-  *ny = PythonRound2(y + speed * (ty - y) / dist);
+  // The reference: x1 = round(x1 + speed * dx / dist, 2), then round(x1, 2) again, on numpy
+  // float64 values.
+  *nx = NumpyRound2(NumpyRound2(x + speed * (tx - x) / dist));
+  *ny = NumpyRound2(NumpyRound2(y + speed * (ty - y) / dist));
   return false;
 }
 
@@ -96,7 +102,7 @@ NodeId DrpEpisode::NodeAt(double x, double y) const {
     const NodeId v = table_[slot];
     if (v == kNoNode) return kNoNode;
     const Node& p = graph_->node(v);
-    if (p.x == x && p.y == y) return v;
+    if (SameBits(p.x, x) && SameBits(p.y, y)) return v;
     slot = (slot + 1) & table_mask_;
   }
 }
@@ -124,11 +130,13 @@ void DrpEpisode::Reset(const std::vector<NodeId>& starts, const std::vector<Node
     d.y = p.y;
     d.at = canonical_[starts[i]];
     d.start = d.target = starts[i];
+    d.current_goal = kNoNode;
     d.goal = goals[i];
-    d.obs_at = true;
-    d.obs_s = starts[i];
+    d.hot_node[0] = starts[i];
+    d.hot_value[0] = 1.0;
   }
   rewards_.assign(n, 0.0);
+  reward_kinds_.assign(n, DrpRewardKind::kWait);
   new_x_.assign(n, 0.0);
   new_y_.assign(n, 0.0);
   dist_.assign(n, 0.0);
@@ -141,15 +149,19 @@ void DrpEpisode::Reset(const std::vector<NodeId>& starts, const std::vector<Node
   done_ = n == 0;
 }
 
+// The reference's get_avail_action_fun: [goal] when the point == the goal's coordinates (a
+// numeric ==), else the node's neighbours and itself when the point is a node's (str()), else
+// [current_goal].
 bool DrpEpisode::Pinned(DroneId i) const {
   const DrpDrone& d = drones_[i];
-  return d.reached || (d.at != kNoNode && d.at == canonical_[d.goal]);
+  const Node& g = graph_->node(d.goal);
+  return d.x == g.x && d.y == g.y;
 }
 
 bool DrpEpisode::IsAvailable(DroneId i, NodeId a) const {
   const DrpDrone& d = drones_[i];
   if (Pinned(i)) return a == d.goal;
-  if (d.at == kNoNode) return a == d.target;
+  if (d.at == kNoNode) return a == d.current_goal && a != kNoNode;
   return a == d.at || graph_->Adjacent(d.at, a);
 }
 
@@ -159,7 +171,7 @@ void DrpEpisode::AvailActions(DroneId i, std::vector<NodeId>* out) const {
   if (Pinned(i)) {
     out->push_back(d.goal);
   } else if (d.at == kNoNode) {
-    out->push_back(d.target);
+    if (d.current_goal != kNoNode) out->push_back(d.current_goal);
   } else {
     out->push_back(d.at);
     for (const Neighbor& nb : graph_->Neighbors(d.at)) out->push_back(nb.node);
@@ -172,20 +184,18 @@ void DrpEpisode::Step(const NodeId* actions) {
   const double speed = config_.speed;
   ++step_;
 
-  // 1. Tentative moves. A drone waits on an unavailable action, on its own node, and when parked.
+  // 1. Tentative moves (the reference's step, part 1). A drone waits on an unavailable action and
+  // on an action whose coordinates are its point (its own node; its goal when pinned).
   for (int i = 0; i < n; ++i) {
     DrpDrone& d = drones_[i];
     const NodeId a = actions[i];
     new_x_[i] = d.x;
     new_y_[i] = d.y;
     moving_to_[i] = kNoNode;
-    bool moves;
-    if (Pinned(i)) {
-      moves = false;
-    } else if (d.at == kNoNode) {
-      moves = a == d.target;
-    } else {
-      moves = a != d.at && graph_->ValidNode(a) && graph_->Adjacent(d.at, a);
+    bool moves = graph_->ValidNode(a) && IsAvailable(i, a);
+    if (moves) {
+      const Node& g = graph_->node(a);
+      moves = !(g.x == d.x && g.y == d.y);
     }
     if (!moves) {
       d.wait += 1.0;
@@ -195,28 +205,20 @@ void DrpEpisode::Step(const NodeId* actions) {
     const double dist = Distance(d.x, d.y, g.x, g.y);
     moving_to_[i] = a;
     dist_[i] = dist;
-    if (dist <= speed) {
-      new_x_[i] = g.x;
-      new_y_[i] = g.y;
-      arrives_[i] = 1;
-      d.distance += dist;
-    } else {
-      new_x_[i] = PythonRound2(d.x + speed * (g.x - d.x) / dist);
-      new_y_[i] = PythonRound2(d.y + speed * (g.y - d.y) / dist);
-      arrives_[i] = 0;
-      d.distance += speed;
-    }
+    arrives_[i] = DrpMove(d.x, d.y, g.x, g.y, speed, &new_x_[i], &new_y_[i]) ? 1 : 0;
+    d.distance += arrives_[i] ? dist : speed;
   }
 
-  // 2. Collision: any two tentative points closer than the speed.
-  // sqrt is monotonic, so only squared distances within a hair of speed^2 need the exact test.
+  // 2. Collision: any two tentative points closer than 5.
+  // sqrt is monotonic, so only squared distances within a hair of 25 need the exact test.
   collided_ = false;
-  const double near_low = speed * speed * (1 - 1e-9), near_high = speed * speed * (1 + 1e-9);
+  constexpr double kR = kDrpCollisionDistance;
+  const double near_low = kR * kR * (1 - 1e-9), near_high = kR * kR * (1 + 1e-9);
   for (int i = 0; i < n && !collided_; ++i) {
     for (int j = i + 1; j < n; ++j) {
       const double dx = new_x_[i] - new_x_[j], dy = new_y_[i] - new_y_[j];
       const double s = dx * dx + dy * dy;
-      if (s < near_low || (s <= near_high && std::sqrt(s) < speed)) {
+      if (s < near_low || (s <= near_high && std::sqrt(s) < kR)) {
         collided_ = true;
         break;
       }
@@ -229,46 +231,62 @@ void DrpEpisode::Step(const NodeId* actions) {
     const bool end = config_.collision == DrpCollision::kTerminated;
     for (int i = 0; i < n; ++i) {
       rewards_[i] = r.collision * speed;
+      reward_kinds_[i] = DrpRewardKind::kCollision;
       drones_[i].done = end;
     }
   } else {
-    // 3. Apply the moves, then arrivals.
+    // 3. Apply the moves (the reference's state and one-hot writes), then the rewards.
     for (int i = 0; i < n; ++i) {
       DrpDrone& d = drones_[i];
       const NodeId a = moving_to_[i];
-      if (d.reached) {
-        rewards_[i] = 0.0;
-        continue;
+      const double old_x = d.x, old_y = d.y;
+      if (a != kNoNode) {
+        d.target = d.current_goal = a;
+        if (arrives_[i]) {
+          d.hot_node[0] = a;
+          d.hot_value[0] = 1.0;
+          d.hot_node[1] = kNoNode;
+          d.start = d.target = a;
+          d.current_goal = kNoNode;
+        } else {
+          const Node& sp = graph_->node(d.start);
+          const double ds = Distance(sp.x, sp.y, new_x_[i], new_y_[i]);
+          const double rate = NumpyRound2(ds / (ds + dist_[i]));
+          d.hot_node[0] = a;
+          d.hot_value[0] = rate;
+          if (d.start == a) {  // turning back: the second write lands on the same entry
+            d.hot_value[0] = 1.0 - rate;
+            d.hot_node[1] = kNoNode;
+          } else {
+            d.hot_node[1] = d.start;
+            d.hot_value[1] = 1.0 - rate;
+          }
+        }
+        d.x = new_x_[i];
+        d.y = new_y_[i];
+        d.at = NodeAt(d.x, d.y);
       }
-      if (a == kNoNode) {
-        rewards_[i] = r.wait * speed;
-        continue;
-      }
-      rewards_[i] = r.move * speed;
-      if (arrives_[i]) {
-        d.obs_at = true;
-        d.obs_s = a;
-        d.start = d.target = a;
-        d.at = canonical_[a];
+      // The reference's reward(): at its goal (str() of the point), first time there when the
+      // point changed, else parked; elsewhere a wait when the point did not change, else a move.
+      const Node& g = graph_->node(d.goal);
+      const bool moved = !(d.x == old_x && d.y == old_y);
+      if (SameBits(d.x, g.x) && SameBits(d.y, g.y)) {
+        if (moved) {
+          rewards_[i] = r.goal;
+          reward_kinds_[i] = DrpRewardKind::kGoal;
+          d.done = true;
+          if (!d.reached) {
+            d.reached = true;
+            d.arrival_step = step_;
+            ++reached_count_;
+          }
+        } else {
+          rewards_[i] = 0.0;
+          reward_kinds_[i] = DrpRewardKind::kParked;
+        }
       } else {
-        const NodeId s = d.start;
-        const Node& sp = graph_->node(s);
-        d.obs_at = false;
-        d.obs_s = s;
-        d.obs_g = a;
-        d.obs_ds = Distance(sp.x, sp.y, new_x_[i], new_y_[i]);
-        d.obs_dg = dist_[i];
-        d.target = a;
-        d.at = NodeAt(new_x_[i], new_y_[i]);
-      }
-      d.x = new_x_[i];
-      d.y = new_y_[i];
-      if (d.at == d.goal) {
-        d.reached = true;
-        d.done = true;
-        d.arrival_step = step_;
-        ++reached_count_;
-        rewards_[i] = r.goal;
+        rewards_[i] = moved ? r.move * speed : r.wait * speed;
+        reward_kinds_[i] = moved ? DrpRewardKind::kMove : DrpRewardKind::kWait;
       }
     }
   }
@@ -290,46 +308,60 @@ DrpOutcome DrpEpisode::outcome() const {
   return DrpOutcome::kTimeup;
 }
 
+int DrpEpisode::PositionEntries(DroneId i, NodeId node[2], double value[2]) const {
+  const DrpDrone& d = drones_[i];
+  int k = 0;
+  for (int s = 0; s < 2; ++s) {
+    if (d.hot_node[s] == kNoNode || d.hot_value[s] == 0.0) continue;
+    node[k] = d.hot_node[s];
+    value[k] = d.hot_value[s];
+    ++k;
+  }
+  if (k == 2 && node[0] > node[1]) {
+    std::swap(node[0], node[1]);
+    std::swap(value[0], value[1]);
+  }
+  return k;
+}
+
+// The reference's neighbor_filter_obs + calc_neighbor_filter, on the one-hot positions: a drone
+// with one non-zero entry is type "n" at it and adds N times its entry to `state`, any other is
+// type "e" and adds its entries; `heading[v]` counts the type-"e" drones whose current_goal is v.
 void DrpEpisode::Observation(DroneId i, std::vector<double>* out) const {
   const int nv = graph_->NumNodes();
   const int n = NumDrones();
   const double big = static_cast<double>(n);
-  std::vector<double> occ(nv, 0.0);
-  std::vector<int> head(nv, 0);
-  auto half = [&](const DrpDrone& d, double* h) {
-    if (d.obs_at) {
-      h[d.obs_s] = 1.0;
-      return;
-    }
-    const double rate = PythonRound2(d.obs_ds / (d.obs_ds + d.obs_dg));
-    h[d.obs_s] = 1.0 - rate;
-    h[d.obs_g] = rate;
-  };
-  std::vector<double> tmp(nv);
-  for (const DrpDrone& d : drones_) {
-    if (d.at != kNoNode) {
-      occ[d.at] += big;
+  std::vector<double> state(nv, 0.0);
+  std::vector<int> heading(nv, 0);
+  NodeId node[2];
+  double value[2];
+  for (int j = 0; j < n; ++j) {
+    const int k = PositionEntries(j, node, value);
+    if (k == 1) {
+      state[node[0]] += value[0] * big;
       continue;
     }
-    std::fill(tmp.begin(), tmp.end(), 0.0);
-    half(d, tmp.data());
-    for (int v = 0; v < nv; ++v) occ[v] += tmp[v];
-    ++head[d.target];
+    for (int s = 0; s < k; ++s) state[node[s]] += value[s];
+    const NodeId cg = drones_[j].current_goal;
+    if (cg != kNoNode) ++heading[cg];
   }
   out->assign(2 * nv, 0.0);
   const DrpDrone& d = drones_[i];
-  half(d, out->data());
-  if (d.at != kNoNode) {
-    const NodeId u = d.at;
+  for (int s = 0; s < 2; ++s) {
+    if (d.hot_node[s] != kNoNode) (*out)[d.hot_node[s]] = d.hot_value[s];
+  }
+  const int k = PositionEntries(i, node, value);
+  if (k == 1) {
+    const NodeId u = node[0];
     for (const Neighbor& nb : graph_->Neighbors(u)) {
       const NodeId v = nb.node;
-      if (occ[v] >= big || (occ[v] > 0 && occ[u] > big) || (occ[v] > 0 && head[v] > 0)) {
+      if (state[v] >= big || (state[v] > 0 && state[u] > big) || (state[v] > 0 && heading[v] > 0)) {
         (*out)[v] = -1.0;
       }
     }
-  } else {
-    const NodeId g = d.target;
-    if (occ[g] > big || (occ[g] > 0 && head[g] - 1 > 0)) (*out)[g] = -1.0;
+  } else if (d.current_goal != kNoNode) {
+    const NodeId g = d.current_goal;
+    if (state[g] > big || (state[g] > 0 && heading[g] - 1 > 0)) (*out)[g] = -1.0;
   }
   (*out)[nv + d.goal] = 1.0;
 }
@@ -337,15 +369,18 @@ void DrpEpisode::Observation(DroneId i, std::vector<double>* out) const {
 DrpPlace DrpEpisode::Place(DroneId i) const {
   const DrpDrone& d = drones_[i];
   DrpPlace p;
-  if (d.at != kNoNode) {
-    p.node = d.at;
+  NodeId node[2];
+  double value[2];
+  const int k = PositionEntries(i, node, value);
+  if (k == 1) {
+    p.node = node[0];
     return p;
   }
   p.on_edge = true;
-  p.edge_a = std::min(d.start, d.target);
-  p.edge_b = std::max(d.start, d.target);
+  p.edge_a = k == 2 ? node[0] : kNoNode;
+  p.edge_b = k == 2 ? node[1] : kNoNode;
   p.current_start = d.start;
-  p.current_goal = d.target;
+  p.current_goal = d.current_goal;
   return p;
 }
 

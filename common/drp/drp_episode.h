@@ -28,11 +28,15 @@ struct DrpRewards {
 // The one source of the DRP defaults (the challenge's settings): every tool, the server's DRP
 // rooms and the DRP solvers take theirs from here.
 struct DrpConfig {
-  double speed = 5.0;  // distance flown per step; also the collision distance
+  double speed = 5.0;  // distance flown per step
   DrpCollision collision = DrpCollision::kTerminated;
   DrpRewards rewards;
   int time_limit = 100;  // the episode ends after this many steps
 };
+
+// Which case of the reference's rewards paid a drone in the last step (the Python drop-in gives
+// each the type the reference's does: r_goal's, int 0 when parked, the others times the speed).
+enum class DrpRewardKind : uint8_t { kCollision, kGoal, kParked, kWait, kMove };
 
 // How a DRP episode ended (the reference's log), decided by its last step alone: still running;
 // `goal` when that step's info.goal holds; else `collision` when that step collided; else the
@@ -40,27 +44,34 @@ struct DrpConfig {
 enum class DrpOutcome : uint8_t { kRunning, kGoal, kCollision, kTimeup };
 const char* ToString(DrpOutcome o);
 
-// One drone of a DRP episode. Its point (x, y) alone says where it is: AT node `at` (the lowest
-// id with exactly these coordinates) or, when at == kNoNode, on the way from `start` to `target`.
+// The collision distance: two drones collide when their points are closer than this. The
+// reference compares with the literal 5 (EE_map.collision_detect), whatever the speed.
+constexpr double kDrpCollisionDistance = 5.0;
+
+// One drone of a DRP episode, in the reference's own state variables. Its point (x, y) decides
+// what it may do: AT node `at` (the lowest id whose coordinates equal the point bit for bit, as
+// the reference's str() comparison does) or, when at == kNoNode, on its way to current_goal.
+// Where it *is* for the observation and get_pos_list is the one-hot position (`hot_*`) instead,
+// which only moves write: the two disagree after a 5-unit move that rounding lands on a node.
 struct DrpDrone {
   double x = 0.0;
   double y = 0.0;
   NodeId at = kNoNode;
-  NodeId start = kNoNode;   // the reference's current_start: the node of its last arrival
-  NodeId target = kNoNode;  // the reference's current_goal: the node it last flew toward
+  NodeId start = kNoNode;         // the reference's current_start: the node of its last arrival
+  NodeId target = kNoNode;        // the node it last flew toward (its start after an arrival)
+  NodeId current_goal = kNoNode;  // the reference's current_goal; kNoNode for its None
   NodeId goal = kNoNode;
-  bool reached = false;   // has reached its goal: pinned there
+  bool reached = false;   // has earned the goal reward (flew onto its goal)
   bool done = false;      // the per-drone done flag (cleared by a bounceback collision)
   int arrival_step = 0;   // step of its first arrival at the goal, 0 before
   double wait = 0.0;      // steps it waited (info "wait")
   double distance = 0.0;  // distance flown, including rejected moves (info "distance_from_start")
-  // The position half of its onehot_fov observation: 1 at obs_s when obs_at, else 1 - r at obs_s
-  // and r at obs_g with r = round(obs_ds / (obs_ds + obs_dg), 2), kept from its last move.
-  bool obs_at = true;
-  NodeId obs_s = kNoNode;
-  NodeId obs_g = kNoNode;
-  double obs_ds = 0.0;
-  double obs_dg = 0.0;
+  // The position half of its one-hot as the reference writes it: after an arrival (and at reset)
+  // 1 at hot_node[0]; after a move that did not arrive, zeros, then r at the target
+  // (hot_node[0]) and then 1 - r at current_start (hot_node[1]; when that is the target too the
+  // second write wins: hot_node[0] holds 1 - r and hot_node[1] is kNoNode).
+  NodeId hot_node[2] = {kNoNode, kNoNode};
+  double hot_value[2] = {0.0, 0.0};
 };
 
 // A drone's place as get_pos_list() reports it: a node, or an edge {min, max} with its ends.
@@ -80,8 +91,9 @@ inline double DrpDistance(double ax, double ay, double bx, double by) {
 }
 
 // One step of DRP flight from (x, y) toward (tx, ty): the target itself when it is within
-// `speed` (an arrival), else `speed` units toward it, each coordinate rounded like Python's
-// round(v, 2). Returns true on an arrival.
+// `speed` (an arrival), else `speed` units toward it, each coordinate rounded as the reference
+// rounds its numpy float64 values (NumpyRound2, applied twice as the reference does). Returns
+// true on an arrival.
 bool DrpMove(double x, double y, double tx, double ty, double speed, double* nx, double* ny);
 
 // A DRP episode on a graph whose nodes carry the DRP coordinates (see common/drp/drp_map.h).
@@ -101,6 +113,9 @@ class DrpEpisode {
   bool IsAvailable(DroneId i, NodeId action) const;
   // Drone i's onehot_fov observation, 2|V| numbers, written to out (resized).
   void Observation(DroneId i, std::vector<double>* out) const;
+  // The non-zero entries of drone i's one-hot position, ascending node ids; returns how many
+  // (1: get_pos_list says it is at that node; otherwise on the edge of the entries).
+  int PositionEntries(DroneId i, NodeId node[2], double value[2]) const;
   DrpPlace Place(DroneId i) const;
 
   const Graph& graph() const { return *graph_; }
@@ -109,6 +124,7 @@ class DrpEpisode {
   int NumDrones() const { return static_cast<int>(drones_.size()); }
   const std::vector<DrpDrone>& drones() const { return drones_; }
   const std::vector<double>& rewards() const { return rewards_; }  // of the last step
+  const std::vector<DrpRewardKind>& reward_kinds() const { return reward_kinds_; }
   int step() const { return step_; }
   bool done() const { return done_; }
   bool collided() const { return collided_; }  // in the last step
@@ -118,13 +134,14 @@ class DrpEpisode {
   // arrival (not by the step limit). A bounceback collision clears the flags of drones parked at
   // their goal for good, so after one of those this never holds again, even with all at goal.
   bool goal() const { return goal_; }
-  // Drone i is pinned at its goal (its only action is its goal, anything else waits): it has
-  // reached it, or its point is on its goal's coordinates (also a drone placed there at reset,
-  // which has not "arrived": no +100, no done flag, it earns the wait reward).
+  // Drone i is pinned at its goal (its only action is its goal, anything else waits): its point
+  // equals its goal's coordinates. Also a drone placed there at reset, which has not "arrived":
+  // no +100, no done flag; it earns 0 per step, as a parked drone does.
   bool Pinned(DroneId i) const;
   int collisions() const { return collision_steps_; }  // steps with a collision so far
   DrpOutcome outcome() const;
-  // The node whose coordinates are exactly (x, y), the lowest id; kNoNode when none.
+  // The node whose coordinates are (x, y) bit for bit (-0.0 is not 0.0, as for the reference's
+  // str() comparison), the lowest id; kNoNode when none.
   NodeId NodeAt(double x, double y) const;
 
  private:
@@ -135,6 +152,7 @@ class DrpEpisode {
   uint64_t table_mask_ = 0;
   std::vector<DrpDrone> drones_;
   std::vector<double> rewards_;
+  std::vector<DrpRewardKind> reward_kinds_;
   // Per-step scratch (sized at Reset).
   std::vector<double> new_x_, new_y_, dist_;
   std::vector<NodeId> moving_to_;  // kNoNode: waits

@@ -163,7 +163,7 @@ class ReferenceCasesTest(unittest.TestCase):
         self.assertEqual(onehot.tolist(), [1.0, 0.0])
         _, rewards, dones, info = env.step([1])  # asks to leave: it stays
         self.assertEqual(env.get_pos_list()[0]["pos"], 0)
-        self.assertEqual(rewards, [-50])
+        self.assertEqual(rewards, [0])  # parked at its goal: 0, as the reference pays
         self.assertEqual(dones, [False])
         self.assertEqual(info["wait"].tolist(), [1.0])
         self.run_to_end(env, [1])

@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "common/drp/drp_episode.h"
-#include "common/drp/python_round.h"
 #include "common/drp/drp_map.h"
 
 namespace py = pybind11;
@@ -28,7 +27,7 @@ class DrpCore {
  public:
   DrpCore(const std::string& map_dir, const std::string& map_name, double speed,
           const std::string& collision, int time_limit, double goal, double coll, double wait,
-          double move, bool int_rewards)
+          double move, int int_rewards)
       : int_rewards_(int_rewards) {
     Map map = LoadDrpMap(map_dir, map_name, speed);
     graph_ = map.graph;
@@ -117,8 +116,9 @@ class DrpCore {
       w[i] = d.wait;
       dist[i] = d.distance;
       const double r = episode_->rewards()[i];
-      rewards[i] = int_rewards_ ? py::reinterpret_steal<py::object>(PyLong_FromDouble(r))
-                                : py::reinterpret_steal<py::object>(PyFloat_FromDouble(r));
+      rewards[i] = IntReward(episode_->reward_kinds()[i])
+                       ? py::reinterpret_steal<py::object>(PyLong_FromDouble(r))
+                       : py::reinterpret_steal<py::object>(PyFloat_FromDouble(r));
       dones[i] = Bool(d.done);
     }
     py::dict info;
@@ -147,9 +147,9 @@ class DrpCore {
     if (episode_->Pinned(i)) {
       single = d.goal;
     } else if (d.at == kNoNode) {
-      single = d.target;
+      single = d.current_goal;
     }
-    if (single == kNoNode && n_actions == graph_->NumNodes()) {
+    if (single == kNoNode && d.at != kNoNode && n_actions == graph_->NumNodes()) {
       const py::array_t<double>& t = avail_onehots_[d.at];
       py::array_t<double> onehot(n_actions);
       std::memcpy(onehot.mutable_data(), t.data(), sizeof(double) * n_actions);
@@ -159,6 +159,8 @@ class DrpCore {
     py::list list;
     if (single != kNoNode) {
       list.append(single);
+    } else if (d.at == kNoNode) {
+      list.append(py::none());  // the reference's [current_goal] while that is None (not reached)
     } else {
       list = py::reinterpret_steal<py::list>(
           PyList_GetSlice(avail_lists_[d.at].ptr(), 0, PY_SSIZE_T_MAX));
@@ -197,20 +199,21 @@ class DrpCore {
         e[key_type_] = py::str("n");
         e[key_pos_] = py::int_(p.node);
       } else {
-        const DrpDrone& d = episode_->drones()[i];
         py::array_t<double> half(nv);
         double* h = half.mutable_data();
         std::memset(h, 0, sizeof(double) * nv);
-        if (d.obs_at) {
-          h[d.obs_s] = 1.0;
-        } else {
-          const double rate = PythonRound2(d.obs_ds / (d.obs_ds + d.obs_dg));
-          h[d.obs_s] = 1.0 - rate;
-          h[d.obs_g] = rate;
+        NodeId node[2];
+        double value[2];
+        const int k = episode_->PositionEntries(i, node, value);
+        py::tuple pos(k);
+        for (int s = 0; s < k; ++s) {
+          h[node[s]] = value[s];
+          pos[s] = py::int_(node[s]);
         }
         e[key_type_] = py::str("e");
-        e[key_pos_] = py::make_tuple(p.edge_a, p.edge_b);
-        e[key_cgoal_] = py::int_(p.current_goal);
+        e[key_pos_] = pos;
+        e[key_cgoal_] = p.current_goal == kNoNode ? py::object(py::none())
+                                                  : py::object(py::int_(p.current_goal));
         e[key_cstart_] = py::int_(p.current_start);
         e[key_obs_] = half;
       }
@@ -223,8 +226,8 @@ class DrpCore {
   py::list States() const {
     py::list out;
     for (const DrpDrone& d : episode_->drones()) {
-      const NodeId goal_to = d.target == d.start ? kNoNode : d.target;
-      out.append(py::make_tuple(d.x, d.y, d.at, d.start, goal_to, d.goal, d.reached, d.done));
+      out.append(
+          py::make_tuple(d.x, d.y, d.at, d.start, d.current_goal, d.goal, d.reached, d.done));
     }
     return out;
   }
@@ -303,7 +306,10 @@ class DrpCore {
 
   std::shared_ptr<const Graph> graph_;
   std::unique_ptr<DrpEpisode> episode_;
-  bool int_rewards_ = true;
+  // Bit k set: rewards of DrpRewardKind k are Python ints (their reference expression is an
+  // int: r_goal, the literal 0, r_coll * speed, r_wait * speed, r_move * speed).
+  int int_rewards_ = ~0;
+  bool IntReward(DrpRewardKind kind) const { return (int_rewards_ >> static_cast<int>(kind)) & 1; }
   std::vector<py::list> avail_lists_;
   std::vector<py::array_t<double>> avail_onehots_;
   std::vector<py::str> keys_;
@@ -323,7 +329,7 @@ void BindDrp(py::module_& m) {
       "the source tree's maps/drp folder (map_NAME/{node,edge}.csv)");
   py::class_<DrpCore>(m, "DrpCore")
       .def(py::init<const std::string&, const std::string&, double, const std::string&, int, double,
-                    double, double, double, bool>(),
+                    double, double, double, int>(),
            py::arg("map_dir"), py::arg("map_name"), py::arg("speed"), py::arg("collision"),
            py::arg("time_limit"), py::arg("goal"), py::arg("collision_reward"), py::arg("wait"),
            py::arg("move"), py::arg("int_rewards"))

@@ -14,11 +14,15 @@ C++. See docs/DRP.md ("The Python drop-in").
 make() takes the reference's ids (drp-{N}agent_{map}-v2, with or without the "drp_env:"
 prefix) and its registered defaults; with server="host:port" the episode is flown in a DRP
 room of a skylane-server instead (skylane.drp.remote). When gym or gymnasium is importable the
-ids are registered with it too (register()).
+ids are registered with it too (register()). When gym cannot be imported, importing skylane.drp
+installs a minimal stand-in for the parts a challenge submission uses (`import gym`,
+gym.make("drp_env:..."), register, spaces; skylane.drp.gym_stand_in), so submissions run
+unmodified; GYM_STAND_IN says whether it did.
 """
 
 import re
 
+from . import gym_stand_in
 from .env import DEFAULT_REWARDS, DrpEnv, drp_maps_dir, reference_avail_order
 
 # The reference's registered maps and drone counts (its drp_env/__init__.py).
@@ -78,7 +82,8 @@ def register():
     return used
 
 
+GYM_STAND_IN = gym_stand_in.install()
 REGISTERED_WITH = register()
 
 __all__ = ["DrpEnv", "make", "register", "parse_id", "defaults", "drp_maps_dir",
-           "reference_avail_order", "MAP_NAMES", "REGISTERED_WITH"]
+           "reference_avail_order", "MAP_NAMES", "REGISTERED_WITH", "GYM_STAND_IN"]

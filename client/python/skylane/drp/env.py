@@ -123,8 +123,11 @@ class DrpEnv:
         self.r_coll = reward_list["collision"]
         self.r_wait = reward_list["wait"]
         self.r_move = reward_list["move"]
-        rewards = [self.r_goal, self.r_coll * speed, self.r_wait * speed, self.r_move * speed]
-        int_rewards = all(isinstance(r, (int, np.integer)) for r in rewards)
+        # Which rewards are Python ints, as the reference's expressions give them: bit k for
+        # DrpRewardKind k (collision, goal, parked = the literal 0, wait, move).
+        rewards = [self.r_coll * speed, self.r_goal, 0, self.r_wait * speed, self.r_move * speed]
+        int_rewards = sum(1 << k for k, r in enumerate(rewards)
+                          if isinstance(r, (int, np.integer)))
         self.maps_dir = maps_dir or drp_maps_dir()
         folder = os.path.join(self.maps_dir, map_name)
         if not os.path.isdir(folder):
