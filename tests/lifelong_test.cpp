@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/core/rules.h"
 #include "common/core/world.h"
 #include "common/lifelong/assigner.h"
 #include "common/lifelong/lifelong_rules.h"
@@ -221,6 +222,28 @@ TEST(Lifelong, RefusesWhatItCannotRun) {
   EXPECT_THROW(w.Reset(Task{{9}, {}}), std::invalid_argument);
   w.Reset(Task{{0}, {}});
   EXPECT_THROW(w.Reset(w.drones(), 3), std::logic_error);
+}
+
+TEST(Lifelong, IdleDronesMoveOnlyWhenIdleMovesIsSet) {
+  auto paths = Line5();
+  for (bool moves : {false, true}) {
+    LifelongConfig lc;
+    lc.orders = {Order{0, 1000, 0, 1, -1}};  // arrives after the horizon: the drone stays idle
+    lc.idle_moves = moves;
+    World w = MakeLifelongWorld(paths, Horizon(10), lc);
+    w.Reset(Task{{2}, {}});
+    std::vector<NodeId> legal;
+    LegalActions(w, 0, &legal);
+    EXPECT_EQ(legal.size(), moves ? 3u : 0u) << moves;  // else: no action (it is arrived)
+    w.Step({3});
+    const DroneState& d = w.drones()[0];
+    EXPECT_EQ(d.pos.node, moves ? 3 : 2) << moves;
+    EXPECT_EQ(d.status, DroneStatus::kArrived);  // idle again on arrival
+    EXPECT_EQ(d.goal, d.pos.node);
+    EXPECT_EQ(LifelongOf(w)->phase(0), OrderPhase::kIdle);
+    EXPECT_EQ(LifelongOf(w)->stats().idle_drone_steps, 1);
+    EXPECT_EQ(LifelongOf(w)->stats().delivered, 0);
+  }
 }
 
 }  // namespace

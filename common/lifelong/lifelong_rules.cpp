@@ -199,6 +199,21 @@ StepResult LifelongRules::Step(const std::vector<NodeId>& actions, EpisodeState*
     before[i] = state->drones[i].pos;
     had_order[i] = phase_[i] != OrderPhase::kIdle;
   }
+  if (lifelong_.idle_moves) {
+    // An idle drone that names a neighbour makes way: it flies there as an active drone whose
+    // goal is that neighbour, and is idle (arrived) again when it gets there.
+    const Graph& g = paths_->graph();
+    for (size_t i = 0; i < before.size(); ++i) {
+      DroneState& d = state->drones[i];
+      if (phase_[i] != OrderPhase::kIdle || d.status != DroneStatus::kArrived || d.pos.OnEdge()) {
+        continue;
+      }
+      const NodeId a = actions[i];
+      if (a == d.pos.node || !g.ValidNode(a) || g.FindEdge(d.pos.node, a) == kNoEdge) continue;
+      d.status = DroneStatus::kActive;
+      d.goal = a;
+    }
+  }
   StepResult r = inner_.Step(actions, state);
   EpisodeState& s = *state;
   events_.clear();
@@ -251,6 +266,14 @@ StepResult LifelongRules::Step(const std::vector<NodeId>& actions, EpisodeState*
 
 void LifelongRules::LegalActions(const EpisodeState& state, DroneId i,
                                  std::vector<NodeId>* out) const {
+  const DroneState& d = state.drones[i];
+  if (lifelong_.idle_moves && phase_[i] == OrderPhase::kIdle && d.status == DroneStatus::kArrived &&
+      !d.pos.OnEdge()) {
+    out->clear();  // an idle drone may wait or make way to any neighbour
+    out->push_back(d.pos.node);
+    for (const Neighbor& nb : paths_->graph().Neighbors(d.pos.node)) out->push_back(nb.node);
+    return;
+  }
   inner_.LegalActions(state, i, out);
 }
 

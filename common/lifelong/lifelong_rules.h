@@ -22,6 +22,10 @@ struct LifelongConfig {
   std::vector<Order> orders;  // given orders (a file), sorted by arrival
   std::string assigner = "nearest";
   bool collisions = true;  // false: the free-flow ceiling (drones pass through each other)
+  // true: an idle drone AT a node that names a neighbour flies there (it is active on the way,
+  // with that neighbour as its goal, and idle again on arrival), so it can make way for others.
+  // false (the default, what rooms, replays and VectorEnv run): idle drones never move.
+  bool idle_moves = false;
 };
 
 enum class OrderPhase : uint8_t { kIdle, kToPickup, kToDropoff };

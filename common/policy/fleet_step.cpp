@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 #include <queue>
 #include <stdexcept>
 #include <tuple>
@@ -180,13 +181,24 @@ void FleetStep::Decide(std::span<const DroneState> drones, std::vector<NodeId>* 
       order_.push_back(i);
     } else if (d.status == DroneStatus::kArrived && !vanish_at_goal_) {
       occ_stamp_[d.pos.node] = stamp_;
-      occupant_[d.pos.node] = kParked;
+      if (idle_yield_) {
+        // Lifelong make-way: an idle drone decides last (it waits unless pushed) and can be
+        // pushed off its node like any undecided drone.
+        occupant_[d.pos.node] = i;
+        decided_[i] = 0;
+        order_.push_back(i);
+      } else {
+        occupant_[d.pos.node] = kParked;
+      }
     }
   }
   std::sort(flights_.begin(), flights_.end());
   std::vector<std::pair<int, DroneId>> keyed;
   keyed.reserve(order_.size());
-  for (DroneId i : order_) keyed.emplace_back(Remaining(*paths_, drones[i]), i);
+  for (DroneId i : order_) {
+    const bool idle = drones[i].status == DroneStatus::kArrived;  // only with idle_yield_
+    keyed.emplace_back(idle ? std::numeric_limits<int>::max() : Remaining(*paths_, drones[i]), i);
+  }
   std::sort(keyed.begin(), keyed.end());
   priority_.assign(n, n);
   for (size_t r = 0; r < keyed.size(); ++r) priority_[keyed[r].second] = static_cast<int>(r);

@@ -32,6 +32,12 @@ class FleetStep {
   FleetStep(std::shared_ptr<const ShortestPaths> paths, bool vanish_at_goal);
   // actions[i] = the node drone i names this step (its own node = wait; on an edge, its end).
   void Decide(std::span<const DroneState> drones, std::vector<NodeId>* actions);
+  // Lifelong make-way (off by default; one-shot episodes never set it): with vanish_at_goal
+  // false, an arrived (idle) drone is not a fixed obstacle but decides last, waits unless a
+  // drone that decides before it needs its node, and then is pushed to a neighbour. Only for
+  // worlds whose idle drones can move (LifelongConfig::idle_moves).
+  void set_idle_yield(bool on) { idle_yield_ = on; }
+  bool idle_yield() const { return idle_yield_; }
 
  private:
   static constexpr DroneId kParked = -2;  // a parked drone (stay-at-goal): never moves again
@@ -55,6 +61,7 @@ class FleetStep {
 
   std::shared_ptr<const ShortestPaths> paths_;
   bool vanish_at_goal_ = true;
+  bool idle_yield_ = false;
   std::span<const DroneState> drones_;
   std::vector<NodeId>* actions_ = nullptr;
   std::vector<DroneId> occupant_, claim_;

@@ -5,5 +5,5 @@ skylane_library(solver SOURCES best_response.cpp cbs_conflict.cpp cbs_timeline.c
                                cbs_heuristic.cpp cbs_search.cpp joint_astar.cpp joint_search.cpp
                                lns_neighbourhood.cpp optimal_solver.cpp optimum_comparison.cpp
                                safe_intervals.cpp sipp_planner.cpp space_time_astar.cpp
-                               space_time_search.cpp
+                               space_time_search.cpp windowed_planner.cpp
                 DEPS skylane_core skylane_paths skylane_policy)

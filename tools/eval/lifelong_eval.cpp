@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 
 #include "common/core/cpu_clock.h"
@@ -10,8 +11,10 @@
 #include "common/core/stats.h"
 #include "common/core/task.h"
 #include "common/lifelong/lifelong_rules.h"
+#include "common/policy/fleet_step.h"
 #include "common/policy/policy.h"
 #include "common/replay/replay_writer.h"
+#include "common/solver/windowed_planner.h"
 
 namespace skylane::eval {
 
@@ -36,6 +39,24 @@ class ShortestPathDriver final : public Policy {
  private:
   std::shared_ptr<const ShortestPaths> paths_;
 };
+
+// `--policy windowed` is a lifelong controller, not a per-drone policy: registered so that
+// --policy accepts it, refused in one-shot runs.
+class LifelongOnly final : public EpisodePolicies {
+ public:
+  Policy* ForDrone(DroneId) override { return nullptr; }
+};
+const bool kWindowedRegistered = RegisterPolicy(
+    {"windowed",
+     "lifelong only: the windowed planner, prioritised safe-interval plans of every drone's next "
+     "--window steps, replanned every --replan steps and on each new goal, idle drones making way, "
+     "under --step-budget-ms (docs/LIFELONG.md)",
+     nullptr, [](const PolicyContext&) -> std::unique_ptr<EpisodePolicies> {
+       throw std::invalid_argument("--policy windowed runs --mode lifelong only");
+     }});
+
+// Decides one step's joint action from the world.
+using Decide = std::function<void(const World&, std::vector<NodeId>*)>;
 
 struct EpisodeFigures {
   LifelongStats stats;
@@ -68,9 +89,16 @@ struct Recording {
   }
 };
 
+Decide PerDrone(std::vector<Policy*> policies) {
+  return [policies](const World& world, std::vector<NodeId>* actions) {
+    for (DroneId i = 0; i < static_cast<DroneId>(policies.size()); ++i) {
+      (*actions)[i] = policies[i]->Act(Observe(world, i));
+    }
+  };
+}
+
 EpisodeFigures Fly(const LifelongRun& run, const LifelongFlags& flags, const LifelongConfig& lc,
-                   const Task& task, std::vector<Policy*> policies, Recording* record = nullptr,
-                   int k = 0) {
+                   const Task& task, const Decide& decide, Recording* record = nullptr, int k = 0) {
   WorldConfig wc = run.world;
   wc.max_steps = flags.horizon;
   World world = MakeLifelongWorld(run.paths, wc, lc);
@@ -82,9 +110,7 @@ EpisodeFigures Fly(const LifelongRun& run, const LifelongFlags& flags, const Lif
   f.plan_cpu_ms.reserve(flags.horizon);
   while (!world.done()) {
     const double cpu0 = ThreadCpuMs();
-    for (DroneId i = 0; i < task.NumDrones(); ++i) {
-      actions[i] = policies[i]->Act(Observe(world, i));
-    }
+    decide(world, &actions);
     f.plan_cpu_ms.push_back(ThreadCpuMs() - cpu0);
     const StepResult r = world.Step(actions);
     if (record) record->writer->Step(world, actions, r);
@@ -156,6 +182,38 @@ json Summary(const std::vector<EpisodeFigures>& runs) {
   return out;
 }
 
+json WindowedJson(const WindowedStats& w) {
+  json j;
+  j["steps"] = w.steps;
+  j["steps_on_plan"] = w.steps_on_plan;
+  j["steps_on_last_plan"] = w.steps_on_last_plan;
+  j["steps_on_fleet_rule"] = w.steps_on_fleet_rule;
+  j["replans"] = w.replans;
+  j["partial_replans"] = w.partial_replans;
+  j["plans"] = w.plans;
+  j["budget_exhausted"] = w.budget_exhausted;
+  j["infeasible"] = w.infeasible;
+  j["unsafe"] = w.unsafe;
+  j["restarts"] = w.restarts;
+  j["expansions"] = w.expansions;
+  return j;
+}
+
+void Accumulate(const WindowedStats& w, WindowedStats* total) {
+  total->steps += w.steps;
+  total->steps_on_plan += w.steps_on_plan;
+  total->steps_on_last_plan += w.steps_on_last_plan;
+  total->steps_on_fleet_rule += w.steps_on_fleet_rule;
+  total->replans += w.replans;
+  total->partial_replans += w.partial_replans;
+  total->plans += w.plans;
+  total->budget_exhausted += w.budget_exhausted;
+  total->infeasible += w.infeasible;
+  total->unsafe += w.unsafe;
+  total->restarts += w.restarts;
+  total->expansions += w.expansions;
+}
+
 json EpisodeLine(int k, const EpisodeFigures& f) {
   json line = Summary({f});
   line["episode"] = k;
@@ -185,6 +243,29 @@ void AddLifelongOptions(CLI::App& app, LifelongFlags* f) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--assigner", f->assigner, "lifelong: the assignment rule (nearest)")
       ->check(CLI::IsMember({"nearest"}));
+  app.add_option("--make-way", f->make_way,
+                 "lifelong: idle drones move out of the way (on: the world lets them; the fleet "
+                 "rule pushes them like undecided drones, the windowed planner plans them); auto: "
+                 "on for --policy windowed only")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
+  app.add_option("--window", f->window,
+                 "lifelong, --policy windowed: steps within which plans are collision-free")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--replan", f->replan,
+                 "lifelong, --policy windowed: full replan every this many steps (<= --window)")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--step-budget-ms", f->step_budget_ms,
+                 "lifelong, --policy windowed: CPU time one step may spend planning (0: no "
+                 "limit); past it the last valid plan, else the fleet rule, decides the step")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--step-budget-expansions", f->step_budget_expansions,
+                 "lifelong, --policy windowed: search expansions one step may spend (0: no "
+                 "limit); a budget that does not depend on the machine's load")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--windowed-priority", f->windowed_priority,
+                 "lifelong, --policy windowed: the planning order of busy drones: oldest (order "
+                 "first assigned first) or nearest (fewer remaining steps first)")
+      ->check(CLI::IsMember({"oldest", "nearest"}));
   app.add_flag("--ceiling", f->ceiling,
                "lifelong: also fly the same orders and assignment with collisions off and every "
                "drone on its shortest path, and report the ratio to that ceiling");
@@ -194,9 +275,25 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
   if (run.world.rules != RuleSetKind::kSkylane) {
     throw std::invalid_argument("--mode lifelong runs under skylane rules only (not --rules drp)");
   }
-  if (run.policy_name != "search" && run.policy_name != "dqn") {
-    throw std::invalid_argument("--mode lifelong flies decentralised policies (search, dqn), not " +
-                                run.policy_name + ", which plans one-shot tasks");
+  const bool windowed = run.policy_name == "windowed";
+  if (run.policy_name != "search" && run.policy_name != "dqn" && !windowed) {
+    throw std::invalid_argument(
+        "--mode lifelong flies decentralised policies (search, dqn) or the windowed planner "
+        "(windowed), not " +
+        run.policy_name + ", which plans one-shot tasks");
+  }
+  const bool make_way = flags.MakeWay(run.policy_name);
+  if (make_way && run.policy_name == "dqn") {
+    throw std::invalid_argument("--make-way on: the dqn policy does not move idle drones");
+  }
+  if (make_way && !run.record_path.empty()) {
+    throw std::invalid_argument(
+        "--record: replays do not record that idle drones may move (--make-way); run without "
+        "--record or with --make-way off");
+  }
+  if (windowed && flags.replan > flags.window) {
+    throw std::invalid_argument("--replan " + std::to_string(flags.replan) + " exceeds --window " +
+                                std::to_string(flags.window));
   }
   const int nodes = run.map->graph->NumNodes();
   if (run.drones > nodes) {
@@ -208,7 +305,26 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
   PolicyContext ctx{run.map, run.paths, run.world};
   ctx.world.vanish_at_goal = false;  // lifelong drones stay in the world
   ctx.world.max_steps = flags.horizon;
-  std::unique_ptr<EpisodePolicies> policies = FindPolicy(run.policy_name)->make(ctx);
+  std::unique_ptr<EpisodePolicies> policies;
+  std::unique_ptr<WindowedPlanner> planner;
+  std::unique_ptr<FleetStep> fleet;  // --policy search --make-way on: the yielding fleet rule
+  if (windowed) {
+    WindowedOptions wo;
+    wo.window = flags.window;
+    wo.replan = flags.replan;
+    wo.step_budget_ms = flags.step_budget_ms;
+    wo.step_budget_expansions = flags.step_budget_expansions;
+    wo.make_way = make_way;
+    wo.priority = flags.windowed_priority == "nearest" ? WindowedPriority::kNearestGoal
+                                                       : WindowedPriority::kOldestOrder;
+    planner = std::make_unique<WindowedPlanner>(run.paths, wo);
+  } else if (make_way) {
+    fleet = std::make_unique<FleetStep>(run.paths, /*vanish_at_goal=*/false);
+    fleet->set_idle_yield(true);
+  } else {
+    policies = FindPolicy(run.policy_name)->make(ctx);
+  }
+  WindowedStats windowed_total;
   ShortestPathDriver driver(run.paths);
   std::ofstream per_episode;
   if (!run.per_episode_path.empty()) {
@@ -229,16 +345,37 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
     lc.stream.depots.assign(flags.depots.begin(), flags.depots.end());
     lc.stream.deadline_steps = flags.deadline_steps;
     lc.stream.seed = MixSeed(run.seed, static_cast<uint64_t>(k));
-    if (!policies->Begin(task)) throw std::runtime_error("the policy refused the episode");
-    std::vector<Policy*> ps(task.NumDrones());
-    for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
-    flown.push_back(Fly(run, flags, lc, task, ps, recording.Wanted(k) ? &recording : nullptr, k));
+    lc.idle_moves = make_way;
+    Decide decide;
+    if (planner) {
+      planner->Reset();
+      decide = [&planner](const World& world, std::vector<NodeId>* actions) {
+        planner->Act(world, actions);
+      };
+    } else if (fleet) {
+      decide = [&fleet](const World& world, std::vector<NodeId>* actions) {
+        fleet->Decide(world.drones(), actions);
+      };
+    } else {
+      if (!policies->Begin(task)) throw std::runtime_error("the policy refused the episode");
+      std::vector<Policy*> ps(task.NumDrones());
+      for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
+      decide = PerDrone(ps);
+    }
+    flown.push_back(
+        Fly(run, flags, lc, task, decide, recording.Wanted(k) ? &recording : nullptr, k));
     json line = EpisodeLine(k, flown.back());
+    if (planner) {
+      const WindowedStats& w = planner->stats();
+      line["windowed"] = WindowedJson(w);
+      Accumulate(w, &windowed_total);
+    }
     if (flags.ceiling) {
       LifelongConfig free = lc;
       free.collisions = false;
+      free.idle_moves = false;
       ceiling.push_back(
-          Fly(run, flags, free, task, std::vector<Policy*>(task.NumDrones(), &driver)));
+          Fly(run, flags, free, task, PerDrone(std::vector<Policy*>(task.NumDrones(), &driver))));
       line["ceiling_deliveries"] = ceiling.back().stats.delivered;
     }
     if (per_episode.is_open()) per_episode << line.dump() << '\n';
@@ -276,7 +413,17 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
     const double cd = c["deliveries"].get<double>();
     out["deliveries_over_ceiling"] = cd > 0 ? out["deliveries"].get<double>() / cd : 0.0;
   }
-  policies->AddStats(out);
+  out["make_way"] = make_way;
+  if (planner) {
+    json w = WindowedJson(windowed_total);
+    w["window"] = flags.window;
+    w["replan"] = flags.replan;
+    w["step_budget_ms"] = flags.step_budget_ms;
+    w["step_budget_expansions"] = flags.step_budget_expansions;
+    w["priority"] = flags.windowed_priority;
+    out["windowed"] = w;
+  }
+  if (policies) policies->AddStats(out);
   return out;
 }
 

@@ -25,10 +25,22 @@ struct LifelongFlags {
   int deadline_steps = 0;
   std::string assigner = "nearest";
   bool ceiling = false;
+  // --make-way: idle drones move out of the way (auto: on for --policy windowed, off otherwise)
+  std::string make_way = "auto";
+  // --policy windowed (the windowed planner, common/solver/windowed_planner.h)
+  int window = 60;
+  int replan = 5;
+  double step_budget_ms = 500.0;
+  int64_t step_budget_expansions = 0;
+  std::string windowed_priority = "oldest";
   bool Lifelong() const { return mode == "lifelong"; }
+  bool MakeWay(const std::string& policy) const {
+    return make_way == "on" || (make_way == "auto" && policy == "windowed");
+  }
 };
 
-// Adds --mode, --horizon, --order-rate, --orders, --depots, --deadline, --assigner, --ceiling.
+// Adds --mode, --horizon, --order-rate, --orders, --depots, --deadline, --assigner, --ceiling,
+// --make-way, --window, --replan, --step-budget-ms, --step-budget-expansions.
 void AddLifelongOptions(CLI::App& app, LifelongFlags* flags);
 
 struct LifelongRun {
