@@ -83,6 +83,10 @@ void Client::ConnectRaw(const std::string& host, uint16_t port) {
   decoder_ = FrameDecoder(options_.max_frame_size);
   backlog_.clear();
   outbox_.clear();
+  ready_.clear();
+  swarm_ = wire::SwarmState{};
+  held_result_.reset();
+  resync_sent_ = false;
   boost::system::error_code ec;
   asio::ip::tcp::resolver resolver(socket_->io);
   const auto endpoints = resolver.resolve(host, std::to_string(port), ec);
@@ -261,6 +265,7 @@ RoomHandle Client::MakeRoom(const wire::RoomJoined& joined) {
   RoomHandle room;
   room.info = joined.room();
   room.map = joined.map();
+  num_nodes_ = joined.map().nodes_size();
   try {
     room.graph = wire::GraphFromWire(joined.map());
   } catch (const std::exception& e) {
@@ -293,9 +298,16 @@ std::vector<wire::RoomInfo> Client::ListRooms() {
   return {reply.room_list().rooms().begin(), reply.room_list().rooms().end()};
 }
 
+void Client::SetClaimMode(wire::ClaimDrones* claim) const {
+  if (options_.protocol_minor >= 4 && welcome_.protocol_minor() >= 4) {
+    claim->set_observations(options_.observations);
+  }
+}
+
 std::vector<DroneId> Client::Claim(int count) {
   wire::Envelope env;
   env.mutable_claim_drones()->set_count(count);
+  SetClaimMode(env.mutable_claim_drones());
   Send(env);
   const auto reply = AwaitReply(wire::Envelope::kClaimed);
   drones_.assign(reply.claimed().drones().begin(), reply.claimed().drones().end());
@@ -305,6 +317,7 @@ std::vector<DroneId> Client::Claim(int count) {
 std::vector<DroneId> Client::ClaimIds(const std::vector<DroneId>& ids) {
   wire::Envelope env;
   for (DroneId d : ids) env.mutable_claim_drones()->add_drones(d);
+  SetClaimMode(env.mutable_claim_drones());
   Send(env);
   const auto reply = AwaitReply(wire::Envelope::kClaimed);
   drones_.assign(reply.claimed().drones().begin(), reply.claimed().drones().end());
@@ -358,6 +371,11 @@ std::optional<DroneObservation> Client::NextObservation() {
   const auto stall = options_.stall_timeout;
   auto deadline = std::chrono::steady_clock::now() + stall;
   while (!ended_) {
+    if (!ready_.empty()) {
+      DroneObservation obs = std::move(ready_.front());
+      ready_.pop_front();
+      return obs;
+    }
     wire::Envelope env;
     if (!backlog_.empty()) {
       env = std::move(backlog_.front());
@@ -391,17 +409,21 @@ std::optional<DroneObservation> Client::NextObservation() {
       obs.episode = o.episode();
       obs.step = o.step();
       obs.drone = o.drone();
-      obs.drones = wire::FromWire(o.drones());
+      std::vector<DroneState> states = wire::FromWire(o.drones());
       // A drone nobody controls waits where it is: presented as one whose goal is the node it
       // holds, so that the search module (and any policy) plans around it as an obstacle.
       for (const auto& v : o.drones()) {
-        if (!v.uncontrolled() || v.drone() < 0 || v.drone() >= static_cast<int>(obs.drones.size()))
+        if (!v.uncontrolled() || v.drone() < 0 || v.drone() >= static_cast<int>(states.size()))
           continue;
-        DroneState& d = obs.drones[v.drone()];
+        DroneState& d = states[v.drone()];
         if (d.Active() && !d.pos.OnEdge()) d.goal = d.pos.node;
         obs.uncontrolled.push_back(v.drone());
       }
+      obs.drones = SwarmStates(std::move(states));
       obs.action_mask.assign(o.action_mask().begin(), o.action_mask().end());
+      for (NodeId v = 0; v < static_cast<NodeId>(obs.action_mask.size()); ++v) {
+        if (obs.action_mask[v]) obs.legal.push_back(v);
+      }
       if (obs.drone < 0 || obs.drone >= static_cast<DroneId>(obs.drones.size())) {
         throw ClientError(ErrorKind::kProtocol, "observation for drone " +
                                                     std::to_string(obs.drone) + " among " +
@@ -410,9 +432,97 @@ std::optional<DroneObservation> Client::NextObservation() {
       DrainDecoder();  // so that Act knows whether more of this step's observations wait
       return obs;
     }
+    if (env.has_swarm_observation()) {
+      OnSwarm(env.swarm_observation());
+      continue;
+    }
+    if (env.has_step_result() && env.step_result().swarm()) {
+      if (held_result_) DeliverHeldResult(nullptr);
+      if (on_step_result) held_result_ = std::move(*env.mutable_step_result());
+      continue;
+    }
+    if (held_result_) DeliverHeldResult(nullptr);  // its SwarmObservation never came
     if (Dispatch(env)) ended_ = true;
   }
   return std::nullopt;
+}
+
+void Client::DeliverHeldResult(const wire::SwarmObservation* frame) {
+  wire::StepResult r = std::move(*held_result_);
+  held_result_.reset();
+  if (frame != nullptr && options_.step_result_drones && frame->episode() == r.episode() &&
+      frame->step() == r.step()) {
+    if (frame->full()) {  // every view as sent (DRP fields too), less the Observation-only flag
+      *r.mutable_drones() = frame->drones();
+      for (auto& v : *r.mutable_drones()) v.clear_uncontrolled();
+      *r.mutable_drp_obs() = frame->drp_obs();
+    } else {
+      const auto& drones = swarm_.drones();
+      for (DroneId i = 0; i < static_cast<DroneId>(drones.size()); ++i) {
+        wire::DroneView* v = r.add_drones();
+        *v = wire::ToWire(drones[i], i);
+        if (swarm_.orders()[i] != 0) v->set_order(swarm_.orders()[i]);
+      }
+    }
+  }
+  if (on_step_result) on_step_result(r);
+}
+
+void Client::OnSwarm(const wire::SwarmObservation& frame) {
+  wire::SwarmState::Result result;
+  try {
+    result = swarm_.Apply(frame);
+  } catch (const std::invalid_argument& e) {
+    throw ClientError(ErrorKind::kProtocol, std::string("bad SwarmObservation: ") + e.what());
+  }
+  if (result == wire::SwarmState::Result::kGap) {
+    ++swarm_gaps_;
+    if (held_result_) DeliverHeldResult(nullptr);
+    if (!resync_sent_) {  // one request per gap; the full frame answers it
+      wire::Envelope env;
+      env.mutable_swarm_resync();
+      Send(env);
+      resync_sent_ = true;
+    }
+    return;
+  }
+  ++swarm_frames_;
+  resync_sent_ = false;
+  if (held_result_) DeliverHeldResult(&frame);
+  if (frame.acting().empty()) return;
+  // A drone nobody controls waits where it is: presented as one whose goal is the node it
+  // holds (as for an Observation), so that policies plan around it as an obstacle.
+  std::vector<DroneState> states = swarm_.drones();
+  std::vector<DroneId> uncontrolled;
+  for (DroneId i = 0; i < static_cast<DroneId>(states.size()); ++i) {
+    if (!swarm_.uncontrolled()[i]) continue;
+    DroneState& d = states[i];
+    if (d.Active() && !d.pos.OnEdge()) d.goal = d.pos.node;
+    uncontrolled.push_back(i);
+  }
+  const SwarmStates shared(std::make_shared<const std::vector<DroneState>>(std::move(states)));
+  for (const auto& a : frame.acting()) {
+    if (a.drone() < 0 || a.drone() >= static_cast<DroneId>(shared.size())) {
+      throw ClientError(ErrorKind::kProtocol, "swarm observation for drone " +
+                                                  std::to_string(a.drone()) + " among " +
+                                                  std::to_string(shared.size()) + " drones");
+    }
+    DroneObservation obs;
+    obs.room = frame.room();
+    obs.episode = frame.episode();
+    obs.step = frame.step();
+    obs.drone = a.drone();
+    obs.drones = shared;
+    obs.uncontrolled = uncontrolled;
+    obs.legal.assign(a.legal().begin(), a.legal().end());
+    obs.action_mask.assign(num_nodes_, false);
+    for (NodeId v : obs.legal) {
+      if (v < 0) continue;
+      if (v >= static_cast<NodeId>(obs.action_mask.size())) obs.action_mask.resize(v + 1, false);
+      obs.action_mask[v] = true;
+    }
+    ready_.push_back(std::move(obs));
+  }
 }
 
 void Client::DrainDecoder() {
@@ -429,6 +539,7 @@ void Client::DrainDecoder() {
 }
 
 bool Client::ObservationPending() const {
+  if (!ready_.empty()) return true;
   return std::any_of(backlog_.begin(), backlog_.end(),
                      [](const wire::Envelope& e) { return e.has_observation(); });
 }

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -16,6 +17,7 @@
 #include "common/core/world.h"
 #include "common/policy/policy.h"
 #include "proto/frame_codec.h"
+#include "proto/swarm.h"
 #include "proto/wire.h"
 #include "skylane.pb.h"
 
@@ -58,6 +60,35 @@ struct ClientOptions {
   std::chrono::microseconds busy_poll{0};
   // The protocol minor announced in Hello (tests announce an older one: old clients are served).
   uint32_t protocol_minor = wire::kProtocolMinor;
+  // How Claim asks for observations when both sides speak minor >= 4 (ClaimDrones.observations):
+  // one SwarmObservation per step (deltas by default) instead of an Observation per drone.
+  // NextObservation returns the same DroneObservations either way.
+  wire::ObservationMode observations = wire::OBSERVE_SWARM_DELTAS;
+  // In a swarm mode the server's StepResult leaves the drones out; on_step_result then gets it
+  // with `drones` (and DRP's drp_obs) rebuilt from the swarm state once the step's
+  // SwarmObservation arrived. false: handed over without them (saves decoding every drone).
+  bool step_result_drones = true;
+};
+
+// The swarm's states of one step, shared (not copied) by the observations of a client's drones.
+class SwarmStates {
+ public:
+  SwarmStates() : states_(std::make_shared<const std::vector<DroneState>>()) {}
+  SwarmStates(std::vector<DroneState> states)  // NOLINT: implicit, as the vector it replaces
+      : states_(std::make_shared<const std::vector<DroneState>>(std::move(states))) {}
+  explicit SwarmStates(std::shared_ptr<const std::vector<DroneState>> states)
+      : states_(std::move(states)) {}
+  const DroneState& operator[](std::size_t i) const { return (*states_)[i]; }
+  std::size_t size() const { return states_->size(); }
+  bool empty() const { return states_->empty(); }
+  auto begin() const { return states_->begin(); }
+  auto end() const { return states_->end(); }
+  const std::vector<DroneState>& vector() const { return *states_; }
+  operator const std::vector<DroneState>&() const { return *states_; }  // NOLINT
+  std::span<const DroneState> span() const { return *states_; }
+
+ private:
+  std::shared_ptr<const std::vector<DroneState>> states_;
 };
 
 struct RoomHandle {
@@ -73,12 +104,13 @@ struct DroneObservation {
   uint64_t episode = 0;
   int step = 0;
   DroneId drone = kNoDrone;
-  std::vector<DroneState> drones;
-  std::vector<bool> action_mask;
+  SwarmStates drones;
+  std::vector<bool> action_mask;  // |V| flags
+  std::vector<NodeId> legal;      // the same as ascending node ids
   // Drones no client controls (they wait); each one AT a node has its goal set to that node in
   // `drones`, so policies see it as an obstacle that stays.
   std::vector<DroneId> uncontrolled;
-  Observation view() const { return Observation{drone, step, drones}; }
+  Observation view() const { return Observation{drone, step, drones.span()}; }
 };
 
 class Client {
@@ -140,6 +172,10 @@ class Client {
   const std::string& peer() const { return peer_; }              // "HOST:PORT" of the last connect
   void set_stall_timeout(std::chrono::milliseconds timeout) { options_.stall_timeout = timeout; }
   const std::vector<wire::Error>& errors() const { return errors_; }  // non-fatal, in order
+  // Swarm observations (minor 4): frames applied, gaps found (each answered by a SwarmResync).
+  uint64_t swarm_frames() const { return swarm_frames_; }
+  uint64_t swarm_gaps() const { return swarm_gaps_; }
+  const wire::SwarmState& swarm() const { return swarm_; }
 
  private:
   wire::Envelope AwaitReply(wire::Envelope::BodyCase expected);
@@ -149,6 +185,11 @@ class Client {
   // Moves every complete frame the decoder holds into backlog_ (parsed).
   void DrainDecoder();
   bool ObservationPending() const;
+  // A SwarmObservation: applied (or a gap answered by SwarmResync); its drones join ready_.
+  void OnSwarm(const wire::SwarmObservation& frame);
+  // The StepResult held for the step's SwarmObservation, handed to on_step_result.
+  void DeliverHeldResult(const wire::SwarmObservation* frame);
+  void SetClaimMode(wire::ClaimDrones* claim) const;
   void WriteAll(std::string_view first, std::string_view second);
 
   struct Socket;
@@ -159,6 +200,13 @@ class Client {
   std::vector<DroneId> drones_;
   std::deque<wire::Envelope> backlog_;  // messages received while awaiting a reply
   std::string outbox_;                  // framed actions held by Act
+  std::deque<DroneObservation> ready_;  // a SwarmObservation's drones not yet returned
+  wire::SwarmState swarm_;
+  std::optional<wire::StepResult> held_result_;
+  bool resync_sent_ = false;
+  int num_nodes_ = 0;  // of the room's map: the length of action_mask
+  uint64_t swarm_frames_ = 0;
+  uint64_t swarm_gaps_ = 0;
   std::vector<wire::Error> errors_;
   std::string end_reason_;
   std::string peer_;

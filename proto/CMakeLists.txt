@@ -1,8 +1,9 @@
-# skylane_proto: the C++ classes of proto/skylane.proto, core<->wire conversions, the
+# skylane_proto: the C++ classes of proto/skylane.proto, core<->wire conversions, the swarm
+# observations (minor 4), the
 # length-prefix frame codec, and the Python
 # module (build/python/skylane_pb2.py) for client/python.
 protobuf_generate_cpp(SKYLANE_PROTO_SRCS SKYLANE_PROTO_HDRS skylane.proto)
-add_library(skylane_proto STATIC ${SKYLANE_PROTO_SRCS} ${SKYLANE_PROTO_HDRS} wire.cpp messages.cpp frame_codec.cpp)
+add_library(skylane_proto STATIC ${SKYLANE_PROTO_SRCS} ${SKYLANE_PROTO_HDRS} wire.cpp messages.cpp frame_codec.cpp swarm.cpp)
 # Generated headers are included as "skylane.pb.h"; helpers as "proto/wire.h".
 target_include_directories(skylane_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 skylane_include_root(skylane_proto PUBLIC proto)

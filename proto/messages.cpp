@@ -115,6 +115,11 @@ OrderEventKind ToWire(skylane::OrderEvent::Kind k) {
 
 }  // namespace
 
+void AddWorldExtras(const World& world, SwarmObservation* m) {
+  AddDrp(world, m);
+  AddOrders(world, m);
+}
+
 RoomInfo RoomInfoMessage(const RoomSpec& spec, const std::vector<bool>& claimed, uint64_t episode,
                          bool running, bool closed) {
   RoomInfo info;
@@ -178,7 +183,7 @@ Event ServerEvent(EventType type, DroneId drone, NodeId node) {
 
 Envelope StepResultMessage(const std::string& room, uint64_t episode, const skylane::StepResult& r,
                            const std::vector<Event>& server_events,
-                           const std::vector<NodeId>& applied, const World& world) {
+                           const std::vector<NodeId>& applied, const World& world, bool swarm) {
   Envelope env;
   auto* m = env.mutable_step_result();
   m->set_room(room);
@@ -192,14 +197,22 @@ Envelope StepResultMessage(const std::string& room, uint64_t episode, const skyl
   m->set_terminated(r.terminated);
   m->set_truncated(r.truncated);
   for (NodeId a : applied) m->add_actions(a);
-  const auto& after = world.drones();
-  for (DroneId i = 0; i < world.NumDrones(); ++i) *m->add_drones() = ToWire(after[i], i);
-  if (const DrpEpisode* drp = DrpEpisodeOf(world)) {
-    AddDrp(world, m);
-    m->set_drp_collision(drp->collided());
-    m->set_drp_timeup(drp->timeup());
+  if (swarm) {
+    m->set_swarm(true);  // the drones follow in the SwarmObservation
+    if (const DrpEpisode* drp = DrpEpisodeOf(world)) {
+      m->set_drp_collision(drp->collided());
+      m->set_drp_timeup(drp->timeup());
+    }
+  } else {
+    const auto& after = world.drones();
+    for (DroneId i = 0; i < world.NumDrones(); ++i) *m->add_drones() = ToWire(after[i], i);
+    if (const DrpEpisode* drp = DrpEpisodeOf(world)) {
+      AddDrp(world, m);
+      m->set_drp_collision(drp->collided());
+      m->set_drp_timeup(drp->timeup());
+    }
+    AddOrders(world, m);
   }
-  AddOrders(world, m);
   if (const LifelongRules* l = LifelongOf(world)) {
     for (const skylane::OrderEvent& e : l->events()) {
       const Order& o = l->orders()[e.order];

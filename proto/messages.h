@@ -28,11 +28,16 @@ Envelope ObservationMessage(const std::string& room, uint64_t episode, const Wor
                             DroneId drone, const std::vector<bool>& controlled);
 // A server-side event (EVENT_TIMEOUT, EVENT_UNCONTROLLED) of a drone at `node`.
 Event ServerEvent(EventType type, DroneId drone, NodeId node);
-// `applied` are the targets the world flew (AppliedAction of each request).
+// `applied` are the targets the world flew (AppliedAction of each request). `swarm`: the result
+// for connections in a swarm mode (minor 4), without `drones` and `drp_obs`.
 Envelope StepResultMessage(const std::string& room, uint64_t episode,
                            const skylane::StepResult& result,
                            const std::vector<Event>& server_events,
-                           const std::vector<NodeId>& applied, const World& world);
+                           const std::vector<NodeId>& applied, const World& world,
+                           bool swarm = false);
+// The DRP fields (points, DRP state, drp_obs) and lifelong orders of `m`'s drones, which must
+// already hold every drone's view in index order.
+void AddWorldExtras(const World& world, SwarmObservation* m);
 Envelope EpisodeEndMessage(const std::string& room, uint64_t episode, const World& world,
                            bool aborted, uint64_t transcript_hash);
 

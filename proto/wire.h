@@ -12,7 +12,7 @@
 namespace skylane::wire {
 
 constexpr uint32_t kProtocolMajor = PROTOCOL_MAJOR;
-constexpr uint32_t kProtocolMinor = 3;
+constexpr uint32_t kProtocolMinor = 4;
 
 DroneView ToWire(const DroneState& state, DroneId id);
 DroneState FromWire(const DroneView& view);

@@ -79,7 +79,7 @@ void Dispatcher::HandleHello(Session& session, const wire::Hello& hello) {
   std::string name = hello.client_name().substr(0, cut);
   if (name.empty()) name = "client" + std::to_string(session.id());
   const wire::Role role = hello.role() == wire::ROLE_UNSPECIFIED ? wire::ROLE_DRONE : hello.role();
-  session.SetHandshake(name, role);
+  session.SetHandshake(name, role, hello.protocol_minor());
   spdlog::info("connection {} is {} ({}), protocol {}.{}", session.id(), name,
                wire::Role_Name(role), hello.protocol_major(), hello.protocol_minor());
   wire::Envelope env;
@@ -213,6 +213,7 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
     switch (m.body_case()) {
       case E::kClaimDrones:
       case E::kReleaseDrones:
+      case E::kSwarmResync:
       case E::kAction:
       case E::kPolicyUpdate:
       case E::kPolicyReport:
@@ -242,6 +243,9 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
       return;
     case E::kReleaseDrones:
       room->Release(session, m.release_drones());
+      return;
+    case E::kSwarmResync:
+      room->Resync(session);
       return;
     case E::kAction:
       room->OnAction(session, m.action());

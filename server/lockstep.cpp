@@ -111,13 +111,16 @@ void Lockstep::StartFlying(ParticipantId who, const std::vector<DroneId>& drones
     return;
   }
   // Join the current step at once if the drone still has to act.
+  bool joined = false;
   for (DroneId d : drones) {
     if (d < 0 || d >= world_.NumDrones() || owner_[d] != who) continue;
     if (world_.drones()[d].Active() && !acted_[d] && !required_[d]) {
       required_[d] = true;
       listener_.OnObservationDue(d, who);
+      joined = true;
     }
   }
+  if (joined) listener_.OnStepReady(who);
 }
 
 LockstepOutcome Lockstep::Release(ParticipantId who, const std::vector<DroneId>& ids) {
@@ -197,6 +200,8 @@ void Lockstep::BeginStep() {
   for (DroneId d = 0; d < n; ++d) {
     if (required_[d]) listener_.OnObservationDue(d, owner_[d]);
   }
+  listener_.OnStepReady(kNobody);
+  if (!running_) return;  // a listener call ended the episode
   if (!any) {
     // Nobody to wait for (every controlled drone is done): the rest wait, step soon.
     deadline_ = Clock::time_point::max();
@@ -328,7 +333,8 @@ void Lockstep::Advance(bool timed_out) {
   }
   if (!running_) return;  // a listener call ended the episode
   if (world_.done()) {
-    EndEpisode(false);
+    listener_.OnStepReady(kNobody);  // the last state, for the swarm frames
+    if (running_) EndEpisode(false);
   } else if (NumClaimed() == 0) {
     EndEpisode(true);
   } else {

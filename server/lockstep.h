@@ -29,6 +29,11 @@ class LockstepListener {
   virtual void OnEpisodeStart(uint64_t episode, const Task& task) = 0;
   // `drone`'s controller `owner` must be sent this step's observation.
   virtual void OnObservationDue(DroneId drone, ParticipantId owner) = 0;
+  // Every observation of the step is due (after BeginStep's OnObservationDue calls), or the
+  // episode's last step was taken (the world is done, nobody acts): the moment a connection in a
+  // swarm mode gets its one SwarmObservation of the step. `only` != kNobody: a claim of `only`
+  // joined the running step (its OnObservationDue calls came just before), for it alone.
+  virtual void OnStepReady(ParticipantId only) { (void)only; }
   // `owner` did not act for `drone` within the step timeout; the drone waited.
   virtual void OnStepTimeout(DroneId drone, ParticipantId owner) = 0;
   // `owner` missed `timeouts` steps in a row and lost its drones (they are uncontrolled now).

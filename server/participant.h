@@ -17,6 +17,8 @@ class Participant {
   virtual const std::string& name() const = 0;  // the Hello name (a valid UTF-8 string)
   virtual std::string label() const = 0;        // "#id name@peer"
   virtual wire::Role role() const = 0;
+  // The protocol minor its Hello announced (swarm observations need 4).
+  virtual uint32_t protocol_minor() const { return 0; }
   // Queues a message for this member; never blocks.
   virtual void Send(const wire::Envelope& message) = 0;
   // Queues a frame serialized once for several members.

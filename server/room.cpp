@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "common/drp/drp_rules.h"
+
 namespace skylane::server {
 
 namespace asio = boost::asio;
@@ -58,6 +60,7 @@ void Room::Leave(Participant& member, const std::string& reason) {
   members_.erase(std::remove_if(members_.begin(), members_.end(),
                                 [&](const auto& m) { return m.get() == &member; }),
                  members_.end());
+  swarm_.erase(id);
   const auto drones = lockstep_.Leave(id);
   spdlog::info("room {}: {} left ({}), released {} drone(s); {} members", name(), label, reason,
                drones.size(), members_.size());
@@ -83,6 +86,14 @@ void Room::Claim(Participant& member, const wire::ClaimDrones& claim) {
   }
   spdlog::info("room {}: {} claimed drone(s) {}; {}/{} claimed", name(), member.label(),
                fmt::join(out.added, ","), lockstep_.NumClaimed(), spec().num_drones);
+  // Minor 4: every claim sets how this member gets observations (older clients: per drone).
+  const wire::ObservationMode mode =
+      member.protocol_minor() >= 4 ? claim.observations() : wire::OBSERVE_PER_DRONE;
+  if (mode == wire::OBSERVE_PER_DRONE) {
+    swarm_.erase(member.participant_id());
+  } else {
+    swarm_[member.participant_id()].cursor.mode = mode;
+  }
   SendClaimed(member, out.drones);  // before the episode start or the observation it causes
   lockstep_.StartFlying(member.participant_id(), out.added);
 }
@@ -116,9 +127,78 @@ void Room::OnEpisodeStart(uint64_t episode, const Task& task) {
 }
 
 void Room::OnObservationDue(DroneId drone, ParticipantId owner) {
+  if (auto it = swarm_.find(owner); it != swarm_.end()) {
+    it->second.due.push_back(drone);  // sent in OnStepReady, in its one SwarmObservation
+    return;
+  }
   if (Participant* p = Member(owner)) {
     p->Send(wire::ObservationMessage(name(), lockstep_.episode(), lockstep_.world(), drone,
                                      lockstep_.claimed()));
+  }
+}
+
+std::vector<wire::DroneActions> Room::Acting(std::vector<DroneId>& due) const {
+  std::sort(due.begin(), due.end());
+  std::vector<wire::DroneActions> acting(due.size());
+  std::vector<NodeId> legal;
+  for (std::size_t i = 0; i < due.size(); ++i) {
+    acting[i].set_drone(due[i]);
+    wire::LegalActionList(lockstep_.world(), due[i], &legal);
+    for (NodeId v : legal) acting[i].add_legal(v);
+  }
+  due.clear();
+  return acting;
+}
+
+void Room::OnStepReady(ParticipantId only) {
+  if (swarm_.empty()) return;
+  const World& world = lockstep_.world();
+  if (only != kNobody) {  // a claim joined the running step: fresh views, for it alone
+    auto it = swarm_.find(only);
+    Participant* p = Member(only);
+    if (it == swarm_.end() || p == nullptr || it->second.due.empty()) return;
+    p->SendFrame(frames_.MakeFresh(it->second.cursor, name(), lockstep_.episode(), world,
+                                   lockstep_.claimed(), Acting(it->second.due)));
+    return;
+  }
+  frames_.Update(name(), lockstep_.episode(), world.step(),
+                 /*deltas=*/DrpEpisodeOf(world) == nullptr, world, lockstep_.claimed());
+  const auto members = members_;  // a member may leave while we send
+  for (const auto& m : members) {
+    auto it = swarm_.find(m->participant_id());
+    if (it == swarm_.end()) continue;
+    m->SendFrame(frames_.Make(it->second.cursor, Acting(it->second.due)));
+  }
+}
+
+void Room::Resync(Participant& member) {
+  auto it = swarm_.find(member.participant_id());
+  if (it == swarm_.end()) {
+    member.SendError(wire::UNEXPECTED_MESSAGE,
+                     "SwarmResync needs swarm observations (ClaimDrones.observations "
+                     "OBSERVE_SWARM or OBSERVE_SWARM_DELTAS, protocol minor >= 4)");
+    return;
+  }
+  wire::SwarmCursor& cursor = it->second.cursor;
+  cursor.resync = true;  // the next frame is full in any case
+  const World& world = lockstep_.world();
+  if (!running() ||
+      (cursor.answered_episode == lockstep_.episode() && cursor.answered_step == world.step())) {
+    return;  // at most one answer per step; the next step's frame is full
+  }
+  std::vector<DroneId> due;
+  for (DroneId d : lockstep_.DronesOf(member.participant_id())) {
+    if (lockstep_.Awaiting(d)) due.push_back(d);
+  }
+  if (due.empty()) return;
+  cursor.answered_episode = lockstep_.episode();
+  cursor.answered_step = world.step();
+  if (frames_.has_step() && frames_.episode() == lockstep_.episode() &&
+      frames_.step() == world.step()) {
+    member.SendFrame(frames_.Make(cursor, Acting(due)));
+  } else {
+    member.SendFrame(frames_.MakeFresh(cursor, name(), lockstep_.episode(), world,
+                                       lockstep_.claimed(), Acting(due)));
   }
 }
 
@@ -141,8 +221,22 @@ void Room::OnEvicted(ParticipantId owner, const std::vector<DroneId>& /*drones*/
 void Room::OnStepResult(const StepResult& result, const std::vector<wire::Event>& server_events,
                         const std::vector<NodeId>& applied) {
   last_activity_ = std::chrono::steady_clock::now();
-  Broadcast(wire::StepResultMessage(name(), lockstep_.episode(), result, server_events, applied,
-                                    lockstep_.world()));
+  if (swarm_.empty()) {
+    Broadcast(wire::StepResultMessage(name(), lockstep_.episode(), result, server_events, applied,
+                                      lockstep_.world()));
+  } else {  // swarm members get it without the drones (their SwarmObservation follows)
+    wire::Frame full, lean;
+    const auto members = members_;
+    for (const auto& m : members) {
+      const bool swarm = swarm_.count(m->participant_id()) > 0;
+      wire::Frame& frame = swarm ? lean : full;
+      if (!frame) {
+        frame = wire::MakeFrame(wire::StepResultMessage(
+            name(), lockstep_.episode(), result, server_events, applied, lockstep_.world(), swarm));
+      }
+      m->SendFrame(frame);
+    }
+  }
   for (RoomObserver* o : observers_) o->OnRoomStep(*this, applied, result);
 }
 

@@ -3,6 +3,7 @@
 
 #include <boost/asio.hpp>
 #include <chrono>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -10,6 +11,7 @@
 
 #include "common/maps/map.h"
 #include "proto/messages.h"
+#include "proto/swarm.h"
 #include "proto/wire.h"
 #include "server/lockstep.h"
 #include "server/participant.h"
@@ -45,6 +47,10 @@ class Room : public LockstepListener {
   void Leave(Participant& member, const std::string& reason);
   void Claim(Participant& member, const wire::ClaimDrones& claim);
   void Release(Participant& member, const wire::ReleaseDrones& release);
+  // SwarmResync (minor 4): a full frame now while the member's drones must act, else next step.
+  void Resync(Participant& member);
+  // Members in a swarm mode (minor 4), for tests and metrics.
+  std::size_t num_swarm_members() const { return swarm_.size(); }
   void OnAction(Participant& member, const wire::Action& action);
   void RelayPolicyUpdate(Participant& from, const wire::PolicyUpdate& update);
   void RelayPolicyReport(Participant& from, const wire::PolicyReport& report);
@@ -68,6 +74,7 @@ class Room : public LockstepListener {
   // LockstepListener
   void OnEpisodeStart(uint64_t episode, const Task& task) override;
   void OnObservationDue(DroneId drone, ParticipantId owner) override;
+  void OnStepReady(ParticipantId only) override;
   void OnStepTimeout(DroneId drone, ParticipantId owner) override;
   void OnEvicted(ParticipantId owner, const std::vector<DroneId>& drones, int timeouts) override;
   void OnStepResult(const StepResult& result, const std::vector<wire::Event>& server_events,
@@ -85,6 +92,14 @@ class Room : public LockstepListener {
   // The step timer is armed lazily: a new step only moves the lockstep's deadline, and the timer,
   // when it fires early, re-arms itself for the current deadline (no timer syscalls per step).
   void ArmStepTimer();
+  // The acting list of a swarm member: `due` drones, ascending, with their legal actions.
+  std::vector<wire::DroneActions> Acting(std::vector<DroneId>& due) const;
+
+  // A member in a swarm mode: its stream's cursor and its drones due this step.
+  struct SwarmMember {
+    wire::SwarmCursor cursor;
+    std::vector<DroneId> due;
+  };
 
   boost::asio::io_context& io_;
   Options options_;
@@ -96,6 +111,8 @@ class Room : public LockstepListener {
   std::shared_ptr<bool> alive_;
   std::vector<std::shared_ptr<Participant>> members_;
   std::vector<RoomObserver*> observers_;
+  std::map<ParticipantId, SwarmMember> swarm_;  // at most one per member
+  wire::SwarmFrames frames_;
   std::chrono::steady_clock::time_point last_activity_ = std::chrono::steady_clock::now();
 };
 

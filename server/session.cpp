@@ -68,9 +68,10 @@ std::string Session::label() const {
   return s;
 }
 
-void Session::SetHandshake(std::string name, wire::Role role) {
+void Session::SetHandshake(std::string name, wire::Role role, uint32_t protocol_minor) {
   name_ = std::move(name);
   role_ = role;
+  protocol_minor_ = protocol_minor;
   handshaken_ = true;
   if (!closing()) handshake_timer_.cancel();
 }

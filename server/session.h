@@ -70,13 +70,14 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   const std::string& name() const override { return name_; }
   std::string label() const override;  // "#id name@peer" for logs
   wire::Role role() const override { return role_; }
+  uint32_t protocol_minor() const override { return protocol_minor_; }
   bool handshaken() const { return handshaken_; }
   bool closed() const { return closed_; }
   bool closing() const { return closing_ || closed_; }
   Room* room() const { return room_; }
   int bad_frames() const { return bad_frames_; }
 
-  void SetHandshake(std::string name, wire::Role role);
+  void SetHandshake(std::string name, wire::Role role, uint32_t protocol_minor = 0);
   void SetRoom(Room* room) { room_ = room; }
   // A CreateRoom of this client waits for its map to load.
   bool creating_room() const { return creating_room_; }
@@ -103,6 +104,7 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   std::string peer_;
   std::string name_;
   wire::Role role_ = wire::ROLE_UNSPECIFIED;
+  uint32_t protocol_minor_ = 0;
   bool handshaken_ = false;
   Room* room_ = nullptr;
   bool creating_room_ = false;

@@ -141,7 +141,9 @@ TEST(ServerBatching, AStepsMessagesKeepTheirOrder) {
   // The server queues a step's StepResult and the next Observations and writes them in one go
   // once the handler returns; the order on the wire must stay result first, then observations.
   nettest::TestServer server(nettest::Config({nettest::Room("r", 2)}));
-  Client c(Options("reader"));
+  client::ClientOptions o = Options("reader");
+  o.observations = wire::OBSERVE_PER_DRONE;  // reads the per-drone messages raw
+  Client c(o);
   c.Connect("127.0.0.1", server.port());
   c.Join("r");
   c.Claim(2);
