@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -451,6 +452,37 @@ TEST_F(EvalTest, AScenarioRunsOnlyOnTheMapItNames) {
   EXPECT_NE(wrong.err.find("near-grid9"), std::string::npos) << wrong.err;
   EXPECT_NE(wrong.err.find("near-grid20"), std::string::npos) << wrong.err;
   EXPECT_EQ(Eval("--map near-grid9 --scenario " + file + " --json").exit_code, 0);
+}
+
+// A deployed team trained with the rollout (skylane-learner --plan-depth 1) and flown with every
+// default: the rollout models the other drones as the copies they are, so it has no collision on
+// tasks where modelling them as search drones (the old default) collides. The learner's weights
+// carry "plan_others": "network".
+TEST_F(EvalTest, ADeployedTeamsRolloutModelsTheCopiesByDefault) {
+  const fs::path run = dir_ / "run";
+  const std::string learner = std::string(SKYLANE_BIN_DIR) + "/skylane-learner";
+  ASSERT_EQ(std::system((learner +
+                         " --local --map near-grid9 --drones 3 --rounds 2 --episodes-per-round "
+                         "1500 --seed 5 --plan-depth 1 --no-optimal --out " +
+                         run.string() + " >/dev/null 2>&1")
+                            .c_str()),
+            0);
+  const std::string weights = (run / "marl-sa.weights").string();
+  std::ifstream in(weights, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bytes.find("\"plan_others\":\"network\""), std::string::npos);
+  const std::string common = "--map near-grid9 --policy dqn --weights " + weights +
+                             " --drones 3 --episodes 500 --seed 77 "
+                             "--json -q";
+  const nlohmann::json deployed = Eval(common).LastJson();
+  const nlohmann::json copies = Eval(common + " --plan-others network").LastJson();
+  const nlohmann::json as_search = Eval(common + " --plan-others search").LastJson();
+  const nlohmann::json greedy = Eval(common + " --plan-depth 0").LastJson();
+  EXPECT_EQ(deployed["collision_rate"].get<double>(), 0.0);
+  EXPECT_EQ(deployed["mean_team_cost"], copies["mean_team_cost"]);
+  EXPECT_GT(as_search["collision_rate"].get<double>(), 0.0);  // why the default changed
+  EXPECT_LE(deployed["collision_rate"].get<double>(), greedy["collision_rate"].get<double>());
+  EXPECT_LE(deployed["mean_team_cost"].get<double>(), greedy["mean_team_cost"].get<double>());
 }
 
 }  // namespace

@@ -34,7 +34,9 @@ struct TrainerConfig {
   // it) in a simulated world and flies the one whose rollout, the network greedy from then on,
   // costs the team least. 0 = off. Training itself (the learner's ε-greedy actions) does not plan.
   int plan_depth = 0;
-  PlanOthers plan_others = PlanOthers::kSearch;  // what the other drones fly in the simulation
+  // What the other drones fly in the rollout's simulation, written into the weights: the copies
+  // of the network, as the frozen copies and a deployed team fly (docs/LEARNING.md).
+  PlanOthers plan_others = PlanOthers::kCopies;
   // Learning reward = scale * (team reward - collision_penalty * collisions). 0 = automatic:
   // 10 / (drones * mean shortest-path steps between two nodes), so a typical episode's team cost
   // is ~10 units on every map (and input_skip means the same on every map).

@@ -33,7 +33,7 @@ void AddDqnOptions(CLI::App& app) {
       ->check(CLI::Range(0, kMaxPlanDepth));
   app.add_option("--plan-others", g_plan_others,
                  "dqn: what the other drones fly in that simulation: search or network (default: "
-                 "as the weights file says)")
+                 "what they fly here: search with --dqn-among-search, the network otherwise)")
       ->check(CLI::IsMember({"search", "network"}));
   app.add_flag("--plan-search-base", g_plan_search_base,
                "dqn: each tried action is also rolled out with the drone on the search module; the "
@@ -79,13 +79,17 @@ class DqnAmongOthers : public EpisodePolicies {
 std::unique_ptr<EpisodePolicies> MakeDqn(const PolicyContext& ctx) {
   if (g_weights.empty()) throw std::runtime_error("--policy dqn needs --weights FILE");
   auto dqn = std::make_unique<DqnPolicy>(ReadWeightsFile(g_weights), ctx.paths, g_weights);
-  if (g_plan_depth >= 0 || !g_plan_others.empty() || g_plan_search_base) {
-    PlanConfig plan = dqn->plan();
-    if (g_plan_depth >= 0) plan.depth = g_plan_depth;
-    if (!g_plan_others.empty()) plan.others = ParsePlanOthers(g_plan_others);
-    if (g_plan_search_base) plan.search_base = true;
-    dqn->set_plan(plan);
-  }
+  // The rollout models the other drones as what they fly in this run unless --plan-others says
+  // otherwise: the search module among search drones, the network for a deployed team of copies
+  // (and for --others-weights, whose network the rollout is given). A weights file's own
+  // "plan_others" is what skylane-drone uses, where what the others fly is not known.
+  PlanConfig plan = dqn->plan();
+  if (g_plan_depth >= 0) plan.depth = g_plan_depth;
+  plan.others = !g_plan_others.empty() ? ParsePlanOthers(g_plan_others)
+                : g_among_search       ? PlanOthers::kSearch
+                                       : PlanOthers::kCopies;
+  if (g_plan_search_base) plan.search_base = true;
+  dqn->set_plan(plan);
   if (g_among_search) return std::make_unique<DqnAmongSearch>(std::move(dqn));
   if (!g_others_weights.empty()) {
     const std::string bytes = ReadWeightsFile(g_others_weights);

@@ -122,7 +122,8 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
       ->check(CLI::Range(0, kMaxPlanDepth));
   app.add_option_function<std::string>(
          "--plan-others", [&tc](const std::string& s) { tc.plan_others = ParsePlanOthers(s); },
-         "What the other drones fly in that simulation: search (the default) or network")
+         "What the other drones fly in that simulation, written into the weights: network "
+         "(the default: the copies, as the frozen copies and a deployed team fly) or search")
       ->check(CLI::IsMember({"search", "network"}));
   std::string teacher = "none";
   int teacher_episodes = -1;
