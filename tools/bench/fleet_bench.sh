@@ -49,7 +49,8 @@ run() {
 
 for map in aoba43 near-grid20; do
   for n in 5 10 15 20; do
-    run "$map-$n-search" --map "$map" --policy search --drones "$n" --episodes "$EPISODES" --seed 1
+    run "$map-$n-search" --map "$map" --policy search --search-rule improved --drones "$n" \
+      --episodes "$EPISODES" --seed 1
     run "$map-$n-fleet" --map "$map" --policy search --search-rule fleet --drones "$n" \
       --episodes "$EPISODES" --seed 1
     run "$map-$n-planner" --map "$map" --policy planner --drones "$n" --episodes "$EPISODES" \
@@ -70,8 +71,9 @@ for n in 30 100 300; do
   run "road1000-$n-fleet" --map "$OUT/road1000.json" --policy search --search-rule fleet \
     --drones "$n" --episodes "$road_episodes" --seed 1
 done
-# The default rule simulates every drone for every decision: 30 drones only, fewer episodes.
-run "road1000-30-search" --map "$OUT/road1000.json" --policy search --drones 30 --episodes 2 --seed 1
+# The improved rule simulates every drone for every decision: 30 drones only, fewer episodes.
+run "road1000-30-search" --map "$OUT/road1000.json" --policy search --search-rule improved \
+  --drones 30 --episodes 2 --seed 1
 run "road10000-1000-planner" --map "$OUT/road10000.json" --policy planner --drones 1000 \
   --episodes 1 --seed 1 --planner-ms 0
 

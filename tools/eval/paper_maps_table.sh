@@ -20,7 +20,7 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 for map in near-grid9 aoba18 near-grid20 aoba43; do
   echo "measuring $map ..." >&2
-  "$eval_bin" --map "$root/maps/$map.json" --policy search --drones "$drones" \
+  "$eval_bin" --map "$root/maps/$map.json" --policy search --search-rule improved --drones "$drones" \
     --episodes "$episodes" --seed "$seed" --compare-optimal --json -q | tail -n 1 > "$tmp/$map.search.json"
   "$eval_bin" --map "$root/maps/$map.json" --policy search --search-rule paper --drones "$drones" \
     --episodes "$episodes" --seed "$seed" --json -q | tail -n 1 > "$tmp/$map.paper.json"
