@@ -31,6 +31,8 @@ WindowedPlanner::WindowedPlanner(std::shared_ptr<const ShortestPaths> paths,
   busy_.resize(g.NumNodes());
   flights_.resize(2 * static_cast<size_t>(g.NumEdges()));
   seen_.resize(g.NumNodes());
+  goal_count_.assign(g.NumNodes(), 0);
+  ban_.assign(g.NumNodes(), 0);
 }
 
 void WindowedPlanner::Reset() {
@@ -160,6 +162,30 @@ int WindowedPlanner::EarliestDeparture(NodeId from, NodeId to, int k, int lo, in
 
 WindowedPlanner::Outcome WindowedPlanner::PlanDrone(const DroneState& d, bool idle, int wend,
                                                     TimedPath* out, int* park_until) {
+  if (!idle) return Search(d, false, false, wend, out, park_until);
+  // An idle drone keeps off the busy drones' goals (a drone in a dead end that is some drone's
+  // pick-up would otherwise hold it for ever) and off the nodes it is told to flee (see
+  // FullReplan); when it cannot, anywhere it can wait will do.
+  Outcome o = Search(d, true, true, wend, out, park_until);
+  if (o == Outcome::kInfeasible && ban_active_) o = Search(d, true, false, wend, out, park_until);
+  if (o == Outcome::kInfeasible && ban_active_) {
+    ban_active_ = false;
+    o = Search(d, true, false, wend, out, park_until);
+  }
+  return o;
+}
+
+void WindowedPlanner::CountGoals(const std::vector<DroneState>& drones) {
+  for (NodeId v : counted_goals_) goal_count_[v] = 0;
+  counted_goals_.clear();
+  for (const DroneState& d : drones) {
+    if (d.status != DroneStatus::kActive || d.goal == kNoNode) continue;
+    if (goal_count_[d.goal]++ == 0) counted_goals_.push_back(d.goal);
+  }
+}
+
+WindowedPlanner::Outcome WindowedPlanner::Search(const DroneState& d, bool idle, bool avoid_goals,
+                                                 int wend, TimedPath* out, int* park_until) {
   const Graph& graph = paths_->graph();
   // the committed part: the rest of a flight
   std::vector<Position> prefix;
@@ -228,7 +254,9 @@ WindowedPlanner::Outcome WindowedPlanner::PlanDrone(const DroneState& d, bool id
     const State st = states_[top.index];
     if (int* g = seen_g(st.v, st.lo); g && *g < st.g && st.depart != st.g) continue;  // stale
     const bool parks = st.hi >= std::max(st.g, wend);
-    if ((idle && parks) || (!idle && st.v == goal && parks) || (!idle && st.g >= wend)) {
+    if ((idle && parks && !(avoid_goals && goal_count_[st.v] > 0) &&
+         !(ban_active_ && ban_[st.v] == ban_stamp_)) ||
+        (!idle && st.v == goal && parks) || (!idle && st.g >= wend)) {
       found = top.index;
       break;
     }
@@ -329,6 +357,7 @@ void WindowedPlanner::ReleaseStart(const DroneState& d) {
 
 WindowedPlanner::Outcome WindowedPlanner::FullReplan(const std::vector<DroneState>& drones, int t) {
   const int n = static_cast<int>(drones.size());
+  CountGoals(drones);
   std::vector<int> order;
   std::vector<int> fixed;  // idle drones held as obstacles (make_way off)
   for (int i = 0; i < n; ++i) {
@@ -344,6 +373,7 @@ WindowedPlanner::Outcome WindowedPlanner::FullReplan(const std::vector<DroneStat
   }
   std::vector<TimedPath> paths(n);
   std::vector<int> park(n, 0);
+  std::vector<std::vector<NodeId>> flee(n);  // per idle drone: nodes it may not wait at
   const int wend = options_.window;
   for (int attempt = 0; attempt <= options_.restarts; ++attempt) {
     if (attempt > 0) ++stats_.restarts;
@@ -355,6 +385,15 @@ WindowedPlanner::Outcome WindowedPlanner::FullReplan(const std::vector<DroneStat
     for (size_t j = 0; j < order.size(); ++j) {
       const int i = order[j];
       ReleaseStart(drones[i]);
+      ban_active_ = false;
+      if (!flee[i].empty()) {  // it blocked a drone before: it may not wait where they flew
+        if (++ban_stamp_ == 0) {
+          std::fill(ban_.begin(), ban_.end(), 0);
+          ban_stamp_ = 1;
+        }
+        for (NodeId v : flee[i]) ban_[v] = ban_stamp_;
+        ban_active_ = true;
+      }
       const Outcome o = PlanDrone(drones[i], drones[i].status == DroneStatus::kArrived, wend,
                                   &paths[i], &park[i]);
       if (o == Outcome::kBudget) return o;
@@ -380,6 +419,17 @@ WindowedPlanner::Outcome WindowedPlanner::FullReplan(const std::vector<DroneStat
       return Outcome::kPlanned;
     }
     if (OutOfBudget()) return Outcome::kBudget;
+    // An idle drone that found no place to wait is in the way of the drones planned before it:
+    // it goes first next time, and flees the nodes their paths used (so that it leaves their way
+    // rather than holding it for the window).
+    const int blocker = order[failed];
+    if (drones[blocker].status == DroneStatus::kArrived && flee[blocker].empty()) {
+      for (int j = 0; j < failed; ++j) {
+        for (const Position& p : paths[order[j]].states) {
+          if (!p.OnEdge()) flee[blocker].push_back(p.node);
+        }
+      }
+    }
     std::rotate(order.begin(), order.begin() + failed, order.begin() + failed + 1);
   }
   return Outcome::kInfeasible;
@@ -391,6 +441,7 @@ WindowedPlanner::Outcome WindowedPlanner::PartialReplan(const std::vector<DroneS
   const int dt = t - plan_start_;
   const int wend = full_plan_start_ + options_.window - t;
   if (wend < 1) return Outcome::kInfeasible;
+  CountGoals(drones);
   std::vector<char> is_changed(n, 0);
   for (int i : changed) is_changed[i] = 1;
   ClearTable();
@@ -426,6 +477,7 @@ WindowedPlanner::Outcome WindowedPlanner::PartialReplan(const std::vector<DroneS
       AddBusy(d.pos.node, Interval{0, kBig});
       continue;
     }
+    ban_active_ = false;
     const Outcome o = PlanDrone(d, idle, wend, &fresh[j], &park[j]);
     if (o != Outcome::kPlanned) return o;
     ReservePath(fresh[j], 0, park[j]);

@@ -98,6 +98,11 @@ class WindowedPlanner {
   // Plans drone i from its current state into *out with the table as it is; the window ends at
   // `wend` (relative time). kInfeasible when it has no path.
   Outcome PlanDrone(const DroneState& d, bool idle, int wend, TimedPath* out, int* park_until);
+  // The search: a busy drone to its goal or the window's end; an idle one to the nearest node
+  // where it can wait out the window (avoid_goals: not a busy drone's goal).
+  Outcome Search(const DroneState& d, bool idle, bool avoid_goals, int wend, TimedPath* out,
+                 int* park_until);
+  void CountGoals(const std::vector<DroneState>& drones);  // goal_count_ of the busy drones
   bool OutOfBudget();
   void HoldStart(const DroneState& d);     // reserves a drone's start until it is planned
   void ReleaseStart(const DroneState& d);  // ... and takes that hold back
@@ -140,6 +145,12 @@ class WindowedPlanner {
   std::vector<std::vector<Interval>> flights_;  // per directed edge (2 e + direction): steps
   std::vector<NodeId> touched_nodes_;
   std::vector<int> touched_flights_;
+
+  std::vector<int> goal_count_;  // per node: busy drones heading there
+  std::vector<uint32_t> ban_;    // nodes the idle drone being planned may not wait at (== stamp)
+  uint32_t ban_stamp_ = 0;
+  bool ban_active_ = false;
+  std::vector<NodeId> counted_goals_;
 
   // search scratch
   std::vector<State> states_;
