@@ -49,8 +49,11 @@ def _load_pb2():
 pb = _load_pb2()
 
 PROTOCOL_MAJOR = pb.PROTOCOL_MAJOR
-PROTOCOL_MINOR = 0
+PROTOCOL_MINOR = 4  # swarm observations (docs/PROTOCOL.md section 4a)
 HEADER = struct.Struct(">I")  # 4-byte big-endian payload length
+# How a client asks for its drones' observations (ClaimDrones.observations, minor 4).
+OBSERVATION_MESSAGES = {"per_drone": pb.OBSERVE_PER_DRONE, "swarm": pb.OBSERVE_SWARM,
+                        "swarm_deltas": pb.OBSERVE_SWARM_DELTAS}
 
 
 class SkylaneError(Exception):
@@ -131,6 +134,71 @@ def _drone_dict(view):
     }
 
 
+def _predicted(d):
+    """The view a SwarmObservation delta assumes for a drone it leaves out (skylane.proto): an
+    active drone's cost grows by 1 and, on an edge, its progress (AT the far end once done).
+    Inactive drones keep their dict (shared between the states of two steps)."""
+    if d["status"] != "STATUS_ACTIVE":
+        return d
+    d = dict(d)
+    d["cost"] += 1
+    if d["on_edge"]:
+        d["progress"] += 1
+        if d["progress"] >= d["edge_steps"]:
+            d.update(on_edge=False, node=d["next"], next=-1, progress=0, edge_steps=0)
+    return d
+
+
+class SwarmState:
+    """A client's copy of the swarm (protocol 1.4): kept current by SwarmObservation full frames
+    and deltas. apply(frame) returns False on a gap (a delta that does not follow the last frame
+    applied); the state is then stale until a full frame, which the client asks for with
+    SwarmResync. `drones` is a new list (of _drone_dict dicts) after every frame."""
+
+    def __init__(self):
+        self.valid = False
+        self.seq = 0
+        self.episode = None
+        self.step = -1
+        self.drones = []
+        self.gaps = 0
+        self.frames = 0
+
+    def apply(self, f):
+        if not f.full:
+            if (not self.valid or f.base_seq != self.seq or f.episode != self.episode or
+                    f.num_drones != len(self.drones)):
+                self.valid = False
+                self.gaps += 1
+                return False
+            drones = [_predicted(d) for d in self.drones]
+        else:
+            if f.num_drones != len(f.drones):
+                raise SkylaneError("a full SwarmObservation of %d views for %d drones"
+                                   % (len(f.drones), f.num_drones))
+            drones = [None] * f.num_drones
+        for v in f.drones:
+            if not 0 <= v.drone < len(drones):
+                raise SkylaneError("SwarmObservation: drone %d of %d" % (v.drone, len(drones)))
+            drones[v.drone] = _drone_dict(v)
+        self.drones = drones
+        self.valid = True
+        self.seq, self.episode, self.step = f.seq, f.episode, f.step
+        self.frames += 1
+        return True
+
+
+class _SwarmDroneObservation:
+    """One acting drone of a SwarmObservation, shaped like the Observation message it replaces."""
+
+    __slots__ = ("episode", "step", "drone", "states", "legal")
+
+    def __init__(self, frame, states, acting):
+        self.episode, self.step, self.drone = frame.episode, frame.step, acting.drone
+        self.states = states
+        self.legal = list(acting.legal)
+
+
 def _event_dict(event):
     return {"type": pb.EventType.Name(event.type), "drone": event.drone, "other": event.other,
             "node": event.node, "node2": event.node2}
@@ -153,10 +221,18 @@ class SkylaneParallelEnv:
     metadata = {"name": "skylane_parallel_v1", "render_modes": []}
 
     def __init__(self, host="127.0.0.1", port=7415, room="default", drones=1,
-                 name="python-env", create=None, timeout=30.0, wait=0.0):
+                 name="python-env", create=None, timeout=30.0, wait=0.0,
+                 observation_messages="swarm_deltas"):
         self.host, self.port, self.room, self.num_claim = host, port, room, drones
         self.name, self.create, self.timeout = name, create, timeout
         self.wait = wait  # seconds to retry while the server or the room is not there yet
+        if observation_messages not in OBSERVATION_MESSAGES:
+            raise ValueError("observation_messages: expected one of %s, got %r"
+                             % (sorted(OBSERVATION_MESSAGES), observation_messages))
+        # With a server of minor >= 4: one SwarmObservation per step instead of an Observation
+        # per drone ("per_drone": the old messages). The results are the same.
+        self.observation_messages = observation_messages
+        self.swarm = None         # SwarmState once the server serves swarm observations
         self.conn = None
         self.map = None
         self.num_nodes = 0
@@ -204,6 +280,10 @@ class SkylaneParallelEnv:
             self.neighbors[e.v].append((e.u, e.steps))
         claim = pb.Envelope()
         claim.claim_drones.count = self.num_claim
+        mode = OBSERVATION_MESSAGES[self.observation_messages]
+        if self.welcome.protocol_minor >= 4 and mode != pb.OBSERVE_PER_DRONE:
+            claim.claim_drones.observations = mode
+            self.swarm = SwarmState()
         self.conn.send(claim)
         claimed = self._await("claimed").claimed
         self.possible_agents = ["drone_%d" % d for d in claimed.drones]
@@ -245,6 +325,14 @@ class SkylaneParallelEnv:
 
     # -- observations ---------------------------------------------------------------------
     def _observation(self, msg):
+        if isinstance(msg, _SwarmDroneObservation):
+            mask = [0] * self.num_nodes
+            for v in msg.legal:
+                mask[v] = 1
+            # "drones" is the step's state, one list shared by the agents of this step
+            return {"episode": msg.episode, "step": msg.step, "drone": msg.drone,
+                    "self": dict(msg.states[msg.drone]), "drones": msg.states,
+                    "action_mask": mask}
         me = msg.drones[msg.drone]
         return {
             "episode": msg.episode,
@@ -261,9 +349,47 @@ class SkylaneParallelEnv:
                 "self": _drone_dict(view), "drones": [_drone_dict(v) for v in result.drones],
                 "action_mask": [0] * self.num_nodes}
 
+    def _apply_swarm(self, frame):
+        """Applies a SwarmObservation; on a gap asks for a full frame and returns False."""
+        if self.swarm.apply(frame):
+            self._resync_sent = False
+            return True
+        if not getattr(self, "_resync_sent", False):
+            env = pb.Envelope()
+            env.swarm_resync.SetInParent()
+            self.conn.send(env)
+            self._resync_sent = True
+        return False
+
+    def _swarm_observations(self, frame):
+        return {"drone_%d" % a.drone: _SwarmDroneObservation(frame, self.swarm.drones, a)
+                for a in frame.acting}
+
+    def _next_swarm_frame(self, step):
+        """Reads until a SwarmObservation of this episode at `step` or later is applied."""
+        while True:
+            env = self._next()
+            which = env.WhichOneof("body")
+            if which == "swarm_observation":
+                f = env.swarm_observation
+                if self._apply_swarm(f) and f.episode == self.episode and f.step >= step:
+                    return f
+            elif which in ("step_result", "observation"):
+                pass
+            elif which == "episode_start":
+                raise SkylaneError("episode %d started while waiting for the swarm of episode "
+                                   "%s" % (env.episode_start.episode, self.episode), fatal=False)
+            elif not self._handle_async(env):
+                raise SkylaneError("room closed: %s" % self.closed_reason)
+
     def _collect_observations(self, wanted):
         """Reads until an Observation arrived for every agent in `wanted` (a set)."""
         got = {}
+        if self.swarm is not None:
+            while wanted - set(got):
+                frame = self._next_swarm_frame(self._step)
+                got.update(self._swarm_observations(frame))
+            return got
         while wanted - set(got):
             env = self._next()
             which = env.WhichOneof("body")
@@ -310,9 +436,13 @@ class SkylaneParallelEnv:
                 break
             if which in ("observation", "step_result"):
                 continue
+            if which == "swarm_observation":
+                self._apply_swarm(env.swarm_observation)
+                continue
             if not self._handle_async(env):
                 raise SkylaneError("room closed: %s" % self.closed_reason)
         self.episode = start.episode
+        self._step = 0
         self.task = {"starts": list(start.starts), "goals": list(start.goals)}
         self.agents = list(self.possible_agents)
         self._obs = self._collect_observations(set(self.agents))
@@ -328,7 +458,9 @@ class SkylaneParallelEnv:
             env.action.episode = msg.episode
             env.action.step = msg.step
             env.action.drone = msg.drone
-            env.action.target = int(actions.get(agent, msg.drones[msg.drone].node))
+            node = (msg.states[msg.drone]["node"] if isinstance(msg, _SwarmDroneObservation)
+                    else msg.drones[msg.drone].node)
+            env.action.target = int(actions.get(agent, node))
             batch.append(env)
         self.conn.send_many(batch)  # every drone's action of this step in one write
         # The result of this step.
@@ -341,14 +473,27 @@ class SkylaneParallelEnv:
                 break
             if which in ("observation", "step_result", "episode_start"):
                 continue
+            if which == "swarm_observation":
+                self._apply_swarm(env.swarm_observation)
+                continue
             if not self._handle_async(env):
                 raise SkylaneError("room closed: %s" % self.closed_reason)
         done = result.terminated or result.truncated
+        frame = None
+        if self.swarm is not None:  # the state after the step, and who acts next
+            frame = self._next_swarm_frame(result.step)
+            after = self.swarm.drones
+
+            def status_of(d):
+                return pb.DroneStatus.Value(after[d]["status"])
+        else:
+            def status_of(d):
+                return result.drones[d].status
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
         live = []
         for agent in self.agents:
             d = int(agent.split("_")[1])
-            status = result.drones[d].status
+            status = status_of(d)
             rewards[agent] = result.rewards[d]
             terminations[agent] = result.terminated or status != pb.STATUS_ACTIVE
             truncations[agent] = result.truncated and not terminations[agent]
@@ -364,10 +509,21 @@ class SkylaneParallelEnv:
         self._step = result.step
         if done:
             live = []
-        self._obs = self._collect_observations(set(live)) if live else {}
+        if frame is not None:
+            got = self._swarm_observations(frame) if live else {}
+            self._obs = {a: got[a] for a in live if a in got}
+            if set(self._obs) != set(live):
+                self._obs.update(self._collect_observations(set(live) - set(self._obs)))
+        else:
+            self._obs = self._collect_observations(set(live)) if live else {}
         for agent in self.agents:
             if agent in self._obs:
                 observations[agent] = self._observation(self._obs[agent])
+            elif frame is not None:
+                d = int(agent.split("_")[1])
+                observations[agent] = {"episode": result.episode, "step": result.step,
+                                       "drone": d, "self": dict(after[d]), "drones": after,
+                                       "action_mask": [0] * self.num_nodes}
             else:
                 observations[agent] = self._final_observation(result, int(agent.split("_")[1]))
         self.agents = live

@@ -1,8 +1,11 @@
 // skylane-bench-net: what the network costs. Starts a skylane-server child process on loopback
 // (port 0), then (1) the same 3-drone search episodes in process and over the server with 3
-// clients, and (2) one room of 100 search drones over 10 clients: actions/s, step period
-// percentiles, the server's CPU (from /proc/PID/stat). Bounded: a fixed number of episodes and a
-// wall-clock guard. Prints one JSON object per figure (and appends them to --jsonl).
+// clients, and (2) one room of 100 search drones over 10 clients (--big-drones, --big-clients):
+// actions/s, step period percentiles, the server's CPU (from /proc/PID/stat) and the clients'
+// (this process). --observations picks the messages the clients ask for (protocol 1.4: swarm
+// observations, with deltas by default; per_drone = an Observation per drone, as before 1.4).
+// Bounded: a fixed number of episodes and a wall-clock guard. Prints one JSON object per figure
+// (and appends them to --jsonl).
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -145,10 +148,12 @@ struct DroneClientStats {
 // client, so that the server and the protocol are what is measured).
 void RunDroneClient(uint16_t port, const std::string& room_name, int count, bool record,
                     bool search, const std::atomic<bool>& stop, DroneClientStats* stats,
-                    int busy_poll_us = 0) {
+                    int busy_poll_us, wire::ObservationMode observations) {
   try {
     client::ClientOptions o;
     o.name = "bench-drone";
+    o.observations = observations;
+    o.step_result_drones = false;  // the bench reads no drone of a StepResult
     o.busy_poll = std::chrono::microseconds(busy_poll_us);
     o.should_stop = [&] { return stop.load(); };
     client::Client c(o);
@@ -284,8 +289,10 @@ int main(int argc, char** argv) {
   using namespace skylane;
   using namespace skylane::bench;
   CLI::App app{"skylane-bench-net: network cost over loopback (starts its own skylane-server)"};
-  std::string server_bin, jsonl, map3 = "aoba43";
-  int episodes = 200, quick = 0, big_seconds = 10, busy_poll_us = 50;
+  std::string server_bin, jsonl, map3 = "aoba43", observations = "swarm_deltas",
+                                 big_runs = "wait,search";
+  int episodes = 200, quick = 0, big_seconds = 10, busy_poll_us = 50, big_drones = 100,
+      big_clients = 10, big_nodes = 1000, skip_small = 0;
   app.add_option("--server", server_bin, "skylane-server binary (default: beside this one)");
   app.add_option("--map", map3, "map of the 3-drone room (default aoba43)");
   app.add_option("--episodes", episodes, "episodes of the 3-drone comparison")
@@ -295,12 +302,27 @@ int main(int argc, char** argv) {
                  "busy-poll window of the server and clients in the busy-polling runs")
       ->check(CLI::PositiveNumber);
   app.add_option("--quick", quick, "1 = short run");
+  app.add_option("--observations", observations,
+                 "messages the clients ask for: swarm_deltas (default), swarm, per_drone")
+      ->check(CLI::IsMember({"swarm_deltas", "swarm", "per_drone"}));
+  app.add_option("--big-drones", big_drones, "drones of the big room (default 100)")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--big-clients", big_clients, "clients flying the big room (default 10)")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--big-nodes", big_nodes, "nodes of the big room's road map (default 1000)")
+      ->check(CLI::Range(10, 1000000));
+  app.add_option("--big-runs", big_runs,
+                 "big-room runs, comma-separated: wait (clients that only wait), search");
+  app.add_option("--skip-small", skip_small, "1 = skip the loopback floor and 3-drone figures");
   app.add_option("--jsonl", jsonl, "append the figures to this file");
   CLI11_PARSE(app, argc, argv);
   if (quick) {
     episodes = std::min(episodes, 30);
     big_seconds = std::min(big_seconds, 3);
   }
+  const wire::ObservationMode mode = observations == "per_drone" ? wire::OBSERVE_PER_DRONE
+                                     : observations == "swarm"   ? wire::OBSERVE_SWARM
+                                                                 : wire::OBSERVE_SWARM_DELTAS;
   if (server_bin.empty()) {
     server_bin =
         (fs::path(fs::canonical("/proc/self/exe")).parent_path() / "skylane-server").string();
@@ -320,15 +342,18 @@ int main(int argc, char** argv) {
   }
   GenerateOptions go;
   go.kind = MapKind::kRoad;
-  go.nodes = 1000;
+  go.nodes = big_nodes;
   go.seed = 7;
   Map big = GenerateMap(go);
-  big.name = "bench-road1000";
-  SaveMap(big, (dir / "bench-road1000.json").string());
-  const int big_drones = 100, big_clients = 10;
+  const std::string big_map = "bench-road" + std::to_string(big_nodes);
+  big.name = big_map;
+  SaveMap(big, (dir / (big_map + ".json")).string());
   nlohmann::json config = {
       {"maps_dir", dir.string()},
-      {"limits", {{"max_drones_per_room", 128}, {"step_timeout_ms", 5000}}},
+      {"limits",
+       {{"max_drones_per_room", std::max(128, big_drones)},
+        {"step_timeout_ms", 5000},
+        {"max_connections", std::max(64, big_clients + 8)}}},
       {"rooms",
        {{{"name", "r3"}, {"map", map3}, {"num_drones", 3}, {"seed", 1}, {"max_episodes", episodes}},
         {{"name", "r3one"},
@@ -337,12 +362,12 @@ int main(int argc, char** argv) {
          {"seed", 1},
          {"max_episodes", episodes}},
         {{"name", "r100w"},
-         {"map", "bench-road1000"},
+         {"map", big_map},
          {"num_drones", big_drones},
          {"seed", 1},
          {"on_collision", "remove_drones"}},
         {{"name", "r100s"},
-         {"map", "bench-road1000"},
+         {"map", big_map},
          {"num_drones", big_drones},
          {"seed", 1},
          {"on_collision", "remove_drones"}}}}};
@@ -354,6 +379,7 @@ int main(int argc, char** argv) {
 
     // 0. The loopback floor on this machine.
     for (const bool spin : {false, true}) {
+      if (skip_small) break;
       const Percentiles pp = Summarise(LoopbackPingPong(quick ? 2000 : 10000, spin));
       emit({{"figure", "loopback TCP ping-pong (floor)"},
             {"busy_poll", spin},
@@ -377,6 +403,7 @@ int main(int argc, char** argv) {
     busy_config["rooms"] = nlohmann::json::array({config["rooms"][0], config["rooms"][1]});
     std::ofstream(dir / "server-busy.json") << busy_config.dump(2);
     for (const int busy : {0, busy_poll_us}) {
+      if (skip_small) break;
       std::unique_ptr<ServerProcess> busy_server;
       if (busy > 0) {
         busy_server = std::make_unique<ServerProcess>(
@@ -394,7 +421,7 @@ int main(int argc, char** argv) {
           std::vector<std::thread> th;
           for (int i = 0; i < clients; ++i) {
             th.emplace_back(RunDroneClient, srv.port(), room_name, 3 / clients, i == 0, true,
-                            std::cref(stop), &st[i], busy);
+                            std::cref(stop), &st[i], busy, mode);
           }
           std::thread guard([&] {
             for (int i = 0; i < 1200 && !stop; ++i)
@@ -414,6 +441,7 @@ int main(int argc, char** argv) {
         const Percentiles np = Summarise(st[0].step_periods_us);
         const int64_t net_episodes = st[0].episodes;
         emit({{"figure", "3-drone search episodes, " + map3},
+              {"observations", observations},
               {"clients", clients},
               {"drones_per_client", 3 / clients},
               {"busy_poll_us", busy},
@@ -435,6 +463,7 @@ int main(int argc, char** argv) {
     // 2. 100 drones over 10 clients on a 1,000-node road map, for big_seconds each: clients that
     // only wait (the server's and the protocol's throughput), then search drones.
     for (const bool search : {false, true}) {
+      if (big_runs.find(search ? "search" : "wait") == std::string::npos) continue;
       const std::string room_name = search ? "r100s" : "r100w";
       std::vector<DroneClientStats> bs(big_clients);
       std::atomic<bool> stop_big{false};
@@ -444,8 +473,9 @@ int main(int argc, char** argv) {
       {
         std::vector<std::thread> th;
         for (int i = 0; i < big_clients; ++i) {
-          th.emplace_back(RunDroneClient, server.port(), room_name, big_drones / big_clients,
-                          i == 0, search, std::cref(stop_big), &bs[i], 0);
+          th.emplace_back(RunDroneClient, server.port(), room_name,
+                          big_drones / big_clients + (i < big_drones % big_clients ? 1 : 0), i == 0,
+                          search, std::cref(stop_big), &bs[i], 0, mode);
         }
         std::this_thread::sleep_for(std::chrono::seconds(big_seconds));
         stop_big = true;
@@ -460,8 +490,10 @@ int main(int argc, char** argv) {
         if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
       }
       const Percentiles bp = Summarise(bs[0].step_periods_us);
-      emit({{"figure", std::string("100 drones over 10 clients, road1000, ") +
+      emit({{"figure", std::to_string(big_drones) + " drones over " + std::to_string(big_clients) +
+                           " clients, road" + std::to_string(big_nodes) + ", " +
                            (search ? "search drones" : "waiting drones")},
+            {"observations", observations},
             {"actions_per_s", actions / big_s},
             {"steps", bp.n + 1},
             {"step_us_median", bp.median},

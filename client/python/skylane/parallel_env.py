@@ -35,13 +35,17 @@ class ParallelEnv:
     def __init__(self, map=None, drones=3, max_steps=0, vanish_at_goal=True,
                  on_collision="end_episode", observation="features", seed=1, render_mode=None,
                  server=None, room="default", create=False, max_episodes=0,
-                 name="skylane-python", timeout=30.0, wait=0.0):
+                 name="skylane-python", timeout=30.0, wait=0.0,
+                 observation_messages="swarm_deltas"):
         """In process: `map` (a shipped name or a file; default near-grid9), `drones`, the world
         rules (max_steps 0 = the map's default) and the observation kind.
 
         Behind a server: server="host:port" and room=NAME; `drones` is how many of the room's
         drones this env claims. create=True creates the room with `map`, the room's drone count
-        `drones`, the rules and `max_episodes` (0 = unlimited) first.
+        `drones`, the rules and `max_episodes` (0 = unlimited) first. observation_messages: what
+        the server sends (protocol 1.4): "swarm_deltas" (default), "swarm" (one SwarmObservation
+        per step, full) or "per_drone" (an Observation per drone, as servers before 1.4); the
+        results are the same.
         """
         if render_mode not in (None, "rgb_array"):
             raise ValueError("render_mode: unknown value %r (expected None or 'rgb_array')"
@@ -61,7 +65,7 @@ class ParallelEnv:
         else:
             self._net = _NetworkBackend(server, room, int(drones), create, map, max_steps,
                                         vanish_at_goal, on_collision, max_episodes, name,
-                                        timeout, wait, observation, seed)
+                                        timeout, wait, observation, seed, observation_messages)
             self._possible = None
             self._obs_size = None
         self._spaces = {}
@@ -157,7 +161,8 @@ class _NetworkBackend:
     """The drones this env claims in a skylane-server room, with in-process observations."""
 
     def __init__(self, server, room, drones, create, map, max_steps, vanish_at_goal,
-                 on_collision, max_episodes, name, timeout, wait, observation, seed):
+                 on_collision, max_episodes, name, timeout, wait, observation, seed,
+                 observation_messages="swarm_deltas"):
         host, _, port = str(server).rpartition(":")
         if not host or not port.isdigit():
             raise ValueError("server: expected host:port, got %r" % (server,))
@@ -171,7 +176,7 @@ class _NetworkBackend:
                       "on_collision": on_collision, "max_episodes": int(max_episodes)}
         self.client = skylane_client.SkylaneParallelEnv(
             host=host, port=int(port), room=room, drones=drones, name=name, create=config,
-            timeout=timeout, wait=wait)
+            timeout=timeout, wait=wait, observation_messages=observation_messages)
         self.create = config
         self.observation = observation
         self.seed = seed
@@ -214,11 +219,17 @@ class _NetworkBackend:
 
     def _convert(self, observations, masks_from_wire):
         out, infos = {}, {}
+        encoded_by_state = {}  # agents of one SwarmObservation share their drones list
         for agent, obs in observations.items():
-            states = np.array([[d["node"], d["next"], d["progress"], d["edge_steps"], d["goal"],
-                                _STATUS[d["status"]], d["start"]] for d in obs["drones"]], dtype=np.int32)
+            key = (id(obs["drones"]), obs["step"])
+            if key not in encoded_by_state:
+                states = np.array([[d["node"], d["next"], d["progress"], d["edge_steps"],
+                                    d["goal"], _STATUS[d["status"]], d["start"]]
+                                   for d in obs["drones"]], dtype=np.int32)
+                encoded_by_state[key] = (states, self.encoder.encode(self.map, states,
+                                                                     obs["step"]))
+            states, (encoded, masks) = encoded_by_state[key]
             self.states = states
-            encoded, masks = self.encoder.encode(self.map, states, obs["step"])
             index = obs["drone"]
             out[agent] = encoded[index]
             mask = np.asarray(obs["action_mask"], dtype=np.int8)

@@ -1,4 +1,5 @@
-"""RemoteDrpEnv: the drop-in's interface flying a DRP room of a skylane-server (protocol 1.2).
+"""RemoteDrpEnv: the drop-in's interface flying a DRP room of a skylane-server (protocol 1.2; with a
+server of 1.4 one SwarmObservation per step instead of an Observation per drone).
 
 skylane.drp.make(id, server="host:port", room=NAME, ...) creates the room (rules drp, the map,
 the drones, the collision mode, the time limit, the fixed starts and goals; empty arrays let the
@@ -25,8 +26,13 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
 
     def __init__(self, agent_num, speed, start_ori_array, goal_array, visu_delay,
                  state_repre_flag, time_limit, collision, map_name="map_3x3", reward_list=None,
-                 server=None, room=None, timeout=30.0, maps_dir=None):
+                 server=None, room=None, timeout=30.0, maps_dir=None,
+                 observation_messages="swarm"):
         del maps_dir  # the server's maps
+        if observation_messages not in ("swarm", "per_drone"):
+            raise ValueError(f"observation_messages: expected 'swarm' or 'per_drone', got "
+                             f"{observation_messages!r}")
+        self._swarm = observation_messages == "swarm"  # once the server offers minor 4
         reward_list = checked_arguments(state_repre_flag, collision, reward_list)
         if speed != 5 or reward_list != DEFAULT_REWARDS:
             raise ValueError("a DRP room of a skylane-server flies at speed 5 with the default "
@@ -64,11 +70,12 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
         self._conn = self._client.Connection(host, port, timeout)
         hello = pb.Envelope()
         hello.hello.protocol_major = pb.PROTOCOL_MAJOR
-        hello.hello.protocol_minor = 2
+        hello.hello.protocol_minor = 4
         hello.hello.client_name = "skylane.drp"
         hello.hello.role = pb.ROLE_DRONE
         self._conn.send(hello)
-        self._await("welcome")
+        welcome = self._await("welcome").welcome
+        self._swarm = self._swarm and welcome.protocol_minor >= 4
         env = pb.Envelope()
         c = env.create_room.config
         c.name = self.room
@@ -89,6 +96,8 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
         self._graph = None
         claim = pb.Envelope()
         claim.claim_drones.count = self.agent_num
+        if self._swarm:  # full frames: a DRP room sends no deltas
+            claim.claim_drones.observations = pb.OBSERVE_SWARM
         self._conn.send(claim)
         claimed = self._await("claimed").claimed
         if len(claimed.drones) != self.agent_num:
@@ -116,6 +125,24 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
     def _next(self):
         return self._pending.pop(0) if self._pending else self._conn.recv()
 
+    def _frame(self, step):
+        """Reads until this episode's SwarmObservation of `step`; returns it."""
+        while True:
+            env = self._next()
+            which = env.WhichOneof("body")
+            if which == "swarm_observation":
+                f = env.swarm_observation
+                if f.episode == self._episode and f.step == step:
+                    return f
+            elif which not in ("observation", "step_result"):
+                self._check(env)
+
+    def _take_frame(self, frame):
+        """The views, joint observation and acting drones of a SwarmObservation (always full)."""
+        self._views = list(frame.drones)
+        self._obs_rows = self._rows(frame.drp_obs)
+        return {a.drone: (frame.episode, frame.step) for a in frame.acting}
+
     def _observations(self):
         """Reads this step's Observations (one per drone that must act); returns them."""
         wanted = {i for i, v in enumerate(self._views)
@@ -126,7 +153,7 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
             if env.WhichOneof("body") == "observation":
                 o = env.observation
                 if o.episode == self._episode and o.step == self._step:
-                    got[o.drone] = o
+                    got[o.drone] = (o.episode, o.step)
             else:
                 self._check(env)
         return got
@@ -153,6 +180,9 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
         self.episode_account += 1
         self._wait = np.zeros(self.agent_num)
         self._distance = np.zeros(self.agent_num)
+        if self._swarm:
+            self._acting = self._take_frame(self._frame(0))
+            return self._obs_rows.copy()
         # Every drone acts at step 0: the first Observation carries the joint observation.
         self._views = [None] * self.agent_num
         got = {}
@@ -163,7 +193,7 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
                 got[env.observation.drone] = env.observation
             else:
                 self._check(env)
-        self._acting = got
+        self._acting = {d: (o.episode, o.step) for d, o in got.items()}
         first = got[min(got)]
         self._views = list(first.drones)
         self._obs_rows = self._rows(first.drp_obs)
@@ -177,10 +207,10 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
             raise IndexError(f"step: {len(joint_action)} actions for {self.agent_num} drones")
         pb = self._pb
         batch = []
-        for d, o in sorted(self._acting.items()):
+        for d, (episode, step) in sorted(self._acting.items()):
             env = pb.Envelope()
-            env.action.episode = o.episode
-            env.action.step = o.step
+            env.action.episode = episode
+            env.action.step = step
             env.action.drone = d
             env.action.target = _node(joint_action[d], self.n_nodes)
             batch.append(env)
@@ -192,12 +222,16 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
                     env.step_result.step == self._step + 1:
                 result = env.step_result
                 break
-            if env.WhichOneof("body") not in ("observation", "step_result"):
+            if env.WhichOneof("body") not in ("observation", "step_result",
+                                              "swarm_observation"):
                 self._check(env)
         before = self._views
-        self._views = list(result.drones)
         self._step = result.step
-        self._obs_rows = self._rows(result.drp_obs)
+        if self._swarm:  # the state after the step and who acts next, in one frame
+            acting = self._take_frame(self._frame(result.step))
+        else:
+            self._views = list(result.drones)
+            self._obs_rows = self._rows(result.drp_obs)
         int_rewards = all(isinstance(v, int) for v in self.reward_list.values())
         rewards = [int(r) if int_rewards and float(r).is_integer() else float(r)
                    for r in result.rewards]
@@ -219,6 +253,8 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
                 "result": ("goal" if goal else "collision" if info["collision"]
                            else "timeup" if info["timeup"] else "exception"),
                 "termination_time": result.step, "distance_from_start": self._distance}
+        elif self._swarm:
+            self._acting = acting
         else:
             self._acting = self._observations()
         return self._obs_rows.copy(), rewards, dones, info
