@@ -404,7 +404,9 @@ void HttpServer::OnRoomEpisodeStart(const Room& room, uint64_t episode, const Ta
   feed.episode_bytes = 0;
   feed.episode_complete = true;
   for (auto& v : feed.viewers) v.waiting = false;
-  Publish(feed, ReplayEpisodeLine(static_cast<int64_t>(episode), task), true);
+  // The world's own episode line: a lifelong room's carries its orders (the world is reset).
+  (void)task;
+  Publish(feed, ReplayEpisodeLine(static_cast<int64_t>(episode), room.world()), true);
 }
 
 void HttpServer::OnRoomStep(const Room& room, const std::vector<NodeId>& applied,

@@ -51,7 +51,8 @@ void RoomRecorder::Finish(const Room& room) {
 
 void RoomRecorder::OnRoomEpisodeStart(const Room& room, uint64_t episode, const Task& task) {
   if (closed_) return;
-  writer_.BeginEpisode(static_cast<int64_t>(episode), task);
+  (void)task;  // the world is reset: its episode line carries a lifelong room's orders too
+  writer_.BeginEpisode(static_cast<int64_t>(episode), room.world());
   open_ = true;
   if (!Charge()) Finish(room);
 }

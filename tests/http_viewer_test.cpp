@@ -279,6 +279,55 @@ TEST(HttpViewer, DrpRoomIsStreamedAndRecorded) {
   std::filesystem::remove_all(dir);
 }
 
+// A lifelong room streams and records its orders: the episode line carries the episode's orders
+// (from the reset world), every step its order events, and the recording checks by re-flying
+// each episode from its orders.
+TEST(HttpViewer, LifelongRoomIsStreamedAndRecordedWithItsOrders) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("skylane-http-lifelong-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  server::RoomSpec spec = Spec("l", "aoba18", 3);
+  spec.lifelong = true;
+  spec.order_rate = 150;
+  spec.max_steps = 120;  // the horizon
+  auto config = nettest::Config({spec});
+  config.http.replay_dir = dir.string();
+  auto server = std::make_unique<HttpTestServer>(config);
+  WsViewer viewer(server->http_port(), "l");
+  const json header = viewer.Next();
+  EXPECT_EQ(header["mode"], "lifelong");
+  viewer.Send(R"({"record": 2})");
+  const json answer = viewer.Next();
+  ASSERT_TRUE(answer.contains("recording")) << answer.dump();
+  std::thread fly([&] { EXPECT_EQ(nettest::GoodClientFlies(server->port(), "l", 3, 2), 2); });
+  int episodes = 0, steps_with_orders = 0;
+  size_t orders = 0;
+  while (episodes < 2) {
+    const json m = viewer.Next();
+    ASSERT_FALSE(m.is_null()) << "stream ended after " << episodes << " episodes";
+    if (m.contains("episode")) {
+      ASSERT_TRUE(m.contains("orders") && m.contains("start_orders")) << m.dump();
+      orders += m["orders"].size();
+    } else if (m.contains("t")) {
+      ASSERT_TRUE(m.contains("orders")) << m.dump();
+      if (!m["orders"].empty()) ++steps_with_orders;
+    } else if (m.contains("end")) {
+      ++episodes;
+    }
+  }
+  fly.join();
+  EXPECT_GT(orders, 0u);
+  EXPECT_GT(steps_with_orders, 0);
+  server.reset();
+  const Replay replay = ReadReplay((dir / answer["recording"].get<std::string>()).string());
+  ASSERT_EQ(replay.episodes.size(), 2u);
+  EXPECT_TRUE(replay.header.lifelong);
+  EXPECT_FALSE(replay.episodes[0].orders.empty());
+  const ReplayCheck check = CheckReplay(replay);
+  EXPECT_TRUE(check.ok()) << check.first_diff;
+  std::filesystem::remove_all(dir);
+}
+
 // The resident memory of this process (kB), from /proc/self/status.
 long ResidentKb() {
   std::ifstream in("/proc/self/status");

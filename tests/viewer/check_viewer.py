@@ -118,6 +118,47 @@ if chromium:
         print("   DRP viewer status:", d)
         expect(d.get("errors") == "0" and d.get("rules") == "drp" and d.get("drawn") == "2",
                "viewer: a DRP recording plays, 2 drones drawn")
+    # A lifelong recording: the orders, each drone's current order and the deliveries chart. The
+    # page's counts at a time must equal those counted here from the file's order events (the
+    # reset's at time 0, a step's at its t) and, at the end, the eval's own summary.
+    ll = work / "lifelong.jsonl"
+    r = run(bin_dir / "skylane-eval", "--map", "aoba43", "--mode", "lifelong", "--policy",
+            "search", "--drones", "10", "--horizon", "1500", "--order-rate", "40", "--episodes",
+            "1", "--seed", "3", "--record", ll, "--quiet", "--json")
+    expect(r.returncode == 0 and ll.exists(), "skylane-eval --mode lifelong --record")
+    if ll.exists():
+        summary = json.loads(r.stdout.strip().splitlines()[-1])
+        rows = [json.loads(x) for x in ll.read_text().splitlines()]
+        start = next(x for x in rows if "episode" in x)
+        steps = [x for x in rows if "t" in x]
+
+        def counted(k):  # (arrived, delivered, open, carried) at time k
+            events = [(0, e) for e in start["start_orders"]]
+            events += [(x["t"], e) for x in steps if x["t"] <= k for e in x["orders"]]
+            done = {e[1] for _, e in events if e[0] in ("delivered", "dropped")}
+            arrived = sum(1 for o in start["orders"] if o[0] <= k)
+            delivered = sum(1 for _, e in events if e[0] == "delivered")
+            owner = {}
+            for _, e in events:
+                if e[0] == "assigned" and e[1] not in done:
+                    owner[e[1]] = e[2]
+            return arrived, delivered, arrived - len(done), len(owner)
+
+        for k in (900, 1500):
+            v = status(f"{page}?replay={ll.as_uri()}&play=0&t={k}")
+            print(f"   lifelong viewer status at t={k}:", v)
+            got = tuple(int(v.get(f, "-1")) for f in
+                        ("orders-arrived", "deliveries", "orders-open", "carrying"))
+            expect(v.get("errors") == "0" and v.get("lifelong") == "1"
+                   and got == counted(k) and int(v.get("chart-points", "0")) > 0,
+                   f"viewer: lifelong counts at t={k} {got} = the file's {counted(k)}, chart drawn")
+        expect(int(v.get("deliveries", "-1")) == summary["deliveries"]
+               and abs(float(v.get("mean-service", "-1")) - summary["mean_service_steps"]) < 0.01,
+               "viewer: deliveries and mean service at the end = skylane-eval's summary")
+        shot3 = work / "viewer-lifelong.png"
+        run(*base, "--window-size=1400,900", f"--screenshot={shot3}",
+            f"{page}?replay={ll.as_uri()}&play=0&t=900")
+        expect(shot3.exists() and shot3.stat().st_size > 10000, f"viewer: screenshot {shot3}")
     missing = status(f"{page}?replay={(work / 'nope.jsonl').as_uri()}")
     expect(missing.get("errors") == "1", "viewer: a missing replay is reported")
     # Two replays side by side on the same seed: search against the optimum, same episode.

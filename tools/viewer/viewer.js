@@ -1,5 +1,7 @@
 // skylane viewer: reads a skylane.replay.v1 file (JSON lines: header, then per episode a start
-// line, one line per step and an end line; docs/REPLAY.md) and plays it on a canvas.
+// line, one line per step and an end line; docs/REPLAY.md) and plays it on a canvas. A lifelong
+// file (header "mode": "lifelong") also shows its orders, each drone's current order and a
+// deliveries and service-time chart in place of the time-distance strip.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
@@ -31,12 +33,19 @@ function parseReplay(text) {
   let open = null;
   for (let i = 1; i < lines.length; ++i) {
     const j = JSON.parse(lines[i]);
-    if ("episode" in j) { open = { episode: j.episode, starts: j.starts, goals: j.goals, steps: [], end: null }; episodes.push(open); }
+    if ("episode" in j) { open = episodeOf(j); episodes.push(open); }
     else if ("t" in j) { if (!open) throw new Error(`line ${i + 1}: step outside an episode`); open.steps.push(j); }
     else if ("end" in j) { if (open) open.end = j; open = null; }
   }
   return { header, episodes };
 }
+
+// An episode from its start line (a lifelong one keeps its orders and the reset's order events).
+function episodeOf(j) {
+  return { episode: j.episode, starts: j.starts, goals: j.goals, steps: [], end: null,
+    orders: j.orders || null, startOrders: j.start_orders || [] };
+}
+const isLifelong = () => replay && replay.header.mode === "lifelong";
 
 function load(text, name) {
   replay = parseReplay(text);
@@ -98,11 +107,71 @@ function loadCompared(text, name) {
 
 function summary() {
   const end = ep.end || {};
-  $("summary").textContent =
+  let text =
     `map ${replay.header.map} (${replay.header.nodes.length} nodes)\n` +
     `policy ${replay.header.policy}, seed ${replay.header.seed}\n` +
-    `${ep.starts.length} drones, ${ep.steps.length} steps${live && !ep.end ? " so far" : ""}\n` +
-    `team cost ${end.team_cost ?? "?"}${end.truncated ? ", step limit" : ""}${end.aborted ? ", aborted" : ""}`;
+    `${ep.starts.length} drones, ${ep.steps.length} steps${live && !ep.end ? " so far" : ""}\n`;
+  if (isLifelong() && ep.orders) {
+    const k = Math.min(Math.floor(t), ep.steps.length), o = ordersAt(k);
+    text += `orders: ${o.arrived} arrived, ${o.delivered} delivered, ${o.open} open\n` +
+      `service (arrival to drop-off): mean ${o.meanService.toFixed(1)}, p95 ${o.p95Service} steps\n` +
+      `deliveries per 1,000 steps: ${o.arrived ? (1000 * o.delivered / Math.max(1, k)).toFixed(1) : "0"} so far` +
+      `${replay.header.collisions === false ? "\n(collisions off: the free-flow ceiling)" : ""}`;
+  } else {
+    text += `team cost ${end.team_cost ?? "?"}${end.truncated ? ", step limit" : ""}${end.aborted ? ", aborted" : ""}`;
+  }
+  $("summary").textContent = text;
+}
+
+// Lifelong episodes: every order's story from the order events (docs/REPLAY.md): the reset's
+// events happen at time 0, a step's at its time t (assignments made after the step included).
+// Per episode and length (a live episode grows), computed once.
+function orderIndex() {
+  if (ep._orders && ep._orders.length === ep.steps.length) return ep._orders;
+  const n = ep.orders ? ep.orders.length : 0;
+  const info = [];
+  for (let o = 0; o < n; ++o) {
+    const [arrival, pickup, dropoff, deadline] = ep.orders[o];
+    info.push({ arrival, pickup, dropoff, deadline, assigned: [], picked: -1, delivered: -1, dropped: -1 });
+  }
+  const apply = (events, time) => {
+    for (const [kind, o, drone] of events) {
+      const x = info[o];
+      if (!x) continue;
+      if (kind === "assigned") x.assigned.push([time, drone]);
+      else if (kind === "picked_up") x.picked = time;
+      else if (kind === "delivered") x.delivered = time;
+      else if (kind === "dropped") x.dropped = time;
+    }
+  };
+  apply(ep.startOrders || [], 0);
+  ep.steps.forEach((st, q) => apply(st.orders || [], q + 1));
+  const deliveries = info.filter((x) => x.delivered >= 0).map((x) => [x.delivered, x.delivered - x.arrival])
+    .sort((a, b) => a[0] - b[0]);
+  ep._orders = { length: ep.steps.length, info, deliveries };
+  return ep._orders;
+}
+
+// The orders at time k: counts, service times so far, and per drone its current order.
+function ordersAt(k) {
+  const { info, deliveries } = orderIndex();
+  let arrived = 0, open = 0;
+  const current = new Map();  // drone -> order
+  const waiting = [];         // open orders no drone has yet
+  info.forEach((x, o) => {
+    if (x.arrival > k) return;
+    ++arrived;
+    const done = (x.delivered >= 0 && x.delivered <= k) || (x.dropped >= 0 && x.dropped <= k);
+    if (done) return;
+    ++open;
+    let drone = -1;
+    for (const [time, d] of x.assigned) if (time <= k) drone = d;
+    if (drone >= 0) current.set(drone, o); else waiting.push(o);
+  });
+  const service = deliveries.filter((d) => d[0] <= k).map((d) => d[1]).sort((a, b) => a - b);
+  const meanService = service.length ? service.reduce((a, b) => a + b, 0) / service.length : 0;
+  const p95Service = service.length ? service[Math.min(service.length - 1, Math.floor(0.95 * service.length))] : 0;
+  return { arrived, open, delivered: service.length, current, waiting, meanService, p95Service };
 }
 
 function caption(rep, e) {
@@ -206,6 +275,9 @@ function episodeIndex() {
       if (e[0] === "vertex_collision" || e[0] === "edge_collision") collisions.push([q, e]);
       events.push([q, `t${q + 1} ${e[0]} drone ${e[1]}${e[2] >= 0 ? " & " + e[2] : ""} @${e[3]}`]);
     }
+    for (const [kind, o, d, node] of st.orders || []) {  // lifelong: what happened to orders
+      events.push([q, `t${q + 1} order ${o} ${kind.replace("_", " ")} drone ${d} @${node}`]);
+    }
   });
   ep._index = { length: ep.steps.length, collisions, events };
   return ep._index;
@@ -234,10 +306,20 @@ function drawMap(c, at) {
   }
   const n = ep.starts.length;
   const r = n > 200 ? 2.5 : 6;
-  for (let i = 0; i < n; ++i) {  // goals
-    const gq = nodes[ep.goals[i]];
-    g.strokeStyle = color(i); g.lineWidth = 2;
-    g.strokeRect(view.X(gq[0]) - r - 3, view.Y(gq[1]) - r - 3, 2 * r + 6, 2 * r + 6);
+  const lifelong = isLifelong() && ep.orders;
+  const orders = lifelong ? ordersAt(Math.min(k0, ep.steps.length)) : null;
+  if (lifelong) {  // open orders nobody has yet: an orange diamond at the pick-up
+    g.fillStyle = "#f0a020"; g.strokeStyle = "#8a5a00"; g.lineWidth = 1;
+    for (const o of orders.waiting) {
+      const p = nodes[ep.orders[o][1]], x = view.X(p[0]), y = view.Y(p[1]), d = r + 2;
+      g.beginPath(); g.moveTo(x, y - d); g.lineTo(x + d, y); g.lineTo(x, y + d); g.lineTo(x - d, y); g.closePath(); g.fill(); g.stroke();
+    }
+  } else {
+    for (let i = 0; i < n; ++i) {  // goals
+      const gq = nodes[ep.goals[i]];
+      g.strokeStyle = color(i); g.lineWidth = 2;
+      g.strokeRect(view.X(gq[0]) - r - 3, view.Y(gq[1]) - r - 3, 2 * r + 6, 2 * r + 6);
+    }
   }
   // Collision markers up to now.
   for (const [k, e] of episodeIndex().collisions) {
@@ -253,6 +335,17 @@ function drawMap(c, at) {
     if (gone(s0) && k0 > 0) continue;
     const [x0, y0] = placeAt(i, k0), [x1, y1] = placeAt(i, Math.min(k0 + 1, ep.steps.length));
     const x = x0 + (k0 < ep.steps.length ? frac : 0) * (x1 - x0), y = y0 + (k0 < ep.steps.length ? frac : 0) * (y1 - y0);
+    if (lifelong && orders.current.has(i)) {  // its order: a dashed line to where it goes next
+      const o = orders.current.get(i), x_ = orderIndex().info[o];
+      const carrying = x_.picked >= 0 && x_.picked <= k0;
+      const target = nodes[carrying ? x_.dropoff : x_.pickup], tx = view.X(target[0]), ty = view.Y(target[1]);
+      g.strokeStyle = color(i); g.lineWidth = n > 200 ? 0.7 : 1.5; g.setLineDash([4, 3]);
+      g.beginPath(); g.moveTo(x, y); g.lineTo(tx, ty); g.stroke(); g.setLineDash([]);
+      g.lineWidth = 2;  // the drop-off: a square in the drone's colour
+      const dq = nodes[x_.dropoff];
+      g.strokeRect(view.X(dq[0]) - r - 3, view.Y(dq[1]) - r - 3, 2 * r + 6, 2 * r + 6);
+      if (!carrying) { g.fillStyle = "#f0a020"; g.fillRect(tx - 3, ty - 3, 6, 6); }
+    }
     const waiting = k0 > 0 && s0[1] < 0 && s1[1] < 0 && s0[0] === s1[0] && s1[4] === 0;
     g.fillStyle = color(i); g.strokeStyle = i === selected ? "#000" : "#222"; g.lineWidth = i === selected ? 3 : 1;
     g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.fill(); g.stroke();
@@ -286,6 +379,15 @@ function draw() {
   statusEl.dataset.step = String(k0);
   statusEl.dataset.frames = String(++frames);
   statusEl.dataset.drawn = String(drawn.length);
+  if (isLifelong() && ep.orders) {
+    const o = ordersAt(Math.min(k0, ep.steps.length));
+    statusEl.dataset.lifelong = "1";
+    statusEl.dataset.ordersArrived = String(o.arrived);
+    statusEl.dataset.ordersOpen = String(o.open);
+    statusEl.dataset.deliveries = String(o.delivered);
+    statusEl.dataset.carrying = String(o.current.size);
+    statusEl.dataset.meanService = o.meanService.toFixed(2);
+  }
   statusEl.dataset.maxDrawn = String(Math.max(Number(statusEl.dataset.maxDrawn || 0), drawn.length));
   if (drawn.length > 0) {
     const first = `${drawn[0][1].toFixed(1)},${drawn[0][2].toFixed(1)}`;
@@ -294,11 +396,13 @@ function draw() {
   }
   showDrone(k0);
   showEvents(k0);
+  if (isLifelong()) summary();  // its counts follow the time shown
 }
 
 // Time-distance (Marey) strip: each drone's distance flown (in steps of edge length) over time.
 function drawMarey(now) {
   const c = $("marey"), g = c.getContext("2d");
+  if (isLifelong() && ep.orders) { drawDeliveries(c, g, now); return; }
   const T = Math.max(1, ep.steps.length);
   const X = (k) => 40 + (c.width - 50) * k / T;
   g.clearRect(0, 0, c.width, c.height);
@@ -342,6 +446,43 @@ function mareyLayer(c) {
   return layer;
 }
 
+// Lifelong: deliveries per 1,000 steps over a sliding window (the line) and each delivery's
+// service time, arrival to drop-off (the dots, right axis), up to time `now`.
+function drawDeliveries(c, g, now) {
+  const T = Math.max(1, ep.steps.length), { deliveries } = orderIndex();
+  const W = Math.min(1000, T);  // the window, in steps
+  const X = (k) => 40 + (c.width - 90) * k / T;
+  const k1 = Math.min(Math.floor(now), T);
+  const rate = [];  // [k, deliveries in (k - W, k] per 1,000 steps]
+  const stride = Math.max(1, Math.floor(T / 400));
+  let lo = 0, hi = 0;
+  for (let k = stride; k <= k1; k += stride) {
+    while (hi < deliveries.length && deliveries[hi][0] <= k) ++hi;
+    while (lo < hi && deliveries[lo][0] <= k - W) ++lo;
+    rate.push([k, (1000 * (hi - lo)) / Math.min(W, k)]);
+  }
+  const shown = deliveries.filter((d) => d[0] <= k1);
+  const maxRate = Math.max(1, ...rate.map((p) => p[1]));
+  const maxService = Math.max(1, ...shown.map((d) => d[1]));
+  const top = 14, bottom = c.height - 20;
+  const Y = (v) => bottom - (bottom - top) * v / maxRate, S = (v) => bottom - (bottom - top) * v / maxService;
+  g.clearRect(0, 0, c.width, c.height);
+  g.strokeStyle = "#ccd"; g.lineWidth = 1; g.beginPath(); g.moveTo(40, top); g.lineTo(40, bottom);
+  g.lineTo(c.width - 50, bottom); g.lineTo(c.width - 50, top); g.stroke();
+  g.font = "10px sans-serif"; g.textAlign = "left"; g.fillStyle = "#1f5fa0";
+  g.fillText(`deliveries per 1,000 steps (last ${W} steps), max ${maxRate.toFixed(0)}`, 44, 10);
+  g.fillStyle = "#b05000"; g.textAlign = "right";
+  g.fillText(`service time (arrival to drop-off), max ${maxService} steps`, c.width - 52, 10);
+  g.fillStyle = "#567"; g.fillText(`t = ${T}`, c.width - 50, c.height - 6);
+  g.fillStyle = "rgba(200,90,0,0.45)";
+  for (const [k, sv] of shown) g.fillRect(X(k) - 1, S(sv) - 1, 2.5, 2.5);
+  g.strokeStyle = "#1f5fa0"; g.lineWidth = 2; g.beginPath();
+  rate.forEach(([k, v], q) => (q ? g.lineTo(X(k), Y(v)) : g.moveTo(X(k), Y(v))));
+  g.stroke();
+  g.strokeStyle = "#000"; g.lineWidth = 1; g.beginPath(); g.moveTo(X(now), top); g.lineTo(X(now), bottom); g.stroke();
+  statusEl.dataset.chartPoints = String(rate.length + shown.length);
+}
+
 function showDrone(k) {
   if (selected < 0) { $("drone").textContent = "-"; return; }
   const s = stateAt(selected, k);
@@ -351,11 +492,21 @@ function showDrone(k) {
     if (at !== null && path[path.length - 1] !== at) path.push(at);
   }
   const next = k < ep.steps.length ? ep.steps[k].actions[selected] : "-";
+  let order = `start ${ep.starts[selected]}, goal ${ep.goals[selected]}\n`;
+  if (isLifelong() && ep.orders) {
+    const o = ordersAt(Math.min(k, ep.steps.length)).current.get(selected);
+    if (o === undefined) order = "idle (no order)\n";
+    else {
+      const x = orderIndex().info[o];
+      order = `order ${o}: pick-up ${x.pickup} -> drop-off ${x.dropoff}, ` +
+        `${x.picked >= 0 && x.picked <= k ? "carrying" : "to the pick-up"}, arrived t${x.arrival}` +
+        `${x.deadline >= 0 ? `, due t${x.deadline}` : ""}\n`;
+    }
+  }
   $("drone").textContent =
     `drone ${selected}: ${STATUS[s[4]]}\n` +
     (s[1] < 0 ? `at node ${s[0]}\n` : `on edge ${s[0]} -> ${s[1]}, ${s[2]}/${s[3]} steps\n`) +
-    `start ${ep.starts[selected]}, goal ${ep.goals[selected]}\n` +
-    `next action: ${next}\npath so far: ${path.join(" ")}`;
+    order + `next action: ${next}\npath so far: ${path.join(" ")}`;
 }
 
 function showEvents(k) {
@@ -440,7 +591,7 @@ function onLive(j) {
   }
   if (!replay) return;
   if ("episode" in j) {
-    replay.episodes.push({ episode: j.episode, starts: j.starts, goals: j.goals, steps: [], end: null });
+    replay.episodes.push(episodeOf(j));
     if (replay.episodes.length > MAX_LIVE_EPISODES) replay.episodes.shift();
     fillEpisodes();
     statusEl.dataset.episodes = String(replay.episodes.length);
