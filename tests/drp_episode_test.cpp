@@ -82,6 +82,31 @@ TEST(DrpEpisode, RoundingCanLandOnANodeWithoutArriving) {
   EXPECT_EQ(avail, (std::vector<NodeId>{1, 0, 2}));  // node 1 and its neighbours
 }
 
+// Case D of docs/DRP.md: after such a landing the drone turns back. Its 5-unit move toward node 0
+// (5.006 away) rounds onto node 0 again, with rate round(0 / (0 + 5.006), 2) = 0; the reference
+// writes r at the target and then 1 - r at current_start, the same entry: 1.0 at node 0 alone,
+// so get_pos_list says "n" at 0, while current_goal stays 0 (no arrival cleared it).
+TEST(DrpEpisode, TurningBackAfterALandingWritesOneMinusRateOnCurrentStart) {
+  DrpEpisode e(Line({{0, 0}, {3.01, 4.0}, {3.01, 20.0}}), DrpConfig{});
+  e.Reset({0}, {2});
+  NodeId go = 1;
+  e.Step(&go);
+  go = 0;
+  e.Step(&go);
+  const DrpDrone& d = e.drones()[0];
+  EXPECT_EQ(d.x, 0.0);
+  EXPECT_EQ(d.y, 0.0);
+  EXPECT_EQ(d.start, 0);
+  EXPECT_EQ(d.current_goal, 0);
+  EXPECT_EQ(e.rewards()[0], -5.0);  // a move
+  const DrpPlace p = e.Place(0);
+  EXPECT_FALSE(p.on_edge);
+  EXPECT_EQ(p.node, 0);
+  std::vector<double> obs;
+  e.Observation(0, &obs);
+  EXPECT_EQ(obs, (std::vector<double>{1.0, 0.0, 0.0, 0.0, 0.0, 1.0}));
+}
+
 TEST(DrpEpisode, ObservationUsesTheReferenceRateQuirk) {
   DrpEpisode e(Line({{0, 0}, {12, 0}}), DrpConfig{});
   e.Reset({0}, {1});

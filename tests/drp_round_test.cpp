@@ -63,5 +63,28 @@ TEST(PythonRound2, EqualsTheExactReferenceOnRandomAndNearTieValues) {
   }
 }
 
+// numpy's round on a float64 (what the reference applies to its flight points and rates):
+// rint(x * 100) / 100, the values numpy 1.24 gives (round(np.float64(x), 2)).
+TEST(NumpyRound2, MatchesNumpyOnKnownCases) {
+  EXPECT_EQ(NumpyRound2(2.675), 2.68);  // 2.675 * 100 rounds to 267.5: to even, 268
+  EXPECT_EQ(NumpyRound2(1.115), 1.12);
+  EXPECT_EQ(NumpyRound2(0.015), 0.02);
+  EXPECT_EQ(NumpyRound2(0.125), 0.12);  // an exact tie: to even
+  EXPECT_EQ(NumpyRound2(0.375), 0.38);
+  EXPECT_EQ(NumpyRound2(1.005), 1.0);
+  EXPECT_EQ(NumpyRound2(13970511.515), 13970511.52);
+  EXPECT_TRUE(std::signbit(NumpyRound2(-0.001)));  // numpy gives -0.0 too
+}
+
+// Case E of docs/DRP.md: the first 5-unit move from (13970000, 3560000) toward
+// (13970016.72, 3560228.43) is x = 13970000.365 before rounding; the reference (numpy) makes it
+// 13970000.36, CPython's round 13970000.37.
+TEST(NumpyRound2, DiffersFromPythonRoundOnTheReferencesFlight) {
+  const double dx = 16.72, dy = 228.43;
+  const double x = 13970000.0 + 5 * dx / std::sqrt(dx * dx + dy * dy);
+  EXPECT_EQ(NumpyRound2(x), 13970000.36);
+  EXPECT_EQ(PythonRound2(x), 13970000.37);
+}
+
 }  // namespace
 }  // namespace skylane

@@ -56,3 +56,31 @@ add_test(NAME drp_check_planner_actions
 set_tests_properties(drp_check_planner_actions PROPERTIES
   PASS_REGULAR_EXPRESSION "^30 problems replayed: 0 with a collision, 22 with every drone arrived, final cost 8284.0"
   TIMEOUT 60)
+# The cases A-E of docs/DRP.md ("Where the reference surprised us"), each recorded from the
+# reference environment on the small constructed maps beside the recordings
+# (tests/data/drp/reference-cases/, made by tools/drp/differential.py --record): replayed like
+# golden-1, every episode must be identical.
+set(drp_cases ${drp_data}/reference-cases)
+foreach(case a b c d e)
+  add_test(NAME drp_replay_reference_case_${case}
+           COMMAND $<TARGET_FILE:skylane-drp> replay ${drp_cases}/case-${case}.jsonl.gz
+                   --maps ${drp_cases})
+  set_tests_properties(drp_replay_reference_case_${case} PROPERTIES
+    PASS_REGULAR_EXPRESSION "^4/4 episodes identical" TIMEOUT 60)
+endforeach()
+if(TARGET skylane_python)
+  # The challenge's example policy (policy/policy.py of the challenge: `import gym`, random
+  # available actions), unmodified, scores through skylane-drp score --policy FILE.py.
+  add_test(NAME drp_score_example_policy
+           COMMAND $<TARGET_FILE:skylane-drp> score
+                   --policy ${drp_data}/example-policy/policy.py --episodes 1
+                   --problems ${drp_data}/problems-3x3.json --maps ${drp_maps})
+  set_tests_properties(drp_score_example_policy PROPERTIES
+    PASS_REGULAR_EXPRESSION "final cost [0-9.]+, lower bound 255, ratio"
+    ENVIRONMENT "SKYLANE_PYTHON_DIR=${CMAKE_BINARY_DIR}/python" TIMEOUT 120)
+  # The drop-in against the same recordings, the differential test's repros, the gym stand-in.
+  add_test(NAME python_skylane_drp_reference_cases_test
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/python/test_drp_reference_cases.py)
+  set_tests_properties(python_skylane_drp_reference_cases_test PROPERTIES TIMEOUT 120
+    ENVIRONMENT "SKYLANE_PYTHON_DIR=${CMAKE_BINARY_DIR}/python;SKYLANE_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endif()

@@ -55,6 +55,8 @@ class Reference:
         with contextlib.redirect_stdout(io.StringIO()):
             import drp_env.drp_env as module  # pylint: disable=import-outside-toplevel
             import drp_env.EE_map as ee_map  # pylint: disable=import-outside-toplevel
+            import drp_env.state_repre.wrapper.fov_wrapper as fov  # noqa  pylint: disable=C0415
+        self.fov = fov
         self.module = module
         self.ee_map = ee_map
         self.map_root = os.path.join(os.path.dirname(ee_map.__file__), "map")
@@ -103,6 +105,23 @@ def numpy_flight(sx, sy, tx, ty, speed=5.0):
         if x == tx and y == ty:
             landed = True
     return landed
+
+
+def rounding_splits(sx, sy, tx, ty, speed=5.0):
+    """Whether flying (sx, sy) -> (tx, ty) meets a move whose CPython rounding differs from the
+    numpy rounding the reference applies (case E)."""
+    x, y = np.float64(sx), np.float64(sy)
+    for _ in range(1000):
+        dx, dy = tx - x, ty - y
+        dist = np.sqrt(np.square(dx) + np.square(dy))
+        if dist <= speed:
+            return False
+        vx, vy = x + speed * dx / dist, y + speed * dy / dist
+        nx, ny = round(round(vx, 2), 2), round(round(vy, 2), 2)
+        if (round(float(vx), 2), round(float(vy), 2)) != (float(nx), float(ny)):
+            return True
+        x, y = nx, ny
+    return False
 
 
 def write_map(folder, name, xy, edges):
@@ -171,15 +190,17 @@ def constructed_maps(folder, rng):
         names.append(name)
     base = (13970000.0, 3560000.0)
     xy = [base, (13970016.72, 3560228.43)]
-    while len(xy) < 12:
-        p = (round(base[0] + rng.uniform(-300, 300), 2), round(base[1] + rng.uniform(-50, 400), 2))
-        if all(math.hypot(p[0] - a, p[1] - b) > 30 for a, b in xy):
-            xy.append(p)
     edges = [(0, 1)]
-    for v in range(2, len(xy)):
-        near = sorted(range(v), key=lambda u: math.hypot(xy[u][0] - xy[v][0], xy[u][1] - xy[v][1]))
-        for u in near[:2]:
-            edges.append((u, v))
+    tries = 0
+    while len(xy) < 12 and tries < 100000:  # each new node: a flight to or from it splits
+        tries += 1
+        u = rng.randrange(len(xy))
+        p = (round(xy[u][0] + rng.uniform(-120, 120), 2), round(xy[u][1] + rng.uniform(-120, 120), 2))
+        if any(math.hypot(p[0] - a, p[1] - b) < 40 for a, b in xy):
+            continue
+        if rounding_splits(*xy[u], *p) or rounding_splits(*p, *xy[u]):
+            xy.append(p)
+            edges.append((u, len(xy) - 1))
     write_map(folder, "map_bigxy", xy, edges)
     names.append("map_bigxy")
     return names
@@ -202,6 +223,49 @@ def choose_actions(rng, ref, mode, paths):
                                  np.int64(rng.choice(avail))])
         actions.append(action)
     return actions
+
+
+# --- which of the cases A-E an episode met (read from the reference's state) ------------------
+
+def cases_after_step(reference, ref, before, speed):
+    """The cases this step met: B a drone whose point is a node's while its one-hot says edge;
+    C such a drone whose marks would differ were it read as at that node; D a drone of type
+    "n" whose current_goal is set (turned back after a landing); E a move whose CPython rounding
+    differs from the numpy rounding the reference applied."""
+    found = set()
+    pos_list = Reference.call(ref.get_pos_list)
+    points = {(str(v[0]), str(v[1])): k for k, v in sorted(ref.pos.items(), reverse=True)}
+    for i, p in enumerate(pos_list):
+        x, y = ref.obs[i][0], ref.obs[i][1]
+        node = points.get((str(x), str(y)))
+        if p["type"] == "e" and node is not None:
+            found.add("B")
+            if marks_differ(reference, ref, pos_list, i, node):
+                found.add("C")
+        if p["type"] == "n" and ref.current_goal[i] is not None:
+            found.add("D")
+        px, py = float(before[i][0]), float(before[i][1])
+        if (px, py) != (float(x), float(y)) and node is None:
+            tx, ty = [float(v) for v in ref.pos[int(ref.current_goal[i])]]
+            dx, dy = tx - px, ty - py
+            dist = math.sqrt(dx * dx + dy * dy)
+            if (round(px + speed * dx / dist, 2), round(py + speed * dy / dist, 2)) != \
+                    (float(x), float(y)):
+                found.add("E")
+    return found
+
+
+def marks_differ(reference, ref, pos_list, i, node):
+    fov = reference.fov
+    onehot = np.array(ref.obs_onehot)[:, :ref.n_actions]
+    state = [0] * ref.n_actions
+    for j, p in enumerate(pos_list):
+        state += onehot[j] * ref.agent_num if p["type"] == "n" else onehot[j]
+    as_node = list(pos_list)
+    as_node[i] = {"type": "n", "pos": node}
+    a = fov.calc_neighbor_filter(pos_list, ref.G, state, ref.n_actions, ref.agent_num)[i]
+    b = fov.calc_neighbor_filter(as_node, ref.G, state, ref.n_actions, ref.agent_num)[i]
+    return a != b
 
 
 # --- comparison ------------------------------------------------------------------------------
@@ -300,8 +364,9 @@ def plain_action(a):
     return a
 
 
-def run_episode(reference, maps_dir, task, rng, mode, paths, record=None):
-    """Flies one episode in both; returns the actions flown. Raises Divergence."""
+def run_episode(reference, maps_dir, task, rng, mode, paths, record=None, cases=None):
+    """Flies one episode in both; returns the actions flown; adds the cases met to `cases`.
+    Raises Divergence."""
     ref = reference.make(maps_dir, task)
     sky = skylane_env(maps_dir, task)
     same("node_xy", {v: list(ref.pos[v]) for v in sorted(ref.pos)},
@@ -317,7 +382,8 @@ def run_episode(reference, maps_dir, task, rng, mode, paths, record=None):
                        "steps": []})
     actions_flown = []
     try:
-        step_both(reference, ref, sky, task, rng, mode, paths, record, actions_flown)
+        step_both(reference, ref, sky, task, rng, mode, paths, record, actions_flown,
+                  set() if cases is None else cases)
     except Divergence as d:
         d.step = len(actions_flown)
         d.actions = actions_flown[-1] if actions_flown else None
@@ -325,9 +391,12 @@ def run_episode(reference, maps_dir, task, rng, mode, paths, record=None):
     return actions_flown
 
 
-def step_both(reference, ref, sky, task, rng, mode, paths, record, actions_flown):
+def step_both(reference, ref, sky, task, rng, mode, paths, record, actions_flown, cases):
+    if any(s == g for s, g in zip(task["starts"], task["goals"])):
+        cases.add("A")
     done = [False]
     while not all(done):
+        before = [(o[0], o[1]) for o in ref.obs]
         actions = choose_actions(rng, ref, mode, paths)
         actions_flown.append([plain_action(a) for a in actions])
         out_r = Reference.call(ref.step, list(actions))
@@ -340,8 +409,11 @@ def step_both(reference, ref, sky, task, rng, mode, paths, record, actions_flown
         same("step.dones", [bool(v) for v in out_r[2]], list(out_s[2]))
         same("step.info", info_r, dict(out_s[3]))
         compare_state(ref, sky, "step")
+        if not info_r["collision"]:
+            cases |= cases_after_step(reference, ref, before, task["speed"])
         done = out_r[2]
         if record is not None:
+            record["cases"] = sorted(cases)
             record["steps"].append({
                 "actions": [plain_action(a) for a in actions], "obs": out_r[0].tolist(),
                 "rewards": list(out_r[1]), "dones": [bool(v) for v in out_r[2]],
@@ -426,7 +498,7 @@ def main():
 
 
 def sweep(reference, maps, rng, args):
-    counts, first = {}, {}
+    counts, first, met = {}, {}, {}
     divergent = steps = 0
     record = open(args.record, "w", encoding="utf-8") if args.record else None
     path_cache = {}
@@ -438,23 +510,30 @@ def sweep(reference, maps, rng, args):
         if name not in path_cache:
             path_cache[name] = shortest_paths(reference.make(maps_dir, task))
         rec = dict(task) if record else None
+        cases = set()
         try:
             flown = run_episode(reference, maps_dir, task, random.Random(seed), mode,
-                                path_cache[name], rec)
+                                path_cache[name], rec, cases)
             steps += len(flown)
             if record:
                 record.write(json.dumps(rec) + "\n")
         except Divergence as d:
             divergent += 1
+            if record:
+                record.write(json.dumps(dict(rec, diverged=d.kind)) + "\n")
             kind = strip_indices(d.kind)
             counts[kind] = counts.get(kind, 0) + 1
             if kind not in first:
                 first[kind] = (d, dict(task, mode=mode, seed=seed, public=maps_dir ==
                                        reference.map_root))
+        for case in cases:
+            met[case] = met.get(case, 0) + 1
     if record:
         record.close()
     print(f"{args.episodes} episodes ({steps} steps in the identical ones), "
           f"{divergent} divergent")
+    print("episodes meeting each case (before any divergence): " +
+          ", ".join(f"{c} {met.get(c, 0)}" for c in "ABCDE"))
     for kind in sorted(counts, key=lambda q: -counts[q]):
         d, task = first[kind]
         print(f"  {counts[kind]:5d}  {kind}: first at step {d.step} (actions {d.actions}), "

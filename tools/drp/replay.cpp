@@ -109,6 +109,23 @@ void ComparePlaces(const Comparer& c, const std::string& field, const json& reco
   }
 }
 
+// A step's joint actions: node ids, or null (a Python None, which the reference's
+// availability test rejects: the drone waits), read as kNoNode.
+std::vector<NodeId> RecordedActions(const json& j, const std::string& where) {
+  if (!j.is_array()) throw std::runtime_error(where + ": expected an array of actions");
+  std::vector<NodeId> out;
+  for (const auto& v : j) {
+    if (v.is_null()) {
+      out.push_back(kNoNode);
+    } else if (v.is_number_integer()) {
+      out.push_back(v.get<NodeId>());
+    } else {
+      throw std::runtime_error(where + ": not a node id or null: " + v.dump());
+    }
+  }
+  return out;
+}
+
 DrpConfig ConfigOf(const json& e, const std::string& where) {
   DrpConfig config;
   config.speed = Field(e, "speed", where).get<double>();
@@ -155,7 +172,7 @@ int ReplayEpisode(const json& e, const std::string& where, const Map& map, const
   for (const json& s : steps) {
     ++*step;
     if (episode.done()) throw Difference{"done", "episode goes on", "episode ended"};
-    const auto actions = NodeIds(Field(s, "actions", where), where + ": actions");
+    const auto actions = RecordedActions(Field(s, "actions", where), where + ": actions");
     c.Size("actions", Field(s, "actions", where), n);
     episode.Step(actions.data());
     CompareObservations(c, "obs", Field(s, "obs", where), episode);
