@@ -39,7 +39,7 @@ void SwarmViews(const World& world, const std::vector<bool>& controlled, SwarmOb
   const auto& drones = world.drones();
   for (DroneId i = 0; i < world.NumDrones(); ++i) {
     DroneView* v = out->add_drones();
-    *v = ToWire(drones[i], i);
+    ToWire(drones[i], i, v);
     if (i < static_cast<DroneId>(controlled.size()) && !controlled[i]) v->set_uncontrolled(true);
   }
   AddWorldExtras(world, out);
@@ -80,6 +80,32 @@ bool SameView(const DroneView& a, const DroneView& b) {
          a.y() == b.y() && a.drp_wait() == b.drp_wait() && a.drp_distance() == b.drp_distance() &&
          a.drp_done() == b.drp_done() && a.drp_start() == b.drp_start() &&
          a.drp_target() == b.drp_target() && a.order() == b.order();
+}
+
+bool IsPredicted(const DroneView& b, const DroneView& a) {
+  // Everything but the moving parts must be equal.
+  if (a.drone() != b.drone() || a.status() != b.status() || a.start() != b.start() ||
+      a.goal() != b.goal() || a.uncontrolled() != b.uncontrolled() || a.x() != b.x() ||
+      a.y() != b.y() || a.drp_wait() != b.drp_wait() || a.drp_distance() != b.drp_distance() ||
+      a.drp_done() != b.drp_done() || a.drp_start() != b.drp_start() ||
+      a.drp_target() != b.drp_target() || a.order() != b.order()) {
+    return false;
+  }
+  if (b.status() != STATUS_ACTIVE) {
+    return a.kind() == b.kind() && a.node() == b.node() && a.next() == b.next() &&
+           a.progress() == b.progress() && a.edge_steps() == b.edge_steps() && a.cost() == b.cost();
+  }
+  if (a.cost() != b.cost() + 1) return false;
+  if (b.kind() != ON_EDGE) {
+    return a.kind() == b.kind() && a.node() == b.node() && a.next() == b.next() &&
+           a.progress() == b.progress() && a.edge_steps() == b.edge_steps();
+  }
+  if (b.progress() + 1 >= b.edge_steps()) {
+    return a.kind() == AT_NODE && a.node() == b.next() && a.next() == -1 && a.progress() == 0 &&
+           a.edge_steps() == 0;
+  }
+  return a.kind() == ON_EDGE && a.node() == b.node() && a.next() == b.next() &&
+         a.progress() == b.progress() + 1 && a.edge_steps() == b.edge_steps();
 }
 
 void LegalActionList(const World& world, DroneId drone, std::vector<NodeId>* out) {
@@ -146,7 +172,7 @@ const std::string& SwarmFrames::DeltaBytes() {
   const int n = cur_.drones_size();
   for (int i = 0; i < n; ++i) {
     const DroneView& now = cur_.drones(i);
-    if (i < prev_.drones_size() && SameView(PredictView(prev_.drones(i)), now)) continue;
+    if (i < prev_.drones_size() && IsPredicted(prev_.drones(i), now)) continue;
     AppendView(&delta_bytes_, now);
     ++delta_count_;
   }

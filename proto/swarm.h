@@ -26,6 +26,8 @@ DroneView PredictView(const DroneView& before);
 DroneState PredictState(const DroneState& before);
 // Field by field (protobuf's own equality is reflection-slow).
 bool SameView(const DroneView& a, const DroneView& b);
+// SameView(PredictView(before), now) without building the prediction.
+bool IsPredicted(const DroneView& before, const DroneView& now);
 
 // The legal actions of `drone`: the ascending node ids Observation.action_mask would flag.
 void LegalActionList(const World& world, DroneId drone, std::vector<NodeId>* out);

@@ -7,6 +7,13 @@ namespace skylane::wire {
 
 DroneView ToWire(const DroneState& s, DroneId id) {
   DroneView v;
+  ToWire(s, id, &v);
+  return v;
+}
+
+void ToWire(const DroneState& s, DroneId id, DroneView* out) {
+  DroneView& v = *out;
+  v.Clear();
   v.set_drone(id);
   v.set_kind(s.pos.OnEdge() ? ON_EDGE : AT_NODE);
   v.set_node(s.pos.node);
@@ -27,7 +34,6 @@ DroneView ToWire(const DroneState& s, DroneId id) {
   v.set_start(s.start);
   v.set_goal(s.goal);
   v.set_cost(s.cost);
-  return v;
 }
 
 DroneState FromWire(const DroneView& v) {

@@ -15,6 +15,8 @@ constexpr uint32_t kProtocolMajor = PROTOCOL_MAJOR;
 constexpr uint32_t kProtocolMinor = 4;
 
 DroneView ToWire(const DroneState& state, DroneId id);
+// The same into an existing view (cleared first), without a temporary message.
+void ToWire(const DroneState& state, DroneId id, DroneView* out);
 DroneState FromWire(const DroneView& view);
 std::vector<DroneState> FromWire(const google::protobuf::RepeatedPtrField<DroneView>& views);
 

@@ -185,8 +185,32 @@ TEST(SwarmViews, PredictionOnViewsAndStatesAgree) {
                         DroneState{Position{3, kNoNode, 0, 0}, DroneStatus::kActive, 0, 5, 7},
                         DroneState{Position{3, 4, 2, 3}, DroneStatus::kCrashed, 0, 5, 7},
                         DroneState{Position{5, kNoNode, 0, 0}, DroneStatus::kArrived, 0, 5, 7}}) {
-    const wire::DroneView predicted = wire::PredictView(wire::ToWire(s, 2));
+    const wire::DroneView before = wire::ToWire(s, 2);
+    const wire::DroneView predicted = wire::PredictView(before);
     EXPECT_TRUE(wire::SameView(predicted, wire::ToWire(wire::PredictState(s), 2)));
+    EXPECT_TRUE(wire::IsPredicted(before, predicted));
+    // Any other next view is not the predicted one.
+    for (int change = 0; change < 5; ++change) {
+      wire::DroneView other = predicted;
+      switch (change) {
+        case 0:
+          other.set_cost(other.cost() + 1);
+          break;
+        case 1:
+          other.set_node(other.node() + 1);
+          break;
+        case 2:
+          other.set_progress(other.progress() + 1);
+          break;
+        case 3:
+          other.set_goal(other.goal() + 1);
+          break;
+        case 4:
+          other.set_uncontrolled(!other.uncontrolled());
+          break;
+      }
+      EXPECT_FALSE(wire::IsPredicted(before, other)) << "change " << change;
+    }
   }
 }
 
@@ -208,6 +232,66 @@ TEST(SwarmViews, LegalListsAreTheObservationMasks) {
     }
   }
   EXPECT_GT(checked, 50);
+}
+
+// docs/PROTOCOL.md §4a's worked example: the shared bytes and the connection's make the frame,
+// which decodes to the fields the page names.
+TEST(SwarmWire, WorkedByteExample) {
+  wire::SwarmObservation head;
+  head.set_room("r");
+  head.set_step(3);
+  head.set_num_drones(2);
+  wire::DroneView v;
+  v.set_drone(1);
+  v.set_kind(wire::ON_EDGE);
+  v.set_node(2);
+  v.set_next(5);
+  v.set_progress(1);
+  v.set_edge_steps(3);
+  v.set_start(2);
+  v.set_goal(5);
+  v.set_cost(3);
+  std::string shared = head.SerializeAsString();
+  shared += static_cast<char>(0x42);
+  shared += static_cast<char>(v.ByteSizeLong());
+  shared += v.SerializeAsString();
+  wire::SwarmObservation own;
+  own.set_seq(4);
+  own.set_base_seq(3);
+  auto* a = own.add_acting();
+  a->set_drone(0);
+  for (int n : {0, 1, 3}) a->add_legal(n);
+  std::string frame;
+  wire::AppendSwarmFrame(&frame, shared, own.SerializeAsString());
+  const std::vector<int> expected = {
+      0x00, 0x00, 0x00, 0x29, 0xBA, 0x01, 0x26, 0x0A, 0x01, 0x72, 0x18, 0x03, 0x38, 0x02, 0x42,
+      0x12, 0x08, 0x01, 0x10, 0x01, 0x18, 0x02, 0x20, 0x05, 0x28, 0x01, 0x30, 0x03, 0x40, 0x02,
+      0x48, 0x05, 0x50, 0x03, 0x20, 0x04, 0x30, 0x03, 0x4A, 0x05, 0x12, 0x03, 0x00, 0x01, 0x03};
+  ASSERT_EQ(frame.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(static_cast<unsigned char>(frame[i]), expected[i]) << "byte " << i;
+  }
+  wire::Envelope env;
+  ASSERT_TRUE(env.ParseFromArray(frame.data() + 4, static_cast<int>(frame.size() - 4)));
+  const auto& f = env.swarm_observation();
+  EXPECT_EQ(f.room(), "r");
+  EXPECT_EQ(f.step(), 3);
+  EXPECT_EQ(f.seq(), 4u);
+  EXPECT_EQ(f.base_seq(), 3u);
+  EXPECT_FALSE(f.full());
+  ASSERT_EQ(f.drones_size(), 1);
+  EXPECT_TRUE(wire::SameView(f.drones(0), v));
+  ASSERT_EQ(f.acting_size(), 1);
+  EXPECT_EQ(std::vector<int>(f.acting(0).legal().begin(), f.acting(0).legal().end()),
+            (std::vector<int>{0, 1, 3}));
+  // The claim and the resync of the page.
+  wire::Envelope claim;
+  claim.mutable_claim_drones()->set_count(2);
+  claim.mutable_claim_drones()->set_observations(wire::OBSERVE_SWARM_DELTAS);
+  EXPECT_EQ(claim.SerializeAsString(), std::string("\x52\x04\x10\x02\x18\x02", 6));
+  wire::Envelope resync;
+  resync.mutable_swarm_resync();
+  EXPECT_EQ(resync.SerializeAsString(), std::string("\xC2\x01\x00", 3));
 }
 
 // ---------------------------------------------------------------- the lockstep's step marks
