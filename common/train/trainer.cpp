@@ -85,18 +85,18 @@ int Trainer::RoundOf(int64_t episode) const {
   return static_cast<int>(episode / config_.episodes_per_round) + 1;
 }
 
-double Trainer::Epsilon() const {
+double Trainer::Epsilon(int64_t episode) const {
   if (config_.method == TrainMethod::kSearch) return 0.0;
   double start = config_.method == TrainMethod::kMarlSa ? config_.eps_start_first
                                                         : config_.eps_start_baselines;
   double span = config_.eps_decay_fraction * static_cast<double>(config_.episodes_per_round);
-  double t = static_cast<double>(episode_ % config_.episodes_per_round);
+  double t = static_cast<double>(episode % config_.episodes_per_round);
   if (config_.method == TrainMethod::kMarlSa) {
-    if (RoundOf(episode_) > 1) start = config_.eps_start_later;
+    if (RoundOf(episode) > 1) start = config_.eps_start_later;
   } else {
     // The baselines learn from zero over the whole run: one schedule over all episodes.
     span *= config_.rounds;
-    t = static_cast<double>(episode_);
+    t = static_cast<double>(episode);
   }
   if (span <= 0 || t >= span) return config_.eps_end;
   return start + (config_.eps_end - start) * (t / span);
@@ -138,9 +138,7 @@ void Trainer::BeginRound(int round) {
 bool Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
                   const std::function<void(const std::string&)>& checkpoint,
                   int64_t checkpoint_every, const std::function<bool()>& should_stop) {
-  if (config_.method == TrainMethod::kMarlSa && round_started_ > 0) {
-    env_->SetOthersPolicy(kDqnWeightsFormat, others_bytes_, others_version_);  // after a resume
-  }
+  ResendOthersPolicy();
   while (episode_ < total_episodes()) {
     if (should_stop && should_stop()) {
       if (checkpoint) checkpoint(SerializeState());
@@ -160,11 +158,11 @@ bool Trainer::Run(const std::function<void(const EpisodeRecord&)>& on_episode,
   return true;
 }
 
-std::vector<NodeId> Trainer::TeacherActions(const Task& task) {
+std::vector<NodeId> Trainer::TeacherActions(const Task& task, int64_t episode) {
   if (config_.method != TrainMethod::kMarlSa || config_.teacher_episodes <= 0) return {};
-  const int round = RoundOf(episode_);
+  const int round = RoundOf(episode);
   if (round != 1 && !config_.teacher_every_round) return {};
-  if (episode_ % config_.episodes_per_round >= config_.teacher_episodes) return {};
+  if (episode % config_.episodes_per_round >= config_.teacher_episodes) return {};
   if (!teacher_world_) {
     teacher_world_ = std::make_unique<World>(paths_->graph_ptr(), config_.world);
     teacher_search_ = std::make_unique<SearchPolicy>(paths_, config_.search);
@@ -224,16 +222,46 @@ std::vector<double> Trainer::CounterfactualRewards(const Task& task) {
 }
 
 void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode) {
-  const int n = paths_->graph().NumNodes();
+  const Task task = GenerateTask(paths_->graph().NumNodes(), config_.drones, config_.seed,
+                                 static_cast<uint64_t>(episode_));
+  const EpisodeRecord rec = FlyEpisode(episode_, env_, task);
+  ++episode_;
+  if (on_episode) on_episode(rec);
+}
+
+void Trainer::ResendOthersPolicy() {
+  if (config_.method == TrainMethod::kMarlSa && round_started_ > 0) {
+    env_->SetOthersPolicy(kDqnWeightsFormat, others_bytes_, others_version_);  // after a resume
+  }
+}
+
+void Trainer::EnterRound(int round) {
+  if (round != round_started_) BeginRound(round);
+}
+
+void Trainer::SetEpisodesDone(int64_t episodes) {
+  if (episodes < episode_ || episodes > total_episodes()) {
+    throw std::invalid_argument("Trainer::SetEpisodesDone: " + std::to_string(episodes) +
+                                " episodes done, outside " + std::to_string(episode_) + ".." +
+                                std::to_string(total_episodes()));
+  }
+  while (episode_ < episodes) {
+    ++episode_;
+    if (episode_ % config_.episodes_per_round == 0 && config_.method == TrainMethod::kMarlSa) {
+      round_weights_.push_back(WeightBytes(0));
+    }
+  }
+}
+
+EpisodeRecord Trainer::FlyEpisode(int64_t episode, TrainingEnvironment* env, const Task& task) {
   const int nd = config_.drones;
-  const Task task = GenerateTask(n, nd, config_.seed, static_cast<uint64_t>(episode_));
   // Drone 0 flies the teacher's actions (demonstrations) in the teacher's episodes.
-  std::vector<NodeId> teacher = TeacherActions(task);
+  std::vector<NodeId> teacher = TeacherActions(task, episode);
   bool demo = !teacher.empty();
   // DAgger: the learner flies some of the teacher's episodes, the teacher labels its decisions.
   bool dagger = false;
   if (demo && config_.dagger) {
-    Rng coin(MixSeed(config_.seed, 0x646167676572ULL + static_cast<uint64_t>(episode_)));
+    Rng coin(MixSeed(config_.seed, 0x646167676572ULL + static_cast<uint64_t>(episode)));
     dagger = !coin.Bernoulli(config_.dagger_beta);
     if (dagger) {
       demo = false;
@@ -248,8 +276,8 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   std::vector<bool> controlled(nd, false);
   if (config_.method == TrainMethod::kMarlSa) controlled[0] = true;
   if (baseline) controlled.assign(nd, true);
-  env_->Reset(task, controlled);
-  const double eps = Epsilon();
+  env->Reset(task, controlled);
+  const double eps = Epsilon(episode);
   const double gamma = config_.dqn.gamma;
   // Difference rewards: the learning reward of each step of the counterfactual episode.
   const bool difference = config_.difference_reward && config_.method == TrainMethod::kMarlSa;
@@ -334,8 +362,8 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   std::vector<int> valid;
   StepResult last;
   int collisions = 0;
-  while (!env_->done()) {
-    const std::span<const DroneState> drones = env_->drones();
+  while (!env->done()) {
+    const std::span<const DroneState> drones = env->drones();
     for (int i = 0; i < nd; ++i) {
       if (!controlled[i]) continue;
       const DroneState& d = drones[i];
@@ -343,7 +371,7 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
         actions[i] = IdleAction(d);  // nothing to decide
         continue;
       }
-      const Observation obs{i, env_->step(), drones};
+      const Observation obs{i, env->step(), drones};
       encoder_->Encode(obs, &tau, &valid);
       if (pend[i].open) close(i, &tau, &valid, false);
       Pending& p = pend[i];
@@ -353,14 +381,13 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
         if (!plan_ok) {
           // The learner left the plan (or the last solve failed): the teacher solves again
           // from where the learner is.
-          teacher_world_->Reset(std::vector<DroneState>(drones.begin(), drones.end()),
-                                env_->step());
+          teacher_world_->Reset(std::vector<DroneState>(drones.begin(), drones.end()), env->step());
           const BestResponseResult r = SolveTeacher();
           ++teacher_stats_.resolves;
           plan_ok = r.solved;
           if (r.solved) {
             teacher = r.actions;
-            plan_start = env_->step();
+            plan_start = env->step();
           } else {
             ++teacher_stats_.resolves_unsolved;
           }
@@ -368,7 +395,7 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
         a = dqn_of(i).Act(tau, valid, eps, act_rng_);
         p.t.valid.clear();
         if (plan_ok) {
-          const size_t t = static_cast<size_t>(env_->step() - plan_start);
+          const size_t t = static_cast<size_t>(env->step() - plan_start);
           const NodeId expert = t < teacher.size() ? teacher[t] : d.pos.node;
           p.t.valid = valid;
           if (std::find(valid.begin(), valid.end(), expert) == valid.end()) {
@@ -383,7 +410,7 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
           }
         }
       } else if (demo && i == 0) {
-        const size_t t = static_cast<size_t>(env_->step());
+        const size_t t = static_cast<size_t>(env->step());
         a = t < teacher.size() ? teacher[t] : d.pos.node;
         p.t.valid = valid;
         if (config_.dqn.action_mask && std::find(valid.begin(), valid.end(), a) == valid.end()) {
@@ -404,8 +431,8 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
       p.discount = 1.0;
       actions[i] = a;
     }
-    const size_t step_index = static_cast<size_t>(env_->step());
-    last = env_->Step(actions);
+    const size_t step_index = static_cast<size_t>(env->step());
+    last = env->Step(actions);
     collisions += last.collisions;
     double r =
         config_.reward_scale * (last.team_reward - config_.collision_penalty * last.collisions);
@@ -418,7 +445,7 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   }
   // Difference rewards: the counterfactual's steps after this episode ended (it flew longer) are
   // credited to the transitions still open, as if their rewards had continued.
-  for (size_t k = static_cast<size_t>(env_->step()); difference && k < counterfactual.size(); ++k) {
+  for (size_t k = static_cast<size_t>(env->step()); difference && k < counterfactual.size(); ++k) {
     for (auto& p : pend) {
       if (!p.open) continue;
       p.reward -= config_.discount_per_step ? p.discount * counterfactual[k] : counterfactual[k];
@@ -426,11 +453,11 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
     }
   }
   // Close what is still open: terminal unless the episode was cut by the step limit.
-  const std::span<const DroneState> drones = env_->drones();
+  const std::span<const DroneState> drones = env->drones();
   for (int i = 0; i < nd; ++i) {
     if (!pend[i].open) continue;
     if (last.truncated && drones[i].Active()) {
-      const Observation obs{i, env_->step(), drones};
+      const Observation obs{i, env->step(), drones};
       encoder_->Encode(obs, &tau, &valid);
       close(i, &tau, &valid, false);
     } else {
@@ -442,8 +469,8 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   }
 
   EpisodeRecord rec;
-  rec.episode = episode_;
-  rec.round = RoundOf(episode_);
+  rec.episode = episode;
+  rec.round = RoundOf(episode);
   rec.drones = nd;
   for (const DroneState& d : drones) {
     if (d.status == DroneStatus::kArrived) ++rec.arrived;
@@ -451,11 +478,10 @@ void Trainer::TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_e
   }
   rec.collision = collisions > 0;
   rec.truncated = last.truncated;
-  rec.steps = env_->step();
+  rec.steps = env->step();
   rec.epsilon = eps;
   rec.loss = loss_n ? loss_sum / loss_n : 0.0;
-  ++episode_;
-  if (on_episode) on_episode(rec);
+  return rec;
 }
 
 std::vector<std::unique_ptr<Policy>> Trainer::EvaluationPolicies(int drones) const {

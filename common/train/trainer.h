@@ -61,6 +61,22 @@ class Trainer {
            const std::function<bool()>& should_stop = {});
 
   int64_t episode() const { return episode_; }
+
+  // Concurrent episodes (a learner fed by several rooms at once: tools/learner/room_pool.h). The
+  // caller serializes every call and flies several episodes at once, each on its own environment;
+  // Run is then not used. ResendOthersPolicy first (a resumed run's round), then EnterRound(r)
+  // before round r's first episode once every episode of the round before has ended (MARL-SA:
+  // the others' new policy through the constructor's environment, the memory cleared), and
+  // SetEpisodesDone(r * E) once round r's episodes have all ended (its network is kept).
+  void ResendOthersPolicy();
+  void EnterRound(int round);
+  // Trains episode `episode` (its round, ε, teacher and DAgger choice) on `env`, whose next
+  // episode has the task `task`. The record is returned; episode() is not moved.
+  EpisodeRecord FlyEpisode(int64_t episode, TrainingEnvironment* env, const Task& task);
+  // Every episode before `episodes` has ended: episode() moves there, and each round ending on
+  // the way keeps its network (round_weights()). Throws std::invalid_argument when `episodes` is
+  // before episode() or past the total.
+  void SetEpisodesDone(int64_t episodes);
   // Over the whole run, the episodes before a restored checkpoint included.
   const TeacherStats& teacher_stats() const { return teacher_stats_; }
   // MARL-SA: the learner's weight bytes (WeightBytes(0)) at the end of each finished round, in
@@ -95,7 +111,7 @@ class Trainer {
   PlanConfig Plan() const;
   void TrainEpisode(const std::function<void(const EpisodeRecord&)>& on_episode);
   void BeginRound(int round);
-  double Epsilon() const;
+  double Epsilon(int64_t episode) const;
   int RoundOf(int64_t episode) const;
   std::string ConfigFingerprint() const;
 
@@ -127,7 +143,7 @@ class Trainer {
   TeacherStats teacher_stats_;
   bool restored_without_history_ = false;
   // The teacher's action sequence for this episode, or empty when the learner flies.
-  std::vector<NodeId> TeacherActions(const Task& task);
+  std::vector<NodeId> TeacherActions(const Task& task, int64_t episode);
   // The best response of drone 0 from teacher_world_'s current state against this round's others.
   BestResponseResult SolveTeacher();
   // Difference rewards: the learning reward of each step of `task` flown with drone 0 on the
