@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <random>
 
+#include "common/drp/drp_episode.h"
+#include "common/drp/python_dist.h"
 #include "common/drp/python_round.h"
 
 namespace skylane {
@@ -84,6 +86,19 @@ TEST(NumpyRound2, DiffersFromPythonRoundOnTheReferencesFlight) {
   const double x = 13970000.0 + 5 * dx / std::sqrt(dx * dx + dy * dy);
   EXPECT_EQ(NumpyRound2(x), 13970000.36);
   EXPECT_EQ(PythonRound2(x), 13970000.37);
+}
+
+// math.dist as CPython 3.11 computes it (the reference's collision distance), on pairs 5 apart
+// whose naive sqrt(dx * dx + dy * dy) rounds the other way (values printed by Python 3.11).
+TEST(PythonDist, MatchesMathDistWhereTheNaiveFormulaDoesNot) {
+  EXPECT_EQ(PythonDist(2.87, -26.25, -1.93, -24.85), 4.999999999999999);
+  EXPECT_EQ(PythonDist(-31.87, -16.95, -33.27, -12.15), 5.0);
+  EXPECT_EQ(PythonDist(1.76, -55.03, 6.56, -53.63), 4.999999999999999);
+  EXPECT_EQ(DrpDistance(2.87, -26.25, -1.93, -24.85), 5.0);  // the naive formula
+  EXPECT_TRUE(DrpCollide(2.87, -26.25, -1.93, -24.85));      // the reference: a collision
+  EXPECT_FALSE(DrpCollide(-31.87, -16.95, -33.27, -12.15));
+  EXPECT_EQ(PythonDist(0, 0, 3, 4), 5.0);
+  EXPECT_EQ(PythonDist(1, 1, 1, 1), 0.0);
 }
 
 }  // namespace

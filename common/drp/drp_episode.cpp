@@ -209,16 +209,11 @@ void DrpEpisode::Step(const NodeId* actions) {
     d.distance += arrives_[i] ? dist : speed;
   }
 
-  // 2. Collision: any two tentative points closer than 5.
-  // sqrt is monotonic, so only squared distances within a hair of 25 need the exact test.
+  // 2. Collision: any two tentative points closer than 5 (math.dist).
   collided_ = false;
-  constexpr double kR = kDrpCollisionDistance;
-  const double near_low = kR * kR * (1 - 1e-9), near_high = kR * kR * (1 + 1e-9);
   for (int i = 0; i < n && !collided_; ++i) {
     for (int j = i + 1; j < n; ++j) {
-      const double dx = new_x_[i] - new_x_[j], dy = new_y_[i] - new_y_[j];
-      const double s = dx * dx + dy * dy;
-      if (s < near_low || (s <= near_high && std::sqrt(s) < kR)) {
+      if (DrpCollide(new_x_[i], new_y_[i], new_x_[j], new_y_[j])) {
         collided_ = true;
         break;
       }

@@ -9,6 +9,7 @@
 
 #include "common/core/graph.h"
 #include "common/core/types.h"
+#include "common/drp/python_dist.h"
 
 namespace skylane {
 
@@ -88,6 +89,18 @@ inline double DrpDistance(double ax, double ay, double bx, double by) {
   const double dx = ax - bx;
   const double dy = ay - by;
   return std::sqrt(dx * dx + dy * dy);
+}
+
+// The DRP collision rule, the one source of it (the episode, the planner, its space-time places
+// and the optimal solver): two points collide when math.dist says they are closer than 5.
+// The squared distance decides all but a hair-thin band around 25 (sqrt is monotonic).
+inline bool DrpCollide(double ax, double ay, double bx, double by) {
+  constexpr double kR = kDrpCollisionDistance;
+  const double dx = ax - bx, dy = ay - by;
+  const double s = dx * dx + dy * dy;
+  if (s < kR * kR * (1 - 1e-9)) return true;
+  if (s > kR * kR * (1 + 1e-9)) return false;
+  return PythonDist(ax, ay, bx, by) < kR;
 }
 
 // One step of DRP flight from (x, y) toward (tx, ty): the target itself when it is within

@@ -45,7 +45,6 @@ int LastStep(const std::vector<std::shared_ptr<const DrpTrack>>& tracks, int hor
 int CountConflicts(const DrpPlaces& places, const std::vector<std::shared_ptr<const DrpTrack>>& tr,
                    int horizon, DrpTrackConflict* first,
                    std::vector<DrpTrackConflict>* pairs = nullptr) {
-  const double speed = places.flights().speed();
   const int n = static_cast<int>(tr.size());
   const int last = LastStep(tr, horizon);
   int count = 0;
@@ -60,7 +59,7 @@ int CountConflicts(const DrpPlaces& places, const std::vector<std::shared_ptr<co
       const DrpPoint& pa = places.point(tr[a]->places[t]);
       for (int b = a + 1; b < n; ++b) {
         const DrpPoint& pb = places.point(tr[b]->places[t]);
-        if (DrpDistance(pa.x, pa.y, pb.x, pb.y) < speed) {
+        if (DrpCollide(pa.x, pa.y, pb.x, pb.y)) {
           if (count++ == 0) *first = {t, a, b};
           if (pairs != nullptr && !seen[static_cast<size_t>(a) * n + b]) {
             seen[static_cast<size_t>(a) * n + b] = 1;

@@ -253,7 +253,7 @@ DrpPlan PlanPrioritized(const DrpPlaces& places, const std::vector<NodeId>& star
           for (int t = 1; t <= last; ++t) {
             const DrpPoint& a = places.point(ideal.places[t]);
             const DrpPoint& b = places.point(best.tracks[j].places[t]);
-            if (DrpDistance(a.x, a.y, b.x, b.y) < flights.speed()) {
+            if (DrpCollide(a.x, a.y, b.x, b.y)) {
               blockers.push_back(j);
               break;
             }

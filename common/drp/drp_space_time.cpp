@@ -36,7 +36,7 @@ DrpPlaces::DrpPlaces(const DrpFlights& f) : f_(f) {
   near_.resize(np);
   for (int p = 0; p < np; ++p) {
     for (int q = 0; q < np; ++q) {
-      if (DrpDistance(point_[p].x, point_[p].y, point_[q].x, point_[q].y) < f.speed()) {
+      if (DrpCollide(point_[p].x, point_[p].y, point_[q].x, point_[q].y)) {
         near_[p].push_back(q);
       }
     }
@@ -180,14 +180,13 @@ std::vector<std::vector<NodeId>> DrpActions(const DrpPlaces& places,
 
 DrpTrackConflict FirstConflict(const DrpPlaces& places, const std::vector<DrpTrack>& tracks,
                                int last_step) {
-  const double speed = places.flights().speed();
   const int n = static_cast<int>(tracks.size());
   for (int t = 1; t <= last_step; ++t) {
     for (int a = 0; a < n; ++a) {
       const DrpPoint& pa = places.point(tracks[a].places[t]);
       for (int b = a + 1; b < n; ++b) {
         const DrpPoint& pb = places.point(tracks[b].places[t]);
-        if (DrpDistance(pa.x, pa.y, pb.x, pb.y) < speed) return {t, a, b};
+        if (DrpCollide(pa.x, pa.y, pb.x, pb.y)) return {t, a, b};
       }
     }
   }

@@ -26,7 +26,6 @@ Developer tool: needs numpy, networkx and matplotlib (Debian's /usr/bin/python3)
 
 import argparse
 import contextlib
-import copy
 import io
 import json
 import math
@@ -195,7 +194,8 @@ def constructed_maps(folder, rng):
     while len(xy) < 12 and tries < 100000:  # each new node: a flight to or from it splits
         tries += 1
         u = rng.randrange(len(xy))
-        p = (round(xy[u][0] + rng.uniform(-120, 120), 2), round(xy[u][1] + rng.uniform(-120, 120), 2))
+        p = (round(xy[u][0] + rng.uniform(-120, 120), 2),
+             round(xy[u][1] + rng.uniform(-120, 120), 2))
         if any(math.hypot(p[0] - a, p[1] - b) < 40 for a, b in xy):
             continue
         if rounding_splits(*xy[u], *p) or rounding_splits(*p, *xy[u]):

@@ -262,9 +262,13 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
       const DrpEpisode& drp_episode = *DrpEpisodeOf(world);
       int cost = 0, on_goal = 0;
       double distance = 0;
-      for (const DrpDrone& d : drp_episode.drones()) {
+      for (int i = 0; i < drp_episode.NumDrones(); ++i) {
+        const DrpDrone& d = drp_episode.drones()[i];
         cost += d.arrival_step > 0 ? d.arrival_step : drp.time_limit;
-        on_goal += d.at == d.goal ? 1 : 0;
+        // The reference scorer: get_pos_list() says type "n" at the goal (a drone that rounding
+        // landed on its goal without arriving is on the edge there).
+        const DrpPlace place = drp_episode.Place(i);
+        on_goal += !place.on_edge && place.node == d.goal ? 1 : 0;
         distance += d.distance;
       }
       // Sums here, means below (as the reference scorer divides once).

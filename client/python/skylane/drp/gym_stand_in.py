@@ -96,7 +96,7 @@ def install():
         return False
     except ImportError:
         pass
-    gym = types.ModuleType("gym", "skylane.drp's minimal gym stand-in (see skylane.drp.gym_stand_in)")
+    gym = types.ModuleType("gym", "skylane.drp's minimal gym stand-in (skylane.drp.gym_stand_in)")
     envs = types.ModuleType("gym.envs")
     registration = types.ModuleType("gym.envs.registration")
     space_module = types.ModuleType("gym.spaces")
