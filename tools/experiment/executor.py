@@ -139,6 +139,7 @@ class Executor:
 
     def __init__(self, scheduler=None, jobs=2, retries=2, connect_timeout=30):
         self.scheduler, self.jobs, self.retries = scheduler, jobs, retries
+        self.count = 0
         if scheduler:
             try:
                 import cloudpickle
@@ -166,8 +167,15 @@ class Executor:
     def submit(self, fn, *args, name="task", **kwargs):
         if self.client is None:
             return self.pool.submit(_with_retries, self.retries, fn, *args, **kwargs)
-        return self.client.submit(fn, *args, key="%s-%s" % (name, uuid.uuid4().hex),
-                                  pure=False, retries=self.retries, **kwargs)
+        # The key starts with the task's kind and a number ("learner-0007-aoba18-..."): Dask
+        # groups tasks by that prefix, so a stage's tasks form one group that the scheduler
+        # queues and hands out in order of submission as workers free up (rather than assigning
+        # them all to workers up front, where one worker may end a stage with a queue of its
+        # own while another idles).
+        kind, _, rest = name.partition("-")
+        self.count += 1
+        key = "%s-%04d-%s-%s" % (kind, self.count, rest, uuid.uuid4().hex[:12])
+        return self.client.submit(fn, *args, key=key, pure=False, retries=self.retries, **kwargs)
 
     def as_completed(self, futures):
         if self.client is None:
