@@ -22,23 +22,16 @@ usage: check_dask_experiment.py SOURCE_DIR BIN_DIR WORK_DIR
 """
 import os
 import re
-import shutil
-import signal
 import subprocess
 import sys
 import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from dask_cluster import LoopbackCluster, skip_without_distributed  # noqa: E402
+from dask_cluster import LoopbackCluster, begin, fail  # noqa: E402
 from same_outputs import differences  # noqa: E402
 
 BOUND = 240  # seconds for the whole test; past it every process is killed and it fails
-
-
-def fail(msg):
-    print("FAIL: " + msg, flush=True)
-    sys.exit(1)
 
 
 def experiment(src, bin_dir, out, scheduler=None):
@@ -58,12 +51,7 @@ def results_md(path):
 
 
 def main():
-    src, bin_dir, work = sys.argv[1:4]
-    skip_without_distributed()
-    signal.signal(signal.SIGALRM, lambda *_: fail("over %d s" % BOUND))
-    signal.alarm(BOUND)
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    src, bin_dir, work = begin(BOUND)
     local, dask = os.path.join(work, "local"), os.path.join(work, "dask")
 
     t0 = time.time()

@@ -19,13 +19,11 @@ usage: check_dask_sweep.py SOURCE_DIR BIN_DIR WORK_DIR
 """
 import json
 import os
-import shutil
-import signal
 import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from dask_cluster import LoopbackCluster, skip_without_distributed  # noqa: E402
+from dask_cluster import LoopbackCluster, begin, fail  # noqa: E402
 from same_outputs import strip_timing  # noqa: E402
 
 BOUND = 150  # seconds for the whole test; past it every process is killed and it fails
@@ -42,11 +40,6 @@ key=$(printf '%%s\\n' "$@" | md5sum | cut -c1-32)
 if mkdir "%s/$key" 2>/dev/null; then kill -KILL $$; fi
 exec %s "$@"
 """
-
-
-def fail(msg):
-    print("FAIL: " + msg, flush=True)
-    sys.exit(1)
 
 
 def flaky_eval(work, name, real):
@@ -74,12 +67,7 @@ def read_lines(path):
 
 
 def main():
-    src, bin_dir, work = sys.argv[1:4]
-    skip_without_distributed()
-    signal.signal(signal.SIGALRM, lambda *_: fail("over %d s" % BOUND))
-    signal.alarm(BOUND)
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    src, bin_dir, work = begin(BOUND)
     real = os.path.abspath(os.path.join(bin_dir, "skylane-eval"))
     grid = [(m, p, d, s) for m in MAPS for p in POLICIES for d in DRONES for s in SEEDS]
 

@@ -18,6 +18,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "service"))
+from service_support import stop_all  # noqa: E402  (tests/service/service_support.py)
+
 SKIP = 77  # ctest SKIP_RETURN_CODE of the Dask tests: Dask's distributed is not installed
 
 
@@ -32,6 +35,23 @@ def skip_without_distributed():
         if not shutil.which(tool) and not os.path.exists("/usr/bin/" + tool):
             print("SKIP: %s not found" % tool)
             sys.exit(SKIP)
+
+
+def fail(msg):
+    print("FAIL: " + msg, flush=True)
+    sys.exit(1)
+
+
+def begin(bound):
+    """The start of a Dask test: (SOURCE_DIR, BIN_DIR, WORK_DIR) from argv, WORK_DIR made
+    empty; exit 77 without Dask's distributed; the test fails once it has run `bound` seconds."""
+    src, bin_dir, work = sys.argv[1:4]
+    skip_without_distributed()
+    signal.signal(signal.SIGALRM, lambda *_: fail("over %d s" % bound))
+    signal.alarm(bound)
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    return src, bin_dir, work
 
 
 def _tool(name):
@@ -123,14 +143,4 @@ class LoopbackCluster:
         self.workers[i].wait()
 
     def stop(self):
-        procs = [p for p in self.workers + [self.scheduler] if p is not None]
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        deadline = time.time() + 10
-        for p in procs:
-            try:
-                p.wait(timeout=max(0.1, deadline - time.time()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_all([p for p in self.workers + [self.scheduler] if p is not None], grace=10)
