@@ -149,8 +149,11 @@ class Executor:
                          "run with /usr/bin/python3): %s" % (scheduler, e))
             cloudpickle.register_pickle_by_value(sys.modules[__name__])
             self._distributed = distributed
-            self.client = distributed.Client(scheduler, set_as_default=False,
-                                             timeout=connect_timeout)
+            try:
+                self.client = distributed.Client(scheduler, set_as_default=False,
+                                                 timeout=connect_timeout)
+            except OSError as e:
+                sys.exit("no Dask scheduler answers at %s: %s" % (scheduler, e))
             self.pool = None
         else:
             self.client = None

@@ -763,9 +763,10 @@ def main():
         argv, extra = argv[:i], argv[i + 1:]
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--setting", choices=sorted(SETTINGS), default="paper",
-                    help="the budget: " + "; ".join(
-                        "%s: %s" % (k, ", ".join("%s %s" % (f, v) for f, v in SETTINGS[k].items()))
-                        for k in sorted(SETTINGS)) + " (each flag given explicitly wins)")
+                    help="the budget (each flag given explicitly wins):\n" + "\n".join(
+                        "%s: %s" % (k, " ".join("--%s %s" % (f.replace("_", "-"), " ".join(
+                            map(str, v)) if isinstance(v, list) else v)
+                            for f, v in SETTINGS[k].items())) for k in sorted(SETTINGS)))
     ap.add_argument("--quick", action="store_true", help="the same as --setting quick")
     ap.add_argument("--episodes-per-round", type=int, default=None)
     ap.add_argument("--rounds", type=int, default=None)
