@@ -8,15 +8,49 @@
 #include <utility>
 
 namespace skylane {
+namespace {
+
+// Up to this many steps per edge DijkstraSteps uses a ring of buckets instead of a heap.
+constexpr int kDialMaxEdgeSteps = 4096;
+
+}  // namespace
 
 std::vector<int> DijkstraSteps(const Graph& graph, NodeId source) {
   std::vector<int> dist(graph.NumNodes(), kUnreachable);
   if (!graph.ValidNode(source)) {
     throw std::invalid_argument("DijkstraSteps: unknown source node " + std::to_string(source));
   }
+  dist[source] = 0;
+  int max_steps = 0;
+  for (const Edge& e : graph.edges()) max_steps = std::max(max_steps, e.steps);
+  if (max_steps <= kDialMaxEdgeSteps) {
+    // Dial's buckets: a ring of max_steps + 1 buckets of nodes by tentative distance (same
+    // distances as the heap, several times faster on short integer weights).
+    std::vector<std::vector<NodeId>> ring(static_cast<size_t>(max_steps) + 1);
+    ring[0].push_back(source);
+    int64_t queued = 1;
+    for (int d = 0; queued > 0; ++d) {
+      std::vector<NodeId>& bucket = ring[d % ring.size()];
+      // relaxing from distance d only fills other buckets (every edge has at least 1 step)
+      for (size_t i = 0; i < bucket.size(); ++i) {
+        const NodeId u = bucket[i];
+        if (dist[u] != d) continue;
+        for (const Neighbor& nb : graph.Neighbors(u)) {
+          const int nd = d + nb.steps;
+          if (nd < dist[nb.node]) {
+            dist[nb.node] = nd;
+            ring[nd % ring.size()].push_back(nb.node);
+            ++queued;
+          }
+        }
+      }
+      queued -= static_cast<int64_t>(bucket.size());
+      bucket.clear();
+    }
+    return dist;
+  }
   using Item = std::pair<int, NodeId>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
-  dist[source] = 0;
   queue.emplace(0, source);
   while (!queue.empty()) {
     const auto [d, u] = queue.top();

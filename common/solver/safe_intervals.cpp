@@ -131,4 +131,17 @@ bool ReservationTable::NodeFree(NodeId v, int lo, int hi) const {
   return true;
 }
 
+bool ReservationTable::PathFree(const TimedPath& path, bool park_at_goal) const {
+  bool free = true;
+  ForEachReservation(
+      path, park_at_goal, [&](NodeId v, TimeInterval b) { free = free && NodeFree(v, b.lo, b.hi); },
+      [&](NodeId from, NodeId to, TimeInterval f) {
+        if (!free) return;
+        const EdgeId e = graph_.FindEdge(from, to);
+        const int k = f.hi - f.lo + 1;
+        free = EarliestDeparture(from, to, e, k, f.lo, f.lo) == f.lo;
+      });
+  return free;
+}
+
 }  // namespace skylane

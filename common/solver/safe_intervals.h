@@ -43,6 +43,9 @@ class ReservationTable {
   int EarliestDeparture(NodeId from, NodeId to, EdgeId e, int k, int lo, int hi) const;
   // True when a drone may be AT v during all of [lo, hi].
   bool NodeFree(NodeId v, int lo, int hi) const;
+  // True when a well-formed path ending AT its goal conflicts with no reservation (its node
+  // times free, no opposite flight sharing a step with one of its flights).
+  bool PathFree(const TimedPath& path, bool park_at_goal) const;
 
  private:
   void AddBusy(NodeId v, TimeInterval busy);

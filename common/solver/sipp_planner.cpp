@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <numeric>
+#include <thread>
 
 #include "common/core/cpu_clock.h"
 #include "common/core/rng.h"
@@ -142,13 +143,144 @@ bool SippSearch::Plan(const ReservationTable& table, NodeId start, NodeId goal, 
 SippPlanner::SippPlanner(std::shared_ptr<const ShortestPaths> paths, PlannerOptions options)
     : paths_(std::move(paths)), options_(options) {}
 
+namespace {
+
+void Shuffle(std::vector<int>& v, Rng& rng) {
+  for (int i = static_cast<int>(v.size()) - 1; i > 0; --i) {
+    std::swap(v[i], v[rng.Uniform(static_cast<uint64_t>(i) + 1)]);
+  }
+}
+
+int PathCost(const TimedPath& p) { return static_cast<int>(p.states.size()) - 1; }
+
+// What one repair needs besides the plan it repairs.
+struct RepairSetting {
+  const Task& task;
+  const std::vector<int>& dist;  // shortest path per drone
+  bool park;
+  int horizon;
+  int64_t max_expansions;
+};
+
+// A plan under repair: the paths, their delays, reservations and visit index, kept in step.
+struct RepairState {
+  RepairState(ReservationTable& tab, SippSearch& srch, const Graph& graph, const ShortestPaths& sp,
+              const Task& task, const PlannerOptions& o)
+      : table(tab),
+        search(srch),
+        visits(graph.NumNodes(), task.NumDrones()),
+        selector(sp, task, o.neighbourhood, o.adaptive, o.neighbourhood_kinds) {}
+  std::vector<TimedPath> plan;
+  std::vector<int> delay;
+  int cost = 0;
+  ReservationTable& table;
+  SippSearch& search;
+  VisitIndex visits;
+  NeighbourhoodSelector selector;
+  std::vector<int> hood;
+  std::vector<TimedPath> fresh;
+};
+
+// One large-neighbourhood repair of `st`: a neighbourhood's reservations are taken out and its
+// drones replanned in random order against the rest; kept when the team cost drops, else the old
+// paths go back. A replanned drone may only arrive as late as still allows a cheaper total (the
+// others of the neighbourhood need at least their shortest paths), so a repair that cannot win
+// stops early. Returns the cost removed (0: rejected); `changed` gets the drones of a kept one.
+int RepairOnce(const RepairSetting& set, RepairState& st, Rng& rng, PlannerResult& stats,
+               std::vector<int>* changed) {
+  ++stats.repairs;
+  const int64_t expansions_before = stats.expansions;
+  std::vector<int>& hood = st.hood;
+  const NeighbourhoodKind kind = st.selector.Choose(st.plan, st.delay, st.visits, rng, &hood);
+  ++stats.kind_repairs[static_cast<int>(kind)];
+  Shuffle(hood, rng);
+  const int m = static_cast<int>(hood.size());
+  int old_cost = 0, rest = 0;
+  for (int d : hood) {
+    old_cost += PathCost(st.plan[d]);
+    rest += set.dist[d];
+    st.table.Unreserve(st.plan[d], set.park);
+  }
+  if (static_cast<int>(st.fresh.size()) < m) st.fresh.resize(m);
+  int new_cost = 0, planned = 0;
+  for (; planned < m; ++planned) {
+    const int d = hood[planned];
+    rest -= set.dist[d];
+    const int limit = std::min(set.horizon, old_cost - 1 - new_cost - rest);
+    if (limit < set.dist[d] ||
+        !st.search.Plan(st.table, set.task.starts[d], set.task.goals[d], set.park, limit,
+                        set.max_expansions, &st.fresh[planned], &stats.expansions)) {
+      break;
+    }
+    st.table.Reserve(st.fresh[planned], set.park);
+    new_cost += PathCost(st.fresh[planned]);
+  }
+  if (planned == m) {  // cheaper by construction
+    const int gain = old_cost - new_cost;
+    for (int j = 0; j < m; ++j) {
+      const int d = hood[j];
+      st.plan[d].states.swap(st.fresh[j].states);
+      st.delay[d] = PathCost(st.plan[d]) - set.dist[d];
+      st.visits.Set(d, st.plan[d]);
+      if (changed) changed->push_back(d);
+    }
+    st.cost -= gain;
+    ++stats.improvements;
+    stats.kind_gain[static_cast<int>(kind)] += gain;
+    st.selector.Reward(kind, gain, stats.expansions - expansions_before + m);
+    return gain;
+  }
+  st.selector.Reward(kind, 0, stats.expansions - expansions_before + m);
+  for (int j = 0; j < planned; ++j) st.table.Unreserve(st.fresh[j], set.park);
+  for (int d : hood) st.table.Reserve(st.plan[d], set.park);
+  return 0;
+}
+
+// One thread of the parallel repair: its copy of the plan, its random stream, what it changed
+// in the current round and its counters.
+struct RepairThread {
+  RepairThread(const Graph& graph, const ShortestPaths& sp, const Task& task,
+               const PlannerOptions& o, uint64_t seed)
+      : table(graph),
+        search(sp),
+        state(table, search, graph, sp, task, o),
+        rng(seed),
+        is_changed(task.NumDrones(), 0) {}
+  ReservationTable table;
+  SippSearch search;
+  RepairState state;
+  Rng rng;
+  bool started = false;
+  std::vector<int> changed;  // drones whose path this round's kept repairs replaced (distinct)
+  std::vector<char> is_changed;
+  std::vector<int> touched;  // scratch of the synchronisation
+  PlannerResult stats;       // repairs, improvements, kinds, expansions
+  double cpu_ms = 0.0;       // CPU time of this thread's rounds
+  int round_repairs = 0;
+};
+
+// Runs fn(t) for t = 0..threads-1, t = 0 on the calling thread, the others each on a thread of
+// their own, and waits for all.
+template <typename Fn>
+void RunThreads(int threads, const Fn& fn) {
+  std::vector<std::thread> pool;
+  pool.reserve(threads - 1);
+  for (int t = 1; t < threads; ++t) pool.emplace_back([&fn, t] { fn(t); });
+  fn(0);
+  for (std::thread& th : pool) th.join();
+}
+
+}  // namespace
+
 PlannerResult SippPlanner::Plan(const Task& task) const {
   const auto t0 = Clock::now();
   const double cpu0 = ThreadCpuMs();
   const Graph& graph = paths_->graph();
   const int n = task.NumDrones();
   const bool park = !options_.vanish_at_goal;
+  const int threads = std::max(1, options_.threads);
   PlannerResult result;
+  result.threads = threads;
   std::vector<int> dist(n);
   for (int i = 0; i < n; ++i) {
     dist[i] = paths_->Distance(task.starts[i], task.goals[i]);
@@ -161,52 +293,91 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
   Rng rng(MixSeed(options_.seed, static_cast<uint64_t>(n)));
   ReservationTable table(graph);
   SippSearch search(*paths_);
-  auto shuffle = [&rng](std::vector<int>& v) {
-    for (int i = static_cast<int>(v.size()) - 1; i > 0; --i) {
-      std::swap(v[i], v[rng.Uniform(static_cast<uint64_t>(i) + 1)]);
-    }
-  };
   auto plan_drone = [&](int d, int horizon, TimedPath* out) {
     return search.Plan(table, task.starts[d], task.goals[d], park, horizon,
                        options_.max_expansions_per_drone, out, &result.expansions);
   };
-  auto out_of_budget = [&] { return ThreadCpuMs() - cpu0 >= options_.time_budget_ms; };
+  // CPU time of the threads other than this one (the first plan's second order, repair threads)
+  double other_cpu_ms = 0.0;
+  auto cpu_used = [&] { return ThreadCpuMs() - cpu0 + other_cpu_ms; };
+  auto out_of_budget = [&] { return cpu_used() >= options_.time_budget_ms; };
 
   // 1. The first plan: the cheaper of two orders, by decreasing shortest path (often better in
-  // sparse fleets) and by increasing shortest path (often better in dense ones). When neither
-  // plans every drone, other orders until one does, from the increasing one: alternately the
-  // drone that found no path moved to the front and a random order.
+  // sparse fleets) and by increasing shortest path (often better in dense ones); the increasing
+  // one only when the decreasing one failed or left at least as much budget as it took (always
+  // with threads > 1: planned side by side). When neither plans every drone, other orders until one does, from the
+  // increasing one: alternately the drone that found no path moved to the front and a random
+  // order.
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dist[a] > dist[b]; });
   std::vector<int> ascending(order.rbegin(), order.rend());
   std::vector<TimedPath> best(n), other(n);
-  // Plans `o` from an empty table into `paths`; the position in `o` of the drone that found no
+  // Plans `o` from an empty `tab` into `paths`; the position in `o` of the drone that found no
   // path, or -1.
-  auto plan_order = [&](const std::vector<int>& o, std::vector<TimedPath>& paths) {
-    ++result.attempts;
-    table.Clear();
+  auto plan_order_with = [&](ReservationTable& tab, SippSearch& srch, const std::vector<int>& o,
+                             std::vector<TimedPath>& paths, int64_t* expansions) {
+    tab.Clear();
     for (int j = 0; j < n; ++j) {
-      if (!plan_drone(o[j], options_.horizon, &paths[o[j]])) return j;
-      table.Reserve(paths[o[j]], park);
+      const int d = o[j];
+      if (!srch.Plan(tab, task.starts[d], task.goals[d], park, options_.horizon,
+                     options_.max_expansions_per_drone, &paths[d], expansions)) {
+        return j;
+      }
+      tab.Reserve(paths[d], park);
     }
     return -1;
   };
-  int failed = plan_order(order, best);
+  auto plan_order = [&](const std::vector<int>& o, std::vector<TimedPath>& paths) {
+    ++result.attempts;
+    return plan_order_with(table, search, o, paths, &result.expansions);
+  };
+  int failed = 0, failed_ascending = 0;
+  if (threads > 1 && n > 1) {
+    ReservationTable table2(graph);
+    SippSearch search2(*paths_);
+    int64_t expansions2 = 0;
+    double cpu2 = 0.0;
+    result.attempts += 2;
+    RunThreads(2, [&](int t) {
+      if (t == 0) {
+        failed = plan_order_with(table, search, order, best, &result.expansions);
+      } else {
+        const double c0 = ThreadCpuMs();
+        failed_ascending = plan_order_with(table2, search2, ascending, other, &expansions2);
+        cpu2 = ThreadCpuMs() - c0;
+      }
+    });
+    result.expansions += expansions2;
+    other_cpu_ms += cpu2;
+  } else {
+    failed = plan_order(order, best);
+    failed_ascending = 0;
+    if (n > 1 && (failed >= 0 || 2.0 * cpu_used() <= options_.time_budget_ms)) {
+      failed_ascending = plan_order(ascending, other);
+    } else if (n > 1) {
+      failed_ascending = -2;  // not planned
+    }
+  }
   bool solved = failed < 0;
-  const int failed_ascending = n > 1 ? plan_order(ascending, other) : 0;
-  if (n > 1 && failed_ascending < 0) {
+  auto reserve_best = [&] {
+    table.Clear();
+    for (int d = 0; d < n; ++d) table.Reserve(best[d], park);
+  };
+  // The table holds the last order planned by this thread: the decreasing one with threads > 1
+  // or when the increasing one was skipped, else the increasing one.
+  const bool table_has_ascending = threads == 1 && failed_ascending != -2;
+  if (n > 1 && failed_ascending == -1) {
     if (!solved || PathsCost(other) < PathsCost(best)) {
       best.swap(other);
       solved = true;
       failed = -1;
-    } else {
-      table.Clear();
-      for (int d = 0; d < n; ++d) table.Reserve(best[d], park);
+      if (!table_has_ascending) reserve_best();
+    } else if (table_has_ascending) {
+      reserve_best();
     }
-  } else if (solved && n > 1) {
-    table.Clear();
-    for (int d = 0; d < n; ++d) table.Reserve(best[d], park);
+  } else if (solved && table_has_ascending) {
+    reserve_best();
   }
   if (!solved && n > 1) {  // the restarts start from the increasing order (fewer of them needed)
     order = ascending;
@@ -217,7 +388,7 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
     if (failed > 0 && iter % 2 == 0) {
       std::rotate(order.begin(), order.begin() + failed, order.begin() + failed + 1);
     } else {
-      shuffle(order);
+      Shuffle(order, rng);
     }
     ++iter;
     failed = plan_order(order, best);
@@ -225,29 +396,31 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
   }
   if (!solved) {
     result.ms = MsSince(t0);
-    result.cpu_ms = ThreadCpuMs() - cpu0;
+    result.cpu_ms = cpu_used();
     return result;
   }
   int best_cost = PathsCost(best);
   result.first_cost = best_cost;
   result.first_ms = MsSince(t0);
-  result.first_cpu_ms = ThreadCpuMs() - cpu0;
+  result.first_cpu_ms = cpu_used();
 
   // 2. Improve while the budget lasts. The table holds exactly the best plan's reservations.
   std::vector<int> delay(n);
-  for (int d = 0; d < n; ++d) delay[d] = static_cast<int>(best[d].states.size()) - 1 - dist[d];
+  for (int d = 0; d < n; ++d) delay[d] = PathCost(best[d]) - dist[d];
   int since_better = 0;  // iterations since the last better plan
   auto stop = [&] {
     return iter >= options_.max_iterations || best_cost == result.lower_bound ||
            since_better >= options_.patience || out_of_budget();
   };
+  const RepairSetting setting{task, dist, park, options_.horizon,
+                              options_.max_expansions_per_drone};
   if (!options_.repair) {
     // random restarts only
     std::vector<TimedPath> paths(n);
     while (!stop()) {
       ++iter;
       ++since_better;
-      shuffle(order);
+      Shuffle(order, rng);
       ++result.attempts;
       table.Clear();
       bool planned = true;
@@ -257,7 +430,7 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
         planned = plan_drone(d, options_.horizon, &paths[d]);
         if (planned) {
           table.Reserve(paths[d], park);
-          cost += static_cast<int>(paths[d].states.size()) - 1;
+          cost += PathCost(paths[d]);
         }
       }
       if (planned && cost < best_cost) {
@@ -267,68 +440,149 @@ PlannerResult SippPlanner::Plan(const Task& task) const {
         since_better = 0;
       }
     }
-  } else {
-    // Large-neighbourhood repair: a neighbourhood's reservations are taken out and its drones
-    // replanned in random order against the rest; kept when the team cost drops, else the old
-    // paths go back. A replanned drone may only arrive as late as still allows a cheaper total
-    // (the others of the neighbourhood need at least their shortest paths), so a repair that
-    // cannot win stops early.
-    VisitIndex visits(graph.NumNodes(), n);
-    for (int d = 0; d < n; ++d) visits.Set(d, best[d]);
-    NeighbourhoodSelector selector(*paths_, task, options_.neighbourhood, options_.adaptive,
-                                   options_.neighbourhood_kinds);
-    std::vector<int> hood;
-    std::vector<TimedPath> fresh;
+  } else if (threads == 1) {
+    RepairState st(table, search, graph, *paths_, task, options_);
+    st.plan.swap(best);
+    st.delay.swap(delay);
+    st.cost = best_cost;
+    for (int d = 0; d < n; ++d) st.visits.Set(d, st.plan[d]);
     while (!stop()) {
       ++iter;
       ++since_better;
-      ++result.repairs;
-      const int64_t expansions_before = result.expansions;
-      const NeighbourhoodKind kind = selector.Choose(best, delay, visits, rng, &hood);
-      ++result.kind_repairs[static_cast<int>(kind)];
-      shuffle(hood);
-      const int m = static_cast<int>(hood.size());
-      int old_cost = 0, rest = 0;
-      for (int d : hood) {
-        old_cost += static_cast<int>(best[d].states.size()) - 1;
-        rest += dist[d];
-        table.Unreserve(best[d], park);
-      }
-      if (static_cast<int>(fresh.size()) < m) fresh.resize(m);
-      int new_cost = 0, planned = 0;
-      for (; planned < m; ++planned) {
-        const int d = hood[planned];
-        rest -= dist[d];
-        const int limit = std::min(options_.horizon, old_cost - 1 - new_cost - rest);
-        if (limit < dist[d] || !plan_drone(d, limit, &fresh[planned])) break;
-        table.Reserve(fresh[planned], park);
-        new_cost += static_cast<int>(fresh[planned].states.size()) - 1;
-      }
-      if (planned == m) {  // cheaper by construction
-        const int gain = old_cost - new_cost;
-        for (int j = 0; j < m; ++j) {
-          const int d = hood[j];
-          best[d].states.swap(fresh[j].states);
-          delay[d] = static_cast<int>(best[d].states.size()) - 1 - dist[d];
-          visits.Set(d, best[d]);
-        }
-        best_cost -= gain;
-        ++result.improvements;
-        result.kind_gain[static_cast<int>(kind)] += gain;
-        selector.Reward(kind, gain, result.expansions - expansions_before + m);
+      if (RepairOnce(setting, st, rng, result, nullptr) > 0) {
+        best_cost = st.cost;
         since_better = 0;
-        continue;
       }
-      selector.Reward(kind, 0, result.expansions - expansions_before + m);
-      for (int j = 0; j < planned; ++j) table.Unreserve(fresh[j], park);
-      for (int d : hood) table.Reserve(best[d], park);
+    }
+    best.swap(st.plan);
+  } else {
+    // Parallel repair in deterministic rounds (see the header).
+    const uint64_t base_seed = MixSeed(options_.seed, static_cast<uint64_t>(n));
+    std::vector<std::unique_ptr<RepairThread>> workers;
+    for (int t = 0; t < threads; ++t) {
+      workers.push_back(std::make_unique<RepairThread>(
+          graph, *paths_, task, options_, MixSeed(base_seed, static_cast<uint64_t>(t) + 1)));
+    }
+    std::vector<int> merged;  // drones the last merge replaced
+    std::vector<char> in_merged(n, 0);
+    std::vector<int> taken;
+    while (!stop()) {
+      ++result.rounds;
+      const int remaining = options_.max_iterations - iter;
+      RunThreads(threads, [&](int t) {
+        RepairThread& w = *workers[t];
+        const double c0 = ThreadCpuMs();
+        RepairState& st = w.state;
+        if (!w.started) {  // a copy of the first plan
+          w.started = true;
+          st.plan = best;
+          st.delay = delay;
+          st.cost = best_cost;
+          for (int d = 0; d < n; ++d) {
+            st.table.Reserve(st.plan[d], park);
+            st.visits.Set(d, st.plan[d]);
+          }
+        } else {  // bring the copy up to the merged plan: its own changes and the merged ones
+          w.touched.clear();
+          for (int d : w.changed) w.touched.push_back(d);
+          for (int d : merged) {
+            if (!w.is_changed[d]) w.touched.push_back(d);
+          }
+          for (int d : w.touched) st.table.Unreserve(st.plan[d], park);
+          for (int d : w.touched) {
+            st.plan[d].states = best[d].states;
+            st.delay[d] = delay[d];
+            st.table.Reserve(st.plan[d], park);
+            st.visits.Set(d, st.plan[d]);
+          }
+          st.cost = best_cost;
+        }
+        for (int d : w.changed) w.is_changed[d] = 0;
+        w.changed.clear();
+        w.round_repairs = 0;
+        const int cap = remaining / threads + (t < remaining % threads ? 1 : 0);
+        const int64_t e0 = w.stats.expansions;
+        std::vector<int> kept;
+        while (w.round_repairs < cap && st.cost > result.lower_bound &&
+               (w.round_repairs == 0 || w.stats.expansions - e0 < options_.round_expansions)) {
+          ++w.round_repairs;
+          kept.clear();
+          if (RepairOnce(setting, st, w.rng, w.stats, &kept) > 0) {
+            for (int d : kept) {
+              if (!w.is_changed[d]) {
+                w.is_changed[d] = 1;
+                w.changed.push_back(d);
+              }
+            }
+          }
+        }
+        const double used = ThreadCpuMs() - c0;
+        w.cpu_ms += used;
+      });
+      for (int t = 1; t < threads; ++t) other_cpu_ms += workers[t]->cpu_ms;
+      for (int t = 1; t < threads; ++t) workers[t]->cpu_ms = 0.0;
+      // merge in thread order
+      for (int d : merged) in_merged[d] = 0;
+      merged.clear();
+      bool better = false;
+      int repairs = 0;
+      for (int t = 0; t < threads; ++t) {
+        RepairThread& w = *workers[t];
+        repairs += w.round_repairs;
+        if (w.changed.empty()) continue;
+        bool clash = false;
+        for (int d : w.changed) clash = clash || in_merged[d];
+        if (clash) continue;
+        int old_cost = 0, new_cost = 0;
+        for (int d : w.changed) {
+          old_cost += PathCost(best[d]);
+          new_cost += PathCost(w.state.plan[d]);
+          table.Unreserve(best[d], park);
+        }
+        taken.clear();
+        bool free = new_cost < old_cost;
+        for (int d : w.changed) {
+          if (!free) break;
+          free = table.PathFree(w.state.plan[d], park);
+          if (free) {
+            table.Reserve(w.state.plan[d], park);
+            taken.push_back(d);
+          }
+        }
+        if (!free) {
+          for (int d : taken) table.Unreserve(w.state.plan[d], park);
+          for (int d : w.changed) table.Reserve(best[d], park);
+          continue;
+        }
+        for (int d : w.changed) {
+          best[d].states = w.state.plan[d].states;
+          delay[d] = PathCost(best[d]) - dist[d];
+          in_merged[d] = 1;
+          merged.push_back(d);
+        }
+        best_cost -= old_cost - new_cost;
+        ++result.merged;
+        better = true;
+      }
+      iter += repairs;
+      since_better = better ? 0 : since_better + repairs;
+      if (repairs == 0) break;  // nothing left to do (iteration limit or every copy optimal)
+    }
+    for (const auto& w : workers) {
+      result.repairs += w->stats.repairs;
+      result.improvements += w->stats.improvements;
+      result.expansions += w->stats.expansions;
+      for (int k = 0; k < kNumNeighbourhoodKinds; ++k) {
+        result.kind_repairs[k] += w->stats.kind_repairs[k];
+        result.kind_gain[k] += w->stats.kind_gain[k];
+      }
     }
   }
   result.status = PlannerStatus::kSolved;
   result.cost = best_cost;
   result.paths = std::move(best);
   result.ms = MsSince(t0);
-  result.cpu_ms = ThreadCpuMs() - cpu0;
+  result.cpu_ms = cpu_used();
   return result;
 }
 

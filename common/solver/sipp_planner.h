@@ -32,6 +32,12 @@ struct PlannerOptions {
   bool adaptive = true;
   int64_t max_expansions_per_drone = 200000;  // one SIPP search gives up after this many
   uint64_t seed = 1;                          // priority orders and neighbourhoods
+  // Planning threads. 1: sequential. More: the first plan's two orders are planned side by side
+  // and repairs run in deterministic rounds (SippPlanner::Plan); time_budget_ms is then the CPU
+  // time of all planning threads together (total, not per thread).
+  int threads = 1;
+  // Parallel repair: SIPP expansions each thread spends in one round (its last repair finishes).
+  int64_t round_expansions = 20000;
 };
 
 enum class PlannerStatus : uint8_t {
@@ -47,9 +53,12 @@ struct PlannerResult {
   int lower_bound = 0;           // sum over drones of the shortest-path steps
   int first_cost = 0;            // cost of the first plan found
   double first_ms = 0.0;         // when it was found (wall clock)
-  double first_cpu_ms = 0.0;     // the same in CPU time of the planning thread
+  double first_cpu_ms = 0.0;     // the same in CPU time (of all planning threads)
   double ms = 0.0;               // whole call (wall clock)
-  double cpu_ms = 0.0;           // whole call (CPU time)
+  double cpu_ms = 0.0;           // whole call (CPU time of all planning threads)
+  int threads = 1;               // planning threads used
+  int rounds = 0;                // parallel repair rounds (threads > 1)
+  int merged = 0;                // threads' round results merged into the plan (threads > 1)
   int attempts = 0;              // priority orders tried from scratch (first + restarts)
   int repairs = 0;               // repair iterations
   int improvements = 0;          // iterations that lowered the cost
@@ -114,7 +123,16 @@ class SippPlanner {
   // drone that found no path moved to the front, and a random order); once a plan exists, repairs:
   // a neighbourhood of drones (delayed ones and random ones) is replanned in random order against
   // the others, kept when cheaper. Stops at the time budget, the iteration limit, after `patience`
-  // iterations without improvement, or when the cost reaches the lower bound.
+  // iterations without improvement, or when the cost reaches the lower bound. The increasing
+  // order is skipped when the decreasing one planned every drone and used more than half the
+  // budget.
+  // With options.threads > 1: the two first orders run side by side (so always both), then
+  // repair rounds: every thread repairs its own copy of the plan with its own random stream for
+  // round_expansions SIPP expansions, then the threads' kept repairs are merged into the plan in
+  // thread order (a thread's changed paths are taken when they touch no drone merged before in
+  // the round and conflict with no reservation) and every copy is brought up to the merged plan.
+  // The result depends on the seed and the thread count, not on timing, except where the CPU
+  // budget (checked between rounds) stops it.
   PlannerResult Plan(const Task& task) const;
   const PlannerOptions& options() const { return options_; }
 

@@ -30,6 +30,13 @@ void AddPlannerOptions(CLI::App& app) {
   app.add_flag("!--planner-no-repair", g_planner.repair,
                "planner: random restarts of the priority order only, no neighbourhood repair");
   app.add_option("--planner-seed", g_planner.seed, "planner: seed of orders and neighbourhoods");
+  app.add_option("--planner-threads", g_planner.threads,
+                 "planner: planning threads (first orders side by side, repairs in deterministic "
+                 "rounds); --planner-ms is then the CPU time of all of them together")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--planner-round-expansions", g_planner.round_expansions,
+                 "planner: SIPP expansions per thread and repair round (--planner-threads > 1)")
+      ->check(CLI::PositiveNumber);
 }
 
 // Plans each task with the SippPlanner and replays it, one PlanPolicy per drone.
@@ -51,6 +58,9 @@ class PlannerPolicies : public PlanReplayPolicies {
   void AddStats(nlohmann::json& out) const override {
     AddPlanStats(out, "planner_");
     out["planner_budget_cpu_ms"] = planner_.options().time_budget_ms;
+    // the budget and every planner CPU figure are CPU time summed over the planning threads
+    out["planner_threads"] = planner_.options().threads;
+    out["planner_budget_scope"] = "total CPU of all planning threads";
     out["planner_median_first_ms"] = Median(first_ms_);
     out["planner_median_first_cpu_ms"] = Median(first_cpu_ms_);
     out["planner_max_first_cpu_ms"] = Max(first_cpu_ms_);
@@ -71,6 +81,12 @@ class PlannerPolicies : public PlanReplayPolicies {
     }
     line["plan_attempts"] = last_.attempts;
     line["plan_repairs"] = last_.repairs;
+    line["plan_expansions"] = last_.expansions;
+    line["plan_threads"] = last_.threads;
+    if (last_.threads > 1) {
+      line["plan_rounds"] = last_.rounds;
+      line["plan_merged"] = last_.merged;
+    }
     for (int k = 0; k < kNumNeighbourhoodKinds; ++k) {
       const std::string kind = ToString(static_cast<NeighbourhoodKind>(k));
       line["plan_repairs_" + kind] = last_.kind_repairs[k];
