@@ -6,7 +6,7 @@ target_link_libraries(skylane-learner PRIVATE skylane_maps skylane_solver skylan
 target_compile_definitions(skylane-learner PRIVATE SKYLANE_VERSION="${PROJECT_VERSION}")
 if(TARGET skylane_client)
   # The networked mode (skylane-server room + skylane-drone processes).
-  target_sources(skylane-learner PRIVATE network_environment.cpp)
+  target_sources(skylane-learner PRIVATE network_environment.cpp room_environment.cpp room_pool.cpp)
   target_link_libraries(skylane-learner PRIVATE skylane_client)
   target_compile_definitions(skylane-learner PRIVATE SKYLANE_HAVE_CLIENT=1)
 endif()

@@ -36,8 +36,19 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                  "marl-sa | independent | shared | search, or a comma list, or 'all'");
   app.add_flag("--local", o.local,
                "Run the world in process (otherwise connect to skylane-server)");
-  app.add_option("--server", o.server, "skylane-server address HOST:PORT (networked mode)");
-  app.add_option("--room", o.room, "Room on the server (networked mode)");
+  app.add_option("--server", o.servers,
+                 "skylane-server address HOST:PORT (networked mode); repeat it with --rooms to "
+                 "spread the rooms over several servers")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  app.add_option("--room", o.room,
+                 "Room on the server (networked mode); with --rooms the prefix of the rooms' "
+                 "names, PREFIX-0 .. PREFIX-(N-1)");
+  app.add_option("--rooms", o.rooms,
+                 "Networked: fly N rooms at once, round-robin over the --server addresses, one "
+                 "replay memory; each room is joined, or created with its own seed (room 0: "
+                 "--seed); its other drones are skylane-drone processes (docs/SCALE_OUT.md)")
+      ->check(CLI::PositiveNumber);
   app.add_option(
          "--step-timeout-ms", o.step_timeout_ms,
          "Networked mode: once the room has started, when the server sends nothing for this "
@@ -241,6 +252,15 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   } else {
     std::stringstream ss(methods_arg);
     for (std::string m; std::getline(ss, m, ',');) o.methods.push_back(m);
+  }
+  if (o.servers.empty()) o.servers.push_back(o.server);
+  o.server = o.servers.front();
+  if (o.rooms == 0 && o.servers.size() > 1) o.rooms = static_cast<int>(o.servers.size());
+  if (o.rooms > 0 && o.local) throw std::invalid_argument("--rooms is networked: not with --local");
+  if (o.rooms > 1 && tc.dagger) {
+    throw std::invalid_argument(
+        "--dagger flies one episode at a time (its teacher keeps a world across the episode): "
+        "not with --rooms > 1");
   }
   for (const auto& m : o.methods) {
     ParseTrainMethod(m);  // validate early

@@ -23,8 +23,12 @@ struct LearnerOptions {
   bool resume = false;
   bool paper = false;
   bool no_optimal = false;
-  std::string server = "127.0.0.1:7415";
-  std::string room = "default";
+  std::string server = "127.0.0.1:7415";  // the first --server
+  std::vector<std::string> servers;       // every --server, in order
+  std::string room = "default";           // with --rooms: the rooms' name prefix (PREFIX-k)
+  // Rooms flown at once (a learner fed by many rooms, docs/SCALE_OUT.md), round-robin over the
+  // servers; 0 = the single-room networked learner (one --server, --room).
+  int rooms = 0;
   int64_t step_timeout_ms = 30000;  // networked: longest silence of the server (0 = for ever)
   double solver_ms = 5000;
   double train_steps_scale = 1.0;

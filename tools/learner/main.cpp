@@ -30,6 +30,7 @@
 #include "recording_environment.h"
 #ifdef SKYLANE_HAVE_CLIENT
 #include "network_environment.h"
+#include "room_pool.h"
 #endif
 
 namespace fs = std::filesystem;
@@ -68,6 +69,9 @@ struct RunContext {
   OptimalEval optimal;
   fs::path out;
   TrainingEnvironment* network = nullptr;  // the networked environment, or null (local)
+#ifdef SKYLANE_HAVE_CLIENT
+  RoomPool* pool = nullptr;  // --rooms: the rooms (network is then its broadcast environment)
+#endif
 };
 
 // Trains one method, writes its CSV, checkpoints and weights, evaluates it greedily on the
@@ -142,8 +146,31 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     csv.flush();
     WriteFileAtomically(ckpt_path.string(), bytes);
   };
-  const bool finished =
-      trainer.Run(on_episode, checkpoint, o.checkpoint_every, [] { return g_stop_signal != 0; });
+  const auto stop_requested = [] { return g_stop_signal != 0; };
+  bool finished = false;
+#ifdef SKYLANE_HAVE_CLIENT
+  if (run.pool) {
+    // Many rooms: episodes end in any order; METHOD.rooms.csv says which room flew each, and the
+    // checkpoints are written at round ends only (no episode is in flight there).
+    std::ofstream rooms_csv(run.out / (mname + ".rooms.csv"), std::ios::trunc);
+    rooms_csv << "episode,room,server,room_seed,room_episode,steps,team_cost,arrived\n";
+    auto on_room_episode = [&](const EpisodeRecord& r, const RoomReport& room, uint64_t room_ep) {
+      on_episode(r);
+      rooms_csv << r.episode << ',' << room.name << ',' << room.server << ',' << room.seed << ','
+                << room_ep << ',' << r.steps << ',' << r.team_cost << ',' << r.arrived << '\n';
+      rooms_csv.flush();  // read while the run goes on (tests, a watching user)
+    };
+    auto on_round_end = [&](int) {
+      rooms_csv.flush();
+      checkpoint(trainer.SerializeState());
+    };
+    finished = run.pool->Train(&trainer, on_room_episode, on_round_end, stop_requested);
+    if (!finished) checkpoint(trainer.SerializeState());
+  } else
+#endif
+  {
+    finished = trainer.Run(on_episode, checkpoint, o.checkpoint_every, stop_requested);
+  }
   if (recorder) {
     recorder->Close();
     spdlog::info("{}: recorded {} training episode(s) into {}", mname, recorder->recorded(),
@@ -213,6 +240,30 @@ json RunMethod(const RunContext& run, const std::string& mname) {
     entry["cost_ratio"] = nullptr;
   }
   if (trainer.num_learners() > 0) entry["updates"] = trainer.learner(0).updates();
+#ifdef SKYLANE_HAVE_CLIENT
+  if (run.pool) {
+    json rooms = json::array();
+    for (const RoomReport& r : run.pool->reports()) {
+      rooms.push_back({{"name", r.name},
+                       {"server", r.server},
+                       {"seed", r.seed},
+                       {"created", r.created},
+                       {"started", r.started},
+                       {"episodes", r.episodes},
+                       {"dropped", r.dropped.empty() ? json(nullptr) : json(r.dropped)},
+                       {"lost_episode", r.lost_episode >= 0 ? json(r.lost_episode) : json(nullptr)},
+                       {"policy_reports", r.policy_reports},
+                       {"policy_accepted", r.policy_accepted}});
+      spdlog::info("{}: room {} on {} (seed {}): {} episode(s){}", mname, r.name, r.server, r.seed,
+                   r.episodes,
+                   !r.dropped.empty() ? ", dropped: " + r.dropped
+                   : r.started        ? std::string()
+                                      : ", never started (its drones did not come)");
+    }
+    entry["rooms"] = rooms;
+    entry["rooms_alive"] = run.pool->alive();
+  }
+#endif
   if (cfg.method == TrainMethod::kMarlSa) {
     // Round 1's configuration: the learner as drone 0 among search drones (what the round-1
     // bound, skylane-eval --policy best-response, is the best of).
@@ -319,10 +370,46 @@ int Main(int argc, char** argv) {
 #ifdef SKYLANE_HAVE_CLIENT
   std::unique_ptr<client::Client> net_client;
   std::unique_ptr<NetworkEnvironment> net_env;
+  std::unique_ptr<RoomPool> pool;
 #endif
   if (o.local) {
     run.map = LoadMap(ResolveMapPath(o.map));
+  } else if (o.rooms > 0) {
+#ifdef SKYLANE_HAVE_CLIENT
+    RoomPoolOptions po;
+    po.servers = o.servers;
+    po.rooms = o.rooms;
+    po.prefix = o.room;
+    po.map = o.map;
+    po.drones = tc.drones;
+    po.seed = tc.seed;
+    po.vanish_at_goal = tc.world.vanish_at_goal;
+    po.max_steps = o.max_steps;
+    po.step_timeout = std::chrono::milliseconds(o.step_timeout_ms);
+    po.search_rule = ToString(tc.search.rule);
+    pool = std::make_unique<RoomPool>(po, [] { return g_stop_signal != 0; });
+    pool->Open();
+    const wire::RoomConfig& rc = pool->config();
+    run.map.name = rc.map();
+    run.map.graph = pool->graph();
+    tc.drones = rc.num_drones();
+    const RoomReport& first = pool->reports().front();
+    if (first.dropped.empty() && first.seed != tc.seed) {
+      spdlog::info("using room {}'s seed {} (not --seed {})", first.name, first.seed, tc.seed);
+      tc.seed = first.seed;
+    }
+    tc.world.vanish_at_goal = rc.vanish_at_goal();
+    if (rc.max_steps() > 0) max_steps = rc.max_steps();
+    spdlog::info("networked: {} room(s) on {} server(s), {} ({} drones), flying drone 0 in each",
+                 pool->alive(), o.servers.size(), run.map.name, tc.drones);
+    run.pool = pool.get();
+    run.network = pool->broadcast();
+#else
+    spdlog::error("this skylane-learner was built without the client library: use --local");
+    return 2;
+#endif
   } else {
+    if (o.servers.size() > 1) throw std::invalid_argument("several --server need --rooms");
 #ifdef SKYLANE_HAVE_CLIENT
     const auto colon = o.server.rfind(':');
     if (colon == std::string::npos) throw std::invalid_argument("--server must be HOST:PORT");
@@ -421,6 +508,7 @@ int Main(int argc, char** argv) {
     } catch (const Interrupted& stop) {
 #ifdef SKYLANE_HAVE_CLIENT
       if (net_client) net_client->Goodbye("interrupted");
+      if (pool) pool->Close("interrupted");
 #endif
       return 128 + stop.signo;  // the shell's convention for "ended by this signal"
     }
@@ -444,6 +532,7 @@ int Main(int argc, char** argv) {
     spdlog::info("networked: {} policy reports ({} accepted)", net_env->reports().size(), accepted);
     net_client->Goodbye("training done");
   }
+  if (pool) pool->Close("training done");
 #endif
   return 0;
 }

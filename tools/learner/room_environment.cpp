@@ -1,0 +1,79 @@
+#include "room_environment.h"
+
+#include <utility>
+
+namespace skylane {
+namespace {
+
+// Releases the lock for its lifetime (also when what runs meanwhile throws).
+class Unlocked {
+ public:
+  explicit Unlocked(std::unique_lock<std::mutex>* lock) : lock_(lock) {
+    if (lock_) lock_->unlock();
+  }
+  ~Unlocked() {
+    if (lock_) lock_->lock();
+  }
+  Unlocked(const Unlocked&) = delete;
+  Unlocked& operator=(const Unlocked&) = delete;
+
+ private:
+  std::unique_lock<std::mutex>* lock_;
+};
+
+}  // namespace
+
+RoomEnvironment::RoomEnvironment(client::Client* client, std::chrono::milliseconds step_timeout,
+                                 std::string search_rule)
+    : net_(client, 0, step_timeout, std::move(search_rule)) {
+  // After NetworkEnvironment's own handler: a drone without a controller ends the room's use.
+  auto inner = client->on_step_result;
+  client->on_step_result = [this, inner](const wire::StepResult& r) {
+    for (const wire::Event& e : r.events()) {
+      if (e.type() == wire::EVENT_UNCONTROLLED && lost_.empty()) {
+        lost_ = "drone " + std::to_string(e.drone()) + " has no controller (episode " +
+                std::to_string(r.episode()) + ", step " + std::to_string(r.step()) +
+                "): its skylane-drone left or was evicted";
+      }
+    }
+    if (inner) inner(r);
+  };
+}
+
+void RoomEnvironment::ThrowIfLost() const {
+  if (!lost_.empty()) throw RoomLost(lost_);
+}
+
+void RoomEnvironment::Prepare(const Task& task, const std::vector<bool>& controlled) {
+  prepared_.reset();
+  net_.Reset(task, controlled);
+  prepared_ = task;
+}
+
+void RoomEnvironment::Reset(const Task& task, const std::vector<bool>& controlled) {
+  ThrowIfLost();
+  if (prepared_ && *prepared_ == task) {
+    prepared_.reset();
+    return;
+  }
+  prepared_.reset();
+  Unlocked unlocked(lock_);
+  net_.Reset(task, controlled);
+}
+
+StepResult RoomEnvironment::Step(const std::vector<NodeId>& actions) {
+  StepResult r;
+  {
+    Unlocked unlocked(lock_);
+    r = net_.Step(actions);
+  }
+  ThrowIfLost();
+  return r;
+}
+
+void RoomEnvironment::SetOthersPolicy(const std::string& format, const std::string& bytes,
+                                      int version) {
+  net_.SetOthersPolicy(format, bytes, version);
+}
+
+}  // namespace skylane
