@@ -263,5 +263,84 @@ class LifelongEnvTest(unittest.TestCase):
             one_shot.lifelong_stats()
 
 
+
+class LifelongParallelEnvTest(unittest.TestCase):
+    """ParallelEnv(mode="lifelong"): the agent-by-agent view of a one-world lifelong VectorEnv."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.map = skylane.load_map("near-grid9")
+        cls.adj, cls.dist = distances(cls.map)
+
+    def policy(self, env, infos):
+        states = env.state()
+        actions = {}
+        for agent in env.agents:
+            d = int(agent.rsplit("_", 1)[1])
+            if not infos[agent]["active"]:
+                continue  # idle: left out, it waits
+            node, nxt, goal = int(states[d, 0]), int(states[d, 1]), int(states[d, 4])
+            if nxt >= 0:
+                actions[agent] = nxt
+            elif node != goal:
+                actions[agent] = min(self.adj[node], key=lambda vw: (
+                    vw[1] + self.dist[vw[0]][goal], vw[0]))[0]
+        return actions
+
+    def test_same_episode_as_the_vector_env_and_agents_stay(self):
+        for drones in (3, 1):  # 3: a collision may end it early; 1: it runs to the horizon
+            with self.subTest(drones=drones):
+                self.fly_beside_the_vector_env(drones)
+
+    def fly_beside_the_vector_env(self, drones):
+        kw = dict(map="near-grid9", drones=drones, mode="lifelong", horizon=150, order_rate=120)
+        env = skylane.ParallelEnv(seed=6, **kw)
+        venv = skylane.VectorEnv(1, seed=6, **kw)
+        obs, infos = env.reset(seed=6)
+        _, vinfos = venv.reset(seed=6)
+        names = ["drone_%d" % d for d in range(drones)]
+        self.assertEqual(env.possible_agents, names)
+        steps, held = 0, {}
+        while env.agents:
+            self.assertEqual(len(env.agents), drones)  # nobody leaves before the end
+            actions = self.policy(env, infos)
+            obs, rewards, terms, truncs, infos = env.step(actions)
+            vactions = shortest_path_actions(venv, vinfos, self.adj, self.dist)
+            vobs, vrewards, _, _, vinfos = venv.step(vactions)
+            steps += 1
+            self.assertEqual(bool(vinfos["done"][0]), not env.agents)
+            for i, agent in enumerate(names):
+                np.testing.assert_array_equal(obs[agent], vobs[0, i])
+                self.assertEqual(rewards[agent], float(vrewards[0, i]))
+            for kind, order, drone, _ in venv.order_events(0):
+                if kind == "assigned":
+                    held[drone] = order
+                elif kind in ("delivered", "dropped"):
+                    held.pop(drone, None)
+            for i, agent in enumerate(names):
+                self.assertEqual(infos[agent]["order"], held.get(i, -1))
+        self.assertEqual(steps, int(vinfos["step"][0]))
+        if drones == 1:
+            self.assertEqual(steps, 150)
+            self.assertTrue(all(truncs.values()))  # the horizon truncates every agent
+        self.assertEqual(env.lifelong_stats()["deliveries"], venv.lifelong_stats(0)["deliveries"])
+        if drones == 1:
+            self.assertGreater(env.lifelong_stats()["deliveries"], 3)
+        with self.assertRaises(RuntimeError):
+            env.step({})
+        env.reset()  # the next episode
+        self.assertEqual(len(env.agents), drones)
+        self.assertEqual(env.world.step, 0)
+
+    def test_bad_arguments(self):
+        with self.assertRaises(ValueError):
+            skylane.ParallelEnv(mode="lifelong", server="127.0.0.1:1")
+        with self.assertRaises(ValueError):
+            skylane.ParallelEnv(mode="forever")
+        with self.assertRaises(ValueError):
+            skylane.ParallelEnv(mode="lifelong", max_steps=100)  # the horizon is horizon=
+        with self.assertRaises(RuntimeError):
+            skylane.ParallelEnv().lifelong_stats()
+
 if __name__ == "__main__":
     unittest.main()

@@ -36,7 +36,8 @@ class ParallelEnv:
                  on_collision="end_episode", observation="features", seed=1, render_mode=None,
                  server=None, room="default", create=False, max_episodes=0,
                  name="skylane-python", timeout=30.0, wait=0.0,
-                 observation_messages="swarm_deltas"):
+                 observation_messages="swarm_deltas", mode="oneshot", horizon=None,
+                 order_rate=None, orders=None, depots=None, deadline_steps=None, assigner=None):
         """In process: `map` (a shipped name or a file; default near-grid9), `drones`, the world
         rules (max_steps 0 = the map's default) and the observation kind.
 
@@ -46,6 +47,10 @@ class ParallelEnv:
         the server sends (protocol 1.4): "swarm_deltas" (default), "swarm" (one SwarmObservation
         per step, full) or "per_drone" (an Observation per drone, as servers before 1.4); the
         results are the same.
+
+        mode="lifelong" (in process): orders keep arriving for `horizon` steps and every drone
+        stays an agent for the whole episode (skylane/lifelong_parallel.py; the arguments are
+        VectorEnv's: horizon, order_rate, orders, depots, deadline_steps, assigner).
         """
         if render_mode not in (None, "rgb_array"):
             raise ValueError("render_mode: unknown value %r (expected None or 'rgb_array')"
@@ -54,7 +59,25 @@ class ParallelEnv:
         self.observation_kind = observation
         self._net = None
         self._core = None
-        if server is None:
+        self._ll = None
+        if mode not in ("oneshot", "lifelong"):
+            raise ValueError("ParallelEnv: mode must be 'oneshot' or 'lifelong', got %r" % (mode,))
+        if mode == "lifelong":
+            if server is not None:
+                raise ValueError("ParallelEnv: mode='lifelong' runs in process; a server room's "
+                                 "mode is the room's own (its config)")
+            if max_steps:
+                raise ValueError("ParallelEnv: mode='lifelong' takes horizon=, not max_steps=")
+            from .lifelong_parallel import LifelongBackend
+            args = {"horizon": horizon, "order_rate": order_rate, "orders": orders,
+                    "depots": depots, "deadline_steps": deadline_steps, "assigner": assigner}
+            self._ll = LifelongBackend(map or "near-grid9", drones, on_collision, observation,
+                                       seed, {k: v for k, v in args.items() if v is not None})
+            self.map = self._ll.map
+            self._possible = list(self._ll.possible_agents)
+            self._obs_size = self._ll.obs_size
+            self.step = self._ll.step
+        elif server is None:
             self.map = load_map(map or "near-grid9")
             self._core = _core.ParallelCore(self.map, int(drones), int(max_steps),
                                             bool(vanish_at_goal), on_collision, observation,
@@ -73,6 +96,8 @@ class ParallelEnv:
     # -- the PettingZoo parallel API --------------------------------------------------------------
     @property
     def agents(self):
+        if self._ll is not None:
+            return list(self._ll.agents)
         return self._core.agents if self._core is not None else list(self._net.agents)
 
     @property
@@ -93,6 +118,8 @@ class ParallelEnv:
         return len(self.possible_agents)
 
     def reset(self, seed=None, options=None):
+        if self._ll is not None:
+            return self._ll.reset(seed)
         if self._core is not None:
             return self._core.reset(seed)
         self.possible_agents
@@ -123,9 +150,18 @@ class ParallelEnv:
         self.possible_agents
         return len(self._possible) if self._net is None else self._net.num_drones
 
+    def lifelong_stats(self):
+        """mode="lifelong": the current episode's figures (VectorEnv.lifelong_stats of its world:
+        deliveries, mean_service_steps, ...)."""
+        if self._ll is None:
+            raise RuntimeError("ParallelEnv.lifelong_stats: only with mode='lifelong'")
+        return self._ll.stats()
+
     def state(self):
         """Every drone's state [drones, 7]: node, next (-1 at a node), progress, edge_steps, goal,
         status (0 active, 1 arrived, 2 crashed), start."""
+        if self._ll is not None:
+            return self._ll.states()
         if self._core is not None:
             return self._core.world.states()
         return self._net.states
@@ -145,6 +181,8 @@ class ParallelEnv:
     @property
     def world(self):
         """The in-process world (step, team_cost, arrived, total_collisions, ...)."""
+        if self._ll is not None:
+            return self._ll.venv.world(0)
         return self._core.world if self._core is not None else None
 
     @property
