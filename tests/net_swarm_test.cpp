@@ -608,5 +608,76 @@ TEST(SwarmNet, MixedRoomServesEachClientItsMessages) {
   EXPECT_EQ(old_frames, 0u);
 }
 
+// A claim joining a running step: the claimer gets a fresh full frame at once (its drone no
+// longer uncontrolled), the other client's deltas stay consistent, and both see the same swarm at
+// every step they share.
+TEST(SwarmNet, AClaimMidStepGetsAFreshFullFrame) {
+  nettest::TestServer server(nettest::Config({nettest::Room("j", 2, 3000, 60)}));
+  client::Client a(Options("a"));
+  a.Connect("127.0.0.1", server.port());
+  const auto room = a.Join("j");
+  a.Claim(2);
+  // Fly two steps with both drones (waiting), then release drone 1 mid-step.
+  std::optional<client::DroneObservation> pending;
+  for (int i = 0; i < 10; ++i) {
+    auto obs = a.NextObservation();
+    ASSERT_TRUE(obs.has_value());
+    if (obs->drone == 1 && obs->step == 2) {
+      pending = obs;
+      break;
+    }
+    a.Act(*obs, obs->drones[obs->drone].pos.node);
+  }
+  ASSERT_TRUE(pending.has_value());
+  a.Flush();
+  wire::Envelope release;
+  release.mutable_release_drones()->add_drones(1);
+  a.Send(release);
+  client::Client b(Options("b"));
+  b.Connect("127.0.0.1", server.port());
+  b.Join("j");
+  b.ClaimIds({1});
+  auto joined = b.NextObservation();
+  ASSERT_TRUE(joined.has_value());
+  EXPECT_EQ(joined->drone, 1);
+  // Releasing drone 1 let step 2 advance (drone 0 had acted); step 3 waits for drone 0.
+  EXPECT_EQ(joined->step, pending->step + 1);
+  EXPECT_TRUE(joined->uncontrolled.empty()) << "its own drone is controlled now";
+  EXPECT_EQ(b.swarm_frames(), 1u);
+  b.Act(*joined, joined->drones[1].pos.node);
+  std::map<std::pair<uint64_t, int>, std::string> seen_a, seen_b;
+  auto fly = [&](client::Client& c, DroneId mine,
+                 std::map<std::pair<uint64_t, int>, std::string>* seen) {
+    SearchPolicy policy(std::make_shared<ShortestPaths>(room.graph));
+    int ended = 0;
+    c.on_episode_end = [&](const wire::EpisodeEnd&) { ++ended; };
+    while (ended < 2) {
+      auto obs = c.NextObservation();
+      if (!obs) break;
+      EXPECT_EQ(obs->drone, mine);
+      std::string states = Describe(*obs);
+      (*seen)[{obs->episode, obs->step}] =
+          states.substr(states.find(':'), states.find(" legal") - states.find(':'));
+      c.Act(*obs, policy.Act(obs->view()));
+    }
+    c.on_episode_end = nullptr;
+  };
+  std::thread ta([&] { fly(a, 0, &seen_a); });
+  fly(b, 1, &seen_b);
+  ta.join();
+  EXPECT_EQ(a.swarm_gaps(), 0u);
+  EXPECT_EQ(b.swarm_gaps(), 0u);
+  int shared = 0;
+  for (const auto& [key, states] : seen_b) {
+    auto it = seen_a.find(key);
+    if (it == seen_a.end()) continue;
+    EXPECT_EQ(states, it->second) << "episode " << key.first << " step " << key.second;
+    ++shared;
+  }
+  EXPECT_GT(shared, 5);
+  a.Goodbye();
+  b.Goodbye();
+}
+
 }  // namespace
 }  // namespace skylane
