@@ -144,10 +144,16 @@ def eval_json(res):
     return json.loads(res["stdout"].strip().splitlines()[-1])
 
 
+def search_rule(summary):
+    """The search rule the run's other drones flew in round 1 (summaries written before the
+    learner recorded it: the improved rule, then the default)."""
+    return summary.get("search_rule", "improved")
+
+
 def bound_params(args, map_name, drones, summary):
     return {"map": map_name, "drones": drones, "eval_seed": summary["eval_seed"],
             "episodes": min(args.bound_episodes, eval_episodes(args, map_name, drones)),
-            "states": args.bound_states}
+            "states": args.bound_states, "search_rule": search_rule(summary)}
 
 
 def load_cached(paths, params, key):
@@ -179,8 +185,9 @@ def bound_task(args, learner, map_name, drones, seed, summary, k):
     out = run_dir(args, map_name, drones, seed, "marl-sa")
     params = bound_params(args, map_name, drones, summary)
     path = os.path.join(out, "bound_round%d.json" % k)
-    cache = os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d.json" % (
-        map_name, drones, summary["eval_seed"], params["episodes"], params["states"]))
+    cache = os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d_%s.json" % (
+        map_name, drones, summary["eval_seed"], params["episodes"], params["states"],
+        params["search_rule"]))
     cached = load_cached(([path] if args.plot_only or args.resume else []) +
                          ([cache] if k == 1 else []), params, "bound")
     if cached is not None or args.plot_only:
@@ -191,7 +198,7 @@ def bound_task(args, learner, map_name, drones, seed, summary, k):
            "--best-response-states", str(args.bound_states),
            "--solver-time-ms", str(args.solver_time_ms)]
     if k == 1:
-        cmd += ["--others", "search"]
+        cmd += ["--others", "search", "--search-rule", params["search_rule"]]
     else:
         cmd += ["--others", "dqn", "--weights",
                 os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]

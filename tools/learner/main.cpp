@@ -493,6 +493,7 @@ int Main(int argc, char** argv) {
   summary["drones"] = tc.drones;
   summary["seed"] = tc.seed;
   summary["eval_seed"] = eval_seed;
+  summary["search_rule"] = ToString(tc.search.rule);  // the other drones' rule (round 1)
   summary["eval_episodes"] = o.eval_episodes;
   if (!run.optimal.cost.empty()) {
     long long sum = 0;
