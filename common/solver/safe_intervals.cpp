@@ -16,7 +16,8 @@ ReservationTable::ReservationTable(const Graph& graph)
       busy_(graph.NumNodes()),
       flights_(2 * static_cast<size_t>(graph.NumEdges())),
       node_touched_(graph.NumNodes(), 0),
-      flight_touched_(2 * static_cast<size_t>(graph.NumEdges()), 0) {}
+      flight_touched_(2 * static_cast<size_t>(graph.NumEdges()), 0),
+      edge_flights_(graph.NumEdges(), 0) {}
 
 void ReservationTable::Clear() {
   for (NodeId v : touched_nodes_) {
@@ -26,6 +27,7 @@ void ReservationTable::Clear() {
   for (int f : touched_flights_) {
     flights_[f].clear();
     flight_touched_[f] = 0;
+    edge_flights_[f / 2] = 0;
   }
   touched_nodes_.clear();
   touched_flights_.clear();
@@ -53,6 +55,7 @@ void ReservationTable::AddFlight(NodeId from, NodeId to, TimeInterval steps) {
     touched_flights_.push_back(index);
   }
   list.insert(std::upper_bound(list.begin(), list.end(), steps, ByLo), steps);
+  ++edge_flights_[e];
 }
 
 template <typename BusyFn, typename FlightFn>
@@ -102,11 +105,13 @@ void ReservationTable::Unreserve(const TimedPath& path, bool park_at_goal) {
       [&](NodeId from, NodeId to, TimeInterval f) {
         const EdgeId e = graph_.FindEdge(from, to);
         remove(flights_[2 * e + Direction(e, from)], f);
+        --edge_flights_[e];
       });
 }
 
 int ReservationTable::EarliestDeparture(NodeId from, NodeId /*to*/, EdgeId e, int k, int lo,
                                         int hi) const {
+  if (edge_flights_[e] == 0) return lo <= hi ? lo : -1;  // nobody flies this edge
   const auto& flights = flights_[2 * e + (1 - Direction(e, from))];
   int s = lo;
   // Every flight over one edge lasts its k steps, so sorted by start is sorted by end: skip those

@@ -62,6 +62,7 @@ class ReservationTable {
   std::vector<NodeId> touched_nodes_;
   std::vector<int> touched_flights_;
   std::vector<char> node_touched_, flight_touched_;  // in the touched lists since Clear()
+  std::vector<int> edge_flights_;  // per edge: reserved flights over it (both directions)
 };
 
 }  // namespace skylane
