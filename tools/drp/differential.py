@@ -472,21 +472,24 @@ def main():
                              "else build/python)")
     parser.add_argument("--record", help="write the reference's episodes here (golden format)")
     parser.add_argument("--record-maps", help="copy the constructed maps into this folder")
-    parser.add_argument("--repro", help="replay one repro JSON (as printed) and stop")
+    parser.add_argument("--repro", help="replay one repro (the JSON as printed, or a file "
+                                            "holding it) and stop")
     args = parser.parse_args()
     here = os.path.dirname(os.path.abspath(__file__))
     sys.path.insert(0, args.skylane or os.path.join(here, "..", "..", "build", "python"))
     reference = Reference(args.reference)
     rng = random.Random(args.seed)
     tmp = tempfile.mkdtemp(prefix="drp-differential-")
+    task = load_repro(args.repro) if args.repro else None
+    map_seed = task.get("map_seed", args.seed) if task else args.seed
     try:
-        constructed = constructed_maps(tmp, random.Random(args.seed + 1000))
+        constructed = constructed_maps(tmp, random.Random(map_seed + 1000))
         if args.record_maps:
             for name in constructed:
                 shutil.copytree(os.path.join(tmp, name), os.path.join(args.record_maps, name),
                                 dirs_exist_ok=True)
-        if args.repro:
-            return repro(reference, tmp, args.repro)
+        if task:
+            return repro(reference, tmp, task)
         maps = []
         if args.maps in ("all", "public"):
             maps += [(reference.map_root, m) for m in PUBLIC_MAPS]
@@ -524,8 +527,8 @@ def sweep(reference, maps, rng, args):
             kind = strip_indices(d.kind)
             counts[kind] = counts.get(kind, 0) + 1
             if kind not in first:
-                first[kind] = (d, dict(task, mode=mode, seed=seed, public=maps_dir ==
-                                       reference.map_root))
+                first[kind] = (d, dict(task, mode=mode, seed=seed, map_seed=args.seed,
+                                       public=maps_dir == reference.map_root))
         for case in cases:
             met[case] = met.get(case, 0) + 1
     if record:
@@ -554,10 +557,14 @@ def strip_indices(kind):
     return "".join(out)
 
 
-def repro(reference, constructed_dir, path_or_json):
-    text = open(path_or_json, encoding="utf-8").read() if os.path.exists(path_or_json) \
-        else path_or_json
-    task = json.loads(text)
+def load_repro(path_or_json):
+    if os.path.exists(path_or_json):
+        with open(path_or_json, encoding="utf-8") as f:
+            return json.load(f)
+    return json.loads(path_or_json)
+
+
+def repro(reference, constructed_dir, task):
     maps_dir = reference.map_root if task.get("public") else constructed_dir
     paths = shortest_paths(reference.make(maps_dir, task))
     try:
