@@ -9,6 +9,13 @@
                                        the run finishes on the others
   check_rooms.py BIN WORK drop-server  one of the two servers is killed mid-run: its two rooms
                                        are dropped and reported, the run finishes on the others
+  check_rooms.py BIN WORK slow         one room's skylane-drone is stopped (SIGSTOP) mid-run: the
+                                       other rooms fly on meanwhile (100 episodes while it flies
+                                       none), and after SIGCONT the run finishes
+  check_rooms.py BIN WORK resume       SIGTERM mid-run: the episodes in flight end, the checkpoint
+                                       is written, exit 143; --resume joins the same rooms (now
+                                       mid-way through their episodes) and ends the run: every
+                                       episode index once
   check_rooms.py BIN WORK single       --rooms 1 writes the same CSV, weights, checkpoint and
                                        evaluation as the single-room learner (--room) on a room
                                        seeded alike
@@ -237,6 +244,76 @@ def drop(kind):
            [r["dropped"] for r in entry["rooms"] if r["dropped"]]))
 
 
+def counts(out):
+    with open(os.path.join(out, "marl-sa.rooms.csv")) as f:
+        rs = [l.split(",")[1] for l in f.read().splitlines()[1:] if l.count(",") >= 7]
+    return {k: rs.count("t-%d" % k) for k in range(4)}
+
+
+def slow():
+    rounds, per_round = 2, 1500
+    _, a = start_server("serverA")
+    _, b = start_server("serverB")
+    servers = [a, b]
+    drones = [start_drones("drones-%d" % k, servers[k % 2], "t-%d" % k) for k in range(4)]
+    out = os.path.join(WORK, "slow")
+    p = learner(out, ["--server", a, "--server", b, "--rooms", "4", "--room", "t",
+                      "--rounds", str(rounds), "--episodes-per-round", str(per_round)])
+    wait_rows(out, "t-0", 20, [p])
+    drones[0].send_signal(signal.SIGSTOP)
+    time.sleep(0.05)  # what was in the pipe when it stopped arrives
+    before = counts(out)
+    while time.time() < DEADLINE:
+        now = counts(out)
+        if sum(now[k] - before[k] for k in (1, 2, 3)) >= 100:
+            break
+        if p.poll() is not None:
+            fail("the learner ended (%d) while room t-0 was stopped" % p.returncode)
+        time.sleep(0.02)
+    else:
+        fail("the other rooms did not fly 100 episodes while room t-0 was stopped")
+    if now[0] - before[0] > 1:
+        fail("room t-0 flew %d episodes while its drones were stopped" % (now[0] - before[0]))
+    drones[0].send_signal(signal.SIGCONT)
+    if wait(p, "the learner") != 0:
+        fail("the learner exited with %d" % p.returncode)
+    entry, _ = check_run(out, rounds, per_round, 4)
+    print("slow: while t-0 was stopped the others flew %s episodes, t-0 %d; at the end: %s" %
+          ([now[k] - before[k] for k in (1, 2, 3)], now[0] - before[0],
+           [(r["episodes"], r["dropped"]) for r in entry["rooms"]]))
+
+
+def resume():
+    rounds, per_round = 2, 1500
+    _, a = start_server("serverA")
+    for k in range(2):
+        start_drones("drones-%d" % k, a, "t-%d" % k)
+    out = os.path.join(WORK, "resume")
+    flags = ["--server", a, "--rooms", "2", "--room", "t", "--rounds", str(rounds),
+             "--episodes-per-round", str(per_round)]
+    p = learner(out, flags)
+    wait_rows(out, "t-0", 100, [p])
+    p.send_signal(signal.SIGTERM)
+    if wait(p, "the stopped learner") != 143:
+        fail("the stopped learner exited with %d, not 143" % p.returncode)
+    first = log_of(out)
+    if "stopped by signal 15" not in first:
+        fail("the learner did not log its stop")
+    p = learner(out, flags + ["--resume"])
+    if wait(p, "the resumed learner") != 0:
+        fail("the resumed learner exited with %d" % p.returncode)
+    if "resumed at episode" not in log_of(out):
+        fail("the learner did not resume")
+    csv = rows(os.path.join(out, "marl-sa.csv"))
+    if sorted(int(r["episode"]) for r in csv) != list(range(rounds * per_round)):
+        fail("after the resume marl-sa.csv does not hold every episode index once")
+    with open(os.path.join(out, "summary.json")) as f:
+        entry = json.load(f)["methods"]["marl-sa"]
+    if any(r["dropped"] or r["created"] for r in entry["rooms"]):
+        fail("the resumed run did not fly on in the joined rooms: %s" % entry["rooms"])
+    print("resume: stopped, resumed in the same rooms, %d episodes" % len(csv))
+
+
 def single():
     rounds, per_round = 2, 60
     results = {}
@@ -282,7 +359,7 @@ def main():
     os.makedirs(WORK)
     try:
         {"many": many, "drop-drones": lambda: drop("drop-drones"),
-         "drop-server": lambda: drop("drop-server"), "single": single}[MODE]()
+         "drop-server": lambda: drop("drop-server"), "slow": slow, "resume": resume, "single": single}[MODE]()
     finally:
         for p in PROCS:
             if p.poll() is None:

@@ -56,17 +56,22 @@ bool NetworkEnvironment::Pump() {
   return true;
 }
 
+uint64_t NetworkEnvironment::WaitForNextEpisode() {
+  // The first observation of an episode after the current one.
+  while (!next_obs_ || (started_ && next_obs_->episode <= episode_)) {
+    next_obs_.reset();
+    if (!Pump()) throw std::runtime_error("the room closed while waiting for an episode");
+  }
+  return next_obs_->episode;
+}
+
 void NetworkEnvironment::Reset(const Task& task, const std::vector<bool>& controlled) {
   for (int i = 0; i < static_cast<int>(controlled.size()); ++i) {
     if (controlled[i] != (i == mine_)) {
       throw std::runtime_error("networked training flies exactly one drone (--method marl-sa)");
     }
   }
-  // The first observation of an episode after the current one.
-  while (!next_obs_ || (started_ && next_obs_->episode <= episode_)) {
-    next_obs_.reset();
-    if (!Pump()) throw std::runtime_error("the room closed while waiting for an episode");
-  }
+  WaitForNextEpisode();
   obs_ = std::move(next_obs_);
   next_obs_.reset();
   episode_ = obs_->episode;

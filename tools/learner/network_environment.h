@@ -37,6 +37,11 @@ class NetworkEnvironment : public TrainingEnvironment {
   // Sends a policy update (empty bytes: the search module) that the server relays to the room.
   void SetOthersPolicy(const std::string& format, const std::string& bytes, int version) override;
 
+  // Waits (as Reset does) for the first observation of an episode after the current one and
+  // returns that episode's number without starting it; Reset then starts it.
+  uint64_t WaitForNextEpisode();
+  // The room's EpisodeStart of episode `e` has come (and is kept until that episode is reset).
+  bool KnowsTask(uint64_t e) const { return tasks_.count(e) > 0; }
   uint64_t episode() const { return episode_; }
   const std::vector<wire::PolicyReport>& reports() const { return reports_; }
 

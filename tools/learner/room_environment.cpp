@@ -2,6 +2,9 @@
 
 #include <utility>
 
+#include "common/core/rules.h"
+#include "common/core/task.h"
+
 namespace skylane {
 namespace {
 
@@ -23,14 +26,16 @@ class Unlocked {
 
 }  // namespace
 
-RoomEnvironment::RoomEnvironment(client::Client* client, std::chrono::milliseconds step_timeout,
-                                 std::string search_rule)
-    : net_(client, 0, step_timeout, std::move(search_rule)) {
+RoomEnvironment::RoomEnvironment(client::Client* client, int nodes, int drones,
+                                 std::chrono::milliseconds step_timeout, std::string search_rule)
+    : net_(client, 0, step_timeout, std::move(search_rule)), nodes_(nodes), num_drones_(drones) {
   // After NetworkEnvironment's own handler: a drone without a controller ends the room's use.
   auto inner = client->on_step_result;
   client->on_step_result = [this, inner](const wire::StepResult& r) {
     for (const wire::Event& e : r.events()) {
-      if (e.type() == wire::EVENT_UNCONTROLLED && lost_.empty()) {
+      // Only in our episodes: a room joined mid-way reports the drone another learner left.
+      if (e.type() == wire::EVENT_UNCONTROLLED && lost_.empty() && flying_ &&
+          r.episode() == net_.episode()) {
         lost_ = "drone " + std::to_string(e.drone()) + " has no controller (episode " +
                 std::to_string(r.episode()) + ", step " + std::to_string(r.step()) +
                 "): its skylane-drone left or was evicted";
@@ -44,10 +49,26 @@ void RoomEnvironment::ThrowIfLost() const {
   if (!lost_.empty()) throw RoomLost(lost_);
 }
 
-void RoomEnvironment::Prepare(const Task& task, const std::vector<bool>& controlled) {
+Task RoomEnvironment::Prepare(uint64_t seed, const std::vector<bool>& controlled) {
   prepared_.reset();
-  net_.Reset(task, controlled);
-  prepared_ = task;
+  flying_ = false;
+  while (true) {
+    const uint64_t e = net_.WaitForNextEpisode();
+    const Task task = GenerateTask(nodes_, num_drones_, seed, e);
+    if (net_.KnowsTask(e)) {
+      net_.Reset(task, controlled);
+      prepared_ = task;
+      flying_ = true;
+      return task;
+    }
+    // Joined mid-episode: drone 0 waits (or flies on along its edge) until the episode ends.
+    net_.Reset(task, controlled);  // the start was not seen: nothing to check it against
+    while (!net_.done()) {
+      std::vector<NodeId> actions(num_drones_, kNoNode);
+      actions[0] = IdleAction(net_.drones()[0]);
+      net_.Step(actions);
+    }
+  }
 }
 
 void RoomEnvironment::Reset(const Task& task, const std::vector<bool>& controlled) {
@@ -59,6 +80,7 @@ void RoomEnvironment::Reset(const Task& task, const std::vector<bool>& controlle
   prepared_.reset();
   Unlocked unlocked(lock_);
   net_.Reset(task, controlled);
+  flying_ = true;
 }
 
 StepResult RoomEnvironment::Step(const std::vector<NodeId>& actions) {

@@ -25,14 +25,15 @@ class RoomEnvironment : public TrainingEnvironment {
   // `client` has joined the room and claimed drone 0 (the learner's). `lock` is the trainer's,
   // held by the calling thread whenever the trainer calls in; it is released while the room is
   // waited for (Reset, Step) and held again before they return or throw.
-  RoomEnvironment(client::Client* client, std::chrono::milliseconds step_timeout,
-                  std::string search_rule);
+  RoomEnvironment(client::Client* client, int nodes, int drones,
+                  std::chrono::milliseconds step_timeout, std::string search_rule);
   void set_lock(std::unique_lock<std::mutex>* lock) { lock_ = lock; }
 
-  // Called without the lock: waits for the room's next episode, which must have the task `task`
-  // (throws as NetworkEnvironment::Reset). The trainer's next Reset with the same task returns at
-  // once.
-  void Prepare(const Task& task, const std::vector<bool>& controlled);
+  // Called without the lock: waits for the room's next episode and returns its task,
+  // GenerateTask(|V|, drones, seed, e) for the room's episode e (checked against the room's
+  // EpisodeStart). An episode joined mid-way (its start not seen) is flown out first with drone 0
+  // waiting, and the next one is taken. The trainer's next Reset with that task returns at once.
+  Task Prepare(uint64_t seed, const std::vector<bool>& controlled);
 
   void Reset(const Task& task, const std::vector<bool>& controlled) override;
   std::span<const DroneState> drones() const override { return net_.drones(); }
@@ -49,9 +50,12 @@ class RoomEnvironment : public TrainingEnvironment {
   void ThrowIfLost() const;
 
   NetworkEnvironment net_;
+  int nodes_;
+  int num_drones_;
   std::unique_lock<std::mutex>* lock_ = nullptr;
   std::optional<Task> prepared_;
-  std::string lost_;  // why the room cannot go on, once known
+  bool flying_ = false;  // an episode of ours runs (lost drones count from then on)
+  std::string lost_;     // why the room cannot go on, once known
 };
 
 }  // namespace skylane

@@ -118,7 +118,8 @@ void RoomPool::Open() {
                                  " drones: every room of one learner must be alike");
       }
       room.client->ClaimIds({0});
-      room.env = std::make_unique<RoomEnvironment>(room.client.get(), options_.step_timeout,
+      room.env = std::make_unique<RoomEnvironment>(room.client.get(), handle.graph->NumNodes(),
+                                                   rc.num_drones(), options_.step_timeout,
                                                    options_.search_rule);
       room.open = true;
       spdlog::info("room {} on {}: {} ({} drones, seed {}), {}; flying drone 0", rep.name,
@@ -198,13 +199,12 @@ void RoomPool::Fly(int k) {
   room.env->set_lock(&lock);
   std::vector<bool> controlled(config_.num_drones(), false);
   controlled[0] = true;
-  const int nodes = graph_->NumNodes();
   while (!finished_ && !stopping_ && !AllDone() && error_.empty()) {
-    const Task task = GenerateTask(nodes, config_.num_drones(), rep.seed, room.next_room_episode);
+    Task task;
     try {
       SendPolicyIfNew(k);  // before the wait, as the single-room learner sends it
       lock.unlock();
-      room.env->Prepare(task, controlled);
+      task = room.env->Prepare(rep.seed, controlled);
       lock.lock();
     } catch (const std::exception& e) {
       if (!lock.owns_lock()) lock.lock();
@@ -238,7 +238,6 @@ void RoomPool::Fly(int k) {
       break;
     }
     --in_flight_;
-    room.next_room_episode = room.env->episode() + 1;
     ++rep.episodes;
     ended_[index] = true;
     try {

@@ -108,7 +108,6 @@ class RoomPool {
   struct Room {
     std::unique_ptr<client::Client> client;
     std::unique_ptr<RoomEnvironment> env;
-    uint64_t next_room_episode = 0;
     uint64_t policy_sent = 0;  // the generation last sent
     bool open = false;
   };
