@@ -213,23 +213,29 @@ TEST(VectorEnv, SendRecvReturnsBatchesAndMatchesSynchronousSteps) {
   EXPECT_EQ(a.Recv(), std::vector<int32_t>{3});
 }
 
+// One thread, two threads that step small batches on the caller (the default), and two and three
+// threads that always hand slices to workers (parallel_min_us 0) give the same rows.
 TEST(VectorEnv, OneAndTwoThreadsGiveTheSameRows) {
   auto grid = Grid();
   std::vector<WorldSpec> specs;
   for (int i = 0; i < 9; ++i) specs.push_back(Spec(grid, 1 + i % 3, 0));
-  VectorEnvConfig two;
-  two.num_threads = 2;
-  VectorEnv a(specs, VectorEnvConfig{}), b(specs, two);
-  a.Reset(3);
-  b.Reset(3);
+  VectorEnvConfig two, two_parallel, three_parallel;
+  two.num_threads = two_parallel.num_threads = 2;
+  three_parallel.num_threads = 3;
+  two_parallel.parallel_min_us = three_parallel.parallel_min_us = 0.0;
+  VectorEnv a(specs, VectorEnvConfig{}), b(specs, two), c(specs, two_parallel),
+      d(specs, three_parallel);
+  for (VectorEnv* e : {&a, &b, &c, &d}) e->Reset(3);
   Rng rng(9);
   for (int t = 0; t < 100; ++t) {
     const std::vector<int32_t> actions = RandomActions(a, &rng);
-    a.Step(actions.data());
-    b.Step(actions.data());
-    ASSERT_EQ(a.rows().obs, b.rows().obs);
-    ASSERT_EQ(a.rows().terminated, b.rows().terminated);
-    ASSERT_EQ(a.rows().truncated, b.rows().truncated);
+    for (VectorEnv* e : {&a, &b, &c, &d}) {
+      e->Step(actions.data());
+      ASSERT_EQ(a.rows().obs, e->rows().obs);
+      ASSERT_EQ(a.rows().terminated, e->rows().terminated);
+      ASSERT_EQ(a.rows().truncated, e->rows().truncated);
+      ASSERT_EQ(a.rows().reward, e->rows().reward);
+    }
   }
 }
 

@@ -105,22 +105,31 @@ void ThreadPool::SubmitMany(std::vector<std::function<void()>> fns) {
 
 void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
   if (n <= 0) return;
+  // The indices are cut into size() contiguous slices (one per thread, fewer when n is smaller):
+  // a thread claims a whole slice with one atomic increment and runs it, so neighbouring indices
+  // stay on one thread and no cache line bounces per index. The caller runs slices too (the
+  // first, and any a helper has not claimed yet), so a late helper delays nothing.
   // Shared with the helper jobs, which may start after this call returned (when the caller did
   // all the work first, a late helper finds nothing left and only touches this state).
   struct Loop {
     std::function<void(int)> fn;
     int n = 0;
+    int slices = 1;
     std::atomic<int> next{0};
     std::atomic<int> active{0};  // helpers inside drain()
     std::mutex error_mutex;
     std::exception_ptr error;
     void Drain() {
-      for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
-        try {
-          fn(i);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          if (!error) error = std::current_exception();
+      for (int s = next.fetch_add(1); s < slices; s = next.fetch_add(1)) {
+        const int begin = static_cast<int>(static_cast<int64_t>(n) * s / slices);
+        const int end = static_cast<int>(static_cast<int64_t>(n) * (s + 1) / slices);
+        for (int i = begin; i < end; ++i) {
+          try {
+            fn(i);
+          } catch (...) {
+            std::lock_guard<std::mutex> lock(error_mutex);
+            if (!error) error = std::current_exception();
+          }
         }
       }
     }
@@ -128,7 +137,8 @@ void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
   auto loop = std::make_shared<Loop>();
   loop->fn = fn;
   loop->n = n;
-  const int helpers = std::min<int>(size() - 1, n - 1);
+  loop->slices = std::max(1, std::min(size(), n));
+  const int helpers = loop->slices - 1;
   for (int h = 0; h < helpers; ++h) {
     Submit([loop] {
       loop->active.fetch_add(1);
@@ -137,7 +147,7 @@ void ThreadPool::ParallelFor(int n, const std::function<void(int)>& fn) {
     });
   }
   loop->Drain();
-  // Every index is claimed; wait only for helpers still running one (a helper counts itself
+  // Every slice is claimed; wait only for helpers still running one (a helper counts itself
   // active before it claims, so none can be missed).
   while (loop->active.load() > 0) std::this_thread::yield();
   if (loop->error) std::rethrow_exception(loop->error);

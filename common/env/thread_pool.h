@@ -30,8 +30,9 @@ class ThreadPool {
   int size() const { return static_cast<int>(workers_.size()); }
 
   // Runs fn(i) for every i in [0, n) on the caller and size() - 1 workers (size() threads in
-  // all, the caller alone when size() <= 1); returns when all are done. The first exception thrown
-  // by fn is rethrown here (the others still run).
+  // all, the caller alone when size() <= 1), in size() contiguous slices of the indices, each run
+  // by one thread in order; returns when all are done. The first exception thrown by fn is
+  // rethrown here (the others still run).
   void ParallelFor(int n, const std::function<void(int)>& fn);
 
   // Queues fn to run on a worker (on the caller, at once, when the pool has no workers).

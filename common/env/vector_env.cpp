@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -29,6 +30,7 @@ VectorEnv::Slot::Slot(const WorldSpec& s, const ObservationEncoder* e)
 
 VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
     : spin_us_(config.spin_us),
+      parallel_min_us_(config.parallel_min_us),
       pool_(std::max(1, config.num_threads), config.spin_us, config.start_thread) {
   if (worlds.empty()) throw std::invalid_argument("VectorEnv: no worlds");
   for (size_t i = 0; i < worlds.size(); ++i) {
@@ -208,6 +210,29 @@ void VectorEnv::Step(const int32_t* actions) {
   WaitIdle();
   for (int i = 0; i < num_envs(); ++i)
     LoadActions(i, actions + static_cast<size_t>(i) * max_drones_);
+  // A batch the caller steps faster alone than a worker can be handed half of runs serially;
+  // it is timed again every 256 steps (and until first timed), so a batch that grows heavier
+  // (longer episodes, more drones in flight) moves to the threads.
+  const bool measure =
+      pool_.size() > 1 && parallel_min_us_ > 0.0 && (serial_batch_us_ < 0.0 || steps_ % 256 == 0);
+  ++steps_;
+  if (measure || (serial_batch_us_ >= 0.0 && serial_batch_us_ < parallel_min_us_)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::exception_ptr error;  // as ParallelFor: every world steps, the first error is rethrown
+    for (int i = 0; i < num_envs(); ++i) {
+      try {
+        StepWorld(i);
+      } catch (...) {
+        if (!error) error = std::current_exception();
+      }
+    }
+    if (error) std::rethrow_exception(error);
+    if (measure || steps_ % 64 == 0) {
+      serial_batch_us_ =
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    }
+    return;
+  }
   pool_.ParallelFor(num_envs(), [this](int i) { StepWorld(i); });
 }
 
@@ -234,19 +259,25 @@ void VectorEnv::Send(const int32_t* actions, const int32_t* env_ids, int count) 
     for (int r = 0; r < count; ++r) worlds_[env_ids[r]].busy = true;
     in_flight_ += count;
   }
-  std::vector<std::function<void()>> jobs;
-  jobs.reserve(count);
   for (int r = 0; r < count; ++r) {
-    const int env = env_ids[r];
-    LoadActions(env, actions + static_cast<size_t>(r) * max_drones_);
-    jobs.push_back([this, env] {
-      StepWorld(env);
+    LoadActions(env_ids[r], actions + static_cast<size_t>(r) * max_drones_);
+  }
+  // One job per worker, each a contiguous slice of the worlds sent: a world is not handed from
+  // thread to thread, and the finished ones of a slice are reported under one lock.
+  const int slices = std::max(1, std::min(pool_.size(), count));
+  std::vector<std::function<void()>> jobs;
+  jobs.reserve(slices);
+  for (int k = 0; k < slices; ++k) {
+    std::vector<int> slice(env_ids + static_cast<int64_t>(count) * k / slices,
+                           env_ids + static_cast<int64_t>(count) * (k + 1) / slices);
+    jobs.push_back([this, slice = std::move(slice)] {
+      for (int env : slice) StepWorld(env);
       bool wake = false;
       {
         std::lock_guard<std::mutex> lock(done_mutex_);
-        finished_.push_back(env);
+        finished_.insert(finished_.end(), slice.begin(), slice.end());
         finished_count_.store(static_cast<int>(finished_.size()), std::memory_order_release);
-        --in_flight_;
+        in_flight_ -= static_cast<int>(slice.size());
         // Wake the receiver only when its batch is complete (or nothing is left in flight).
         wake = static_cast<int>(finished_.size()) >= recv_want_ || in_flight_ == 0;
       }

@@ -39,6 +39,10 @@ struct VectorEnvConfig {
   int num_threads = 1;
   int batch_size = 0;  // worlds Recv returns; 0 = every world
   int spin_us = 200;   // how long an idle worker (and Recv) spins before it sleeps
+  // Step runs a batch on the caller alone when the caller measured it to take less than this
+  // (a hand-off to a worker costs microseconds: small batches are faster on one thread, so more
+  // threads never make Step slower); 0 = always on every thread. Results do not depend on it.
+  double parallel_min_us = 50.0;
   ThreadPool::ThreadStarter start_thread;  // empty = std::thread (tests inject a failing one)
 };
 
@@ -139,6 +143,9 @@ class VectorEnv {
   int recv_want_ = 1;                   // completions Recv is waiting for (guarded by done_mutex_)
   std::atomic<int> finished_count_{0};  // finished_.size(), read while Recv spins
   int spin_us_ = 0;
+  double parallel_min_us_ = 0.0;
+  double serial_batch_us_ = -1.0;  // Step's last batch time on the caller alone (-1: unmeasured)
+  int64_t steps_ = 0;
   ThreadPool pool_;  // last: its workers stop before the rest is destroyed
 };
 
