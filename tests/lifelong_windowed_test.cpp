@@ -3,10 +3,14 @@
 // cut vertex, the step budget falls back and is counted, and a run is reproducible; the fleet
 // rule's lifelong make-way (idle drones yield) on the same case.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "common/core/rules.h"
@@ -228,6 +232,56 @@ TEST(LifelongWindowed, RefusesABadWindow) {
   o.window = 4;
   o.replan = 5;
   EXPECT_THROW(WindowedPlanner(Siding(), o), std::invalid_argument);
+}
+
+// skylane-eval --policy windowed: the summary has the planning CPU per step and the fallback
+// counts; a one-shot run and a recorded one are refused.
+struct EvalRun {
+  int code = -1;
+  std::string out;
+};
+EvalRun Eval(const std::string& args) {
+  const std::string cmd = std::string(SKYLANE_BIN_DIR) + "/skylane-eval " + args + " 2>&1";
+  EvalRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(LifelongWindowedEval, TheSummaryCarriesPlanningTimeAndFallbackCounts) {
+  const EvalRun r = Eval(
+      "--map near-grid9 --mode lifelong --policy windowed --drones 3 --episodes 2 --horizon 200 "
+      "--order-rate 100 --window 20 --replan 4 --step-budget-ms 0 --json -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out.substr(r.out.rfind("\n{") + 1));
+  EXPECT_EQ(j["policy"], "windowed");
+  EXPECT_EQ(j["make_way"], true);
+  EXPECT_EQ(j["collisions"], 0);
+  EXPECT_GT(j["deliveries"].get<int>(), 0);
+  const double mean = j["plan_cpu_ms_mean"], p99 = j["plan_cpu_ms_p99"], max = j["plan_cpu_ms_max"];
+  EXPECT_GT(mean, 0.0);
+  EXPECT_LE(p99, max);
+  const nlohmann::json& w = j["windowed"];
+  EXPECT_EQ(w["steps"], 400);
+  EXPECT_EQ(w["steps_on_plan"].get<int>() + w["steps_on_last_plan"].get<int>() +
+                w["steps_on_fleet_rule"].get<int>(),
+            400);
+  EXPECT_EQ(w["window"], 20);
+  EXPECT_EQ(w["replan"], 4);
+  EXPECT_GT(w["replans"].get<int>(), 0);
+
+  const EvalRun one_shot = Eval("--map near-grid9 --policy windowed --episodes 1");
+  EXPECT_NE(one_shot.code, 0);
+  EXPECT_NE(one_shot.out.find("runs --mode lifelong only"), std::string::npos) << one_shot.out;
+  const EvalRun recorded =
+      Eval("--map near-grid9 --mode lifelong --policy windowed --horizon 10 --record /dev/null");
+  EXPECT_NE(recorded.code, 0);
+  EXPECT_NE(recorded.out.find("--make-way"), std::string::npos) << recorded.out;
 }
 
 }  // namespace

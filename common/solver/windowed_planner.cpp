@@ -37,6 +37,7 @@ WindowedPlanner::WindowedPlanner(std::shared_ptr<const ShortestPaths> paths,
 
 void WindowedPlanner::Reset() {
   stats_ = WindowedStats{};
+  reserve_ms_ = 0.0;
   plan_.clear();
   park_until_.clear();
   has_plan_ = false;
@@ -55,7 +56,9 @@ bool WindowedPlanner::OutOfBudget() {
   if (budget_out_) return true;
   if (options_.step_budget_expansions > 0 && step_expansions_ >= options_.step_budget_expansions) {
     budget_out_ = true;
-  } else if (options_.step_budget_ms > 0 && ThreadCpuMs() - cpu0_ >= options_.step_budget_ms) {
+  } else if (options_.step_budget_ms > 0 &&
+             ThreadCpuMs() - cpu0_ >=
+                 options_.step_budget_ms - std::min(reserve_ms_, options_.step_budget_ms / 4)) {
     budget_out_ = true;
   }
   return budget_out_;
@@ -186,6 +189,7 @@ void WindowedPlanner::CountGoals(const std::vector<DroneState>& drones) {
 
 WindowedPlanner::Outcome WindowedPlanner::Search(const DroneState& d, bool idle, bool avoid_goals,
                                                  int wend, TimedPath* out, int* park_until) {
+  if (OutOfBudget()) return Outcome::kBudget;  // many searches expand next to nothing
   const Graph& graph = paths_->graph();
   // the committed part: the rest of a flight
   std::vector<Position> prefix;
@@ -253,10 +257,10 @@ WindowedPlanner::Outcome WindowedPlanner::Search(const DroneState& d, bool idle,
     open_.pop_back();
     const State st = states_[top.index];
     if (int* g = seen_g(st.v, st.lo); g && *g < st.g && st.depart != st.g) continue;  // stale
-    const bool parks = st.hi >= std::max(st.g, wend);
+    const bool parks = st.hi >= kBig;  // it can wait there for ever
     if ((idle && parks && !(avoid_goals && goal_count_[st.v] > 0) &&
          !(ban_active_ && ban_[st.v] == ban_stamp_)) ||
-        (!idle && st.v == goal && parks) || (!idle && st.g >= wend)) {
+        (!idle && st.v == goal && parks) || (!idle && st.g >= wend && parks)) {
       found = top.index;
       break;
     }
@@ -270,13 +274,15 @@ WindowedPlanner::Outcome WindowedPlanner::Search(const DroneState& d, bool idle,
       return Outcome::kBudget;
     }
     if (step_expansions_ % kBudgetCheckEvery == 0 && OutOfBudget()) return Outcome::kBudget;
-    if (!idle && st.g < wend && st.hi >= wend) {
+    if (!idle && st.g < wend && st.hi >= kBig) {
       // wait here until the window ends
       states_.push_back(State{st.v, st.lo, st.hi, wend, wend, top.index});
       open_.push_back({wend + hv(st.v), wend, static_cast<int>(states_.size()) - 1});
       std::push_heap(open_.begin(), open_.end(), later);
     }
-    const int dep_hi = std::min(st.hi, wend - 1);
+    // no waiting past the window's end (a state there moves on at once, to a node where it can
+    // wait for ever)
+    const int dep_hi = std::min(st.hi, std::max(wend - 1, st.g));
     if (st.g > dep_hi) continue;
     for (const Neighbor& nb : graph.Neighbors(st.v)) {
       const NodeId v = nb.node;
@@ -325,9 +331,9 @@ WindowedPlanner::Outcome WindowedPlanner::Search(const DroneState& d, bool idle,
     for (int p = 1; p < k; ++p) ps.push_back(Position{a.v, b.v, p, k});
     ps.push_back(At(b.v));
   }
-  const State& last = states_[found];
-  const bool window_end = !idle && !(last.v == goal && last.hi >= std::max(last.g, wend));
-  *park_until = window_end ? last.g : std::max(last.g, wend);
+  // Every plan ends where the drone can wait for ever: after it, the drone holds that node (so a
+  // plan stays collision-free until it is replaced, however late that is).
+  *park_until = kBig;
   return Outcome::kPlanned;
 }
 
@@ -439,8 +445,7 @@ WindowedPlanner::Outcome WindowedPlanner::PartialReplan(const std::vector<DroneS
                                                         int t, const std::vector<int>& changed) {
   const int n = static_cast<int>(drones.size());
   const int dt = t - plan_start_;
-  const int wend = full_plan_start_ + options_.window - t;
-  if (wend < 1) return Outcome::kInfeasible;
+  const int wend = std::max(1, full_plan_start_ + options_.window - t);
   CountGoals(drones);
   std::vector<char> is_changed(n, 0);
   for (int i : changed) is_changed[i] = 1;
@@ -582,13 +587,25 @@ void WindowedPlanner::Act(const World& world, std::vector<NodeId>* actions) {
       ++stats_.infeasible;
     }
   }
-  const bool usable =
-      has_plan_ && Followed(drones, t) && t + 1 <= full_plan_start_ + options_.window;
+  // A plan whose replan failed flies on while some drone still moves on it; once every drone
+  // waits at its plan's end (all AT nodes, nothing committed) the fleet rule is the better
+  // fallback: it moves them, where the stale plan would hold everyone still.
+  // What follows the search (the one-step check, the fleet rule) is kept inside the budget: the
+  // search stops that much earlier (the most it has cost so far).
+  const double post0 = ThreadCpuMs();
+  auto account = [&] { reserve_ms_ = std::max(reserve_ms_, ThreadCpuMs() - post0); };
+  bool usable = has_plan_ && Followed(drones, t);
+  if (usable && due) {
+    size_t longest = 0;
+    for (const TimedPath& p : plan_) longest = std::max(longest, p.states.size());
+    if (t - plan_start_ + 1 >= static_cast<int>(longest)) usable = false;
+  }
   if (usable) {
     PlanActions(drones, t, actions);
     World probe(world);
     if (probe.Step(*actions).collisions == 0) {
       ++(due ? stats_.steps_on_last_plan : stats_.steps_on_plan);
+      account();
       return;
     }
     ++stats_.unsafe;
@@ -596,6 +613,7 @@ void WindowedPlanner::Act(const World& world, std::vector<NodeId>* actions) {
   has_plan_ = false;
   fleet_.Decide(drones, actions);
   ++stats_.steps_on_fleet_rule;
+  account();
 }
 
 }  // namespace skylane

@@ -22,10 +22,16 @@ enum class WindowedPriority : uint8_t {
 };
 
 struct WindowedOptions {
-  int window = 60;  // plans are collision-free for this many steps from when they are made
-  int replan = 5;   // full replan at least every this many steps (1 <= replan <= window)
-  // CPU time (the calling thread's) one step may spend planning; 0: no CPU limit. Checked every
-  // kBudgetCheckEvery expansions, so a step can overrun it by one such slice.
+  // each drone's plan is searched this many steps ahead (to its goal when that is nearer); where
+  // a plan ends the drone waits, and it ends only where the drone can wait for ever, so a plan
+  // stays collision-free until it is replaced
+  int window = 60;
+  int replan = 10;  // full replan at least every this many steps (1 <= replan <= window)
+  // CPU time (the calling thread's) one step may spend deciding; 0: no CPU limit. The search
+  // stops early enough to leave the most the rest of a step (the one-step check, the fleet rule)
+  // has cost so far, but at most a quarter of the budget; checked every kBudgetCheckEvery
+  // expansions. A step can therefore overrun by one such slice, or by what the rest costs beyond
+  // that reserve.
   double step_budget_ms = 500.0;
   // search expansions one step may spend; 0: no limit. Unlike the CPU budget it does not depend
   // on the machine's load, so runs under it are reproducible on any machine.
@@ -139,6 +145,7 @@ class WindowedPlanner {
   double cpu0_ = 0.0;
   int64_t step_expansions_ = 0;
   bool budget_out_ = false;
+  double reserve_ms_ = 0.0;  // the most the work after the search has cost in a step
 
   // the reservation table (relative times)
   std::vector<std::vector<Interval>> busy_;     // per node, sorted by lo, disjoint

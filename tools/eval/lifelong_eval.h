@@ -29,7 +29,7 @@ struct LifelongFlags {
   std::string make_way = "auto";
   // --policy windowed (the windowed planner, common/solver/windowed_planner.h)
   int window = 60;
-  int replan = 5;
+  int replan = 10;
   double step_budget_ms = 500.0;
   int64_t step_budget_expansions = 0;
   std::string windowed_priority = "oldest";
