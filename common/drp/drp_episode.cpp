@@ -35,9 +35,13 @@ bool DrpMove(double x, double y, double tx, double ty, double speed, double* nx,
     return true;
   }
   // The reference: x1 = round(x1 + speed * dx / dist, 2), then round(x1, 2) again, on numpy
-  // float64 values.
-  *nx = NumpyRound2(NumpyRound2(x + speed * (tx - x) / dist));
-  *ny = NumpyRound2(NumpyRound2(y + speed * (ty - y) / dist));
+  // float64 values. The second rounding changes nothing below 2^51 / 100 (r = k / 100 rounded,
+  // r * 100 is within |k| 2^-53 < 1/4 of the integer k), so it is only applied beyond.
+  constexpr double kIdempotent = 2.0e13;
+  *nx = NumpyRound2(x + speed * (tx - x) / dist);
+  *ny = NumpyRound2(y + speed * (ty - y) / dist);
+  if (!(std::fabs(*nx) < kIdempotent)) *nx = NumpyRound2(*nx);
+  if (!(std::fabs(*ny) < kIdempotent)) *ny = NumpyRound2(*ny);
   return false;
 }
 
@@ -259,7 +263,7 @@ void DrpEpisode::Step(const NodeId* actions) {
         }
         d.x = new_x_[i];
         d.y = new_y_[i];
-        d.at = NodeAt(d.x, d.y);
+        d.at = arrives_[i] ? canonical_[a] : NodeAt(d.x, d.y);
       }
       // The reference's reward(): at its goal (str() of the point), first time there when the
       // point changed, else parked; elsewhere a wait when the point did not change, else a move.

@@ -34,13 +34,3 @@ double PythonRound2(double x) {
 }
 
 }  // namespace skylane
-
-namespace skylane {
-
-double NumpyRound2(double x) {
-  constexpr double kScale = 100.0;
-  const double scaled = x * kScale;        // rounded to a double first
-  return std::nearbyint(scaled) / kScale;  // default rounding mode: halves to even
-}
-
-}  // namespace skylane
