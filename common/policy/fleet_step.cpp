@@ -56,6 +56,62 @@ FleetStep::FleetStep(std::shared_ptr<const ShortestPaths> paths, bool vanish_at_
   seen_stamp_.assign(n, 0);
   esc_dist_.assign(n, 0);
   esc_hop_.assign(n, kNoNode);
+  FindDeadEnds();
+}
+
+void FleetStep::FindDeadEnds() {
+  // Tarjan's bridges with subtree sizes, iteratively (road maps are long chains). A bridge
+  // parent->child splits its component into the child's subtree and the rest; entering the
+  // smaller part (the subtree on a tie) is entering a dead end.
+  const Graph& g = paths_->graph();
+  const int n = g.NumNodes();
+  std::vector<int> tin(n, -1), low(n, 0), size(n, 1);
+  struct Frame {
+    NodeId node;
+    EdgeId via;   // the tree edge it was reached by
+    size_t next;  // next neighbour to look at
+  };
+  std::vector<Frame> stack;
+  std::vector<std::pair<NodeId, NodeId>> bridges;  // (parent, child) in this component
+  int clock = 0;
+  dead_end_entries_.clear();
+  for (NodeId root = 0; root < n; ++root) {
+    if (tin[root] >= 0) continue;
+    bridges.clear();
+    tin[root] = low[root] = clock++;
+    stack.push_back({root, kNoEdge, 0});
+    while (!stack.empty()) {
+      Frame& f = stack.back();
+      const std::vector<Neighbor>& nbs = g.Neighbors(f.node);
+      if (f.next < nbs.size()) {
+        const Neighbor& nb = nbs[f.next++];
+        if (nb.edge == f.via) continue;
+        if (tin[nb.node] >= 0) {
+          low[f.node] = std::min(low[f.node], tin[nb.node]);
+        } else {
+          tin[nb.node] = low[nb.node] = clock++;
+          stack.push_back({nb.node, nb.edge, 0});
+        }
+        continue;
+      }
+      const NodeId child = f.node;
+      stack.pop_back();
+      if (stack.empty()) break;
+      const NodeId parent = stack.back().node;
+      low[parent] = std::min(low[parent], low[child]);
+      size[parent] += size[child];
+      if (low[child] > tin[parent]) bridges.emplace_back(parent, child);
+    }
+    const int total = size[root];
+    for (const auto& [parent, child] : bridges) {
+      if (2 * size[child] <= total) {
+        dead_end_entries_.push_back(FlightKey(parent, child));
+      } else {
+        dead_end_entries_.push_back(FlightKey(child, parent));
+      }
+    }
+  }
+  std::sort(dead_end_entries_.begin(), dead_end_entries_.end());
 }
 
 int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
@@ -112,6 +168,53 @@ int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
   }
   *hop = kNoNode;
   return kUnreachable;
+}
+
+bool FleetStep::Shift(DroneId d, NodeId avoid) {
+  const Graph& g = paths_->graph();
+  if (++search_stamp_ == 0) {
+    std::fill(path_stamp_.begin(), path_stamp_.end(), 0);
+    std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0);
+    search_stamp_ = 1;
+  }
+  const uint32_t mark = search_stamp_;
+  const NodeId s = drones_[d].pos.node;
+  shift_queue_.clear();
+  shift_queue_.push_back(s);
+  seen_stamp_[s] = mark;
+  esc_hop_[s] = kNoNode;
+  NodeId target = kNoNode;
+  for (size_t head = 0; head < shift_queue_.size() && target == kNoNode; ++head) {
+    const NodeId x = shift_queue_[head];
+    if (shift_queue_.size() > kShiftLimit) break;
+    for (const Neighbor& nb : g.Neighbors(x)) {
+      const NodeId y = nb.node;
+      if (y == avoid || seen_stamp_[y] == mark) continue;
+      if (ClaimAt(y) != kNoDrone || InFlight(y, x)) continue;
+      const DroneId occ = OccupantAt(y);
+      if (occ == kParked) continue;
+      if (occ >= 0 && decided_[occ]) {
+        const NodeId a = (*actions_)[occ];
+        if (a == y || a == x) continue;  // it waits there, or it comes this way (a swap)
+      }
+      seen_stamp_[y] = mark;
+      esc_hop_[y] = x;                         // parent
+      if (occ == kNoDrone || decided_[occ]) {  // free, or its drone leaves: the end of the shift
+        target = y;
+        break;
+      }
+      shift_queue_.push_back(y);
+    }
+  }
+  if (target == kNoNode) return false;
+  // Every drone on the path moves one node toward the target, the last one first (it follows).
+  for (NodeId y = target; esc_hop_[y] != kNoNode; y = esc_hop_[y]) {
+    const NodeId x = esc_hop_[y];
+    const DroneId mover = x == s ? d : OccupantAt(x);
+    Set(mover, y);
+    Claim(y, mover);
+  }
+  return true;
 }
 
 void FleetStep::Claim(NodeId v, DroneId d) {
@@ -230,6 +333,7 @@ bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
   }
   if (!must_leave) cands[count++] = {1 + static_cast<int64_t>(dist[u]), 0, 1, u};
   std::sort(cands, cands + count);
+  const DroneId pusher = must_leave ? ClaimAt(u) : kNoDrone;  // who claimed this drone's node
   Set(i, u);
   for (size_t c = 0; c < count; ++c) {
     const NodeId v = std::get<3>(cands[c]);
@@ -249,6 +353,56 @@ bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
     const DroneId occ = OccupantAt(v);
     if (occ == kParked) continue;
     if (occ != kNoDrone && decided_[occ] && (*actions_)[occ] == u) continue;  // a swap
+    if (EntersDeadEnd(u, v)) {
+      const int k = paths_->graph().Steps(u, v);
+      if (must_leave && pusher >= 0 && Tight(u, v, k, paths_->DistancesTo(drones_[pusher].goal)) &&
+          Tight(v, u, k, dist)) {
+        // Pushed ahead of a drone heading into a dead end this drone must come out of again.
+        continue;
+      }
+      if (occ >= 0 && !decided_[occ] && Tight(v, u, k, paths_->DistancesTo(drones_[occ].goal))) {
+        // The drone in the dead end must come out through u: it has the right of way (a fixed
+        // property of the graph, so the verdict does not flip as a train backs off). Never push
+        // it back in; if this drone wants in, it makes way: steps aside, or retreats pushing the
+        // drones behind it, and the other comes out.
+        if (must_leave || !Tight(u, v, k, dist)) continue;
+        const size_t mark = undo_.size();
+        NodeId hop = kNoNode;
+        if (Escape(i, occ, &hop) < kUnreachable && hop != kNoNode) {
+          Set(i, hop);
+          Claim(hop, i);
+          if (!decided_[occ]) Push(occ, false);
+          return true;
+        }
+        if (Push(i, true, v)) {
+          if (!decided_[occ]) Push(occ, false);
+          return true;
+        }
+        Rollback(mark);
+        if (Shift(i, v)) {
+          if (!decided_[occ]) Push(occ, false);
+          return true;
+        }
+        Rollback(mark);
+        continue;
+      }
+    }
+    if (EntersDeadEnd(v, u) && !must_leave && occ >= 0 && !decided_[occ] &&
+        Tight(u, v, paths_->graph().Steps(u, v), dist) &&
+        Tight(v, u, paths_->graph().Steps(u, v), paths_->DistancesTo(drones_[occ].goal))) {
+      // This drone comes out of a dead end and the other wants in: push it back; never retreat
+      // deeper.
+      const size_t mark = undo_.size();
+      Set(i, v);
+      Claim(v, i);
+      if (Push(occ, true)) return true;
+      Rollback(mark);
+      Set(i, v);
+      Claim(v, i);
+      if (Shift(occ, u)) return true;
+      Rollback(mark);
+      continue;
+    }
     if (!must_leave && occ >= 0 && !decided_[occ] &&
         Tight(u, v, paths_->graph().Steps(u, v), dist)) {
       const std::span<const int> dj = paths_->DistancesTo(drones_[occ].goal);
@@ -260,7 +414,7 @@ bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
         if (j_stuck && Escape(i, occ, &hop_i) < kUnreachable && hop_i != kNoNode) {
           Set(i, hop_i);
           Claim(hop_i, i);
-          Push(occ, false);  // it follows into u (if nothing better)
+          if (!decided_[occ]) Push(occ, false);  // it follows into u (if nothing better)
           return true;
         }
         if (j_stuck) {
@@ -273,7 +427,18 @@ bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
           if (Push(occ, true)) return true;
           Rollback(mark);
           if (Push(i, true, v)) {
-            Push(occ, false);
+            if (!decided_[occ]) Push(occ, false);
+            return true;
+          }
+          Rollback(mark);
+          // The depth-first pushes give up on drones they touched; a breadth-first chain to the
+          // nearest free node does not: shift the other back, or this drone away.
+          Set(i, v);
+          Claim(v, i);
+          if (Shift(occ, u)) return true;
+          Rollback(mark);
+          if (Shift(i, v)) {
+            if (!decided_[occ]) Push(occ, false);
             return true;
           }
           Rollback(mark);

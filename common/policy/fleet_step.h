@@ -2,6 +2,7 @@
 // multi-step edges.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -24,7 +25,12 @@ namespace skylane {
 // paths in fewer steps steps aside along that route and the other follows, whatever their
 // priorities (so a drone in a dead end is never pushed back into it). When neither can step
 // aside and the other cannot be pushed back, the stronger one retreats, pushing the drones behind
-// it, so the other comes out (a failed attempt is undone through a log). With vanish at goal, a
+// it, so the other comes out (a failed attempt is undone through a log). Dead ends (the smaller
+// side of a bridge) are settled by the graph, not by escape costs: a drone inside that must come
+// out has the right of way, the drone at the mouth makes way, nobody is pushed back in, and a
+// pushed drone is not driven into a dead end ahead of a drone heading in. When the depth-first
+// pushes of a standoff fail, a breadth-first chain of drones to the nearest free node is shifted
+// one node (Shift). With vanish at goal, a
 // drone may head for a node one drone flies toward when one of the two vanishes there first.
 // Keeps scratch arrays between calls (not thread-safe; copy one per thread).
 class FleetStep {
@@ -58,6 +64,20 @@ class FleetStep {
   bool Tight(NodeId from, NodeId to, int steps, std::span<const int> dist) const {
     return dist[from] < kUnreachable && steps + dist[to] == dist[from];
   }
+  // Whether the edge from->to is a bridge whose far side (the part of the graph reached only
+  // through it) is the smaller side: flying from->to enters a dead-end region.
+  bool EntersDeadEnd(NodeId from, NodeId to) const {
+    return std::binary_search(
+        dead_end_entries_.begin(), dead_end_entries_.end(),
+        (static_cast<uint64_t>(static_cast<uint32_t>(from)) << 32) | static_cast<uint32_t>(to));
+  }
+  void FindDeadEnds();  // fills dead_end_entries_ (bridges, by an iterative DFS)
+  // Moves drone d one node along a shortest chain of undecided drones to a free node (each drone
+  // follows the one ahead of it), never into `avoid`; false if no such chain within kShiftLimit
+  // nodes.
+  bool Shift(DroneId d, NodeId avoid);
+  static constexpr size_t kShiftLimit = 512;
+  std::vector<NodeId> shift_queue_;
 
   std::shared_ptr<const ShortestPaths> paths_;
   bool vanish_at_goal_ = true;
@@ -69,6 +89,9 @@ class FleetStep {
   uint32_t stamp_ = 0;
   std::vector<char> decided_;
   std::vector<uint64_t> flights_;  // (from << 32 | to) of drones on an edge, sorted
+  // (from << 32 | to) of every edge that enters a dead-end region (EntersDeadEnd), sorted; fixed
+  // by the graph.
+  std::vector<uint64_t> dead_end_entries_;
   std::vector<DroneId> order_;
   struct Undo {
     enum Kind : uint8_t { kClaim, kDrone } kind;
