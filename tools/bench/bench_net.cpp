@@ -76,7 +76,8 @@ Percentiles Summarise(std::vector<double> v) {
 // The child server process; SIGTERM on destruction.
 class ServerProcess {
  public:
-  ServerProcess(const std::string& binary, const std::string& config, const std::string& log) {
+  ServerProcess(const std::string& binary, const std::string& config, const std::string& log,
+                const std::vector<std::string>& extra = {}) {
     int out[2];
     if (pipe(out) != 0) throw std::runtime_error("pipe failed");
     posix_spawn_file_actions_t fa;
@@ -86,6 +87,7 @@ class ServerProcess {
     posix_spawn_file_actions_addopen(&fa, 2, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     std::vector<std::string> args = {binary, "--config",    config, "--port",
                                      "0",    "--log-level", "warn"};
+    args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -292,7 +294,8 @@ int main(int argc, char** argv) {
   std::string server_bin, jsonl, map3 = "aoba43", observations = "swarm_deltas",
                                  big_runs = "wait,search";
   int episodes = 200, quick = 0, big_seconds = 10, busy_poll_us = 50, big_drones = 100,
-      big_clients = 10, big_nodes = 1000, skip_small = 0;
+      big_clients = 10, big_nodes = 1000, skip_small = 0, rooms_seconds = 0, rooms_max = 2;
+  std::string small_clients = "3,1", server_args;
   app.add_option("--server", server_bin, "skylane-server binary (default: beside this one)");
   app.add_option("--map", map3, "map of the 3-drone room (default aoba43)");
   app.add_option("--episodes", episodes, "episodes of the 3-drone comparison")
@@ -314,8 +317,32 @@ int main(int argc, char** argv) {
   app.add_option("--big-runs", big_runs,
                  "big-room runs, comma-separated: wait (clients that only wait), search");
   app.add_option("--skip-small", skip_small, "1 = skip the loopback floor and 3-drone figures");
+  app.add_option("--small-clients", small_clients,
+                 "topologies of the 3-drone figures, comma-separated clients: 3 (one drone "
+                 "each), 1 (one client flying all three); default 3,1");
+  app.add_option("--rooms-seconds", rooms_seconds,
+                 "length of each multi-room run (0 = none): 1..--rooms-max rooms of 3 search "
+                 "drones on the 3-drone map, one client flying each room, rooms stepping at once");
+  app.add_option("--rooms-max", rooms_max, "most rooms of the multi-room runs (default 2)")
+      ->check(CLI::Range(1, 16));
+  app.add_option("--server-args", server_args,
+                 "extra skylane-server arguments, space-separated (e.g. \"--io-threads 2\")");
   app.add_option("--jsonl", jsonl, "append the figures to this file");
   CLI11_PARSE(app, argc, argv);
+  std::vector<std::string> extra_args;
+  {
+    std::istringstream words(server_args);
+    for (std::string w; words >> w;) extra_args.push_back(w);
+  }
+  std::vector<int> topologies;
+  {
+    std::istringstream items(small_clients);
+    for (std::string item; std::getline(items, item, ',');) {
+      if (item != "1" && item != "3")
+        throw std::runtime_error("bench_net.cpp: --small-clients: '" + item + "' is not 1 or 3");
+      topologies.push_back(std::stoi(item));
+    }
+  }
   if (quick) {
     episodes = std::min(episodes, 30);
     big_seconds = std::min(big_seconds, 3);
@@ -371,11 +398,16 @@ int main(int argc, char** argv) {
          {"num_drones", big_drones},
          {"seed", 1},
          {"on_collision", "remove_drones"}}}}};
+  for (int k = 0; k < rooms_max; ++k) {  // the multi-room runs: endless 3-drone rooms
+    config["rooms"].push_back(
+        {{"name", "m" + std::to_string(k)}, {"map", map3}, {"num_drones", 3}, {"seed", 1 + k}});
+  }
   std::ofstream(dir / "server.json") << config.dump(2);
 
   int rc = 0;
   try {
-    ServerProcess server(server_bin, (dir / "server.json").string(), (dir / "server.log").string());
+    ServerProcess server(server_bin, (dir / "server.json").string(), (dir / "server.log").string(),
+                         extra_args);
 
     // 0. The loopback floor on this machine.
     for (const bool spin : {false, true}) {
@@ -406,11 +438,12 @@ int main(int argc, char** argv) {
       if (skip_small) break;
       std::unique_ptr<ServerProcess> busy_server;
       if (busy > 0) {
-        busy_server = std::make_unique<ServerProcess>(
-            server_bin, (dir / "server-busy.json").string(), (dir / "server-busy.log").string());
+        busy_server =
+            std::make_unique<ServerProcess>(server_bin, (dir / "server-busy.json").string(),
+                                            (dir / "server-busy.log").string(), extra_args);
       }
       ServerProcess& srv = busy > 0 ? *busy_server : server;
-      for (const int clients : {3, 1}) {
+      for (const int clients : topologies) {
         const std::string room_name = clients == 3 ? "r3" : "r3one";
         std::atomic<bool> stop{false};
         std::vector<DroneClientStats> st(clients);
@@ -458,6 +491,51 @@ int main(int argc, char** argv) {
               {"clients_cpu_percent", 100.0 * client_cpu / net_s},
               {"steps_in_process", local["steps"]}});
       }
+    }
+
+    // 1a. Rooms stepping at once: k rooms of 3 search drones, one client (thread) flying each,
+    // for rooms_seconds; actions/s of all rooms together against one room's.
+    double one_room_actions = 0;
+    for (int k = 1; rooms_seconds > 0 && k <= rooms_max; ++k) {
+      std::vector<DroneClientStats> rs(k);
+      std::atomic<bool> stop_rooms{false};
+      const double rcpu0 = server.CpuSeconds();
+      const double ccpu0 = ProcessCpuSeconds();
+      const auto r0 = Clock::now();
+      {
+        std::vector<std::thread> th;
+        for (int i = 0; i < k; ++i) {
+          th.emplace_back(RunDroneClient, server.port(), "m" + std::to_string(i), 3, i == 0, true,
+                          std::cref(stop_rooms), &rs[i], 0, mode);
+        }
+        std::this_thread::sleep_for(std::chrono::seconds(rooms_seconds));
+        stop_rooms = true;
+        for (auto& t : th) t.join();
+      }
+      const double rooms_s = Seconds(r0, Clock::now());
+      const double rooms_cpu = server.CpuSeconds() - rcpu0;
+      const double client_cpu = ProcessCpuSeconds() - ccpu0;
+      int64_t actions = 0;
+      std::vector<double> per_room;
+      for (auto& s : rs) {
+        actions += s.actions;
+        per_room.push_back(s.actions / rooms_s);
+        if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
+      }
+      if (k == 1) one_room_actions = actions / rooms_s;
+      const Percentiles rp = Summarise(rs[0].step_periods_us);
+      emit(
+          {{"figure", std::to_string(k) + " room(s) of 3 search drones at once, " + map3},
+           {"server_args", server_args},
+           {"rooms", k},
+           {"actions_per_s", actions / rooms_s},
+           {"actions_per_s_per_room", per_room},
+           {"speedup_vs_one_room", one_room_actions > 0 ? actions / rooms_s / one_room_actions : 0},
+           {"room0_step_us_median", rp.median},
+           {"room0_step_us_p99", rp.p99},
+           {"server_cpu_percent", 100.0 * rooms_cpu / rooms_s},
+           {"clients_cpu_percent", 100.0 * client_cpu / rooms_s},
+           {"seconds", rooms_s}});
     }
 
     // 2. 100 drones over 10 clients on a 1,000-node road map, for big_seconds each: clients that
