@@ -34,7 +34,8 @@ set_property(TARGET skylane_core skylane_maps skylane_drp skylane_paths skylane_
 
 set(SKYLANE_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/skylane)
 # NO_EXTRAS: no link-time optimisation (slow to link on a small machine, nothing to gain here).
-pybind11_add_module(skylane_python MODULE NO_EXTRAS bindings/module.cpp bindings/drp_env.cpp)
+pybind11_add_module(skylane_python MODULE NO_EXTRAS bindings/module.cpp bindings/drp_env.cpp
+                    bindings/drp_vector_env.cpp)
 set_target_properties(skylane_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${SKYLANE_PYTHON_PACKAGE_DIR})
 target_link_libraries(skylane_python PRIVATE skylane_env skylane_lifelong skylane_maps skylane_drp

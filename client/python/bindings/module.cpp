@@ -24,6 +24,7 @@
 #include "common/maps/map_file.h"
 #include "common/paths/shortest_paths.h"
 #include "drp_env.h"
+#include "drp_vector_env.h"
 
 namespace py = pybind11;
 
@@ -849,4 +850,5 @@ PYBIND11_MODULE(_core, m) {
       .def("orders", &PyVectorEnv::Orders, py::arg("env") = py::none());
 
   BindDrp(m);
+  BindDrpVector(m);
 }

@@ -87,3 +87,4 @@ REGISTERED_WITH = register()
 
 __all__ = ["DrpEnv", "make", "register", "parse_id", "defaults", "drp_maps_dir",
            "reference_avail_order", "MAP_NAMES", "REGISTERED_WITH", "GYM_STAND_IN"]
+from .vector_env import VectorEnv  # noqa: E402  (skylane.drp.VectorEnv)
