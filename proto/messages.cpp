@@ -1,5 +1,6 @@
 #include "proto/messages.h"
 
+#include <limits>
 #include <stdexcept>
 
 #include "common/core/rules.h"
@@ -249,12 +250,22 @@ Envelope EpisodeEndMessage(const std::string& room, uint64_t episode, const Worl
 }
 
 Frame MakeFrame(const Envelope& message) {
-  std::string payload;
-  if (!message.SerializeToString(&payload)) {
+  // One buffer: the length prefix, then the message serialized in place (no payload copy).
+  const std::size_t size = message.ByteSizeLong();
+  if (size > std::numeric_limits<uint32_t>::max()) {
+    throw std::length_error("messages.cpp MakeFrame: a message of " + std::to_string(size) +
+                            " bytes does not fit a 32-bit length prefix");
+  }
+  auto frame = std::make_shared<std::string>(kFrameHeaderSize + size, '\0');
+  const auto n = static_cast<uint32_t>(size);
+  char* out = frame->data();
+  out[0] = static_cast<char>((n >> 24) & 0xFF);
+  out[1] = static_cast<char>((n >> 16) & 0xFF);
+  out[2] = static_cast<char>((n >> 8) & 0xFF);
+  out[3] = static_cast<char>(n & 0xFF);
+  if (!message.SerializeToArray(out + kFrameHeaderSize, static_cast<int>(size))) {
     throw std::runtime_error("failed to serialize an outgoing message");
   }
-  auto frame = std::make_shared<std::string>();
-  AppendFrame(*frame, payload);
   return frame;
 }
 

@@ -1,6 +1,9 @@
 #include "server/dispatcher.h"
 
+#include <google/protobuf/arena.h>
 #include <spdlog/spdlog.h>
+
+#include <cstddef>
 
 #include "proto/messages.h"
 #include "server/room.h"
@@ -32,8 +35,33 @@ void Dispatcher::OnClosed(Session& session, const std::string& reason) {
   server_.OnSessionClosed(session);
 }
 
+namespace {
+
+// The first block of the arena each incoming frame is parsed on: a step's Action (and most
+// lobby messages) fit, so parsing allocates nothing on the hot path. One per thread.
+constexpr std::size_t kParseArenaBytes = 4096;
+
+}  // namespace
+
 void Dispatcher::OnFrame(Session& session, std::string_view payload) {
-  wire::Envelope message;
+  alignas(std::max_align_t) thread_local char arena_block[kParseArenaBytes];
+  thread_local bool arena_in_use = false;
+  // A frame handled inside another's handling (never today) gets a heap arena of its own.
+  const bool use_block = !arena_in_use;
+  google::protobuf::ArenaOptions options;
+  if (use_block) {
+    options.initial_block = arena_block;
+    options.initial_block_size = sizeof arena_block;
+    arena_in_use = true;
+  }
+  struct Release {
+    bool active;
+    ~Release() {
+      if (active) arena_in_use = false;
+    }
+  } release{use_block};
+  google::protobuf::Arena arena(options);
+  wire::Envelope& message = *google::protobuf::Arena::CreateMessage<wire::Envelope>(&arena);
   if (!message.ParseFromArray(payload.data(), static_cast<int>(payload.size())) ||
       message.body_case() == wire::Envelope::BODY_NOT_SET) {
     const int bad = session.CountBadFrame();

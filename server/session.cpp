@@ -136,7 +136,7 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
                                    " bytes, all connections) is exhausted");
     return;
   }
-  std::string payload;
+  std::string& payload = payload_;  // reused: no allocation per read once it has grown
   bool popped = false;
   while (!closing()) {
     const auto status = decoder_.Next(payload);

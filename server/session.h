@@ -115,6 +115,7 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   uint64_t accounted_buffered_ = 0;  // our share of *limits_.buffered_total
 
   FrameDecoder decoder_;
+  std::string payload_;  // the frame being handled (its capacity is kept between reads)
   std::array<char, 16384> read_buffer_{};
   std::deque<wire::Frame> write_queue_;
   std::vector<wire::Frame> in_flight_;  // frames of the write in progress
