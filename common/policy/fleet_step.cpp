@@ -60,12 +60,14 @@ FleetStep::FleetStep(std::shared_ptr<const ShortestPaths> paths, bool vanish_at_
 }
 
 void FleetStep::FindDeadEnds() {
-  // Tarjan's bridges with subtree sizes, iteratively (road maps are long chains). A bridge
-  // parent->child splits its component into the child's subtree and the rest; entering the
-  // smaller part (the subtree on a tie) is entering a dead end.
+  // Tarjan's bridges with subtree sizes and degree sums, iteratively (road maps are long chains).
+  // A bridge splits its component in two; a side that is a tree (no cycle: its degree sum, the
+  // bridge included, is 2 * nodes - 1) is a dead end, where drones cannot get past each other but
+  // at a fork and a drone pushed in has to come back past its pusher. When both sides are trees
+  // the smaller one is the dead end (the child's on a tie). A side with a cycle is not.
   const Graph& g = paths_->graph();
   const int n = g.NumNodes();
-  std::vector<int> tin(n, -1), low(n, 0), size(n, 1);
+  std::vector<int> tin(n, -1), low(n, 0), size(n, 1), degrees(n, 0);
   struct Frame {
     NodeId node;
     EdgeId via;   // the tree edge it was reached by
@@ -79,6 +81,7 @@ void FleetStep::FindDeadEnds() {
     if (tin[root] >= 0) continue;
     bridges.clear();
     tin[root] = low[root] = clock++;
+    degrees[root] = static_cast<int>(g.Neighbors(root).size());
     stack.push_back({root, kNoEdge, 0});
     while (!stack.empty()) {
       Frame& f = stack.back();
@@ -90,6 +93,7 @@ void FleetStep::FindDeadEnds() {
           low[f.node] = std::min(low[f.node], tin[nb.node]);
         } else {
           tin[nb.node] = low[nb.node] = clock++;
+          degrees[nb.node] = static_cast<int>(g.Neighbors(nb.node).size());
           stack.push_back({nb.node, nb.edge, 0});
         }
         continue;
@@ -100,13 +104,18 @@ void FleetStep::FindDeadEnds() {
       const NodeId parent = stack.back().node;
       low[parent] = std::min(low[parent], low[child]);
       size[parent] += size[child];
+      degrees[parent] += degrees[child];
       if (low[child] > tin[parent]) bridges.emplace_back(parent, child);
     }
     const int total = size[root];
+    const int total_degrees = degrees[root];
     for (const auto& [parent, child] : bridges) {
-      if (2 * size[child] <= total) {
+      const int rest = total - size[child];
+      const bool child_tree = degrees[child] == 2 * size[child] - 1;
+      const bool rest_tree = total_degrees - degrees[child] == 2 * rest - 1;
+      if (child_tree && (!rest_tree || size[child] <= rest)) {
         dead_end_entries_.push_back(FlightKey(parent, child));
-      } else {
+      } else if (rest_tree) {
         dead_end_entries_.push_back(FlightKey(child, parent));
       }
     }

@@ -25,8 +25,8 @@ namespace skylane {
 // paths in fewer steps steps aside along that route and the other follows, whatever their
 // priorities (so a drone in a dead end is never pushed back into it). When neither can step
 // aside and the other cannot be pushed back, the stronger one retreats, pushing the drones behind
-// it, so the other comes out (a failed attempt is undone through a log). Dead ends (the smaller
-// side of a bridge) are settled by the graph, not by escape costs: a drone inside that must come
+// it, so the other comes out (a failed attempt is undone through a log). Dead ends (a tree side
+// of a bridge) are settled by the graph, not by escape costs: a drone inside that must come
 // out has the right of way, the drone at the mouth makes way, nobody is pushed back in, and a
 // pushed drone is not driven into a dead end ahead of a drone heading in. When the depth-first
 // pushes of a standoff fail, a breadth-first chain of drones to the nearest free node is shifted
@@ -65,7 +65,7 @@ class FleetStep {
     return dist[from] < kUnreachable && steps + dist[to] == dist[from];
   }
   // Whether the edge from->to is a bridge whose far side (the part of the graph reached only
-  // through it) is the smaller side: flying from->to enters a dead-end region.
+  // through it) is a tree (the smaller side when both are): flying from->to enters a dead end.
   bool EntersDeadEnd(NodeId from, NodeId to) const {
     return std::binary_search(
         dead_end_entries_.begin(), dead_end_entries_.end(),
