@@ -12,6 +12,12 @@
   check_rooms.py BIN WORK slow         one room's skylane-drone is stopped (SIGSTOP) mid-run: the
                                        other rooms fly on meanwhile (100 episodes while it flies
                                        none), and after SIGCONT the run finishes
+  check_rooms.py BIN WORK stall-server one of the two servers is stopped (SIGSTOP) late in round 1:
+                                       the other server's rooms wait at the round's barrier
+                                       longer than that server's eviction (5 step timeouts of
+                                       0.5 s) without being evicted (they fly their started
+                                       episodes out untrained), the stopped server's rooms are
+                                       dropped after --step-timeout-ms, the run finishes
   check_rooms.py BIN WORK resume       SIGTERM mid-run: the episodes in flight end, the checkpoint
                                        is written, exit 143; --resume joins the same rooms (now
                                        mid-way through their episodes) and ends the run: every
@@ -54,10 +60,10 @@ def start(name, args):
     return p
 
 
-def start_server(name, rooms=()):
+def start_server(name, rooms=(), limits=None):
     cfg = os.path.join(WORK, name + ".json")
     with open(cfg, "w") as f:
-        json.dump({"rooms": list(rooms)}, f)
+        json.dump(dict({"rooms": list(rooms)}, **({"limits": limits} if limits else {})), f)
     out = open(os.path.join(WORK, name + ".port"), "w")
     log = open(os.path.join(WORK, name + ".log"), "w")
     p = subprocess.Popen([os.path.join(BIN, "skylane-server"), "-c", cfg, "--port", "0"],
@@ -283,6 +289,41 @@ def slow():
            [(r["episodes"], r["dropped"]) for r in entry["rooms"]]))
 
 
+def stall_server():
+    rounds, per_round = 2, 400
+    _, a = start_server("serverA", limits={"step_timeout_ms": 500})
+    serverB, b = start_server("serverB")
+    servers = [a, b]
+    drones = [start_drones("drones-%d" % k, servers[k % 2], "t-%d" % k) for k in range(4)]
+    out = os.path.join(WORK, "stall-server")
+    p = learner(out, ["--server", a, "--server", b, "--rooms", "4", "--room", "t",
+                      "--rounds", str(rounds), "--episodes-per-round", str(per_round),
+                      "--step-timeout-ms", "6000"])
+    path = os.path.join(out, "marl-sa.rooms.csv")
+    while time.time() < DEADLINE:  # three quarters of round 1
+        if os.path.exists(path) and sum(1 for _ in open(path)) > 3 * per_round // 4:
+            break
+        if p.poll() is not None:
+            fail("the learner ended (%d) early" % p.returncode)
+        time.sleep(0.01)
+    serverB.send_signal(signal.SIGSTOP)
+    try:
+        rc = wait(p, "the learner")
+    finally:
+        serverB.send_signal(signal.SIGCONT)
+    if rc != 0:
+        fail("the learner exited with %d" % rc)
+    entry, _ = check_run(out, rounds, per_round, 4)
+    dropped = sorted(r["name"] for r in entry["rooms"] if r["dropped"])
+    if dropped != ["t-1", "t-3"]:
+        fail("dropped %s, not the stopped server's rooms t-1, t-3" % dropped)
+    skipped = sum(r["skipped"] for r in entry["rooms"] if r["name"] in ("t-0", "t-2"))
+    if skipped < 1:
+        fail("the waiting rooms flew no episode out at the barrier")
+    print("stall-server: dropped %s; the other rooms flew %d episodes out while waiting; %s" %
+          (dropped, skipped, [(r["name"], r["episodes"], r["skipped"]) for r in entry["rooms"]]))
+
+
 def resume():
     rounds, per_round = 2, 1500
     _, a = start_server("serverA")
@@ -359,7 +400,7 @@ def main():
     os.makedirs(WORK)
     try:
         {"many": many, "drop-drones": lambda: drop("drop-drones"),
-         "drop-server": lambda: drop("drop-server"), "slow": slow, "resume": resume, "single": single}[MODE]()
+         "drop-server": lambda: drop("drop-server"), "slow": slow, "stall-server": stall_server, "resume": resume, "single": single}[MODE]()
     finally:
         for p in PROCS:
             if p.poll() is None:

@@ -250,6 +250,7 @@ json RunMethod(const RunContext& run, const std::string& mname) {
                        {"created", r.created},
                        {"started", r.started},
                        {"episodes", r.episodes},
+                       {"skipped", r.skipped},
                        {"dropped", r.dropped.empty() ? json(nullptr) : json(r.dropped)},
                        {"lost_episode", r.lost_episode >= 0 ? json(r.lost_episode) : json(nullptr)},
                        {"policy_reports", r.policy_reports},
@@ -387,7 +388,7 @@ int Main(int argc, char** argv) {
     po.max_steps = o.max_steps;
     po.step_timeout = std::chrono::milliseconds(o.step_timeout_ms);
     po.search_rule = ToString(tc.search.rule);
-    pool = std::make_unique<RoomPool>(po, [] { return g_stop_signal != 0; });
+    pool = std::make_unique<RoomPool>(po);
     pool->Open();
     const wire::RoomConfig& rc = pool->config();
     run.map.name = rc.map();

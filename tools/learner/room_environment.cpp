@@ -42,6 +42,22 @@ RoomEnvironment::RoomEnvironment(client::Client* client, int nodes, int drones,
       }
     }
     if (inner) inner(r);
+    // The room has moved past the learner's episode: its drone is no longer the learner's
+    // (evicted), and that episode's next observation will never come. Thrown through the
+    // client's wait (the room is dropped and its client closed).
+    if (flying_ && !net_.done() && r.episode() > net_.episode()) {
+      throw RoomLost(
+          "the room went on to episode " + std::to_string(r.episode()) +
+          " during the learner's episode " + std::to_string(net_.episode()) +
+          (lost_.empty() ? std::string(": the learner's drone was released") : ": " + lost_));
+    }
+  };
+  auto inner_error = client->on_error;
+  client->on_error = [this, inner_error](const wire::Error& e) {
+    if (e.code() == wire::EVICTED && lost_.empty()) {
+      lost_ = "the server evicted the learner's drone (EVICTED: " + e.message() + ")";
+    }
+    if (inner_error) inner_error(e);
   };
 }
 
@@ -63,12 +79,23 @@ Task RoomEnvironment::Prepare(uint64_t seed, const std::vector<bool>& controlled
     }
     // Joined mid-episode: drone 0 waits (or flies on along its edge) until the episode ends.
     net_.Reset(task, controlled);  // the start was not seen: nothing to check it against
-    while (!net_.done()) {
-      std::vector<NodeId> actions(num_drones_, kNoNode);
-      actions[0] = IdleAction(net_.drones()[0]);
-      net_.Step(actions);
-    }
+    FlyOut();
   }
+}
+
+void RoomEnvironment::FlyOut() {
+  while (!net_.done()) {
+    std::vector<NodeId> actions(num_drones_, kNoNode);
+    actions[0] = IdleAction(net_.drones()[0]);
+    net_.Step(actions);
+  }
+}
+
+void RoomEnvironment::Skip() {
+  if (!prepared_) return;
+  prepared_.reset();
+  flying_ = false;
+  FlyOut();
 }
 
 void RoomEnvironment::Reset(const Task& task, const std::vector<bool>& controlled) {

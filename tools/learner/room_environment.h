@@ -34,6 +34,9 @@ class RoomEnvironment : public TrainingEnvironment {
   // EpisodeStart). An episode joined mid-way (its start not seen) is flown out first with drone 0
   // waiting, and the next one is taken. The trainer's next Reset with that task returns at once.
   Task Prepare(uint64_t seed, const std::vector<bool>& controlled);
+  // Called without the lock: the prepared episode is not trained on; it is flown out with drone
+  // 0 waiting (so that the server does not evict the learner meanwhile).
+  void Skip();
 
   void Reset(const Task& task, const std::vector<bool>& controlled) override;
   std::span<const DroneState> drones() const override { return net_.drones(); }
@@ -48,6 +51,7 @@ class RoomEnvironment : public TrainingEnvironment {
 
  private:
   void ThrowIfLost() const;
+  void FlyOut();  // the started episode to its end, drone 0 waiting
 
   NetworkEnvironment net_;
   int nodes_;

@@ -17,6 +17,11 @@ uint64_t RoomSeed(uint64_t run_seed, int k) {
 
 namespace {
 
+// How long a room whose episode has started waits at a round's barrier before it flies that
+// episode out untrained: well under the server's eviction (evict_after_timeouts x
+// step_timeout_ms, 5 x 2 s by default).
+constexpr std::chrono::milliseconds kBarrierPatience{1000};
+
 std::pair<std::string, uint16_t> SplitServer(const std::string& server) {
   const auto colon = server.rfind(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 == server.size()) {
@@ -47,8 +52,7 @@ void RoomPool::Broadcast::SetOthersPolicy(const std::string& format, const std::
   ++pool_->policy_generation_;
 }
 
-RoomPool::RoomPool(RoomPoolOptions options, std::function<bool()> stop)
-    : options_(std::move(options)), stop_(std::move(stop)) {
+RoomPool::RoomPool(RoomPoolOptions options) : options_(std::move(options)) {
   if (options_.servers.empty()) throw std::invalid_argument("RoomPool: no --server given");
   if (options_.rooms <= 0) {
     throw std::invalid_argument("--rooms must be >= 1 (got " + std::to_string(options_.rooms) +
@@ -213,11 +217,27 @@ void RoomPool::Fly(int k) {
     }
     rep.started = true;
     int64_t index = -1;
-    cv_.wait(lock, [&] {
+    const bool woken = cv_.wait_for(lock, kBarrierPatience, [&] {
       if (finished_ || stopping_ || AllDone() || !error_.empty()) return true;
       index = Claimable();
       return index >= 0;
     });
+    if (!woken) {
+      // The round's barrier holds (a slow room's episode is in flight): the room's episode has
+      // started and the server waits for drone 0. Fly it out untrained rather than be evicted
+      // (the server's evict_after_timeouts), and take the next one.
+      try {
+        lock.unlock();
+        room.env->Skip();
+        lock.lock();
+      } catch (const std::exception& e) {
+        if (!lock.owns_lock()) lock.lock();
+        if (!finished_) Drop(k, e.what(), -1);
+        break;
+      }
+      ++rep.skipped;
+      continue;
+    }
     if (index < 0 || finished_ || stopping_ || !error_.empty()) break;
     if (!returned_.empty() && *returned_.begin() == index) {
       returned_.erase(returned_.begin());
@@ -233,7 +253,7 @@ void RoomPool::Fly(int k) {
       // The lock is held again (RoomEnvironment takes it back before it throws).
       --in_flight_;
       returned_.insert(index);
-      Drop(k, e.what(), index);
+      if (!finished_) Drop(k, e.what(), index);  // (finished: the run ended or failed meanwhile)
       cv_.notify_all();
       break;
     }
@@ -260,7 +280,7 @@ bool RoomPool::Train(
   trainer_ = trainer;
   on_episode_ = &on_episode;
   on_round_end_ = &on_round_end;
-  train_stop_ = &stop;
+
   total_ = trainer->total_episodes();
   done_ = next_ = trainer->episode();
   ended_.assign(total_, false);

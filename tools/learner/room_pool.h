@@ -47,6 +47,7 @@ struct RoomReport {
   bool created = false;       // the learner created it (otherwise joined)
   bool started = false;       // its first episode came
   int64_t episodes = 0;       // training episodes flown to their end in it
+  int64_t skipped = 0;        // its episodes flown out untrained while a round's barrier held
   std::string dropped;        // why it was dropped, empty while it flies
   int64_t lost_episode = -1;  // the trainer's episode in flight when dropped (flown again)
   int policy_reports = 0;
@@ -55,8 +56,7 @@ struct RoomReport {
 
 class RoomPool {
  public:
-  // `stop` (polled) asks the rooms' waits to end (a stop signal).
-  RoomPool(RoomPoolOptions options, std::function<bool()> stop);
+  explicit RoomPool(RoomPoolOptions options);
   ~RoomPool();
   RoomPool(const RoomPool&) = delete;
   RoomPool& operator=(const RoomPool&) = delete;
@@ -122,7 +122,6 @@ class RoomPool {
   void Advance();
 
   RoomPoolOptions options_;
-  std::function<bool()> stop_;
   std::vector<Room> rooms_;
   std::vector<RoomReport> reports_;
   wire::RoomConfig config_;
@@ -136,7 +135,6 @@ class RoomPool {
   const std::function<void(const EpisodeRecord&, const RoomReport&, uint64_t)>* on_episode_ =
       nullptr;
   const std::function<void(int)>* on_round_end_ = nullptr;
-  const std::function<bool()>* train_stop_ = nullptr;
   int64_t total_ = 0;
   int64_t next_ = 0;            // the next index never handed out
   std::set<int64_t> returned_;  // indices of dropped rooms' episodes, to fly again
