@@ -34,6 +34,15 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_option("--seed", tc.seed, "Seed: training task k is (seed, k); networks from it too");
   app.add_option("--method", methods_arg,
                  "marl-sa | independent | shared | search, or a comma list, or 'all'");
+  std::string mode = "oneshot";
+  app.add_option("--mode", mode,
+                 "oneshot (default) or lifelong: orders keep arriving (docs/LIFELONG.md); lifelong "
+                 "flies the search baseline only (--local --method search), no network is trained")
+      ->check(CLI::IsMember({"oneshot", "lifelong"}));
+  app.add_option("--horizon", o.horizon, "lifelong: steps per episode")->check(CLI::PositiveNumber);
+  app.add_option("--order-rate", o.order_rate,
+                 "lifelong: mean order arrivals per 1,000 steps (a seeded Poisson stream)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--local", o.local,
                "Run the world in process (otherwise connect to skylane-server)");
   app.add_option("--server", o.servers,
@@ -261,6 +270,18 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
     throw std::invalid_argument(
         "--dagger flies one episode at a time (its teacher keeps a world across the episode): "
         "not with --rooms > 1");
+  }
+  o.lifelong = mode == "lifelong";
+  if (o.lifelong) {
+    if (!o.local) throw std::invalid_argument("--mode lifelong runs --local only");
+    if (o.methods != std::vector<std::string>{"search"}) {
+      throw std::invalid_argument(
+          "--mode lifelong flies the search baseline only: --method search (no network is "
+          "trained in lifelong mode yet)");
+    }
+    if (app.count("--eval-episodes") == 0) o.eval_episodes = 10;
+  } else if (app.count("--horizon") > 0 || app.count("--order-rate") > 0) {
+    throw std::invalid_argument("--horizon and --order-rate need --mode lifelong");
   }
   for (const auto& m : o.methods) {
     ParseTrainMethod(m);  // validate early

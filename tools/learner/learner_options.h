@@ -34,6 +34,11 @@ struct LearnerOptions {
   double train_steps_scale = 1.0;
   int64_t record_every = 0;  // every N-th training episode into OUT/METHOD.replay.jsonl (0 = off)
   bool shield_lookahead_auto = false;  // H = the map's longest edge in steps + 2
+  // --mode lifelong (docs/LIFELONG.md): the search baseline flown in lifelong episodes, no
+  // network trained; --eval-episodes episodes (default 10 in this mode) of --horizon steps.
+  bool lifelong = false;
+  int horizon = 1000;
+  double order_rate = 50.0;
 };
 
 // Parses argv. Returns nothing when the program should exit (--help, or a bad flag: CLI11 has

@@ -25,6 +25,7 @@
 #include "common/train/local_environment.h"
 #include "common/train/trainer.h"
 #include "learner_options.h"
+#include "lifelong_baseline.h"
 #include "optimal_cache.h"
 #include "progress_log.h"
 #include "recording_environment.h"
@@ -444,6 +445,28 @@ int Main(int argc, char** argv) {
 #endif
   }
   run.paths = std::make_shared<const ShortestPaths>(run.map.graph);
+  if (o.lifelong) {  // the search baseline in lifelong episodes (docs/LIFELONG.md)
+    LifelongBaselineOptions lo;
+    lo.drones = tc.drones;
+    lo.episodes = o.eval_episodes;
+    lo.horizon = o.horizon;
+    lo.order_rate = o.order_rate;
+    lo.seed = tc.seed;
+    lo.world = tc.world;
+    lo.search = tc.search;
+    spdlog::info(
+        "lifelong: the search baseline ({} rule), {} episodes of {} steps, {} orders per "
+        "1,000 steps",
+        ToString(tc.search.rule), lo.episodes, lo.horizon, lo.order_rate);
+    const json m = FlyLifelongBaseline(run.paths, lo);
+    json summary{{"map", run.map.name}, {"map_nodes", run.map.graph->NumNodes()},
+                 {"drones", tc.drones}, {"seed", tc.seed},
+                 {"mode", "lifelong"},  {"methods", {{"search", m}}}};
+    fs::create_directories(o.out_dir);
+    WriteFileAtomically((fs::path(o.out_dir) / "summary.json").string(), summary.dump(2) + "\n");
+    std::cout << summary.dump() << std::endl;
+    return 0;
+  }
   tc.world.max_steps = max_steps > 0 ? max_steps : DefaultMaxSteps(*run.paths);
   if (o.shield_lookahead_auto) {
     int longest = 0;
