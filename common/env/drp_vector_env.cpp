@@ -50,7 +50,8 @@ void DrpTaskDraw::Draw(int num_nodes, int num_drones, const std::vector<NodeId>&
 DrpVectorEnv::DrpVectorEnv(std::shared_ptr<const Graph> graph, DrpVectorEnvConfig config)
     : graph_(std::move(graph)),
       config_(std::move(config)),
-      pool_(std::max(1, config_.num_threads), config_.spin_us) {
+      batch_(WorldBatchConfig{config_.num_threads, config_.spin_us, config_.parallel_min_us, {}},
+             "DrpVectorEnv") {
   const std::string where = "DrpVectorEnv (common/env/drp_vector_env.cpp): ";
   if (!graph_) throw std::invalid_argument(where + "no map");
   const int n = config_.num_envs;
@@ -87,7 +88,7 @@ DrpVectorEnv::DrpVectorEnv(std::shared_ptr<const Graph> graph, DrpVectorEnvConfi
                                 std::to_string(num_nodes_) + " nodes");
   }
   max_legal_ = 1 + graph_->MaxDegree();
-  batch_size_ = config_.batch_size <= 0 ? n : std::min(config_.batch_size, n);
+  batch_.Resize(n, config_.batch_size);
   worlds_.reserve(n);
   for (int i = 0; i < n; ++i) worlds_.emplace_back(graph_, config_.drp);
   const size_t slots = static_cast<size_t>(n) * num_drones_;
@@ -115,18 +116,9 @@ DrpVectorEnv::DrpVectorEnv(std::shared_ptr<const Graph> graph, DrpVectorEnvConfi
 
 DrpVectorEnv::~DrpVectorEnv() { WaitIdle(); }
 
-int DrpVectorEnv::in_flight() const {
-  std::lock_guard<std::mutex> lock(done_mutex_);
-  return in_flight_ + static_cast<int>(finished_.size());
-}
+int DrpVectorEnv::in_flight() const { return batch_.outstanding(); }
 
-void DrpVectorEnv::WaitIdle() {
-  std::unique_lock<std::mutex> lock(done_mutex_);
-  done_cv_.wait(lock, [this] { return in_flight_ == 0; });
-  for (int32_t env : finished_) worlds_[env].busy = false;
-  finished_.clear();
-  finished_count_.store(0, std::memory_order_release);
-}
+void DrpVectorEnv::WaitIdle() { batch_.WaitIdle(); }
 
 namespace {
 const std::vector<NodeId>& TaskOf(const std::vector<std::vector<NodeId>>& lists, int env) {
@@ -226,7 +218,7 @@ void DrpVectorEnv::Reset(std::optional<uint32_t> seed) {
       DrawFirst(i);
     }
   }
-  pool_.ParallelFor(num_envs(), [this](int i) { ResetWorld(i); });
+  batch_.ParallelFor(num_envs(), [this](int i) { ResetWorld(i); });
 }
 
 void DrpVectorEnv::Step(const int32_t* actions) {
@@ -234,105 +226,18 @@ void DrpVectorEnv::Step(const int32_t* actions) {
   for (int i = 0; i < num_envs(); ++i) {
     LoadActions(i, actions + static_cast<size_t>(i) * num_drones_);
   }
-  // As VectorEnv::Step: a batch the caller steps faster alone than a hand-off costs runs
-  // serially, timed again every 256 steps; results do not depend on it.
-  const double min_us = config_.parallel_min_us;
-  const bool measure =
-      pool_.size() > 1 && min_us > 0.0 && (serial_batch_us_ < 0.0 || steps_ % 256 == 0);
-  ++steps_;
-  if (pool_.size() <= 1 || measure || (serial_batch_us_ >= 0.0 && serial_batch_us_ < min_us)) {
-    const auto t0 = std::chrono::steady_clock::now();
-    std::exception_ptr error;
-    for (int i = 0; i < num_envs(); ++i) {
-      try {
-        StepWorld(i);
-      } catch (...) {
-        if (!error) error = std::current_exception();
-      }
-    }
-    if (error) std::rethrow_exception(error);
-    if (pool_.size() > 1 && (measure || steps_ % 64 == 0)) {
-      serial_batch_us_ =
-          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    }
-    return;
-  }
-  pool_.ParallelFor(num_envs(), [this](int i) { StepWorld(i); });
+  batch_.StepAll([this](int i) { StepWorld(i); });
 }
 
 void DrpVectorEnv::Send(const int32_t* actions, const int32_t* env_ids, int count) {
-  {
-    std::lock_guard<std::mutex> lock(done_mutex_);
-    for (int r = 0; r < count; ++r) {
-      const int32_t env = env_ids[r];
-      if (env < 0 || env >= num_envs()) {
-        throw std::invalid_argument("DrpVectorEnv.send: env id " + std::to_string(env) +
-                                    " outside 0.." + std::to_string(num_envs() - 1));
-      }
-      if (worlds_[env].busy) {
-        throw std::invalid_argument("DrpVectorEnv.send: world " + std::to_string(env) +
-                                    " was sent and not received yet");
-      }
-      for (int q = 0; q < r; ++q) {
-        if (env_ids[q] == env) {
-          throw std::invalid_argument("DrpVectorEnv.send: world " + std::to_string(env) +
-                                      " twice in one call");
-        }
-      }
-    }
-    for (int r = 0; r < count; ++r) worlds_[env_ids[r]].busy = true;
-    in_flight_ += count;
-  }
-  for (int r = 0; r < count; ++r) {
-    LoadActions(env_ids[r], actions + static_cast<size_t>(r) * num_drones_);
-  }
-  const int slices = std::max(1, std::min(pool_.size(), count));
-  std::vector<std::function<void()>> jobs;
-  jobs.reserve(slices);
-  for (int k = 0; k < slices; ++k) {
-    std::vector<int> slice(env_ids + static_cast<int64_t>(count) * k / slices,
-                           env_ids + static_cast<int64_t>(count) * (k + 1) / slices);
-    jobs.push_back([this, slice = std::move(slice)] {
-      for (int env : slice) StepWorld(env);
-      bool wake = false;
-      {
-        std::lock_guard<std::mutex> lock(done_mutex_);
-        finished_.insert(finished_.end(), slice.begin(), slice.end());
-        finished_count_.store(static_cast<int>(finished_.size()), std::memory_order_release);
-        in_flight_ -= static_cast<int>(slice.size());
-        wake = static_cast<int>(finished_.size()) >= recv_want_ || in_flight_ == 0;
-      }
-      if (wake) done_cv_.notify_all();
-    });
-  }
-  pool_.SubmitMany(std::move(jobs));
+  batch_.Send(
+      env_ids, count,
+      [this, actions](int r, int env) {
+        LoadActions(env, actions + static_cast<size_t>(r) * num_drones_);
+      },
+      [this](int env) { StepWorld(env); });
 }
 
-std::vector<int32_t> DrpVectorEnv::Recv() {
-  std::unique_lock<std::mutex> lock(done_mutex_);
-  const int outstanding = in_flight_ + static_cast<int>(finished_.size());
-  if (outstanding == 0) throw std::logic_error("DrpVectorEnv.recv: no world was sent");
-  const int want = std::min(batch_size_, outstanding);
-  if (static_cast<int>(finished_.size()) < want && config_.spin_us > 0) {
-    lock.unlock();
-    const auto until =
-        std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
-    while (finished_count_.load(std::memory_order_acquire) < want &&
-           std::chrono::steady_clock::now() < until) {
-#if defined(__x86_64__) || defined(__i386__)
-      __builtin_ia32_pause();
-#endif
-    }
-    lock.lock();
-  }
-  recv_want_ = want;
-  done_cv_.wait(lock, [&] { return static_cast<int>(finished_.size()) >= want; });
-  recv_want_ = 1;
-  std::vector<int32_t> ids(finished_.begin(), finished_.begin() + want);
-  finished_.erase(finished_.begin(), finished_.begin() + want);
-  finished_count_.store(static_cast<int>(finished_.size()), std::memory_order_release);
-  for (int32_t env : ids) worlds_[env].busy = false;
-  return ids;
-}
+std::vector<int32_t> DrpVectorEnv::Recv() { return batch_.Recv(); }
 
 }  // namespace skylane

@@ -1,19 +1,15 @@
 // N DRP episodes stepped together on a thread pool, with next-step autoreset and async send/recv.
 #pragma once
 
-#include <atomic>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <random>
 #include <vector>
 
 #include "common/core/graph.h"
 #include "common/drp/drp_episode.h"
-#include "common/env/thread_pool.h"
+#include "common/env/world_batch.h"
 
 namespace skylane {
 
@@ -87,10 +83,10 @@ class DrpVectorEnv {
   int num_nodes() const { return num_nodes_; }
   int obs_size() const { return 2 * num_nodes_; }
   int max_legal() const { return max_legal_; }
-  int batch_size() const { return batch_size_; }
-  int num_threads() const { return pool_.size(); }
+  int batch_size() const { return batch_.batch_size(); }
+  int num_threads() const { return batch_.num_threads(); }
   const DrpEpisode& episode(int env) const { return worlds_[env].episode; }
-  bool busy(int env) const { return worlds_[env].busy; }
+  bool busy(int env) const { return batch_.busy(env); }
   const DrpVectorRows& rows() const { return rows_; }
 
   // Starts an episode in every world: with a seed, world i's generator is reseeded `seed + i`
@@ -114,7 +110,6 @@ class DrpVectorEnv {
     DrpTaskDraw draw;
     int episode_index = -1;
     bool needs_reset = false;
-    bool busy = false;
     std::vector<NodeId> actions;
     std::vector<NodeId> starts, goals;
     std::vector<NodeId> scratch;
@@ -135,18 +130,8 @@ class DrpVectorEnv {
   int num_drones_ = 0;
   int num_nodes_ = 0;
   int max_legal_ = 1;
-  int batch_size_ = 0;
   DrpVectorRows rows_;
-
-  mutable std::mutex done_mutex_;
-  std::condition_variable done_cv_;
-  std::deque<int32_t> finished_;
-  int in_flight_ = 0;
-  int recv_want_ = 1;
-  std::atomic<int> finished_count_{0};
-  double serial_batch_us_ = -1.0;
-  int64_t steps_ = 0;
-  ThreadPool pool_;  // last: its workers stop before the rest is destroyed
+  WorldBatch batch_;  // last: its workers stop before the rest is destroyed
 };
 
 }  // namespace skylane

@@ -29,9 +29,9 @@ VectorEnv::Slot::Slot(const WorldSpec& s, const ObservationEncoder* e)
     : world(MakeWorld(s, *e, 0)), encoder(e), spec(s) {}
 
 VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
-    : spin_us_(config.spin_us),
-      parallel_min_us_(config.parallel_min_us),
-      pool_(std::max(1, config.num_threads), config.spin_us, config.start_thread) {
+    : batch_(WorldBatchConfig{config.num_threads, config.spin_us, config.parallel_min_us,
+                              config.start_thread},
+             "VectorEnv") {
   if (worlds.empty()) throw std::invalid_argument("VectorEnv: no worlds");
   for (size_t i = 0; i < worlds.size(); ++i) {
     const WorldSpec& w = worlds[i];
@@ -64,7 +64,7 @@ VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
     obs_size_ = std::max(obs_size_, encoder->size());
   }
   const int n = num_envs();
-  batch_size_ = config.batch_size <= 0 ? n : std::min(config.batch_size, n);
+  batch_.Resize(n, config.batch_size);
   const size_t slots = static_cast<size_t>(n) * max_drones_;
   rows_.obs.assign(slots * obs_size_, 0.0f);
   rows_.mask.assign(slots * max_nodes_, 0);
@@ -92,18 +92,9 @@ VectorEnv::VectorEnv(std::vector<WorldSpec> worlds, VectorEnvConfig config)
 
 VectorEnv::~VectorEnv() = default;
 
-int VectorEnv::in_flight() const {
-  std::lock_guard<std::mutex> lock(done_mutex_);
-  return in_flight_;
-}
+int VectorEnv::in_flight() const { return batch_.queued(); }
 
-void VectorEnv::WaitIdle() {
-  std::unique_lock<std::mutex> lock(done_mutex_);
-  done_cv_.wait(lock, [this] { return in_flight_ == 0; });
-  for (int32_t env : finished_) worlds_[env].busy = false;
-  finished_.clear();
-  finished_count_.store(0, std::memory_order_release);
-}
+void VectorEnv::WaitIdle() { batch_.WaitIdle(); }
 
 void VectorEnv::ResetWorld(int env) {
   Slot& s = worlds_[env];
@@ -203,115 +194,25 @@ void VectorEnv::Reset(std::optional<uint64_t> seed) {
       worlds_[i].episode = -1;
     }
   }
-  pool_.ParallelFor(num_envs(), [this](int i) { ResetWorld(i); });
+  batch_.ParallelFor(num_envs(), [this](int i) { ResetWorld(i); });
 }
 
 void VectorEnv::Step(const int32_t* actions) {
   WaitIdle();
   for (int i = 0; i < num_envs(); ++i)
     LoadActions(i, actions + static_cast<size_t>(i) * max_drones_);
-  // A batch the caller steps faster alone than a worker can be handed half of runs serially;
-  // it is timed again every 256 steps (and until first timed), so a batch that grows heavier
-  // (longer episodes, more drones in flight) moves to the threads.
-  const bool measure =
-      pool_.size() > 1 && parallel_min_us_ > 0.0 && (serial_batch_us_ < 0.0 || steps_ % 256 == 0);
-  ++steps_;
-  if (measure || (serial_batch_us_ >= 0.0 && serial_batch_us_ < parallel_min_us_)) {
-    const auto t0 = std::chrono::steady_clock::now();
-    std::exception_ptr error;  // as ParallelFor: every world steps, the first error is rethrown
-    for (int i = 0; i < num_envs(); ++i) {
-      try {
-        StepWorld(i);
-      } catch (...) {
-        if (!error) error = std::current_exception();
-      }
-    }
-    if (error) std::rethrow_exception(error);
-    if (measure || steps_ % 64 == 0) {
-      serial_batch_us_ =
-          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    }
-    return;
-  }
-  pool_.ParallelFor(num_envs(), [this](int i) { StepWorld(i); });
+  batch_.StepAll([this](int i) { StepWorld(i); });
 }
 
 void VectorEnv::Send(const int32_t* actions, const int32_t* env_ids, int count) {
-  {
-    std::lock_guard<std::mutex> lock(done_mutex_);
-    for (int r = 0; r < count; ++r) {
-      const int32_t env = env_ids[r];
-      if (env < 0 || env >= num_envs()) {
-        throw std::invalid_argument("VectorEnv.send: env id " + std::to_string(env) +
-                                    " outside 0.." + std::to_string(num_envs() - 1));
-      }
-      if (worlds_[env].busy) {
-        throw std::invalid_argument("VectorEnv.send: world " + std::to_string(env) +
-                                    " was sent and not received yet");
-      }
-      for (int q = 0; q < r; ++q) {
-        if (env_ids[q] == env) {
-          throw std::invalid_argument("VectorEnv.send: world " + std::to_string(env) +
-                                      " twice in one call");
-        }
-      }
-    }
-    for (int r = 0; r < count; ++r) worlds_[env_ids[r]].busy = true;
-    in_flight_ += count;
-  }
-  for (int r = 0; r < count; ++r) {
-    LoadActions(env_ids[r], actions + static_cast<size_t>(r) * max_drones_);
-  }
-  // One job per worker, each a contiguous slice of the worlds sent: a world is not handed from
-  // thread to thread, and the finished ones of a slice are reported under one lock.
-  const int slices = std::max(1, std::min(pool_.size(), count));
-  std::vector<std::function<void()>> jobs;
-  jobs.reserve(slices);
-  for (int k = 0; k < slices; ++k) {
-    std::vector<int> slice(env_ids + static_cast<int64_t>(count) * k / slices,
-                           env_ids + static_cast<int64_t>(count) * (k + 1) / slices);
-    jobs.push_back([this, slice = std::move(slice)] {
-      for (int env : slice) StepWorld(env);
-      bool wake = false;
-      {
-        std::lock_guard<std::mutex> lock(done_mutex_);
-        finished_.insert(finished_.end(), slice.begin(), slice.end());
-        finished_count_.store(static_cast<int>(finished_.size()), std::memory_order_release);
-        in_flight_ -= static_cast<int>(slice.size());
-        // Wake the receiver only when its batch is complete (or nothing is left in flight).
-        wake = static_cast<int>(finished_.size()) >= recv_want_ || in_flight_ == 0;
-      }
-      if (wake) done_cv_.notify_all();
-    });
-  }
-  pool_.SubmitMany(std::move(jobs));
+  batch_.Send(
+      env_ids, count,
+      [this, actions](int r, int env) {
+        LoadActions(env, actions + static_cast<size_t>(r) * max_drones_);
+      },
+      [this](int env) { StepWorld(env); });
 }
 
-std::vector<int32_t> VectorEnv::Recv() {
-  std::unique_lock<std::mutex> lock(done_mutex_);
-  const int outstanding = in_flight_ + static_cast<int>(finished_.size());
-  if (outstanding == 0) throw std::logic_error("VectorEnv.recv: no world was sent");
-  const int want = std::min(batch_size_, outstanding);
-  if (static_cast<int>(finished_.size()) < want && spin_us_ > 0) {
-    // Spin a little before sleeping: a batch is often back within microseconds.
-    lock.unlock();
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(spin_us_);
-    while (finished_count_.load(std::memory_order_acquire) < want &&
-           std::chrono::steady_clock::now() < until) {
-#if defined(__x86_64__) || defined(__i386__)
-      __builtin_ia32_pause();
-#endif
-    }
-    lock.lock();
-  }
-  recv_want_ = want;
-  done_cv_.wait(lock, [&] { return static_cast<int>(finished_.size()) >= want; });
-  recv_want_ = 1;
-  std::vector<int32_t> ids(finished_.begin(), finished_.begin() + want);
-  finished_.erase(finished_.begin(), finished_.begin() + want);
-  finished_count_.store(static_cast<int>(finished_.size()), std::memory_order_release);
-  for (int32_t env : ids) worlds_[env].busy = false;
-  return ids;
-}
+std::vector<int32_t> VectorEnv::Recv() { return batch_.Recv(); }
 
 }  // namespace skylane

@@ -1,12 +1,8 @@
 // N worlds (any maps, any drone counts) stepped together, with autoreset and async send/recv.
 #pragma once
 
-#include <atomic>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -15,6 +11,7 @@
 #include "common/core/world.h"
 #include "common/env/observation.h"
 #include "common/env/thread_pool.h"
+#include "common/env/world_batch.h"
 #include "common/lifelong/lifelong_rules.h"
 
 namespace skylane {
@@ -83,14 +80,14 @@ class VectorEnv {
   int max_nodes() const { return max_nodes_; }
   int obs_size() const { return obs_size_; }
   int max_legal() const { return max_legal_; }  // 1 + the largest degree of any map
-  int batch_size() const { return batch_size_; }
-  int num_threads() const { return pool_.size(); }
+  int batch_size() const { return batch_.batch_size(); }
+  int num_threads() const { return batch_.num_threads(); }
   const World& world(int env) const { return worlds_[env].world; }
   // World env's lifelong rules (nullptr for a one-shot world) and the order events of its last
   // reset or step. Read them only while the world is not in flight (busy).
   const LifelongRules* lifelong(int env) const { return LifelongOf(worlds_[env].world); }
   const std::vector<OrderEvent>& order_events(int env) const { return worlds_[env].events; }
-  bool busy(int env) const { return worlds_[env].busy; }
+  bool busy(int env) const { return batch_.busy(env); }
   const VectorRows& rows() const { return rows_; }
 
   // Starts an episode in every world: with a seed, world i restarts from episode 0 with seed
@@ -115,7 +112,6 @@ class VectorEnv {
     WorldSpec spec;
     int episode = 0;
     bool needs_reset = false;
-    bool busy = false;
     std::vector<NodeId> actions;
     std::vector<OrderEvent> events;  // lifelong: of the last reset or step
     Slot(const WorldSpec& s, const ObservationEncoder* e);
@@ -133,20 +129,8 @@ class VectorEnv {
   int max_nodes_ = 0;
   int obs_size_ = 0;
   int max_legal_ = 1;
-  int batch_size_ = 0;
   VectorRows rows_;
-
-  mutable std::mutex done_mutex_;
-  std::condition_variable done_cv_;
-  std::deque<int32_t> finished_;
-  int in_flight_ = 0;
-  int recv_want_ = 1;                   // completions Recv is waiting for (guarded by done_mutex_)
-  std::atomic<int> finished_count_{0};  // finished_.size(), read while Recv spins
-  int spin_us_ = 0;
-  double parallel_min_us_ = 0.0;
-  double serial_batch_us_ = -1.0;  // Step's last batch time on the caller alone (-1: unmeasured)
-  int64_t steps_ = 0;
-  ThreadPool pool_;  // last: its workers stop before the rest is destroyed
+  WorldBatch batch_;  // last: its workers stop before the rest is destroyed
 };
 
 }  // namespace skylane
