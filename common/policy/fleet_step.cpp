@@ -123,14 +123,18 @@ void FleetStep::FindDeadEnds() {
   std::sort(dead_end_entries_.begin(), dead_end_entries_.end());
 }
 
-int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
-  const Graph& g = paths_->graph();
-  if (++search_stamp_ == 0) {
+uint32_t FleetStep::NextSearchStamp() {
+  if (++search_stamp_ == 0) {  // wrapped: every old mark must read as unvisited again
     std::fill(path_stamp_.begin(), path_stamp_.end(), 0);
     std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0);
     search_stamp_ = 1;
   }
-  const uint32_t mark = search_stamp_;
+  return search_stamp_;
+}
+
+int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
+  const Graph& g = paths_->graph();
+  const uint32_t mark = NextSearchStamp();
   const NodeId pa = drones_[a].pos.node;
   const NodeId pb = drones_[b].pos.node;
   const std::span<const int> db = paths_->DistancesTo(drones_[b].goal);
@@ -181,12 +185,7 @@ int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
 
 bool FleetStep::Shift(DroneId d, NodeId avoid) {
   const Graph& g = paths_->graph();
-  if (++search_stamp_ == 0) {
-    std::fill(path_stamp_.begin(), path_stamp_.end(), 0);
-    std::fill(seen_stamp_.begin(), seen_stamp_.end(), 0);
-    search_stamp_ = 1;
-  }
-  const uint32_t mark = search_stamp_;
+  const uint32_t mark = NextSearchStamp();
   const NodeId s = drones_[d].pos.node;
   shift_queue_.clear();
   shift_queue_.push_back(s);

@@ -61,6 +61,8 @@ class FleetStep {
   // Steps drone a needs to reach a node off every shortest path of drone b, never entering b's
   // node or a node held or claimed by another drone; the first hop in *hop. kUnreachable if none.
   int Escape(DroneId a, DroneId b, NodeId* hop);
+  // A fresh mark for path_stamp_/seen_stamp_ (the searches of Escape and Shift).
+  uint32_t NextSearchStamp();
   bool Tight(NodeId from, NodeId to, int steps, std::span<const int> dist) const {
     return dist[from] < kUnreachable && steps + dist[to] == dist[from];
   }
