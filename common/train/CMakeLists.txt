@@ -1,6 +1,7 @@
 # skylane_train: training environments, the MARL-SA trainer and its baselines, presets, the
 # learning-curve CSV and the greedy evaluation.
 skylane_library(train SOURCES episode_record.cpp evaluation.cpp local_environment.cpp
-                              train_method.cpp trainer.cpp trainer_presets.cpp
+                              distil_source.cpp train_method.cpp trainer.cpp
+                              trainer_presets.cpp
                 DEPS skylane_core skylane_paths skylane_policy skylane_learn skylane_solver
                      Threads::Threads)

@@ -32,6 +32,19 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
                                 ") and baseline_train_every >= 0 (got " +
                                 std::to_string(config_.baseline_train_every) + ")");
   }
+  // Distillation labels MARL-SA's learner; the other methods fly as without it.
+  if (config_.method != TrainMethod::kMarlSa) config_.distil = DistilSource::kNone;
+  if (config_.distil != DistilSource::kNone) {
+    if (config_.distil_every <= 0) {
+      throw std::invalid_argument("Trainer: distil_every must be >= 1 (got " +
+                                  std::to_string(config_.distil_every) + ")");
+    }
+    if (config_.distil_depth < 1 || config_.distil_depth > kMaxPlanDepth) {
+      throw std::invalid_argument("Trainer: distil_depth must be in 1.." +
+                                  std::to_string(kMaxPlanDepth) + " (got " +
+                                  std::to_string(config_.distil_depth) + ")");
+    }
+  }
   if (config_.world.max_steps <= 0) config_.world.max_steps = DefaultMaxSteps(*paths_);
   search_ = std::make_shared<SearchPolicy>(paths_, config_.search);
   encoder_ = std::make_shared<Encoder>(search_, config_.mask, config_.search_hint,
@@ -188,6 +201,23 @@ Policy* Trainer::OthersPolicy(FrozenCopy* copy, Policy* search) {
   return copy->policy ? copy->policy.get() : search;
 }
 
+bool Trainer::DistilEpisode(int64_t episode) const {
+  if (config_.distil == DistilSource::kNone || config_.method != TrainMethod::kMarlSa) return false;
+  return (episode % config_.episodes_per_round) % config_.distil_every == 0;
+}
+
+std::unique_ptr<DqnPolicy> Trainer::MakeLabeller() {
+  PlanConfig plan;
+  plan.depth = config_.distil_depth;
+  plan.others = PlanOthers::kSearch;  // round 1's others; later rounds: the frozen copy below
+  auto labeller = std::make_unique<DqnPolicy>(dqns_[0]->net(), encoder_, config_.dqn.input_skip,
+                                              config_.dqn.skip_offset, config_.shield,
+                                              config_.shield_lookahead, plan);
+  // The same bytes the environment's other drones fly (null in round 1: the search module).
+  labeller->set_plan_others_model(OthersPolicy(&distil_others_, nullptr));
+  return labeller;
+}
+
 BestResponseResult Trainer::SolveTeacher() {
   // The same bytes the environment's other drones fly, so the teacher's run is theirs.
   Policy* fly = OthersPolicy(&teacher_others_, teacher_search_.get());
@@ -255,8 +285,16 @@ void Trainer::SetEpisodesDone(int64_t episodes) {
 
 EpisodeRecord Trainer::FlyEpisode(int64_t episode, TrainingEnvironment* env, const Task& task) {
   const int nd = config_.drones;
+  // Distillation: the learner flies this episode and the rollout labels its decisions (in place
+  // of the teacher, if it would have flown it).
+  const bool distil = DistilEpisode(episode);
+  std::unique_ptr<DqnPolicy> labeller;
+  if (distil) {
+    labeller = MakeLabeller();
+    ++distil_stats_.episodes;
+  }
   // Drone 0 flies the teacher's actions (demonstrations) in the teacher's episodes.
-  std::vector<NodeId> teacher = TeacherActions(task, episode);
+  std::vector<NodeId> teacher = distil ? std::vector<NodeId>() : TeacherActions(task, episode);
   bool demo = !teacher.empty();
   // DAgger: the learner flies some of the teacher's episodes, the teacher labels its decisions.
   bool dagger = false;
@@ -305,6 +343,8 @@ EpisodeRecord Trainer::FlyEpisode(int64_t episode, TrainingEnvironment* env, con
     if (i == 0 && (demo || dagger) && !t.valid.empty()) {  // a demonstration or a DAgger label
       dqn.RememberDemo(t);
       ++teacher_stats_.demonstrations;
+    } else if (i == 0 && distil && !t.valid.empty()) {  // the rollout's label
+      dqn.RememberDemo(t);
     } else {
       dqn.Remember(t);
     }
@@ -408,6 +448,19 @@ EpisodeRecord Trainer::FlyEpisode(int64_t episode, TrainingEnvironment* env, con
             ++teacher_stats_.disagreements;
             plan_ok = false;
           }
+        }
+      } else if (distil && i == 0) {
+        a = dqn_of(i).Act(tau, valid, eps, act_rng_);
+        const NodeId label = labeller->Act(obs);
+        p.t.valid = valid;
+        if (std::find(valid.begin(), valid.end(), label) == valid.end()) {
+          p.t.valid.push_back(label);  // the margin still ranks it first among the allowed ones
+          ++distil_stats_.outside_mask;
+        }
+        ++distil_stats_.labels;
+        if (label != a) {
+          p.t.expert = label;
+          ++distil_stats_.disagreements;
         }
       } else if (demo && i == 0) {
         const size_t t = static_cast<size_t>(env->step());
@@ -519,6 +572,11 @@ std::string Trainer::ConfigFingerprint() const {
     s << " prioritized=" << config_.dqn.priority_alpha << "/" << config_.dqn.priority_beta << "/"
       << config_.dqn.priority_beta_updates << "/" << config_.dqn.priority_eps;
   }
+  if (config_.distil != DistilSource::kNone) {
+    s << " distil=" << ToString(config_.distil) << "/" << config_.distil_every << "/"
+      << config_.distil_depth << " margin=" << config_.dqn.margin << "/" << config_.dqn.demo_weight
+      << "/" << config_.dqn.demo_fraction << "/" << config_.dqn.demo_capacity;
+  }
   if (config_.teacher_episodes > 0) {
     s << " teacher=" << config_.teacher_episodes << "/" << config_.teacher_states
       << (config_.teacher_every_round ? "/every-round" : "")
@@ -547,6 +605,13 @@ void ForEachTeacherCount(TeacherStats& s, F&& f) {
     f(*v);
   }
 }
+
+// The distillation's counts in checkpoint order (written only when distillation is on, so every
+// other checkpoint keeps its bytes; the configuration's fingerprint says which).
+template <typename F>
+void ForEachDistilCount(DistilStats& s, F&& f) {
+  for (int64_t* v : {&s.episodes, &s.labels, &s.disagreements, &s.outside_mask}) f(*v);
+}
 }  // namespace
 
 std::string Trainer::SerializeState() const {
@@ -566,6 +631,10 @@ std::string Trainer::SerializeState() const {
   for (const std::string& b : round_weights_) w.PutBytes(b);
   TeacherStats stats = teacher_stats_;
   ForEachTeacherCount(stats, [&](int64_t& v) { w.Put<int64_t>(v); });
+  if (config_.distil != DistilSource::kNone) {
+    DistilStats distil = distil_stats_;
+    ForEachDistilCount(distil, [&](int64_t& v) { w.Put<int64_t>(v); });
+  }
   const uint64_t sum = Fnv1a(w.str().data(), w.str().size());
   w.Put<uint64_t>(sum);
   return w.str();
@@ -623,6 +692,7 @@ void Trainer::RestoreState(const std::string& bytes, const std::string& what) {
   for (int64_t& n : remembered_) n = r.Get<int64_t>();
   round_weights_.clear();
   teacher_stats_ = TeacherStats{};
+  distil_stats_ = DistilStats{};
   restored_without_history_ = version == kTrainerVersionWithoutHistory;
   const int64_t finished_rounds = episode_ / config_.episodes_per_round;
   const int64_t expected = config_.method == TrainMethod::kMarlSa ? finished_rounds : 0;
@@ -639,6 +709,12 @@ void Trainer::RestoreState(const std::string& bytes, const std::string& what) {
       v = r.Get<int64_t>();
       if (v < 0) r.Fail("negative teacher count " + std::to_string(v));
     });
+    if (config_.distil != DistilSource::kNone) {
+      ForEachDistilCount(distil_stats_, [&](int64_t& v) {
+        v = r.Get<int64_t>();
+        if (v < 0) r.Fail("negative distillation count " + std::to_string(v));
+      });
+    }
   }
   if (!r.AtEnd()) r.Fail("trailing bytes");
 }

@@ -11,6 +11,7 @@
 #include "common/core/rng.h"
 #include "common/features/encoder.h"
 #include "common/learn/dqn.h"
+#include "common/learn/dqn_policy.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/rollout_policy.h"
@@ -38,6 +39,17 @@ struct TeacherStats {
   int64_t disagreements = 0;
   int64_t resolves = 0;
   int64_t resolves_unsolved = 0;
+};
+
+// What the distillation did (TrainerConfig::distil): episodes the learner flew under the
+// rollout's labels, the decisions labelled, those where the learner's action was not the
+// rollout's, the labels outside the action mask
+// (added to the transition's allowed actions).
+struct DistilStats {
+  int64_t episodes = 0;
+  int64_t labels = 0;
+  int64_t disagreements = 0;
+  int64_t outside_mask = 0;
 };
 
 struct TrainerProgress {
@@ -79,6 +91,8 @@ class Trainer {
   void SetEpisodesDone(int64_t episodes);
   // Over the whole run, the episodes before a restored checkpoint included.
   const TeacherStats& teacher_stats() const { return teacher_stats_; }
+  // Over the whole run, as teacher_stats().
+  const DistilStats& distil_stats() const { return distil_stats_; }
   // MARL-SA: the learner's weight bytes (WeightBytes(0)) at the end of each finished round, in
   // order (round k at index k - 1), those finished before a restored checkpoint included (empty
   // strings for those before a version-3 checkpoint).
@@ -149,6 +163,12 @@ class Trainer {
   // Difference rewards: the learning reward of each step of `task` flown with drone 0 on the
   // search module and the others on their round's policy.
   std::vector<double> CounterfactualRewards(const Task& task);
+  // Distillation: whether `episode` is labelled by the rollout, and the labeller (a RolloutPolicy
+  // around a copy of the learner's network now, the others modelled as this round's).
+  bool DistilEpisode(int64_t episode) const;
+  std::unique_ptr<DqnPolicy> MakeLabeller();
+  FrozenCopy distil_others_;  // the copy the labeller's simulation flies as the other drones
+  DistilStats distil_stats_;
   std::unique_ptr<World> cf_world_;
   std::unique_ptr<SearchPolicy> cf_search_;
   FrozenCopy cf_others_;  // the copy the counterfactual episodes fly

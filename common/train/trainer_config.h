@@ -8,6 +8,7 @@
 #include "common/learn/dqn.h"
 #include "common/policy/rollout_policy.h"
 #include "common/policy/search_policy.h"
+#include "common/train/distil_source.h"
 #include "common/train/train_method.h"
 
 namespace skylane {
@@ -87,6 +88,18 @@ struct TrainerConfig {
   // learner did not change cancel. The counterfactual runs in process (also when the episodes
   // run on a server: the other drones' policy is known to the trainer).
   bool difference_reward = false;
+  // Distillation of the rollout (MARL-SA's learner; expert iteration, DAgger-style): every
+  // `distil_every`-th episode of a round (its episodes k with k mod distil_every = 0) is flown by
+  // the learner, ε-greedy, whoever would have flown it otherwise (the teacher included), and each
+  // of its decisions is labelled with the action of the decision-time rollout (RolloutPolicy of
+  // depth `distil_depth`) over the learner's network as it is at the episode's start, flown as
+  // the evaluation flies it (skip, shield), with the other drones simulated as what they fly this
+  // round (round 1: the search module; round k: round k - 1's frozen copy). A labelled transition
+  // joins the demonstrations as a DAgger label does: TD on the learner's action, the large-margin
+  // loss (DqnConfig's demo_weight and margin) toward the rollout's. kNone = off.
+  DistilSource distil = DistilSource::kNone;
+  int distil_every = 1;
+  int distil_depth = 1;
   WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)
   SearchConfig search;
 };

@@ -7,6 +7,7 @@
 #include "common/learn/shield_simulation.h"
 #include "common/policy/rollout_policy.h"
 #include "common/policy/search_policy.h"
+#include "common/train/distil_source.h"
 #include "common/train/train_method.h"
 #include "common/train/trainer_presets.h"
 
@@ -178,6 +179,28 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_option("--demo-fraction", tc.dqn.demo_fraction,
                  "Fraction of each minibatch drawn from the demonstrations")
       ->check(CLI::Range(0.0, 1.0));
+  std::string distil = "none";
+  double distil_weight = 0.0, distil_margin = 0.0;
+  app.add_option(
+      "--distil", distil,
+      "none | rollout: distil the decision-time rollout into MARL-SA's learner: every "
+      "--distil-every-th episode of a round the learner flies (in place of the teacher, "
+      "if any) and each of its decisions is labelled with the action of the rollout over "
+      "its current network (the others simulated as what they fly this round), trained "
+      "toward with the large-margin loss alongside TD (docs/LEARNING.md)");
+  app.add_option("--distil-every", tc.distil_every,
+                 "Distillation: label every K-th episode of a round (1 = every episode)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--distil-depth", tc.distil_depth,
+                 "Distillation: the labelling rollout's depth (decisions tried before it)")
+      ->check(CLI::Range(1, kMaxPlanDepth));
+  app.add_option("--distil-weight", distil_weight,
+                 "Distillation: weight of the large-margin loss (sets --demo-weight: one loss for "
+                 "the teacher's and the rollout's labels)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--distil-margin", distil_margin,
+                 "Distillation: the margin of that loss (sets --margin)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--n-step", tc.n_step,
                  "n-step returns: targets sum the rewards of the next K decisions (1 = one-step)")
       ->check(CLI::PositiveNumber);
@@ -256,6 +279,30 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
                                 " needs --teacher best-response");
   }
 
+  tc.distil = ParseDistilSource(distil);
+  if (tc.distil == DistilSource::kNone) {
+    for (const char* flag :
+         {"--distil-every", "--distil-depth", "--distil-weight", "--distil-margin"}) {
+      if (app.count(flag) > 0) {
+        throw std::invalid_argument(std::string(flag) + " needs --distil rollout");
+      }
+    }
+  }
+  // One large-margin loss for every label: --distil-weight / --distil-margin set it, and a
+  // different value given for the teacher's is refused rather than silently overridden.
+  const auto set_shared = [&](const char* flag, double value, const char* demo_flag,
+                              double* field) {
+    if (app.count(flag) == 0) return;
+    if (app.count(demo_flag) > 0 && *field != value) {
+      throw std::invalid_argument(std::string(flag) + " " + std::to_string(value) + " and " +
+                                  demo_flag + " " + std::to_string(*field) +
+                                  " set the same large-margin loss: give one of them");
+    }
+    *field = value;
+  };
+  set_shared("--distil-weight", distil_weight, "--demo-weight", &tc.dqn.demo_weight);
+  set_shared("--distil-margin", distil_margin, "--margin", &tc.dqn.margin);
+
   if (methods_arg == "all") {
     o.methods = {"search", "marl-sa", "independent", "shared"};
   } else {
@@ -270,6 +317,11 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
     throw std::invalid_argument(
         "--dagger flies one episode at a time (its teacher keeps a world across the episode): "
         "not with --rooms > 1");
+  }
+  if (o.rooms > 1 && tc.distil != DistilSource::kNone) {
+    throw std::invalid_argument(
+        "--distil flies one episode at a time (its labeller is built per episode from the "
+        "learner's network): not with --rooms > 1");
   }
   o.lifelong = mode == "lifelong";
   if (o.lifelong) {

@@ -346,6 +346,18 @@ json RunMethod(const RunContext& run, const std::string& mname) {
             {"resolves", ts.resolves}, {"resolves_unsolved", ts.resolves_unsolved}};
       }
     }
+    if (cfg.distil != DistilSource::kNone) {
+      const DistilStats& ds = trainer.distil_stats();
+      entry["distil"] = {{"source", ToString(cfg.distil)},
+                         {"every", cfg.distil_every},
+                         {"depth", cfg.distil_depth},
+                         {"weight", cfg.dqn.demo_weight},
+                         {"margin", cfg.dqn.margin},
+                         {"episodes", ds.episodes},
+                         {"labels", ds.labels},
+                         {"disagreements", ds.disagreements},
+                         {"outside_mask", ds.outside_mask}};
+    }
   }
   spdlog::info(
       "{}: greedy eval on {} tasks: goal {:.4f} cost {:.2f} ratio {} collisions {:.4f} "
