@@ -41,10 +41,9 @@ Encoder::Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bo
   layout_.drone_blocks = drone_blocks;
 }
 
-namespace {
-
-// Adds a drone's position to a block (entries accumulate in `acc`, keyed by index).
-void AddPosition(const DroneState& d, int offset, std::map<int, double>* acc) {
+void Encoder::AddPosition(const Observation& obs, DroneId j, int offset,
+                          std::map<int, double>* acc) const {
+  const DroneState& d = obs.drones[j];
   if (!d.pos.OnEdge()) {
     (*acc)[offset + d.pos.node] += 1.0;
     return;
@@ -53,8 +52,6 @@ void AddPosition(const DroneState& d, int offset, std::map<int, double>* acc) {
   (*acc)[offset + d.pos.node] += 1.0 - f;
   (*acc)[offset + d.pos.next] += f;
 }
-
-}  // namespace
 
 void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>* valid,
                      std::vector<double>* coll_out) const {
@@ -80,9 +77,9 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
     i = j;
   }
   std::map<int, double> pos;
-  if (me.Active()) AddPosition(me, layout_.self(), &pos);
+  if (OnMap(me)) AddPosition(obs, obs.self, layout_.self(), &pos);
   for (int j = 0; j < static_cast<int>(obs.drones.size()); ++j) {
-    if (j != obs.self && obs.drones[j].Active()) AddPosition(obs.drones[j], layout_.others(), &pos);
+    if (j != obs.self && OnMap(obs.drones[j])) AddPosition(obs, j, layout_.others(), &pos);
   }
   for (const auto& [i, x] : pos) {
     if (x != 0.0) tau->Add(i, static_cast<SparseScalar>(x));
@@ -94,10 +91,11 @@ void Encoder::Encode(const Observation& obs, SparseVector* tau, std::vector<int>
   }
   const int nd = static_cast<int>(obs.drones.size());
   for (int k = 0; k < layout_.drone_blocks && k + 1 < nd; ++k) {
-    const DroneState& d = obs.drones[(obs.self + 1 + k) % nd];
-    if (!d.Active()) continue;
+    const DroneId j = (obs.self + 1 + k) % nd;
+    const DroneState& d = obs.drones[j];
+    if (!OnMap(d)) continue;
     std::map<int, double> at;  // ascending indices: position block, then goal block
-    AddPosition(d, layout_.drone_position(k), &at);
+    AddPosition(obs, j, layout_.drone_position(k), &at);
     at[layout_.drone_goal(k) + d.goal] += 1.0;
     for (const auto& [i, x] : at) {
       if (x != 0.0) tau->Add(i, static_cast<SparseScalar>(x));

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -62,6 +63,12 @@ class Encoder {
   // Throws std::invalid_argument unless 0 <= drone_blocks <= kMaxDroneBlocks.
   Encoder(std::shared_ptr<const SearchPolicy> search, ActionMask mask, bool search_hint = false,
           int drone_blocks = 0);
+  virtual ~Encoder() = default;
+
+  // What the metadata of a network trained on this τ calls it ("tau-v1"), and the rules whose
+  // positions it reads (a DRP encoder, common/features/drp_encoder.h, places drones by DRP points).
+  virtual const char* name() const { return "tau-v1"; }
+  virtual RuleSetKind rules() const { return RuleSetKind::kSkylane; }
 
   const EncoderLayout& layout() const { return layout_; }
   int size() const { return layout_.size(); }
@@ -73,6 +80,14 @@ class Encoder {
   // under the mask (empty for kNone). `coll_out`, if given, receives coll(V).
   void Encode(const Observation& obs, SparseVector* tau, std::vector<int>* valid,
               std::vector<double>* coll_out = nullptr) const;
+
+ protected:
+  // Adds drone j's position to the block at `offset` (entries accumulate in `acc`, keyed by
+  // index): 1 at u when AT u; ON u->v after p of k steps, 1 - p/k at u and p/k at v.
+  virtual void AddPosition(const Observation& obs, DroneId j, int offset,
+                           std::map<int, double>* acc) const;
+  // True when drone d is placed in the position blocks: active drones (arrived ones vanished).
+  virtual bool OnMap(const DroneState& d) const { return d.Active(); }
 
  private:
   std::shared_ptr<const SearchPolicy> search_;
