@@ -2,7 +2,8 @@
 """skylane-learner --mode lifelong --method search flies the search baseline in lifelong episodes:
 its summary must equal skylane-eval --mode lifelong --policy search on the same map, drones, seed,
 horizon, rate and episodes (the same episodes: drones at GenerateTask(seed, k)'s starts, orders
-from the stream seeded MixSeed(seed, k)), for the default rule and a named one; a network method,
+from the stream seeded MixSeed(seed, k)), for the default rule and a named one; a method other than
+search or marl-sa,
 a networked run and lifelong flags without the mode are refused with a message naming them.
 
 Usage: check_lifelong.py BIN_DIR WORK_DIR   (standard library only)
@@ -46,7 +47,7 @@ for rule in ([], ["--search-rule", "improved"]):
     expect(learned["deliveries"] > 20, f"{rule or 'default rule'}: it delivers ({learned['deliveries']})")
     expect(learned["search_rule"] == (rule[1] if rule else "fleet"), "the rule is named")
 
-for bad, word in ((["--local", "--mode", "lifelong", "--method", "marl-sa"], "--method search"),
+for bad, word in ((["--local", "--mode", "lifelong", "--method", "independent"], "--method search"),
                   (["--mode", "lifelong", "--method", "search"], "--local"),
                   (["--local", "--method", "search", "--horizon", "100"], "--mode lifelong")):
     r = subprocess.run([str(bin_dir / "skylane-learner"), "--map", "near-grid9",

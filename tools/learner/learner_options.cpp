@@ -38,12 +38,25 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   std::string mode = "oneshot";
   app.add_option("--mode", mode,
                  "oneshot (default) or lifelong: orders keep arriving (docs/LIFELONG.md); lifelong "
-                 "flies the search baseline only (--local --method search), no network is trained")
+                 "flies the search baseline (--local --method search) or trains MARL-SA among "
+                 "fleet-rule drones (--local --method marl-sa)")
       ->check(CLI::IsMember({"oneshot", "lifelong"}));
   app.add_option("--horizon", o.horizon, "lifelong: steps per episode")->check(CLI::PositiveNumber);
   app.add_option("--order-rate", o.order_rate,
                  "lifelong: mean order arrivals per 1,000 steps (a seeded Poisson stream)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--train-horizon", o.train_horizon,
+                 "lifelong marl-sa: steps per training episode (--horizon: per evaluation one)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--step-cost", o.step_cost,
+                 "lifelong marl-sa: the learner's cost per wasted step (a delivery is worth 1)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--team-share", o.team_share,
+                 "lifelong marl-sa: share of the other drones flying the frozen copy in rounds "
+                 "2.. and in the team evaluation (the rest fly the fleet rule)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--hops", o.hops, "lifelong marl-sa: radius of the input's neighbourhood")
+      ->check(CLI::Range(0, 8));
   app.add_flag("--local", o.local,
                "Run the world in process (otherwise connect to skylane-server)");
   app.add_option("--server", o.servers,
@@ -326,14 +339,39 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   o.lifelong = mode == "lifelong";
   if (o.lifelong) {
     if (!o.local) throw std::invalid_argument("--mode lifelong runs --local only");
-    if (o.methods != std::vector<std::string>{"search"}) {
+    const bool marl = o.methods == std::vector<std::string>{"marl-sa"};
+    if (!marl && o.methods != std::vector<std::string>{"search"}) {
       throw std::invalid_argument(
-          "--mode lifelong flies the search baseline only: --method search (no network is "
-          "trained in lifelong mode yet)");
+          "--mode lifelong flies --method search (the baseline) or trains --method marl-sa, "
+          "one at a time");
     }
-    if (app.count("--eval-episodes") == 0) o.eval_episodes = 10;
-  } else if (app.count("--horizon") > 0 || app.count("--order-rate") > 0) {
-    throw std::invalid_argument("--horizon and --order-rate need --mode lifelong");
+    for (const char* flag : {"--train-horizon", "--step-cost", "--team-share", "--hops"}) {
+      if (!marl && app.count(flag) > 0) {
+        throw std::invalid_argument(std::string(flag) + " needs --method marl-sa");
+      }
+    }
+    for (const char* flag : {"--paper", "--taught", "--teacher", "--resume", "--record-every",
+                             "--plan-depth", "--drone-blocks", "--dagger", "--n-step"}) {
+      if (marl && app.count(flag) > 0) {
+        throw std::invalid_argument(std::string(flag) +
+                                    " is one-shot only: not with --mode lifelong");
+      }
+    }
+    if (marl) {  // lifelong defaults (docs/LIFELONG.md, "Learned drones")
+      const auto unset = [&](const char* flag) { return app.count(flag) == 0; };
+      if (unset("--episodes-per-round")) tc.episodes_per_round = 4;
+      if (unset("--input-skip")) tc.dqn.input_skip = 0.25;
+      if (unset("--hidden")) tc.dqn.hidden = {64, 64};
+      if (unset("--eps-start")) tc.eps_start_first = 0.2;
+      if (unset("--eps-later")) tc.eps_start_later = 0.05;
+    }
+    if (app.count("--eval-episodes") == 0) o.eval_episodes = marl ? 2 : 10;
+  } else {
+    for (const char* flag : {"--horizon", "--order-rate", "--train-horizon", "--step-cost",
+                             "--team-share", "--hops"}) {
+      if (app.count(flag) > 0)
+        throw std::invalid_argument(std::string(flag) + " needs --mode lifelong");
+    }
   }
   for (const auto& m : o.methods) {
     ParseTrainMethod(m);  // validate early

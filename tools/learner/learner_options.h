@@ -39,6 +39,13 @@ struct LearnerOptions {
   bool lifelong = false;
   int horizon = 1000;
   double order_rate = 50.0;
+  // --mode lifelong --method marl-sa (docs/LIFELONG.md, "Learned drones"): training episodes of
+  // --train-horizon steps (evaluation: --horizon), the learner's step cost, the share of the
+  // fleet flying the copies in rounds 2.. and in the team evaluation, the input's radius.
+  int train_horizon = 2000;
+  double step_cost = 0.05;
+  double team_share = 1.0;
+  int hops = 2;
 };
 
 // Parses argv. Returns nothing when the program should exit (--help, or a bad flag: CLI11 has

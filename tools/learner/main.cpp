@@ -26,6 +26,7 @@
 #include "common/train/trainer.h"
 #include "learner_options.h"
 #include "lifelong_baseline.h"
+#include "lifelong_learner.h"
 #include "optimal_cache.h"
 #include "progress_log.h"
 #include "recording_environment.h"
@@ -457,6 +458,39 @@ int Main(int argc, char** argv) {
 #endif
   }
   run.paths = std::make_shared<const ShortestPaths>(run.map.graph);
+  if (o.lifelong && o.methods.front() == "marl-sa") {  // MARL-SA in a lifelong fleet
+    LifelongLearnerOptions lo;
+    lo.drones = tc.drones;
+    lo.rounds = tc.rounds;
+    lo.episodes_per_round = tc.episodes_per_round;
+    lo.train_horizon = o.train_horizon;
+    lo.horizon = o.horizon;
+    lo.order_rate = o.order_rate;
+    lo.seed = tc.seed;
+    lo.eval_seed = o.eval_seed != 0 ? o.eval_seed : MixSeed(tc.seed, 0x6576616c);
+    if (lo.eval_seed == lo.seed) spdlog::warn("--eval-seed equals --seed: not held back");
+    lo.eval_episodes = o.eval_episodes;
+    lo.world = tc.world;
+    lo.search = tc.search;
+    lo.dqn = tc.dqn;
+    lo.dqn.seed = tc.seed;
+    lo.hops = o.hops;
+    lo.step_cost = o.step_cost;
+    lo.eps_first = tc.eps_start_first;
+    lo.eps_later = tc.eps_start_later;
+    lo.eps_end = tc.eps_end;
+    lo.eps_decay_fraction = tc.eps_decay_fraction;
+    lo.train_every = tc.train_every;
+    lo.shield_horizon = tc.shield_lookahead;
+    lo.team_share = o.team_share;
+    fs::create_directories(o.out_dir);
+    json summary{{"map", run.map.name}, {"map_nodes", run.map.graph->NumNodes()},
+                 {"drones", tc.drones}, {"seed", tc.seed}, {"mode", "lifelong"},
+                 {"methods", {{"marl-sa", TrainLifelongMarlSa(run.paths, lo, o.out_dir)}}}};
+    WriteFileAtomically((fs::path(o.out_dir) / "summary.json").string(), summary.dump(2) + "\n");
+    std::cout << summary.dump() << std::endl;
+    return 0;
+  }
   if (o.lifelong) {  // the search baseline in lifelong episodes (docs/LIFELONG.md)
     LifelongBaselineOptions lo;
     lo.drones = tc.drones;
