@@ -16,9 +16,9 @@
 #include "common/core/world.h"
 #include "common/features/lifelong_encoder.h"
 #include "common/learn/dqn_weights.h"
-#include "common/learn/shield_simulation.h"
 #include "common/lifelong/lifelong_rules.h"
 #include "common/policy/policy.h"
+#include "lifelong_shield.h"
 
 namespace skylane {
 
@@ -95,21 +95,17 @@ class LifelongFleet {
   LifelongFleet(std::shared_ptr<const ShortestPaths> paths, const LifelongLearnerOptions& o)
       : paths_(paths),
         o_(o),
-        search_(paths,
-                [&] {
-                  SearchConfig sc = o.search;
-                  sc.vanish_at_goal = false;
-                  return sc;
-                }()),
         encoder_(paths, o.hops),
-        shield_(search_, ShieldHorizon(*paths, o.shield_horizon)) {}
+        shield_(
+            paths,
+            [&] {
+              SearchConfig sc = o.search;
+              sc.vanish_at_goal = false;
+              return sc;
+            }(),
+            o.shield_horizon > 0 ? o.shield_horizon
+                                 : LifelongShield::DefaultHorizon(paths->graph())) {}
 
-  static int ShieldHorizon(const ShortestPaths& paths, int given) {
-    if (given > 0) return given;
-    int longest = 0;
-    for (const Edge& e : paths.graph().edges()) longest = std::max(longest, e.steps);
-    return std::min(longest + 2, kMaxShieldLookahead);
-  }
   const LifelongEncoder& encoder() const { return encoder_; }
   int shield_horizon() const { return shield_.horizon(); }
 
@@ -128,7 +124,7 @@ class LifelongFleet {
     std::vector<MlpScalar> q;
     int64_t transitions = 0;
     while (!world->done()) {
-      for (DroneId i = 0; i < n; ++i) predicted[i] = search_.Act(Observe(*world, i));
+      shield_.RuleActions(*world, &predicted);
       actions = predicted;
       std::fill(first.begin(), first.end(), kNoNode);
       const Observation obs0 = Observe(*world, 0);
@@ -168,7 +164,7 @@ class LifelongFleet {
         const int hinted = SlotOf(predicted[i]);
         while (slot != hinted) {
           first[i] = slot_nodes_[slot];
-          if (shield_.Safe(obs, first)) break;
+          if (shield_.Safe(*world, first, predicted)) break;
           ++fig->refused;
           first[i] = kNoNode;
           std::erase(valid_, slot);
@@ -267,9 +263,8 @@ class LifelongFleet {
 
   std::shared_ptr<const ShortestPaths> paths_;
   LifelongLearnerOptions o_;
-  SearchPolicy search_;
   LifelongEncoder encoder_;
-  ShieldSimulation shield_;
+  LifelongShield shield_;
   std::vector<NodeId> legal_, slot_nodes_;
   std::vector<int> valid_;
   SparseVector tau_;
@@ -372,7 +367,7 @@ nlohmann::json TrainLifelongMarlSa(std::shared_ptr<const ShortestPaths> paths,
       row["seconds"] = secs;
       spdlog::info(
           "lifelong marl-sa round {}/{} episode {}/{}: fleet {:.1f} deliveries per 1,000 steps, "
-          "learner {} deliveries, {} decisions, {} deviations, {} refused by the shield, "
+          "learned drones {} deliveries, {} decisions, {} deviations, {} refused by the shield, "
           "collisions {}, loss {:.4f}, {:.0f} s",
           round, o.rounds, k + 1, o.episodes_per_round,
           row["deliveries_per_1000_steps"].get<double>(), f.seat_deliveries, f.decisions,
