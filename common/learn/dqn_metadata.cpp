@@ -19,7 +19,8 @@ nlohmann::json EncoderMetadata(const Encoder& encoder) {
   const EncoderLayout& layout = encoder.layout();
   const SearchConfig& search = encoder.search().config();
   nlohmann::json j;
-  j["encoder"] = "tau-v1";
+  j["encoder"] = encoder.name();
+  if (encoder.rules() != RuleSetKind::kSkylane) j["rules"] = ToString(encoder.rules());
   j["num_nodes"] = layout.num_nodes;
   j["input_size"] = layout.size();
   j["mask"] = ToString(encoder.mask());
@@ -118,6 +119,11 @@ std::shared_ptr<const Encoder> EncoderFromMetadata(const std::string& metadata_j
                                                    const std::string& what) {
   const Metadata meta(metadata_json, what);
   const std::string encoder = meta.String("encoder", "");
+  if (encoder == "drp-tau-v1") {
+    throw std::runtime_error(what + ": trained under DRP rules (encoder drp-tau-v1, " +
+                             "skylane-learner --rules drp): it flies only in a DRP world " +
+                             "(skylane-drp score --policy dqn --weights FILE)");
+  }
   if (encoder != "tau-v1") {
     throw std::runtime_error(what + ": unknown encoder '" + encoder.substr(0, 40) + "'");
   }
