@@ -24,7 +24,7 @@ set(SKYLANE_SANITIZED_TESTS
     room_recorder_test net_transcript_test net_latency_test net_policy_guard_test
     server_lifelong_test
     http_viewer_test file_read_test server_hardening_test client_stall_test listen_test
-    server_metrics_test server_drain_test lockstep_log_test net_swarm_test)
+    server_metrics_test server_drain_test lockstep_log_test net_swarm_test net_rooms_threads_test)
 set(SKYLANE_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 foreach(src ${SKYLANE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
