@@ -47,8 +47,15 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
   }
   if (config_.world.max_steps <= 0) config_.world.max_steps = DefaultMaxSteps(*paths_);
   search_ = std::make_shared<SearchPolicy>(paths_, config_.search);
-  encoder_ = std::make_shared<Encoder>(search_, config_.mask, config_.search_hint,
-                                       config_.drone_blocks ? config_.drones - 1 : 0);
+  encoder_ = config_.encoder
+                 ? config_.encoder
+                 : std::make_shared<Encoder>(search_, config_.mask, config_.search_hint,
+                                             config_.drone_blocks ? config_.drones - 1 : 0);
+  if (encoder_->num_nodes() != paths_->graph().NumNodes()) {
+    throw std::invalid_argument("Trainer: the encoder is for " +
+                                std::to_string(encoder_->num_nodes()) + " nodes, the map has " +
+                                std::to_string(paths_->graph().NumNodes()));
+  }
   const int n = paths_->graph().NumNodes();
   config_.dqn.action_mask = config_.mask != ActionMask::kNone;
   if (config_.dqn.hidden.empty()) config_.dqn.hidden = {n};

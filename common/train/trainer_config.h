@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
 #include "common/core/world.h"
 #include "common/features/encoder.h"
@@ -101,6 +102,10 @@ struct TrainerConfig {
   int distil_every = 1;
   int distil_depth = 1;
   WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)
+  // The learner's input: null = τ (Encoder, from mask, search_hint and drone_blocks); else this
+  // encoder with that same layout, e.g. the DRP encoder bound to the environment's world
+  // (common/features/drp_encoder.h).
+  std::shared_ptr<const Encoder> encoder;
   SearchConfig search;
 };
 }  // namespace skylane
