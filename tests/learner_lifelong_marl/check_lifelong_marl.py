@@ -1,0 +1,111 @@
+#!/usr/bin/python3
+"""skylane-learner --local --mode lifelong --method marl-sa on aoba43 (10 drones, 60 orders per
+1,000 steps, seed 5, 2 rounds x 6 episodes of 2,000 steps, 3 held-back evaluation episodes):
+
+- no collision in any training episode or evaluation row (the shield);
+- the round-1 network flown by drone 0 among fleet-rule drones delivers at least 0.85 x what
+  drone 0 delivers under the fleet rule on the same episodes, and more than twice what drone 0
+  delivers flying random legal moves through the same shield;
+- a team of copies keeps at least 0.9 x the fleet rule's deliveries;
+- the fleet-rule row is skylane-eval --mode lifelong --policy search on the same episodes (so the
+  learned rows are measured on the baselines' episodes);
+- the weights' metadata names the lifelong encoder; the input size is the same with 4 drones;
+- bad combinations are refused with a message naming the flag.
+
+Usage: check_lifelong_marl.py BIN_DIR WORK_DIR   (standard library only)
+"""
+import json
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+bin_dir, work = Path(sys.argv[1]), Path(sys.argv[2])
+work.mkdir(parents=True, exist_ok=True)
+failures = []
+
+
+def expect(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+learner = str(bin_dir / "skylane-learner")
+common = ["--map", "aoba43", "--drones", "10", "--horizon", "2000", "--order-rate", "60"]
+out = work / "run"
+r = subprocess.run([learner, "--local", "--mode", "lifelong", "--method", "marl-sa", "--seed", "5",
+                    "--rounds", "2", "--episodes-per-round", "6", "--train-horizon", "2000",
+                    "--eval-episodes", "3", "--eval-seed", "77", "--out", str(out)] + common,
+                   capture_output=True, text=True, timeout=240)
+expect(r.returncode == 0, f"learner exits 0: {r.stderr[-400:]}")
+if r.returncode == 0:
+    m = json.loads((out / "summary.json").read_text())["methods"]["marl-sa"]
+    ev = m["eval"]
+    expect(len(m["training"]) == 12, f"12 training episodes ({len(m['training'])})")
+    expect(all(t["collisions"] == 0 for t in m["training"]), "no collision in training")
+    for name, row in ev.items():
+        expect(row["collisions"] == 0, f"{name}: no collision ({row['collisions']})")
+    fleet0 = ev["fleet"]["drone0_deliveries"]
+    learned = ev["round1_drone"]["seat_deliveries"]
+    rand = ev["random_drone"]["seat_deliveries"]
+    expect(fleet0 > 10, f"drone 0 delivers under the fleet rule ({fleet0})")
+    expect(learned >= 0.85 * fleet0,
+           f"learned drone 0 delivers {learned} >= 0.85 x the fleet rule's drone 0 ({fleet0})")
+    expect(learned > 2 * rand, f"learned drone 0 delivers {learned} > 2 x a random drone ({rand})")
+    expect(ev["round1_drone"]["deviations"] > 0 and ev["round1_drone"]["shield_refused"] > 0,
+           "the learned drone leaves the fleet rule and the shield refuses some of its moves "
+           f"({ev['round1_drone']['deviations']}, {ev['round1_drone']['shield_refused']})")
+    for team in ("round1_team", "round2_team"):
+        expect(ev[team]["deliveries"] >= 0.9 * ev["fleet"]["deliveries"],
+               f"{team} delivers {ev[team]['deliveries']} >= 0.9 x the fleet rule's "
+               f"{ev['fleet']['deliveries']}")
+    # The learner's other drones fly the plain fleet rule: when skylane-eval has a gridlock
+    # repair on top of it, compare with the repair off.
+    helptext = subprocess.run([str(bin_dir / "skylane-eval"), "--help"], capture_output=True,
+                              text=True, timeout=60).stdout
+    plain = ["--gridlock-repair", "off"] if "--gridlock-repair" in helptext else []
+    e = subprocess.run([str(bin_dir / "skylane-eval"), "--mode", "lifelong", "--policy", "search",
+                        "--episodes", "3", "--seed", "77", "--json", "--quiet"] + common + plain,
+                       capture_output=True, text=True, timeout=240, check=True)
+    base = json.loads(e.stdout.strip().splitlines()[-1])
+    for f in ("deliveries", "mean_service_steps", "steps", "orders_released",
+              "longest_stuck_steps"):
+        expect(ev["fleet"][f] == base[f], f"fleet row {f}: {ev['fleet'][f]} = eval {base[f]}")
+    blob = (out / "marl-sa.weights").read_bytes()
+    expect(blob[:8] == b"SKYDQN01", "weights magic")
+    (length,) = struct.unpack_from("<Q", blob, 12)
+    meta = json.loads(blob[20:20 + length])
+    expect(meta["encoder"] == "lifelong-v1" and meta["input_size"] == m["input_size"],
+           f"metadata: {meta}")
+    r4 = subprocess.run([learner, "--local", "--mode", "lifelong", "--method", "marl-sa",
+                         "--map", "aoba43", "--drones", "4", "--rounds", "1",
+                         "--episodes-per-round", "1", "--train-horizon", "200", "--horizon", "200",
+                         "--eval-episodes", "1", "--out", str(work / "four")],
+                        capture_output=True, text=True, timeout=120)
+    expect(r4.returncode == 0, "4 drones: exits 0")
+    if r4.returncode == 0:
+        m4 = json.loads((work / "four" / "summary.json").read_text())["methods"]["marl-sa"]
+        expect(m4["input_size"] == m["input_size"],
+               f"input size {m4['input_size']} with 4 drones = {m['input_size']} with 10")
+
+lifelong = ["--mode", "lifelong"]
+for bad, word in ((lifelong + ["--method", "marl-sa"], "--local"),
+                  (["--local"] + lifelong + ["--method", "marl-sa,search"], "one at a time"),
+                  (["--local"] + lifelong + ["--method", "marl-sa", "--teacher", "best-response"],
+                   "--teacher"),
+                  (["--local"] + lifelong + ["--method", "marl-sa", "--paper"], "--paper"),
+                  (["--local"] + lifelong + ["--method", "search", "--team-share", "0.5"],
+                   "--team-share"),
+                  (["--local", "--method", "marl-sa", "--step-cost", "0.1"], "--mode lifelong"),
+                  (["--local"] + lifelong + ["--method", "marl-sa", "--team-share", "2"],
+                   "--team-share")):
+    r = subprocess.run([learner, "--map", "aoba43", "--out", str(work / "bad")] + bad,
+                       capture_output=True, text=True, timeout=60)
+    expect(r.returncode != 0 and word in (r.stdout + r.stderr),
+           f"refused: {' '.join(bad)} (says {word!r})")
+
+if failures:
+    print(f"{len(failures)} check(s) failed")
+    sys.exit(1)
+print("learner lifelong marl-sa: all checks passed")
