@@ -38,8 +38,13 @@ for rule in ([], ["--search-rule", "improved"]):
     if r.returncode != 0:
         continue
     learned = json.loads((out / "summary.json").read_text())["methods"]["search"]
+    # The learner's baseline flies the plain rule: when skylane-eval has a gridlock repair on top
+    # of the fleet rule, compare with the repair off.
+    helptext = subprocess.run([str(bin_dir / "skylane-eval"), "--help"], capture_output=True,
+                              text=True, timeout=60).stdout
+    plain = ["--gridlock-repair", "off"] if "--gridlock-repair" in helptext else []
     e = subprocess.run([str(bin_dir / "skylane-eval"), "--mode", "lifelong", "--policy", "search",
-                        "--episodes", "2", "--json", "--quiet"] + common,
+                        "--episodes", "2", "--json", "--quiet"] + common + plain,
                        capture_output=True, text=True, timeout=240, check=True)
     ev = json.loads(e.stdout.strip().splitlines()[-1])
     for f in FIELDS:
