@@ -131,7 +131,39 @@ void SendJoined(Session& session, Room& room) {
   session.Send(env);
 }
 
+std::string OpenRoomNames(const Server& server) {
+  std::string names;
+  for (const auto& info : server.RoomInfos()) {
+    if (info.closed()) continue;
+    names += (names.empty() ? "" : ", ") + info.config().name();
+  }
+  return names.empty() ? "none" : names;
+}
+
 }  // namespace
+
+// On the lobby: `session` (in no room) moves to `room`'s strand, where it joins and gets
+// RoomJoined before any of its later frames is handled. A room closed by then refuses it, and the
+// session goes back to the lobby.
+void Dispatcher::MoveIntoRoom(const std::shared_ptr<Session>& session, Room& room) {
+  std::weak_ptr<Session> weak = session;
+  const std::shared_ptr<Room> target = room.shared_from_this();
+  session->HandOver(room.strand(), [this, weak, target] {
+    const auto s = weak.lock();
+    if (!s || s->closing()) return;  // it closed on the way (and left no room)
+    if (target->closed()) {
+      Reject(*s, wire::UNKNOWN_ROOM,
+             "no open room named '" + target->name() + "' (open rooms: " + OpenRoomNames(server_) +
+                 ")",
+             false);
+      s->HandOver(server_.lobby(), nullptr);
+      return;
+    }
+    target->Join(s);
+    s->SetRoom(target.get());
+    SendJoined(*s, *target);
+  });
+}
 
 void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
   using E = wire::Envelope;
@@ -183,9 +215,7 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
                   Reject(*s, code, "cannot create room: " + error, false);
                   return;
                 }
-                target->Join(s);
-                s->SetRoom(target);
-                SendJoined(*s, *target);
+                MoveIntoRoom(s, *target);
               });
         } catch (...) {
           session.SetCreatingRoom(false);  // a failure never leaves the request pending
@@ -202,20 +232,13 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
       }
       Room* target = server_.FindRoom(m.join_room().room());
       if (target == nullptr || target->closed()) {
-        std::string names;
-        for (const auto& info : server_.RoomInfos()) {
-          if (info.closed()) continue;
-          names += (names.empty() ? "" : ", ") + info.config().name();
-        }
         Reject(session, wire::UNKNOWN_ROOM,
                "no open room named '" + m.join_room().room() +
-                   "' (open rooms: " + (names.empty() ? "none" : names) + ")",
+                   "' (open rooms: " + OpenRoomNames(server_) + ")",
                false);
         return;
       }
-      target->Join(shared);
-      session.SetRoom(target);
-      SendJoined(session, *target);
+      MoveIntoRoom(shared, *target);
       return;
     }
     case E::kLeaveRoom: {
@@ -229,6 +252,7 @@ void Dispatcher::Handle(Session& session, const wire::Envelope& m) {
       wire::Envelope env;
       env.mutable_room_left()->set_room(name);
       session.Send(env);
+      session.HandOver(server_.lobby(), nullptr);  // its next frames are the lobby's
       return;
     }
     case E::kGoodbye:

@@ -1,12 +1,14 @@
 // Routes each decoded Envelope of a session to the lobby (handshake, rooms) or to its room.
 #pragma once
 
+#include <memory>
 #include <string_view>
 
 #include "server/session.h"
 
 namespace skylane::server {
 
+class Room;
 class Server;
 
 class Dispatcher {
@@ -25,6 +27,7 @@ class Dispatcher {
   void Handle(Session& session, const wire::Envelope& message);
   void HandleHello(Session& session, const wire::Hello& hello);
   void Reject(Session& session, wire::ErrorCode code, const std::string& message, bool fatal);
+  void MoveIntoRoom(const std::shared_ptr<Session>& session, Room& room);
 
   Server& server_;
 };

@@ -9,14 +9,15 @@ namespace skylane::server {
 
 namespace asio = boost::asio;
 
-Drain::Drain(asio::io_context& io, Server& server) : io_(io), server_(server), deadline_(io) {}
+Drain::Drain(const Strand& lobby, Server& server)
+    : lobby_(lobby), server_(server), deadline_(lobby) {}
 
 Drain::~Drain() { *alive_ = false; }
 
 void Drain::Start(const std::string& reason, std::chrono::milliseconds limit) {
   if (active_ || cancelled_) return;
-  active_ = true;
   reason_ = reason;
+  active_ = true;
   started_ = std::chrono::steady_clock::now();
   int running = 0;
   for (const Room* r : server_.Rooms()) running += r->running();
@@ -55,28 +56,20 @@ void Drain::Cancel() {
   }
 }
 
-void Drain::OnRoomEpisodeEnd(const Room&, uint64_t, bool aborted) {
+// On the room's strand.
+void Drain::OnRoomEpisodeEnd(const Room& room, uint64_t, bool aborted) {
   if (!active_ || cancelled_) return;
   if (!aborted) ++finished_;
-  // After the room's own handling: the lockstep's next-episode start is posted after this, so
-  // the room is closed before it runs (and it then starts nothing).
-  std::weak_ptr<bool> alive = alive_;
-  asio::post(io_, [this, alive] {
-    if (!alive.expired() && !cancelled_) CloseIdleRooms();
-  });
+  // Posted to the room's own strand after the room's handling: the lockstep's next-episode start
+  // is posted there after this, so the room is closed before it runs (and it starts nothing).
+  server_.CloseRoomForDrain(room, reason_);
 }
 
 void Drain::CloseIdleRooms() {
-  bool open = false;
   for (const Room* r : server_.Rooms()) {
-    if (r->closed()) continue;
-    if (r->running()) {
-      open = true;
-      continue;
-    }
-    if (Room* room = server_.FindRoom(r->name())) server_.CloseRoomForDrain(*room, reason_);
+    if (!r->closed()) server_.CloseRoomForDrain(*r, reason_);
   }
-  if (!open) server_.Shutdown(reason_);
+  server_.ShutdownIfDrained(reason_);  // nothing open: at once (else when the last one closes)
 }
 
 }  // namespace skylane::server

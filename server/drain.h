@@ -1,8 +1,10 @@
 // The graceful drain (SIGTERM): no new rooms, joins or episodes; each room closes once its
 // running episode ends (its members get RoomClosed and a Goodbye), and the server shuts down when
-// no room is left open, or at the deadline (the episodes still running are then cut).
+// no room is left open, or at the deadline (the episodes still running are then cut). It runs on
+// the lobby strand; rooms tell it of their episode ends from their own strands.
 #pragma once
 
+#include <atomic>
 #include <boost/asio.hpp>
 #include <chrono>
 #include <cstdint>
@@ -11,6 +13,7 @@
 #include <vector>
 
 #include "server/room_observer.h"
+#include "server/strand.h"
 
 namespace skylane::server {
 
@@ -18,13 +21,13 @@ class Server;
 
 class Drain : public RoomObserver {
  public:
-  Drain(boost::asio::io_context& io, Server& server);
+  Drain(const Strand& lobby, Server& server);
   ~Drain() override;
 
   // Starts draining (once): rooms with no episode running close at once, the others when their
   // episode ends. A `limit` of 0 shuts the server down at once.
   void Start(const std::string& reason, std::chrono::milliseconds limit);
-  bool active() const { return active_; }
+  bool active() const { return active_; }  // any thread
   // The server shuts down: no more drain work (the timer stops).
   void Cancel();
   // Episodes that ended by themselves while draining, and episodes cut by the shutdown that
@@ -39,17 +42,18 @@ class Drain : public RoomObserver {
   void OnRoomClosed(const Room&, const std::string&) override {}
 
  private:
-  // Closes every open room with no episode running; shuts the server down when none is left.
+  // Closes every open room with no episode running (on its strand); the server shuts down once
+  // none is left open.
   void CloseIdleRooms();
 
-  boost::asio::io_context& io_;
+  Strand lobby_;
   Server& server_;
   boost::asio::steady_timer deadline_;
-  std::string reason_;
-  bool active_ = false;
-  bool cancelled_ = false;
-  uint64_t finished_ = 0;
-  uint64_t cut_ = 0;
+  std::string reason_;  // set before active_ (read by rooms once they see it active)
+  std::atomic<bool> active_{false};
+  std::atomic<bool> cancelled_{false};
+  std::atomic<uint64_t> finished_{0};
+  std::atomic<uint64_t> cut_{0};
   std::chrono::steady_clock::time_point started_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
 };

@@ -2,9 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <exception>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace skylane::server {
 
@@ -54,6 +57,25 @@ uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds bus
       LogHandlerFailure("event loop", "unknown exception");
     }
   }
+}
+
+uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll,
+                      unsigned threads) {
+  if (threads <= 1) return RunEventLoop(io, busy_poll);
+  std::atomic<uint64_t> escaped{0};
+  std::vector<std::thread> pool;
+  pool.reserve(threads - 1);
+  for (unsigned i = 1; i < threads; ++i) {
+    pool.emplace_back([&io, &escaped, busy_poll] { escaped += RunEventLoop(io, busy_poll); });
+  }
+  escaped += RunEventLoop(io, busy_poll);
+  for (auto& t : pool) t.join();
+  return escaped.load();
+}
+
+unsigned IoThreads(uint32_t requested) {
+  if (requested > 0) return requested;
+  return std::max(1u, std::thread::hardware_concurrency());
 }
 
 }  // namespace skylane::server

@@ -16,6 +16,13 @@ namespace skylane::server {
 // on, so one bad request never stops the server (handlers catch their own failures first and
 // close just their connection). Returns how many exceptions escaped.
 uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll);
+// The same on `threads` threads (this one and threads - 1 more; each busy-polls when asked),
+// which rooms share: each room runs on its own strand. Returns the exceptions that escaped.
+uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll,
+                      unsigned threads);
+
+// The I/O threads for a requested count: 0 means the core count (at least 1).
+unsigned IoThreads(uint32_t requested);
 
 // Logs a handler's failure: the first 10, then every 1000th (a hostile client could fill the log).
 void LogHandlerFailure(const std::string& where, const std::string& what);

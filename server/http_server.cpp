@@ -93,8 +93,9 @@ HttpServer::HttpServer(asio::io_context& io, Server& server, HttpConfig config)
     : io_(io),
       server_(server),
       config_(std::move(config)),
-      acceptor_(io),
-      recording_bytes_left_(std::make_shared<uint64_t>(config_.max_viewer_recording_bytes)) {}
+      acceptor_(server.lobby()),
+      recording_bytes_left_(
+          std::make_shared<std::atomic<uint64_t>>(config_.max_viewer_recording_bytes)) {}
 
 HttpServer::~HttpServer() {
   *alive_ = false;
@@ -203,8 +204,8 @@ HttpReply HttpServer::Rooms() const {
                      {"map", r->spec().map},
                      {"rules", ToString(r->spec().rules)},
                      {"drones", r->spec().num_drones},
-                     {"episode", r->episode()},
-                     {"step", r->world().step()},
+                     {"episode", r->episode_published()},
+                     {"step", r->step_published()},
                      {"running", r->running()},
                      {"closed", r->closed()},
                      {"viewers", num_viewers(r->name())}});
@@ -341,7 +342,7 @@ HttpServer::Feed& HttpServer::FeedOf(const Room& room) {
   if (!feed.header) {
     ReplayHeader h;
     h.map = room.spec().map;
-    SetHeaderWorld(room.world(), &h);
+    SetHeaderWorld(room.configured_world(), &h);
     h.seed = room.spec().seed;
     h.policy = "live";
     h.version = SKYLANE_VERSION;
@@ -361,7 +362,7 @@ std::optional<std::string> HttpServer::Subscribe(const std::string& room_name,
   Feed& feed = FeedOf(*room);
   if (!viewer->Push(feed.header)) return std::nullopt;
   Viewer v{viewer, false};
-  if (room->running()) {
+  if (feed.running) {
     if (feed.episode_complete) {
       for (const auto& line : feed.episode) {
         if (!viewer->Push(line)) return std::nullopt;
@@ -398,40 +399,63 @@ void HttpServer::Publish(Feed& feed, const std::string& line, bool keep) {
                 viewers.end());
 }
 
+template <class F>
+void HttpServer::OnLobby(const Room& room, F f) {
+  std::weak_ptr<bool> alive = alive_;
+  asio::post(server_.lobby(),
+             [this, alive, room = room.shared_from_this(), f = std::move(f)]() mutable {
+               if (alive.expired() || shutting_down_) return;
+               f(*room);
+             });
+}
+
+// The room observer calls run on the room's strand: each makes its line from the room's world
+// there and hands it to the lobby, which keeps the feeds.
 void HttpServer::OnRoomEpisodeStart(const Room& room, uint64_t episode, const Task& task) {
-  Feed& feed = FeedOf(room);
-  feed.episode.clear();
-  feed.episode_bytes = 0;
-  feed.episode_complete = true;
-  for (auto& v : feed.viewers) v.waiting = false;
   // The world's own episode line: a lifelong room's carries its orders (the world is reset).
   (void)task;
-  Publish(feed, ReplayEpisodeLine(static_cast<int64_t>(episode), room.world()), true);
+  OnLobby(room, [this, line = ReplayEpisodeLine(static_cast<int64_t>(episode), room.world())](
+                    const Room& r) {
+    Feed& feed = FeedOf(r);
+    feed.episode.clear();
+    feed.episode_bytes = 0;
+    feed.episode_complete = true;
+    feed.running = true;
+    for (auto& v : feed.viewers) v.waiting = false;
+    Publish(feed, line, true);
+  });
 }
 
 void HttpServer::OnRoomStep(const Room& room, const std::vector<NodeId>& applied,
                             const StepResult& result) {
-  Feed& feed = FeedOf(room);
-  if (feed.viewers.empty() && !feed.episode_complete) return;
-  Publish(feed, ReplayStepLine(room.world(), applied, result), true);
+  OnLobby(room, [this, line = ReplayStepLine(room.world(), applied, result)](const Room& r) {
+    Feed& feed = FeedOf(r);
+    if (feed.viewers.empty() && !feed.episode_complete) return;
+    Publish(feed, line, true);
+  });
 }
 
 void HttpServer::OnRoomEpisodeEnd(const Room& room, uint64_t /*episode*/, bool aborted) {
-  Feed& feed = FeedOf(room);
-  Publish(feed, ReplayEndLine(room.world(), aborted), false);
-  feed.episode.clear();
-  feed.episode_bytes = 0;
-  feed.episode_complete = false;
+  OnLobby(room, [this, line = ReplayEndLine(room.world(), aborted)](const Room& r) {
+    Feed& feed = FeedOf(r);
+    Publish(feed, line, false);
+    feed.episode.clear();
+    feed.episode_bytes = 0;
+    feed.episode_complete = false;
+    feed.running = false;
+  });
 }
 
 void HttpServer::OnRoomClosed(const Room& room, const std::string& reason) {
-  const auto it = feeds_.find(room.name());
-  if (it == feeds_.end()) return;
-  Publish(it->second, Dump(json{{"closed", true}, {"reason", reason}}), false);
-  for (auto& v : it->second.viewers) {
-    if (auto p = v.viewer.lock()) p->Finish();
-  }
-  feeds_.erase(it);
+  OnLobby(room, [this, reason](const Room& r) {
+    const auto it = feeds_.find(r.name());
+    if (it == feeds_.end()) return;
+    Publish(it->second, Dump(json{{"closed", true}, {"reason", reason}}), false);
+    for (auto& v : it->second.viewers) {
+      if (auto p = v.viewer.lock()) p->Finish();
+    }
+    feeds_.erase(it);
+  });
 }
 
 }  // namespace skylane::server

@@ -1,6 +1,8 @@
 // The browser viewer's endpoint: serves the viewer page, GET /rooms, replay files from one
 // folder, a WebSocket observer stream of any room's steps (replay-format JSON lines), and the
 // probes and metrics (/healthz, /readyz, /metrics; alone on the metrics port: probes_only).
+// Everything of it runs on the server's lobby strand (its acceptor, connections and feeds); the
+// rooms' observer calls, on the rooms' strands, make their lines there and post them to it.
 #pragma once
 
 #include <atomic>
@@ -105,12 +107,16 @@ class HttpServer : public RoomObserver {
   // the viewers.
   struct Feed {
     std::shared_ptr<const std::string> header;
+    bool running = false;  // an episode's start line came and its end line not yet
     std::vector<std::shared_ptr<const std::string>> episode;
     uint64_t episode_bytes = 0;
     bool episode_complete = false;  // `episode` holds the running episode from its start
     std::vector<Viewer> viewers;
   };
   Feed& FeedOf(const Room& room);
+  // From a room's strand: runs `f` on the lobby with the room's feed (unless shut down by then).
+  template <class F>
+  void OnLobby(const Room& room, F f);
   // Pushes to every viewer not waiting; drops the closed ones.
   void Publish(Feed& feed, const std::string& line, bool keep);
   void Accept();
@@ -130,7 +136,7 @@ class HttpServer : public RoomObserver {
   // Recordings viewers asked for, by room name (one at a time per room).
   std::map<std::string, std::unique_ptr<RoomObserver>> recordings_;
   uint32_t viewer_recordings_ = 0;  // files viewers started, against max_viewer_recordings
-  std::shared_ptr<uint64_t> recording_bytes_left_;  // of max_viewer_recording_bytes
+  std::shared_ptr<std::atomic<uint64_t>> recording_bytes_left_;  // of max_viewer_recording_bytes
   std::map<std::string, int> next_recording_index_;
   std::shared_ptr<uint32_t> replay_streams_ =
       std::make_shared<uint32_t>(0);  // slots taken  // by room: where the free-name search resumes

@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   std::string maps_dir;
   uint32_t max_frame_size = 0, max_connections = 0, step_timeout_ms = 0, max_rooms = 0;
   int64_t busy_poll_us = -1;
+  int64_t io_threads = -1;
   // Limits without a dedicated variable: set when given, else the config file's or the default.
   std::vector<std::pair<std::string, std::optional<uint64_t>>> limit_flags;
   auto limit = [&](const std::string& flag, uint64_t def, const std::string& what) {
@@ -104,6 +105,13 @@ int main(int argc, char** argv) {
                  "keep polling this long after each event before sleeping: lower step latency, "
                  "one busy core while a room steps (default 0 = never)")
       ->check(CLI::Range(0, 1000000));
+  app.add_option("--io-threads", io_threads,
+                 "threads running the event loop; each room runs on a strand of its own, so rooms "
+                 "step at once on different cores while one room's steps stay in order (0 = the "
+                 "core count; default 0, here " +
+                     std::to_string(skylane::server::IoThreads(0)) +
+                     "; 1 = the single loop of earlier versions; busy polling polls on each)")
+      ->check(CLI::Range(0, 256));
   int http_port = -2;
   std::string http_host, viewer_dir, replay_dir;
   uint64_t http_max_connections = 0, viewer_max_queued_bytes = 0, http_max_request_bytes = 0,
@@ -166,6 +174,11 @@ int main(int argc, char** argv) {
     if (max_rooms) config.max_rooms = max_rooms;
     if (step_timeout_ms) config.step_timeout_ms = step_timeout_ms;
     if (busy_poll_us >= 0) config.busy_poll_us = static_cast<uint32_t>(busy_poll_us);
+    if (io_threads >= 0) config.io_threads = static_cast<uint32_t>(io_threads);
+    if (config.io_threads > 256) {
+      throw std::runtime_error("io_threads: " + std::to_string(config.io_threads) +
+                               " is more than 256");
+    }
     for (const auto& [flag, value] : limit_flags) {
       if (!value) continue;
       const uint64_t v = *value;
@@ -222,7 +235,8 @@ int main(int argc, char** argv) {
       throw std::runtime_error("--min-frame-bytes-per-s: must be > 0");
     }
 
-    boost::asio::io_context io(1);  // one thread runs it
+    const unsigned threads = skylane::server::IoThreads(config.io_threads);
+    boost::asio::io_context io(static_cast<int>(threads));
     skylane::server::Server server(io, config);
     const uint16_t bound = server.Listen();
     std::cout << "skylane-server listening on " << config.host << ":" << bound << std::endl;
@@ -236,7 +250,7 @@ int main(int argc, char** argv) {
     }
     // SIGTERM drains (docs/OPERATIONS.md); SIGINT says goodbye at once. A second signal while
     // draining exits at once (status 1), cutting the episodes still running.
-    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+    boost::asio::signal_set signals(server.lobby(), SIGINT, SIGTERM);  // handled on the lobby
     bool forced = false;
     std::function<void(const boost::system::error_code&, int)> on_signal =
         [&](const boost::system::error_code& ec, int sig) {
@@ -263,7 +277,8 @@ int main(int argc, char** argv) {
     });
     if (config.busy_poll_us > 0)
       spdlog::info("busy polling {} us after each event", config.busy_poll_us);
-    skylane::server::RunEventLoop(io, std::chrono::microseconds(config.busy_poll_us));
+    spdlog::info("{} I/O thread(s)", threads);
+    skylane::server::RunEventLoop(io, std::chrono::microseconds(config.busy_poll_us), threads);
     spdlog::info("stopped");
     return forced ? 1 : 0;
   } catch (const std::exception& e) {

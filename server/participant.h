@@ -24,6 +24,8 @@ class Participant {
   // Queues a frame serialized once for several members.
   virtual void SendFrame(const wire::Frame& frame) = 0;
   virtual void SendError(wire::ErrorCode code, const std::string& message, bool fatal = false) = 0;
+  // Flushes what is queued and closes the connection (`reason` goes to the log).
+  virtual void Disconnect(const std::string& reason) = 0;
 };
 
 }  // namespace skylane::server

@@ -11,20 +11,36 @@ namespace skylane::server {
 namespace asio = boost::asio;
 
 Room::Room(asio::io_context& io, RoomSpec spec, Map map, Options options)
-    : io_(io),
+    : strand_(asio::make_strand(io)),
       options_(options),
       map_(std::move(map)),
       map_message_(wire::ToWire(*map_.graph, map_.name)),
       lockstep_(std::move(spec), map_.graph, *this, options.evict_after_timeouts),
-      step_timer_(io),
-      alive_(std::make_shared<bool>(true)) {}
+      configured_world_(lockstep_.world()),
+      step_timer_(strand_) {
+  Publish(true);
+}
 
-Room::~Room() { *alive_ = false; }
+Room::~Room() = default;
 
 wire::RoomInfo Room::Info() const {
-  return wire::RoomInfoMessage(spec(), lockstep_.claimed(), lockstep_.episode(),
-                               lockstep_.running(), lockstep_.closed());
+  std::lock_guard<std::mutex> lock(claims_mutex_);
+  return wire::RoomInfoMessage(spec(), claims_, episode_.load(), running_.load(), closed_.load());
 }
+
+void Room::Publish(bool claims) {
+  running_ = lockstep_.running();
+  closed_ = lockstep_.closed();
+  num_members_ = members_.size();
+  episode_ = lockstep_.episode();
+  step_ = lockstep_.world().step();
+  if (claims) {
+    std::lock_guard<std::mutex> lock(claims_mutex_);
+    claims_ = lockstep_.claimed();
+  }
+}
+
+void Room::Touch() { last_activity_ = std::chrono::steady_clock::now().time_since_epoch().count(); }
 
 Participant* Room::Member(ParticipantId id) const {
   for (const auto& m : members_) {
@@ -46,6 +62,7 @@ void Room::Broadcast(const wire::Envelope& message, const Participant* except) {
 
 void Room::Join(const std::shared_ptr<Participant>& member) {
   if (!HasMember(member->participant_id())) members_.push_back(member);
+  Publish(false);
   spdlog::info("room {}: {} joined ({} members)", name(), member->label(), members_.size());
 }
 
@@ -62,6 +79,7 @@ void Room::Leave(Participant& member, const std::string& reason) {
                  members_.end());
   swarm_.erase(id);
   const auto drones = lockstep_.Leave(id);
+  Publish(true);
   spdlog::info("room {}: {} left ({}), released {} drone(s); {} members", name(), label, reason,
                drones.size(), members_.size());
 }
@@ -95,6 +113,7 @@ void Room::Claim(Participant& member, const wire::ClaimDrones& claim) {
     swarm_[member.participant_id()].cursor.mode = mode;
   }
   SendClaimed(member, out.drones);  // before the episode start or the observation it causes
+  Publish(true);
   lockstep_.StartFlying(member.participant_id(), out.added);
 }
 
@@ -105,12 +124,14 @@ void Room::Release(Participant& member, const wire::ReleaseDrones& release) {
     member.SendError(out.code, out.message);
     return;
   }
+  Publish(true);
   SendClaimed(member, out.drones);
 }
 
 void Room::OnAction(Participant& member, const wire::Action& a) {
   const auto out =
       lockstep_.Act(member.participant_id(), a.drone(), a.episode(), a.step(), a.target());
+  if (lockstep_.episode() != episode_.load(std::memory_order_relaxed)) Publish(false);
   if (!out.ok()) {
     member.SendError(out.code, out.message);
     if (out.code == wire::INVALID_NODE) {
@@ -121,8 +142,10 @@ void Room::OnAction(Participant& member, const wire::Action& a) {
 }
 
 void Room::OnEpisodeStart(uint64_t episode, const Task& task) {
-  last_activity_ = std::chrono::steady_clock::now();
+  Touch();
+  Publish(false);
   Broadcast(wire::EpisodeStartMessage(spec(), episode, task));
+  std::lock_guard<std::recursive_mutex> lock(observers_mutex_);
   for (RoomObserver* o : observers_) o->OnRoomEpisodeStart(*this, episode, task);
 }
 
@@ -182,7 +205,7 @@ void Room::Resync(Participant& member) {
   wire::SwarmCursor& cursor = it->second.cursor;
   cursor.resync = true;  // the next frame is full in any case
   const World& world = lockstep_.world();
-  if (!running() ||
+  if (!lockstep_.running() ||
       (cursor.answered_episode == lockstep_.episode() && cursor.answered_step == world.step())) {
     return;  // at most one answer per step; the next step's frame is full
   }
@@ -216,11 +239,13 @@ void Room::OnEvicted(ParticipantId owner, const std::vector<DroneId>& /*drones*/
                                     " steps in a row and were released; claim again to fly");
     SendClaimed(*p, {});
   }
+  Publish(true);
 }
 
 void Room::OnStepResult(const StepResult& result, const std::vector<wire::Event>& server_events,
                         const std::vector<NodeId>& applied) {
-  last_activity_ = std::chrono::steady_clock::now();
+  Touch();
+  step_ = lockstep_.world().step();
   if (swarm_.empty()) {
     Broadcast(wire::StepResultMessage(name(), lockstep_.episode(), result, server_events, applied,
                                       lockstep_.world()));
@@ -237,12 +262,15 @@ void Room::OnStepResult(const StepResult& result, const std::vector<wire::Event>
       m->SendFrame(frame);
     }
   }
+  std::lock_guard<std::recursive_mutex> lock(observers_mutex_);
   for (RoomObserver* o : observers_) o->OnRoomStep(*this, applied, result);
 }
 
 void Room::OnEpisodeEnd(uint64_t episode, bool aborted, uint64_t transcript_hash) {
-  last_activity_ = std::chrono::steady_clock::now();
+  Touch();
+  running_ = false;
   Broadcast(wire::EpisodeEndMessage(name(), episode, lockstep_.world(), aborted, transcript_hash));
+  std::lock_guard<std::recursive_mutex> lock(observers_mutex_);
   for (RoomObserver* o : observers_) o->OnRoomEpisodeEnd(*this, episode, aborted);
 }
 
@@ -253,25 +281,28 @@ void Room::ArmStepTimer() {
   if (timer_armed_ || deadline == Lockstep::Clock::time_point::max()) return;
   timer_armed_ = true;
   step_timer_.expires_at(deadline);
-  std::weak_ptr<bool> alive = alive_;
-  step_timer_.async_wait([this, alive](const boost::system::error_code&) {
-    if (alive.expired()) return;
-    timer_armed_ = false;
-    if (!lockstep_.OnDeadline()) ArmStepTimer();
+  step_timer_.async_wait([weak = weak_from_this()](const boost::system::error_code&) {
+    const auto self = weak.lock();
+    if (!self) return;
+    self->timer_armed_ = false;
+    if (!self->lockstep_.OnDeadline()) self->ArmStepTimer();
+    self->Publish(false);
   });
 }
 
+// Posted to the room's own strand: it runs after the handler that asked, in order with the
+// drain's close of the room (Drain::OnRoomEpisodeEnd posts there first).
 void Room::ScheduleIdleStep(uint64_t episode, int step) {
-  std::weak_ptr<bool> alive = alive_;
-  asio::post(io_, [this, alive, episode, step] {
-    if (!alive.expired()) lockstep_.StepIfNobodyWaits(episode, step);
+  Run([episode, step](Room& room) {
+    room.lockstep_.StepIfNobodyWaits(episode, step);
+    room.Publish(false);
   });
 }
 
 void Room::ScheduleNextEpisode() {
-  std::weak_ptr<bool> alive = alive_;
-  asio::post(io_, [this, alive] {
-    if (!alive.expired()) lockstep_.MaybeStartEpisode();
+  Run([](Room& room) {
+    room.lockstep_.MaybeStartEpisode();
+    room.Publish(false);
   });
 }
 
@@ -313,24 +344,38 @@ void Room::RelayPolicyReport(Participant& from, const wire::PolicyReport& report
 }
 
 void Room::Close(const std::string& reason) {
-  if (closed()) return;
+  if (lockstep_.closed()) return;
   lockstep_.Close();
+  Publish(true);
   step_timer_.cancel();
   wire::Envelope env;
   env.mutable_room_closed()->set_room(name());
   env.mutable_room_closed()->set_reason(reason);
   Broadcast(env);
   spdlog::info("room {}: closed ({})", name(), reason);
+  std::lock_guard<std::recursive_mutex> lock(observers_mutex_);
   const auto observers = observers_;  // an observer may remove itself
   for (RoomObserver* o : observers) o->OnRoomClosed(*this, reason);
 }
 
+void Room::SayGoodbye(const std::string& reason, const std::string& why) {
+  wire::Envelope bye;
+  bye.mutable_goodbye()->set_reason(reason);
+  const auto members = members_;  // a member leaves as it disconnects
+  for (auto& m : members) {
+    m->Send(bye);
+    m->Disconnect(why);
+  }
+}
+
 void Room::AddObserver(RoomObserver* observer) {
+  std::lock_guard<std::recursive_mutex> lock(observers_mutex_);
   if (std::find(observers_.begin(), observers_.end(), observer) == observers_.end())
     observers_.push_back(observer);
 }
 
 void Room::RemoveObserver(RoomObserver* observer) {
+  std::lock_guard<std::recursive_mutex> lock(observers_mutex_);
   observers_.erase(std::remove(observers_.begin(), observers_.end(), observer), observers_.end());
 }
 

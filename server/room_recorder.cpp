@@ -12,7 +12,7 @@ namespace {
 ReplayHeader HeaderOf(const Room& room) {
   ReplayHeader h;
   h.map = room.spec().map;
-  SetHeaderWorld(room.world(), &h);
+  SetHeaderWorld(room.configured_world(), &h);  // any thread: it never changes
   h.seed = room.spec().seed;
   h.policy = "room " + room.name();
   h.version = SKYLANE_VERSION;
@@ -23,7 +23,7 @@ ReplayHeader HeaderOf(const Room& room) {
 }  // namespace
 
 RoomRecorder::RoomRecorder(const Room& room, const std::string& path, int max_episodes,
-                           std::shared_ptr<uint64_t> bytes_left)
+                           std::shared_ptr<std::atomic<uint64_t>> bytes_left)
     : writer_(path, HeaderOf(room)),
       max_episodes_(max_episodes),
       bytes_left_(std::move(bytes_left)) {
@@ -34,9 +34,11 @@ bool RoomRecorder::Charge() {
   if (!bytes_left_) return true;
   const uint64_t added = writer_.bytes() - charged_;
   charged_ = writer_.bytes();
-  const bool within = added <= *bytes_left_;
-  *bytes_left_ -= std::min(added, *bytes_left_);
-  return within && *bytes_left_ > 0;
+  // Recorders of several rooms (strands) share the budget.
+  uint64_t left = bytes_left_->load();
+  while (!bytes_left_->compare_exchange_weak(left, left - std::min(added, left))) {
+  }
+  return added <= left && left - std::min(added, left) > 0;
 }
 
 void RoomRecorder::Finish(const Room& room) {

@@ -1,7 +1,10 @@
 // Records a room's episodes into a replay file (a room's "record" in the server config, or a
 // viewer's request): the room's observer hook, writing skylane.replay.v1 lines as the room steps.
+// Made on any thread (the header needs only the room's configuration), then written on the room's
+// strand; done() may be read from any thread.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -20,7 +23,7 @@ class RoomRecorder : public RoomObserver {
   // is charged to it, and once it is spent the running episode is ended as aborted and the file
   // closed (so the file stays a valid replay, at most one line past the budget).
   RoomRecorder(const Room& room, const std::string& path, int max_episodes = 0,
-               std::shared_ptr<uint64_t> bytes_left = nullptr);
+               std::shared_ptr<std::atomic<uint64_t>> bytes_left = nullptr);
   int episodes() const { return writer_.episodes(); }
   bool done() const { return closed_; }
   bool out_of_budget() const { return out_of_budget_; }
@@ -39,10 +42,10 @@ class RoomRecorder : public RoomObserver {
 
   ReplayWriter writer_;
   int max_episodes_ = 0;
-  std::shared_ptr<uint64_t> bytes_left_;
+  std::shared_ptr<std::atomic<uint64_t>> bytes_left_;
   uint64_t charged_ = 0;
   bool open_ = false;
-  bool closed_ = false;
+  std::atomic<bool> closed_{false};
   bool out_of_budget_ = false;
 };
 

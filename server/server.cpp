@@ -18,12 +18,13 @@ namespace asio = boost::asio;
 
 Server::Server(asio::io_context& io, ServerConfig config)
     : io_(io),
+      lobby_(asio::make_strand(io)),
       config_(std::move(config)),
       dispatcher_(*this),
-      acceptor_(io),
-      accept_backoff_(io),
-      sweep_timer_(io),
-      drain_(io, *this),
+      acceptor_(lobby_),
+      accept_backoff_(lobby_),
+      sweep_timer_(lobby_),
+      drain_(lobby_, *this),
       rooms_factory_(config_) {
   AddRoomObserver(&metrics_);
   AddRoomObserver(&drain_);
@@ -100,6 +101,7 @@ void Server::RemoveRoomObserver(RoomObserver* observer) {
 }
 
 std::vector<const Room*> Server::Rooms() const {
+  std::lock_guard<std::mutex> lock(rooms_mutex_);
   std::vector<const Room*> out;
   for (const auto& r : rooms_) out.push_back(r.get());
   return out;
@@ -123,55 +125,88 @@ void Server::StartSweep() {
   });
 }
 
+void Server::OnOwnerOf(const std::shared_ptr<Session>& session, std::function<void()> f) {
+  if (session->owner() == lobby_) {  // only the lobby could change that, and we are it
+    f();
+  } else {
+    session->PostToOwner(std::move(f));
+  }
+}
+
 void Server::Sweep() {
   const auto now = std::chrono::steady_clock::now();
   const auto sessions = sessions_;  // a check may close a session
+  const uint32_t idle_ms = config_.idle_timeout_ms;
   for (auto& [id, s] : sessions) {
     if (s->closing()) continue;
-    if (s->CheckFrameDeadline(now)) continue;
-    // Idle: nothing received for the idle timeout, in no room or in a room with no episode
-    // running (a running room's silent drones are handled by the step timeout and eviction;
-    // its observers receive every step). A member's clock also restarts with its room's
-    // activity, so the moment between two episodes never makes a listener idle. No session is
-    // exempt: one waiting for a CreateRoom answer is idle once the wait passes the timeout.
-    const Room* room = s->room();
-    const auto last =
-        room == nullptr ? s->last_input() : std::max(s->last_input(), room->last_activity());
-    if (config_.idle_timeout_ms > 0 && s->handshaken() && (room == nullptr || !room->running()) &&
-        now - last > std::chrono::milliseconds(config_.idle_timeout_ms)) {
-      s->SendError(wire::IDLE_TIMEOUT,
-                   "nothing received for " + std::to_string(config_.idle_timeout_ms) +
-                       " ms outside a running room",
-                   /*fatal=*/true);
-    }
+    // On the session's owner: its frame deadline, and its room's state.
+    OnOwnerOf(s, [s, now, idle_ms] {
+      if (s->closing()) return;
+      if (s->CheckFrameDeadline(now)) return;
+      // Idle: nothing received for the idle timeout, in no room or in a room with no episode
+      // running (a running room's silent drones are handled by the step timeout and eviction;
+      // its observers receive every step). A member's clock also restarts with its room's
+      // activity, so the moment between two episodes never makes a listener idle. No session
+      // is exempt: one waiting for a CreateRoom answer is idle once the wait passes the timeout.
+      const Room* room = s->room();
+      const auto last =
+          room == nullptr ? s->last_input() : std::max(s->last_input(), room->last_activity());
+      if (idle_ms > 0 && s->handshaken() && (room == nullptr || !room->running()) &&
+          now - last > std::chrono::milliseconds(idle_ms)) {
+        s->SendError(
+            wire::IDLE_TIMEOUT,
+            "nothing received for " + std::to_string(idle_ms) + " ms outside a running room",
+            /*fatal=*/true);
+      }
+    });
   }
   // A client's room closes once empty: at once when its creator is gone, otherwise after
   // room_idle_close_ms; a closed client room with no member is removed.
-  for (auto it = rooms_.begin(); it != rooms_.end();) {
-    Room& room = **it;
-    if (room.creator() == kNobody || room.num_members() > 0) {
-      empty_since_.erase(&room);
-      ++it;
+  // (The members counted here are the room's published count; RemoveIfEmpty checks again on
+  // the room's strand, where a join handed over meanwhile has arrived first.)
+  for (const auto& room : rooms_) {
+    if (room->creator() == kNobody || room->num_members() > 0) {
+      empty_since_.erase(room.get());
       continue;
     }
-    const auto since = empty_since_.emplace(&room, now).first->second;
-    const bool creator_gone = sessions_.find(room.creator()) == sessions_.end() ||
-                              sessions_.at(room.creator())->closing();
-    if (room.closed() || creator_gone ||
+    const auto since = empty_since_.emplace(room.get(), now).first->second;
+    const bool creator_gone = sessions_.find(room->creator()) == sessions_.end() ||
+                              sessions_.at(room->creator())->closing();
+    if (room->closed() || creator_gone ||
         now - since >= std::chrono::milliseconds(config_.room_idle_close_ms)) {
-      room.Close(creator_gone ? "its creator left" : "empty for too long");
-      spdlog::info("room {} removed", room.name());
-      empty_since_.erase(&room);
-      metrics_.Forget(room);
-      it = rooms_.erase(it);
-    } else {
-      ++it;
+      RemoveIfEmpty(room, creator_gone ? "its creator left" : "empty for too long");
     }
   }
 }
 
+void Server::RemoveIfEmpty(const std::shared_ptr<Room>& room, const std::string& reason) {
+  if (!removing_.emplace(room.get(), true).second) return;  // asked already
+  std::weak_ptr<bool> alive = alive_;
+  room->Run([this, alive, reason](Room& r) {
+    const bool empty = r.num_members() == 0;
+    if (empty) r.Close(reason);
+    asio::post(lobby_, [this, alive, room = r.shared_from_this(), empty] {
+      if (alive.expired()) return;
+      removing_.erase(room.get());
+      if (!empty) return;  // someone joined meanwhile
+      spdlog::info("room {} removed", room->name());
+      empty_since_.erase(room.get());
+      metrics_.Forget(*room);
+      {
+        std::lock_guard<std::mutex> lock(rooms_mutex_);
+        rooms_.erase(std::remove(rooms_.begin(), rooms_.end(), room), rooms_.end());
+      }
+      if (draining()) ShutdownIfDrained("drain");
+    });
+  });
+}
+
 void Server::Accept() {
-  acceptor_.async_accept([this](const boost::system::error_code& ec, asio::ip::tcp::socket socket) {
+  // The connection's socket runs on the io_context itself (not the lobby strand): its handlers
+  // hop to the strand that owns the session at the time (Session::Complete).
+  acceptor_.async_accept(io_.get_executor(), [this](const boost::system::error_code& ec,
+                                                    auto peer) {
+    asio::ip::tcp::socket socket(std::move(peer));
     if (ec) {
       if (ec == asio::error::operation_aborted || shutting_down_) return;
       // E.g. out of file descriptors: back off instead of spinning.
@@ -195,7 +230,7 @@ void Server::Accept() {
     limits.buffered_total = &buffered_total_;
     limits.max_buffered_bytes = config_.max_buffered_bytes;
     limits.counters = &metrics_.wire();
-    auto session = std::make_shared<Session>(std::move(socket), dispatcher_, id, limits);
+    auto session = std::make_shared<Session>(std::move(socket), dispatcher_, id, limits, lobby_);
     sessions_[id] = session;
     if (sessions_.size() > config_.max_connections) {
       spdlog::warn("connection {} from {} refused: {} connections is the limit", id,
@@ -212,7 +247,17 @@ void Server::Accept() {
   });
 }
 
-void Server::OnSessionClosed(Session& session) { sessions_.erase(session.id()); }
+void Server::OnSessionClosed(Session& session) {
+  const uint64_t id = session.id();
+  if (lobby_.running_in_this_thread()) {
+    sessions_.erase(id);
+    return;
+  }
+  std::weak_ptr<bool> alive = alive_;
+  asio::post(lobby_, [this, alive, id] {
+    if (!alive.expired()) sessions_.erase(id);
+  });
+}
 
 std::shared_ptr<Session> Server::FindSession(const Session& session) const {
   const auto it = sessions_.find(session.id());
@@ -315,9 +360,9 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
       map.reset();
       load_error = e.what();
     }
-    asio::post(io_, [this, alive, owner, spec = std::move(spec), creator = std::move(creator),
-                     done = std::move(done), map = std::move(map),
-                     load_error = std::move(load_error)]() mutable {
+    asio::post(lobby_, [this, alive, owner, spec = std::move(spec), creator = std::move(creator),
+                        done = std::move(done), map = std::move(map),
+                        load_error = std::move(load_error)]() mutable {
       if (alive.expired() || shutting_down_) return;
       const auto s = creator.lock();
       if (!s || s->closing()) return;
@@ -347,14 +392,16 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
 
 Room* Server::AddRoom(RoomSpec spec, const RoomFactory::LoadedMap& map, ParticipantId creator,
                       wire::ErrorCode& code, std::string& error) {
-  std::unique_ptr<Room> room = rooms_factory_.Make(io_, std::move(spec), map, creator, code, error);
+  std::shared_ptr<Room> room = rooms_factory_.Make(io_, std::move(spec), map, creator, code, error);
   if (!room) return nullptr;
+  for (RoomObserver* o : room_observers_) room->AddObserver(o);
+  std::lock_guard<std::mutex> lock(rooms_mutex_);
   rooms_.push_back(std::move(room));
-  for (RoomObserver* o : room_observers_) rooms_.back()->AddObserver(o);
   return rooms_.back().get();
 }
 
 std::vector<wire::RoomInfo> Server::RoomInfos() const {
+  std::lock_guard<std::mutex> lock(rooms_mutex_);
   std::vector<wire::RoomInfo> out;
   for (const auto& r : rooms_) out.push_back(r->Info());
   return out;
@@ -377,17 +424,25 @@ void Server::Drain(const std::string& reason, std::chrono::milliseconds limit) {
   drain_.Start(reason, limit);
 }
 
-void Server::CloseRoomForDrain(Room& room, const std::string& reason) {
-  const std::string why = "server shutting down: " + reason;
-  room.Close(why);
-  wire::Envelope bye;
-  bye.mutable_goodbye()->set_reason(why);
-  const auto sessions = sessions_;
-  for (auto& [id, s] : sessions) {
-    if (s->room() != &room || s->closing()) continue;
-    s->Send(bye);
-    s->Close("server draining");
+void Server::CloseRoomForDrain(const Room& room, const std::string& reason) {
+  std::weak_ptr<bool> alive = alive_;
+  room.Run([this, alive, reason](Room& r) {
+    if (r.closed() || r.running()) return;  // a running room closes when its episode ends
+    const std::string why = "server shutting down: " + reason;
+    r.Close(why);
+    r.SayGoodbye(why, "server draining");
+    asio::post(lobby_, [this, alive, reason] {
+      if (!alive.expired()) ShutdownIfDrained(reason);
+    });
+  });
+}
+
+void Server::ShutdownIfDrained(const std::string& reason) {
+  if (shutting_down_) return;
+  for (const auto& r : rooms_) {
+    if (!r->closed()) return;
   }
+  Shutdown(reason);
 }
 
 void Server::Shutdown(const std::string& reason) {
@@ -399,15 +454,20 @@ void Server::Shutdown(const std::string& reason) {
   acceptor_.close(ignored);
   accept_backoff_.cancel();
   sweep_timer_.cancel();
-  for (auto& r : rooms_) r->Close("server shutting down: " + reason);
+  // On each room's strand, before the goodbyes below (posted there after it).
+  for (auto& r : rooms_) {
+    r->Run([why = "server shutting down: " + reason](Room& room) { room.Close(why); });
+  }
   if (http_) http_->Shutdown();
   if (metrics_http_) metrics_http_->Shutdown();
   wire::Envelope bye;
   bye.mutable_goodbye()->set_reason("server shutting down: " + reason);
   const auto sessions = sessions_;
   for (auto& [id, s] : sessions) {
-    s->Send(bye);
-    s->Close("server shutdown");
+    OnOwnerOf(s, [s, bye] {
+      s->Send(bye);
+      s->Close("server shutdown");
+    });
   }
   if (on_shutdown_) on_shutdown_();
 }

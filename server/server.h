@@ -1,12 +1,16 @@
 // The skylane daemon: accepts connections, owns the sessions and the rooms (made by its room
-// factory, which keeps the maps).
+// factory, which keeps the maps). Its own state (sessions, the room table, the acceptor, sweep,
+// drain, the HTTP endpoints) lives on the lobby strand; each room runs on its own strand, so rooms
+// step at the same time when the io_context runs on several threads (docs/PROTOCOL.md §4).
 #pragma once
 
+#include <atomic>
 #include <boost/asio.hpp>
 #include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -21,6 +25,7 @@
 #include "server/server_config.h"
 #include "server/server_metrics.h"
 #include "server/session.h"
+#include "server/strand.h"
 
 namespace skylane::server {
 
@@ -28,7 +33,8 @@ class HttpServer;
 
 class Server {
  public:
-  // Loads the maps of the configured rooms and creates them; throws on a bad config.
+  // Loads the maps of the configured rooms and creates them; throws on a bad config. The public
+  // members below are for the lobby strand (post there: lobby()) unless they say otherwise.
   Server(boost::asio::io_context& io, ServerConfig config);
   ~Server();  // waits for a map load in progress (bounded by the file size cap)
 
@@ -37,6 +43,8 @@ class Server {
   // endpoint when config.metrics.port >= 0.
   uint16_t Listen();
   uint16_t port() const { return port_; }
+  // The strand of the lobby: sessions in no room, the room table, the HTTP endpoints, the drain.
+  const Strand& lobby() const { return lobby_; }
   // The HTTP endpoint's bound port (0 when there is none) and the endpoint itself.
   uint16_t http_port() const;
   HttpServer* http() const { return http_.get(); }
@@ -45,19 +53,22 @@ class Server {
   // Every room, present and future, calls `observer` (which must be removed before it dies).
   void AddRoomObserver(RoomObserver* observer);
   void RemoveRoomObserver(RoomObserver* observer);
-  std::vector<const Room*> Rooms() const;
+  std::vector<const Room*> Rooms() const;  // any thread (the pointers: while on the lobby)
   // Says Goodbye to every client, closes the rooms and the acceptor; the io_context then runs
   // out of work (sockets are force-closed after 2 s at the latest).
   void Shutdown(const std::string& reason);
-  bool shutting_down() const { return shutting_down_; }
+  bool shutting_down() const { return shutting_down_; }  // any thread
   // The graceful drain (SIGTERM): not ready from now on, new rooms and joins refused
   // (NOT_ALLOWED), no new episode; each room closes once its running episode ends and its members
   // get a Goodbye; Shutdown(reason) once no room is open, or after `limit` (0: at once).
   void Drain(const std::string& reason, std::chrono::milliseconds limit);
-  bool draining() const { return drain_.active(); }
+  bool draining() const { return drain_.active(); }  // any thread
   const class Drain& drain() const { return drain_; }
-  // Closes a room while draining and tells its members goodbye.
-  void CloseRoomForDrain(Room& room, const std::string& reason);
+  // Closes a room while draining, on its strand, unless an episode runs there by then (it closes
+  // when that ends), and tells its members goodbye; then checks whether the drain is done.
+  void CloseRoomForDrain(const Room& room, const std::string& reason);
+  // Shuts down while draining once every room is closed.
+  void ShutdownIfDrained(const std::string& reason);
   // Runs once Shutdown has begun (e.g. to stop waiting for signals).
   void OnShutdown(std::function<void()> hook) { on_shutdown_ = std::move(hook); }
   // Ready: the configured rooms' maps are loaded (the constructor did), listening, not draining.
@@ -80,13 +91,16 @@ class Server {
   void RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone done);
   // Rooms a client created and that are not closed.
   int RoomsOwnedBy(ParticipantId client) const;
-  uint64_t buffered_bytes() const { return buffered_total_; }
-  std::vector<wire::RoomInfo> RoomInfos() const;
+  uint64_t buffered_bytes() const { return buffered_total_; }  // any thread
+  std::vector<wire::RoomInfo> RoomInfos() const;               // any thread
   std::vector<std::string> MapNames() const;
   wire::Limits LimitsMessage() const;
   std::shared_ptr<Session> FindSession(const Session& session) const;
   std::size_t NumSessions() const { return sessions_.size(); }
+  // Any thread: the session is gone (it leaves the session table on the lobby).
   void OnSessionClosed(Session& session);
+  // Runs `f` on the strand that owns `session`: at once when that is the lobby (the caller's).
+  void OnOwnerOf(const std::shared_ptr<Session>& session, std::function<void()> f);
 
  private:
   void Accept();
@@ -99,18 +113,21 @@ class Server {
   // Periodic checks: idle clients, overdue frames, clients' rooms left empty.
   void StartSweep();
   void Sweep();
+  // A client's room found empty: on its strand, closes it if still empty, then drops it here.
+  void RemoveIfEmpty(const std::shared_ptr<Room>& room, const std::string& reason);
   std::chrono::milliseconds SweepPeriod() const;
 
   boost::asio::io_context& io_;
+  Strand lobby_;
   ServerConfig config_;
   Dispatcher dispatcher_;
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer accept_backoff_;
   boost::asio::steady_timer sweep_timer_;
-  uint64_t buffered_total_ = 0;  // before sessions_: they give their share back when destroyed
+  std::atomic<uint64_t> buffered_total_{0};  // before sessions_: they give their share back
   uint16_t port_ = 0;
   uint64_t next_session_id_ = 1;
-  bool shutting_down_ = false;
+  std::atomic<bool> shutting_down_{false};
   bool listening_ = false;
   std::function<void()> on_shutdown_;
   // Before the rooms: they call these observers, and are destroyed first.
@@ -118,8 +135,11 @@ class Server {
   class Drain drain_;
   std::map<uint64_t, std::shared_ptr<Session>> sessions_;
   RoomFactory rooms_factory_;  // the maps rooms name, and how a room is made
-  std::vector<std::unique_ptr<Room>> rooms_;
+  // The room table: changed on the lobby under rooms_mutex_, which other threads' reads take.
+  mutable std::mutex rooms_mutex_;
+  std::vector<std::shared_ptr<Room>> rooms_;
   std::map<const Room*, std::chrono::steady_clock::time_point> empty_since_;  // clients' rooms
+  std::map<const Room*, bool> removing_;  // RemoveIfEmpty asked and not answered yet
   std::vector<RoomObserver*> room_observers_;
   std::unique_ptr<HttpServer> http_;
   std::unique_ptr<HttpServer> metrics_http_;  // --metrics-port: probes and /metrics only

@@ -112,8 +112,8 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
     Fail(source, "<root>", std::string("invalid JSON: ") + e.what());
   }
   CheckKeys(root,
-            {"name", "host", "port", "maps_dir", "busy_poll_us", "drain_seconds", "limits", "rooms",
-             "http", "metrics"},
+            {"name", "host", "port", "maps_dir", "busy_poll_us", "io_threads", "drain_seconds",
+             "limits", "rooms", "http", "metrics"},
             source, "<root>");
   Read(root, "drain_seconds", cfg.drain_seconds, source, "<root>");
   Read(root, "name", cfg.name, source, "<root>");
@@ -121,6 +121,7 @@ ServerConfig ParseServerConfig(const std::string& text, const std::string& sourc
   Read(root, "port", cfg.port, source, "<root>");
   Read(root, "maps_dir", cfg.maps_dir, source, "<root>");
   Read(root, "busy_poll_us", cfg.busy_poll_us, source, "<root>");
+  Read(root, "io_threads", cfg.io_threads, source, "<root>");
   if (root.contains("limits")) {
     const json& l = root["limits"];
     CheckKeys(

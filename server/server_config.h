@@ -67,6 +67,7 @@ struct ServerConfig {
   uint32_t evict_after_timeouts = 5;     // consecutive step timeouts that release a client's drones
   uint64_t max_policy_bytes = 4u << 20;  // PolicyUpdate.data limit (only learners may send one)
   uint32_t busy_poll_us = 0;    // poll without sleeping this long after each event (0 = never)
+  uint32_t io_threads = 0;      // threads running the io_context (0 = the core count)
   std::vector<RoomSpec> rooms;  // created at start; empty = one default room
   HttpConfig http;
   MetricsConfig metrics;

@@ -63,17 +63,20 @@ void Metric(std::string& out, const char* name, const char* type, const char* he
 }  // namespace
 
 uint64_t ServerMetrics::steps(const Room& room) const {
+  std::lock_guard<std::mutex> lock(mutex_);
   const auto it = rooms_.find(&room);
   return it == rooms_.end() ? 0 : it->second.steps;
 }
 
 void ServerMetrics::OnRoomEpisodeStart(const Room& room, uint64_t, const Task&) {
+  std::lock_guard<std::mutex> lock(mutex_);
   rooms_[&room].last = Clock::now();
 }
 
 void ServerMetrics::OnRoomStep(const Room& room, const std::vector<NodeId>&, const StepResult&) {
-  RoomCounts& r = rooms_[&room];
   const auto now = Clock::now();
+  std::lock_guard<std::mutex> lock(mutex_);
+  RoomCounts& r = rooms_[&room];
   const double seconds = std::chrono::duration<double>(now - r.last).count();
   r.last = now;
   ++r.steps;
@@ -85,6 +88,7 @@ void ServerMetrics::OnRoomStep(const Room& room, const std::vector<NodeId>&, con
 }
 
 void ServerMetrics::OnRoomEpisodeEnd(const Room& room, uint64_t, bool aborted) {
+  std::lock_guard<std::mutex> lock(mutex_);
   ++rooms_[&room].episodes;
   if (aborted) ++episodes_aborted_;
 }
@@ -114,10 +118,12 @@ std::string ServerMetrics::Text(const Server& server) const {
   Metric(out, "skylane_connections_accepted_total", "counter",
          "Client connections accepted on the protocol port.", wire_.connections_accepted);
 
+  std::unique_lock<std::mutex> lock(mutex_);  // the rooms' counts, until the wire counters
   Head(out, "skylane_room_steps_total", "counter", "Lockstep steps a room took.");
   for (const Room* r : rooms) {
+    const auto it = rooms_.find(r);
     out += "skylane_room_steps_total{room=\"" + LabelValue(r->name()) + "\"} " +
-           std::to_string(steps(*r)) + "\n";
+           std::to_string(it == rooms_.end() ? 0 : it->second.steps) + "\n";
   }
   Head(out, "skylane_room_episodes_total", "counter",
        "Episodes a room ended (finished or aborted).");
@@ -142,6 +148,8 @@ std::string ServerMetrics::Text(const Server& server) const {
   out += "skylane_step_duration_seconds_bucket{le=\"+Inf\"} " + std::to_string(step_count_) + "\n";
   out += "skylane_step_duration_seconds_sum " + Number(step_seconds_sum_) + "\n";
   out += "skylane_step_duration_seconds_count " + std::to_string(step_count_) + "\n";
+  const uint64_t map_load_failures = map_load_failures_;
+  lock.unlock();
 
   Metric(out, "skylane_frames_received_total", "counter", "Frames received from clients.",
          wire_.frames_received);
@@ -165,7 +173,7 @@ std::string ServerMetrics::Text(const Server& server) const {
          "Connections dropped because they did not read (SLOW_CONSUMER).",
          wire_.slow_consumer_drops);
   Metric(out, "skylane_map_load_failures_total", "counter",
-         "Maps a CreateRoom named that could not be loaded.", map_load_failures_);
+         "Maps a CreateRoom named that could not be loaded.", map_load_failures);
   Metric(out, "skylane_viewers_dropped_total", "counter",
          "WebSocket viewers dropped because they did not read.",
          server.http() != nullptr ? server.http()->viewers_dropped() : 0);

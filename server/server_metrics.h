@@ -1,11 +1,14 @@
 // The server's Prometheus metrics: what the rooms did (steps, episodes, step latency), watched as
-// a room observer, and the text exposition format of everything /metrics shows.
+// a room observer, and the text exposition format of everything /metrics shows. Rooms call it
+// from their own strands (threads) and /metrics reads it from the lobby: its room counts sit
+// behind one mutex, the wire counters are atomics.
 #pragma once
 
 #include <array>
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -25,12 +28,21 @@ class ServerMetrics : public RoomObserver {
 
   WireCounters& wire() { return wire_; }
   const WireCounters& wire() const { return wire_; }
-  void CountMapLoadFailure() { ++map_load_failures_; }
+  void CountMapLoadFailure() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++map_load_failures_;
+  }
   // A room is gone (removed by the server): its series go with it.
-  void Forget(const Room& room) { rooms_.erase(&room); }
+  void Forget(const Room& room) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    rooms_.erase(&room);
+  }
 
   uint64_t steps(const Room& room) const;
-  uint64_t episodes_aborted() const { return episodes_aborted_; }
+  uint64_t episodes_aborted() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return episodes_aborted_;
+  }
 
   // The text exposition format (version 0.0.4) of every metric. Its size is bounded: one line
   // per room per series (rooms are bounded by max_rooms) and one per wire error code.
@@ -52,6 +64,7 @@ class ServerMetrics : public RoomObserver {
   };
 
   WireCounters wire_;
+  mutable std::mutex mutex_;  // guards what follows
   std::map<const Room*, RoomCounts> rooms_;
   std::array<uint64_t, kStepBuckets.size() + 1> step_buckets_{};  // not cumulative; last = +Inf
   double step_seconds_sum_ = 0;

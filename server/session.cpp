@@ -11,8 +11,10 @@ namespace skylane::server {
 
 namespace asio = boost::asio;
 
-Session::Session(asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits)
-    : socket_(std::move(socket)),
+Session::Session(asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits,
+                 Strand owner)
+    : owner_(std::move(owner)),
+      socket_(std::move(socket)),
       handshake_timer_(socket_.get_executor()),
       dispatcher_(dispatcher),
       id_(id),
@@ -28,6 +30,39 @@ Session::~Session() {
   if (limits_.buffered_total != nullptr) *limits_.buffered_total -= accounted_buffered_;
 }
 
+Strand Session::owner() const {
+  std::lock_guard<std::mutex> lock(owner_mutex_);
+  return owner_;
+}
+
+void Session::HandOver(const Strand& to, std::function<void()> then) {
+  if (in_frames_) {  // HandleFrames commits it once the frame's handling returned
+    handover_to_ = to;
+    handover_then_ = std::move(then);
+    paused_ = true;
+    return;
+  }
+  CommitHandOver(to, std::move(then), /*resume=*/false);
+}
+
+// The last thing the old owner does with the session: from here on, its handlers run on `to`.
+void Session::CommitHandOver(const Strand& to, std::function<void()> then, bool resume) {
+  {
+    std::lock_guard<std::mutex> lock(owner_mutex_);
+    owner_ = to;
+  }
+  // Posted, never run inline: the old strand is left first.
+  PostToOwner([self = shared_from_this(), to, then = std::move(then), resume] {
+    if (then) then();
+    if (!resume) return;
+    if (self->owner() == to) {
+      self->HandleFrames(Clock::now(), /*popped=*/true);
+    } else {  // `then` handed it on again: the frames follow it
+      self->PostToOwner([self] { self->HandleFrames(Clock::now(), /*popped=*/true); });
+    }
+  });
+}
+
 uint64_t Session::queue_limit() const {
   return role_ == wire::ROLE_DRONE || !handshaken_ ? limits_.drone_max_queued_bytes
                                                    : limits_.max_queued_bytes;
@@ -36,7 +71,11 @@ uint64_t Session::queue_limit() const {
 void Session::AccountBuffered() {
   const uint64_t now = closed_ ? 0 : decoder_.buffered();
   if (limits_.buffered_total != nullptr) {
-    *limits_.buffered_total = *limits_.buffered_total - accounted_buffered_ + now;
+    if (now >= accounted_buffered_) {
+      *limits_.buffered_total += now - accounted_buffered_;
+    } else {
+      *limits_.buffered_total -= accounted_buffered_ - now;
+    }
   }
   accounted_buffered_ = now;
 }
@@ -80,8 +119,10 @@ void Session::Start() {
   if (limits_.handshake_timeout_ms > 0) {
     handshake_timer_.expires_after(std::chrono::milliseconds(limits_.handshake_timeout_ms));
     handshake_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
-      if (ec || self->handshaken_ || self->closing()) return;
-      self->dispatcher_.OnHandshakeTimeout(*self);
+      self->Complete([self, ec] {
+        if (ec || self->handshaken_ || self->closing()) return;
+        self->dispatcher_.OnHandshakeTimeout(*self);
+      });
     });
   }
   DoRead();
@@ -90,9 +131,11 @@ void Session::Start() {
 void Session::DoRead() {
   if (closed_ || reading_) return;
   reading_ = true;
-  socket_.async_read_some(asio::buffer(read_buffer_),
-                          [self = shared_from_this()](const boost::system::error_code& ec,
-                                                      std::size_t n) { self->OnRead(ec, n); });
+  socket_.async_read_some(
+      asio::buffer(read_buffer_),
+      [self = shared_from_this()](const boost::system::error_code& ec, std::size_t n) {
+        self->Complete([self, ec, n] { self->OnRead(ec, n); });
+      });
 }
 
 void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
@@ -136,8 +179,11 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
                                    " bytes, all connections) is exhausted");
     return;
   }
+  HandleFrames(now, /*popped=*/false);
+}
+
+void Session::HandleFrames(Clock::time_point now, bool popped) {
   std::string& payload = payload_;  // reused: no allocation per read once it has grown
-  bool popped = false;
   while (!closing()) {
     const auto status = decoder_.Next(payload);
     if (status == FrameDecoder::Status::kNeedMore) break;
@@ -150,7 +196,18 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
     }
     popped = true;
     if (limits_.counters != nullptr) ++limits_.counters->frames_received;
+    in_frames_ = true;
     dispatcher_.OnFrame(*this, payload);
+    in_frames_ = false;
+    if (paused_) {  // handed over: the new owner handles the rest, then reads on
+      paused_ = false;
+      auto then = std::move(handover_then_);
+      handover_then_ = nullptr;
+      const Strand to = *handover_to_;
+      handover_to_.reset();
+      CommitHandOver(to, std::move(then), /*resume=*/true);
+      return;  // the session is not ours any more
+    }
   }
   if (decoder_.buffered() == 0) {
     frame_started_ = Clock::time_point::max();
@@ -182,14 +239,18 @@ void Session::SendFrame(const wire::Frame& frame) {
                  queued_bytes_, queue_limit());
     // Deferred: Send may run inside a room's broadcast loop.
     closing_ = true;
-    asio::post(socket_.get_executor(), [self = shared_from_this()] { self->DropSlowConsumer(); });
+    PostToOwner([self = shared_from_this()] { self->DropSlowConsumer(); });
     return;
   }
   if (writing_ || flush_posted_) return;  // OnWrite or the posted flush takes it
   flush_posted_ = true;
-  asio::post(socket_.get_executor(), [self = shared_from_this()] {
-    self->flush_posted_ = false;
-    self->DoWrite();
+  // Deferred on the io_context (a continuation: this thread runs it once the current handler
+  // returns, without waking another thread), then on the owner strand.
+  asio::defer(socket_.get_executor(), [self = shared_from_this()] {
+    self->Complete([self] {
+      self->flush_posted_ = false;
+      self->DoWrite();
+    });
   });
 }
 
@@ -252,9 +313,11 @@ void Session::DoWrite() {
   }
   buffers_.clear();
   for (const auto& f : in_flight_) buffers_.push_back(asio::buffer(*f));
-  asio::async_write(socket_, buffers_,
-                    [self = shared_from_this()](const boost::system::error_code& ec,
-                                                std::size_t n) { self->OnWrite(ec, n); });
+  asio::async_write(
+      socket_, buffers_,
+      [self = shared_from_this()](const boost::system::error_code& ec, std::size_t n) {
+        self->Complete([self, ec, n] { self->OnWrite(ec, n); });
+      });
 }
 
 void Session::OnWrite(const boost::system::error_code& ec, std::size_t n) {
@@ -280,7 +343,7 @@ void Session::Close(const std::string& reason) {
   // Whatever happens, the socket is gone within two seconds (a client that never reads).
   handshake_timer_.expires_after(std::chrono::seconds(2));
   handshake_timer_.async_wait([self = shared_from_this()](const boost::system::error_code& ec) {
-    if (!ec) self->CloseSocket();
+    if (!ec) self->Complete([self] { self->CloseSocket(); });
   });
   Notify(reason);
   if (!writing_ && write_queue_.empty()) Linger();

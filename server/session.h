@@ -1,13 +1,20 @@
-// One client connection: reads frames, hands each to the dispatcher, owns one write queue.
+// One client connection: reads frames, hands each to the dispatcher, owns one write queue. It is
+// owned by one strand at a time (the lobby's, or its room's once it joined): every handler of its
+// socket and timer runs there (OnOwner hops to the current owner), so its state and its writes
+// are only ever touched by the strand that owns it. HandOver moves it between strands.
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <boost/asio.hpp>
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -15,6 +22,7 @@
 #include "proto/frame_codec.h"
 #include "proto/messages.h"
 #include "server/participant.h"
+#include "server/strand.h"
 #include "server/wire_counters.h"
 #include "skylane.pb.h"
 
@@ -33,16 +41,35 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
     uint32_t frame_timeout_ms = 0;                // 0 = no per-frame deadline
     uint32_t min_frame_bytes_per_s = 1u << 20;
     // Partial input frames of all sessions together (shared counter; nullptr = no budget).
-    uint64_t* buffered_total = nullptr;
+    std::atomic<uint64_t>* buffered_total = nullptr;
     uint64_t max_buffered_bytes = 0;
     // Frames, bytes and errors of every session together, for /metrics (nullptr = not counted).
     WireCounters* counters = nullptr;
   };
   using Clock = std::chrono::steady_clock;
 
-  Session(boost::asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits);
+  // `owner`: the strand it starts on (the lobby's).
+  Session(boost::asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t id, Limits limits,
+          Strand owner);
 
-  void Start();
+  void Start();  // on the owner
+
+  // Any thread: the strand that owns the session now.
+  Strand owner() const;
+  // Any thread: runs `f` on the owner strand, after the calling handler (posted); when the owner
+  // changed by then, it follows the session to its new owner.
+  template <class F>
+  void PostToOwner(F f) {
+    const Strand to = owner();
+    boost::asio::post(to, [self = shared_from_this(), to, f = std::move(f)]() mutable {
+      self->RunOnOwner(to, std::move(f));
+    });
+  }
+  // On the owner: the session moves to `to` (its room's strand, or the lobby's). Frames not yet
+  // handled wait; on `to`, `then` runs first, then they are handled there. Nothing may touch the
+  // session on the old strand after this call.
+  void HandOver(const Strand& to, std::function<void()> then);
+
   // Queues one framed Envelope. Never blocks; a client whose queue exceeds max_queued_bytes is
   // disconnected (SLOW_CONSUMER). The write starts once the current handler returns, so that
   // everything one handler sends to this client (a step's result and its observations) leaves
@@ -54,6 +81,7 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   // Stops handling input, flushes what is queued, then closes (at most 2 s later). The
   // dispatcher's OnClosed runs at once. `reason` goes to the log.
   void Close(const std::string& reason);
+  void Disconnect(const std::string& reason) override { Close(reason); }
   // Closes at once, dropping the queue.
   void Abort(const std::string& reason);
   ~Session() override;
@@ -72,21 +100,43 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   wire::Role role() const override { return role_; }
   uint32_t protocol_minor() const override { return protocol_minor_; }
   bool handshaken() const { return handshaken_; }
+  // Any thread (atomics).
   bool closed() const { return closed_; }
   bool closing() const { return closing_ || closed_; }
   Room* room() const { return room_; }
   int bad_frames() const { return bad_frames_; }
 
   void SetHandshake(std::string name, wire::Role role, uint32_t protocol_minor = 0);
-  void SetRoom(Room* room) { room_ = room; }
+  void SetRoom(Room* room) { room_ = room; }  // with the hand-over to its strand
   // A CreateRoom of this client waits for its map to load.
   bool creating_room() const { return creating_room_; }
   void SetCreatingRoom(bool creating) { creating_room_ = creating; }
   int CountBadFrame() { return ++bad_frames_; }
 
  private:
+  // Runs `f` when `on` (the strand now running) still owns the session, else follows it.
+  template <class F>
+  void RunOnOwner(const Strand& on, F f) {
+    if (owner() != on) {
+      PostToOwner(std::move(f));
+      return;
+    }
+    f();
+  }
+  // A completion handler of the socket or the timer: runs `f` on the owner (at once when the
+  // owner is free, this being the io_context's thread).
+  template <class F>
+  void Complete(F f) {
+    const Strand on = owner();
+    boost::asio::dispatch(on, [self = shared_from_this(), on, f = std::move(f)]() mutable {
+      self->RunOnOwner(on, std::move(f));
+    });
+  }
   void DoRead();
   void OnRead(const boost::system::error_code& ec, std::size_t n);
+  // Handles the complete frames decoded so far, then reads on; stops early on a hand-over.
+  void HandleFrames(Clock::time_point now, bool popped);
+  void CommitHandOver(const Strand& to, std::function<void()> then, bool resume);
   void DoWrite();
   void OnWrite(const boost::system::error_code& ec, std::size_t n);
   void Linger();
@@ -96,6 +146,12 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   void AccountBuffered();
   uint64_t queue_limit() const;
 
+  mutable std::mutex owner_mutex_;
+  Strand owner_;            // guarded by owner_mutex_; changed only by the owner itself (HandOver)
+  bool in_frames_ = false;  // HandleFrames is running
+  bool paused_ = false;     // a hand-over waits for the frame's handling to return
+  std::optional<Strand> handover_to_;  // where, and what runs there first
+  std::function<void()> handover_then_;
   boost::asio::ip::tcp::socket socket_;
   boost::asio::steady_timer handshake_timer_;
   Dispatcher& dispatcher_;
@@ -126,8 +182,8 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   bool reading_ = false;
   bool lingering_ = false;
   bool notified_ = false;
-  bool closing_ = false;  // no more frames handled or sent; socket closes once flushed
-  bool closed_ = false;   // socket closed
+  std::atomic<bool> closing_{false};  // no more frames handled or sent; closes once flushed
+  std::atomic<bool> closed_{false};   // socket closed
   std::string close_reason_;
 };
 

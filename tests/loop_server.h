@@ -1,5 +1,6 @@
 // Test fixture: a skylane-server on loopback ephemeral ports (the protocol's and the HTTP
-// viewer's), its event loop run on a background thread by RunEventLoop, as the daemon runs it.
+// viewer's), its event loop run on background threads by RunEventLoop (TestIoThreads() of them),
+// as the daemon runs it.
 #pragma once
 
 #include <atomic>
@@ -10,6 +11,7 @@
 #include <memory>
 #include <thread>
 
+#include "net_io_threads.h"
 #include "server/event_loop.h"
 #include "server/http_server.h"
 #include "server/server.h"
@@ -27,7 +29,7 @@ class LoopServer {
     http_port_ = server_->http_port();
     stopped_ = done_.get_future();
     thread_ = std::thread([this] {
-      escaped_ = server::RunEventLoop(io_, std::chrono::microseconds(0));
+      escaped_ = server::RunEventLoop(io_, std::chrono::microseconds(0), nettest::TestIoThreads());
       done_.set_value();
     });
   }
@@ -39,15 +41,15 @@ class LoopServer {
   void Stop() {
     if (!thread_.joinable()) return;
     if (stopped_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) {
-      boost::asio::post(io_, [this] { server_->Shutdown("test over"); });
+      boost::asio::post(server_->lobby(), [this] { server_->Shutdown("test over"); });
     }
     thread_.join();
   }
-  // Runs `f` on the event loop (the server is not thread-safe) and returns its value.
+  // Runs `f` on the lobby strand (the server's own state lives there) and returns its value.
   template <class F>
   auto OnLoop(F f) {
     std::promise<decltype(f())> result;
-    boost::asio::post(io_, [&] {
+    boost::asio::post(server_->lobby(), [&] {
       if constexpr (std::is_void_v<decltype(f())>) {
         f();
         result.set_value();

@@ -13,24 +13,27 @@
 #include "client/client.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/search_policy.h"
+#include "net_io_threads.h"
 #include "server/event_loop.h"
 #include "server/server.h"
 
 namespace skylane::nettest {
 
-// A skylane server running its io_context on a background thread, on 127.0.0.1:<ephemeral>.
+// A skylane server running its io_context on background threads (TestIoThreads(), or
+// `io_threads` when > 0), on 127.0.0.1:<ephemeral>.
 class TestServer {
  public:
-  explicit TestServer(server::ServerConfig config) {
+  explicit TestServer(server::ServerConfig config, unsigned io_threads = 0) {
     config.host = "127.0.0.1";
     config.port = 0;
     server_ = std::make_unique<server::Server>(io_, config);
     port_ = server_->Listen();
     const auto busy = std::chrono::microseconds(config.busy_poll_us);
-    thread_ = std::thread([this, busy] { server::RunEventLoop(io_, busy); });
+    const unsigned threads = io_threads > 0 ? io_threads : TestIoThreads();
+    thread_ = std::thread([this, busy, threads] { server::RunEventLoop(io_, busy, threads); });
   }
   ~TestServer() {
-    boost::asio::post(io_, [this] { server_->Shutdown("test over"); });
+    boost::asio::post(server_->lobby(), [this] { server_->Shutdown("test over"); });
     thread_.join();
   }
   uint16_t port() const { return port_; }

@@ -295,7 +295,7 @@ int main(int argc, char** argv) {
                                  big_runs = "wait,search";
   int episodes = 200, quick = 0, big_seconds = 10, busy_poll_us = 50, big_drones = 100,
       big_clients = 10, big_nodes = 1000, skip_small = 0, rooms_seconds = 0, rooms_max = 2;
-  std::string small_clients = "3,1", server_args;
+  std::string small_clients = "3,1", server_args, rooms_io_threads;
   app.add_option("--server", server_bin, "skylane-server binary (default: beside this one)");
   app.add_option("--map", map3, "map of the 3-drone room (default aoba43)");
   app.add_option("--episodes", episodes, "episodes of the 3-drone comparison")
@@ -325,6 +325,10 @@ int main(int argc, char** argv) {
                  "drones on the 3-drone map, one client flying each room, rooms stepping at once");
   app.add_option("--rooms-max", rooms_max, "most rooms of the multi-room runs (default 2)")
       ->check(CLI::Range(1, 16));
+  app.add_option("--rooms-io-threads", rooms_io_threads,
+                 "the multi-room runs on a server of their own per value, started with "
+                 "--io-threads N (comma-separated, e.g. \"1,2\": the single loop against 2 "
+                 "threads); default: on the main server (--server-args decide)");
   app.add_option("--server-args", server_args,
                  "extra skylane-server arguments, space-separated (e.g. \"--io-threads 2\")");
   app.add_option("--jsonl", jsonl, "append the figures to this file");
@@ -494,48 +498,69 @@ int main(int argc, char** argv) {
     }
 
     // 1a. Rooms stepping at once: k rooms of 3 search drones, one client (thread) flying each,
-    // for rooms_seconds; actions/s of all rooms together against one room's.
-    double one_room_actions = 0;
-    for (int k = 1; rooms_seconds > 0 && k <= rooms_max; ++k) {
-      std::vector<DroneClientStats> rs(k);
-      std::atomic<bool> stop_rooms{false};
-      const double rcpu0 = server.CpuSeconds();
-      const double ccpu0 = ProcessCpuSeconds();
-      const auto r0 = Clock::now();
-      {
-        std::vector<std::thread> th;
-        for (int i = 0; i < k; ++i) {
-          th.emplace_back(RunDroneClient, server.port(), "m" + std::to_string(i), 3, i == 0, true,
-                          std::cref(stop_rooms), &rs[i], 0, mode);
+    // for rooms_seconds; actions/s of all rooms together against one room's. With
+    // --rooms-io-threads, on a server per thread count (k = 1.. on each).
+    std::vector<std::string> thread_counts;
+    {
+      std::istringstream items(rooms_io_threads);
+      for (std::string item; std::getline(items, item, ',');) thread_counts.push_back(item);
+      if (thread_counts.empty()) thread_counts.push_back("");  // the main server
+    }
+    for (const std::string& io_threads : thread_counts) {
+      std::unique_ptr<ServerProcess> rooms_server;
+      std::string rooms_args = server_args;
+      if (!io_threads.empty()) {
+        std::vector<std::string> args = extra_args;
+        args.insert(args.end(), {"--io-threads", io_threads});
+        rooms_args += (rooms_args.empty() ? "" : " ") + std::string("--io-threads ") + io_threads;
+        rooms_server = std::make_unique<ServerProcess>(
+            server_bin, (dir / "server.json").string(),
+            (dir / ("server-rooms-" + io_threads + ".log")).string(), args);
+      }
+      ServerProcess& rsrv = rooms_server ? *rooms_server : server;
+      double one_room_actions = 0;
+      for (int k = 1; rooms_seconds > 0 && k <= rooms_max; ++k) {
+        std::vector<DroneClientStats> rs(k);
+        std::atomic<bool> stop_rooms{false};
+        const double rcpu0 = rsrv.CpuSeconds();
+        const double ccpu0 = ProcessCpuSeconds();
+        const auto r0 = Clock::now();
+        {
+          std::vector<std::thread> th;
+          for (int i = 0; i < k; ++i) {
+            th.emplace_back(RunDroneClient, rsrv.port(), "m" + std::to_string(i), 3, i == 0, true,
+                            std::cref(stop_rooms), &rs[i], 0, mode);
+          }
+          std::this_thread::sleep_for(std::chrono::seconds(rooms_seconds));
+          stop_rooms = true;
+          for (auto& t : th) t.join();
         }
-        std::this_thread::sleep_for(std::chrono::seconds(rooms_seconds));
-        stop_rooms = true;
-        for (auto& t : th) t.join();
+        const double rooms_s = Seconds(r0, Clock::now());
+        const double rooms_cpu = rsrv.CpuSeconds() - rcpu0;
+        const double client_cpu = ProcessCpuSeconds() - ccpu0;
+        int64_t actions = 0;
+        std::vector<double> per_room;
+        for (auto& s : rs) {
+          actions += s.actions;
+          per_room.push_back(s.actions / rooms_s);
+          if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
+        }
+        if (k == 1) one_room_actions = actions / rooms_s;
+        const Percentiles rp = Summarise(rs[0].step_periods_us);
+        emit({{"figure", std::to_string(k) + " room(s) of 3 search drones at once, " + map3},
+              {"server_args", rooms_args},
+              {"io_threads", io_threads.empty() ? "default" : io_threads},
+              {"rooms", k},
+              {"actions_per_s", actions / rooms_s},
+              {"actions_per_s_per_room", per_room},
+              {"speedup_vs_one_room",
+               one_room_actions > 0 ? actions / rooms_s / one_room_actions : 0},
+              {"room0_step_us_median", rp.median},
+              {"room0_step_us_p99", rp.p99},
+              {"server_cpu_percent", 100.0 * rooms_cpu / rooms_s},
+              {"clients_cpu_percent", 100.0 * client_cpu / rooms_s},
+              {"seconds", rooms_s}});
       }
-      const double rooms_s = Seconds(r0, Clock::now());
-      const double rooms_cpu = server.CpuSeconds() - rcpu0;
-      const double client_cpu = ProcessCpuSeconds() - ccpu0;
-      int64_t actions = 0;
-      std::vector<double> per_room;
-      for (auto& s : rs) {
-        actions += s.actions;
-        per_room.push_back(s.actions / rooms_s);
-        if (!s.error.empty()) std::cerr << "client error: " << s.error << "\n";
-      }
-      if (k == 1) one_room_actions = actions / rooms_s;
-      const Percentiles rp = Summarise(rs[0].step_periods_us);
-      emit(
-          {{"figure", std::to_string(k) + " room(s) of 3 search drones at once, " + map3},
-           {"server_args", server_args},
-           {"rooms", k},
-           {"actions_per_s", actions / rooms_s},
-           {"actions_per_s_per_room", per_room},
-           {"speedup_vs_one_room", one_room_actions > 0 ? actions / rooms_s / one_room_actions : 0},
-           {"room0_step_us_median", rp.median},
-           {"room0_step_us_p99", rp.p99},
-           {"server_cpu_percent", 100.0 * rooms_cpu / rooms_s},
-           {"clients_cpu_percent", 100.0 * client_cpu / rooms_s},
-           {"seconds", rooms_s}});
     }
 
     // 2. 100 drones over 10 clients on a 1,000-node road map, for big_seconds each: clients that
