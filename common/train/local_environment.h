@@ -1,5 +1,5 @@
-// The in-process training environment: a World plus a policy for every drone the trainer does
-// not fly (the search module, or a frozen DQN copy).
+// The in-process training environment: a World (under skylane's rules or DRP's) plus a policy for
+// every drone the trainer does not fly (the search module, or a frozen DQN copy).
 #pragma once
 
 #include <memory>
@@ -17,6 +17,12 @@ namespace skylane {
 
 class LocalEnvironment : public TrainingEnvironment {
  public:
+  // world.rules picks the rule set (a DRP world runs the challenge's DrpConfig, its time limit
+  // world.max_steps). Under DRP rules the frozen copies are DRP networks (MakeDrpDqnPolicy) and
+  // the team reward of a step is the challenge's cost of it, negated: -1 for every drone not yet
+  // at its goal, and on a collision that ends the episode also -(limit - step) for each of them
+  // (the challenge counts a drone that never arrives 100), so an episode's rewards sum to minus
+  // its challenge cost. The per-drone rewards stay DRP's.
   LocalEnvironment(std::shared_ptr<const ShortestPaths> paths, WorldConfig world,
                    SearchConfig search);
   void Reset(const Task& task, const std::vector<bool>& controlled) override;
