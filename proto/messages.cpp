@@ -86,6 +86,14 @@ void AddDrp(const World& world, Message* m) {
     v->set_drp_done(d.done);
     v->set_drp_start(d.start);
     v->set_drp_target(d.target == d.start ? -1 : d.target);
+    NodeId hot_node[2];
+    double hot_value[2];
+    const int k = drp->PositionEntries(i, hot_node, hot_value);
+    for (int s = 0; s < k; ++s) {
+      v->add_drp_hot_nodes(hot_node[s]);
+      v->add_drp_hot_values(hot_value[s]);
+    }
+    v->set_drp_current_goal(d.current_goal == kNoNode ? -1 : d.current_goal);
     drp->Observation(i, &obs);
     for (double x : obs) m->add_drp_obs(x);
   }

@@ -72,6 +72,26 @@ DroneState PredictState(const DroneState& before) {
   return s;
 }
 
+namespace {
+
+// The DRP one-hot position and current_goal (minor 5) of two views are equal.
+bool SameDrpPlace(const DroneView& a, const DroneView& b) {
+  if (a.drp_current_goal() != b.drp_current_goal() ||
+      a.drp_hot_nodes_size() != b.drp_hot_nodes_size() ||
+      a.drp_hot_values_size() != b.drp_hot_values_size()) {
+    return false;
+  }
+  for (int k = 0; k < a.drp_hot_nodes_size(); ++k) {
+    if (a.drp_hot_nodes(k) != b.drp_hot_nodes(k)) return false;
+  }
+  for (int k = 0; k < a.drp_hot_values_size(); ++k) {
+    if (a.drp_hot_values(k) != b.drp_hot_values(k)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 bool SameView(const DroneView& a, const DroneView& b) {
   return a.drone() == b.drone() && a.kind() == b.kind() && a.node() == b.node() &&
          a.next() == b.next() && a.progress() == b.progress() && a.edge_steps() == b.edge_steps() &&
@@ -79,7 +99,7 @@ bool SameView(const DroneView& a, const DroneView& b) {
          a.cost() == b.cost() && a.uncontrolled() == b.uncontrolled() && a.x() == b.x() &&
          a.y() == b.y() && a.drp_wait() == b.drp_wait() && a.drp_distance() == b.drp_distance() &&
          a.drp_done() == b.drp_done() && a.drp_start() == b.drp_start() &&
-         a.drp_target() == b.drp_target() && a.order() == b.order();
+         a.drp_target() == b.drp_target() && a.order() == b.order() && SameDrpPlace(a, b);
 }
 
 bool IsPredicted(const DroneView& b, const DroneView& a) {
@@ -88,7 +108,7 @@ bool IsPredicted(const DroneView& b, const DroneView& a) {
       a.goal() != b.goal() || a.uncontrolled() != b.uncontrolled() || a.x() != b.x() ||
       a.y() != b.y() || a.drp_wait() != b.drp_wait() || a.drp_distance() != b.drp_distance() ||
       a.drp_done() != b.drp_done() || a.drp_start() != b.drp_start() ||
-      a.drp_target() != b.drp_target() || a.order() != b.order()) {
+      a.drp_target() != b.drp_target() || a.order() != b.order() || !SameDrpPlace(a, b)) {
     return false;
   }
   if (b.status() != STATUS_ACTIVE) {

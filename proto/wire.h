@@ -12,7 +12,7 @@
 namespace skylane::wire {
 
 constexpr uint32_t kProtocolMajor = PROTOCOL_MAJOR;
-constexpr uint32_t kProtocolMinor = 4;
+constexpr uint32_t kProtocolMinor = 5;
 
 DroneView ToWire(const DroneState& state, DroneId id);
 // The same into an existing view (cleared first), without a temporary message.

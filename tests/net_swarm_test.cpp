@@ -506,7 +506,7 @@ TEST(SwarmNet, ALostDeltaIsResynchronisedAtOnce) {
   nettest::TestServer server(nettest::Config({nettest::Room("r", 2, 3000, 60)}));
   client::Client c(Options("raw"));
   c.Connect("127.0.0.1", server.port());
-  EXPECT_EQ(c.welcome().protocol_minor(), 4u);
+  EXPECT_GE(c.welcome().protocol_minor(), 4u);  // swarm frames are minor 4
   c.Join("r");
   wire::Envelope claim;
   claim.mutable_claim_drones()->set_count(2);

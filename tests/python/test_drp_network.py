@@ -2,7 +2,10 @@
 """skylane.drp.make(..., server="host:port") flies a DRP room of a real skylane-server on
 loopback: recorded golden-1 episodes (both collision modes) replayed through the networked env
 return exactly what the in-process drop-in returns (obs, rewards, dones, info, positions,
-get_pos_list, available actions, the log), and a bad DRP room is refused on the wire.
+get_pos_list, available actions, the log), and a bad DRP room is refused on the wire. So do the
+reference's recordings of the cases A-E (tests/data/drp/reference-cases), among them a 5-unit move
+that rounding lands on a node (B-D), which the wire reports from the reference's one-hot position
+(protocol minor 5).
 $SKYLANE_SERVER is the server binary; run with /usr/bin/python3."""
 
 import gzip
@@ -10,6 +13,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -21,6 +25,7 @@ SOURCE = os.environ.get("SKYLANE_SOURCE_DIR", os.path.join(os.path.dirname(__fil
 SERVER = os.environ.get("SKYLANE_SERVER", "build/bin/skylane-server")
 GOLDEN = os.path.join(SOURCE, "tests", "data", "drp", "golden-1.jsonl.gz")
 MAPS = os.path.join(SOURCE, "maps", "drp")
+CASES = os.path.join(SOURCE, "tests", "data", "drp", "reference-cases")
 EPISODES = 12  # of golden-1, bounded: a few hundred steps over loopback
 
 
@@ -76,26 +81,59 @@ class DrpRoomTest(unittest.TestCase):
             self.assertEqual(a, b, where)
             self.assertEqual(type(a), type(b), where)
 
+    def replay(self, k, e, local, remote):
+        where = f"episode {k} ({e['map']}, {e['collision']})"
+        self.same(local.reset(), remote.reset(), f"{where} reset")
+        self.same(local.get_pos_list(), remote.get_pos_list(), f"{where} reset pos_list")
+        for t, s in enumerate(e["steps"], start=1):
+            for i in range(local.agent_num):
+                self.same(local.get_avail_agent_actions(i, local.n_actions),
+                          remote.get_avail_agent_actions(i, remote.n_actions),
+                          f"{where} step {t} avail {i}")
+            self.same(local.step(s["actions"]), remote.step(s["actions"]), f"{where} step {t}")
+            self.same(local.get_pos_list(), remote.get_pos_list(), f"{where} step {t} pos")
+            self.same(local.obs, remote.obs, f"{where} step {t} env.obs")
+            self.same(local.current_start, remote.current_start, f"{where} step {t} start")
+            self.same(local.current_goal, remote.current_goal, f"{where} step {t} goal")
+        self.same(local.get_log(1), remote.get_log(1), f"{where} log")
+
     def test_recorded_episodes_equal_in_process(self):
         modes = set()
         for k, e in enumerate(recorded(EPISODES), start=1):
-            where = f"episode {k} ({e['map']}, {e['collision']})"
             modes.add(e["collision"])
             local, remote = self.pair(e)
-            self.same(local.reset(), remote.reset(), f"{where} reset")
-            self.same(local.get_pos_list(), remote.get_pos_list(), f"{where} reset pos_list")
-            for t, s in enumerate(e["steps"], start=1):
-                for i in range(local.agent_num):
-                    self.same(local.get_avail_agent_actions(i, local.n_actions),
-                              remote.get_avail_agent_actions(i, remote.n_actions),
-                              f"{where} step {t} avail {i}")
-                self.same(local.step(s["actions"]), remote.step(s["actions"]),
-                          f"{where} step {t}")
-                self.same(local.get_pos_list(), remote.get_pos_list(), f"{where} step {t} pos")
-                self.same(local.obs, remote.obs, f"{where} step {t} env.obs")
-                self.same(local.current_goal, remote.current_goal, f"{where} step {t}")
-            self.same(local.get_log(1), remote.get_log(1), f"{where} log")
+            self.replay(k, e, local, remote)
         self.assertEqual(modes, {"terminated", "bounceback"})
+
+    def test_reference_cases_equal_in_process(self):
+        """The recordings of the cases A-E on their small maps (a second server whose maps
+        folder's drp/ is the cases' folder): the landed drone of B-D included."""
+        with tempfile.TemporaryDirectory() as maps:
+            os.symlink(CASES, os.path.join(maps, "drp"))
+            server = subprocess.Popen([SERVER, "--port", "0", "--log-level", "warn",
+                                       "--maps-dir", maps], stdout=subprocess.PIPE, text=True)
+            try:
+                line = server.stdout.readline()
+                self.assertIn("listening on", line)
+                address = "127.0.0.1:" + line.strip().rsplit(":", 1)[1]
+                for case in "abcde":
+                    with gzip.open(os.path.join(CASES, f"case-{case}.jsonl.gz"), "rt") as f:
+                        episodes = [json.loads(x) for x in f if x.strip()]
+                    self.assertTrue(episodes, case)
+                    for k, e in enumerate(episodes, start=1):
+                        kwargs = {"start_ori_array": e["starts"], "goal_array": e["goals"],
+                                  "collision": e["collision"], "time_limit": e["time_limit"]}
+                        env_id = f"drp_env:drp-{e['drones']}agent_{e['map']}-v2"
+                        local = skylane.drp.make(env_id, maps_dir=CASES, **kwargs)
+                        remote = skylane.drp.make(env_id, server=address, **kwargs)
+                        try:
+                            self.replay(f"{case}{k}", e, local, remote)
+                        finally:
+                            remote.close()
+            finally:
+                server.terminate()
+                self.assertEqual(server.wait(timeout=10), 0)
+                server.stdout.close()
 
     def test_room_goes_on_with_the_next_episode(self):
         e = recorded(1)[0]

@@ -145,7 +145,7 @@ class SwarmNetworkTest(unittest.TestCase):
                     return getattr(env, kind)
 
         send(hello=pb.Hello(protocol_major=1, protocol_minor=4, client_name="py-raw"))
-        self.assertEqual(until("welcome").protocol_minor, 4)
+        self.assertGreaterEqual(until("welcome").protocol_minor, 4)
         send(create_room=pb.CreateRoom(config=pb.RoomConfig(
             name="gap%d" % next(_rooms), map="aoba18", num_drones=3, seed=2, max_steps=80,
             on_collision=pb.COLLISION_REMOVE_DRONES)))

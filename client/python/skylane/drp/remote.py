@@ -1,5 +1,6 @@
 """RemoteDrpEnv: the drop-in's interface flying a DRP room of a skylane-server (protocol 1.2; with a
-server of 1.4 one SwarmObservation per step instead of an Observation per drone).
+server of 1.4 one SwarmObservation per step instead of an Observation per drone; from 1.5 the
+places and current_goal come from the reference's one-hot position, as in process).
 
 skylane.drp.make(id, server="host:port", room=NAME, ...) creates the room (rules drp, the map,
 the drones, the collision mode, the time limit, the fixed starts and goals; empty arrays let the
@@ -70,12 +71,13 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
         self._conn = self._client.Connection(host, port, timeout)
         hello = pb.Envelope()
         hello.hello.protocol_major = pb.PROTOCOL_MAJOR
-        hello.hello.protocol_minor = 4
+        hello.hello.protocol_minor = 5
         hello.hello.client_name = "skylane.drp"
         hello.hello.role = pb.ROLE_DRONE
         self._conn.send(hello)
         welcome = self._await("welcome").welcome
         self._swarm = self._swarm and welcome.protocol_minor >= 4
+        self._hot = welcome.protocol_minor >= 5  # the one-hot position on the wire
         env = pb.Envelope()
         c = env.create_room.config
         c.name = self.room
@@ -264,6 +266,8 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
         goal = self.goal_array[agent_id]
         if v.status == self._pb.STATUS_ARRIVED or [v.x, v.y] == self.pos[goal]:
             avail = [goal]
+        elif v.kind == self._pb.ON_EDGE and self._hot:  # its current_goal, None: nothing
+            avail = [] if v.drp_current_goal < 0 else [int(v.drp_current_goal)]
         elif v.kind == self._pb.ON_EDGE:
             avail = [v.drp_target]
         else:
@@ -276,7 +280,9 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
         return self.obs
 
     def get_pos_list(self):
-        out = []
+        if self._hot:
+            return [self._place(v) for v in self._views]
+        out = []  # a server of minor < 5: the place from the drone's kind (cases B-D differ)
         for i, v in enumerate(self._views):
             if v.kind == self._pb.AT_NODE:
                 out.append({"type": "n", "pos": v.node})
@@ -289,6 +295,18 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
             out.append({"type": "e", "pos": (min(s, g), max(s, g)), "current_goal": g,
                         "current_start": s, "obs": half})
         return out
+
+    def _place(self, v):
+        """get_pos_list's entry from the reference's one-hot position (minor 5)."""
+        nodes = [int(n) for n in v.drp_hot_nodes]
+        if len(nodes) == 1:
+            return {"type": "n", "pos": nodes[0]}
+        half = np.zeros(self.n_nodes)
+        for n, value in zip(nodes, v.drp_hot_values):
+            half[n] = value
+        return {"type": "e", "pos": tuple(nodes),
+                "current_goal": None if v.drp_current_goal < 0 else int(v.drp_current_goal),
+                "current_start": int(v.drp_start), "obs": half}
 
     def get_log(self, epi):
         return self.log[epi]
@@ -311,6 +329,9 @@ class RemoteDrpEnv:  # pylint: disable=too-many-instance-attributes
 
     @property
     def current_goal(self):
+        if self._hot:
+            return [None if v.drp_current_goal < 0 else int(v.drp_current_goal)
+                    for v in self._views]
         return [None if v.drp_target < 0 else v.drp_target for v in self._views]
 
     @property
