@@ -1,8 +1,8 @@
 # skylane-learner (MARL-SA training and baselines) and skylane-learner-bench (update timing).
 add_executable(skylane-learner main.cpp learner_options.cpp optimal_cache.cpp progress_log.cpp
                                recording_environment.cpp lifelong_baseline.cpp
-                               lifelong_learner.cpp lifelong_shield.cpp)
-target_link_libraries(skylane-learner PRIVATE skylane_maps skylane_solver skylane_train skylane_lifelong CLI11::CLI11 spdlog::spdlog
+                               lifelong_learner.cpp lifelong_shield.cpp drp_learner.cpp)
+target_link_libraries(skylane-learner PRIVATE skylane_maps skylane_solver skylane_train skylane_lifelong skylane_drp CLI11::CLI11 spdlog::spdlog
                                               nlohmann_json::nlohmann_json skylane_replay)
 target_compile_definitions(skylane-learner PRIVATE SKYLANE_VERSION="${PROJECT_VERSION}")
 if(TARGET skylane_client)

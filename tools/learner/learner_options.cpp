@@ -26,6 +26,12 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   double lr = 1e-3;
 
   app.add_option("--map", o.map, "Map file, or a shipped map name (near-grid9, aoba18, ...)");
+  std::string rules = "skylane";
+  app.add_option("--rules", rules,
+                 "skylane (default) or drp: the DRP environment's rules, --map a maps/drp folder "
+                 "(map_3x3, map_aoba01, map_shibuya, ...) or a map_NAME/ path, --local only "
+                 "(docs/DRP.md, \"MARL-SA under DRP rules\")")
+      ->check(CLI::IsMember({"skylane", "drp"}));
   app.add_option("--drones", tc.drones, "Drones per episode (paper: 3)")
       ->check(CLI::PositiveNumber);
   app.add_option("--rounds", tc.rounds, "MARL-SA rounds (paper: 3)")->check(CLI::PositiveNumber);
@@ -274,8 +280,12 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   if (per_decision) tc.discount_per_step = false;
   if (no_hint) tc.search_hint = false;
   tc.dqn.skip_in_q = skip_in_q;
-  // --paper keeps the rule its published runs used (the improved rule) unless one is named.
-  if (o.paper && app.count("--search-rule") == 0) search_rule = "improved";
+  // --paper keeps the rule its published runs used (the improved rule) unless one is named; so
+  // does --rules drp (the rule of skylane-drp score --policy search).
+  o.rules = ParseRuleSet(rules);
+  if ((o.paper || o.rules == RuleSetKind::kDrp) && app.count("--search-rule") == 0) {
+    search_rule = "improved";
+  }
   tc.search.rule = ParseSearchRule(search_rule);
   tc.dqn.adam.learning_rate = lr;
   if (!hidden.empty()) tc.dqn.hidden = hidden;

@@ -13,6 +13,8 @@ namespace skylane::learner {
 struct LearnerOptions {
   TrainerConfig trainer;  // LearnerDefaults(), the flags, then --paper if given
   std::string map = "near-grid9";
+  // --rules drp: MARL-SA under the DRP environment's rules on a maps/drp folder (drp_learner.h).
+  RuleSetKind rules = RuleSetKind::kSkylane;
   std::string out_dir = "learner-out";
   std::vector<std::string> methods;  // validated names, in the order given
   int eval_episodes = 1000;

@@ -24,6 +24,7 @@
 #include "common/solver/optimum_comparison.h"
 #include "common/train/local_environment.h"
 #include "common/train/trainer.h"
+#include "drp_learner.h"
 #include "learner_options.h"
 #include "lifelong_baseline.h"
 #include "lifelong_learner.h"
@@ -376,6 +377,7 @@ int Main(int argc, char** argv) {
   const std::optional<LearnerOptions> parsed = ParseLearnerOptions(argc, argv, &exit_code);
   if (!parsed) return exit_code;
   const LearnerOptions& o = *parsed;
+  if (o.rules == RuleSetKind::kDrp) return RunDrpLearner(o);  // drp_learner.h
   RunContext run;
   run.options = &o;
   run.trainer = o.trainer;
