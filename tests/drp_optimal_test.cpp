@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -11,9 +12,11 @@
 #include <utility>
 
 #include "common/drp/drp_episode.h"
+#include "common/drp/drp_group_search.h"
 #include "common/drp/drp_map.h"
 #include "common/drp/drp_planner.h"
 #include "common/drp/drp_space_time.h"
+#include "common/drp/drp_subset_bound.h"
 
 namespace skylane {
 namespace {
@@ -172,7 +175,9 @@ TEST(DrpOptimal, MatchesTheExhaustiveSearchWhenSomeDroneCannotArriveInTime) {
       const DrpOptimalResult r = SolveDrpOptimal(places, c.starts, c.goals, o);
       ASSERT_TRUE(r.proven);
       ASSERT_GE(brute, 0);
-      EXPECT_EQ(r.lower_bound, brute) << "limit " << limit << " starts " << c.starts[0];
+      EXPECT_EQ(r.lower_bound, brute)
+          << "limit " << limit << " starts " << c.starts[0] << " " << c.starts[1] << " goals "
+          << c.goals[0] << " " << c.goals[1] << " n " << c.starts.size();
       EXPECT_EQ(Fly(graph, c.starts, c.goals, limit, r.plan), brute);
       EXPECT_LE(DrpPairwiseBound(places, c.starts, c.goals, o), brute);
     }
@@ -320,6 +325,213 @@ TEST(DrpOptimal, ProvesTheSmallChallengeProblems) {
     ++problems;
   }
   EXPECT_EQ(problems, 10);
+}
+
+// The group search's tracks as a plan (the actions to the last arrival, or to the limit).
+DrpPlan PlanOf(const DrpPlaces& places, const std::vector<DrpTrack>& tracks, int limit) {
+  DrpPlan plan;
+  int last = 0;
+  for (const DrpTrack& t : tracks) {
+    plan.arrival.push_back(t.arrival);
+    plan.cost += t.arrival > 0 ? t.arrival : limit;
+    last = std::max(last, t.arrival > 0 ? t.arrival : limit);
+  }
+  plan.actions = DrpActions(places, tracks, last);
+  return plan;
+}
+
+TEST(DrpGroupSearch, MatchesTheExhaustiveSearchOnTinyProblems) {
+  const auto graph = Plus();
+  const DrpFlights flights(graph, 5.0);
+  const DrpPlaces places(flights);
+  const DrpGroupSearch search(places);
+  const std::vector<Case> cases = {
+      {{1, 2}, {2, 1}},       {{1, 3}, {3, 1}},
+      {{1, 2}, {0, 4}},       {{5, 2}, {2, 5}},
+      {{1, 2, 3}, {2, 3, 1}}, {{1, 2, 3}, {2, 1, 0}},
+      {{5, 3, 4}, {2, 4, 3}}, {{1, 2, 3, 4}, {2, 1, 4, 3}},
+  };
+  int capped = 0, stopped = 0;
+  for (int limit : {5, 7, 9, 14}) {
+    for (const Case& c : cases) {
+      if (c.starts.size() == 4 && limit != 9) continue;  // the exhaustive search is slow there
+      const int brute = BruteForce(graph, c.starts, c.goals, limit);
+      ASSERT_GE(brute, 0);
+      DrpGroupOptions o;
+      o.time_limit = limit;
+      const DrpGroupResult r = search.Solve(c.starts, c.goals, o);
+      ASSERT_TRUE(r.proven);
+      EXPECT_EQ(r.lower_bound, brute)
+          << "limit " << limit << " starts " << c.starts[0] << " " << c.starts[1] << " goals "
+          << c.goals[0] << " " << c.goals[1] << " n " << c.starts.size();
+      ASSERT_EQ(r.tracks.size(), c.starts.size());
+      const DrpPlan plan = PlanOf(places, r.tracks, limit);
+      EXPECT_EQ(plan.cost, brute);
+      EXPECT_EQ(Fly(graph, c.starts, c.goals, limit, plan), brute);
+      for (const DrpTrack& t : r.tracks) capped += t.arrival == 0 ? 1 : 0;
+      // Told a cost it can reach, it proves that nothing is cheaper, or finds the optimum.
+      o.upper_bound = brute + 1;
+      EXPECT_EQ(search.Solve(c.starts, c.goals, o).lower_bound, brute);
+      o.upper_bound = brute;
+      const DrpGroupResult none = search.Solve(c.starts, c.goals, o);
+      EXPECT_TRUE(none.proven);
+      EXPECT_TRUE(none.tracks.empty());
+      EXPECT_EQ(none.lower_bound, brute);
+      // Stopped early, it still bounds the optimum from below.
+      o.upper_bound = 0;
+      o.max_labels = 3;
+      const DrpGroupResult early = search.Solve(c.starts, c.goals, o);
+      EXPECT_LE(early.lower_bound, brute);
+      if (early.proven) {
+        EXPECT_EQ(early.lower_bound, brute);
+      }
+      stopped += early.proven ? 0 : 1;
+    }
+  }
+  EXPECT_GT(capped, 0);   // some cases have a drone that cannot arrive in time
+  EXPECT_GT(stopped, 0);  // and the label budget stops some searches
+}
+
+TEST(DrpGroupSearch, AgreesWithAnExhaustiveJointSearchOnPairsOfAChallengeProblem) {
+  // Problem 19 (map_aoba01, 8 drones): ten pairs, against the joint search over places.
+  std::ifstream in(kMaps + "/problems.json");
+  const auto j = nlohmann::json::parse(in);
+  const Map m = LoadDrpMapNamed(kMaps, "map_aoba01");
+  const DrpFlights flights(m.graph, 5.0);
+  const DrpPlaces places(flights);
+  const DrpGroupSearch search(places);
+  const auto& p = j["instances"][18];
+  ASSERT_EQ(p["id"], 19);
+  const auto starts = p["start"].get<std::vector<NodeId>>();
+  const auto goals = p["goal"].get<std::vector<NodeId>>();
+  int blocked = 0;
+  // The blocked pairs among drones 1, 3, 4 and 6 and four free ones.
+  for (auto [a, b] :
+       {std::pair{1, 3}, {1, 4}, {1, 6}, {3, 4}, {3, 6}, {4, 6}, {0, 1}, {0, 5}, {1, 2}, {2, 5}}) {
+    const DrpGroupResult r = search.Solve({starts[a], starts[b]}, {goals[a], goals[b]});
+    ASSERT_TRUE(r.proven);
+    EXPECT_EQ(r.lower_bound, ExhaustivePair(places, starts[a], starts[b], goals[a], goals[b], 100))
+        << "pair " << a << ", " << b;
+    blocked +=
+        r.lower_bound > flights.Steps(starts[a], goals[a]) + flights.Steps(starts[b], goals[b]) ? 1
+                                                                                                : 0;
+  }
+  EXPECT_GE(blocked, 5);
+}
+
+TEST(DrpGroupSearch, SolvesAFourDroneChallengeProblemNoWorseThanThePlanner) {
+  std::ifstream in(kMaps + "/problems.json");
+  const auto j = nlohmann::json::parse(in);
+  const Map m = LoadDrpMapNamed(kMaps, "map_aoba01");
+  const DrpFlights flights(m.graph, 5.0);
+  const DrpPlaces places(flights);
+  const DrpGroupSearch search(places);
+  const auto& p = j["instances"][10];
+  ASSERT_EQ(p["id"], 11);
+  const auto starts = p["start"].get<std::vector<NodeId>>();
+  const auto goals = p["goal"].get<std::vector<NodeId>>();
+  const DrpGroupResult r = search.Solve(starts, goals);
+  ASSERT_TRUE(r.proven);
+  const DrpPlan plan = PlanOf(places, r.tracks, 100);
+  EXPECT_EQ(Fly(m.graph, starts, goals, 100, plan), r.lower_bound);
+  const DrpPlan planner = PlanPrioritized(places, starts, goals);
+  EXPECT_LE(r.lower_bound, planner.cost);
+  DrpOptimalOptions o;
+  o.time_budget_seconds = 0;
+  o.max_nodes = 2000;
+  EXPECT_GE(r.lower_bound, SolveDrpOptimal(places, starts, goals, o).lower_bound);
+  EXPECT_GT(r.lower_bound, DrpLowerBound(flights, starts, goals) + 20);  // corridors cost waits
+}
+
+TEST(DrpFractionalPacking, TakesTheBestFractionalWeights) {
+  std::vector<double> w;
+  // Three pairs of a triangle: half of each (1.5), more than any one of them.
+  EXPECT_NEAR(DrpFractionalPacking(3, {{0, 1}, {1, 2}, {0, 2}}, {1, 1, 1}, &w), 1.5, 1e-9);
+  for (double x : w) EXPECT_NEAR(x, 0.5, 1e-9);
+  // Disjoint sets add up; a set overlapping both is worth less than the two.
+  EXPECT_NEAR(DrpFractionalPacking(4, {{0, 1}, {2, 3}, {1, 2}}, {3, 4, 5}, &w), 7, 1e-9);
+  // A triple against its pairs.
+  EXPECT_NEAR(DrpFractionalPacking(3, {{0, 1, 2}, {0, 1}, {1, 2}}, {10, 4, 4}, &w), 10, 1e-9);
+  EXPECT_NEAR(DrpFractionalPacking(3, {{0, 1, 2}, {0, 1}, {1, 2}}, {5, 4, 4}, &w), 5, 1e-9);
+  EXPECT_NEAR(DrpFractionalPacking(2, {}, {}, &w), 0, 1e-12);
+  // The weights returned are feasible: no drone covered more than once.
+  DrpFractionalPacking(5, {{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 0}, {0, 2, 4}}, {2, 3, 2, 3, 2, 4},
+                       &w);
+  std::vector<double> cover(5, 0);
+  const std::vector<std::vector<int>> sets = {{0, 1}, {1, 2}, {2, 3}, {3, 4}, {4, 0}, {0, 2, 4}};
+  for (size_t k = 0; k < sets.size(); ++k) {
+    EXPECT_GE(w[k], 0);
+    for (int i : sets[k]) cover[i] += w[k];
+  }
+  for (double c : cover) EXPECT_LE(c, 1.0);
+}
+
+TEST(DrpSubsetBound, NeverExceedsTheOptimumAndGrowsWithTheSubsets) {
+  const auto graph = Plus();
+  const DrpFlights flights(graph, 5.0);
+  const DrpPlaces places(flights);
+  const DrpGroupSearch search(places);
+  const std::vector<Case> cases = {{{1, 2, 3}, {2, 3, 1}},       {{1, 2, 3}, {2, 1, 0}},
+                                   {{5, 3, 4}, {2, 4, 3}},       {{1, 2, 3, 4}, {2, 1, 4, 3}},
+                                   {{5, 2, 3, 4}, {2, 5, 4, 3}}, {{1, 2, 3, 4}, {3, 4, 1, 2}}};
+  int tighter = 0;
+  for (int limit : {7, 9}) {
+    for (const Case& c : cases) {
+      const int n = static_cast<int>(c.starts.size());
+      const int brute = BruteForce(graph, c.starts, c.goals, limit);
+      ASSERT_GE(brute, 0);
+      int previous = 0;
+      for (int group = 2; group <= n; ++group) {
+        DrpSubsetBoundOptions o;
+        o.time_limit = limit;
+        o.max_group = group;
+        const DrpSubsetBound b = ComputeDrpSubsetBound(search, c.starts, c.goals, o);
+        EXPECT_LE(b.bound, brute) << "limit " << limit << " group " << group;
+        EXPECT_GE(b.bound, previous);
+        if (group == 2) {
+          DrpOptimalOptions po;
+          po.time_limit = limit;
+          po.time_budget_seconds = 0;
+          po.max_nodes = 200000;
+          EXPECT_GE(b.bound, DrpPairwiseBound(places, c.starts, c.goals, po));
+        }
+        if (group == n) {
+          EXPECT_EQ(b.bound, brute);  // the whole problem is one of the subsets
+        }
+        tighter += group > 2 && b.bound > previous ? 1 : 0;
+        previous = b.bound;
+      }
+    }
+  }
+  EXPECT_GT(tighter, 0);  // triples or quadruples see more than the pairs
+}
+
+TEST(DrpProof, ProvesTheOptimumOfTinyProblemsWithOrWithoutAnIncumbent) {
+  const auto graph = Plus();
+  const DrpFlights flights(graph, 5.0);
+  const DrpPlaces places(flights);
+  const std::vector<Case> cases = {{{1, 2, 3}, {2, 3, 1}},
+                                   {{1, 2, 3}, {2, 1, 0}},
+                                   {{5, 3, 4}, {2, 4, 3}},
+                                   {{1, 2, 3, 4}, {2, 1, 4, 3}}};
+  for (int limit : {7, 9}) {
+    for (const Case& c : cases) {
+      const int brute = BruteForce(graph, c.starts, c.goals, limit);
+      DrpPlannerOptions po;
+      po.time_limit = limit;
+      const DrpPlan planner = PlanPrioritized(places, c.starts, c.goals, po);
+      DrpProofOptions o;
+      o.time_limit = limit;
+      for (const DrpPlan& incumbent : {planner, DrpPlan{}}) {
+        const DrpProof proof = ProveDrpPlan(places, c.starts, c.goals, incumbent, o);
+        EXPECT_TRUE(proof.proven);
+        EXPECT_EQ(proof.lower_bound, brute) << "limit " << limit << " starts " << c.starts[0];
+        ASSERT_FALSE(proof.plan.actions.empty());
+        EXPECT_EQ(proof.plan.cost, brute);
+        EXPECT_EQ(Fly(graph, c.starts, c.goals, limit, proof.plan), brute);
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <limits>
 #include <memory>
 #include <queue>
@@ -10,10 +9,11 @@
 #include <string>
 #include <tuple>
 
+#include "common/core/cpu_clock.h"
+#include "common/drp/drp_group_search.h"
+
 namespace skylane {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 // A constraint: drone `drone` may not be at `place` (with `near`: at any place closer than the
 // collision distance to it) after any step of step..last; chained to its parent's.
@@ -85,7 +85,7 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
       throw std::invalid_argument("drone " + std::to_string(i) + ": start or goal is not a node");
     }
   }
-  const auto t0 = Clock::now();
+  const double cpu0 = ThreadCpuMs();
   const int horizon = options.time_limit;
   DrpOptimalResult result;
   DrpOccupancy hard(places, horizon), soft(places, horizon);
@@ -149,10 +149,9 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
       result.proven = true;
       break;
     }
-    const bool out_of_time =
-        (options.time_budget_seconds > 0 &&
-         std::chrono::duration<double>(Clock::now() - t0).count() > options.time_budget_seconds) ||
-        result.nodes >= options.max_nodes;
+    const bool out_of_time = (options.time_budget_seconds > 0 &&
+                              ThreadCpuMs() - cpu0 > 1e3 * options.time_budget_seconds) ||
+                             result.nodes >= options.max_nodes;
     if (out_of_time) break;
     open.pop();
     ++result.nodes;
@@ -240,7 +239,7 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
     result.proven = true;  // every branch is infeasible: no collision-free episode
     result.lower_bound = std::numeric_limits<int>::max();
   }
-  result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  result.seconds = 1e-3 * (ThreadCpuMs() - cpu0);
   return result;
 }
 
@@ -280,6 +279,82 @@ int DrpPairwiseBound(const DrpPlaces& places, const std::vector<NodeId>& starts,
   int sum = 0;
   for (int i = 0; i < n; ++i) sum += alone[i];
   return sum + best.back();
+}
+
+DrpProof ProveDrpPlan(const DrpPlaces& places, const std::vector<NodeId>& starts,
+                      const std::vector<NodeId>& goals, const DrpPlan& incumbent,
+                      const DrpProofOptions& options) {
+  const double cpu0 = ThreadCpuMs();
+  auto left = [&] { return options.cpu_seconds - 1e-3 * (ThreadCpuMs() - cpu0); };
+  const int n = static_cast<int>(starts.size());
+  const int horizon = options.time_limit;
+  DrpProof proof;
+  proof.plan = incumbent;
+  const int upper = incumbent.actions.empty() ? 0 : incumbent.cost;
+  auto take = [&](int bound, const char* method) {
+    if (bound > proof.lower_bound) {
+      proof.lower_bound = bound;
+      proof.method = method;
+    }
+    if (upper > 0 && proof.lower_bound >= upper) {
+      proof.lower_bound = upper;
+      proof.proven = true;
+    }
+  };
+  take(DrpLowerBound(places.flights(), starts, goals), "");
+  if (proof.proven || n == 0) return proof;
+  const DrpGroupSearch search(places);
+  if (n <= DrpGroupSearch::kMaxDrones) {
+    DrpGroupOptions o;
+    o.time_limit = horizon;
+    o.max_labels = options.group_labels;
+    o.cpu_seconds = std::max(1e-3, left());
+    o.upper_bound = upper;
+    const DrpGroupResult r = search.Solve(starts, goals, o);
+    if (r.proven && !r.tracks.empty()) {  // cheaper than the incumbent: an optimal plan
+      DrpPlan& plan = proof.plan;
+      plan = DrpPlan{};
+      plan.complete = true;
+      int last = 0;
+      for (const DrpTrack& t : r.tracks) {
+        plan.arrival.push_back(t.arrival);
+        plan.cost += t.arrival > 0 ? t.arrival : horizon;
+        plan.complete = plan.complete && t.arrival > 0;
+        last = std::max(last, t.arrival > 0 ? t.arrival : horizon);
+      }
+      plan.actions = DrpActions(places, r.tracks, last);
+      proof.lower_bound = r.lower_bound;
+      proof.proven = true;
+      proof.method = "group";
+      return proof;
+    }
+    take(r.lower_bound, "group");
+    if (r.proven) proof.proven = true;  // nothing cheaper than the incumbent
+    if (proof.proven || left() <= 0) return proof;
+  }
+  if (n >= 3) {
+    DrpSubsetBoundOptions o = options.subsets;
+    o.time_limit = horizon;
+    o.cpu_seconds = std::max(1e-3, left());
+    take(ComputeDrpSubsetBound(search, starts, goals, o).bound, "subsets");
+    if (proof.proven || left() <= 0) return proof;
+  }
+  DrpOptimalOptions o;
+  o.time_limit = horizon;
+  o.time_budget_seconds = std::max(1e-3, left());
+  o.max_nodes = options.cbs_nodes;
+  o.incumbent = upper;
+  const DrpOptimalResult r = SolveDrpOptimal(places, starts, goals, o);
+  if (r.proven && !r.plan.actions.empty() && (upper == 0 || r.plan.cost < upper)) {
+    proof.plan = r.plan;
+    proof.lower_bound = r.lower_bound;
+    proof.proven = true;
+    proof.method = "cbs";
+    return proof;
+  }
+  take(r.lower_bound, "cbs");
+  if (r.proven) proof.proven = true;
+  return proof;
 }
 
 }  // namespace skylane

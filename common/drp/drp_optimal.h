@@ -2,18 +2,21 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "common/core/types.h"
 #include "common/drp/drp_planner.h"
 #include "common/drp/drp_space_time.h"
+#include "common/drp/drp_subset_bound.h"
 
 namespace skylane {
 
 struct DrpOptimalOptions {
   int time_limit = DrpConfig{}.time_limit;  // the episode's step limit
-  double time_budget_seconds = 10;  // > 0: give up (with a proven lower bound) after this long
-  int64_t max_nodes = 2'000'000;    // and after this many constraint-tree nodes
+  // > 0: give up (with a proven lower bound) after this much CPU time of the calling thread
+  double time_budget_seconds = 10;
+  int64_t max_nodes = 2'000'000;  // and after this many constraint-tree nodes
   // A known collision-free cost (e.g. the planner's): the search stops as soon as its lower bound
   // reaches it, which proves that cost optimal. 0: none.
   int incumbent = 0;
@@ -50,5 +53,32 @@ DrpOptimalResult SolveDrpOptimal(const DrpPlaces& places, const std::vector<Node
 // search's bound when a few pairs block each other badly.
 int DrpPairwiseBound(const DrpPlaces& places, const std::vector<NodeId>& starts,
                      const std::vector<NodeId>& goals, const DrpOptimalOptions& pair_options);
+
+struct DrpProofOptions {
+  int time_limit = DrpConfig{}.time_limit;  // the episode's step limit
+  double cpu_seconds = 10;  // the whole proof's budget: CPU time of the calling thread
+  // Problems of at most 4 drones: the joint search over all of them, stopped after this many
+  // labels (or the budget).
+  int64_t group_labels = 6'000'000;
+  // The subsets' bound (pairs, triples, then quadruples while the budget lasts).
+  DrpSubsetBoundOptions subsets = {.max_group = 4, .max_labels = 1'000'000, .max_quadruples = 80};
+  int64_t cbs_nodes = 2'000'000;  // then conflict-based search with the rest of the budget
+};
+
+struct DrpProof {
+  bool proven = false;  // plan is optimal; lower_bound is its cost
+  int lower_bound = 0;  // a proven lower bound on the optimum
+  DrpPlan plan;         // the best plan known: the incumbent, or a cheaper one the search found
+  std::string method;   // what gave the bound: "group", "subsets", "cbs" or "" (none better)
+};
+
+// Proves the incumbent plan (e.g. the planner's) optimal or bounds the optimum from below, with
+// every method of this file in turn until the incumbent's cost is reached or the budget is spent:
+// at most 4 drones, the exact joint search (DrpGroupSearch, told the incumbent's cost: it finds a
+// cheaper plan or proves there is none); then the subsets' bound (ComputeDrpSubsetBound); then
+// conflict-based search (SolveDrpOptimal). The bound is the largest of theirs.
+DrpProof ProveDrpPlan(const DrpPlaces& places, const std::vector<NodeId>& starts,
+                      const std::vector<NodeId>& goals, const DrpPlan& incumbent,
+                      const DrpProofOptions& options = {});
 
 }  // namespace skylane

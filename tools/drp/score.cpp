@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -18,9 +19,11 @@
 #include "common/drp/drp_rules.h"
 #include "common/drp/drp_space_time.h"
 #include "common/drp/world_factory.h"
+#include "common/learn/dqn_weights.h"
 #include "common/paths/shortest_paths.h"
 #include "common/policy/policy.h"
 #include "common/policy/search_policy.h"
+#include "common/train/drp_dqn_policy.h"
 #include "recording.h"
 
 namespace skylane::drp {
@@ -79,23 +82,14 @@ class OptimalPolicy : public JointPolicy {
     if (planned_ && world.task() == planned_task_) return;
     const auto& starts = world.task().starts;
     const auto& goals = world.task().goals;
-    plan_ = PlanPrioritized(*places_, starts, goals, planner_);
-    DrpOptimalOptions o;
+    DrpProofOptions o;
     o.time_limit = planner_.time_limit;
-    o.time_budget_seconds = budget_;
-    o.incumbent = plan_.actions.empty() ? 0 : plan_.cost;
-    const DrpOptimalResult r = SolveDrpOptimal(*places_, starts, goals, o);
-    bound = r.lower_bound;
-    proven = r.proven;
-    if (!proven) {  // the pairs' bound may be tighter than the whole search's
-      DrpOptimalOptions pairs = o;
-      pairs.time_budget_seconds = budget_ / 20;
-      pairs.max_nodes = 50000;
-      bound = std::max(bound, DrpPairwiseBound(*places_, starts, goals, pairs));
-      proven = o.incumbent > 0 && bound >= o.incumbent;
-      if (proven) bound = o.incumbent;
-    }
-    if (r.proven && !r.plan.actions.empty()) plan_ = r.plan;
+    o.cpu_seconds = budget_;
+    const DrpProof proof = ProveDrpPlan(*places_, starts, goals,
+                                        PlanPrioritized(*places_, starts, goals, planner_), o);
+    bound = proof.lower_bound;
+    proven = proof.proven;
+    plan_ = proof.plan;
     planned_ = true;
     planned_task_ = world.task();
     if (plan_.actions.empty()) throw std::runtime_error("optimal: no collision-free plan found");
@@ -138,6 +132,49 @@ class SearchJoint : public JointPolicy {
  private:
   std::unique_ptr<SearchPolicy> policy_;
 };
+
+// The deployed MARL-SA team under DRP rules: every drone flies the same network (trained with
+// skylane-learner --rules drp) greedily from its own observation, its τ read from the world.
+class DqnJoint : public JointPolicy {
+ public:
+  DqnJoint(std::string bytes, std::string what, std::shared_ptr<const ShortestPaths> paths)
+      : bytes_(std::move(bytes)), what_(std::move(what)), paths_(std::move(paths)) {}
+  void Begin(const World& world) override {
+    if (bound_ == &world && static_cast<int>(team_.size()) == world.NumDrones()) return;
+    team_.clear();
+    for (int i = 0; i < world.NumDrones(); ++i) {
+      team_.push_back(MakeDrpDqnPolicy(bytes_, paths_, &world, what_));
+    }
+    bound_ = &world;
+  }
+  void Act(const World& world, std::vector<NodeId>* actions) override {
+    for (int i = 0; i < world.NumDrones(); ++i) {
+      (*actions)[i] =
+          world.drones()[i].Active() ? team_[i]->Act(Observe(world, i)) : world.task().goals[i];
+    }
+  }
+
+ private:
+  std::string bytes_, what_;
+  std::shared_ptr<const ShortestPaths> paths_;
+  std::vector<std::unique_ptr<DqnPolicy>> team_;
+  const World* bound_ = nullptr;
+};
+
+// The weights file a problem flies with: --weights itself, or from a folder MAP-DRONESd.weights,
+// else MAP.weights.
+std::string WeightsPathFor(const std::string& weights, const Problem& p) {
+  namespace fs = std::filesystem;
+  if (weights.empty()) throw std::runtime_error("--policy dqn needs --weights FILE or DIR");
+  if (!fs::is_directory(weights)) return weights;
+  const fs::path dir(weights);
+  const fs::path exact = dir / (p.map + "-" + std::to_string(p.starts.size()) + "d.weights");
+  if (fs::exists(exact)) return exact.string();
+  const fs::path per_map = dir / (p.map + ".weights");
+  if (fs::exists(per_map)) return per_map.string();
+  throw std::runtime_error("--weights " + weights + ": problem " + std::to_string(p.id) +
+                           " needs " + exact.string() + " or " + per_map.string());
+}
 
 // Uniformly random available actions (the reference's random baseline).
 class RandomJoint : public JointPolicy {
@@ -234,9 +271,12 @@ Score RunScore(const std::vector<Problem>& problems, const ScoreOptions& options
       policy = std::make_unique<SearchJoint>(m.paths);
     } else if (options.policy == "random") {
       policy = std::make_unique<RandomJoint>(seeds.Next());
+    } else if (options.policy == "dqn") {
+      const std::string path = WeightsPathFor(options.weights, p);
+      policy = std::make_unique<DqnJoint>(ReadWeightsFile(path), path, m.paths);
     } else {
       throw std::runtime_error("unknown policy '" + options.policy +
-                               "' (expected planner, optimal, search or random)");
+                               "' (expected planner, optimal, search, random or dqn)");
     }
     WorldConfig config;
     config.rules = RuleSetKind::kDrp;
