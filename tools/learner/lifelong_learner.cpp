@@ -293,7 +293,11 @@ nlohmann::json TrainLifelongMarlSa(std::shared_ptr<const ShortestPaths> paths,
   if (o.drones < 1 || o.rounds < 1 || o.episodes_per_round < 1 || o.train_horizon < 1 ||
       o.horizon < 1) {
     throw std::invalid_argument(
-        "lifelong_learner: drones, rounds, episodes and horizons must be > 0");
+        "lifelong_learner: TrainLifelongMarlSa: drones, rounds, episodes per round, train "
+        "horizon and horizon must be > 0, got " +
+        std::to_string(o.drones) + ", " + std::to_string(o.rounds) + ", " +
+        std::to_string(o.episodes_per_round) + ", " + std::to_string(o.train_horizon) + ", " +
+        std::to_string(o.horizon));
   }
   if (o.team_share < 0 || o.team_share > 1) {
     throw std::invalid_argument("lifelong_learner: --team-share must be in [0, 1], got " +

@@ -55,7 +55,8 @@ struct LifelongLearnerOptions {
 // its metadata) and OUT/marl-sa.roundK.weights. Returns the summary (training per episode, and
 // per evaluation configuration: deliveries, deliveries_per_1000_steps, mean/p95 service steps,
 // collisions, longest stuck, the learned drones' deliveries, decisions, deviations from the fleet
-// rule and moves the shield refused). `log` gets progress lines.
+// rule and moves the shield refused). Progress goes to spdlog. Throws std::invalid_argument on a
+// bad option.
 nlohmann::json TrainLifelongMarlSa(std::shared_ptr<const ShortestPaths> paths,
                                    const LifelongLearnerOptions& options,
                                    const std::filesystem::path& out_dir);
