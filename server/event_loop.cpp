@@ -59,18 +59,32 @@ uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds bus
   }
 }
 
-uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll,
-                      unsigned threads) {
-  if (threads <= 1) return RunEventLoop(io, busy_poll);
-  std::atomic<uint64_t> escaped{0};
-  std::vector<std::thread> pool;
-  pool.reserve(threads - 1);
-  for (unsigned i = 1; i < threads; ++i) {
-    pool.emplace_back([&io, &escaped, busy_poll] { escaped += RunEventLoop(io, busy_poll); });
+IoPool::IoPool(unsigned threads) {
+  for (unsigned i = 0; i < std::max(1u, threads); ++i) {
+    contexts_.push_back(std::make_unique<boost::asio::io_context>(1));  // one thread runs each
   }
-  escaped += RunEventLoop(io, busy_poll);
-  for (auto& t : pool) t.join();
+}
+
+std::vector<boost::asio::io_context*> IoPool::contexts() const {
+  std::vector<boost::asio::io_context*> out;
+  for (const auto& c : contexts_) out.push_back(c.get());
+  return out;
+}
+
+uint64_t IoPool::Run(std::chrono::microseconds busy_poll) {
+  std::atomic<uint64_t> escaped{0};
+  std::vector<std::thread> threads;
+  for (std::size_t i = 1; i < contexts_.size(); ++i) {
+    threads.emplace_back(
+        [this, i, &escaped, busy_poll] { escaped += RunEventLoop(*contexts_[i], busy_poll); });
+  }
+  escaped += RunEventLoop(*contexts_[0], busy_poll);
+  for (auto& t : threads) t.join();
   return escaped.load();
+}
+
+void IoPool::Stop() {
+  for (auto& c : contexts_) c->stop();
 }
 
 unsigned IoThreads(uint32_t requested) {

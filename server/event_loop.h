@@ -4,7 +4,9 @@
 #include <boost/asio.hpp>
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace skylane::server {
 
@@ -16,10 +18,23 @@ namespace skylane::server {
 // on, so one bad request never stops the server (handlers catch their own failures first and
 // close just their connection). Returns how many exceptions escaped.
 uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll);
-// The same on `threads` threads (this one and threads - 1 more; each busy-polls when asked),
-// which rooms share: each room runs on its own strand. Returns the exceptions that escaped.
-uint64_t RunEventLoop(boost::asio::io_context& io, std::chrono::microseconds busy_poll,
-                      unsigned threads);
+
+// The server's I/O threads: one io_context per thread (each runs like the single loop: no handler
+// ever waits for, or wakes, another thread on its own). The first is the lobby's; the server
+// places its rooms on all of them in turn, and a session's socket follows it to its room's.
+class IoPool {
+ public:
+  explicit IoPool(unsigned threads);
+  boost::asio::io_context& main() { return *contexts_.front(); }
+  std::vector<boost::asio::io_context*> contexts() const;
+  // Runs each context on a thread of its own (the first on the calling thread) until every one
+  // has stopped or run out of work. Returns the exceptions that escaped.
+  uint64_t Run(std::chrono::microseconds busy_poll);
+  void Stop();  // stops every context
+
+ private:
+  std::vector<std::unique_ptr<boost::asio::io_context>> contexts_;
+};
 
 // The I/O threads for a requested count: 0 means the core count (at least 1).
 unsigned IoThreads(uint32_t requested);

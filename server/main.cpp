@@ -236,8 +236,9 @@ int main(int argc, char** argv) {
     }
 
     const unsigned threads = skylane::server::IoThreads(config.io_threads);
-    boost::asio::io_context io(static_cast<int>(threads));
-    skylane::server::Server server(io, config);
+    skylane::server::IoPool pool(threads);
+    boost::asio::io_context& io = pool.main();
+    skylane::server::Server server(io, config, pool.contexts());
     const uint16_t bound = server.Listen();
     std::cout << "skylane-server listening on " << config.host << ":" << bound << std::endl;
     if (server.http_port() != 0) {
@@ -260,7 +261,7 @@ int main(int argc, char** argv) {
             spdlog::warn("second signal ({}): exiting at once", name);
             forced = true;
             server.Shutdown(std::string(name) + " (second signal)");
-            io.stop();
+            pool.Stop();
             return;
           }
           if (sig == SIGTERM) {
@@ -278,7 +279,7 @@ int main(int argc, char** argv) {
     if (config.busy_poll_us > 0)
       spdlog::info("busy polling {} us after each event", config.busy_poll_us);
     spdlog::info("{} I/O thread(s)", threads);
-    skylane::server::RunEventLoop(io, std::chrono::microseconds(config.busy_poll_us), threads);
+    pool.Run(std::chrono::microseconds(config.busy_poll_us));
     spdlog::info("stopped");
     return forced ? 1 : 0;
   } catch (const std::exception& e) {

@@ -16,9 +16,12 @@ namespace skylane::server {
 
 namespace asio = boost::asio;
 
-Server::Server(asio::io_context& io, ServerConfig config)
+Server::Server(asio::io_context& io, ServerConfig config,
+               std::vector<asio::io_context*> room_contexts)
     : io_(io),
       lobby_(asio::make_strand(io)),
+      room_contexts_(room_contexts.empty() ? std::vector<asio::io_context*>{&io}
+                                           : std::move(room_contexts)),
       config_(std::move(config)),
       dispatcher_(*this),
       acceptor_(lobby_),
@@ -26,6 +29,9 @@ Server::Server(asio::io_context& io, ServerConfig config)
       sweep_timer_(lobby_),
       drain_(lobby_, *this),
       rooms_factory_(config_) {
+  for (asio::io_context* c : room_contexts_) {
+    if (c != &io_) keep_.push_back(asio::make_work_guard(*c));
+  }
   AddRoomObserver(&metrics_);
   AddRoomObserver(&drain_);
   if (config_.rooms.empty()) config_.rooms.push_back(DefaultRoom());
@@ -48,6 +54,7 @@ Server::Server(asio::io_context& io, ServerConfig config)
 }
 
 Server::~Server() {
+  keep_.clear();
   http_.reset();  // it watches the rooms
   metrics_http_.reset();
   *alive_ = false;
@@ -392,8 +399,12 @@ void Server::RequestRoom(RoomSpec spec, std::weak_ptr<Session> creator, RoomDone
 
 Room* Server::AddRoom(RoomSpec spec, const RoomFactory::LoadedMap& map, ParticipantId creator,
                       wire::ErrorCode& code, std::string& error) {
-  std::shared_ptr<Room> room = rooms_factory_.Make(io_, std::move(spec), map, creator, code, error);
+  // Rooms go to the I/O threads in turn (the first rooms of a config on different threads).
+  asio::io_context& context = *room_contexts_[next_context_ % room_contexts_.size()];
+  std::shared_ptr<Room> room =
+      rooms_factory_.Make(context, std::move(spec), map, creator, code, error);
   if (!room) return nullptr;
+  ++next_context_;
   for (RoomObserver* o : room_observers_) room->AddObserver(o);
   std::lock_guard<std::mutex> lock(rooms_mutex_);
   rooms_.push_back(std::move(room));
@@ -469,6 +480,8 @@ void Server::Shutdown(const std::string& reason) {
       s->Close("server shutdown");
     });
   }
+  // Last, after the posts above: the other I/O threads end once their sockets are closed.
+  keep_.clear();
   if (on_shutdown_) on_shutdown_();
 }
 

@@ -35,7 +35,10 @@ class Server {
  public:
   // Loads the maps of the configured rooms and creates them; throws on a bad config. The public
   // members below are for the lobby strand (post there: lobby()) unless they say otherwise.
-  Server(boost::asio::io_context& io, ServerConfig config);
+  // `io` runs the lobby; rooms are placed on `room_contexts` in turn (IoPool::contexts(), one
+  // thread each; empty: on `io`). The others are kept running until Shutdown.
+  Server(boost::asio::io_context& io, ServerConfig config,
+         std::vector<boost::asio::io_context*> room_contexts = {});
   ~Server();  // waits for a map load in progress (bounded by the file size cap)
 
   // Binds and listens; returns the bound port (the chosen one when config.port == 0). Also
@@ -119,6 +122,9 @@ class Server {
 
   boost::asio::io_context& io_;
   Strand lobby_;
+  std::vector<boost::asio::io_context*> room_contexts_;
+  std::size_t next_context_ = 0;  // where the next room goes
+  std::vector<boost::asio::executor_work_guard<boost::asio::io_context::executor_type>> keep_;
   ServerConfig config_;
   Dispatcher dispatcher_;
   boost::asio::ip::tcp::acceptor acceptor_;

@@ -1,6 +1,7 @@
 #include "server/session.h"
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <string>
 #include <string_view>
@@ -15,6 +16,7 @@ Session::Session(asio::ip::tcp::socket socket, Dispatcher& dispatcher, uint64_t 
                  Strand owner)
     : owner_(std::move(owner)),
       socket_(std::move(socket)),
+      socket_context_(&asio::query(socket_.get_executor(), asio::execution::context)),
       handshake_timer_(socket_.get_executor()),
       dispatcher_(dispatcher),
       id_(id),
@@ -182,7 +184,29 @@ void Session::OnRead(const boost::system::error_code& ec, std::size_t n) {
   HandleFrames(now, /*popped=*/false);
 }
 
+void Session::MoveSocketToOwner() {
+  asio::io_context& target = owner().get_inner_executor().context();
+  if (socket_context_ == &target || writing_ || reading_ || closing()) return;
+  boost::system::error_code ec;
+  const auto protocol = socket_.local_endpoint(ec).protocol();
+  if (ec) return;
+  const auto fd = socket_.release(ec);
+  if (ec) return;  // the socket stays where it is (correct, a thread hop per event)
+  asio::ip::tcp::socket moved(target);
+  moved.assign(protocol, fd, ec);
+  if (ec) {
+    ::close(fd);
+    Abort("cannot move the connection to its room's thread: " + ec.message());
+    return;
+  }
+  socket_ = std::move(moved);
+  // A handshaken session that is not closing waits on no timer: a fresh one on `target`.
+  handshake_timer_ = asio::steady_timer(target);
+  socket_context_ = &target;
+}
+
 void Session::HandleFrames(Clock::time_point now, bool popped) {
+  MoveSocketToOwner();              // no read is in flight here
   std::string& payload = payload_;  // reused: no allocation per read once it has grown
   while (!closing()) {
     const auto status = decoder_.Next(payload);

@@ -136,6 +136,9 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   void OnRead(const boost::system::error_code& ec, std::size_t n);
   // Handles the complete frames decoded so far, then reads on; stops early on a hand-over.
   void HandleFrames(Clock::time_point now, bool popped);
+  // With no read or write in flight: re-registers the socket (and its timer) with the owner's
+  // io_context (its thread), so that a room's traffic stays on the room's thread.
+  void MoveSocketToOwner();
   void CommitHandOver(const Strand& to, std::function<void()> then, bool resume);
   void DoWrite();
   void OnWrite(const boost::system::error_code& ec, std::size_t n);
@@ -153,6 +156,7 @@ class Session : public Participant, public std::enable_shared_from_this<Session>
   std::optional<Strand> handover_to_;  // where, and what runs there first
   std::function<void()> handover_then_;
   boost::asio::ip::tcp::socket socket_;
+  boost::asio::execution_context* socket_context_;  // where socket_ and the timer are registered
   boost::asio::steady_timer handshake_timer_;
   Dispatcher& dispatcher_;
   uint64_t id_;

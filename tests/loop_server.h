@@ -24,12 +24,12 @@ class LoopServer {
     config.host = "127.0.0.1";
     config.port = 0;
     config.http.port = 0;
-    server_ = std::make_unique<server::Server>(io_, config);
+    server_ = std::make_unique<server::Server>(pool_.main(), config, pool_.contexts());
     port_ = server_->Listen();
     http_port_ = server_->http_port();
     stopped_ = done_.get_future();
     thread_ = std::thread([this] {
-      escaped_ = server::RunEventLoop(io_, std::chrono::microseconds(0), nettest::TestIoThreads());
+      escaped_ = pool_.Run(std::chrono::microseconds(0));
       done_.set_value();
     });
   }
@@ -71,7 +71,7 @@ class LoopServer {
   uint64_t escaped() const { return escaped_; }  // exceptions that reached the event loop
 
  private:
-  boost::asio::io_context io_;
+  server::IoPool pool_{nettest::TestIoThreads()};
   std::unique_ptr<server::Server> server_;
   uint16_t port_ = 0, http_port_ = 0;
   std::atomic<uint64_t> escaped_{0};

@@ -26,11 +26,11 @@ class TestServer {
   explicit TestServer(server::ServerConfig config, unsigned io_threads = 0) {
     config.host = "127.0.0.1";
     config.port = 0;
-    server_ = std::make_unique<server::Server>(io_, config);
+    pool_ = std::make_unique<server::IoPool>(io_threads > 0 ? io_threads : TestIoThreads());
+    server_ = std::make_unique<server::Server>(pool_->main(), config, pool_->contexts());
     port_ = server_->Listen();
     const auto busy = std::chrono::microseconds(config.busy_poll_us);
-    const unsigned threads = io_threads > 0 ? io_threads : TestIoThreads();
-    thread_ = std::thread([this, busy, threads] { server::RunEventLoop(io_, busy, threads); });
+    thread_ = std::thread([this, busy] { pool_->Run(busy); });
   }
   ~TestServer() {
     boost::asio::post(server_->lobby(), [this] { server_->Shutdown("test over"); });
@@ -39,7 +39,7 @@ class TestServer {
   uint16_t port() const { return port_; }
 
  private:
-  boost::asio::io_context io_;
+  std::unique_ptr<server::IoPool> pool_;
   std::unique_ptr<server::Server> server_;
   uint16_t port_ = 0;
   std::thread thread_;
