@@ -4,7 +4,7 @@ file(GLOB SKYLANE_DRP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 add_executable(skylane-drp ${SKYLANE_DRP_SOURCES})
 target_include_directories(skylane-drp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(skylane-drp PRIVATE skylane_maps skylane_core skylane_drp skylane_paths skylane_policy
-                                          skylane_solver CLI11::CLI11
+                                          skylane_solver skylane_train skylane_learn CLI11::CLI11
                                           nlohmann_json::nlohmann_json ZLIB::ZLIB)
 # --policy FILE.py runs the Python drop-in's scorer (python_policy.cpp): the interpreter the
 # package is built for and the build tree's package folder.

@@ -110,9 +110,13 @@ int main(int argc, char** argv) {
   bool json_out = false;
   score
       ->add_option("--policy", so.policy,
-                   "planner | optimal | search | random | FILE.py (a submission defining "
-                   "policy(obs, env), run through the Python drop-in skylane.drp)")
+                   "planner | optimal | search | random | dqn (--weights) | FILE.py (a "
+                   "submission defining policy(obs, env), run through the Python drop-in "
+                   "skylane.drp)")
       ->capture_default_str();
+  score->add_option("--weights", so.weights,
+                    "dqn: weights trained with skylane-learner --rules drp, or a folder of "
+                    "MAP-DRONESd.weights / MAP.weights (the deployed team flies it greedily)");
   score->add_option("--problems", problems_path, "the problems file (the challenge's 30)")
       ->capture_default_str();
   score->add_option("--maps", so.maps_dir, "folder holding map_NAME/{node,edge}.csv folders")

@@ -20,7 +20,10 @@ struct Problem {
 std::vector<Problem> ReadProblems(const std::string& path);
 
 struct ScoreOptions {
-  std::string policy = "planner";  // planner | optimal | search | random
+  std::string policy = "planner";  // planner | optimal | search | random | dqn
+  // dqn: a weights file trained with skylane-learner --rules drp (every problem), or a folder
+  // holding MAP-DRONESd.weights or MAP.weights per problem (the first that exists).
+  std::string weights;
   std::string maps_dir;
   int episodes = 10;
   uint64_t seed = 1;  // random: the action stream; planner: the shuffled priority orders
