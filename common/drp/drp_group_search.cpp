@@ -92,8 +92,8 @@ DrpGroupResult DrpGroupSearch::Solve(const std::vector<NodeId>& starts,
                                      const DrpGroupOptions& options) const {
   const int n = static_cast<int>(starts.size());
   if (n < 1 || n > kMaxDrones || goals.size() != starts.size()) {
-    throw std::invalid_argument("DrpGroupSearch::Solve: " + std::to_string(n) +
-                                " drones (1 to 4, as many goals as starts)");
+    throw std::invalid_argument("DrpGroupSearch::Solve: " + std::to_string(n) + " drones (1 to " +
+                                std::to_string(kMaxDrones) + ", as many goals as starts)");
   }
   const Graph& graph = places_.flights().graph();
   for (int i = 0; i < n; ++i) {
@@ -104,6 +104,12 @@ DrpGroupResult DrpGroupSearch::Solve(const std::vector<NodeId>& starts,
   }
   const int horizon = options.time_limit;
   const int np = static_cast<int>(np_);
+  int bits = 1;
+  while ((size_t{1} << bits) <= np_) ++bits;
+  if (n * bits > 64) {
+    throw std::invalid_argument("DrpGroupSearch::Solve: " + std::to_string(n) + " drones of " +
+                                std::to_string(np) + " places do not fit a 64-bit key");
+  }
   DrpGroupResult result;
   // Fewest steps from every place to each drone's goal (the horizon where it cannot reach it).
   std::vector<std::vector<int16_t>> rest(n, std::vector<int16_t>(np));
@@ -127,7 +133,7 @@ DrpGroupResult DrpGroupSearch::Solve(const std::vector<NodeId>& starts,
   std::vector<std::vector<int32_t>> buckets(static_cast<size_t>(n) * horizon + 1);
   auto key_of = [&](const Label& l) {
     uint64_t k = 0;
-    for (int i = 0; i < n; ++i) k = (k << 16) | l.place[i];
+    for (int i = 0; i < n; ++i) k = (k << bits) | l.place[i];
     return k;
   };
   auto arrived = [&](const Label& l, int i) { return places_.node(l.place[i]) == goals[i]; };

@@ -44,7 +44,8 @@ struct DrpGroupResult {
 // time limit (it never earns its arrival). Deterministic: the order depends on the inputs alone.
 class DrpGroupSearch {
  public:
-  static constexpr int kMaxDrones = 4;
+  // At most 6, and only as many as fit 64 bits of place ids (6 on 548 places, 5 on 1,028).
+  static constexpr int kMaxDrones = 6;
   explicit DrpGroupSearch(const DrpPlaces& places);
 
   const DrpPlaces& places() const { return places_; }

@@ -304,7 +304,7 @@ DrpProof ProveDrpPlan(const DrpPlaces& places, const std::vector<NodeId>& starts
   take(DrpLowerBound(places.flights(), starts, goals), "");
   if (proof.proven || n == 0) return proof;
   const DrpGroupSearch search(places);
-  if (n <= DrpGroupSearch::kMaxDrones) {
+  if (n <= options.group_drones) {
     DrpGroupOptions o;
     o.time_limit = horizon;
     o.max_labels = options.group_labels;

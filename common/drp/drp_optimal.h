@@ -57,8 +57,9 @@ int DrpPairwiseBound(const DrpPlaces& places, const std::vector<NodeId>& starts,
 struct DrpProofOptions {
   int time_limit = DrpConfig{}.time_limit;  // the episode's step limit
   double cpu_seconds = 10;  // the whole proof's budget: CPU time of the calling thread
-  // Problems of at most 4 drones: the joint search over all of them, stopped after this many
-  // labels (or the budget).
+  // Problems of at most group_drones drones (at most DrpGroupSearch::kMaxDrones): the joint
+  // search over all of them first, stopped after group_labels labels (or the budget).
+  int group_drones = 4;
   int64_t group_labels = 6'000'000;
   // The subsets' bound (pairs, triples, then quadruples while the budget lasts).
   DrpSubsetBoundOptions subsets = {.max_group = 4, .max_labels = 1'000'000, .max_quadruples = 80};
@@ -74,9 +75,10 @@ struct DrpProof {
 
 // Proves the incumbent plan (e.g. the planner's) optimal or bounds the optimum from below, with
 // every method of this file in turn until the incumbent's cost is reached or the budget is spent:
-// at most 4 drones, the exact joint search (DrpGroupSearch, told the incumbent's cost: it finds a
-// cheaper plan or proves there is none); then the subsets' bound (ComputeDrpSubsetBound); then
-// conflict-based search (SolveDrpOptimal). The bound is the largest of theirs.
+// at most group_drones drones, the exact joint search (DrpGroupSearch, told the incumbent's cost:
+// it finds a cheaper plan or proves there is none); then the subsets' bound
+// (ComputeDrpSubsetBound); then conflict-based search (SolveDrpOptimal). The bound is the largest
+// of theirs.
 DrpProof ProveDrpPlan(const DrpPlaces& places, const std::vector<NodeId>& starts,
                       const std::vector<NodeId>& goals, const DrpPlan& incumbent,
                       const DrpProofOptions& options = {});

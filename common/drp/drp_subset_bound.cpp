@@ -102,7 +102,7 @@ DrpSubsetBound ComputeDrpSubsetBound(const DrpGroupSearch& search,
     throw std::invalid_argument("ComputeDrpSubsetBound: " + std::to_string(starts.size()) +
                                 " starts but " + std::to_string(goals.size()) + " goals");
   }
-  if (options.max_group < 2 || options.max_group > DrpGroupSearch::kMaxDrones) {
+  if (options.max_group < 2 || options.max_group > 4) {
     throw std::invalid_argument("ComputeDrpSubsetBound: max_group " +
                                 std::to_string(options.max_group) + " (2 to 4)");
   }
