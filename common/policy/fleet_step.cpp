@@ -5,6 +5,7 @@
 #include <limits>
 #include <queue>
 #include <stdexcept>
+#include <string>
 #include <tuple>
 
 namespace skylane {
@@ -167,7 +168,7 @@ int FleetStep::Escape(DroneId a, DroneId b, NodeId* hop) {
     }
     for (const Neighbor& nb : g.Neighbors(x)) {
       const NodeId y = nb.node;
-      if (y == pb || y == pa) continue;
+      if (y == pb || y == pa || Blocked(y)) continue;
       if (OccupantAt(y) != kNoDrone || ClaimAt(y) != kNoDrone) continue;
       if (x == pa && InFlight(y, pa)) continue;
       const int dy = dx + nb.steps;
@@ -197,7 +198,7 @@ bool FleetStep::Shift(DroneId d, NodeId avoid) {
     if (shift_queue_.size() > kShiftLimit) break;
     for (const Neighbor& nb : g.Neighbors(x)) {
       const NodeId y = nb.node;
-      if (y == avoid || seen_stamp_[y] == mark) continue;
+      if (y == avoid || seen_stamp_[y] == mark || Blocked(y)) continue;
       if (ClaimAt(y) != kNoDrone || InFlight(y, x)) continue;
       const DroneId occ = OccupantAt(y);
       if (occ == kParked) continue;
@@ -260,9 +261,39 @@ bool FleetStep::InFlight(NodeId from, NodeId to) const {
   return std::binary_search(flights_.begin(), flights_.end(), FlightKey(from, to));
 }
 
-void FleetStep::Decide(std::span<const DroneState> drones, std::vector<NodeId>* actions) {
+bool FleetStep::DecidePinned(const Pins& pins) {
+  // The plan was made under the world's rules (a node is free when a drone is AT it, flights
+  // head-on never share a step), so a pinned drone may start a long flight toward a node that
+  // another pinned drone still holds or flies toward; what the plan cannot have made is checked
+  // again: a move into a node held or claimed by a drone off the plan, a head-on flight, a swap
+  // over a one-step edge.
+  const auto pinned = [&](DroneId d) { return d >= 0 && pins.action[d] != kNoNode; };
+  for (DroneId i = 0; i < static_cast<DroneId>(drones_.size()); ++i) {
+    const NodeId a = pins.action[i];
+    if (a == kNoNode || decided_[i]) continue;
+    const NodeId u = drones_[i].pos.node;
+    const DroneId claim = ClaimAt(a);
+    if (claim != kNoDrone && claim != i && !pinned(claim)) return false;
+    if (a != u) {
+      if (InFlight(a, u)) return false;
+      const DroneId occ = OccupantAt(a);
+      if (occ == kParked || (occ >= 0 && !pinned(occ))) return false;
+      if (occ >= 0) {
+        const NodeId next = pins.action[occ];
+        if (next == u || (next == a && paths_->graph().Steps(u, a) == 1)) return false;
+      }
+    }
+    Set(i, a);
+    Claim(a, i);
+  }
+  return true;
+}
+
+bool FleetStep::Decide(std::span<const DroneState> drones, std::vector<NodeId>* actions,
+                       const Pins* pins) {
   drones_ = drones;
   actions_ = actions;
+  blocked_ = {};
   const int n = static_cast<int>(drones.size());
   actions->assign(n, kNoNode);
   decided_.assign(n, 1);
@@ -313,9 +344,27 @@ void FleetStep::Decide(std::span<const DroneState> drones, std::vector<NodeId>* 
   std::sort(keyed.begin(), keyed.end());
   priority_.assign(n, n);
   for (size_t r = 0; r < keyed.size(); ++r) priority_[keyed[r].second] = static_cast<int>(r);
+  bool pinned_ok = true;
+  if (pins != nullptr) {
+    if (pins->action.size() != static_cast<size_t>(n) || pins->blocked.size() != occupant_.size()) {
+      throw std::invalid_argument("FleetStep::Decide: pins for " +
+                                  std::to_string(pins->action.size()) + " drones and " +
+                                  std::to_string(pins->blocked.size()) + " nodes, expected " +
+                                  std::to_string(n) + " and " + std::to_string(occupant_.size()));
+    }
+    const size_t mark = undo_.size();
+    pinned_ok = DecidePinned(*pins);
+    if (pinned_ok) {
+      blocked_ = pins->blocked;
+    } else {
+      Rollback(mark);  // the rule decides every drone
+    }
+  }
   for (const auto& [remaining, i] : keyed) {
     if (!decided_[i]) Push(i, false);
   }
+  blocked_ = {};
+  return pinned_ok;
 }
 
 bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
@@ -334,7 +383,7 @@ bool FleetStep::Push(DroneId i, bool must_leave, NodeId avoid) {
   }
   size_t count = 0;
   for (const Neighbor& nb : nbs) {
-    if (nb.node == avoid) continue;
+    if (nb.node == avoid || Blocked(nb.node)) continue;
     const DroneId occ = OccupantAt(nb.node);
     cands[count++] = {static_cast<int64_t>(nb.steps) + dist[nb.node], occ != kNoDrone ? 1 : 0, 0,
                       nb.node};

@@ -36,8 +36,18 @@ namespace skylane {
 class FleetStep {
  public:
   FleetStep(std::shared_ptr<const ShortestPaths> paths, bool vanish_at_goal);
+  // Decisions fixed from outside (a gridlock repair's plan, FleetRepair): action[i] is drone i's
+  // action (kNoNode: decided by the rule), and no other drone may take a node v with
+  // blocked[v] != 0 (the nodes the pinned drones still have to pass).
+  struct Pins {
+    std::span<const NodeId> action;
+    std::span<const char> blocked;
+  };
   // actions[i] = the node drone i names this step (its own node = wait; on an edge, its end).
-  void Decide(std::span<const DroneState> drones, std::vector<NodeId>* actions);
+  // With pins, the pinned drones decide first; false (and every drone waits or flies on) when a
+  // pinned action is not safe this step (taken, head-on or a swap): the caller drops the pins.
+  bool Decide(std::span<const DroneState> drones, std::vector<NodeId>* actions,
+              const Pins* pins = nullptr);
   // Lifelong make-way (off by default; one-shot episodes never set it): with vanish_at_goal
   // false, an arrived (idle) drone is not a fixed obstacle but decides last, waits unless a
   // drone that decides before it needs its node, and then is pushed to a neighbour. Only for
@@ -58,6 +68,8 @@ class FleetStep {
   void Set(DroneId i, NodeId action);  // decided, with this action
   void Rollback(size_t mark);
   bool InFlight(NodeId from, NodeId to) const;
+  bool Blocked(NodeId v) const { return !blocked_.empty() && blocked_[v] != 0; }
+  bool DecidePinned(const Pins& pins);  // Set + Claim for every pinned drone; false if unsafe
   // Steps drone a needs to reach a node off every shortest path of drone b, never entering b's
   // node or a node held or claimed by another drone; the first hop in *hop. kUnreachable if none.
   int Escape(DroneId a, DroneId b, NodeId* hop);
@@ -86,6 +98,7 @@ class FleetStep {
   bool idle_yield_ = false;
   std::span<const DroneState> drones_;
   std::vector<NodeId>* actions_ = nullptr;
+  std::span<const char> blocked_;  // this step's pins' blocked nodes (empty: none)
   std::vector<DroneId> occupant_, claim_;
   std::vector<uint32_t> occ_stamp_, claim_stamp_;
   uint32_t stamp_ = 0;

@@ -50,6 +50,9 @@ SearchPolicy::SearchPolicy(std::shared_ptr<const ShortestPaths> paths, SearchCon
   beta_ = config_.beta > 0.0 ? config_.beta : auto_beta;
   if (config_.rule == SearchRule::kFleet) {
     fleet_ = std::make_shared<FleetStep>(paths_, config_.vanish_at_goal);
+    if (config_.gridlock_repair) {
+      repair_ = std::make_shared<FleetRepair>(paths_, config_.vanish_at_goal, config_.repair);
+    }
   }
 }
 
@@ -57,6 +60,7 @@ SearchPolicy::SearchPolicy(std::shared_ptr<const ShortestPaths> paths, SearchCon
 SearchPolicy::SearchPolicy(const SearchPolicy& other)
     : paths_(other.paths_), config_(other.config_), beta_(other.beta_) {
   if (other.fleet_) fleet_ = std::make_shared<FleetStep>(*other.fleet_);
+  if (other.repair_) repair_ = std::make_shared<FleetRepair>(*other.repair_);
 }
 
 SearchPolicy& SearchPolicy::operator=(const SearchPolicy& other) {
@@ -397,7 +401,12 @@ NodeId SearchPolicy::Act(const Observation& obs) {
     };
     if (obs.step != cached_step_ || cached_drones_.size() != obs.drones.size() ||
         !std::equal(obs.drones.begin(), obs.drones.end(), cached_drones_.begin(), same)) {
-      fleet_->Decide(obs.drones, &cached_actions_);
+      if (repair_ && repair_->Observe(obs.step, obs.drones)) {
+        const FleetStep::Pins pins{repair_->pinned(), repair_->blocked()};
+        if (!fleet_->Decide(obs.drones, &cached_actions_, &pins)) repair_->Abort();
+      } else {
+        fleet_->Decide(obs.drones, &cached_actions_);
+      }
       cached_drones_.assign(obs.drones.begin(), obs.drones.end());
       cached_step_ = obs.step;
     }

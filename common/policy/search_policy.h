@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/paths/shortest_paths.h"
+#include "common/policy/fleet_repair.h"
 #include "common/policy/fleet_step.h"
 #include "common/policy/policy.h"
 
@@ -44,6 +45,12 @@ struct SearchConfig {
   // Must match the world: whether arrived drones vanish (true) or park at their goal (false).
   bool vanish_at_goal = true;
   SearchRule rule = SearchRule::kImproved;
+  // Fleet rule only: the gridlock repair (FleetRepair, docs/SEARCH.md "Gridlock repair"). It
+  // remembers the episode's steps, so it needs one SearchPolicy deciding for the whole fleet (as
+  // skylane-eval's shared search policy), or copies that all see every step's observation; off by
+  // default for that reason (one instance per drone that skips steps would disagree).
+  bool gridlock_repair = false;
+  FleetRepairOptions repair;
 };
 
 // Priority of a drone (paper §2.3): fewer remaining steps first, then lower id. Smaller = first.
@@ -72,6 +79,8 @@ class SearchPolicy : public Policy {
   const SearchConfig& config() const { return config_; }
   const ShortestPaths& paths() const { return *paths_; }
   std::string name() const override;
+  // The gridlock repair's counts (nullptr without it).
+  const FleetRepair* repair() const { return repair_.get(); }
 
  private:
   struct Plan;
@@ -85,7 +94,8 @@ class SearchPolicy : public Policy {
   double beta_ = 1.0;
   // The fleet rule decides for all drones at once; Act reuses that decision for the other drones
   // of the same observation (compared state by state).
-  std::shared_ptr<FleetStep> fleet_;  // per copy (see the copy operations)
+  std::shared_ptr<FleetStep> fleet_;     // per copy (see the copy operations)
+  std::shared_ptr<FleetRepair> repair_;  // the fleet rule with gridlock_repair; per copy
   int cached_step_ = -1;
   std::vector<DroneState> cached_drones_;
   std::vector<NodeId> cached_actions_;

@@ -14,6 +14,7 @@ namespace {
 
 std::string g_search_rule = kDefaultSearchRuleName;
 double g_search_beta = 0.0;
+std::string g_gridlock_repair = "on";
 int64_t g_solver_nodes = SolverOptions{}.max_high_nodes;
 double g_solver_ms = 0.0;
 int g_solver_joint_drones = SolverOptions{}.joint_max_drones;
@@ -28,23 +29,39 @@ void AddSearchOptions(CLI::App& app) {
       ->check(CLI::IsMember({"improved", "paper", "fleet"}));
   app.add_option("--search-beta", g_search_beta, "search: detour scale beta (0 = automatic)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--gridlock-repair", g_gridlock_repair,
+                 "search, fleet rule: 'on' (default: drones without progress for a while are "
+                 "planned together in space-time and fly that plan, docs/SEARCH.md) or 'off'")
+      ->check(CLI::IsMember({"on", "off"}));
 }
 
 // The search module shared by every drone; the summary names its rule ("search_rule").
-class SearchPolicies : public SharedPolicy {
+// With the fleet rule, the one shared policy is what the gridlock repair needs (it sees every
+// step); the summary adds its counts.
+class SearchPolicies : public EpisodePolicies {
  public:
-  SearchPolicies(std::unique_ptr<Policy> policy, SearchRule rule)
-      : SharedPolicy(std::move(policy)), rule_(rule) {}
-  void AddStats(nlohmann::json& out) const override { out["search_rule"] = ToString(rule_); }
+  explicit SearchPolicies(std::unique_ptr<SearchPolicy> policy) : policy_(std::move(policy)) {}
+  Policy* ForDrone(DroneId) override { return policy_.get(); }
+  void AddStats(nlohmann::json& out) const override {
+    out["search_rule"] = ToString(policy_->config().rule);
+    const FleetRepair* repair = policy_->repair();
+    out["gridlock_repair"] = repair != nullptr;
+    if (repair != nullptr) {
+      out["gridlock_repairs"] = repair->stats().repairs;
+      out["gridlock_repairs_failed"] = repair->stats().failed;
+      out["gridlock_repairs_aborted"] = repair->stats().aborted;
+      out["gridlock_repaired_drones"] = repair->stats().planned_drones;
+    }
+  }
 
  private:
-  SearchRule rule_;
+  std::unique_ptr<SearchPolicy> policy_;
 };
 
 std::unique_ptr<EpisodePolicies> MakeSearch(const PolicyContext& ctx) {
-  const SearchConfig config = SearchConfigFromFlags(ctx.world);
-  return std::make_unique<SearchPolicies>(std::make_unique<SearchPolicy>(ctx.paths, config),
-                                          config.rule);
+  SearchConfig config = SearchConfigFromFlags(ctx.world);
+  config.gridlock_repair = config.rule == SearchRule::kFleet && g_gridlock_repair == "on";
+  return std::make_unique<SearchPolicies>(std::make_unique<SearchPolicy>(ctx.paths, config));
 }
 
 // Plans each task with the optimal solver and replays the plan, one PlanPolicy per drone.
