@@ -73,7 +73,7 @@ TEST(FleetRepair, RejectsBadOptions) {
 // kEpisode) (skylane-eval --map M --policy search --drones 110 --episodes 10 --seed 11
 // --max-steps 1500 --gridlock-repair off: episode 7 ends with 87 of 110 arrived). The fleet rule
 // alone leaves drones standing in queues that wait on each other until the step limit; with the
-// repair every drone arrives (in 676 steps), without a collision, on paths the independent
+// repair every drone arrives (in 409 steps), without a collision, on paths the independent
 // checker accepts.
 constexpr uint64_t kMapSeed = 6;
 constexpr uint64_t kEpisode = 7;

@@ -15,10 +15,10 @@ namespace skylane {
 struct FleetRepairOptions {
   // A drone whose remaining steps have not fallen below their best for this many steps is stuck;
   // a stuck drone triggers a repair.
-  int stuck_steps = 160;
+  int stuck_steps = 64;
   // The repair plans every drone without progress for at least this many steps (the group).
-  int group_steps = 80;
-  int horizon = 64;  // steps planned and flown by one repair
+  int group_steps = 32;
+  int horizon = 96;  // steps planned and flown by one repair
   int restarts = 6;  // priority orders tried after the first when a drone finds no plan
   int64_t max_expansions = 4000;  // space-time states one drone's search may expand
   int retry_steps = 32;           // after a failed repair, steps before the next attempt

@@ -305,6 +305,7 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
   PolicyContext ctx{run.map, run.paths, run.world};
   ctx.world.vanish_at_goal = false;  // lifelong drones stay in the world
   ctx.world.max_steps = flags.horizon;
+  ctx.lifelong = true;  // the search policy without the gridlock repair (docs/SEARCH.md item 8)
   std::unique_ptr<EpisodePolicies> policies;
   std::unique_ptr<WindowedPlanner> planner;
   std::unique_ptr<FleetStep> fleet;  // --policy search --make-way on: the yielding fleet rule

@@ -21,6 +21,9 @@ struct PolicyContext {
   const Map* map = nullptr;
   std::shared_ptr<const ShortestPaths> paths;
   WorldConfig world;
+  // Lifelong episodes (skylane-eval --mode lifelong): the search policy flies the fleet rule
+  // without the gridlock repair there (its figures are the learner's lifelong baseline's).
+  bool lifelong = false;
 };
 
 // The policies of all drones for a run. Begin is called before every episode.

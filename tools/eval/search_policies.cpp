@@ -60,7 +60,8 @@ class SearchPolicies : public EpisodePolicies {
 
 std::unique_ptr<EpisodePolicies> MakeSearch(const PolicyContext& ctx) {
   SearchConfig config = SearchConfigFromFlags(ctx.world);
-  config.gridlock_repair = config.rule == SearchRule::kFleet && g_gridlock_repair == "on";
+  config.gridlock_repair =
+      config.rule == SearchRule::kFleet && g_gridlock_repair == "on" && !ctx.lifelong;
   return std::make_unique<SearchPolicies>(std::make_unique<SearchPolicy>(ctx.paths, config));
 }
 
