@@ -5,15 +5,15 @@
 #
 #   bash tools/drp/train_challenge.sh [OUT]     (default OUT: results/drp-marl-sa)
 #
-# Environment: BIN (build/bin), ROUNDS (2), EPISODES (episodes per round, 2000), SEED (1),
+# Environment: BIN (build/bin), ROUNDS (3), EPISODES (episodes per round, 10000), SEED (1),
 # EVAL (held-back tasks per run, 200), PAIRS ("map_3x3:2 map_3x3:3 ..."), EXTRA (more learner
 # flags). Each run is niced (nice -n 10).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BIN=${BIN:-build/bin}
 OUT=${1:-results/drp-marl-sa}
-ROUNDS=${ROUNDS:-2}
-EPISODES=${EPISODES:-2000}
+ROUNDS=${ROUNDS:-3}
+EPISODES=${EPISODES:-10000}
 SEED=${SEED:-1}
 EVAL=${EVAL:-200}
 PAIRS=${PAIRS:-"map_3x3:2 map_3x3:3 map_3x3:4 map_aoba01:4 map_aoba01:6 map_aoba01:8 map_shibuya:8 map_shibuya:10 map_shibuya:12"}
