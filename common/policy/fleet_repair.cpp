@@ -33,6 +33,12 @@ FleetRepair::FleetRepair(std::shared_ptr<const ShortestPaths> paths, bool vanish
                                 " (need horizon, stuck_steps >= 1, 1 <= group_steps <= "
                                 "stuck_steps)");
   }
+  // A drone waiting for a flyer on a long edge is not stuck: the thresholds grow with the
+  // longest edge (4 and 2 flights of it; road maps: 13 steps, so 64 and 32 hold).
+  int longest = 1;
+  for (const Edge& e : paths_->graph().edges()) longest = std::max(longest, e.steps);
+  options_.stuck_steps = std::max(options_.stuck_steps, 4 * longest);
+  options_.group_steps = std::max(options_.group_steps, 2 * longest);
   const size_t n = static_cast<size_t>(paths_->graph().NumNodes());
   width_ = options_.horizon + 1;
   owner_.assign(n * width_, -1);

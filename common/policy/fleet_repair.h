@@ -14,7 +14,8 @@ namespace skylane {
 
 struct FleetRepairOptions {
   // A drone whose remaining steps have not fallen below their best for this many steps is stuck;
-  // a stuck drone triggers a repair.
+  // a stuck drone triggers a repair. Both thresholds are raised to 4 and 2 times the map's
+  // longest edge (in steps) when those are larger.
   int stuck_steps = 64;
   // The repair plans every drone without progress for at least this many steps (the group).
   int group_steps = 32;
