@@ -147,8 +147,10 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   score
-      ->add_option("--optimal-budget", so.optimal_budget_seconds,
-                   "optimal: seconds of conflict-based search per problem (after the planner)")
+      ->add_option(
+          "--optimal-budget", so.optimal_budget_seconds,
+          "optimal: CPU seconds per problem for the whole proof (joint search, subset bound, "
+          "conflict-based search; after the planner)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   score->add_flag("--json", json_out, "print the score as JSON (the challenge's fields)");
