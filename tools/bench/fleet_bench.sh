@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
-# The fleet benchmark: goal rate, deadlocks, unsolved tasks, cost over the lower bound (the sum of
-# shortest paths) and over the exact optimum where CBS proves it, and time per plan / per step,
-# for the search module (default and fleet rule), the fleet planner (prioritised SIPP), bounded
-# CBS (focal, --focal-weight 1.02) and exact CBS, on aoba43 and near-grid20 with 5/10/15/20
-# drones and on generated road maps (1,000 nodes: 30/100/300 drones of the planner and the fleet
-# rule; 10,000 nodes: 1,000 drones). Every run is `skylane-eval ... --json --per-episode FILE`;
+# The fleet benchmark: goal rate, episode outcomes (all arrived / deadlock / unsolved / collision),
+# cost over the lower bound (the sum of shortest paths) over complete episodes and over all
+# episodes (a drone that never arrives charged the step limit), cost over the exact optimum where
+# CBS proves it, and time per plan / per step, for the search module (the improved rule,
+# `--search-rule improved`, and the default fleet rule with its gridlock repair, `--search-rule
+# fleet --gridlock-repair on`), the fleet planner (prioritised SIPP), bounded CBS (focal,
+# --focal-weight 1.02) and exact CBS, on aoba43 and near-grid20 with 5/10/15/20 drones and on
+# generated road maps (1,000 nodes, seed 3: 30/100/300 drones of the planner and the fleet rule;
+# the hold-out road map seed 211, eval seed 11, on which the gridlock repair was not tuned: 100/300
+# drones; 10,000 nodes: 1,000 drones). Every run is `skylane-eval ... --json --per-episode FILE`;
 # the report (tools/bench/fleet_report.py) writes the fleet section of docs/BENCHMARKS.md.
 #
-#   tools/bench/fleet_bench.sh                 # the published run (build/bin, about 10 minutes)
+#   EPISODES=10 tools/bench/fleet_bench.sh     # the published run (build/bin, a few minutes)
 #   EPISODES=5 tools/bench/fleet_bench.sh      # shorter
 #   BIN=... OUT=... DOC=... override the binaries, result folder and document.
 #
@@ -51,8 +55,8 @@ for map in aoba43 near-grid20; do
   for n in 5 10 15 20; do
     run "$map-$n-search" --map "$map" --policy search --search-rule improved --drones "$n" \
       --episodes "$EPISODES" --seed 1
-    run "$map-$n-fleet" --map "$map" --policy search --search-rule fleet --drones "$n" \
-      --episodes "$EPISODES" --seed 1
+    run "$map-$n-fleet" --map "$map" --policy search --search-rule fleet --gridlock-repair on \
+      --drones "$n" --episodes "$EPISODES" --seed 1
     run "$map-$n-planner" --map "$map" --policy planner --drones "$n" --episodes "$EPISODES" \
       --seed 1 --planner-ms "$PLANNER_MS" --compare-optimal --solver-time-ms "$CBS_MS"
     run "$map-$n-bounded" --map "$map" --policy bounded-cbs --drones "$n" --episodes "$EPISODES" \
@@ -69,7 +73,16 @@ for n in 30 100 300; do
 done
 for n in 30 100 300; do
   run "road1000-$n-fleet" --map "$OUT/road1000.json" --policy search --search-rule fleet \
-    --drones "$n" --episodes "$road_episodes" --seed 1
+    --gridlock-repair on --drones "$n" --episodes "$road_episodes" --seed 1
+done
+# Hold-out road map: the gridlock repair was tuned on road seeds 111..113 and is held out on
+# 211..213 with eval seed 11; seed 211 here.
+"$BIN/skylane-map" generate --kind road --nodes 1000 --seed 211 -o "$OUT/road1000-seed211.json" >/dev/null
+for n in 100 300; do
+  run "road1000-seed211-$n-fleet" --map "$OUT/road1000-seed211.json" --policy search \
+    --search-rule fleet --gridlock-repair on --drones "$n" --episodes "$road_episodes" --seed 11
+  run "road1000-seed211-$n-planner" --map "$OUT/road1000-seed211.json" --policy planner \
+    --drones "$n" --episodes "$road_episodes" --seed 11 --planner-ms "$PLANNER_MS"
 done
 # The improved rule simulates every drone for every decision: 30 drones only, fewer episodes.
 run "road1000-30-search" --map "$OUT/road1000.json" --policy search --search-rule improved \

@@ -44,6 +44,25 @@ def fmt_ms(v):
 ORDER = ("search", "fleet", "planner", "bounded")  # run-name suffixes, in table order
 
 
+def outcomes(eps):
+    """Episode outcomes in docs/SEARCH.md §4's order: unsolved (not flown), collision, all
+    arrived, deadlock (the rest), so that the four counts sum to the episodes."""
+    unsolved = sum(1 for e in eps if not e["planned"])
+    collision = sum(1 for e in eps if e["planned"] and e["collisions"] > 0)
+    arrived = sum(1 for e in eps if e["planned"] and e["collisions"] == 0 and
+                  e["arrived"] == e["drones"])
+    return arrived, len(eps) - unsolved - collision - arrived, unsolved, collision
+
+
+def check_rates(name, summary, counts, n):
+    """Warns when the per-episode counts disagree with the summary's rates."""
+    for key, count in zip(("all_arrived_rate", "deadlock_rate", "unsolved_rate", "collision_rate"),
+                          counts):
+        if key in summary and n and abs(summary[key] * n - count) > 1e-6:
+            print("fleet_report: %s: %s %s x %d episodes != %d counted" % (
+                name, key, summary[key], n, count), file=sys.stderr)
+
+
 def rows_for(out, name, cbs_lines):
     """Table rows for one run: (method, fields...)."""
     summary = load(os.path.join(out, name + ".json")) or {}
@@ -56,10 +75,12 @@ def rows_for(out, name, cbs_lines):
     n = len(eps)
     cost = sum(e["team_cost"] for e in done)
     bound = sum(e["lower_bound"] for e in done)
+    charged = sum(e["charged_cost"] for e in eps)
+    bound_all = sum(e["lower_bound"] for e in eps)
     both = [e for e in done if opt.get(e["episode"]) is not None]
     at_opt = sum(1 for e in both if e["team_cost"] == opt[e["episode"]])
-    deadlocks = sum(1 for e in eps if e["deadlock"])
-    unsolved = sum(1 for e in eps if not e["planned"])
+    counts = outcomes(eps)
+    check_rates(name, summary, counts, n)
     arrived = sum(e["arrived"] for e in eps)
     drones = sum(e["drones"] for e in eps)
     if method == "planner":
@@ -69,18 +90,24 @@ def rows_for(out, name, cbs_lines):
         if summary.get("planner_max_first_cpu_ms", 0) > 2 * summary.get("planner_median_first_cpu_ms", 1):
             timing += ", first plan max %s" % fmt_ms(summary.get("planner_max_first_cpu_ms"))
     elif method == "bounded":
-        timing = "%s median, %s max (CPU); cost / proven bound %s" % (
+        flown = [e for e in eps if "plan_cost" in e]
+        timing = "%s median, %s max (CPU); cost / proven bound %s, max %s; within w %s, unproven %s" % (
             fmt_ms(summary.get("focal_median_cpu_ms")), fmt_ms(summary.get("focal_max_cpu_ms")),
-            ratio(sum(e["plan_cost"] for e in eps if "plan_cost" in e),
-                  sum(e["proven_bound"] for e in eps if "plan_cost" in e)))
+            ratio(sum(e["plan_cost"] for e in flown), sum(e["proven_bound"] for e in flown)),
+            "%.3f" % max(e["proven_suboptimality"] for e in flown)
+            if flown and all("proven_suboptimality" in e for e in flown) else "—",
+            summary.get("focal_within_weight", "—"), summary.get("focal_unproven", "—"))
     else:
         steps = sum(e["steps"] for e in eps)
         timing = "%s per step (median episode / mean steps)" % fmt_ms(
             summary["median_episode_ms"] / max(1e-9, steps / max(1, n)))
+        if summary.get("gridlock_repair"):
+            timing += "; %d gridlock repairs (%d failed)" % (
+                summary.get("gridlock_repairs", 0), summary.get("gridlock_repairs_failed", 0))
     label = {"fleet": "search (fleet rule)", "bounded": "bounded CBS (w %s)" % summary.get(
         "focal_weight", "?")}.get(method, method)
-    row = [label, str(n), f"{arrived / drones:.4f}" if drones else "—", str(deadlocks), str(unsolved),
-           ratio(cost, bound),
+    row = [label, str(n), f"{arrived / drones:.4f}" if drones else "—", "/".join(map(str, counts)),
+           ratio(cost, bound), ratio(charged, bound_all),
            (ratio(sum(e["team_cost"] for e in both), sum(opt[e["episode"]] for e in both)) +
             f" ({len(both)})") if both else "—",
            f"{at_opt}/{len(both)}" if both else "—", timing]
@@ -90,10 +117,12 @@ def rows_for(out, name, cbs_lines):
         cb = sum(e["lower_bound"] for e in solved)
         cc = sum(e["optimal_cost"] for e in solved)
         rows.append(["exact CBS", str(n),
-                     f"{len(solved) / n:.4f} (tasks)" if n else "—", "0",
-                     str(n - len(solved)), ratio(cc, cb), "1.000 (%d)" % len(solved) if solved else "—",
-                     "—", "%s median, %s max (wall)" % (fmt_ms(summary.get("optimal_median_ms")),
-                                                         fmt_ms(summary.get("optimal_max_ms")))])
+                     f"{len(solved) / n:.4f} (tasks)" if n else "—",
+                     "%d/—/%d/—" % (len(solved), n - len(solved)), ratio(cc, cb), "—",
+                     "1.000 (%d)" % len(solved) if solved else "—",
+                     "—", "%s median, %s max (CPU; not flown)" % (
+                         fmt_ms(summary.get("optimal_median_cpu_ms", summary.get("optimal_median_ms"))),
+                         fmt_ms(summary.get("optimal_max_cpu_ms", summary.get("optimal_max_ms"))))])
     return rows
 
 
@@ -106,8 +135,10 @@ def main():
         m = re.match(r"(.*)-(\d+)-(\w+)$", name)
         return (m.group(1), int(m.group(2)), ORDER.index(m.group(3)))
     names.sort(key=key)
-    table = ["| map | drones | method | episodes | goal rate | deadlocks | unsolved | cost / lower bound | "
-             "cost / optimum (tasks compared) | at the optimum | time |",
+    table = ["| map | drones | method | episodes | goal rate | all arrived / deadlock / unsolved / "
+             "collision (episodes) | cost / lower bound (complete episodes) | cost / lower bound "
+             "(all episodes, step limit charged) | cost / optimum (tasks compared) | at the optimum "
+             "| time |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name in names:
         mp, n, _ = key(name)
@@ -117,7 +148,7 @@ def main():
     cbs_ms = run.get("cbs_ms", "?")
     text = [BEGIN, "",
             "Run %s, %s s wall on %s (%s cores, load %s while other work ran), %s episodes per "
-            "aoba43 / near-grid20 row (seed 1), planner budget %s ms CPU per task, CBS limit %s ms "
+            "aoba43 / near-grid20 row (seed 1), planner budget %s ms CPU per task, CBS limits %s ms CPU "
             "per task. Commands: `%s` and the exact `skylane-eval` line of every row in "
             "`build/fleet-results/*.cmd`." % (
                 run.get("date", "?"), run.get("wall_s", "?"), run.get("cpu", "?"),
