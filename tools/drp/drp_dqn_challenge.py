@@ -118,9 +118,9 @@ def main(argv=None):
     from skylane.drp.vector_env import random_actions
 
     os.makedirs(args.out, exist_ok=True)
-    instances, todo = pairings(args.problems, args.configs)
+    instances, pairs_to_train = pairings(args.problems, args.configs)
     report = {}
-    for map_name, drones in todo:
+    for map_name, drones in pairs_to_train:
         t0 = time.perf_counter()
         targs = argparse.Namespace(
             map=map_name, drones=drones, collision=args.collision, envs=args.envs,
@@ -147,7 +147,7 @@ def main(argv=None):
         f.write(SUBMISSION)
     result = {"steps": args.steps, "envs": args.envs, "seed": args.seed, "pairings": report}
     if args.score:
-        chosen = [q for q in instances if (q["map"], int(q["drones"])) in todo]
+        chosen = [q for q in instances if (q["map"], int(q["drones"])) in pairs_to_train]
         problems = os.path.join(args.out, "problems.json")
         with open(problems, "w", encoding="utf-8") as f:
             json.dump({"instances": chosen}, f)
