@@ -188,12 +188,24 @@ TEST(ServerDrain, RunningEpisodeFinishesNoNewOneStartsAndEveryClientGetsAGoodbye
   } catch (const client::ClientError& e) {
     EXPECT_EQ(e.code(), wire::NOT_ALLOWED) << e.what();
   }
-  // The idle room closed at once; room a still runs its episode, waiting for the flier.
-  const auto rooms = late.ListRooms();
-  ASSERT_EQ(rooms.size(), 2u);
-  for (const auto& r : rooms) {
-    EXPECT_EQ(r.closed(), r.config().name() == "idle") << r.config().name();
+  // The idle room closes without waiting for anything; room a still runs its episode, waiting
+  // for the flier. The idle room closes on its own event-loop thread, so the list may show it
+  // open for a moment: ask again (bounded) until it shows closed. Room a cannot close before the
+  // flier acts, so it must show open every time.
+  bool idle_closed = false;
+  for (int attempt = 0; attempt < 200 && !idle_closed; ++attempt) {
+    if (attempt > 0) std::this_thread::sleep_for(50ms);
+    const auto rooms = late.ListRooms();
+    ASSERT_EQ(rooms.size(), 2u);
+    for (const auto& r : rooms) {
+      if (r.config().name() == "idle") {
+        idle_closed = r.closed();
+      } else {
+        EXPECT_FALSE(r.closed()) << r.config().name() << " closed before its episode ended";
+      }
+    }
   }
+  EXPECT_TRUE(idle_closed) << "the idle room was still open 10 s into the drain";
   EXPECT_FALSE(s.StoppedWithin(0s));
 
   // The flier finishes episode 1; then the room closes and the server stops by itself.
