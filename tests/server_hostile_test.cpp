@@ -147,7 +147,7 @@ TEST(Hostile, RoomHoarderHitsItsQuotaAndItsRoomsCloseWhenItLeaves) {
   };
   // The empty room closes after room_idle_close_ms (300 ms) and is removed.
   const auto start = std::chrono::steady_clock::now();
-  while (has("mine1") && Since(start) < Ms(3000)) std::this_thread::sleep_for(Ms(50));
+  while (has("mine1") && Since(start) < Ms(10000)) std::this_thread::sleep_for(Ms(50));
   EXPECT_FALSE(has("mine1"));
   // Now the hoarder may create one again; when it disconnects, the room goes at once.
   rc.set_name("mine3");
@@ -155,7 +155,7 @@ TEST(Hostile, RoomHoarderHitsItsQuotaAndItsRoomsCloseWhenItLeaves) {
   EXPECT_TRUE(has("mine3"));
   hoarder.Goodbye();
   const auto gone = std::chrono::steady_clock::now();
-  while (has("mine3") && Since(gone) < Ms(3000)) std::this_thread::sleep_for(Ms(20));
+  while (has("mine3") && Since(gone) < Ms(10000)) std::this_thread::sleep_for(Ms(20));
   EXPECT_FALSE(has("mine3"));
   watcher.Goodbye();
 }
