@@ -106,7 +106,10 @@ TEST(Hostile, PartialFramesShareOneBufferBudget) {
   a.SendRaw(std::string_view(frame).substr(0, 200 * 1024));
   std::this_thread::sleep_for(Ms(100));
   b.SendRaw(std::string_view(frame).substr(0, 200 * 1024));
-  const auto error = AwaitError(b, Ms(3000));
+  // The pause lets the server read a's bytes first, so b is the one over the budget; on a loaded
+  // machine it may read them in the other order, and then a is told (either is right).
+  auto error = AwaitError(b, Ms(3000));
+  if (!error.has_value()) error = AwaitError(a, Ms(1000));
   ASSERT_TRUE(error.has_value());
   EXPECT_EQ(error->code(), wire::FRAME_TOO_LARGE);
   EXPECT_NE(std::string(error->message()).find("budget"), std::string::npos);
