@@ -5,3 +5,12 @@ add_test(NAME experiment_script
                  ${CMAKE_SOURCE_DIR} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                  ${CMAKE_CURRENT_BINARY_DIR}/work)
 set_tests_properties(experiment_script PROPERTIES TIMEOUT 300)
+
+# The empirical (rollout) bound of run_experiment.py --bound-kind rollout|auto on near-grid9:
+# kind "rollout" in bound_roundK.json, never below the exact bound on the same tasks, marked in
+# RESULTS.md, kept apart from the exact bounds (--resume, --plot-only, --bound-cache); seconds.
+add_test(NAME experiment_rollout_bound
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_rollout_bound.py
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${CMAKE_CURRENT_BINARY_DIR}/work-rollout-bound)
+set_tests_properties(experiment_rollout_bound PROPERTIES TIMEOUT 300 LABELS tools)

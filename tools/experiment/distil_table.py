@@ -15,6 +15,21 @@ def fmt(x):
     return "n/a" if x is None else "%.3f" % x
 
 
+def fmt_bound(r):
+    """A round's bound: the exact one as before; an empirical (rollout) bound of run_experiment.py
+    --bound-kind rollout|auto as "≈1.234 (rollout)", never in the form of an exact one."""
+    if r.get("bound_rollout") is None:
+        return fmt(r.get("bound"))
+    rollout = "≈%s (rollout)" % fmt(r["bound_rollout"])
+    return rollout if r.get("bound") is None else "%s (exact); %s" % (fmt(r["bound"]), rollout)
+
+
+LEGEND = ("≈x (rollout): an empirical bound where the exact one is not there (run_experiment.py "
+          "--bound-kind rollout|auto): drone 0 flown with the decision-time rollout against the "
+          "round's frozen others; an achieved cost, so an upper bound on the best response, not a "
+          "lower bound. The targets are judged against exact bounds only.")
+
+
 def rows(name, path):
     with open(path) as f:
         data = json.load(f)
@@ -30,7 +45,7 @@ def rows(name, path):
             ro = r.get("rollout") or {}
             cells.append("%s (%.4f, %.4f) / %s / %s" % (
                 fmt(r["cost_ratio"]), r["goal_rate"], r["collision_rate"],
-                fmt(ro.get("cost_ratio")), fmt(r.get("bound"))))
+                fmt(ro.get("cost_ratio")), fmt_bound(r)))
         dep = m.get("rollout") or {}
         cells.append("%s (%.4f, %.4f) / %s" % (fmt(m["cost_ratio"]), m["goal_rate"],
                                                m["collision_rate"], fmt(dep.get("cost_ratio"))))
@@ -66,6 +81,8 @@ def main(argv):
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     print("\n".join(body))
+    if any("≈" in r for r in body):
+        print("\n" + LEGEND)
 
 
 if __name__ == "__main__":

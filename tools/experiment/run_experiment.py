@@ -27,6 +27,18 @@ task of the run (fewer with --bound-episodes; --eval-episodes-for MAP=N gives a 
 which keeps the learner and its bound on the same tasks where the bound is slow), kept in the
 run's folder as it finishes; all round-1 bounds run first, the cheap maps first.
 
+Where the best response is too slow (many drones: it does not finish within --bound-timeout),
+`--bound-kind auto` adds an empirical bound in its place, and `--bound-kind rollout` computes only
+that one: drone 0 flies the round's network with the decision-time rollout (`skylane-eval
+--policy dqn --plan-depth D --plan-search-base`, D = --bound-rollout-depth, 2 by default) against
+the round's frozen other drones (round 1: the search module, --dqn-among-search; round k: round
+k - 1's network, --others-weights) on the bound's tasks. It is an achieved cost, so an upper bound
+on the best response (the exact bound is at most it), not a lower bound on what a learner can
+reach. It is kept in bound_roundK.json as `"kind": "rollout"` (depth, flags, seconds, and the
+exact attempt it stands in for), never in --bound-cache, and the tables show it as
+`≈1.234 (rollout)` with a legend line; the targets are judged against exact bounds only.
+--bound-kind exact (the default) is what it was before.
+
 `--rollout-depth D` adds, per MARL-SA run, each round's network and the deployed team flown with
 the decision-time rollout (`skylane-eval --policy dqn --plan-depth D`): drone 0 tries each valid
 action in a copy of the world, the network greedy after it, and flies the cheapest for the team.
@@ -175,6 +187,21 @@ def save_cached(path, params, key, value):
     os.replace(path + ".tmp", path)
 
 
+def kept_exact(path, params):
+    """The exact bound kept in a run's bound_roundK.json for these params: the file's own bound
+    when its params are the exact bound's, or the exact attempt a rollout bound keeps beside it
+    ("exact", see rollout_bound_task); None when neither matches."""
+    if not os.path.exists(path):
+        return None
+    data = read_json(path)
+    if data.get("params") == params and data["bound"].get("kind", "exact") == "exact":
+        return data["bound"]
+    exact = data["bound"].get("exact") if data["bound"].get("kind") == "rollout" else None
+    if exact and exact.get("params") == params:
+        return exact["bound"]
+    return None
+
+
 def bound_task(args, learner, map_name, drones, seed, summary, k):
     """Round k's bound of one MARL-SA run: the best response of drone 0 on the run's evaluation
     tasks (skylane-eval best-response) against round k's other drones (round 1: the search module;
@@ -188,8 +215,9 @@ def bound_task(args, learner, map_name, drones, seed, summary, k):
     cache = os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d_%s.json" % (
         map_name, drones, summary["eval_seed"], params["episodes"], params["states"],
         params["search_rule"]))
-    cached = load_cached(([path] if args.plot_only or args.resume else []) +
-                         ([cache] if k == 1 else []), params, "bound")
+    cached = kept_exact(path, params) if args.plot_only or args.resume else None
+    if cached is None and k == 1:
+        cached = load_cached([cache], params, "bound")
     if cached is not None or args.plot_only:
         return cached
     cmd = [find_eval(learner), "--map", map_name, "--policy", "best-response",
@@ -221,15 +249,104 @@ def bound_task(args, learner, map_name, drones, seed, summary, k):
                 timeout=args.bound_timeout)
 
 
+def rollout_bound_params(args, map_name, drones, summary, k):
+    """What a rollout bound depends on (never equal to an exact bound's params: "kind")."""
+    return {"kind": "rollout", "map": map_name, "drones": drones,
+            "eval_seed": summary["eval_seed"],
+            "episodes": min(args.bound_episodes, eval_episodes(args, map_name, drones)),
+            "search_rule": search_rule(summary), "round": k, "depth": args.bound_rollout_depth,
+            "plan_search_base": True}
+
+
+def rollout_bound_task(args, learner, map_name, drones, seed, summary, k, exact):
+    """Round k's empirical bound of one MARL-SA run, where the exact one is not there (it timed
+    out, or --bound-kind rollout): drone 0 flies round k's network with the decision-time rollout
+    (--bound-rollout-depth, --plan-search-base) against round k's other drones (round 1: the search
+    module, --dqn-among-search; round k: round k - 1's frozen network, --others-weights, which the
+    rollout simulates exactly) on the bound's tasks. An achieved cost, so an upper bound on the
+    best response (the exact bound is never above it where both finish the same tasks), not a
+    lower bound. Kept in the run's bound_roundK.json as kind "rollout", with the exact attempt
+    (`exact`: its params and record, e.g. the timeout) beside it so that neither is lost; never
+    in --bound-cache (it depends on the run's network, not only on the tasks). Its Task, or the
+    kept bound (None when it is not there: --plot-only)."""
+    out = run_dir(args, map_name, drones, seed, "marl-sa")
+    params = rollout_bound_params(args, map_name, drones, summary, k)
+    path = os.path.join(out, "bound_round%d.json" % k)
+    if args.plot_only or args.resume:
+        cached = load_cached([path], params, "bound")
+        if cached is not None and cached.get("kind") == "rollout":
+            return cached
+    if args.plot_only:
+        return None
+    d = args.bound_rollout_depth
+    flags = ["--plan-depth", str(d), "--plan-search-base"]
+    if k == 1:
+        flags += ["--dqn-among-search"]
+    else:
+        flags += ["--others-weights", os.path.join(out, "marl-sa.round%d.weights" % (k - 1))]
+    cmd = [find_eval(learner), "--map", map_name, "--policy", "dqn", "--weights",
+           os.path.join(out, "marl-sa.round%d.weights" % k), "--drones", str(drones),
+           "--episodes", str(params["episodes"]), "--seed", str(summary["eval_seed"]),
+           "--compare-optimal", "--json", "--quiet",
+           "--solver-time-ms", str(args.solver_time_ms)] + flags
+    exact_params = bound_params(args, map_name, drones, summary)
+
+    def finish(res):
+        r = eval_json(res)
+        bound = {"kind": "rollout", "cost_ratio": r.get("cost_ratio"),
+                 "goal_rate": r.get("goal_rate"), "collision_rate": r.get("collision_rate"),
+                 "deadlock_rate": r.get("deadlock_rate"), "episodes": params["episodes"],
+                 "optimal_solved": r.get("optimal_solved"), "depth": d,
+                 "flags": [os.path.basename(x) if x.startswith(out) else x for x in flags],
+                 "seconds": res["seconds"],
+                 "exact": None if exact is None else {"params": exact_params, "bound": exact}}
+        save_cached(path, params, "bound", bound)
+        print("  %-12s %2d drones seed %d round %d rollout bound (depth %d) %s (%.0fs)" % (
+            map_name, drones, seed, k, d, bound["cost_ratio"], res["seconds"]), flush=True)
+        return bound
+    return Task("rbound-%s-%dd-seed%d-round%d-d%d" % (map_name, drones, seed, k, d), cmd, finish)
+
+
 def run_bounds(args, ex, learner, results):
     """Every MARL-SA run's bounds: all round-1 bounds first, the cheap maps first (the round-1
-    bound is what the targets need), then the later rounds."""
+    bound is what the targets need), then the later rounds. --bound-kind exact: the exact bound
+    (best response); rollout: the empirical bound (rollout_bound_task) instead; auto: the exact
+    bound, then the empirical one for each whose exact bound did not finish (timed out, or every
+    task over the state limit)."""
     runs = [key for key in results if "marl-sa" in results[key].get("methods", {})]
     pending = [(key, k) for k in range(1, min(args.rounds, args.bound_rounds) + 1) for key in runs
                if len(results[key]["methods"]["marl-sa"].get("rounds", [])) >= k]
     order = {"near-grid9": 0, "near-grid20": 1, "aoba18": 2, "aoba43": 3}  # cheapest first
     pending.sort(key=lambda t: (t[1], t[0][1], order.get(t[0][0], len(order)), t[0][2]))
-    bounds = ex.run([bound_task(args, learner, *key, results[key], k) for key, k in pending])
+    if args.bound_kind == "exact":
+        bounds = ex.run([bound_task(args, learner, *key, results[key], k) for key, k in pending])
+    else:
+        bounds = [None] * len(pending)
+        if args.bound_kind == "auto":
+            # A rollout bound kept by --resume / --plot-only stands for its round where it keeps
+            # an exact attempt that did not finish (else the exact bound is looked up or run).
+            bounds = [rollout_bound_task(args, learner, *key, results[key], k, None)
+                      if args.plot_only or args.resume else None for key, k in pending]
+            bounds = [b if isinstance(b, dict) and b.get("exact") and
+                      b["exact"]["bound"].get("cost_ratio") is None else None for b in bounds]
+            todo = [i for i, b in enumerate(bounds) if b is None]
+            exact = ex.run([bound_task(args, learner, *pending[i][0], results[pending[i][0]],
+                                       pending[i][1]) for i in todo])
+            for i, b in zip(todo, exact):
+                bounds[i] = b
+        redo = [i for i, b in enumerate(bounds) if b is None or (
+            b.get("kind", "exact") == "exact" and b.get("cost_ratio") is None)]
+        tasks = []
+        for i in redo:
+            (key, k), exact = pending[i], bounds[i]
+            if exact is None and args.resume:  # --bound-kind rollout: keep what was there
+                exact = kept_exact(os.path.join(run_dir(args, *key, "marl-sa"),
+                                                "bound_round%d.json" % k),
+                                   bound_params(args, key[0], key[1], results[key]))
+            tasks.append(rollout_bound_task(args, learner, *key, results[key], k, exact))
+        for i, b in zip(redo, ex.run(tasks)):
+            if b is not None:
+                bounds[i] = b
     for (key, k), bound in zip(pending, bounds):
         if bound is not None:
             results[key]["methods"]["marl-sa"]["rounds"][k - 1]["bound"] = bound
@@ -524,13 +641,25 @@ def aggregate(args, results):
                             ra[key] = mean([x.get(key) for x in rr])
                             ra[key + "_per_repeat"] = [x.get(key) for x in rr]
                         bs = [x["bound"] for x in rr if "bound" in x]
-                        ra["bound"] = mean([b.get("cost_ratio") for b in bs])
-                        ra["bound_per_repeat"] = [b.get("cost_ratio") for b in bs]
-                        ra["bound_goal_rate"] = mean([b.get("goal_rate") for b in bs])
-                        ra["bound_limit_hit"] = sum(b.get("limit_hit") or 0 for b in bs)
-                        ra["bound_timeouts"] = sum(1 for b in bs if "timeout" in b)
+                        # "bound": the exact bound only (each repeat's exact attempt, also the
+                        # one a rollout bound keeps); the rollout bounds apart ("bound_rollout").
+                        ro = [b for b in bs if b.get("kind") == "rollout"]
+                        xs = [b if b.get("kind", "exact") == "exact" else b["exact"]["bound"]
+                              for b in bs if b.get("kind", "exact") == "exact" or b.get("exact")]
+                        ra["bound"] = mean([b.get("cost_ratio") for b in xs])
+                        ra["bound_per_repeat"] = [b.get("cost_ratio") for b in xs]
+                        ra["bound_goal_rate"] = mean([b.get("goal_rate") for b in xs])
+                        ra["bound_limit_hit"] = sum(b.get("limit_hit") or 0 for b in xs)
+                        ra["bound_timeouts"] = sum(1 for b in xs if "timeout" in b)
                         ra["bound_episodes"] = bs[0]["episodes"] if bs else None
-                        ra["bound_seconds"] = [b.get("seconds") for b in bs]
+                        ra["bound_seconds"] = [b.get("seconds") for b in xs]
+                        if ro:
+                            ra["bound_rollout"] = mean([b.get("cost_ratio") for b in ro])
+                            ra["bound_rollout_per_repeat"] = [b.get("cost_ratio") for b in ro]
+                            ra["bound_rollout_goal_rate"] = mean([b.get("goal_rate") for b in ro])
+                            ra["bound_rollout_depth"] = ro[0]["depth"]
+                            ra["bound_rollout_flags"] = ro[0]["flags"]
+                            ra["bound_rollout_seconds"] = [b.get("seconds") for b in ro]
                         ro = [x["rollout"] for x in rr if "rollout" in x]
                         if ro:
                             ra["rollout"] = {key: mean([x.get(key) for x in ro]) for key in
@@ -608,6 +737,41 @@ def target_lines(args, rows, below, drones, what):
     return lines
 
 
+def bound_cell(r, d=3):
+    """A round's bound as a table cell: the exact bound as before; an empirical (rollout) bound
+    as "≈1.234 (rollout)", never in the form of an exact one; both where a run has both."""
+    f = lambda x: "n/a" if x is None else ("%.*f" % (d, x))
+    if r.get("bound_rollout_per_repeat") is None:
+        return f(r["bound"])
+    rollout = "≈%s (rollout)" % f(r["bound_rollout"])
+    if r["bound"] is None:
+        return rollout
+    n_exact = sum(1 for x in r["bound_per_repeat"] if x is not None)
+    n_rollout = len(r["bound_rollout_per_repeat"])
+    if n_exact == n_rollout:
+        return "%s (exact); %s" % (f(r["bound"]), rollout)
+    plural = lambda n: "%d repeat%s" % (n, "" if n == 1 else "s")
+    return "%s (exact, %s); %s, %s" % (f(r["bound"]), plural(n_exact), rollout[:-1],
+                                        plural(n_rollout) + ")")
+
+
+def rollout_legend(summaries):
+    """The legend line of the empirical bounds, when a table shows one (else no line)."""
+    depths = sorted(set(r["bound_rollout_depth"] for s in summaries.values()
+                        for m in [s["methods"].get("marl-sa")] if m
+                        for r in m["rounds"] if r.get("bound_rollout_per_repeat") is not None))
+    if not depths:
+        return []
+    return ["", "≈x (rollout): an empirical bound, where the exact one is not there (the best "
+            "response did not finish within --bound-timeout or the state limit, or "
+            "`--bound-kind rollout`): drone 0 flies the round's network with the decision-time "
+            "rollout (`skylane-eval --policy dqn --plan-depth %s --plan-search-base`) against the "
+            "round's frozen other drones on the bound's tasks. It is an achieved cost, so an "
+            "upper bound on the best response (the exact bound is at most it), not a lower bound "
+            "on what a learner can reach; the targets are judged against exact bounds only." %
+            "/".join(str(x) for x in depths)]
+
+
 def table(args, summaries, seconds, command):
     f = lambda x, d=3: "n/a" if x is None else ("%.*f" % (d, x))
     lines = ["# skylane: the paper's experiment (MARL-SA and baselines)", "",
@@ -665,11 +829,12 @@ def table(args, summaries, seconds, command):
                 srch = s["methods"].get("search", {})
                 cells = []
                 for r in m["rounds"]:
-                    cells += [f(r["cost_ratio"]), f(r["bound"])]
+                    cells += [f(r["cost_ratio"]), bound_cell(r)]
                 lines.append("| %s | %d | %s | %s | 1.000 (%s) | %s | %s | %s | %s |" % (
                     map_name, drones, f(srch.get("cost_ratio")), " | ".join(cells),
                     f(s["optimal_mean"], 2), f(m["cost_ratio"]), f(m["goal_rate"], 4),
                     f(m["collision_rate"], 4), f(m["deadlock_rate"], 4)))
+        lines += rollout_legend(summaries)
         lines += ["", "Each round's learner among its round's other drones, with its bound:", "",
                   "| map | drones | round | others | goal rate | cost ratio | bound | bound: tasks,"
                   " over the state limit | collision rate | deadlock rate |",
@@ -678,12 +843,16 @@ def table(args, summaries, seconds, command):
             for map_name in args.maps:
                 m = summaries[(map_name, drones)]["methods"].get("marl-sa")
                 for k, r in enumerate((m or {}).get("rounds", []), start=1):
-                    bnote = "-" if r["bound_episodes"] is None else "%d x %d repeats, %d%s" % (
-                        r["bound_episodes"], len(r["bound_per_repeat"]), r["bound_limit_hit"],
-                        ", %d timed out" % r["bound_timeouts"] if r["bound_timeouts"] else "")
+                    ro = r.get("bound_rollout_seconds")
+                    bnote = "-" if r["bound_episodes"] is None else "%d x %d repeats, %d%s%s" % (
+                        r["bound_episodes"], max(len(r["bound_per_repeat"]), len(ro or [])),
+                        r["bound_limit_hit"],
+                        ", %d timed out" % r["bound_timeouts"] if r["bound_timeouts"] else "",
+                        "" if ro is None else "; rollout depth %d, %s s" % (
+                            r["bound_rollout_depth"], " / ".join("%.0f" % x for x in ro)))
                     lines.append("| %s | %d | %d | %s | %s | %s | %s | %s | %s | %s |" % (
                         map_name, drones, k, "search" if k == 1 else "round %d copy" % (k - 1),
-                        f(r["goal_rate"], 4), f(r["cost_ratio"], 3), f(r["bound"], 3), bnote,
+                        f(r["goal_rate"], 4), f(r["cost_ratio"], 3), bound_cell(r), bnote,
                         f(r["collision_rate"], 4), f(r["deadlock_rate"], 4)))
         for drones in [d for d in args.drones if d == 3]:  # the targets are for 3 drones
             rows, below = targets(args, summaries, drones)
@@ -711,9 +880,10 @@ def table(args, summaries, seconds, command):
                         continue
                     cells = []
                     for r in m["rounds"]:
-                        cells += [cellr(r), cellr(r.get("rollout")), f(r["bound"])]
+                        cells += [cellr(r), cellr(r.get("rollout")), bound_cell(r)]
                     lines.append("| %s | %d | %s | %s | %s |" % (
                         map_name, drones, " | ".join(cells), cellr(m), cellr(m.get("rollout"))))
+            lines += rollout_legend(summaries)
             for drones in [d for d in args.drones if d == 3]:
                 rows, below = targets(args, summaries, drones, rollout=True)
                 if rows:
@@ -747,10 +917,11 @@ def table(args, summaries, seconds, command):
                     cell(ref["policies"].get("search (fleet)")),
                     cell(ref["policies"].get("marl-sa deployed")),
                     "n/a" if not r1 else "%s / %s" % (f(r1["goal_rate"], 4), f(r1["cost_ratio"])),
-                    "n/a" if not r1 else f(r1["bound"]) + (
+                    "n/a" if not r1 else bound_cell(r1) + (
                         " (%d over the limit, %d timed out)" % (r1["bound_limit_hit"],
                                                                r1["bound_timeouts"])
                         if r1["bound_limit_hit"] or r1["bound_timeouts"] else "")))
+        lines += rollout_legend(summaries)
     lines += ["", "Mean team cost and cost ratio average the repeats in which at least one "
               "evaluation episode finished with every drone arrived (n/a: none did); the learner's "
               "cost ratios are over the tasks the optimal solver proved (with many drones not "
@@ -810,6 +981,16 @@ def main():
                     help="bounds for the first K rounds only")
     ap.add_argument("--bound-timeout", type=float, default=0,
                     help="seconds one bound may take (0 = no limit); over it: not finished")
+    ap.add_argument("--bound-kind", choices=["exact", "rollout", "auto"], default="exact",
+                    help="with --bounds: exact (the best response; the default), rollout (an "
+                    "empirical bound instead: drone 0 flies the round's network with the "
+                    "decision-time rollout, --bound-rollout-depth and --plan-search-base, against "
+                    "the round's frozen other drones on the same tasks; an achieved cost, so an "
+                    "upper bound on the best response, shown as '≈x (rollout)') or auto (the exact "
+                    "bound, and the rollout where it did not finish: timed out, or every task over "
+                    "the state limit)")
+    ap.add_argument("--bound-rollout-depth", type=int, default=2, choices=range(1, 5),
+                    metavar="1..4", help="the rollout depth of the empirical bound (default 2)")
     ap.add_argument("--bound-cache", default=None,
                     help="folder of round-1 bounds shared between settings (default OUT/bounds)")
     ap.add_argument("--references", action="store_true",
