@@ -26,8 +26,8 @@
 #           learning drone observes, without the network)
 #   learn   MLP and kernels, Adam, replay memory, sum tree,    core, paths, policy,
 #           DQN, frozen DQN policy and its shield's            features, Eigen
-#           simulation, weights metadata and files, policy     (nlohmann_json)
-#           formats
+#           simulation, weights metadata and files, policy     (lifelong, nlohmann_json)
+#           formats, lifelong learned drones and their shield
 #   train   training environments, MARL-SA trainer, methods,   core, paths, policy, learn,
 #           presets, episode CSV, greedy evaluation            solver, Threads
 #   replay  replay files: writer, bounded reader, check,       core, drp, lifelong, paths

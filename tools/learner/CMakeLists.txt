@@ -1,7 +1,7 @@
 # skylane-learner (MARL-SA training and baselines) and skylane-learner-bench (update timing).
 add_executable(skylane-learner main.cpp learner_options.cpp optimal_cache.cpp progress_log.cpp
                                recording_environment.cpp lifelong_baseline.cpp
-                               lifelong_learner.cpp lifelong_shield.cpp drp_learner.cpp)
+                               lifelong_learner.cpp drp_learner.cpp)
 target_link_libraries(skylane-learner PRIVATE skylane_maps skylane_solver skylane_train skylane_lifelong skylane_drp CLI11::CLI11 spdlog::spdlog
                                               nlohmann_json::nlohmann_json skylane_replay)
 target_compile_definitions(skylane-learner PRIVATE SKYLANE_VERSION="${PROJECT_VERSION}")

@@ -1,4 +1,4 @@
-#include "lifelong_shield.h"
+#include "common/learn/lifelong_shield.h"
 
 #include <algorithm>
 #include <stdexcept>

@@ -1,0 +1,115 @@
+// A lifelong fleet's learned drones: encode → network → masked argmax → lookahead shield → the
+// fleet rule's move when every other move is refused (skylane-learner --mode lifelong trains it,
+// skylane-eval --mode lifelong --policy dqn flies it; docs/LIFELONG.md, "Learned drones").
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/core/world.h"
+#include "common/features/lifelong_encoder.h"
+#include "common/features/sparse_vector.h"
+#include "common/learn/dqn.h"
+#include "common/learn/lifelong_shield.h"
+#include "common/paths/shortest_paths.h"
+#include "common/policy/policy.h"
+#include "common/policy/search_policy.h"
+
+namespace skylane {
+
+// The encoder name in the metadata of lifelong weights (skylane.dqn.v1 bytes).
+constexpr const char* kLifelongEncoderName = "lifelong-v1";
+
+// One drone's move after the shield.
+struct LifelongMove {
+  int slot = -1;          // the encoder's slot flown
+  NodeId node = kNoNode;  // its node (the action)
+  int64_t refused = 0;    // moves the shield refused before it
+  bool deviates = false;  // not the fleet rule's move
+};
+
+// Decisions, deviations from the fleet rule and refused moves, summed.
+struct LifelongDqnCounts {
+  int64_t decisions = 0, deviations = 0, refused = 0;
+};
+
+// A network's inputs: its Q-head skip (Q(τ, a) += input_skip · τ[skip_offset + a]), the
+// encoder's radius, the map and the fleet rule it was trained among, read from the metadata the
+// learner writes ("encoder": "lifelong-v1").
+struct LifelongDqnWeights {
+  Mlp net;
+  int hops = 2;
+  double input_skip = 0.0;
+  int skip_offset = 0;
+  SearchRule search_rule = SearchRule::kImproved;
+  int shield_lookahead = 0;  // 0: LifelongShield::DefaultHorizon
+};
+
+// The "encoder" field of a weights file's metadata ("" when there is none). Throws
+// std::runtime_error naming `what` on bad bytes or metadata that is not JSON.
+std::string WeightsEncoderName(const std::string& weight_bytes, const std::string& what);
+// Lifelong weights rebuilt from their bytes. Throws std::runtime_error naming `what` and the
+// encoder or field found: another encoder, a map of another size, or an input size or slot
+// count that is not this map's lifelong encoder's.
+LifelongDqnWeights LifelongWeightsFromBytes(const std::string& weight_bytes,
+                                            std::shared_ptr<const ShortestPaths> paths,
+                                            const std::string& what);
+
+// Per step: Observe(world) once (the fleet rule's move of every drone, the inputs that count
+// steps); then per drone that flies a network, Encode, pick a slot, and Shield it, in drone order
+// (a move already let through is part of the world the later drones' moves are tried in).
+class LifelongDqnPolicy {
+ public:
+  // `search`: the fleet rule the other drones fly (vanish_at_goal is set false); `shield_horizon`
+  // 0: LifelongShield::DefaultHorizon. Throws std::invalid_argument on a bad hops or horizon.
+  LifelongDqnPolicy(std::shared_ptr<const ShortestPaths> paths, int hops, SearchConfig search,
+                    int shield_horizon);
+
+  const LifelongEncoder& encoder() const { return encoder_; }
+  int shield_horizon() const { return shield_.horizon(); }
+
+  // Before an episode of `drones` drones.
+  void Begin(int drones);
+  // Before any drone decides this step.
+  void Observe(const World& world);
+  // Every drone's move under the fleet rule this step (what a fleet-rule drone flies).
+  const std::vector<NodeId>& predicted() const { return predicted_; }
+  // Whether drone i decides this step (AT a node, active, with an order, two legal moves or
+  // more); when it does, fills tau(), slot_nodes() and valid().
+  bool Encode(const World& world, DroneId i);
+  const SparseVector& tau() const { return tau_; }
+  const std::vector<NodeId>& slot_nodes() const { return slot_nodes_; }
+  const std::vector<int>& valid() const { return valid_; }
+  // The move drone i (just encoded) flies when it picks `slot`: a slot other than the fleet
+  // rule's is flown when the shield finds no collision in the world stepped ahead with it (and
+  // the moves let through before it this step); otherwise the next best valid slot by `q`
+  // (nullptr: the fleet rule's move at once) is tried, down to the fleet rule's move.
+  LifelongMove Shield(const World& world, DroneId i, int slot, const std::vector<MlpScalar>* q);
+  // Encode, the network's Q-values (with its skip), the argmax over the valid slots, Shield: the
+  // greedy move of drone i, or the fleet rule's when it does not decide. Counts into `counts`.
+  NodeId Greedy(const World& world, DroneId i, const Dqn& net, LifelongDqnCounts* counts);
+  // Observe, then every drone with flies[i] != 0 flies Greedy, the others the fleet rule.
+  void Decide(const World& world, const Dqn& net, std::span<const char> flies,
+              std::vector<NodeId>* actions, LifelongDqnCounts* counts);
+
+ private:
+  int SlotOf(NodeId node) const;
+
+  std::shared_ptr<const ShortestPaths> paths_;
+  LifelongEncoder encoder_;
+  LifelongShield shield_;
+  Observation obs0_;
+  std::vector<NodeId> predicted_, first_, legal_, slot_nodes_;
+  std::vector<NodeId> last_node_;
+  std::vector<int> waited_, last_order_, valid_;
+  std::vector<MlpScalar> q_;
+  SparseVector tau_;
+};
+
+// A Dqn that computes the Q-values of `weights` (acting only: no replay memory to speak of).
+Dqn LifelongActingDqn(const LifelongDqnWeights& weights, const LifelongEncoder& encoder);
+
+}  // namespace skylane
