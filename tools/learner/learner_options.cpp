@@ -63,6 +63,18 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--hops", o.hops, "lifelong marl-sa: radius of the input's neighbourhood")
       ->check(CLI::Range(0, 8));
+  app.add_option("--fleet-cost", o.fleet_cost,
+                 "lifelong marl-sa: the learner's move off the fleet rule also costs W x step "
+                 "cost per step the other drones stand still more over the shield's lookahead "
+                 "than with the fleet rule's move (0: off)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--deviation-margin", o.deviation_margin,
+                 "lifelong marl-sa: a greedy learned move leaves the fleet rule's only when its Q "
+                 "is more than M above the fleet rule's move's (0: off)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--eval-last-round", o.eval_last_round,
+               "lifelong marl-sa: evaluate the fleet rule, the random drone and the last round's "
+               "drone and team only");
   app.add_flag("--local", o.local,
                "Run the world in process (otherwise connect to skylane-server)");
   app.add_option("--server", o.servers,
@@ -355,7 +367,8 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
           "--mode lifelong flies --method search (the baseline) or trains --method marl-sa, "
           "one at a time");
     }
-    for (const char* flag : {"--train-horizon", "--step-cost", "--team-share", "--hops"}) {
+    for (const char* flag : {"--train-horizon", "--step-cost", "--team-share", "--hops",
+                             "--fleet-cost", "--deviation-margin", "--eval-last-round"}) {
       if (!marl && app.count(flag) > 0) {
         throw std::invalid_argument(std::string(flag) + " needs --method marl-sa");
       }
@@ -377,8 +390,9 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
     }
     if (app.count("--eval-episodes") == 0) o.eval_episodes = marl ? 2 : 10;
   } else {
-    for (const char* flag : {"--horizon", "--order-rate", "--train-horizon", "--step-cost",
-                             "--team-share", "--hops"}) {
+    for (const char* flag :
+         {"--horizon", "--order-rate", "--train-horizon", "--step-cost", "--team-share", "--hops",
+          "--fleet-cost", "--deviation-margin", "--eval-last-round"}) {
       if (app.count(flag) > 0)
         throw std::invalid_argument(std::string(flag) + " needs --mode lifelong");
     }

@@ -48,6 +48,9 @@ struct LearnerOptions {
   double step_cost = 0.05;
   double team_share = 1.0;
   int hops = 2;
+  double fleet_cost = 0;         // the learner's fleet term (0: off)
+  double deviation_margin = 0;   // Q margin a learned move needs over the fleet rule's
+  bool eval_last_round = false;  // evaluate only the last round's rows
 };
 
 // Parses argv. Returns nothing when the program should exit (--help, or a bad flag: CLI11 has

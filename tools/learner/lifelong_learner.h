@@ -37,6 +37,15 @@ struct LifelongLearnerOptions {
   // step) costs step_cost.
   double step_cost = 0.05;
   double delivery_reward = 1.0;
+  // The fleet term: when the learner's move leaves the fleet rule's, its reward also falls by
+  // fleet_cost * step_cost per step the other drones with an order stand still more over the
+  // shield's lookahead (the world stepped with its move, then every drone on the fleet rule)
+  // than with the fleet rule's move (a difference reward; negative when the move frees others).
+  // 0: off.
+  double fleet_cost = 0;
+  // A greedy learned move other than the fleet rule's is flown only when its Q exceeds the fleet
+  // rule's move's by more than this (its Q is lowered by it before the argmax; 0: off).
+  double deviation_margin = 0;
   double eps_first = 0.2;  // round 1's initial epsilon
   double eps_later = 0.05;
   double eps_end = 0.02;
@@ -49,6 +58,9 @@ struct LifelongLearnerOptions {
   // Evaluation rows besides the fleet rule and the learned ones: drone 0 flying random legal
   // moves through the same shield among fleet-rule drones.
   bool eval_random = true;
+  // Only the last round's rows (and the fleet rule and the random drone) are evaluated: the
+  // earlier rounds' team rows cost the most, every drone deciding through the shield.
+  bool eval_last_round_only = false;
 };
 
 // Trains and evaluates; writes OUT/marl-sa.weights (the final network; encoder "lifelong-v1" in

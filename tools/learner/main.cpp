@@ -485,6 +485,9 @@ int Main(int argc, char** argv) {
     lo.train_every = tc.train_every;
     lo.shield_horizon = tc.shield_lookahead;
     lo.team_share = o.team_share;
+    lo.fleet_cost = o.fleet_cost;
+    lo.deviation_margin = o.deviation_margin;
+    lo.eval_last_round_only = o.eval_last_round;
     fs::create_directories(o.out_dir);
     json summary{{"map", run.map.name}, {"map_nodes", run.map.graph->NumNodes()},
                  {"drones", tc.drones}, {"seed", tc.seed}, {"mode", "lifelong"},
