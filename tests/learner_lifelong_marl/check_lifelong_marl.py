@@ -72,6 +72,14 @@ if r.returncode == 0:
     for f in ("deliveries", "mean_service_steps", "steps", "orders_released",
               "longest_stuck_steps"):
         expect(ev["fleet"][f] == base[f], f"fleet row {f}: {ev['fleet'][f]} = eval {base[f]}")
+    # Every learned row is compared with the fleet rule on the same episodes, paired.
+    for name, row in ev.items():
+        expect(row["episode_deliveries"] and sum(row["episode_deliveries"]) == row["deliveries"]
+               and len(row["episode_deliveries"]) == 3, f"{name}: per-episode deliveries")
+        if name != "fleet":
+            ratio = row["deliveries"] / ev["fleet"]["deliveries"]
+            expect(abs(row["x_fleet"] - ratio) < 1e-9 and row["x_fleet_paired_se"] >= 0,
+                   f"{name}: x_fleet {row['x_fleet']} = {ratio}, se {row['x_fleet_paired_se']}")
     blob = (out / "marl-sa.weights").read_bytes()
     expect(blob[:8] == b"SKYDQN01", "weights magic")
     (length,) = struct.unpack_from("<Q", blob, 12)
@@ -89,6 +97,29 @@ if r.returncode == 0:
         expect(m4["input_size"] == m["input_size"],
                f"input size {m4['input_size']} with 4 drones = {m['input_size']} with 10")
 
+# --deviation-margin: a margin no Q can clear keeps every learned drone on the fleet rule's moves,
+# so the team row is the fleet row; --eval-last-round evaluates the last round's rows only.
+short = [learner, "--local", "--mode", "lifelong", "--method", "marl-sa", "--seed", "5",
+         "--rounds", "2", "--episodes-per-round", "2", "--train-horizon", "1000",
+         "--eval-episodes", "2", "--eval-seed", "77", "--eval-last-round"] + common
+for margin in ("0", "1000"):
+    r = subprocess.run(short + ["--deviation-margin", margin, "--out", str(work / f"m{margin}")],
+                       capture_output=True, text=True, timeout=240)
+    expect(r.returncode == 0, f"--deviation-margin {margin}: exits 0 {r.stderr[-300:]}")
+    if r.returncode != 0:
+        continue
+    ev = json.loads((work / f"m{margin}" / "summary.json").read_text())["methods"]["marl-sa"]["eval"]
+    expect(sorted(ev) == ["fleet", "random_drone", "round2_drone", "round2_team"],
+           f"--eval-last-round: rows {sorted(ev)}")
+    dev = ev["round2_team"]["deviations"] + ev["round2_drone"]["deviations"]
+    same = ev["round2_team"]["episode_deliveries"] == ev["fleet"]["episode_deliveries"]
+    if margin == "0":
+        expect(dev > 0, f"margin 0: the learned drones leave the fleet rule ({dev} deviations)")
+    else:
+        expect(dev == 0 and same and ev["round2_team"]["decisions"] > 0,
+               f"margin {margin}: no deviation ({dev}) among {ev['round2_team']['decisions']} "
+               f"decisions, team = fleet rule per episode ({same})")
+
 lifelong = ["--mode", "lifelong"]
 for bad, word in ((lifelong + ["--method", "marl-sa"], "--local"),
                   (["--local"] + lifelong + ["--method", "marl-sa,search"], "one at a time"),
@@ -99,7 +130,13 @@ for bad, word in ((lifelong + ["--method", "marl-sa"], "--local"),
                    "--team-share"),
                   (["--local", "--method", "marl-sa", "--step-cost", "0.1"], "--mode lifelong"),
                   (["--local"] + lifelong + ["--method", "marl-sa", "--team-share", "2"],
-                   "--team-share")):
+                   "--team-share"),
+                  (["--local"] + lifelong + ["--method", "search", "--fleet-cost", "1"],
+                   "--fleet-cost"),
+                  (["--local"] + lifelong + ["--method", "search", "--eval-last-round"],
+                   "--eval-last-round"),
+                  (["--local", "--method", "marl-sa", "--deviation-margin", "1"],
+                   "--mode lifelong")):
     r = subprocess.run([learner, "--map", "aoba43", "--out", str(work / "bad")] + bad,
                        capture_output=True, text=True, timeout=60)
     expect(r.returncode != 0 and word in (r.stdout + r.stderr),
