@@ -44,6 +44,15 @@ Trainer::Trainer(std::shared_ptr<const ShortestPaths> paths, TrainerConfig confi
                                   std::to_string(kMaxPlanDepth) + " (got " +
                                   std::to_string(config_.distil_depth) + ")");
     }
+    if (config_.distil_filter.min_gain >= 0.0 && config_.distil_depth != 1) {
+      throw std::invalid_argument(
+          "Trainer: distil_filter.min_gain compares depth-1 rollouts: needs distil_depth 1 (got " +
+          std::to_string(config_.distil_depth) + ")");
+    }
+    if (config_.distil_filter.anchor && config_.distil_filter.min_gain < 0.0) {
+      throw std::invalid_argument("Trainer: distil_filter.anchor needs a min_gain >= 0 (got " +
+                                  std::to_string(config_.distil_filter.min_gain) + ")");
+    }
   }
   if (config_.world.max_steps <= 0) config_.world.max_steps = DefaultMaxSteps(*paths_);
   search_ = std::make_shared<SearchPolicy>(paths_, config_.search);
@@ -213,16 +222,13 @@ bool Trainer::DistilEpisode(int64_t episode) const {
   return (episode % config_.episodes_per_round) % config_.distil_every == 0;
 }
 
-std::unique_ptr<DqnPolicy> Trainer::MakeLabeller() {
-  PlanConfig plan;
-  plan.depth = config_.distil_depth;
-  plan.others = PlanOthers::kSearch;  // round 1's others; later rounds: the frozen copy below
-  auto labeller = std::make_unique<DqnPolicy>(dqns_[0]->net(), encoder_, config_.dqn.input_skip,
-                                              config_.dqn.skip_offset, config_.shield,
-                                              config_.shield_lookahead, plan);
-  // The same bytes the environment's other drones fly (null in round 1: the search module).
-  labeller->set_plan_others_model(OthersPolicy(&distil_others_, nullptr));
-  return labeller;
+std::unique_ptr<DistilLabeller> Trainer::MakeLabeller() {
+  // The others: the same bytes the environment's other drones fly (null in round 1: the search
+  // module).
+  return std::make_unique<DistilLabeller>(
+      dqns_[0]->net(), encoder_, config_.dqn.input_skip, config_.dqn.skip_offset, config_.shield,
+      config_.shield_lookahead, config_.distil_depth, config_.distil_search_base,
+      OthersPolicy(&distil_others_, nullptr), *search_);
 }
 
 BestResponseResult Trainer::SolveTeacher() {
@@ -295,7 +301,7 @@ EpisodeRecord Trainer::FlyEpisode(int64_t episode, TrainingEnvironment* env, con
   // Distillation: the learner flies this episode and the rollout labels its decisions (in place
   // of the teacher, if it would have flown it).
   const bool distil = DistilEpisode(episode);
-  std::unique_ptr<DqnPolicy> labeller;
+  std::unique_ptr<DistilLabeller> labeller;
   if (distil) {
     labeller = MakeLabeller();
     ++distil_stats_.episodes;
@@ -458,16 +464,29 @@ EpisodeRecord Trainer::FlyEpisode(int64_t episode, TrainingEnvironment* env, con
         }
       } else if (distil && i == 0) {
         a = dqn_of(i).Act(tau, valid, eps, act_rng_);
-        const NodeId label = labeller->Act(obs);
-        p.t.valid = valid;
-        if (std::find(valid.begin(), valid.end(), label) == valid.end()) {
-          p.t.valid.push_back(label);  // the margin still ranks it first among the allowed ones
-          ++distil_stats_.outside_mask;
+        NodeId label = labeller->Label(obs);
+        bool keep = true;
+        const DistilFilter& filter = config_.distil_filter;
+        if (filter.greedy_only && a != dqn_of(i).Greedy(tau, valid)) {
+          keep = false;  // the learner explored here
+        } else if (filter.min_gain >= 0.0 && labeller->Gain(obs, label) <= filter.min_gain) {
+          keep = filter.anchor;
+          const NodeId base = labeller->Base(obs);
+          if (keep && label != base) label = base, ++distil_stats_.anchored;
         }
-        ++distil_stats_.labels;
-        if (label != a) {
-          p.t.expert = label;
-          ++distil_stats_.disagreements;
+        p.t.valid.clear();
+        if (!keep) ++distil_stats_.unlabelled;
+        if (keep) {
+          p.t.valid = valid;
+          if (std::find(valid.begin(), valid.end(), label) == valid.end()) {
+            p.t.valid.push_back(label);  // the margin still ranks it first among the allowed ones
+            ++distil_stats_.outside_mask;
+          }
+          ++distil_stats_.labels;
+          if (label != a) {
+            p.t.expert = label;
+            ++distil_stats_.disagreements;
+          }
         }
       } else if (demo && i == 0) {
         const size_t t = static_cast<size_t>(env->step());
@@ -583,6 +602,11 @@ std::string Trainer::ConfigFingerprint() const {
     s << " distil=" << ToString(config_.distil) << "/" << config_.distil_every << "/"
       << config_.distil_depth << " margin=" << config_.dqn.margin << "/" << config_.dqn.demo_weight
       << "/" << config_.dqn.demo_fraction << "/" << config_.dqn.demo_capacity;
+    const DistilFilter& f = config_.distil_filter;
+    if (f.active()) {
+      s << " distil_filter=" << f.min_gain << "/" << f.anchor << "/" << f.greedy_only;
+    }
+    if (config_.distil_search_base) s << " distil_search_base";
   }
   if (config_.teacher_episodes > 0) {
     s << " teacher=" << config_.teacher_episodes << "/" << config_.teacher_states
@@ -619,6 +643,12 @@ template <typename F>
 void ForEachDistilCount(DistilStats& s, F&& f) {
   for (int64_t* v : {&s.episodes, &s.labels, &s.disagreements, &s.outside_mask}) f(*v);
 }
+
+// With a DistilFilter, its counts after those (in checkpoint order).
+template <typename F>
+void ForEachDistilFilterCount(DistilStats& s, F&& f) {
+  for (int64_t* v : {&s.unlabelled, &s.anchored}) f(*v);
+}
 }  // namespace
 
 std::string Trainer::SerializeState() const {
@@ -641,6 +671,9 @@ std::string Trainer::SerializeState() const {
   if (config_.distil != DistilSource::kNone) {
     DistilStats distil = distil_stats_;
     ForEachDistilCount(distil, [&](int64_t& v) { w.Put<int64_t>(v); });
+    if (config_.distil_filter.active()) {
+      ForEachDistilFilterCount(distil, [&](int64_t& v) { w.Put<int64_t>(v); });
+    }
   }
   const uint64_t sum = Fnv1a(w.str().data(), w.str().size());
   w.Put<uint64_t>(sum);
@@ -721,6 +754,12 @@ void Trainer::RestoreState(const std::string& bytes, const std::string& what) {
         v = r.Get<int64_t>();
         if (v < 0) r.Fail("negative distillation count " + std::to_string(v));
       });
+      if (config_.distil_filter.active()) {
+        ForEachDistilFilterCount(distil_stats_, [&](int64_t& v) {
+          v = r.Get<int64_t>();
+          if (v < 0) r.Fail("negative distillation count " + std::to_string(v));
+        });
+      }
     }
   }
   if (!r.AtEnd()) r.Fail("trailing bytes");

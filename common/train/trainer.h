@@ -17,6 +17,7 @@
 #include "common/policy/rollout_policy.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/best_response.h"
+#include "common/train/distil_source.h"
 #include "common/train/episode_record.h"
 #include "common/train/trainer_config.h"
 #include "common/train/training_environment.h"
@@ -50,6 +51,10 @@ struct DistilStats {
   int64_t labels = 0;
   int64_t disagreements = 0;
   int64_t outside_mask = 0;
+  // With a DistilFilter: decisions left unlabelled (ordinary transitions), and labels replaced
+  // by the network's own action (DistilFilter::anchor).
+  int64_t unlabelled = 0;
+  int64_t anchored = 0;
 };
 
 struct TrainerProgress {
@@ -166,7 +171,7 @@ class Trainer {
   // Distillation: whether `episode` is labelled by the rollout, and the labeller (a RolloutPolicy
   // around a copy of the learner's network now, the others modelled as this round's).
   bool DistilEpisode(int64_t episode) const;
-  std::unique_ptr<DqnPolicy> MakeLabeller();
+  std::unique_ptr<DistilLabeller> MakeLabeller();
   FrozenCopy distil_others_;  // the copy the labeller's simulation flies as the other drones
   DistilStats distil_stats_;
   std::unique_ptr<World> cf_world_;

@@ -101,6 +101,13 @@ struct TrainerConfig {
   DistilSource distil = DistilSource::kNone;
   int distil_every = 1;
   int distil_depth = 1;
+  // Which of the rollout's labels are kept (a least gain over the network's own action, the
+  // network's own action below it, only the learner's greedy decisions; the rest are ordinary
+  // transitions), and whether the labelling rollout also flies each branch with the drone on the
+  // search module and counts the cheaper (PlanConfig::search_base). Default: every label of the
+  // plain rollout.
+  DistilFilter distil_filter;
+  bool distil_search_base = false;
   WorldConfig world;  // max_steps 0 = DefaultMaxSteps(paths)
   // The learner's input: null = τ (Encoder, from mask, search_hint and drone_blocks); else this
   // encoder with that same layout, e.g. the DRP encoder bound to the environment's world

@@ -232,6 +232,20 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   app.add_option("--distil-margin", distil_margin,
                  "Distillation: the margin of that loss (sets --margin)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option(
+         "--distil-min-gain", tc.distil_filter.min_gain,
+         "Distillation: label a decision only where the rollout of the label costs the team "
+         "more than K steps less than that of the network's own action (depth 1); the "
+         "rest are ordinary transitions")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--distil-anchor", tc.distil_filter.anchor,
+               "Distillation, with --distil-min-gain: below the gain, label with the network's own "
+               "action instead");
+  app.add_flag("--distil-greedy-only", tc.distil_filter.greedy_only,
+               "Distillation: do not label the decisions where the learner explored (epsilon)");
+  app.add_flag("--distil-search-base", tc.distil_search_base,
+               "Distillation: the labelling rollout also flies each branch with the drone on the "
+               "search module and counts the cheaper (as --plan-search-base)");
   app.add_option("--n-step", tc.n_step,
                  "n-step returns: targets sum the rewards of the next K decisions (1 = one-step)")
       ->check(CLI::PositiveNumber);
@@ -317,7 +331,8 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   tc.distil = ParseDistilSource(distil);
   if (tc.distil == DistilSource::kNone) {
     for (const char* flag :
-         {"--distil-every", "--distil-depth", "--distil-weight", "--distil-margin"}) {
+         {"--distil-every", "--distil-depth", "--distil-weight", "--distil-margin",
+          "--distil-min-gain", "--distil-anchor", "--distil-greedy-only", "--distil-search-base"}) {
       if (app.count(flag) > 0) {
         throw std::invalid_argument(std::string(flag) + " needs --distil rollout");
       }
@@ -337,6 +352,15 @@ std::optional<LearnerOptions> ParseLearnerOptions(int argc, char** argv, int* ex
   };
   set_shared("--distil-weight", distil_weight, "--demo-weight", &tc.dqn.demo_weight);
   set_shared("--distil-margin", distil_margin, "--margin", &tc.dqn.margin);
+  if (app.count("--distil-anchor") > 0 && app.count("--distil-min-gain") == 0) {
+    throw std::invalid_argument("--distil-anchor needs --distil-min-gain");
+  }
+  if (app.count("--distil-min-gain") > 0 && tc.distil_depth != 1) {
+    throw std::invalid_argument(
+        "--distil-min-gain compares depth-1 rollouts: not with "
+        "--distil-depth " +
+        std::to_string(tc.distil_depth));
+  }
 
   if (methods_arg == "all") {
     o.methods = {"search", "marl-sa", "independent", "shared"};

@@ -359,6 +359,14 @@ json RunMethod(const RunContext& run, const std::string& mname) {
                          {"labels", ds.labels},
                          {"disagreements", ds.disagreements},
                          {"outside_mask", ds.outside_mask}};
+      if (cfg.distil_filter.active() || cfg.distil_search_base) {
+        entry["distil"]["min_gain"] = cfg.distil_filter.min_gain;
+        entry["distil"]["anchor"] = cfg.distil_filter.anchor;
+        entry["distil"]["greedy_only"] = cfg.distil_filter.greedy_only;
+        entry["distil"]["search_base"] = cfg.distil_search_base;
+        entry["distil"]["unlabelled"] = ds.unlabelled;
+        entry["distil"]["anchored"] = ds.anchored;
+      }
     }
   }
   spdlog::info(
