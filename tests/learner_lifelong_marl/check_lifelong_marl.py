@@ -9,7 +9,14 @@
 - a team of copies keeps at least 0.9 x the fleet rule's deliveries;
 - the fleet-rule row is skylane-eval --mode lifelong --policy search on the same episodes (so the
   learned rows are measured on the baselines' episodes);
+- every row has its per-episode deliveries, and the learned rows their ratio to the fleet rule
+  (x_fleet) with the paired standard error;
 - the weights' metadata names the lifelong encoder; the input size is the same with 4 drones;
+- --eval-last-round evaluates the last round's rows only; --deviation-margin 1000 keeps every
+  learned drone on the fleet rule's moves (no deviation; the team row is the fleet row episode by
+  episode), margin 0 does not;
+- --fleet-cost 2 charges the learner's deviations (fleet_cost_steps counted, 0 without it) and
+  trains another network than --fleet-cost 0, with no collision;
 - bad combinations are refused with a message naming the flag.
 
 Usage: check_lifelong_marl.py BIN_DIR WORK_DIR   (standard library only)
@@ -100,10 +107,10 @@ if r.returncode == 0:
 # --deviation-margin: a margin no Q can clear keeps every learned drone on the fleet rule's moves,
 # so the team row is the fleet row; --eval-last-round evaluates the last round's rows only.
 short = [learner, "--local", "--mode", "lifelong", "--method", "marl-sa", "--seed", "5",
-         "--rounds", "2", "--episodes-per-round", "2", "--train-horizon", "1000",
-         "--eval-episodes", "2", "--eval-seed", "77", "--eval-last-round"] + common
+         "--episodes-per-round", "2", "--train-horizon", "1000", "--eval-episodes", "2",
+         "--eval-seed", "77", "--eval-last-round"] + common
 for margin in ("0", "1000"):
-    r = subprocess.run(short + ["--deviation-margin", margin, "--out", str(work / f"m{margin}")],
+    r = subprocess.run(short + ["--rounds", "2", "--deviation-margin", margin, "--out", str(work / f"m{margin}")],
                        capture_output=True, text=True, timeout=240)
     expect(r.returncode == 0, f"--deviation-margin {margin}: exits 0 {r.stderr[-300:]}")
     if r.returncode != 0:
@@ -119,6 +126,29 @@ for margin in ("0", "1000"):
         expect(dev == 0 and same and ev["round2_team"]["decisions"] > 0,
                f"margin {margin}: no deviation ({dev}) among {ev['round2_team']['decisions']} "
                f"decisions, team = fleet rule per episode ({same})")
+
+# --fleet-cost: the learner's deviations are charged what they cost the others over the
+# lookahead, and that charge is in its reward (the network trained with it is another one).
+fc = {}
+for cost in ("0", "2"):
+    r = subprocess.run([learner, "--local", "--mode", "lifelong", "--method", "marl-sa",
+                        "--seed", "5", "--rounds", "1", "--episodes-per-round", "6",
+                        "--train-horizon", "2000", "--eval-episodes", "1", "--eval-seed", "77",
+                        "--fleet-cost", cost, "--out", str(work / f"fc{cost}")] + common,
+                       capture_output=True, text=True, timeout=240)
+    expect(r.returncode == 0, f"--fleet-cost {cost}: exits 0 {r.stderr[-300:]}")
+    if r.returncode == 0:
+        m = json.loads((work / f"fc{cost}" / "summary.json").read_text())["methods"]["marl-sa"]
+        fc[cost] = (sum(abs(t["fleet_cost_steps"]) for t in m["training"]),
+                    sum(t["deviations"] for t in m["training"]),
+                    (work / f"fc{cost}" / "marl-sa.weights").read_bytes(),
+                    all(row["collisions"] == 0 for row in m["eval"].values()))
+if len(fc) == 2:
+    expect(fc["0"][0] == 0 and fc["2"][0] > 0 and fc["2"][1] > 0,
+           f"fleet cost counted only with the flag ({fc['0'][0]}, {fc['2'][0]} over "
+           f"{fc['2'][1]} deviations)")
+    expect(fc["0"][2] != fc["2"][2], "--fleet-cost 2 trains another network than 0")
+    expect(fc["0"][3] and fc["2"][3], "--fleet-cost: no collision")
 
 lifelong = ["--mode", "lifelong"]
 for bad, word in ((lifelong + ["--method", "marl-sa"], "--local"),
