@@ -10,12 +10,11 @@
 #include "common/learn/dqn_weights.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/best_response.h"
+#include "dqn_flags.h"
 #include "policy_registry.h"
 #include "solver_flags.h"
 
 namespace skylane::eval {
-
-const std::string& DqnWeightsFlag();  // --weights, defined with --policy dqn (dqn_policies.cpp)
 
 namespace {
 

@@ -1,11 +1,14 @@
 // Registers --policy dqn --weights FILE: a frozen greedy DQN (skylane-learner's saved weights),
-// flown by every drone or (--dqn-among-search) by drone 0 among search-module drones.
+// flown by every drone or (--dqn-among-search) by drone 0 among search-module drones. One-shot
+// networks fly here; lifelong ones (encoder lifelong-v1) in --mode lifelong (lifelong_eval.cpp).
 #include <memory>
 #include <stdexcept>
 
 #include "common/learn/dqn_policy.h"
 #include "common/learn/dqn_weights.h"
+#include "common/learn/lifelong_dqn_policy.h"
 #include "common/policy/search_policy.h"
+#include "dqn_flags.h"
 #include "policy_registry.h"
 
 namespace skylane::eval {
@@ -19,13 +22,22 @@ bool g_among_search = false;
 std::string g_others_weights;
 }  // namespace
 
-// The value of --weights, for other policies that fly a frozen DQN (best-response --others dqn).
 const std::string& DqnWeightsFlag() { return g_weights; }
+bool DqnAmongSearchFlag() { return g_among_search; }
+std::string DqnOneShotOnlyFlagGiven() {
+  if (g_plan_depth >= 0) return "--plan-depth";
+  if (!g_plan_others.empty()) return "--plan-others";
+  if (g_plan_search_base) return "--plan-search-base";
+  if (!g_others_weights.empty()) return "--others-weights";
+  return "";
+}
 
 namespace {
 
 void AddDqnOptions(CLI::App& app) {
-  app.add_option("--weights", g_weights, "dqn: weights file written by skylane-learner");
+  app.add_option("--weights", g_weights,
+                 "dqn: weights file written by skylane-learner (one-shot networks; with --mode "
+                 "lifelong, lifelong ones: skylane-learner --mode lifelong --method marl-sa)");
   app.add_option("--plan-depth", g_plan_depth,
                  "dqn: decision-time rollout depth (the drone's own decisions tried in a "
                  "copy of the world and flown on greedy, the cheapest taken; 0 = greedy; default: "
@@ -40,11 +52,23 @@ void AddDqnOptions(CLI::App& app) {
                "cheaper rollout counts");
   app.add_flag("--dqn-among-search", g_among_search,
                "dqn: only drone 0 flies the network, the others the search module of the weights "
-               "(MARL-SA round 1's configuration; default: every drone flies it)");
+               "(MARL-SA round 1's configuration, roundK_drone in lifelong mode; default: every "
+               "drone flies it)");
   app.add_option("--others-weights", g_others_weights,
                  "dqn: drones 1.. fly this frozen network instead (a later MARL-SA round's "
                  "configuration: round k - 1's copy), and the rollout simulates them with it")
       ->excludes("--dqn-among-search");
+}
+
+// One-shot weights only: lifelong ones fly in --mode lifelong. Throws naming the file and encoder.
+void RefuseLifelongWeights(const std::string& bytes, const std::string& file) {
+  const std::string encoder = WeightsEncoderName(bytes, file);
+  if (encoder == kLifelongEncoderName) {
+    throw std::runtime_error(file + ": a lifelong network (encoder " + encoder +
+                             ", skylane-learner --mode lifelong): fly it with skylane-eval "
+                             "--mode lifelong --policy dqn --weights " +
+                             file);
+  }
 }
 
 // Drone 0 flies the network, the others its search module.
@@ -78,7 +102,9 @@ class DqnAmongOthers : public EpisodePolicies {
 
 std::unique_ptr<EpisodePolicies> MakeDqn(const PolicyContext& ctx) {
   if (g_weights.empty()) throw std::runtime_error("--policy dqn needs --weights FILE");
-  auto dqn = std::make_unique<DqnPolicy>(ReadWeightsFile(g_weights), ctx.paths, g_weights);
+  const std::string weights = ReadWeightsFile(g_weights);
+  RefuseLifelongWeights(weights, g_weights);
+  auto dqn = std::make_unique<DqnPolicy>(weights, ctx.paths, g_weights);
   // The rollout models the other drones as what they fly in this run unless --plan-others says
   // otherwise: the search module among search drones, the network for a deployed team of copies
   // (and for --others-weights, whose network the rollout is given). A weights file's own
@@ -93,6 +119,7 @@ std::unique_ptr<EpisodePolicies> MakeDqn(const PolicyContext& ctx) {
   if (g_among_search) return std::make_unique<DqnAmongSearch>(std::move(dqn));
   if (!g_others_weights.empty()) {
     const std::string bytes = ReadWeightsFile(g_others_weights);
+    RefuseLifelongWeights(bytes, g_others_weights);
     return std::make_unique<DqnAmongOthers>(
         std::move(dqn), std::make_unique<DqnPolicy>(bytes, ctx.paths, g_others_weights),
         std::make_unique<DqnPolicy>(bytes, ctx.paths, g_others_weights));
@@ -101,7 +128,11 @@ std::unique_ptr<EpisodePolicies> MakeDqn(const PolicyContext& ctx) {
 }
 
 const bool kRegistered = RegisterPolicy(
-    {"dqn", "a frozen greedy DQN from --weights FILE (skylane-learner)", AddDqnOptions, MakeDqn});
+    {"dqn",
+     "a frozen greedy DQN from --weights FILE (skylane-learner); with --mode lifelong, a "
+     "lifelong network (skylane-learner --mode lifelong --method marl-sa) flown through its "
+     "lookahead shield",
+     AddDqnOptions, MakeDqn});
 
 }  // namespace
 }  // namespace skylane::eval

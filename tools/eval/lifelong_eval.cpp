@@ -10,11 +10,15 @@
 #include "common/core/rng.h"
 #include "common/core/stats.h"
 #include "common/core/task.h"
+#include "common/learn/dqn_weights.h"
+#include "common/learn/lifelong_dqn_policy.h"
 #include "common/lifelong/lifelong_rules.h"
 #include "common/policy/fleet_step.h"
 #include "common/policy/policy.h"
 #include "common/replay/replay_writer.h"
 #include "common/solver/windowed_planner.h"
+#include "dqn_flags.h"
+#include "solver_flags.h"
 
 namespace skylane::eval {
 
@@ -58,6 +62,74 @@ const bool kWindowedRegistered = RegisterPolicy(
 // Decides one step's joint action from the world.
 using Decide = std::function<void(const World&, std::vector<NodeId>*)>;
 
+// --policy dqn --weights FILE: a network skylane-learner --mode lifelong --method marl-sa wrote
+// (encoder lifelong-v1), flown by every drone (or by drone 0 only, --dqn-among-search) through
+// its lookahead shield, as the learner's evaluation flies it; the other drones, the shield's
+// look-ahead and the network's hint are the fleet rule it was trained among (the weights'
+// search_rule, without the gridlock repair). One-shot weights are refused.
+class LifelongNetwork {
+ public:
+  LifelongNetwork(std::shared_ptr<const ShortestPaths> paths, const WorldConfig& world)
+      : file_(DqnWeightsFlag()),
+        weights_(Load(file_, paths)),
+        policy_(paths, weights_.hops, Search(world, weights_), weights_.shield_lookahead),
+        net_(LifelongActingDqn(weights_, policy_.encoder())),
+        among_search_(DqnAmongSearchFlag()) {}
+
+  void Begin(int drones) {
+    policy_.Begin(drones);
+    flies_.assign(drones, among_search_ ? 0 : 1);
+    if (drones > 0) flies_[0] = 1;
+  }
+  void Decide(const World& world, std::vector<NodeId>* actions) {
+    policy_.Decide(world, net_, flies_, actions, &counts_);
+  }
+  void AfterStep(const World& world) {
+    for (const OrderEvent& e : LifelongOf(world)->events()) {
+      if (e.kind == OrderEvent::Kind::kDelivered && flies_[e.drone]) ++network_deliveries_;
+    }
+  }
+  json Stats() const {
+    return {{"weights", file_},
+            {"encoder", kLifelongEncoderName},
+            {"flown_by", among_search_ ? "drone 0" : "every drone"},
+            {"search_rule", ToString(weights_.search_rule)},
+            {"hops", weights_.hops},
+            {"shield_lookahead", policy_.shield_horizon()},
+            {"network_deliveries", network_deliveries_},
+            {"decisions", counts_.decisions},
+            {"deviations", counts_.deviations},
+            {"shield_refused", counts_.refused}};
+  }
+
+ private:
+  static LifelongDqnWeights Load(const std::string& file,
+                                 const std::shared_ptr<const ShortestPaths>& paths) {
+    if (file.empty()) throw std::runtime_error("--policy dqn needs --weights FILE");
+    const std::string given = DqnOneShotOnlyFlagGiven();
+    if (!given.empty()) {
+      throw std::invalid_argument(given + ": one-shot networks only, not --mode lifelong");
+    }
+    return LifelongWeightsFromBytes(ReadWeightsFile(file), paths, file);
+  }
+  static SearchConfig Search(const WorldConfig& world, const LifelongDqnWeights& w) {
+    SearchConfig sc = SearchConfigFromFlags(world);
+    sc.rule = w.search_rule;
+    sc.vanish_at_goal = false;
+    sc.gridlock_repair = false;
+    return sc;
+  }
+
+  std::string file_;
+  LifelongDqnWeights weights_;
+  LifelongDqnPolicy policy_;
+  Dqn net_;
+  bool among_search_;
+  std::vector<char> flies_;
+  LifelongDqnCounts counts_;
+  int64_t network_deliveries_ = 0;
+};
+
 struct EpisodeFigures {
   LifelongStats stats;
   int64_t deadline_misses = 0;
@@ -98,7 +170,8 @@ Decide PerDrone(std::vector<Policy*> policies) {
 }
 
 EpisodeFigures Fly(const LifelongRun& run, const LifelongFlags& flags, const LifelongConfig& lc,
-                   const Task& task, const Decide& decide, Recording* record = nullptr, int k = 0) {
+                   const Task& task, const Decide& decide, Recording* record = nullptr, int k = 0,
+                   LifelongNetwork* network = nullptr) {
   WorldConfig wc = run.world;
   wc.max_steps = flags.horizon;
   World world = MakeLifelongWorld(run.paths, wc, lc);
@@ -113,6 +186,7 @@ EpisodeFigures Fly(const LifelongRun& run, const LifelongFlags& flags, const Lif
     decide(world, &actions);
     f.plan_cpu_ms.push_back(ThreadCpuMs() - cpu0);
     const StepResult r = world.Step(actions);
+    if (network) network->AfterStep(world);
     if (record) record->writer->Step(world, actions, r);
   }
   if (record) record->writer->EndEpisode(world);
@@ -309,6 +383,7 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
   std::unique_ptr<EpisodePolicies> policies;
   std::unique_ptr<WindowedPlanner> planner;
   std::unique_ptr<FleetStep> fleet;  // --policy search --make-way on: the yielding fleet rule
+  std::unique_ptr<LifelongNetwork> network;  // --policy dqn
   if (windowed) {
     WindowedOptions wo;
     wo.window = flags.window;
@@ -322,6 +397,8 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
   } else if (make_way) {
     fleet = std::make_unique<FleetStep>(run.paths, /*vanish_at_goal=*/false);
     fleet->set_idle_yield(true);
+  } else if (run.policy_name == "dqn") {
+    network = std::make_unique<LifelongNetwork>(run.paths, ctx.world);
   } else {
     policies = FindPolicy(run.policy_name)->make(ctx);
   }
@@ -357,14 +434,19 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
       decide = [&fleet](const World& world, std::vector<NodeId>* actions) {
         fleet->Decide(world.drones(), actions);
       };
+    } else if (network) {
+      network->Begin(task.NumDrones());
+      decide = [&network](const World& world, std::vector<NodeId>* actions) {
+        network->Decide(world, actions);
+      };
     } else {
       if (!policies->Begin(task)) throw std::runtime_error("the policy refused the episode");
       std::vector<Policy*> ps(task.NumDrones());
       for (int i = 0; i < task.NumDrones(); ++i) ps[i] = policies->ForDrone(i);
       decide = PerDrone(ps);
     }
-    flown.push_back(
-        Fly(run, flags, lc, task, decide, recording.Wanted(k) ? &recording : nullptr, k));
+    flown.push_back(Fly(run, flags, lc, task, decide, recording.Wanted(k) ? &recording : nullptr, k,
+                        network.get()));
     json line = EpisodeLine(k, flown.back());
     if (planner) {
       const WindowedStats& w = planner->stats();
@@ -425,6 +507,7 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
     out["windowed"] = w;
   }
   if (policies) policies->AddStats(out);
+  if (network) out["dqn"] = network->Stats();
   return out;
 }
 
