@@ -12,6 +12,7 @@
 
 #include "common/learn/dqn_policy.h"
 #include "common/maps/map_file.h"
+#include "common/train/distil_source.h"
 #include "common/train/evaluation.h"
 #include "common/train/local_environment.h"
 #include "common/train/trainer.h"
@@ -165,6 +166,212 @@ TEST(DistilTest, ResumedRunEqualsTheUnstoppedOne) {
   EXPECT_THROW(other.RestoreState(ckpt, "test checkpoint"), std::runtime_error);
 }
 
+// One decision of drone 0 in a replayed round: the rollout's label, the network's own action and
+// what the label gains over it (DistilLabeller::Gain, depth-1 rollouts).
+struct ReplayedDecision {
+  NodeId label = kNoNode;
+  NodeId base = kNoNode;
+  double gain = 0.0;
+  NodeId greedy = kNoNode;  // the network's raw greedy action (no shield) at the decision
+};
+
+// A DistilLabeller over the trainer's current network, built from its weight bytes (so that it is
+// not the trainer's own object), the others modelled as `others` (null: search drones).
+std::unique_ptr<DistilLabeller> IndependentLabeller(
+    const std::shared_ptr<const ShortestPaths>& paths, const Trainer& t, bool search_base,
+    Policy* others) {
+  const TrainerConfig& c = t.config();
+  DqnPolicy copy(t.WeightBytes(0), paths, "labeller copy");
+  auto search = std::make_shared<SearchPolicy>(paths, c.search);
+  auto encoder = std::make_shared<Encoder>(search, c.mask, true, 0);
+  return std::make_unique<DistilLabeller>(copy.net(), encoder, c.dqn.input_skip,
+                                          encoder->layout().hint(), c.shield, c.shield_lookahead, 1,
+                                          search_base, others, *search);
+}
+
+// Round 1 of a trainer whose network never changed and whose learner flew greedy: every decision
+// of drone 0 with its label, the network's action and the label's gain, in order.
+std::vector<ReplayedDecision> ReplayRound1(const std::shared_ptr<const ShortestPaths>& paths,
+                                           const Trainer& t, bool search_base) {
+  const TrainerConfig& c = t.config();
+  DqnPolicy learner(t.WeightBytes(0), paths, "learner");
+  std::unique_ptr<DistilLabeller> labeller = IndependentLabeller(paths, t, search_base, nullptr);
+  SearchPolicy search(paths, c.search);
+  World w(paths->graph_ptr(), c.world);
+  std::vector<ReplayedDecision> out;
+  SparseVector tau;
+  std::vector<int> valid;
+  for (int k = 0; k < c.episodes_per_round; ++k) {
+    w.Reset(GenerateTask(9, c.drones, c.seed, k));
+    std::vector<NodeId> joint(c.drones);
+    while (!w.done()) {
+      for (int i = 0; i < c.drones; ++i) {
+        const Observation obs = Observe(w, i);
+        if (i == 0 && obs.me().Active() && !obs.me().pos.OnEdge()) {
+          ReplayedDecision d;
+          d.label = labeller->Label(obs);
+          d.base = labeller->Base(obs);
+          d.gain = labeller->Gain(obs, d.label);
+          t.encoder().Encode(obs, &tau, &valid);
+          d.greedy = t.learner(0).Greedy(tau, valid);
+          out.push_back(d);
+        }
+        // The trainer's learner flies its raw ε-greedy action (ε = 0: the greedy one).
+        joint[i] = i == 0 ? (obs.me().Active() && !obs.me().pos.OnEdge() ? out.back().greedy
+                                                                         : learner.Act(obs))
+                          : search.Act(obs);
+      }
+      w.Step(joint);
+    }
+  }
+  return out;
+}
+
+TrainerConfig FixedNetworkConfig(int episodes) {
+  TrainerConfig cfg = DistilConfig(1, episodes);
+  cfg.dqn.learn_starts = 1000000;  // no update: the labeller's network is the initial one
+  cfg.dqn.input_skip = 0.05;       // the untrained network leaves the search module often
+  cfg.eps_start_first = cfg.eps_start_later = cfg.eps_end = 0.0;
+  return cfg;
+}
+
+// The cost DistilLabeller compares is the rollout's: from the start of a task, the branch of the
+// network's own action costs what the episode flown by the network among search drones costs
+// (where it ends without a collision), the label is never dearer than the network's action, and it
+// is strictly cheaper wherever the two differ (the base wins ties).
+TEST(DistilTest, LabellerGainIsTheRolloutsCostDifference) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = FixedNetworkConfig(1);
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer t(paths, cfg, &env);
+  std::unique_ptr<DistilLabeller> labeller = IndependentLabeller(paths, t, false, nullptr);
+  DqnPolicy network(t.WeightBytes(0), paths, "network");
+  SearchPolicy search(paths, cfg.search);
+  int compared = 0, differ = 0;
+  for (int k = 0; k < 60; ++k) {
+    World w(paths->graph_ptr(), t.config().world);
+    w.Reset(GenerateTask(9, 3, 11, k));
+    const Observation start = Observe(w, 0);
+    const NodeId label = labeller->Label(start);
+    const NodeId base = labeller->Base(start);
+    const double base_cost = labeller->BranchCost(start, base);
+    const double gain = labeller->Gain(start, label);
+    EXPECT_GE(gain, 0.0) << "task " << k;
+    if (label != base) {
+      EXPECT_GT(gain, 0.0) << "task " << k;
+      EXPECT_DOUBLE_EQ(gain, base_cost - labeller->BranchCost(start, label)) << "task " << k;
+      ++differ;
+    } else {
+      EXPECT_EQ(gain, 0.0) << "task " << k;
+    }
+    std::vector<NodeId> joint(3);
+    while (!w.done()) {
+      for (int i = 0; i < 3; ++i) {
+        joint[i] = (i == 0 ? static_cast<Policy*>(&network) : &search)->Act(Observe(w, i));
+      }
+      w.Step(joint);
+    }
+    // A collision or the step limit ends the episode; the rollout then adds the least steps the
+    // drones still flying need (and 1,000 a collision): compared where neither happened.
+    if (w.truncated() || w.total_collisions() > 0) continue;
+    EXPECT_DOUBLE_EQ(base_cost, w.team_cost()) << "task " << k;
+    ++compared;
+  }
+  EXPECT_GT(compared, 25);  // measured: 25 of the first 40 tasks
+  EXPECT_GT(differ, 3);     // the rollout does correct this network
+}
+
+// --distil-min-gain K: a decision is a demonstration exactly where the label gains more than K
+// steps over the network's action (with its label), every other decision is an ordinary
+// transition; with --distil-anchor those carry the network's own action as their label instead.
+TEST(DistilTest, MinGainLabelsOnlyWhereTheRolloutGainsMoreThanK) {
+  auto paths = NearGrid9();
+  constexpr double kMinGain = 1.0;
+  for (const bool anchor : {false, true}) {
+    TrainerConfig cfg = FixedNetworkConfig(25);
+    cfg.distil_filter.min_gain = kMinGain;
+    cfg.distil_filter.anchor = anchor;
+    LocalEnvironment env(paths, cfg.world, cfg.search);
+    Trainer t(paths, cfg, &env);
+    t.Run(nullptr, nullptr, 0);
+    const std::vector<ReplayedDecision> decisions = ReplayRound1(paths, t, false);
+    std::vector<NodeId> expected;
+    int below = 0, anchored = 0;
+    for (const ReplayedDecision& d : decisions) {
+      if (d.gain > kMinGain) {
+        expected.push_back(d.label);
+      } else {
+        ++below;
+        if (anchor) expected.push_back(d.base), anchored += d.label != d.base;
+      }
+    }
+    const ReplayMemory& demos = t.learner(0).demos();
+    const DistilStats& ds = t.distil_stats();
+    ASSERT_EQ(demos.size(), static_cast<int>(expected.size())) << "anchor " << anchor;
+    for (int j = 0; j < demos.size(); ++j) {
+      EXPECT_EQ(demos.at(j).margin_action(), expected[j]) << "anchor " << anchor << " label " << j;
+    }
+    EXPECT_EQ(ds.labels, demos.size());
+    EXPECT_EQ(ds.unlabelled, anchor ? 0 : below);
+    EXPECT_EQ(t.learner(0).memory().size(), anchor ? 0 : below);
+    EXPECT_EQ(ds.anchored, anchored);
+    // K splits the decisions: some labels kept, some below it (and some of those disagreeing).
+    EXPECT_GT(static_cast<int>(decisions.size()) - below, 5) << "anchor " << anchor;
+    EXPECT_GT(below, 5) << "anchor " << anchor;
+    if (anchor) EXPECT_GT(anchored, 0);
+  }
+}
+
+// --distil-greedy-only: the decisions where the learner explored (its ε-greedy action is not its
+// greedy one) are ordinary transitions; every demonstration's action is the network's greedy one.
+TEST(DistilTest, GreedyOnlyLeavesExploredDecisionsUnlabelled) {
+  auto paths = NearGrid9();
+  int explored_demos[2] = {0, 0};
+  for (const bool greedy_only : {false, true}) {
+    TrainerConfig cfg = FixedNetworkConfig(25);
+    cfg.eps_start_first = cfg.eps_end = 0.5;
+    cfg.distil_filter.greedy_only = greedy_only;
+    LocalEnvironment env(paths, cfg.world, cfg.search);
+    Trainer t(paths, cfg, &env);
+    t.Run(nullptr, nullptr, 0);
+    const ReplayMemory& demos = t.learner(0).demos();
+    for (int j = 0; j < demos.size(); ++j) {
+      const Transition& d = demos.at(j);
+      explored_demos[greedy_only] += d.action != t.learner(0).Greedy(d.state, d.valid);
+    }
+    const DistilStats& ds = t.distil_stats();
+    EXPECT_EQ(ds.labels, demos.size());
+    EXPECT_EQ(ds.unlabelled, t.learner(0).memory().size());
+    if (greedy_only) {
+      EXPECT_GT(ds.unlabelled, 10);
+      EXPECT_GT(ds.labels, 10);
+    }
+  }
+  EXPECT_GT(explored_demos[0], 10);  // without the flag the explored decisions are labelled
+  EXPECT_EQ(explored_demos[1], 0);
+}
+
+// --distil-search-base: each label is the rollout's action with every branch also flown with the
+// drone on the search module (the cheaper counting), which is not always the plain rollout's.
+TEST(DistilTest, SearchBaseLabelsAreTheSearchBaseRollouts) {
+  auto paths = NearGrid9();
+  TrainerConfig cfg = FixedNetworkConfig(25);
+  cfg.distil_search_base = true;
+  LocalEnvironment env(paths, cfg.world, cfg.search);
+  Trainer t(paths, cfg, &env);
+  t.Run(nullptr, nullptr, 0);
+  const std::vector<ReplayedDecision> with = ReplayRound1(paths, t, true);
+  const std::vector<ReplayedDecision> plain = ReplayRound1(paths, t, false);
+  const ReplayMemory& demos = t.learner(0).demos();
+  ASSERT_EQ(demos.size(), static_cast<int>(with.size()));
+  int differ = 0;
+  for (int j = 0; j < demos.size(); ++j) {
+    EXPECT_EQ(demos.at(j).margin_action(), with[j].label) << "label " << j;
+    differ += with[j].label != plain[j].label;
+  }
+  EXPECT_GT(differ, 3);
+}
+
 TEST(DistilTest, BadSettingsAreRefusedByName) {
   auto paths = NearGrid9();
   const auto message = [&](TrainerConfig c) {
@@ -186,6 +393,13 @@ TEST(DistilTest, BadSettingsAreRefusedByName) {
   EXPECT_EQ(message(c), "Trainer: distil_depth must be in 1..4 (got 5)");
   c.distil_depth = 2;
   EXPECT_EQ(message(c), "accepted");
+  c.distil_filter.min_gain = 0.0;
+  EXPECT_EQ(message(c),
+            "Trainer: distil_filter.min_gain compares depth-1 rollouts: needs distil_depth 1 "
+            "(got 2)");
+  c = DistilConfig(1, 10);
+  c.distil_filter.anchor = true;
+  EXPECT_EQ(message(c), "Trainer: distil_filter.anchor needs a min_gain >= 0 (got -1.000000)");
   EXPECT_EQ(ParseDistilSource("rollout"), DistilSource::kRollout);
   EXPECT_EQ(ParseDistilSource("none"), DistilSource::kNone);
   try {

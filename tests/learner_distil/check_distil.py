@@ -3,7 +3,8 @@
 up (every --distil-every-th episode of each round labelled, the teacher flying the others), two
 runs with the same seed write the same weights, --distil none writes the weights of a run without
 the flag, and bad values or companion flags without --distil rollout are refused with a message
-naming the flag. Standard library only."""
+naming the flag; the label filters (--distil-min-gain, --distil-anchor, --distil-greedy-only,
+--distil-search-base) show in the summary with their counts. Standard library only."""
 import json
 import os
 import shutil
@@ -64,6 +65,27 @@ if ra.returncode == 0:
     check(rb.returncode == 0 and weights(a) == weights(b),
           "the same seed writes the same weights")
 
+# The filters: --distil-min-gain with --distil-anchor, --distil-greedy-only and
+# --distil-search-base are named in the summary with their counts, and change the weights.
+if ra.returncode == 0:
+    f = os.path.join(WORK, "f")
+    rf = run(f, DISTIL + ["--distil-min-gain", "1", "--distil-anchor", "--distil-greedy-only",
+                          "--distil-search-base"])
+    check(rf.returncode == 0, "the filtered run exits 0" + (
+        "" if rf.returncode == 0 else " (%d: %s)" % (rf.returncode, rf.stderr[-500:])))
+    if rf.returncode == 0:
+        with open(os.path.join(f, "summary.json")) as fh:
+            df = json.load(fh)["methods"]["marl-sa"].get("distil", {})
+        check(df.get("min_gain") == 1 and df.get("anchor") is True
+              and df.get("greedy_only") is True and df.get("search_base") is True,
+              "summary names the filters (%s)" % df)
+        check(df.get("unlabelled", 0) > 0 and df.get("labels", 0) > 0,
+              "explored decisions are left unlabelled, the others labelled (%s, %s)"
+              % (df.get("unlabelled"), df.get("labels")))
+        check(df.get("anchored", -1) >= 0, "the anchored labels are counted (%s)"
+              % df.get("anchored"))
+        check(weights(f) != weights(a), "the filters change what the learner learns")
+
 # --distil none is the run without the flag, byte for byte.
 c, e = os.path.join(WORK, "c"), os.path.join(WORK, "e")
 rc, re_ = run(c, BASE), run(e, BASE + ["--distil", "none"])
@@ -82,6 +104,14 @@ REFUSED = [
     (["--distil", "rollout", "--distil-margin", "-0.5"], "--distil-margin"),
     (["--distil-every", "2"], "--distil-every needs --distil rollout"),
     (["--distil-weight", "3"], "--distil-weight needs --distil rollout"),
+    (["--distil-min-gain", "1"], "--distil-min-gain needs --distil rollout"),
+    (["--distil-anchor"], "--distil-anchor needs --distil rollout"),
+    (["--distil-greedy-only"], "--distil-greedy-only needs --distil rollout"),
+    (["--distil-search-base"], "--distil-search-base needs --distil rollout"),
+    (["--distil", "rollout", "--distil-min-gain", "-1"], "--distil-min-gain"),
+    (["--distil", "rollout", "--distil-anchor"], "--distil-anchor needs --distil-min-gain"),
+    (["--distil", "rollout", "--distil-min-gain", "1", "--distil-depth", "2"],
+     "--distil-min-gain compares depth-1 rollouts: not with --distil-depth 2"),
     (["--distil", "rollout", "--distil-weight", "3", "--demo-weight", "4"],
      "--distil-weight 3.000000 and --demo-weight 4.000000 set the same large-margin loss"),
     (["--distil", "rollout", "--distil-margin", "1", "--margin", "2"],
