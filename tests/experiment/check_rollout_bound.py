@@ -7,8 +7,9 @@ evaluation tasks); a few seconds. Checks:
   bound_roundK.json as kind "rollout" (depth, flags, seconds, the exact record kept beside it);
   its cost ratio is a real number at a goal rate of 1 and never below the exact bound of the
   same round on the same tasks (the best response is optimal for drone 0: rollout >= exact,
-  tolerance 1e-9), and it is what skylane-eval says for drone 0 flown with the rollout
-  (--plan-depth 2 --plan-search-base) against the round's frozen others;
+  tolerance 1e-9; task by task too, by tools/experiment/bound_per_task.py), and it is what
+  skylane-eval says for drone 0 flown with the rollout (--plan-depth 2 --plan-search-base)
+  against the round's frozen others;
 * RESULTS.md marks it (≈x (rollout)) with its legend, and --plot-only --bound-kind exact shows
   the kept exact bound, never the rollout one (and runs nothing: skylane-eval is not there);
 * --bound-kind auto with a tiny --bound-timeout: the exact bound times out, the rollout bound
@@ -100,6 +101,22 @@ def main():
         direct = json.loads(line)["cost_ratio"]
         if abs(direct - ratio) > 1e-12:
             fail("round %d: rollout bound %.9f, skylane-eval says %.9f" % (k, ratio, direct))
+        # Task by task (tools/experiment/bound_per_task.py): never below the best response.
+        per = {}
+        for name, flags in (("exact", ["--policy", "best-response"] + (
+                ["--others", "search", "--search-rule", summary["search_rule"]] if k == 1 else
+                ["--others", "dqn", "--weights", os.path.join(marl, "marl-sa.round1.weights")])),
+                            ("rollout", ["--policy", "dqn", "--weights",
+                                         os.path.join(marl, "marl-sa.round%d.weights" % k),
+                                         "--plan-depth", "2", "--plan-search-base"] + others)):
+            per[name] = os.path.join(work, "round%d_%s.jsonl" % (k, name))
+            run([os.path.join(bin_dir, "skylane-eval"), "--map", "near-grid9", "--drones", "3",
+                 "--episodes", "30", "--seed", str(summary["eval_seed"]), "--quiet",
+                 "--per-episode", per[name]] + flags, "skylane-eval --per-episode " + name)
+        line = run(["/usr/bin/python3", os.path.join(src, "tools/experiment/bound_per_task.py"),
+                    per["exact"], per["rollout"]], "bound_per_task.py")
+        if "both 30;" not in line or " below on 0;" not in line:
+            fail("round %d: per task: %s" % (k, line))
         rd = results["rounds"][k - 1]
         if rd.get("bound_rollout") != ratio or rd.get("bound") != bound:
             fail("round %d: results.json bound %s / rollout %s, expected %s / %s" % (
