@@ -15,7 +15,8 @@ evaluation tasks); a few seconds. Checks:
 * --bound-kind auto with a tiny --bound-timeout: the exact bound times out, the rollout bound
   stands in for it (the same figure), the timeout is recorded beside it, --bound-cache gets no
   rollout entry, and --plot-only rebuilds the same tables; auto on a run whose exact bound
-  finished keeps the exact one.
+  finished keeps the exact one; auto --resume after a rollout-only run keeps its rollout bound
+  and records the exact attempt (timed out) beside it.
 
 usage: check_rollout_bound.py SOURCE_DIR BIN_DIR WORK_DIR
 """
@@ -169,6 +170,26 @@ def main():
                        if "drones, 2 rounds" not in l and "Command:" not in l]
     if strip(read(os.path.join(auto, "RESULTS.md"))) != strip(text):
         fail("auto: --plot-only tables differ from the run's")
+    # A rollout bound first (no exact attempt), then auto --resume: the exact attempt times out
+    # and is kept beside the kept rollout bound, which stays (and is not computed again).
+    later = os.path.join(work, "rollout-then-auto")
+    run(experiment(later, "--bound-kind", "rollout"), "rollout (fresh)")
+    marl = os.path.join(later, "runs/near-grid9/3d/seed1/marl-sa")
+    first = read(os.path.join(marl, "bound_round1.json"))["bound"]
+    if first.get("kind") != "rollout" or first.get("exact") is not None:
+        fail("a fresh --bound-kind rollout bound: %s" % first)
+    run(experiment(later, "--resume", "--bound-kind", "auto", "--bound-timeout", "0.0001"),
+        "auto --resume after rollout")
+    for k in (1, 2):
+        b = read(os.path.join(marl, "bound_round%d.json" % k))["bound"]
+        if b.get("kind") != "rollout" or b["cost_ratio"] != rollout[k - 1] or \
+                (b.get("exact") or {}).get("bound", {}).get("timeout") != 0.0001:
+            fail("auto --resume after rollout, round %d: %s" % (k, b))
+        if k == 1 and b["seconds"] != first["seconds"]:
+            fail("auto --resume computed the kept rollout bound again")
+    text = read(os.path.join(later, "RESULTS.md"))
+    if "≈%.3f (rollout)" % rollout[0] not in text or "1 timed out" not in text:
+        fail("auto --resume after rollout: RESULTS.md:\n" + text)
     print("ok: rollout bounds %s >= exact %s, marked, kept apart from the exact ones" % (
         ["%.4f" % x for x in rollout], ["%.4f" % e["bound"]["cost_ratio"] for e in exact]))
 

@@ -241,7 +241,14 @@ def bound_task(args, learner, map_name, drones, seed, summary, k):
                      "episodes": params["episodes"], "limit_hit": b.get("best_response_limit_hit"),
                      "unsolvable": b.get("best_response_unsolvable"), "seconds": res["seconds"]}
         for p in [path] + ([cache] if k == 1 and b is not None else []):
-            save_cached(p, params, "bound", bound)
+            kept = read_json(p) if p == path and os.path.exists(p) else None
+            if kept is not None and kept["bound"].get("kind") == "rollout":
+                # The run's file holds a rollout bound (--bound-kind rollout, then auto or
+                # exact): this exact attempt goes beside it, so that neither is lost.
+                kept["bound"]["exact"] = {"params": params, "bound": bound}
+                save_cached(p, kept["params"], "bound", kept["bound"])
+            else:
+                save_cached(p, params, "bound", bound)
         print("  %-12s %2d drones seed %d round %d bound %s (%.0fs)" % (
             map_name, drones, seed, k, bound["cost_ratio"], res["seconds"]), flush=True)
         return bound
@@ -272,9 +279,17 @@ def rollout_bound_task(args, learner, map_name, drones, seed, summary, k, exact)
     out = run_dir(args, map_name, drones, seed, "marl-sa")
     params = rollout_bound_params(args, map_name, drones, summary, k)
     path = os.path.join(out, "bound_round%d.json" % k)
+    exact_params = bound_params(args, map_name, drones, summary)
+    kept_beside = None if exact is None else {"params": exact_params, "bound": exact}
     if args.plot_only or args.resume:
         cached = load_cached([path], params, "bound")
         if cached is not None and cached.get("kind") == "rollout":
+            if (kept_beside is not None and cached.get("exact") != kept_beside
+                    and not args.plot_only):
+                # An exact attempt made in this pass (auto, --resume) that did not finish: kept
+                # beside the kept rollout bound, which the file goes on holding.
+                cached["exact"] = kept_beside
+                save_cached(path, params, "bound", cached)
             return cached
     if args.plot_only:
         return None
@@ -289,7 +304,6 @@ def rollout_bound_task(args, learner, map_name, drones, seed, summary, k, exact)
            "--episodes", str(params["episodes"]), "--seed", str(summary["eval_seed"]),
            "--compare-optimal", "--json", "--quiet",
            "--solver-time-ms", str(args.solver_time_ms)] + flags
-    exact_params = bound_params(args, map_name, drones, summary)
 
     def finish(res):
         r = eval_json(res)
@@ -299,7 +313,7 @@ def rollout_bound_task(args, learner, map_name, drones, seed, summary, k, exact)
                  "optimal_solved": r.get("optimal_solved"), "depth": d,
                  "flags": [os.path.basename(x) if x.startswith(out) else x for x in flags],
                  "seconds": res["seconds"],
-                 "exact": None if exact is None else {"params": exact_params, "bound": exact}}
+                 "exact": kept_beside}
         save_cached(path, params, "bound", bound)
         print("  %-12s %2d drones seed %d round %d rollout bound (depth %d) %s (%.0fs)" % (
             map_name, drones, seed, k, d, bound["cost_ratio"], res["seconds"]), flush=True)
