@@ -176,6 +176,9 @@ TEST(HttpViewer, WebSocketViewerReceivesEveryStepOfARunningRoom) {
 TEST(HttpViewer, ViewerThatNeverReadsIsDroppedWhileTheRoomKeepsStepping) {
   auto config = nettest::Config({Spec("big", "aoba43", 10)});
   config.http.viewer_max_queued_bytes = 16 << 10;
+  // No ping deadline: the stalled viewer never answers pings, and on a slow (sanitized, loaded)
+  // run the 30 s default closed it before its queue filled, which is not the drop under test.
+  config.http.idle_timeout_ms = 0;
   auto server = std::make_unique<HttpTestServer>(config);
   WsViewer reader(server->http_port(), "big");
   WsViewer stalled(server->http_port(), "big", /*receive_buffer=*/4096);
@@ -205,7 +208,7 @@ TEST(HttpViewer, ViewerThatNeverReadsIsDroppedWhileTheRoomKeepsStepping) {
   std::map<uint64_t, int> flown_steps;  // episode -> its last step, as the drones flew them
   c.on_step_result = [&](const wire::StepResult& r) { flown_steps[r.episode()] = r.step(); };
   int flown = 0, episodes_after_drop = 0;
-  constexpr int kMaxEpisodes = 300;  // bounded: the drop comes long before
+  constexpr int kMaxEpisodes = 3000;  // bounded: the drop comes long before (tens of episodes)
   while (flown < kMaxEpisodes && episodes_after_drop < 5) {
     flown += nettest::Fly(c, handle, 1);
     if (server->http().viewers_dropped() > 0) ++episodes_after_drop;
@@ -377,7 +380,8 @@ TEST(HttpViewer, ReplayDownloadsAreStreamedUnderAGlobalBudget) {
   EXPECT_EQ(nettest::GoodClientFlies(server.port(), "r", 2, 2), 2);
   const long held = ResidentKb() - before;
   // Three whole copies would be 18 MiB or more (the old code held two per fetcher).
-  EXPECT_LT(held, 8 * 1024) << "kB held by three stalled downloads of a 6 MiB replay";
+  // 12 MiB: under ASan the resident size moves by a few MiB of its own.
+  EXPECT_LT(held, 12 * 1024) << "kB held by three stalled downloads of a 6 MiB replay";
   stalled.clear();  // the slots free up once the server sees them gone
   std::pair<int, std::string> got{0, ""};
   for (int i = 0; i < 100 && got.first != 200; ++i) {
