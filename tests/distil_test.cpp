@@ -322,6 +322,29 @@ TEST(DistilTest, MinGainLabelsOnlyWhereTheRolloutGainsMoreThanK) {
   }
 }
 
+// --distil-min-gain 0 --distil-anchor keeps every label of the plain rollout: wherever the
+// rollout leaves the network's action its depth-1 rollout is strictly cheaper (the base wins
+// ties), so nothing is anchored, and a run that trains is the plain run byte for byte.
+TEST(DistilTest, ZeroMinGainAnchoredIsThePlainRollout) {
+  auto paths = NearGrid9();
+  std::string weights[2];
+  for (const bool filtered : {false, true}) {
+    TrainerConfig cfg = DistilConfig(2, 40);
+    cfg.dqn.learn_starts = 100;
+    if (filtered) cfg.distil_filter.min_gain = 0.0, cfg.distil_filter.anchor = true;
+    LocalEnvironment env(paths, cfg.world, cfg.search);
+    Trainer t(paths, cfg, &env);
+    t.Run(nullptr, nullptr, 0);
+    weights[filtered] = t.WeightBytes(0);
+    if (filtered) {
+      EXPECT_EQ(t.distil_stats().anchored, 0);
+      EXPECT_EQ(t.distil_stats().unlabelled, 0);
+      EXPECT_GT(t.distil_stats().disagreements, 5);
+    }
+  }
+  EXPECT_EQ(weights[0], weights[1]);
+}
+
 // --distil-greedy-only: the decisions where the learner explored (its ε-greedy action is not its
 // greedy one) are ordinary transitions; every demonstration's action is the network's greedy one.
 TEST(DistilTest, GreedyOnlyLeavesExploredDecisionsUnlabelled) {
