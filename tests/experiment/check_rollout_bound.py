@@ -3,8 +3,11 @@
 near-grid9 with 3 drones, a fixed seed and a tiny budget (MARL-SA, 2 rounds x 40 episodes, 30
 evaluation tasks); a few seconds. Checks:
 
+* --bound-kind rollout or auto without --bounds is refused (naming --bounds) before anything runs;
 * --bound-kind rollout (with --resume after an exact run on the same tasks) writes each round's
-  bound_roundK.json as kind "rollout" (depth, flags, seconds, the exact record kept beside it);
+  bound_roundK.json as kind "rollout" (depth, flags, seconds, the exact record kept beside it),
+  and --resume again keeps it as it is; without --resume (the run made again) round 1's exact
+  bound, from --bound-cache, is still kept beside it (round 2's went with the old run folder);
   its cost ratio is a real number at a goal rate of 1 and never below the exact bound of the
   same round on the same tasks (the best response is optimal for drone 0: rollout >= exact,
   tolerance 1e-9; task by task too, by tools/experiment/bound_per_task.py), and it is what
@@ -65,6 +68,16 @@ def main():
     for k, e in enumerate(exact, start=1):
         if "kind" in e["params"] or "kind" in e["bound"] or e["bound"]["cost_ratio"] is None:
             fail("round %d: the exact run's bound is not a plain exact bound: %s" % (k, e))
+
+    # --bound-kind rollout|auto without --bounds: refused, naming --bounds, nothing run.
+    for kind in ("rollout", "auto"):
+        cmd = [a for a in experiment(os.path.join(work, "no-bounds"), "--bound-kind", kind)
+               if a != "--bounds"]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        if r.returncode == 0 or "--bound-kind %s needs --bounds" % kind not in r.stderr or \
+                os.path.exists(os.path.join(work, "no-bounds")):
+            fail("--bound-kind %s without --bounds was not refused (exit %d):\n%s%s" % (
+                kind, r.returncode, r.stdout[-1000:], r.stderr[-1000:]))
 
     # The rollout bound on the same tasks, the exact bound kept.
     run(experiment(base, "--resume", "--bound-kind", "rollout"), "--bound-kind rollout")
@@ -130,6 +143,12 @@ def main():
                    "not a lower bound"):
         if needle not in text:
             fail("RESULTS.md lacks the legend '%s'" % needle)
+    # --resume --bound-kind rollout: the kept rollout bounds, not computed again, exact beside.
+    kept = [read(os.path.join(marl, "bound_round%d.json" % k)) for k in (1, 2)]
+    run(experiment(base, "--resume", "--bound-kind", "rollout"), "--resume --bound-kind rollout")
+    for k in (1, 2):
+        if read(os.path.join(marl, "bound_round%d.json" % k)) != kept[k - 1]:
+            fail("round %d: --resume --bound-kind rollout changed the kept bound" % k)
 
     # --plot-only --bound-kind exact: the exact bounds, no rollout cell, nothing run.
     run(experiment(base, "--plot-only", learner=os.path.join(alone, "skylane-learner")),
@@ -146,6 +165,18 @@ def main():
                    learner=os.path.join(alone, "skylane-learner")), "--plot-only auto (exact)")
     if "≈" in read(os.path.join(base, "RESULTS.md")):
         fail("--bound-kind auto shows a rollout bound where the exact bound finished")
+    # --bound-kind rollout without --resume (round 1 only, to save time): the learner makes the
+    # run folder again (the same seeds), so round 2's bound file, exact bound against the previous
+    # run's round-1 network, is gone; round 1's exact bound, from --bound-cache (the same tasks),
+    # is kept beside the new rollout bound.
+    run(experiment(base, "--bound-kind", "rollout", "--bound-rounds", "1"),
+        "--bound-kind rollout without --resume")
+    b = read(os.path.join(marl, "bound_round1.json"))["bound"]
+    if b.get("kind") != "rollout" or b["cost_ratio"] != rollout[0] or b.get("exact") != exact[0]:
+        fail("--bound-kind rollout without --resume: %s (exact beside: %s, expected %s)" % (
+            b, b.get("exact"), exact[0]))
+    if os.path.exists(os.path.join(marl, "bound_round2.json")):
+        fail("without --resume the run folder was not made again (bound_round2.json is there)")
 
     # auto with a timeout the best response cannot meet: the rollout bound in its place.
     auto = os.path.join(work, "auto")

@@ -35,9 +35,12 @@ the round's frozen other drones (round 1: the search module, --dqn-among-search;
 k - 1's network, --others-weights) on the bound's tasks. It is an achieved cost, so an upper bound
 on the best response (the exact bound is at most it), not a lower bound on what a learner can
 reach. It is kept in bound_roundK.json as `"kind": "rollout"` (depth, flags, seconds, and the
-exact attempt it stands in for), never in --bound-cache, and the tables show it as
+exact attempt it stands in for, or with --bound-kind rollout the exact bound already known: the
+run's file's with --resume, round 1's from --bound-cache also without it; neither kind overwrites
+the other), never in --bound-cache, and the tables show it as
 `≈1.234 (rollout)` with a legend line; the targets are judged against exact bounds only.
---bound-kind exact (the default) is what it was before.
+--bound-kind exact (the default) is what it was before; rollout and auto are refused without
+--bounds.
 
 `--rollout-depth D` adds, per MARL-SA run, each round's network and the deployed team flown with
 the decision-time rollout (`skylane-eval --policy dqn --plan-depth D`): drone 0 tries each valid
@@ -202,6 +205,30 @@ def kept_exact(path, params):
     return None
 
 
+def bound_cache_path(args, map_name, drones, summary, params):
+    """Where --bound-cache keeps a round-1 exact bound (it depends on the tasks only)."""
+    return os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d_%s.json" % (
+        map_name, drones, summary["eval_seed"], params["episodes"], params["states"],
+        params["search_rule"]))
+
+
+def known_exact(args, map_name, drones, seed, summary, k):
+    """The exact bound already known for round k of one MARL-SA run, without computing it (what
+    --bound-kind rollout keeps beside its rollout bound, as bound_task keeps a rollout bound beside
+    an exact one): the run's bound_roundK.json (its own exact bound, or the one kept beside a
+    rollout bound; with --resume the run folder is the one it was computed for), else in round 1
+    the --bound-cache entry for the same tasks. Without --resume the learner makes the run folder
+    again, so a round k >= 2 exact bound of the previous run (computed against its round k - 1
+    network) is not there any more, and rightly not kept. None when none is known."""
+    params = bound_params(args, map_name, drones, summary)
+    exact = kept_exact(os.path.join(run_dir(args, map_name, drones, seed, "marl-sa"),
+                                    "bound_round%d.json" % k), params)
+    if exact is None and k == 1:
+        exact = load_cached([bound_cache_path(args, map_name, drones, summary, params)], params,
+                            "bound")
+    return exact
+
+
 def bound_task(args, learner, map_name, drones, seed, summary, k):
     """Round k's bound of one MARL-SA run: the best response of drone 0 on the run's evaluation
     tasks (skylane-eval best-response) against round k's other drones (round 1: the search module;
@@ -212,9 +239,7 @@ def bound_task(args, learner, map_name, drones, seed, summary, k):
     out = run_dir(args, map_name, drones, seed, "marl-sa")
     params = bound_params(args, map_name, drones, summary)
     path = os.path.join(out, "bound_round%d.json" % k)
-    cache = os.path.join(args.bound_cache, "round1_%s_%dd_seed%d_%d_%d_%s.json" % (
-        map_name, drones, summary["eval_seed"], params["episodes"], params["states"],
-        params["search_rule"]))
+    cache = bound_cache_path(args, map_name, drones, summary, params)
     cached = kept_exact(path, params) if args.plot_only or args.resume else None
     if cached is None and k == 1:
         cached = load_cached([cache], params, "bound")
@@ -353,10 +378,8 @@ def run_bounds(args, ex, learner, results):
         tasks = []
         for i in redo:
             (key, k), exact = pending[i], bounds[i]
-            if exact is None and args.resume:  # --bound-kind rollout: keep what was there
-                exact = kept_exact(os.path.join(run_dir(args, *key, "marl-sa"),
-                                                "bound_round%d.json" % k),
-                                   bound_params(args, key[0], key[1], results[key]))
+            if exact is None:  # --bound-kind rollout: the exact bound known for the round
+                exact = known_exact(args, *key, results[key], k)
             tasks.append(rollout_bound_task(args, learner, *key, results[key], k, exact))
         for i, b in zip(redo, ex.run(tasks)):
             if b is not None:
@@ -996,7 +1019,7 @@ def main():
     ap.add_argument("--bound-timeout", type=float, default=0,
                     help="seconds one bound may take (0 = no limit); over it: not finished")
     ap.add_argument("--bound-kind", choices=["exact", "rollout", "auto"], default="exact",
-                    help="with --bounds: exact (the best response; the default), rollout (an "
+                    help="with --bounds (refused without it): exact (the best response; the default), rollout (an "
                     "empirical bound instead: drone 0 flies the round's network with the "
                     "decision-time rollout, --bound-rollout-depth and --plan-search-base, against "
                     "the round's frozen other drones on the same tasks; an achieved cost, so an "
@@ -1013,6 +1036,9 @@ def main():
     ap.add_argument("--solver-time-ms", type=int, default=1000,
                     help="the optimal solver's limit per task (bounds, references)")
     args = ap.parse_args(argv)
+    if args.bound_kind != "exact" and not args.bounds:
+        ap.error("--bound-kind %s needs --bounds (it chooses which bound --bounds computes; "
+                 "without --bounds no bound is computed)" % args.bound_kind)
     args.eval_for = parse_eval_for(args.eval_episodes_for)
     if args.bound_cache is None:
         args.bound_cache = os.path.join(args.out, "bounds")
