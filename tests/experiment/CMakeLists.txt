@@ -14,3 +14,10 @@ add_test(NAME experiment_rollout_bound
                  ${CMAKE_SOURCE_DIR} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                  ${CMAKE_CURRENT_BINARY_DIR}/work-rollout-bound)
 set_tests_properties(experiment_rollout_bound PROPERTIES TIMEOUT 300 LABELS tools)
+
+# tools/experiment/bound_per_task.py on hand-written per-episode files: its summary, the task and
+# both values when the files are not the same tasks, the file and line of a malformed line.
+add_test(NAME experiment_bound_per_task
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bound_per_task.py
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/work-bound-per-task)
+set_tests_properties(experiment_bound_per_task PROPERTIES TIMEOUT 60 LABELS tools)
