@@ -1,17 +1,30 @@
 #include "common/learn/lifelong_dqn_policy.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
-#include "common/learn/dqn_metadata.h"
+#include "common/learn/shield_simulation.h"
 #include "common/lifelong/lifelong_rules.h"
 
 namespace skylane {
 
 namespace {
+
+// The lifelong rules of a world; throws std::logic_error when it is not in lifelong mode.
+const LifelongRules& RulesOf(const World& world, const char* caller) {
+  const LifelongRules* rules = LifelongOf(world);
+  if (rules == nullptr) {
+    throw std::logic_error(std::string("lifelong_dqn_policy: ") + caller +
+                           ": the world is not in lifelong mode (no lifelong rules: "
+                           "MakeLifelongWorld builds one)");
+  }
+  return *rules;
+}
 
 LifelongOrderView View(const LifelongRules& rules, DroneId i) {
   LifelongOrderView v;
@@ -32,6 +45,9 @@ nlohmann::json MetadataObject(const std::string& metadata, const std::string& wh
   return j;
 }
 
+// A metadata value as found, for messages (cut at 40 characters).
+std::string Shown(const nlohmann::json& v) { return v.dump().substr(0, 40); }
+
 int IntegerField(const nlohmann::json& j, const char* key, int fallback, int lo, int hi,
                  const std::string& what) {
   const auto it = j.find(key);
@@ -39,9 +55,22 @@ int IntegerField(const nlohmann::json& j, const char* key, int fallback, int lo,
   if (!it->is_number_integer() || it->get<int64_t>() < lo || it->get<int64_t>() > hi) {
     throw std::runtime_error(what + ": metadata \"" + key + "\" must be an integer in [" +
                              std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
-                             it->dump().substr(0, 40));
+                             Shown(*it));
   }
   return static_cast<int>(it->get<int64_t>());
+}
+
+// A finite number >= lo (`fallback` when absent).
+double NumberField(const nlohmann::json& j, const char* key, double fallback, double lo,
+                   const std::string& what) {
+  const auto it = j.find(key);
+  if (it == j.end()) return fallback;
+  if (!it->is_number() || !std::isfinite(it->get<double>()) || it->get<double>() < lo) {
+    throw std::runtime_error(what + ": metadata \"" + key + "\" must be a finite number" +
+                             (std::isfinite(lo) ? " >= " + Shown(lo) : std::string()) + ", got " +
+                             Shown(*it));
+  }
+  return it->get<double>();
 }
 
 }  // namespace
@@ -69,30 +98,51 @@ LifelongDqnWeights LifelongWeightsFromBytes(const std::string& weight_bytes,
                              kLifelongEncoderName + "' (skylane-learner --mode lifelong)");
   }
   const int nodes = paths->graph().NumNodes();
+  if (!j.contains("num_nodes")) {
+    throw std::runtime_error(what +
+                             ": metadata has no \"num_nodes\" (the size of the map it "
+                             "was trained on); this map has " +
+                             std::to_string(nodes) + " nodes");
+  }
   const int n = IntegerField(j, "num_nodes", -1, 0, kMaxNodes, what);
   if (n != nodes) {
     throw std::runtime_error(what + ": network was trained for a map of " + std::to_string(n) +
-                             " nodes, this map has " + std::to_string(nodes));
+                             " nodes (metadata \"num_nodes\"), this map has " +
+                             std::to_string(nodes));
   }
   w.hops = IntegerField(j, "hops", 2, 0, kMaxNodes, what);
-  const DqnSettings s = DqnSettingsFromMetadata(metadata, what);
-  w.input_skip = s.input_skip;
-  w.skip_offset = s.skip_offset;
-  w.shield_lookahead = s.shield_lookahead;
+  w.input_skip = NumberField(j, "input_skip", 0.0, -std::numeric_limits<double>::infinity(), what);
+  w.skip_offset = IntegerField(j, "skip_offset", 0, 0, kMaxNodes * 4, what);
+  w.shield_lookahead = IntegerField(j, "shield_lookahead", 0, 0, kMaxShieldLookahead, what);
+  w.deviation_margin = NumberField(j, "deviation_margin", 0.0, 0.0, what);
   const auto rule = j.find("search_rule");
-  try {
-    w.search_rule =
-        ParseSearchRule(rule != j.end() && rule->is_string() ? rule->get<std::string>()
-                                                             : std::string(kDefaultSearchRuleName));
-  } catch (const std::invalid_argument&) {
-    throw std::runtime_error(what + ": metadata \"search_rule\" must be paper, improved or fleet");
+  if (rule == j.end()) {
+    w.search_rule = ParseSearchRule(kDefaultSearchRuleName);
+  } else {
+    try {
+      if (!rule->is_string()) throw std::invalid_argument("not a string");
+      w.search_rule = ParseSearchRule(rule->get<std::string>());
+    } catch (const std::invalid_argument&) {
+      throw std::runtime_error(what +
+                               ": metadata \"search_rule\" must be paper, improved or fleet, "
+                               "got " +
+                               Shown(*rule));
+    }
   }
-  const LifelongEncoder shape(paths, w.hops);
+  const LifelongEncoder shape = [&] {
+    try {
+      return LifelongEncoder(paths, w.hops);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(what + ": metadata \"hops\" " + std::to_string(w.hops) + ": " +
+                               e.what());
+    }
+  }();
   if (w.net.input_size() != shape.size() || w.net.output_size() != shape.slots()) {
-    throw std::runtime_error(
-        what + ": network has " + std::to_string(w.net.input_size()) + " inputs and " +
-        std::to_string(w.net.output_size()) + " outputs; the lifelong encoder on this map has " +
-        std::to_string(shape.size()) + " and " + std::to_string(shape.slots()));
+    throw std::runtime_error(what + ": network has " + std::to_string(w.net.input_size()) +
+                             " inputs and " + std::to_string(w.net.output_size()) +
+                             " outputs; the lifelong encoder on this map (hops " +
+                             std::to_string(w.hops) + ") has " + std::to_string(shape.size()) +
+                             " and " + std::to_string(shape.slots()));
   }
   return w;
 }
@@ -112,7 +162,8 @@ Dqn LifelongActingDqn(const LifelongDqnWeights& weights, const LifelongEncoder& 
 }
 
 LifelongDqnPolicy::LifelongDqnPolicy(std::shared_ptr<const ShortestPaths> paths, int hops,
-                                     SearchConfig search, int shield_horizon)
+                                     SearchConfig search, int shield_horizon,
+                                     double deviation_margin)
     : paths_(paths),
       encoder_(paths, hops),
       shield_(
@@ -121,7 +172,20 @@ LifelongDqnPolicy::LifelongDqnPolicy(std::shared_ptr<const ShortestPaths> paths,
             search.vanish_at_goal = false;
             return search;
           }(),
-          shield_horizon > 0 ? shield_horizon : LifelongShield::DefaultHorizon(paths->graph())) {}
+          shield_horizon > 0 ? shield_horizon : LifelongShield::DefaultHorizon(paths->graph())),
+      deviation_margin_(deviation_margin) {
+  if (!std::isfinite(deviation_margin) || deviation_margin < 0) {
+    throw std::invalid_argument(
+        "lifelong_dqn_policy: the deviation margin must be a finite "
+        "number >= 0, got " +
+        std::to_string(deviation_margin));
+  }
+}
+
+LifelongDqnPolicy::LifelongDqnPolicy(std::shared_ptr<const ShortestPaths> paths,
+                                     const LifelongDqnWeights& weights, SearchConfig search)
+    : LifelongDqnPolicy(std::move(paths), weights.hops, search, weights.shield_lookahead,
+                        weights.deviation_margin) {}
 
 void LifelongDqnPolicy::Begin(int drones) {
   waited_.assign(drones, 0);
@@ -135,7 +199,7 @@ void LifelongDqnPolicy::Observe(const World& world) {
     throw std::logic_error("lifelong_dqn_policy: Begin(" + std::to_string(waited_.size()) +
                            ") for a world of " + std::to_string(n) + " drones");
   }
-  const LifelongRules& rules = *LifelongOf(world);
+  const LifelongRules& rules = RulesOf(world, "Observe");
   shield_.RuleActions(world, &predicted_);
   first_.assign(n, kNoNode);
   obs0_ = skylane::Observe(world, 0);
@@ -153,7 +217,7 @@ void LifelongDqnPolicy::Observe(const World& world) {
 }
 
 bool LifelongDqnPolicy::Encode(const World& world, DroneId i) {
-  const LifelongRules& rules = *LifelongOf(world);
+  const LifelongRules& rules = RulesOf(world, "Encode");
   const DroneState& d = world.drones()[i];
   if (d.pos.OnEdge() || !d.Active() || rules.order_of(i) < 0) return false;
   world.LegalActions(i, &legal_);
@@ -195,11 +259,20 @@ LifelongMove LifelongDqnPolicy::Shield(const World& world, DroneId i, int slot,
   return m;
 }
 
+void LifelongDqnPolicy::ApplyDeviationMargin(DroneId i, std::vector<MlpScalar>* q) const {
+  if (deviation_margin_ <= 0) return;
+  const NodeId rule_move = predicted_[i];
+  for (int s : valid_) {
+    if (slot_nodes_[s] != rule_move) (*q)[s] -= static_cast<MlpScalar>(deviation_margin_);
+  }
+}
+
 NodeId LifelongDqnPolicy::Greedy(const World& world, DroneId i, const Dqn& net,
                                  LifelongDqnCounts* counts) {
   if (!Encode(world, i)) return predicted_[i];
   ++counts->decisions;
   net.QValues(tau_, &q_);
+  ApplyDeviationMargin(i, &q_);
   const LifelongMove m = Shield(world, i, ArgmaxQ(q_, valid_), &q_);
   counts->refused += m.refused;
   if (m.deviates) ++counts->deviations;

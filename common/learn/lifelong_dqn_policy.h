@@ -37,23 +37,27 @@ struct LifelongDqnCounts {
 };
 
 // A network's inputs: its Q-head skip (Q(τ, a) += input_skip · τ[skip_offset + a]), the
-// encoder's radius, the map and the fleet rule it was trained among, read from the metadata the
-// learner writes ("encoder": "lifelong-v1").
+// encoder's radius, the map and the fleet rule it was trained among, and how it was flown in
+// training (its shield's look-ahead, its deviation margin), read from the metadata the learner
+// writes ("encoder": "lifelong-v1").
 struct LifelongDqnWeights {
   Mlp net;
   int hops = 2;
   double input_skip = 0.0;
   int skip_offset = 0;
   SearchRule search_rule = SearchRule::kImproved;
-  int shield_lookahead = 0;  // 0: LifelongShield::DefaultHorizon
+  int shield_lookahead = 0;       // "shield_lookahead"; 0 (absent): LifelongShield::DefaultHorizon
+  double deviation_margin = 0.0;  // "deviation_margin"; 0 (absent): none
 };
 
 // The "encoder" field of a weights file's metadata ("" when there is none). Throws
 // std::runtime_error naming `what` on bad bytes or metadata that is not JSON.
 std::string WeightsEncoderName(const std::string& weight_bytes, const std::string& what);
-// Lifelong weights rebuilt from their bytes. Throws std::runtime_error naming `what` and the
-// encoder or field found: another encoder, a map of another size, or an input size or slot
-// count that is not this map's lifelong encoder's.
+// Lifelong weights rebuilt from their bytes. Throws std::runtime_error naming `what`, the
+// metadata entry and the value found: another encoder, no "num_nodes" or a map of another size,
+// an entry of the wrong type or range (hops, search_rule, input_skip, skip_offset,
+// shield_lookahead, deviation_margin), or an input size or slot count that is not this map's
+// lifelong encoder's.
 LifelongDqnWeights LifelongWeightsFromBytes(const std::string& weight_bytes,
                                             std::shared_ptr<const ShortestPaths> paths,
                                             const std::string& what);
@@ -64,12 +68,17 @@ LifelongDqnWeights LifelongWeightsFromBytes(const std::string& weight_bytes,
 class LifelongDqnPolicy {
  public:
   // `search`: the fleet rule the other drones fly (vanish_at_goal is set false); `shield_horizon`
-  // 0: LifelongShield::DefaultHorizon. Throws std::invalid_argument on a bad hops or horizon.
+  // 0: LifelongShield::DefaultHorizon; `deviation_margin` >= 0 (0: none; see
+  // ApplyDeviationMargin). Throws std::invalid_argument on a bad hops, horizon or margin.
   LifelongDqnPolicy(std::shared_ptr<const ShortestPaths> paths, int hops, SearchConfig search,
-                    int shield_horizon);
+                    int shield_horizon, double deviation_margin = 0.0);
+  // The weights' hops, shield look-ahead and deviation margin (as they were trained with).
+  LifelongDqnPolicy(std::shared_ptr<const ShortestPaths> paths, const LifelongDqnWeights& weights,
+                    SearchConfig search);
 
   const LifelongEncoder& encoder() const { return encoder_; }
   int shield_horizon() const { return shield_.horizon(); }
+  double deviation_margin() const { return deviation_margin_; }
 
   // Before an episode of `drones` drones.
   void Begin(int drones);
@@ -88,8 +97,13 @@ class LifelongDqnPolicy {
   // the moves let through before it this step); otherwise the next best valid slot by `q`
   // (nullptr: the fleet rule's move at once) is tried, down to the fleet rule's move.
   LifelongMove Shield(const World& world, DroneId i, int slot, const std::vector<MlpScalar>* q);
-  // Encode, the network's Q-values (with its skip), the argmax over the valid slots, Shield: the
-  // greedy move of drone i, or the fleet rule's when it does not decide. Counts into `counts`.
+  // A learned move leaves the fleet rule's only when its Q is more than the deviation margin
+  // above the fleet rule's move's: lowers q[s] by the margin for every valid slot s of drone i
+  // (just encoded) other than the fleet rule's move. Nothing when the margin is 0.
+  void ApplyDeviationMargin(DroneId i, std::vector<MlpScalar>* q) const;
+  // Encode, the network's Q-values (with its skip), the deviation margin, the argmax over the
+  // valid slots, Shield (the next best by the margined Q): the greedy move of drone i, or the
+  // fleet rule's when it does not decide. Counts into `counts`.
   NodeId Greedy(const World& world, DroneId i, const Dqn& net, LifelongDqnCounts* counts);
   // Observe, then every drone with flies[i] != 0 flies Greedy, the others the fleet rule.
   void Decide(const World& world, const Dqn& net, std::span<const char> flies,
@@ -101,6 +115,7 @@ class LifelongDqnPolicy {
   std::shared_ptr<const ShortestPaths> paths_;
   LifelongEncoder encoder_;
   LifelongShield shield_;
+  double deviation_margin_;
   Observation obs0_;
   std::vector<NodeId> predicted_, first_, legal_, slot_nodes_;
   std::vector<NodeId> last_node_;

@@ -13,7 +13,8 @@ then flies each round's weights with skylane-eval on the same episodes (--seed 4
   of their moves (so the rows test the network and the shield, not the rule alone);
 - one-shot weights in --mode lifelong and lifelong weights in one-shot mode are refused with a
   message naming the file and the encoder found; so are lifelong weights on a map of another
-  size and the one-shot network's rollout flags in lifelong mode.
+  size, the one-shot network's rollout flags in lifelong mode and a --search-rule other than the
+  weights' search_rule (the weights' own rule given is accepted and flies the same row).
 
 Usage: check_eval_lifelong_dqn.py BIN_DIR WORK_DIR   (standard library only)
 """
@@ -43,7 +44,9 @@ r = subprocess.run([learner, "--local", "--mode", "lifelong", "--method", "marl-
 expect(r.returncode == 0, f"learner exits 0: {r.stderr[-400:]}")
 if r.returncode != 0:
     sys.exit(1)
-ev = json.loads((out / "summary.json").read_text())["methods"]["marl-sa"]["eval"]
+marl = json.loads((out / "summary.json").read_text())["methods"]["marl-sa"]
+ev, rule = marl["eval"], marl["search_rule"]
+other_rule = "improved" if rule != "improved" else "fleet"
 
 
 def fly(weights, *extra):
@@ -54,7 +57,10 @@ def fly(weights, *extra):
 
 for k in (1, 2):
     weights = out / f"marl-sa.round{k}.weights"
-    for row, extra in ((f"round{k}_team", []), (f"round{k}_drone", ["--dqn-among-search"])):
+    # Round 2's team also names the weights' own rule (--search-rule as trained: accepted).
+    team_extra = ["--search-rule", rule] if k == 2 else []
+    for row, extra in ((f"round{k}_team", team_extra),
+                       (f"round{k}_drone", ["--dqn-among-search"])):
         e = fly(weights, *extra)
         expect(e.returncode == 0, f"{row}: skylane-eval exits 0: {e.stderr[-400:]}")
         if e.returncode != 0:
@@ -94,6 +100,10 @@ for args, words, what in (
           str(lifelong_w)], [str(lifelong_w), "43 nodes", "9"], "lifelong weights on another map"),
         (["--mode", "lifelong", "--map", "aoba43", "--drones", "8", "--weights", str(lifelong_w),
           "--plan-depth", "2"], ["--plan-depth", "one-shot"], "--plan-depth in lifelong mode"),
+        (["--mode", "lifelong", "--map", "aoba43", "--drones", "8", "--weights", str(lifelong_w),
+          "--search-rule", other_rule],
+         [str(lifelong_w), "search_rule", rule, "--search-rule says " + other_rule],
+         "--search-rule other than the weights' in lifelong mode"),
         (["--mode", "lifelong", "--map", "aoba43", "--drones", "8"], ["--weights"],
          "no --weights")):
     r = subprocess.run([evaluator, "--policy", "dqn", "--episodes", "1", "--quiet"] + args,

@@ -38,25 +38,29 @@ void AddDqnOptions(CLI::App& app) {
   app.add_option("--weights", g_weights,
                  "dqn: weights file written by skylane-learner (one-shot networks; with --mode "
                  "lifelong, lifelong ones: skylane-learner --mode lifelong --method marl-sa)");
-  app.add_option("--plan-depth", g_plan_depth,
-                 "dqn: decision-time rollout depth (the drone's own decisions tried in a "
-                 "copy of the world and flown on greedy, the cheapest taken; 0 = greedy; default: "
-                 "as the weights file says)")
+  app.add_option(
+         "--plan-depth", g_plan_depth,
+         "dqn, one-shot only: decision-time rollout depth (the drone's own decisions tried in a "
+         "copy of the world and flown on greedy, the cheapest taken; 0 = greedy; default: "
+         "as the weights file says)")
       ->check(CLI::Range(0, kMaxPlanDepth));
   app.add_option("--plan-others", g_plan_others,
-                 "dqn: what the other drones fly in that simulation: search or network (default: "
+                 "dqn, one-shot only: what the other drones fly in the rollout: search or network "
+                 "(default: "
                  "what they fly here: search with --dqn-among-search, the network otherwise)")
       ->check(CLI::IsMember({"search", "network"}));
   app.add_flag("--plan-search-base", g_plan_search_base,
-               "dqn: each tried action is also rolled out with the drone on the search module; the "
+               "dqn, one-shot only: each tried action of the rollout is also rolled out with the "
+               "drone on the search module; the "
                "cheaper rollout counts");
   app.add_flag("--dqn-among-search", g_among_search,
                "dqn: only drone 0 flies the network, the others the search module of the weights "
                "(MARL-SA round 1's configuration, roundK_drone in lifelong mode; default: every "
                "drone flies it)");
-  app.add_option("--others-weights", g_others_weights,
-                 "dqn: drones 1.. fly this frozen network instead (a later MARL-SA round's "
-                 "configuration: round k - 1's copy), and the rollout simulates them with it")
+  app.add_option(
+         "--others-weights", g_others_weights,
+         "dqn, one-shot only: drones 1.. fly this frozen network instead (a later MARL-SA round's "
+         "configuration: round k - 1's copy), and the rollout simulates them with it")
       ->excludes("--dqn-among-search");
 }
 

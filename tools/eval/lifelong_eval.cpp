@@ -66,13 +66,14 @@ using Decide = std::function<void(const World&, std::vector<NodeId>*)>;
 // (encoder lifelong-v1), flown by every drone (or by drone 0 only, --dqn-among-search) through
 // its lookahead shield, as the learner's evaluation flies it; the other drones, the shield's
 // look-ahead and the network's hint are the fleet rule it was trained among (the weights'
-// search_rule, without the gridlock repair). One-shot weights are refused.
+// search_rule, without the gridlock repair; another --search-rule is refused), its shield's
+// look-ahead and deviation margin the weights'. One-shot weights are refused.
 class LifelongNetwork {
  public:
   LifelongNetwork(std::shared_ptr<const ShortestPaths> paths, const WorldConfig& world)
       : file_(DqnWeightsFlag()),
         weights_(Load(file_, paths)),
-        policy_(paths, weights_.hops, Search(world, weights_), weights_.shield_lookahead),
+        policy_(paths, weights_, Search(file_, world, weights_)),
         net_(LifelongActingDqn(weights_, policy_.encoder())),
         among_search_(DqnAmongSearchFlag()) {}
 
@@ -96,6 +97,7 @@ class LifelongNetwork {
             {"search_rule", ToString(weights_.search_rule)},
             {"hops", weights_.hops},
             {"shield_lookahead", policy_.shield_horizon()},
+            {"deviation_margin", policy_.deviation_margin()},
             {"network_deliveries", network_deliveries_},
             {"decisions", counts_.decisions},
             {"deviations", counts_.deviations},
@@ -112,7 +114,19 @@ class LifelongNetwork {
     }
     return LifelongWeightsFromBytes(ReadWeightsFile(file), paths, file);
   }
-  static SearchConfig Search(const WorldConfig& world, const LifelongDqnWeights& w) {
+  // The weights' fleet rule; a --search-rule that is not it is refused (the network's hint and
+  // inputs, the others' moves and the shield's look-ahead are that rule's).
+  static SearchConfig Search(const std::string& file, const WorldConfig& world,
+                             const LifelongDqnWeights& w) {
+    const std::string flag = SearchRuleFlagGiven();
+    if (!flag.empty() && ParseSearchRule(flag) != w.search_rule) {
+      throw std::invalid_argument(
+          file + ": trained among the " + ToString(w.search_rule) +
+          " rule (metadata \"search_rule\"), --search-rule says " + flag +
+          ": lifelong drones fly among the rule they were trained with (drop --search-rule or "
+          "give --search-rule " +
+          ToString(w.search_rule) + ")");
+    }
     SearchConfig sc = SearchConfigFromFlags(world);
     sc.rule = w.search_rule;
     sc.vanish_at_goal = false;

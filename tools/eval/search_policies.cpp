@@ -13,6 +13,7 @@ namespace skylane::eval {
 namespace {
 
 std::string g_search_rule = kDefaultSearchRuleName;
+const CLI::Option* g_search_rule_option = nullptr;  // to tell a given --search-rule
 double g_search_beta = 0.0;
 std::string g_gridlock_repair = "on";
 int64_t g_solver_nodes = SolverOptions{}.max_high_nodes;
@@ -21,12 +22,13 @@ int g_solver_joint_drones = SolverOptions{}.joint_max_drones;
 int64_t g_solver_pair_nodes = SolverOptions{}.pair_max_nodes;
 
 void AddSearchOptions(CLI::App& app) {
-  app.add_option(
-         "--search-rule", g_search_rule,
-         "search: 'fleet' (default: priority inheritance over reservations, does not "
-         "deadlock), 'improved' (the rule before the fleet rule) or 'paper' (the paper's rule "
-         "read literally)")
-      ->check(CLI::IsMember({"improved", "paper", "fleet"}));
+  g_search_rule_option =
+      app.add_option(
+             "--search-rule", g_search_rule,
+             "search: 'fleet' (default: priority inheritance over reservations, does not "
+             "deadlock), 'improved' (the rule before the fleet rule) or 'paper' (the paper's rule "
+             "read literally; --mode lifelong --policy dqn: only the weights' search_rule)")
+          ->check(CLI::IsMember({"improved", "paper", "fleet"}));
   app.add_option("--search-beta", g_search_beta, "search: detour scale beta (0 = automatic)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--gridlock-repair", g_gridlock_repair,
@@ -152,6 +154,11 @@ SearchConfig SearchConfigFromFlags(const WorldConfig& world) {
   config.vanish_at_goal = world.vanish_at_goal;
   config.rule = ParseSearchRule(g_search_rule);
   return config;
+}
+
+std::string SearchRuleFlagGiven() {
+  return g_search_rule_option != nullptr && g_search_rule_option->count() > 0 ? g_search_rule
+                                                                              : std::string();
 }
 
 SolverOptions SolverOptionsFromFlags(const WorldConfig& world) {

@@ -3,6 +3,8 @@
 // --policy search and the search drones of --policy best-response).
 #pragma once
 
+#include <string>
+
 #include "common/core/world.h"
 #include "common/policy/search_policy.h"
 #include "common/solver/optimal_solver.h"
@@ -11,5 +13,7 @@ namespace skylane::eval {
 
 SolverOptions SolverOptionsFromFlags(const WorldConfig& world);
 SearchConfig SearchConfigFromFlags(const WorldConfig& world);
+// --search-rule's value when it was given on the command line, "" when it was not.
+std::string SearchRuleFlagGiven();
 
 }  // namespace skylane::eval
