@@ -17,6 +17,7 @@
 
 #include "common/core/world.h"
 #include "common/learn/dqn.h"
+#include "common/learn/lifelong_dqn_weights.h"
 #include "common/learn/mlp.h"
 #include "common/lifelong/lifelong_rules.h"
 #include "common/paths/shortest_paths.h"

@@ -6,7 +6,7 @@
 
 #include "common/learn/dqn_policy.h"
 #include "common/learn/dqn_weights.h"
-#include "common/learn/lifelong_dqn_policy.h"
+#include "common/learn/lifelong_dqn_weights.h"
 #include "common/policy/search_policy.h"
 #include "dqn_flags.h"
 #include "policy_registry.h"

@@ -12,6 +12,7 @@
 #include "common/core/task.h"
 #include "common/learn/dqn_weights.h"
 #include "common/learn/lifelong_dqn_policy.h"
+#include "common/learn/lifelong_dqn_weights.h"
 #include "common/lifelong/lifelong_rules.h"
 #include "common/policy/fleet_step.h"
 #include "common/policy/policy.h"
