@@ -16,6 +16,12 @@ namespace skylane::server {
 
 namespace asio = boost::asio;
 
+namespace {
+// How long Shutdown keeps the I/O threads for sessions still closing (each closes its socket
+// within 2 s of its Close).
+constexpr std::chrono::milliseconds kShutdownGrace{10000};
+}  // namespace
+
 Server::Server(asio::io_context& io, ServerConfig config,
                std::vector<asio::io_context*> room_contexts)
     : io_(io),
@@ -27,6 +33,7 @@ Server::Server(asio::io_context& io, ServerConfig config,
       acceptor_(lobby_),
       accept_backoff_(lobby_),
       sweep_timer_(lobby_),
+      shutdown_grace_(lobby_),
       drain_(lobby_, *this),
       rooms_factory_(config_) {
   for (asio::io_context* c : room_contexts_) {
@@ -258,11 +265,14 @@ void Server::OnSessionClosed(Session& session) {
   const uint64_t id = session.id();
   if (lobby_.running_in_this_thread()) {
     sessions_.erase(id);
+    ReleaseLoopsIfDone();
     return;
   }
   std::weak_ptr<bool> alive = alive_;
   asio::post(lobby_, [this, alive, id] {
-    if (!alive.expired()) sessions_.erase(id);
+    if (alive.expired()) return;
+    sessions_.erase(id);
+    ReleaseLoopsIfDone();
   });
 }
 
@@ -480,9 +490,26 @@ void Server::Shutdown(const std::string& reason) {
       s->Close("server shutdown");
     });
   }
-  // Last, after the posts above: the other I/O threads end once their sockets are closed.
-  keep_.clear();
+  // The lobby's loop is kept too, until every session has closed (ReleaseLoopsIfDone): a session
+  // leaving its room now is handed back to the lobby, and its handlers must run there.
+  keep_.push_back(asio::make_work_guard(io_));
+  shutdown_grace_.expires_after(kShutdownGrace);
+  std::weak_ptr<bool> alive = alive_;
+  shutdown_grace_.async_wait([this, alive](const boost::system::error_code& ec) {
+    if (ec || alive.expired() || keep_.empty()) return;
+    spdlog::warn("shutdown: {} session(s) still open after {} ms; the I/O threads end anyway",
+                 sessions_.size(), kShutdownGrace.count());
+    keep_.clear();
+  });
+  ReleaseLoopsIfDone();
   if (on_shutdown_) on_shutdown_();
+}
+
+void Server::ReleaseLoopsIfDone() {
+  if (!shutting_down_ || !sessions_.empty() || keep_.empty()) return;
+  // Last: the I/O threads end once their sockets are closed and their handlers have run.
+  keep_.clear();
+  shutdown_grace_.cancel();
 }
 
 }  // namespace skylane::server

@@ -118,6 +118,7 @@ class Server {
   void Sweep();
   // A client's room found empty: on its strand, closes it if still empty, then drops it here.
   void RemoveIfEmpty(const std::shared_ptr<Room>& room, const std::string& reason);
+  void ReleaseLoopsIfDone();  // lobby: after Shutdown, once no session is left
   std::chrono::milliseconds SweepPeriod() const;
 
   boost::asio::io_context& io_;
@@ -130,6 +131,10 @@ class Server {
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer accept_backoff_;
   boost::asio::steady_timer sweep_timer_;
+  // After Shutdown: the loops are kept running until the last session is gone (a session handed
+  // to a loop that had already ended would never run its handlers, and they would be destroyed
+  // after the server they point into), or until this grace timer fires.
+  boost::asio::steady_timer shutdown_grace_;
   std::atomic<uint64_t> buffered_total_{0};  // before sessions_: they give their share back
   uint16_t port_ = 0;
   uint64_t next_session_id_ = 1;

@@ -354,7 +354,7 @@ TEST(HttpViewer, ReplayDownloadsAreStreamedUnderAGlobalBudget) {
   header.map = "near-grid9";
   header.graph = map.graph;
   std::string content = ReplayHeaderLine(header) + "\n";
-  while (content.size() < (6u << 20)) content += std::string(1023, 'x') + "\n";
+  while (content.size() < (24u << 20)) content += std::string(1023, 'x') + "\n";
   std::ofstream(dir / "big.jsonl", std::ios::binary) << content;
   std::ofstream(dir / "deep.jsonl", std::ios::binary) << std::string(8u << 20, '[') << "\n";
   auto config = nettest::Config({Spec("r", "near-grid9", 2)});
@@ -379,9 +379,9 @@ TEST(HttpViewer, ReplayDownloadsAreStreamedUnderAGlobalBudget) {
   EXPECT_EQ(Get(server.http_port(), "/replay?path=big.jsonl").first, 503);
   EXPECT_EQ(nettest::GoodClientFlies(server.port(), "r", 2, 2), 2);
   const long held = ResidentKb() - before;
-  // Three whole copies would be 18 MiB or more (the old code held two per fetcher).
-  // 12 MiB: under ASan the resident size moves by a few MiB of its own.
-  EXPECT_LT(held, 12 * 1024) << "kB held by three stalled downloads of a 6 MiB replay";
+  // Three whole copies would be 72 MiB or more (the old code held two per fetcher); the bound
+  // leaves room for what ASan's allocator holds of its own (8.1 MiB seen on a loaded run).
+  EXPECT_LT(held, 36 * 1024) << "kB held by three stalled downloads of a 24 MiB replay";
   stalled.clear();  // the slots free up once the server sees them gone
   std::pair<int, std::string> got{0, ""};
   for (int i = 0; i < 100 && got.first != 200; ++i) {

@@ -192,7 +192,7 @@ TEST(ServerDrain, RunningEpisodeFinishesNoNewOneStartsAndEveryClientGetsAGoodbye
   // for the flier. The idle room closes on its own event-loop thread, so the list may show it
   // open for a moment: ask again (bounded) until it shows closed. Room a cannot close before the
   // flier acts, so it must show open every time.
-  bool idle_closed = false;
+  bool idle_closed = false, a_closed = false;
   for (int attempt = 0; attempt < 200 && !idle_closed; ++attempt) {
     if (attempt > 0) std::this_thread::sleep_for(50ms);
     const auto rooms = late.ListRooms();
@@ -201,11 +201,12 @@ TEST(ServerDrain, RunningEpisodeFinishesNoNewOneStartsAndEveryClientGetsAGoodbye
       if (r.config().name() == "idle") {
         idle_closed = r.closed();
       } else {
-        EXPECT_FALSE(r.closed()) << r.config().name() << " closed before its episode ended";
+        a_closed = a_closed || r.closed();
       }
     }
   }
   EXPECT_TRUE(idle_closed) << "the idle room was still open 10 s into the drain";
+  EXPECT_FALSE(a_closed) << "room a closed before its episode ended";
   EXPECT_FALSE(s.StoppedWithin(0s));
 
   // The flier finishes episode 1; then the room closes and the server stops by itself.

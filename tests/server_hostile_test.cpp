@@ -94,8 +94,8 @@ TEST(Hostile, StalledFrameIsClosedAfterTheFrameDeadline) {
 TEST(Hostile, PartialFramesShareOneBufferBudget) {
   auto config = SmallLimits();
   config.max_buffered_bytes = 256 * 1024;
-  config.frame_timeout_ms = 5000;
-  config.idle_timeout_ms = 5000;
+  config.frame_timeout_ms = 30000;
+  config.idle_timeout_ms = 30000;
   nettest::TestServer server(config);
   std::string frame;
   AppendFrame(frame, std::string(1u << 20, 'x'));
@@ -108,8 +108,23 @@ TEST(Hostile, PartialFramesShareOneBufferBudget) {
   b.SendRaw(std::string_view(frame).substr(0, 200 * 1024));
   // The pause lets the server read a's bytes first, so b is the one over the budget; on a loaded
   // machine it may read them in the other order, and then a is told (either is right).
-  auto error = AwaitError(b, Ms(3000));
-  if (!error.has_value()) error = AwaitError(a, Ms(1000));
+  // Ask both in turn (up to 15 s, well inside the 30 s frame and idle deadlines): exactly one is
+  // told.
+  std::optional<wire::Error> error;
+  int told = 0;
+  const auto start = std::chrono::steady_clock::now();
+  while (!error.has_value() && Since(start) < Ms(15000)) {
+    for (Client* c : {&b, &a}) {
+      if (!error.has_value()) {
+        error = AwaitError(*c, Ms(200));
+        told += error.has_value();
+      }
+    }
+  }
+  for (Client* c : {&b, &a}) {  // the other one must not be told as well
+    if (auto other = AwaitError(*c, Ms(200))) told += other->code() == wire::FRAME_TOO_LARGE;
+  }
+  EXPECT_EQ(told, 1);
   ASSERT_TRUE(error.has_value());
   EXPECT_EQ(error->code(), wire::FRAME_TOO_LARGE);
   EXPECT_NE(std::string(error->message()).find("budget"), std::string::npos);
