@@ -80,6 +80,34 @@ for k in (1, 2):
                f"{row}: the learned drones deviate ({want['deviations']}) and the shield refuses "
                f"({want['shield_refused']})")
 
+
+# Weights trained with --shield-lookahead H and --deviation-margin M fly with them: the metadata
+# names both (shield_lookahead, deviation_margin) and skylane-eval reproduces the learner's rows
+# (under the defaults, the map's longest edge + 2 and no margin, they differ).
+tuned = work / "tuned"
+r = subprocess.run([learner, "--local", "--mode", "lifelong", "--method", "marl-sa", "--seed", "3",
+                    "--rounds", "2", "--episodes-per-round", "4", "--train-horizon", "1000",
+                    "--eval-episodes", "2", "--eval-seed", "41", "--shield-lookahead", "20",
+                    "--deviation-margin", "0.05", "--out", str(tuned)] + common,
+                   capture_output=True, text=True, timeout=240)
+expect(r.returncode == 0, f"tuned learner exits 0: {r.stderr[-400:]}")
+if r.returncode == 0:
+    tuned_ev = json.loads((tuned / "summary.json").read_text())["methods"]["marl-sa"]["eval"]
+    for row, extra in (("round2_team", []), ("round2_drone", ["--dqn-among-search"])):
+        e = fly(tuned / "marl-sa.round2.weights", *extra)
+        expect(e.returncode == 0, f"tuned {row}: skylane-eval exits 0: {e.stderr[-400:]}")
+        if e.returncode != 0:
+            continue
+        got = json.loads(e.stdout.strip().splitlines()[-1])
+        dqn, want = got["dqn"], tuned_ev[row]
+        expect(dqn["shield_lookahead"] == 20 and dqn["deviation_margin"] == 0.05,
+               f"tuned {row}: flown with look-ahead {dqn['shield_lookahead']} and margin "
+               f"{dqn['deviation_margin']} (trained with 20 and 0.05)")
+        for f, g in (("deliveries", "deliveries"), ("decisions", "decisions"),
+                     ("deviations", "deviations"), ("shield_refused", "shield_refused")):
+            have = got[f] if f == "deliveries" else dqn[f]
+            expect(have == want[g], f"tuned {row} {f}: eval {have} = learner {want[g]}")
+
 # One-shot weights (a tiny one-shot MARL-SA run on near-grid9).
 one = work / "oneshot"
 r = subprocess.run([learner, "--local", "--map", "near-grid9", "--drones", "2", "--method",

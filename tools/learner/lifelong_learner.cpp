@@ -267,6 +267,8 @@ std::string Metadata(const LifelongLearnerOptions& o, const LifelongEncoder& enc
                    {"search_rule", ToString(o.search.rule)},
                    {"input_skip", o.dqn.input_skip},
                    {"skip_offset", enc.hint_offset()},
+                   {"shield_lookahead", o.shield_horizon},
+                   {"deviation_margin", o.deviation_margin},
                    {"step_cost", o.step_cost},
                    {"delivery_reward", o.delivery_reward}};
   return m.dump();
