@@ -368,10 +368,10 @@ def run_bounds(args, ex, learner, results):
                       if args.plot_only or args.resume else None for key, k in pending]
             bounds = [b if isinstance(b, dict) and b.get("exact") and
                       b["exact"]["bound"].get("cost_ratio") is None else None for b in bounds]
-            todo = [i for i, b in enumerate(bounds) if b is None]
+            unknown = [i for i, b in enumerate(bounds) if b is None]
             exact = ex.run([bound_task(args, learner, *pending[i][0], results[pending[i][0]],
-                                       pending[i][1]) for i in todo])
-            for i, b in zip(todo, exact):
+                                       pending[i][1]) for i in unknown])
+            for i, b in zip(unknown, exact):
                 bounds[i] = b
         redo = [i for i, b in enumerate(bounds) if b is None or (
             b.get("kind", "exact") == "exact" and b.get("cost_ratio") is None)]
