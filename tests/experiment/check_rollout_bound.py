@@ -68,6 +68,10 @@ def main():
     for k, e in enumerate(exact, start=1):
         if "kind" in e["params"] or "kind" in e["bound"] or e["bound"]["cost_ratio"] is None:
             fail("round %d: the exact run's bound is not a plain exact bound: %s" % (k, e))
+        # How many of its tasks the optimum was proven on (the cost ratio's denominator).
+        solved = e["bound"].get("optimal_solved")
+        if not isinstance(solved, int) or not 0 < solved <= 30:
+            fail("round %d: the exact bound does not record optimal_solved in 1..30: %s" % (k, e))
 
     # --bound-kind rollout|auto without --bounds: refused, naming --bounds, nothing run.
     for kind in ("rollout", "auto"):

@@ -264,7 +264,8 @@ def bound_task(args, learner, map_name, drones, seed, summary, k):
         else:
             bound = {"cost_ratio": b.get("cost_ratio"), "goal_rate": b.get("goal_rate"),
                      "episodes": params["episodes"], "limit_hit": b.get("best_response_limit_hit"),
-                     "unsolvable": b.get("best_response_unsolvable"), "seconds": res["seconds"]}
+                     "unsolvable": b.get("best_response_unsolvable"),
+                     "optimal_solved": b.get("optimal_solved"), "seconds": res["seconds"]}
         for p in [path] + ([cache] if k == 1 and b is not None else []):
             kept = read_json(p) if p == path and os.path.exists(p) else None
             if kept is not None and kept["bound"].get("kind") == "rollout":
