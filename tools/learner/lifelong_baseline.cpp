@@ -1,11 +1,13 @@
 #include "lifelong_baseline.h"
 
+#include <string>
 #include <vector>
 
 #include "common/core/rng.h"
 #include "common/core/task.h"
 #include "common/lifelong/lifelong_rules.h"
 #include "common/policy/policy.h"
+#include "lifelong_stopped.h"
 #include "lifelong_tally.h"
 
 namespace skylane {
@@ -28,6 +30,11 @@ nlohmann::json FlyLifelongBaseline(std::shared_ptr<const ShortestPaths> paths,
     World world = MakeLifelongWorld(paths, wc, lc);
     world.Reset(GenerateTask(nodes, options.drones, options.seed, k));
     while (!world.done()) {
+      if (options.stop_requested && options.stop_requested()) {
+        throw LifelongStopped{"episode " + std::to_string(k + 1) + "/" +
+                              std::to_string(options.episodes) + ", step " +
+                              std::to_string(world.step())};
+      }
       for (DroneId i = 0; i < options.drones; ++i) actions[i] = search.Act(Observe(world, i));
       world.Step(actions);
     }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -21,6 +22,9 @@ struct LifelongBaselineOptions {
                       // the orders of the stream seeded MixSeed(seed, k)
   WorldConfig world;  // on_collision; vanish_at_goal and max_steps are set here
   SearchConfig search;
+  // Polled at every step; once it returns true FlyLifelongBaseline throws LifelongStopped
+  // (lifelong_stopped.h). Empty: never stops.
+  std::function<bool()> stop_requested;
 };
 
 // Flies the search module (every drone) on `episodes` lifelong episodes; the same episodes

@@ -21,6 +21,7 @@
 #include "common/learn/lifelong_shield.h"
 #include "common/lifelong/lifelong_rules.h"
 #include "common/policy/policy.h"
+#include "lifelong_stopped.h"
 #include "lifelong_tally.h"
 
 namespace skylane {
@@ -105,6 +106,9 @@ class LifelongFleet {
     int64_t transitions = 0;
     policy_.Begin(n);
     while (!world->done()) {
+      if (o_.stop_requested && o_.stop_requested()) {
+        throw LifelongStopped{"step " + std::to_string(world->step())};
+      }
       policy_.Observe(*world);
       actions = policy_.predicted();
       std::fill(let.begin(), let.end(), kNoNode);
@@ -349,7 +353,14 @@ nlohmann::json TrainLifelongMarlSa(std::shared_ptr<const ShortestPaths> paths,
         return eps0 + (o.eps_end - eps0) * std::min(1.0, progress);
       };
       Figures f;
-      fleet.Fly(&w, seats, &learner, &copy, true, eps, &rng, &f);
+      try {
+        fleet.Fly(&w, seats, &learner, &copy, true, eps, &rng, &f);
+      } catch (LifelongStopped& stop) {
+        stop.where = "round " + std::to_string(round) + "/" + std::to_string(o.rounds) +
+                     ", training episode " + std::to_string(k + 1) + "/" +
+                     std::to_string(o.episodes_per_round) + ", " + stop.where;
+        throw;
+      }
       f.Add(w);
       const double secs =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -378,30 +389,39 @@ nlohmann::json TrainLifelongMarlSa(std::shared_ptr<const ShortestPaths> paths,
   WriteFileAtomically((out_dir / "marl-sa.weights").string(), round_weights.back());
 
   // Evaluation on held-back episodes (eval_seed), every configuration on the same episodes.
-  const auto evaluate = [&](const std::vector<Seat>& seats, const Dqn* net) {
+  const auto evaluate = [&](const std::string& row, const std::vector<Seat>& seats,
+                            const Dqn* net) {
     Figures f;
     Rng eval_rng(MixSeed(o.eval_seed, 0x72616e64));
     for (int k = 0; k < o.eval_episodes; ++k) {
       World w = make_world(o.eval_seed, k, o.horizon);
       Dqn* none = nullptr;
-      fleet.Fly(
-          &w, seats, none, net, false, [](int) { return 0.0; }, &eval_rng, &f);
+      try {
+        fleet.Fly(
+            &w, seats, none, net, false, [](int) { return 0.0; }, &eval_rng, &f);
+      } catch (LifelongStopped& stop) {
+        stop.where = "evaluation of " + row + ", episode " + std::to_string(k + 1) + "/" +
+                     std::to_string(o.eval_episodes) + ", " + stop.where;
+        throw;
+      }
       f.Add(w);
     }
     return f.Json();
   };
+  spdlog::info("lifelong marl-sa: evaluating on {} held-back episodes of {} steps", o.eval_episodes,
+               o.horizon);
   nlohmann::json eval = nlohmann::json::object();
   const auto t1 = std::chrono::steady_clock::now();
-  eval["fleet"] = evaluate(std::vector<Seat>(o.drones, Seat::kFleet), nullptr);
+  eval["fleet"] = evaluate("fleet", std::vector<Seat>(o.drones, Seat::kFleet), nullptr);
   if (o.eval_random)
-    eval["random_drone"] = evaluate(seats_of(Seat::kRandom, Seat::kFleet), nullptr);
+    eval["random_drone"] = evaluate("random_drone", seats_of(Seat::kRandom, Seat::kFleet), nullptr);
   for (int round = o.eval_last_round_only ? o.rounds : 1; round <= o.rounds; ++round) {
     Dqn net(enc.size(), enc.slots(), dc);
     std::string meta;
     net.mutable_net() = DeserializeNetwork(round_weights[round - 1], &meta, "round weights");
     const std::string r = "round" + std::to_string(round);
-    eval[r + "_drone"] = evaluate(seats_of(Seat::kCopy, Seat::kFleet), &net);
-    eval[r + "_team"] = evaluate(seats_of(Seat::kCopy, Seat::kCopy), &net);
+    eval[r + "_drone"] = evaluate(r + "_drone", seats_of(Seat::kCopy, Seat::kFleet), &net);
+    eval[r + "_team"] = evaluate(r + "_team", seats_of(Seat::kCopy, Seat::kCopy), &net);
     spdlog::info(
         "lifelong marl-sa eval {}: fleet rule {:.2f}, one learned drone {:.2f} (its own {} "
         "against the fleet rule's drone-0 share), team {:.2f} deliveries per 1,000 steps; "

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -61,6 +62,10 @@ struct LifelongLearnerOptions {
   // Only the last round's rows (and the fleet rule and the random drone) are evaluated: the
   // earlier rounds' team rows cost the most, every drone deciding through the shield.
   bool eval_last_round_only = false;
+  // Polled at every step of every training and evaluation episode; once it returns true the run
+  // throws LifelongStopped (lifelong_stopped.h): the rounds already trained have their weights
+  // on disk, nothing else is written. Empty: never stops.
+  std::function<bool()> stop_requested;
 };
 
 // Trains and evaluates; writes OUT/marl-sa.weights (the final network; encoder "lifelong-v1" in
@@ -68,7 +73,7 @@ struct LifelongLearnerOptions {
 // per evaluation configuration: deliveries, deliveries_per_1000_steps, mean/p95 service steps,
 // collisions, longest stuck, the learned drones' deliveries, decisions, deviations from the fleet
 // rule and moves the shield refused). Progress goes to spdlog. Throws std::invalid_argument on a
-// bad option.
+// bad option, LifelongStopped when options.stop_requested() turns true.
 nlohmann::json TrainLifelongMarlSa(std::shared_ptr<const ShortestPaths> paths,
                                    const LifelongLearnerOptions& options,
                                    const std::filesystem::path& out_dir);

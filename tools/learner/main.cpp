@@ -28,6 +28,7 @@
 #include "learner_options.h"
 #include "lifelong_baseline.h"
 #include "lifelong_learner.h"
+#include "lifelong_stopped.h"
 #include "optimal_cache.h"
 #include "progress_log.h"
 #include "recording_environment.h"
@@ -496,10 +497,22 @@ int Main(int argc, char** argv) {
     lo.fleet_cost = o.fleet_cost;
     lo.deviation_margin = o.deviation_margin;
     lo.eval_last_round_only = o.eval_last_round;
+    lo.stop_requested = [] { return g_stop_signal != 0; };
     fs::create_directories(o.out_dir);
+    json trained;
+    try {
+      trained = TrainLifelongMarlSa(run.paths, lo, o.out_dir);
+    } catch (const LifelongStopped& stop) {
+      spdlog::warn(
+          "lifelong marl-sa: stopped by signal {} in {}: the finished rounds' weights "
+          "(marl-sa.roundK.weights) are in {}, no summary was written (lifelong runs do not "
+          "resume)",
+          static_cast<int>(g_stop_signal), stop.where, o.out_dir);
+      return 128 + g_stop_signal;
+    }
     json summary{{"map", run.map.name}, {"map_nodes", run.map.graph->NumNodes()},
-                 {"drones", tc.drones}, {"seed", tc.seed}, {"mode", "lifelong"},
-                 {"methods", {{"marl-sa", TrainLifelongMarlSa(run.paths, lo, o.out_dir)}}}};
+                 {"drones", tc.drones}, {"seed", tc.seed},
+                 {"mode", "lifelong"},  {"methods", {{"marl-sa", trained}}}};
     WriteFileAtomically((fs::path(o.out_dir) / "summary.json").string(), summary.dump(2) + "\n");
     std::cout << summary.dump() << std::endl;
     return 0;
@@ -513,11 +526,19 @@ int Main(int argc, char** argv) {
     lo.seed = tc.seed;
     lo.world = tc.world;
     lo.search = tc.search;
+    lo.stop_requested = [] { return g_stop_signal != 0; };
     spdlog::info(
         "lifelong: the search baseline ({} rule), {} episodes of {} steps, {} orders per "
         "1,000 steps",
         ToString(tc.search.rule), lo.episodes, lo.horizon, lo.order_rate);
-    const json m = FlyLifelongBaseline(run.paths, lo);
+    json m;
+    try {
+      m = FlyLifelongBaseline(run.paths, lo);
+    } catch (const LifelongStopped& stop) {
+      spdlog::warn("lifelong search baseline: stopped by signal {} in {}: nothing was written",
+                   static_cast<int>(g_stop_signal), stop.where);
+      return 128 + g_stop_signal;
+    }
     json summary{{"map", run.map.name}, {"map_nodes", run.map.graph->NumNodes()},
                  {"drones", tc.drones}, {"seed", tc.seed},
                  {"mode", "lifelong"},  {"methods", {{"search", m}}}};

@@ -1,0 +1,104 @@
+#!/usr/bin/python3
+"""skylane-learner --mode lifelong on SIGTERM and SIGINT: MARL-SA's learner stopped in training
+and in its evaluation, and the search baseline, each exit with 128 + the signal within a bounded
+time, say where they stopped, keep the rounds already trained (marl-sa.roundK.weights) and write
+no summary. Lifelong runs do not resume. Runs the real binary on aoba43; a few seconds."""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+LEARNER, WORK = sys.argv[1], sys.argv[2]
+COMMON = ["--local", "--mode", "lifelong", "--map", "aoba43", "--drones", "10", "--order-rate",
+          "60", "--seed", "5"]
+
+
+def stop_at(name, args, marker, sig):
+    """Starts the learner, waits (up to 300 s) for a stderr line containing `marker`, sends `sig`;
+    returns (exit code, stderr, out dir, seconds from the signal to the exit)."""
+    out = os.path.join(WORK, name)
+    p = subprocess.Popen([LEARNER, *COMMON, *args, "--out", out], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    seen = []
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        line = p.stderr.readline()
+        if not line:
+            break
+        seen.append(line)
+        if marker in line:
+            break
+    if p.poll() is not None or not seen or marker not in seen[-1]:
+        p.kill()
+        print("FAIL: %s: the learner ended or never logged %r before %s:\n%s" % (
+            name, marker, sig.name, "".join(seen)[-2000:]))
+        sys.exit(1)
+    t = time.time()
+    p.send_signal(sig)
+    try:
+        _, err = p.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        print("FAIL: %s: still running 300 s after %s" % (name, sig.name))
+        sys.exit(1)
+    return p.returncode, "".join(seen) + err, out, time.time() - t
+
+
+def main():
+    shutil.rmtree(WORK, ignore_errors=True)
+    os.makedirs(WORK)
+    failures = []
+
+    def expect(ok, what):
+        if not ok:
+            failures.append(what)
+            print("FAIL:", what)
+
+    # MARL-SA stopped in its evaluation: one short round trained, a long evaluation.
+    code, err, out, secs = stop_at(
+        "marl-sa-eval", ["--method", "marl-sa", "--rounds", "1", "--episodes-per-round", "1",
+                         "--train-horizon", "200", "--horizon", "5000", "--eval-episodes", "200"],
+        "evaluating on 200 held-back episodes", signal.SIGTERM)
+    expect(code == 128 + signal.SIGTERM, "evaluation, SIGTERM: exit %d, expected %d:\n%s" % (
+        code, 128 + signal.SIGTERM, err[-2000:]))
+    expect("stopped by signal 15 in evaluation of fleet, episode " in err,
+           "evaluation, SIGTERM: no 'stopped by signal 15 in evaluation of fleet, episode':\n" +
+           err[-2000:])
+    expect(os.path.exists(os.path.join(out, "marl-sa.round1.weights")),
+           "evaluation, SIGTERM: the trained round's weights are not kept")
+    expect(not os.path.exists(os.path.join(out, "summary.json")),
+           "evaluation, SIGTERM: a summary was written")
+    print("marl-sa evaluation: SIGTERM -> exit %d after %.1f s" % (code, secs))
+
+    # MARL-SA stopped in round 1's training: no round finished, so no weights.
+    code, err, out, secs = stop_at(
+        "marl-sa-train", ["--method", "marl-sa", "--rounds", "2", "--episodes-per-round", "1000",
+                          "--train-horizon", "2000", "--eval-episodes", "1"],
+        "round 1/2 episode 1/1000", signal.SIGINT)
+    expect(code == 128 + signal.SIGINT, "training, SIGINT: exit %d, expected %d:\n%s" % (
+        code, 128 + signal.SIGINT, err[-2000:]))
+    expect("stopped by signal 2 in round 1/2, training episode " in err,
+           "training, SIGINT: no 'stopped by signal 2 in round 1/2, training episode':\n" +
+           err[-2000:])
+    expect(not any(f.endswith(".weights") or f == "summary.json" for f in os.listdir(out)),
+           "training, SIGINT: files written: %s" % sorted(os.listdir(out)))
+    print("marl-sa training: SIGINT -> exit %d after %.1f s" % (code, secs))
+
+    # The search baseline.
+    code, err, out, secs = stop_at(
+        "search", ["--method", "search", "--horizon", "5000", "--eval-episodes", "10000"],
+        "the search baseline", signal.SIGTERM)
+    expect(code == 128 + signal.SIGTERM, "baseline, SIGTERM: exit %d, expected %d:\n%s" % (
+        code, 128 + signal.SIGTERM, err[-2000:]))
+    expect("lifelong search baseline: stopped by signal 15 in episode " in err,
+           "baseline, SIGTERM: no 'stopped by signal 15 in episode':\n" + err[-2000:])
+    expect(not os.path.exists(os.path.join(out, "summary.json")),
+           "baseline, SIGTERM: a summary was written")
+    print("search baseline: SIGTERM -> exit %d after %.1f s" % (code, secs))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
