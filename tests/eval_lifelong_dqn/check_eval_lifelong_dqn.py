@@ -13,8 +13,10 @@ then flies each round's weights with skylane-eval on the same episodes (--seed 4
   of their moves (so the rows test the network and the shield, not the rule alone);
 - one-shot weights in --mode lifelong and lifelong weights in one-shot mode are refused with a
   message naming the file and the encoder found; so are lifelong weights on a map of another
-  size, the one-shot network's rollout flags in lifelong mode and a --search-rule other than the
-  weights' search_rule (the weights' own rule given is accepted and flies the same row).
+  size, the one-shot network's rollout flags in lifelong mode, a --search-rule other than the
+  weights' search_rule (the weights' own rule given is accepted and flies the same row), any
+  --search-beta (the learner trains at the automatic detour scale) and --gridlock-repair on
+  (lifelong drones fly without the repair).
 
 Usage: check_eval_lifelong_dqn.py BIN_DIR WORK_DIR   (standard library only)
 """
@@ -132,6 +134,12 @@ for args, words, what in (
           "--search-rule", other_rule],
          [str(lifelong_w), "search_rule", rule, "--search-rule says " + other_rule],
          "--search-rule other than the weights' in lifelong mode"),
+        (["--mode", "lifelong", "--map", "aoba43", "--drones", "8", "--weights", str(lifelong_w),
+          "--search-beta", "1.5"], [str(lifelong_w), "--search-beta", "drop --search-beta"],
+         "--search-beta with lifelong weights"),
+        (["--mode", "lifelong", "--map", "aoba43", "--drones", "8", "--weights", str(lifelong_w),
+          "--gridlock-repair", "on"], ["--gridlock-repair on", "without the gridlock repair"],
+         "--gridlock-repair on in lifelong mode"),
         (["--mode", "lifelong", "--map", "aoba43", "--drones", "8"], ["--weights"],
          "no --weights")):
     r = subprocess.run([evaluator, "--policy", "dqn", "--episodes", "1", "--quiet"] + args,

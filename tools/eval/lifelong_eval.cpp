@@ -67,8 +67,9 @@ using Decide = std::function<void(const World&, std::vector<NodeId>*)>;
 // (encoder lifelong-v1), flown by every drone (or by drone 0 only, --dqn-among-search) through
 // its lookahead shield, as the learner's evaluation flies it; the other drones, the shield's
 // look-ahead and the network's hint are the fleet rule it was trained among (the weights'
-// search_rule, without the gridlock repair; another --search-rule is refused), its shield's
-// look-ahead and deviation margin the weights'. One-shot weights are refused.
+// search_rule, without the gridlock repair, at the automatic detour scale; another --search-rule
+// and any --search-beta are refused), its shield's look-ahead and deviation margin the weights'.
+// One-shot weights are refused.
 class LifelongNetwork {
  public:
   LifelongNetwork(std::shared_ptr<const ShortestPaths> paths, const WorldConfig& world)
@@ -127,6 +128,12 @@ class LifelongNetwork {
           ": lifelong drones fly among the rule they were trained with (drop --search-rule or "
           "give --search-rule " +
           ToString(w.search_rule) + ")");
+    }
+    if (SearchBetaFlagGiven()) {
+      throw std::invalid_argument(
+          file +
+          ": --search-beta: lifelong networks fly among the fleet rule as skylane-learner "
+          "trained them (the automatic detour scale); drop --search-beta");
     }
     SearchConfig sc = SearchConfigFromFlags(world);
     sc.rule = w.search_rule;
@@ -395,6 +402,11 @@ json RunLifelong(const LifelongRun& run, const LifelongFlags& flags) {
   ctx.world.vanish_at_goal = false;  // lifelong drones stay in the world
   ctx.world.max_steps = flags.horizon;
   ctx.lifelong = true;  // the search policy without the gridlock repair (docs/SEARCH.md item 8)
+  if (GridlockRepairFlagGiven() == "on") {
+    throw std::invalid_argument(
+        "--gridlock-repair on: lifelong drones fly the fleet rule without the gridlock repair "
+        "(docs/SEARCH.md, item 8); drop the flag or give --gridlock-repair off");
+  }
   std::unique_ptr<EpisodePolicies> policies;
   std::unique_ptr<WindowedPlanner> planner;
   std::unique_ptr<FleetStep> fleet;  // --policy search --make-way on: the yielding fleet rule

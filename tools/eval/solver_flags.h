@@ -15,5 +15,9 @@ SolverOptions SolverOptionsFromFlags(const WorldConfig& world);
 SearchConfig SearchConfigFromFlags(const WorldConfig& world);
 // --search-rule's value when it was given on the command line, "" when it was not.
 std::string SearchRuleFlagGiven();
+// --gridlock-repair's value when it was given on the command line, "" when it was not.
+std::string GridlockRepairFlagGiven();
+// Whether --search-beta was given on the command line.
+bool SearchBetaFlagGiven();
 
 }  // namespace skylane::eval
