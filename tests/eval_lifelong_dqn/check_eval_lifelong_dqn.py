@@ -15,8 +15,8 @@ then flies each round's weights with skylane-eval on the same episodes (--seed 4
   message naming the file and the encoder found; so are lifelong weights on a map of another
   size, the one-shot network's rollout flags in lifelong mode, a --search-rule other than the
   weights' search_rule (the weights' own rule given is accepted and flies the same row), any
-  --search-beta (the learner trains at the automatic detour scale) and --gridlock-repair on
-  (lifelong drones fly without the repair).
+  non-zero --search-beta (the learner trains at the automatic detour scale; --search-beta 0 is
+  accepted) and --gridlock-repair on (lifelong drones fly without the repair).
 
 Usage: check_eval_lifelong_dqn.py BIN_DIR WORK_DIR   (standard library only)
 """
@@ -59,8 +59,9 @@ def fly(weights, *extra):
 
 for k in (1, 2):
     weights = out / f"marl-sa.round{k}.weights"
-    # Round 2's team also names the weights' own rule (--search-rule as trained: accepted).
-    team_extra = ["--search-rule", rule] if k == 2 else []
+    # Round 2's team also names the weights' own rule and the automatic detour scale
+    # (--search-rule as trained, --search-beta 0: accepted).
+    team_extra = ["--search-rule", rule, "--search-beta", "0"] if k == 2 else []
     for row, extra in ((f"round{k}_team", team_extra),
                        (f"round{k}_drone", ["--dqn-among-search"])):
         e = fly(weights, *extra)

@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """skylane-learner --mode lifelong on SIGTERM and SIGINT: MARL-SA's learner stopped in training
 and in its evaluation, and the search baseline, each exit with 128 + the signal within a bounded
-time, say where they stopped, keep the rounds already trained (marl-sa.roundK.weights) and write
-no summary. Lifelong runs do not resume. Runs the real binary on aoba43; a few seconds."""
+time, say where they stopped, keep the rounds already trained (marl-sa.roundK.weights) and leave
+no summary (an earlier run's summary.json in the folder is removed when a run starts). Lifelong runs do not resume. Runs the real binary on aoba43; a few seconds."""
 import os
+import selectors
 import shutil
 import signal
 import subprocess
@@ -17,23 +18,32 @@ COMMON = ["--local", "--mode", "lifelong", "--map", "aoba43", "--drones", "10", 
 
 def stop_at(name, args, marker, sig):
     """Starts the learner, waits (up to 300 s) for a stderr line containing `marker`, sends `sig`;
-    returns (exit code, stderr, out dir, seconds from the signal to the exit)."""
+    returns (exit code, stderr, out dir, seconds from the signal to the exit). The folder starts
+    with a stale summary.json (an earlier run's), which the run must remove."""
     out = os.path.join(WORK, name)
+    os.makedirs(out)
+    with open(os.path.join(out, "summary.json"), "w") as f:
+        f.write("{}\n")
     p = subprocess.Popen([LEARNER, *COMMON, *args, "--out", out], stdout=subprocess.DEVNULL,
-                         stderr=subprocess.PIPE, text=True)
-    seen = []
+                         stderr=subprocess.PIPE)
+    sel = selectors.DefaultSelector()
+    sel.register(p.stderr, selectors.EVENT_READ)
+    text, found = b"", False
     deadline = time.time() + 300
-    while time.time() < deadline:
-        line = p.stderr.readline()
-        if not line:
+    while not found and time.time() < deadline:
+        if not sel.select(timeout=max(0.0, deadline - time.time())):
             break
-        seen.append(line)
-        if marker in line:
-            break
-    if p.poll() is not None or not seen or marker not in seen[-1]:
+        chunk = os.read(p.stderr.fileno(), 65536)
+        if not chunk:
+            break  # the learner closed stderr: it ended
+        text += chunk
+        found = marker.encode() in text
+    sel.close()
+    if not found or p.poll() is not None:
         p.kill()
-        print("FAIL: %s: the learner ended or never logged %r before %s:\n%s" % (
-            name, marker, sig.name, "".join(seen)[-2000:]))
+        p.wait()
+        print("FAIL: %s: the learner ended or never logged %r within 300 s, before %s:\n%s" % (
+            name, marker, sig.name, text.decode(errors="replace")[-2000:]))
         sys.exit(1)
     t = time.time()
     p.send_signal(sig)
@@ -43,7 +53,7 @@ def stop_at(name, args, marker, sig):
         p.kill()
         print("FAIL: %s: still running 300 s after %s" % (name, sig.name))
         sys.exit(1)
-    return p.returncode, "".join(seen) + err, out, time.time() - t
+    return p.returncode, (text + err).decode(errors="replace"), out, time.time() - t
 
 
 def main():
@@ -69,7 +79,7 @@ def main():
     expect(os.path.exists(os.path.join(out, "marl-sa.round1.weights")),
            "evaluation, SIGTERM: the trained round's weights are not kept")
     expect(not os.path.exists(os.path.join(out, "summary.json")),
-           "evaluation, SIGTERM: a summary was written")
+           "evaluation, SIGTERM: a summary is in the folder (written, or the stale one kept)")
     print("marl-sa evaluation: SIGTERM -> exit %d after %.1f s" % (code, secs))
 
     # MARL-SA stopped in round 1's training: no round finished, so no weights.
@@ -95,7 +105,7 @@ def main():
     expect("lifelong search baseline: stopped by signal 15 in episode " in err,
            "baseline, SIGTERM: no 'stopped by signal 15 in episode':\n" + err[-2000:])
     expect(not os.path.exists(os.path.join(out, "summary.json")),
-           "baseline, SIGTERM: a summary was written")
+           "baseline, SIGTERM: a summary is in the folder (written, or the stale one kept)")
     print("search baseline: SIGTERM -> exit %d after %.1f s" % (code, secs))
     return 1 if failures else 0
 

@@ -68,8 +68,8 @@ using Decide = std::function<void(const World&, std::vector<NodeId>*)>;
 // its lookahead shield, as the learner's evaluation flies it; the other drones, the shield's
 // look-ahead and the network's hint are the fleet rule it was trained among (the weights'
 // search_rule, without the gridlock repair, at the automatic detour scale; another --search-rule
-// and any --search-beta are refused), its shield's look-ahead and deviation margin the weights'.
-// One-shot weights are refused.
+// and a non-zero --search-beta are refused), its shield's look-ahead and deviation margin the
+// weights'. One-shot weights are refused.
 class LifelongNetwork {
  public:
   LifelongNetwork(std::shared_ptr<const ShortestPaths> paths, const WorldConfig& world)
@@ -129,7 +129,7 @@ class LifelongNetwork {
           "give --search-rule " +
           ToString(w.search_rule) + ")");
     }
-    if (SearchBetaFlagGiven()) {
+    if (SearchBetaFlagGiven() && SearchConfigFromFlags(world).beta != 0) {
       throw std::invalid_argument(
           file +
           ": --search-beta: lifelong networks fly among the fleet rule as skylane-learner "

@@ -34,7 +34,7 @@ void AddSearchOptions(CLI::App& app) {
   g_search_beta_option =
       app.add_option("--search-beta", g_search_beta,
                      "search: detour scale beta (0 = automatic; --mode lifelong --policy dqn: "
-                     "refused, the network flies among the rule as it was trained)")
+                     "only 0, the network flies among the rule as it was trained)")
           ->check(CLI::NonNegativeNumber);
   g_gridlock_repair_option =
       app.add_option("--gridlock-repair", g_gridlock_repair,

@@ -499,16 +499,19 @@ int Main(int argc, char** argv) {
     lo.eval_last_round_only = o.eval_last_round;
     lo.stop_requested = [] { return g_stop_signal != 0; };
     fs::create_directories(o.out_dir);
+    // An earlier run's summary in the folder would make a stopped run look finished.
+    fs::remove(fs::path(o.out_dir) / "summary.json");
     json trained;
     try {
       trained = TrainLifelongMarlSa(run.paths, lo, o.out_dir);
     } catch (const LifelongStopped& stop) {
+      const int signo = g_stop_signal;
       spdlog::warn(
           "lifelong marl-sa: stopped by signal {} in {}: the finished rounds' weights "
           "(marl-sa.roundK.weights) are in {}, no summary was written (lifelong runs do not "
           "resume)",
-          static_cast<int>(g_stop_signal), stop.where, o.out_dir);
-      return 128 + g_stop_signal;
+          signo, stop.where, o.out_dir);
+      return 128 + signo;
     }
     json summary{{"map", run.map.name}, {"map_nodes", run.map.graph->NumNodes()},
                  {"drones", tc.drones}, {"seed", tc.seed},
@@ -531,13 +534,15 @@ int Main(int argc, char** argv) {
         "lifelong: the search baseline ({} rule), {} episodes of {} steps, {} orders per "
         "1,000 steps",
         ToString(tc.search.rule), lo.episodes, lo.horizon, lo.order_rate);
+    if (fs::exists(o.out_dir)) fs::remove(fs::path(o.out_dir) / "summary.json");  // see above
     json m;
     try {
       m = FlyLifelongBaseline(run.paths, lo);
     } catch (const LifelongStopped& stop) {
+      const int signo = g_stop_signal;
       spdlog::warn("lifelong search baseline: stopped by signal {} in {}: nothing was written",
-                   static_cast<int>(g_stop_signal), stop.where);
-      return 128 + g_stop_signal;
+                   signo, stop.where);
+      return 128 + signo;
     }
     json summary{{"map", run.map.name}, {"map_nodes", run.map.graph->NumNodes()},
                  {"drones", tc.drones}, {"seed", tc.seed},
