@@ -21,3 +21,10 @@ add_test(NAME experiment_bound_per_task
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bound_per_task.py
                  ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/work-bound-per-task)
 set_tests_properties(experiment_bound_per_task PROPERTIES TIMEOUT 60 LABELS tools)
+
+# tools/experiment/distil_table.py on hand-written results.json files: the rows and their order,
+# each cell, the targets judged, an empirical bound marked, a bad argument refused, --figure.
+add_test(NAME experiment_distil_table
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_distil_table.py
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/work-distil-table)
+set_tests_properties(experiment_distil_table PROPERTIES TIMEOUT 120 LABELS tools)

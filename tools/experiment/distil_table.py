@@ -1,9 +1,12 @@
 #!/usr/bin/python3
 """The distillation table of docs/results/distillation.md: run_experiment.py results (one
 results.json per setting), round by round, greedy and with the rollout, next to each round's
-bound, and the 3-drone targets judged for the greedy networks. Standard library only.
+bound, and the 3-drone targets judged for the greedy networks. The table needs the standard
+library only; --figure OUT.png also draws it (one panel per map: each setting's greedy cost ratio
+round by round and deployed, solid, with the rollout dashed, and the round-1 bound dotted), which
+needs matplotlib (Debian's /usr/bin/python3 has it).
 
-  /usr/bin/python3 tools/experiment/distil_table.py NAME=DIR/results.json [NAME=...]
+  /usr/bin/python3 tools/experiment/distil_table.py [--figure OUT.png] NAME=DIR/results.json [NAME=...]
 """
 import json
 import sys
@@ -59,15 +62,89 @@ def rows(name, path):
     return out
 
 
+def series(path):
+    """Per map of one results.json: the greedy and rollout cost ratios of rounds 1.. and the
+    deployed team (None where not there), and the round-1 bound."""
+    with open(path) as f:
+        data = json.load(f)
+    out = {}
+    for cell in data.values():
+        m = cell["methods"].get("marl-sa")
+        if not m:
+            continue
+        rounds = m["rounds"]
+        greedy = [r["cost_ratio"] for r in rounds] + [m["cost_ratio"]]
+        rollout = [(r.get("rollout") or {}).get("cost_ratio") for r in rounds] + [
+            (m.get("rollout") or {}).get("cost_ratio")]
+        out[cell["map"]] = (greedy, rollout, rounds[0].get("bound"))
+    return out
+
+
+def figure(settings, out_png):
+    """One panel per map: each setting's greedy line (solid) and rollout line (dashed) over rounds
+    1.. and the deployed team, the round-1 bound dotted. settings: [(name, path)]."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        sys.exit("--figure needs matplotlib: run with Debian's /usr/bin/python3")
+    per = [(name, series(path)) for name, path in settings]
+    maps = [m for m in MAPS if any(m in s for _, s in per)]
+    maps += sorted({m for _, s in per for m in s} - set(maps))
+    if not maps:
+        sys.exit("--figure: no MARL-SA results in %s" % ", ".join(p for _, p in settings))
+    fig, axes = plt.subplots(1, len(maps), figsize=(4.2 * len(maps), 3.6), squeeze=False)
+    for ax, map_name in zip(axes[0], maps):
+        bound_drawn = False
+        for k, (name, s) in enumerate(per):
+            if map_name not in s:
+                continue
+            greedy, rollout, bound = s[map_name]
+            labels = ["round %d" % (i + 1) for i in range(len(greedy) - 1)] + ["deployed"]
+            x = list(range(len(greedy)))
+            color = "C%d" % k
+            ax.plot(x, greedy, "-o", color=color, label="%s: greedy" % name)
+            pts = [(i, v) for i, v in zip(x, rollout) if v is not None]
+            if pts:
+                ax.plot([i for i, _ in pts], [v for _, v in pts], "--s", color=color,
+                        label="%s: rollout" % name, alpha=0.8)
+            if bound is not None and not bound_drawn:
+                ax.axhline(bound, color="black", linestyle=":", label="round-1 bound")
+                bound_drawn = True
+            ax.set_xticks(x)
+            ax.set_xticklabels(labels)
+        ax.set_title(map_name)
+        ax.set_ylabel("team cost / optimum")
+        ax.grid(alpha=0.3)
+    handles, names = [], []
+    for ax in axes[0]:  # every setting and the bound once, whichever panel has them
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            if label not in names:
+                handles.append(h)
+                names.append(label)
+    fig.legend(handles, names, loc="lower center", ncol=min(4, len(names)), fontsize=8)
+    fig.tight_layout(rect=(0, 0.08 + 0.04 * ((len(names) - 1) // 4), 1, 1))
+    fig.savefig(out_png, dpi=90)
+    print("wrote %s" % out_png, file=sys.stderr)
+
+
 def main(argv):
+    out_png = None
+    if argv[:1] == ["--figure"]:
+        if len(argv) < 2:
+            sys.exit("--figure needs OUT.png")
+        out_png, argv = argv[1], argv[2:]
     if not argv:
         sys.exit(__doc__)
     n = None
     body = []
+    settings = []
     for order, item in enumerate(argv):
         name, sep, path = item.partition("=")
         if not sep:
             sys.exit("expected NAME=results.json, got '%s'" % item)
+        settings.append((name, path))
         for r in rows(name, path):
             body.append((MAPS.index(r.split(" | ")[0][2:]) if r.split(" | ")[0][2:] in MAPS
                          else len(MAPS), order, r))
@@ -83,6 +160,8 @@ def main(argv):
     print("\n".join(body))
     if any("≈" in r for r in body):
         print("\n" + LEGEND)
+    if out_png:
+        figure(settings, out_png)
 
 
 if __name__ == "__main__":
