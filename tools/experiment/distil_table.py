@@ -94,16 +94,19 @@ def figure(settings, out_png):
     maps += sorted({m for _, s in per for m in s} - set(maps))
     if not maps:
         sys.exit("--figure: no MARL-SA results in %s" % ", ".join(p for _, p in settings))
+    colors = {}  # one colour per setting name, whichever files it is in
+    for name, _ in per:
+        colors.setdefault(name, "C%d" % len(colors))
     fig, axes = plt.subplots(1, len(maps), figsize=(4.2 * len(maps), 3.6), squeeze=False)
     for ax, map_name in zip(axes[0], maps):
         bound_drawn = False
-        for k, (name, s) in enumerate(per):
+        for name, s in per:
             if map_name not in s:
                 continue
             greedy, rollout, bound = s[map_name]
             labels = ["round %d" % (i + 1) for i in range(len(greedy) - 1)] + ["deployed"]
             x = list(range(len(greedy)))
-            color = "C%d" % k
+            color = colors[name]
             ax.plot(x, greedy, "-o", color=color, label="%s: greedy" % name)
             pts = [(i, v) for i, v in zip(x, rollout) if v is not None]
             if pts:
