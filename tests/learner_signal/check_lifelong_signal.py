@@ -2,7 +2,8 @@
 """skylane-learner --mode lifelong on SIGTERM and SIGINT: MARL-SA's learner stopped in training
 and in its evaluation, and the search baseline, each exit with 128 + the signal within a bounded
 time, say where they stopped, keep the rounds already trained (marl-sa.roundK.weights) and leave
-no summary (an earlier run's summary.json in the folder is removed when a run starts). Lifelong runs do not resume. Runs the real binary on aoba43; a few seconds."""
+no summary (an earlier run's summary.json in the folder is removed when a run starts). Lifelong
+runs do not resume. Runs the real binary on aoba43; a few seconds."""
 import os
 import selectors
 import shutil
@@ -66,47 +67,43 @@ def main():
             failures.append(what)
             print("FAIL:", what)
 
-    # MARL-SA stopped in its evaluation: one short round trained, a long evaluation.
-    code, err, out, secs = stop_at(
-        "marl-sa-eval", ["--method", "marl-sa", "--rounds", "1", "--episodes-per-round", "1",
-                         "--train-horizon", "200", "--horizon", "5000", "--eval-episodes", "200"],
-        "evaluating on 200 held-back episodes", signal.SIGTERM)
-    expect(code == 128 + signal.SIGTERM, "evaluation, SIGTERM: exit %d, expected %d:\n%s" % (
-        code, 128 + signal.SIGTERM, err[-2000:]))
-    expect("stopped by signal 15 in evaluation of fleet, episode " in err,
-           "evaluation, SIGTERM: no 'stopped by signal 15 in evaluation of fleet, episode':\n" +
-           err[-2000:])
-    expect(os.path.exists(os.path.join(out, "marl-sa.round1.weights")),
-           "evaluation, SIGTERM: the trained round's weights are not kept")
-    expect(not os.path.exists(os.path.join(out, "summary.json")),
-           "evaluation, SIGTERM: a summary is in the folder (written, or the stale one kept)")
-    print("marl-sa evaluation: SIGTERM -> exit %d after %.1f s" % (code, secs))
+    def check(name, args, marker, sig, where):
+        """stop_at, then: exit 128 + sig, the log names `where`, no summary in the folder.
+        Returns the folder's files."""
+        code, err, out, secs = stop_at(name, args, marker, sig)
+        expect(code == 128 + sig, "%s, %s: exit %d, expected %d:\n%s" % (
+            name, sig.name, code, 128 + sig, err[-2000:]))
+        expect(where in err, "%s, %s: no %r in the log:\n%s" % (name, sig.name, where, err[-2000:]))
+        files = sorted(os.listdir(out))
+        expect("summary.json" not in files,
+               "%s, %s: a summary is in the folder (written, or the stale one kept)" % (
+                   name, sig.name))
+        print("%s: %s -> exit %d after %.1f s" % (name, sig.name, code, secs))
+        return files
+
+    # MARL-SA stopped in its evaluation: one short round trained, a long evaluation; the trained
+    # round's weights are kept.
+    files = check("marl-sa-eval",
+                  ["--method", "marl-sa", "--rounds", "1", "--episodes-per-round", "1",
+                   "--train-horizon", "200", "--horizon", "5000", "--eval-episodes", "200"],
+                  "evaluating on 200 held-back episodes", signal.SIGTERM,
+                  "stopped by signal 15 in evaluation of fleet, episode ")
+    expect("marl-sa.round1.weights" in files,
+           "evaluation, SIGTERM: the trained round's weights are not kept: %s" % files)
 
     # MARL-SA stopped in round 1's training: no round finished, so no weights.
-    code, err, out, secs = stop_at(
-        "marl-sa-train", ["--method", "marl-sa", "--rounds", "2", "--episodes-per-round", "1000",
-                          "--train-horizon", "2000", "--eval-episodes", "1"],
-        "round 1/2 episode 1/1000", signal.SIGINT)
-    expect(code == 128 + signal.SIGINT, "training, SIGINT: exit %d, expected %d:\n%s" % (
-        code, 128 + signal.SIGINT, err[-2000:]))
-    expect("stopped by signal 2 in round 1/2, training episode " in err,
-           "training, SIGINT: no 'stopped by signal 2 in round 1/2, training episode':\n" +
-           err[-2000:])
-    expect(not any(f.endswith(".weights") or f == "summary.json" for f in os.listdir(out)),
-           "training, SIGINT: files written: %s" % sorted(os.listdir(out)))
-    print("marl-sa training: SIGINT -> exit %d after %.1f s" % (code, secs))
+    files = check("marl-sa-train",
+                  ["--method", "marl-sa", "--rounds", "2", "--episodes-per-round", "1000",
+                   "--train-horizon", "2000", "--eval-episodes", "1"],
+                  "round 1/2 episode 1/1000", signal.SIGINT,
+                  "stopped by signal 2 in round 1/2, training episode ")
+    expect(not any(f.endswith(".weights") for f in files),
+           "training, SIGINT: weights written: %s" % files)
 
     # The search baseline.
-    code, err, out, secs = stop_at(
-        "search", ["--method", "search", "--horizon", "5000", "--eval-episodes", "10000"],
-        "the search baseline", signal.SIGTERM)
-    expect(code == 128 + signal.SIGTERM, "baseline, SIGTERM: exit %d, expected %d:\n%s" % (
-        code, 128 + signal.SIGTERM, err[-2000:]))
-    expect("lifelong search baseline: stopped by signal 15 in episode " in err,
-           "baseline, SIGTERM: no 'stopped by signal 15 in episode':\n" + err[-2000:])
-    expect(not os.path.exists(os.path.join(out, "summary.json")),
-           "baseline, SIGTERM: a summary is in the folder (written, or the stale one kept)")
-    print("search baseline: SIGTERM -> exit %d after %.1f s" % (code, secs))
+    check("search", ["--method", "search", "--horizon", "5000", "--eval-episodes", "10000"],
+          "the search baseline", signal.SIGTERM,
+          "lifelong search baseline: stopped by signal 15 in episode ")
     return 1 if failures else 0
 
 

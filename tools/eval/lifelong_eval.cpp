@@ -129,7 +129,7 @@ class LifelongNetwork {
           "give --search-rule " +
           ToString(w.search_rule) + ")");
     }
-    if (SearchBetaFlagGiven() && SearchConfigFromFlags(world).beta != 0) {
+    if (SearchConfigFromFlags(world).beta != 0) {
       throw std::invalid_argument(
           file +
           ": --search-beta: lifelong networks fly among the fleet rule as skylane-learner "

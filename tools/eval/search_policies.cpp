@@ -15,7 +15,6 @@ namespace {
 std::string g_search_rule = kDefaultSearchRuleName;
 const CLI::Option* g_search_rule_option = nullptr;  // to tell a given --search-rule
 double g_search_beta = 0.0;
-const CLI::Option* g_search_beta_option = nullptr;
 std::string g_gridlock_repair = "on";
 const CLI::Option* g_gridlock_repair_option = nullptr;
 int64_t g_solver_nodes = SolverOptions{}.max_high_nodes;
@@ -31,11 +30,10 @@ void AddSearchOptions(CLI::App& app) {
              "deadlock), 'improved' (the rule before the fleet rule) or 'paper' (the paper's rule "
              "read literally; --mode lifelong --policy dqn: only the weights' search_rule)")
           ->check(CLI::IsMember({"improved", "paper", "fleet"}));
-  g_search_beta_option =
-      app.add_option("--search-beta", g_search_beta,
-                     "search: detour scale beta (0 = automatic; --mode lifelong --policy dqn: "
-                     "only 0, the network flies among the rule as it was trained)")
-          ->check(CLI::NonNegativeNumber);
+  app.add_option("--search-beta", g_search_beta,
+                 "search: detour scale beta (0 = automatic; --mode lifelong --policy dqn: "
+                 "only 0, the network flies among the rule as it was trained)")
+      ->check(CLI::NonNegativeNumber);
   g_gridlock_repair_option =
       app.add_option("--gridlock-repair", g_gridlock_repair,
                      "search, fleet rule: 'on' (default: drones without progress for a while are "
@@ -167,10 +165,6 @@ std::string GridlockRepairFlagGiven() {
   return g_gridlock_repair_option != nullptr && g_gridlock_repair_option->count() > 0
              ? g_gridlock_repair
              : std::string();
-}
-
-bool SearchBetaFlagGiven() {
-  return g_search_beta_option != nullptr && g_search_beta_option->count() > 0;
 }
 
 std::string SearchRuleFlagGiven() {

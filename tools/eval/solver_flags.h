@@ -17,7 +17,5 @@ SearchConfig SearchConfigFromFlags(const WorldConfig& world);
 std::string SearchRuleFlagGiven();
 // --gridlock-repair's value when it was given on the command line, "" when it was not.
 std::string GridlockRepairFlagGiven();
-// Whether --search-beta was given on the command line.
-bool SearchBetaFlagGiven();
 
 }  // namespace skylane::eval
